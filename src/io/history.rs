@@ -1,0 +1,104 @@
+//! Time-history writer: CSV, or Parquet (zstd) when the name does not end in `.csv`.
+//!
+//! Written to a hidden temporary name beside the target and renamed when
+//! complete, so a reader never sees a torn file.
+
+use crate::error::{Error, Result};
+use crate::model::Model;
+use crate::solver::History;
+use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt8Array};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, ZstdLevel};
+use parquet::file::properties::WriterProperties;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// Column names and values of a history, in output order.
+pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
+    let mut cols = vec![
+        ("t_s".to_string(), h.t.clone()),
+        ("deflection_m".to_string(), h.deflection.clone()),
+        ("moment_Nm".to_string(), h.moment.clone()),
+    ];
+    if model.y_bottom.is_some() {
+        cols.push(("strain".into(), h.moment.iter().map(|m| model.strain(*m).unwrap_or(0.0)).collect()));
+    }
+    cols.push(("accel_m_s2".into(), h.accel.clone()));
+    for (k, t) in h.tire.iter().enumerate() {
+        cols.push((format!("tire_force_{}_N", k + 1), t.clone()));
+    }
+    cols.push(("body_bounce_m".into(), h.dofs[0].clone()));
+    cols.push(("body_pitch_rad".into(), h.dofs[1].clone()));
+    for k in 0..model.n_axles {
+        cols.push((format!("axle_{}_m", k + 1), h.dofs[2 + k].clone()));
+    }
+    cols
+}
+
+fn temp_name(path: &Path) -> PathBuf {
+    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    path.with_file_name(format!(".{name}.tmp"))
+}
+
+fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io { path: path.to_path_buf(), source }
+}
+
+/// Writes `h` to `path` (CSV when it ends in `.csv`, else Parquet).
+pub fn write(path: &Path, model: &Model, h: &History) -> Result<()> {
+    let tmp = temp_name(path);
+    let res = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        write_csv(&tmp, model, h)
+    } else {
+        write_parquet(&tmp, model, h)
+    };
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+fn write_csv(tmp: &Path, model: &Model, h: &History) -> Result<()> {
+    let cols = columns(model, h);
+    let f = std::fs::File::create(tmp).map_err(io_err(tmp))?;
+    let mut w = std::io::BufWriter::new(f);
+    let mut header: Vec<String> = vec!["t_s".into(), "stage".into()];
+    header.extend(cols.iter().skip(1).map(|c| c.0.clone()));
+    writeln!(w, "{}", header.join(",")).map_err(io_err(tmp))?;
+    for i in 0..h.t.len() {
+        let mut line = format!("{:.9},{}", h.t[i], h.stage[i]);
+        for c in cols.iter().skip(1) {
+            line.push_str(&format!(",{:.12e}", c.1[i]));
+        }
+        writeln!(w, "{line}").map_err(io_err(tmp))?;
+    }
+    let f = w.into_inner().map_err(|e| io_err(tmp)(e.into_error()))?;
+    f.sync_all().map_err(io_err(tmp))
+}
+
+fn write_parquet(tmp: &Path, model: &Model, h: &History) -> Result<()> {
+    let cols = columns(model, h);
+    let mut fields = vec![Field::new("t_s", DataType::Float64, false), Field::new("stage", DataType::UInt8, false)];
+    let mut arrays: Vec<ArrayRef> = vec![
+        Arc::new(Float64Array::from(h.t.clone())),
+        Arc::new(UInt8Array::from(h.stage.clone())),
+    ];
+    for (name, v) in cols.into_iter().skip(1) {
+        fields.push(Field::new(name, DataType::Float64, false));
+        arrays.push(Arc::new(Float64Array::from(v)));
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };
+    let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| out_err(&e))?;
+    let props = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).map_err(|e| out_err(&e))?))
+        .build();
+    let f = std::fs::File::create(tmp).map_err(io_err(tmp))?;
+    let mut w = ArrowWriter::try_new(f, schema, Some(props)).map_err(|e| out_err(&e))?;
+    w.write(&batch).map_err(|e| out_err(&e))?;
+    let f = w.into_inner().map_err(|e| out_err(&e))?;
+    f.sync_all().map_err(io_err(tmp))
+}

@@ -1,0 +1,3 @@
+//! Output sinks: what leaves the engine, kept apart from the physics.
+
+pub mod history;

@@ -1,0 +1,279 @@
+//! The scenario: one girder, one vehicle, one bump, fully resolved and validated.
+//!
+//! [`Scenario::from_toml_str`] reads the SPEC scenario format (see `../shared/SPEC.md`
+//! and the README); every field here is in SI units, with presets applied and
+//! defaults filled in, so the model assembly never sees an optional value.
+
+mod parse;
+pub mod preset;
+
+use crate::error::InputError;
+
+/// Standard gravity, m/s² (the default of `solver.gravity`).
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// A complete, validated bump-test scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    /// The studied girder as a simply supported beam.
+    pub bridge: Bridge,
+    /// How the vehicle's load is shared between girders.
+    pub deck: Deck,
+    /// The K-axle rigid-body vehicle.
+    pub vehicle: Vehicle,
+    /// The obstacle and where the vehicle stands.
+    pub bump: Bump,
+    /// Integrator and model options.
+    pub solver: SolverOptions,
+    /// Where and how responses are recovered.
+    pub output: OutputOptions,
+}
+
+/// The girder under study: span, stiffness, mass, damping, modes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bridge {
+    /// Calculation span L, m.
+    pub span: f64,
+    /// Flexural rigidity EI of the girder, N·m².
+    pub ei: f64,
+    /// Mass per unit length of the girder, kg/m.
+    pub mass_per_length: f64,
+    /// Modal damping of the girder.
+    pub damping: Damping,
+    /// Number of sine modes N.
+    pub modes: usize,
+    /// Neutral axis to bottom fibre, m (for strain); `None` leaves strain out.
+    pub y_bottom: Option<f64>,
+    /// Design sagging moment of the girder, N·m (limit criterion).
+    pub design_moment: Option<f64>,
+    /// Young's modulus, Pa, when given (used by the deck methods).
+    pub e: Option<f64>,
+    /// Second moment of area, m⁴, when given (used by the deck methods).
+    pub i: Option<f64>,
+}
+
+/// Girder damping model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Damping {
+    /// The same damping ratio for every mode.
+    Constant(f64),
+    /// Rayleigh damping `C = αM + βK` through two (frequency, ratio) pairs; frequencies in Hz.
+    Rayleigh {
+        /// First frequency, Hz.
+        f1: f64,
+        /// Second frequency, Hz.
+        f2: f64,
+        /// Damping ratio at f1.
+        xi1: f64,
+        /// Damping ratio at f2.
+        xi2: f64,
+    },
+}
+
+impl Damping {
+    /// Damping ratio of a mode of circular frequency `omega` (rad/s).
+    pub fn ratio(&self, omega: f64) -> f64 {
+        match *self {
+            Damping::Constant(xi) => xi,
+            Damping::Rayleigh { f1, f2, xi1, xi2 } => {
+                let (w1, w2) = (2.0 * std::f64::consts::PI * f1, 2.0 * std::f64::consts::PI * f2);
+                // xi(w) = alpha/(2w) + beta w/2 through both points.
+                let beta = 2.0 * (xi2 * w2 - xi1 * w1) / (w2 * w2 - w1 * w1);
+                let alpha = 2.0 * xi1 * w1 - beta * w1 * w1;
+                alpha / (2.0 * omega) + beta * omega / 2.0
+            }
+        }
+    }
+}
+
+/// Transverse distribution input: the method and the girder studied.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Deck {
+    /// Distribution method with its parameters.
+    pub method: DistributionMethod,
+    /// Girder (or slab) axis positions measured from girder 1, m, increasing.
+    pub positions: Vec<f64>,
+    /// The studied girder, 0-based.
+    pub girder: usize,
+}
+
+/// How the influence ordinate of a girder is computed (MODEL.md section 6).
+#[derive(Debug, Clone, PartialEq)]
+pub enum DistributionMethod {
+    /// The coefficient is stated directly.
+    Given(f64),
+    /// Rigid cross beams; `inertia` per girder (relative values suffice).
+    EccentricCompression {
+        /// Second moments of area per girder, m⁴.
+        inertia: Vec<f64>,
+    },
+    /// Rigid cross beams with the torsion correction factor β.
+    EccentricCompressionTorsion {
+        /// Second moments of area per girder, m⁴.
+        inertia: Vec<f64>,
+        /// Torsion constants per girder, m⁴.
+        torsion: Vec<f64>,
+        /// Young's modulus, Pa.
+        e: f64,
+        /// Shear modulus, Pa.
+        g: f64,
+        /// Span used in β, m.
+        span: f64,
+    },
+    /// Lever principle (deck cut at every girder).
+    Lever,
+    /// Hinge-jointed slabs with stiffness parameter γ.
+    HingedPlate {
+        /// γ = (π² E I / (4 G IT)) (b / L)².
+        gamma: f64,
+    },
+}
+
+/// The vehicle: rigid body on K axles, front axle first.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vehicle {
+    /// Preset the values started from, if any.
+    pub preset: Option<String>,
+    /// Body (sprung) mass, kg.
+    pub body_mass: f64,
+    /// Body pitch inertia about its CG, kg·m².
+    pub pitch_inertia: f64,
+    /// Distance between the two wheel lines, m (unused with `deck.method = "given"`).
+    pub track: f64,
+    /// Axles, front first.
+    pub axles: Vec<Axle>,
+}
+
+/// One axle with its suspension and tire.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Axle {
+    /// Longitudinal offset from the body CG, m, positive toward the front.
+    pub offset: f64,
+    /// Unsprung mass, kg.
+    pub mass: f64,
+    /// Suspension stiffness, N/m.
+    pub suspension_stiffness: f64,
+    /// Suspension damping, N·s/m.
+    pub suspension_damping: f64,
+    /// Tire stiffness, N/m.
+    pub tire_stiffness: f64,
+    /// Tire damping, N·s/m.
+    pub tire_damping: f64,
+}
+
+/// Which way the vehicle faces along the span.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Facing {
+    /// Front axles toward x = L.
+    PlusX,
+    /// Front axles toward x = 0.
+    MinusX,
+}
+
+/// The obstacle and the vehicle's position.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bump {
+    /// Obstacle height h, m.
+    pub height: f64,
+    /// Bumped axles, 0-based, increasing.
+    pub axles: Vec<usize>,
+    /// Position along the span of the first bumped axle, m.
+    pub x: f64,
+    /// Vehicle centreline from girder 1 toward girder n, m.
+    pub lateral: f64,
+    /// Facing of the vehicle.
+    pub facing: Facing,
+}
+
+/// Integrator choice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Closed-form solution of each linear stage.
+    Exact,
+    /// Fixed-step classical Runge–Kutta (the paper's).
+    Rk4,
+}
+
+/// Tire contact law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ContactLaw {
+    /// Tires leave the deck under tension and come back when the gap closes.
+    Unilateral,
+    /// Once down, a tire stays attached (the paper's).
+    Bilateral,
+}
+
+/// How the bending moment is recovered.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MomentMethod {
+    /// Exact static moment of the current loads plus the modal inertia/damping correction.
+    ModeAcceleration,
+    /// Plain modal sum `EI Σ q_n (nπ/L)² φ_n`.
+    Modal,
+}
+
+/// Integrator and model options.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SolverOptions {
+    /// Integrator.
+    pub method: Method,
+    /// RK4 step, s.
+    pub dt: f64,
+    /// History sampling interval, s.
+    pub output_dt: f64,
+    /// Simulated duration after the bump starts, s.
+    pub t_end: f64,
+    /// Contact law.
+    pub contact: ContactLaw,
+    /// Moment recovery.
+    pub moment: MomentMethod,
+    /// Gravity, m/s².
+    pub gravity: f64,
+}
+
+/// Where responses are recovered.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutputOptions {
+    /// Studied section, m from the left support.
+    pub x: f64,
+    /// Modes above this natural frequency are left out of the acceleration, Hz.
+    pub accel_cutoff_hz: f64,
+}
+
+impl Scenario {
+    /// Reads and validates a scenario from TOML text; `file` names it in error messages.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, InputError> {
+        let table: toml::Table = text
+            .parse()
+            .map_err(|e: toml::de::Error| InputError::new(file, "", format!("not valid TOML: {}", e.message().trim())))?;
+        Self::from_table(&table, file)
+    }
+
+    /// Reads and validates a scenario from a parsed TOML table.
+    pub fn from_table(table: &toml::Table, file: &str) -> Result<Self, InputError> {
+        parse::scenario(table, file, &[])
+    }
+
+    /// Reads a scenario from a TOML table, ignoring the listed top-level tables
+    /// (a sweep file's `sweep` and `limit`).
+    pub fn from_table_ignoring(table: &toml::Table, file: &str, ignore: &[&str]) -> Result<Self, InputError> {
+        parse::scenario(table, file, ignore)
+    }
+
+    /// Reads a scenario file from disk.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, InputError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
+        Self::from_toml_str(&text, &name)
+    }
+
+    /// Longitudinal positions of the axles on the span, m (may lie outside [0, L]).
+    pub fn axle_positions(&self) -> Vec<f64> {
+        let a_b = self.vehicle.axles[self.bump.axles[0]].offset;
+        let s = match self.bump.facing {
+            Facing::PlusX => 1.0,
+            Facing::MinusX => -1.0,
+        };
+        self.vehicle.axles.iter().map(|a| self.bump.x + s * (a.offset - a_b)).collect()
+    }
+}

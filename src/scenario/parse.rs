@@ -1,0 +1,625 @@
+//! The TOML walker: typed reads that name the dotted key on every error, and
+//! refuse unknown keys (a typo must never fall back to a default).
+
+use super::preset;
+use super::*;
+use toml::{Table, Value};
+
+/// A view of one TOML table at a dotted path.
+struct Node<'a> {
+    file: &'a str,
+    path: String,
+    table: &'a Table,
+}
+
+fn type_name(v: &Value) -> &'static str {
+    match v {
+        Value::String(_) => "a string",
+        Value::Integer(_) => "an integer",
+        Value::Float(_) => "a number",
+        Value::Boolean(_) => "a boolean",
+        Value::Datetime(_) => "a date",
+        Value::Array(_) => "an array",
+        Value::Table(_) => "a table",
+    }
+}
+
+impl<'a> Node<'a> {
+    /// Opens `table` at `path`, refusing keys not in `allowed`.
+    fn open(file: &'a str, path: String, table: &'a Table, allowed: &[&str]) -> Result<Self, InputError> {
+        let node = Node { file, path, table };
+        for k in table.keys() {
+            if !allowed.contains(&k.as_str()) {
+                return Err(node.err(k, format!("unknown key (expected one of: {})", allowed.join(", "))));
+            }
+        }
+        Ok(node)
+    }
+
+    fn key(&self, k: &str) -> String {
+        if self.path.is_empty() {
+            k.to_string()
+        } else {
+            format!("{}.{}", self.path, k)
+        }
+    }
+
+    fn err(&self, k: &str, msg: impl Into<String>) -> InputError {
+        InputError::new(self.file, self.key(k), msg)
+    }
+
+    fn has(&self, k: &str) -> bool {
+        self.table.contains_key(k)
+    }
+
+    fn num_value(&self, k: &str, v: &Value) -> Result<f64, InputError> {
+        let x = match v {
+            Value::Float(x) => *x,
+            Value::Integer(i) => *i as f64,
+            other => return Err(self.err(k, format!("expected a number, got {}", type_name(other)))),
+        };
+        if !x.is_finite() {
+            return Err(self.err(k, format!("must be a finite number, got {x}")));
+        }
+        Ok(x)
+    }
+
+    fn f64(&self, k: &str) -> Result<Option<f64>, InputError> {
+        self.table.get(k).map(|v| self.num_value(k, v)).transpose()
+    }
+
+    fn f64_req(&self, k: &str) -> Result<f64, InputError> {
+        self.f64(k)?.ok_or_else(|| self.err(k, "required key is missing"))
+    }
+
+    fn str(&self, k: &str) -> Result<Option<&'a str>, InputError> {
+        match self.table.get(k) {
+            None => Ok(None),
+            Some(Value::String(s)) => Ok(Some(s.as_str())),
+            Some(other) => Err(self.err(k, format!("expected a string, got {}", type_name(other)))),
+        }
+    }
+
+    fn uint(&self, k: &str) -> Result<Option<usize>, InputError> {
+        match self.table.get(k) {
+            None => Ok(None),
+            Some(Value::Integer(i)) if *i >= 0 => Ok(Some(*i as usize)),
+            Some(Value::Integer(i)) => Err(self.err(k, format!("must be a non-negative integer, got {i}"))),
+            Some(Value::Float(x)) if x.fract() == 0.0 && *x >= 0.0 && *x < 1e9 => Ok(Some(*x as usize)),
+            Some(other) => Err(self.err(k, format!("expected an integer, got {}", type_name(other)))),
+        }
+    }
+
+    fn child(&self, k: &str, allowed: &[&str]) -> Result<Option<Node<'a>>, InputError> {
+        match self.table.get(k) {
+            None => Ok(None),
+            Some(Value::Table(t)) => Ok(Some(Node::open(self.file, self.key(k), t, allowed)?)),
+            Some(other) => Err(self.err(k, format!("expected a table, got {}", type_name(other)))),
+        }
+    }
+
+    /// A number or an array of numbers.
+    fn f64_list(&self, k: &str) -> Result<Option<Vec<f64>>, InputError> {
+        match self.table.get(k) {
+            None => Ok(None),
+            Some(Value::Array(a)) => {
+                let mut out = Vec::with_capacity(a.len());
+                for (j, v) in a.iter().enumerate() {
+                    out.push(self.num_value(&format!("{k}[{j}]"), v)?);
+                }
+                Ok(Some(out))
+            }
+            Some(v) => Ok(Some(vec![self.num_value(k, v)?])),
+        }
+    }
+
+    fn positive(&self, k: &str, x: f64) -> Result<f64, InputError> {
+        if x > 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(k, format!("must be > 0, got {x}")))
+        }
+    }
+
+    fn non_negative(&self, k: &str, x: f64) -> Result<f64, InputError> {
+        if x >= 0.0 {
+            Ok(x)
+        } else {
+            Err(self.err(k, format!("must be >= 0, got {x}")))
+        }
+    }
+
+    fn pos_req(&self, k: &str) -> Result<f64, InputError> {
+        let x = self.f64_req(k)?;
+        self.positive(k, x)
+    }
+
+    fn pos_opt(&self, k: &str) -> Result<Option<f64>, InputError> {
+        self.f64(k)?.map(|x| self.positive(k, x)).transpose()
+    }
+
+    fn ratio(&self, k: &str, x: f64) -> Result<f64, InputError> {
+        if (0.0..1.0).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.err(k, format!("damping ratio must be in [0, 1), got {x}")))
+        }
+    }
+}
+
+const TOP: &[&str] = &["bridge", "deck", "vehicle", "bump", "solver", "output"];
+const BRIDGE: &[&str] = &[
+    "span",
+    "EI",
+    "mass_per_length",
+    "damping_ratio",
+    "rayleigh",
+    "modes",
+    "y_bottom",
+    "design_moment",
+    "E",
+    "I",
+    "area",
+    "density",
+];
+const DECK: &[&str] = &[
+    "method",
+    "girders",
+    "spacing",
+    "positions",
+    "girder",
+    "eta",
+    "I",
+    "IT",
+    "G",
+    "poisson",
+    "E",
+    "slab_width",
+    "gamma",
+];
+const VEHICLE: &[&str] = &["preset", "body_mass", "pitch_inertia", "track", "axles"];
+const AXLE: &[&str] = &[
+    "offset",
+    "mass",
+    "suspension_stiffness",
+    "suspension_damping",
+    "tire_stiffness",
+    "tire_damping",
+];
+const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing"];
+const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
+const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
+
+/// Largest mode count accepted (beyond it the modal sums say nothing more).
+pub const MAX_MODES: usize = 400;
+
+pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Scenario, InputError> {
+    let mut allowed: Vec<&str> = TOP.to_vec();
+    allowed.extend_from_slice(ignore);
+    let top = Node::open(file, String::new(), table, &allowed)?;
+    let req = |k: &str, allowed: &[&str]| -> Result<Node, InputError> {
+        top.child(k, allowed)?
+            .ok_or_else(|| top.err(k, "required table is missing"))
+    };
+    let empty = Table::new();
+    let opt = |k: &str, allowed: &[&str]| -> Result<Node, InputError> {
+        Ok(top
+            .child(k, allowed)?
+            .unwrap_or(Node { file, path: k.to_string(), table: &empty }))
+    };
+
+    let bridge = bridge(&req("bridge", BRIDGE)?)?;
+    let deck_node = req("deck", DECK)?;
+    let vehicle_node = req("vehicle", VEHICLE)?;
+    let bump_node = req("bump", BUMP)?;
+    let solver = solver(&opt("solver", SOLVER)?)?;
+    let output_node = opt("output", OUTPUT)?;
+
+    let deck = deck(&deck_node, &bridge)?;
+    let needs_track = !matches!(deck.method, DistributionMethod::Given(_));
+    let vehicle = vehicle(&vehicle_node, needs_track)?;
+    let bump = bump(&bump_node, &bridge, &vehicle)?;
+    let output = output(&output_node, &bridge)?;
+
+    let sc = Scenario { bridge, deck, vehicle, bump, solver, output };
+    check_axles_on_deck(&sc, &bump_node)?;
+    Ok(sc)
+}
+
+fn bridge(n: &Node) -> Result<Bridge, InputError> {
+    let span = n.pos_req("span")?;
+    let e = n.pos_opt("E")?;
+    let i = n.pos_opt("I")?;
+    let ei = match (n.pos_opt("EI")?, e, i) {
+        (Some(ei), Some(e), Some(i)) if ((e * i - ei) / ei).abs() > 1e-9 => {
+            return Err(n.err("EI", format!("{ei} contradicts E × I = {}", e * i)))
+        }
+        (Some(ei), _, _) => ei,
+        (None, Some(e), Some(i)) => e * i,
+        (None, _, _) => return Err(n.err("EI", "required key is missing (or give both E and I)")),
+    };
+    let area = n.pos_opt("area")?;
+    let density = n.pos_opt("density")?;
+    let mass_per_length = match (n.pos_opt("mass_per_length")?, area, density) {
+        (Some(m), Some(a), Some(r)) if ((a * r - m) / m).abs() > 1e-9 => {
+            return Err(n.err("mass_per_length", format!("{m} contradicts area × density = {}", a * r)))
+        }
+        (Some(m), _, _) => m,
+        (None, Some(a), Some(r)) => a * r,
+        (None, _, _) => {
+            return Err(n.err(
+                "mass_per_length",
+                "required key is missing (or give both area and density)",
+            ))
+        }
+    };
+    let damping = match (n.f64("damping_ratio")?, n.child("rayleigh", &["f1", "f2", "xi1", "xi2"])?) {
+        (Some(_), Some(_)) => return Err(n.err("rayleigh", "give either damping_ratio or [bridge.rayleigh], not both")),
+        (Some(xi), None) => Damping::Constant(n.ratio("damping_ratio", xi)?),
+        (None, Some(r)) => {
+            let f1 = r.pos_req("f1")?;
+            let f2 = r.pos_req("f2")?;
+            if (f2 - f1).abs() <= 1e-9 * f1.max(f2) {
+                return Err(r.err("f2", format!("must differ from f1 = {f1}")));
+            }
+            let xi1 = r.ratio("xi1", r.f64_req("xi1")?)?;
+            let xi2 = r.ratio("xi2", r.f64_req("xi2")?)?;
+            let d = Damping::Rayleigh { f1, f2, xi1, xi2 };
+            // alpha < 0 or beta < 0 would make some mode's damping negative.
+            for (k, f) in [("f1", f1.min(f2) * 1e-3), ("f2", f1.max(f2) * 1e3)] {
+                if d.ratio(2.0 * std::f64::consts::PI * f) < 0.0 {
+                    return Err(r.err(k, "these two ratios give negative damping to some modes (α or β < 0)"));
+                }
+            }
+            d
+        }
+        (None, None) => return Err(n.err("damping_ratio", "required key is missing (or give [bridge.rayleigh])")),
+    };
+    let modes = n.uint("modes")?.unwrap_or(10);
+    if modes == 0 || modes > MAX_MODES {
+        return Err(n.err("modes", format!("must be between 1 and {MAX_MODES}, got {modes}")));
+    }
+    Ok(Bridge {
+        span,
+        ei,
+        mass_per_length,
+        damping,
+        modes,
+        y_bottom: n.pos_opt("y_bottom")?,
+        design_moment: n.pos_opt("design_moment")?,
+        e,
+        i,
+    })
+}
+
+fn per_girder(n: &Node, k: &str, values: Vec<f64>, girders: usize) -> Result<Vec<f64>, InputError> {
+    for (j, v) in values.iter().enumerate() {
+        if *v <= 0.0 {
+            return Err(n.err(&format!("{k}[{j}]"), format!("must be > 0, got {v}")));
+        }
+    }
+    match values.len() {
+        1 => Ok(vec![values[0]; girders]),
+        m if m == girders => Ok(values),
+        m => Err(n.err(k, format!("give one value or one per girder ({girders}), got {m}"))),
+    }
+}
+
+fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
+    let method = n.str("method")?.ok_or_else(|| n.err("method", "required key is missing"))?;
+    if method == "given" {
+        let eta = n.f64_req("eta")?;
+        if !(eta > 0.0 && eta <= 1.0) {
+            return Err(n.err("eta", format!("must be in (0, 1], got {eta}")));
+        }
+        for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma"] {
+            if n.has(k) {
+                return Err(n.err(k, "not used with method = \"given\""));
+            }
+        }
+        let girder = n.uint("girder")?.unwrap_or(1).max(1) - 1;
+        return Ok(Deck { method: DistributionMethod::Given(eta), positions: vec![0.0], girder });
+    }
+    if n.has("eta") {
+        return Err(n.err("eta", format!("only used with method = \"given\" (method is \"{method}\")")));
+    }
+    let girders = n.uint("girders")?.ok_or_else(|| n.err("girders", "required key is missing"))?;
+    if girders < 2 {
+        return Err(n.err("girders", format!("must be at least 2, got {girders}")));
+    }
+    let positions = match (n.f64_list("positions")?, n.f64("spacing")?) {
+        (Some(_), Some(_)) => return Err(n.err("positions", "give either spacing or positions, not both")),
+        (Some(p), None) => {
+            if p.len() != girders {
+                return Err(n.err("positions", format!("has {} entries for {girders} girders", p.len())));
+            }
+            if p.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(n.err("positions", "must be strictly increasing"));
+            }
+            p
+        }
+        (None, Some(s)) => {
+            let s = n.positive("spacing", s)?;
+            (0..girders).map(|j| j as f64 * s).collect()
+        }
+        (None, None) => return Err(n.err("spacing", "required key is missing (or give positions)")),
+    };
+    let girder = n.uint("girder")?.ok_or_else(|| n.err("girder", "required key is missing"))?;
+    if girder < 1 || girder > girders {
+        return Err(n.err("girder", format!("must be between 1 and {girders}, got {girder}")));
+    }
+    let inertia = || -> Result<Vec<f64>, InputError> {
+        match n.f64_list("I")? {
+            Some(v) => per_girder(n, "I", v, girders),
+            None => Ok(vec![bridge.i.unwrap_or(1.0); girders]),
+        }
+    };
+    let e_mod = || -> Result<f64, InputError> {
+        n.pos_opt("E")?
+            .or(bridge.e)
+            .ok_or_else(|| n.err("E", "required for this method (or give bridge.E)"))
+    };
+    let shear = |e: f64| -> Result<f64, InputError> {
+        match (n.pos_opt("G")?, n.f64("poisson")?) {
+            (Some(_), Some(_)) => Err(n.err("poisson", "give either G or poisson, not both")),
+            (Some(g), None) => Ok(g),
+            (None, Some(nu)) if nu > -1.0 && nu < 0.5 => Ok(e / (2.0 * (1.0 + nu))),
+            (None, Some(nu)) => Err(n.err("poisson", format!("must be in (-1, 0.5), got {nu}"))),
+            (None, None) => Err(n.err("G", "required for this method (or give poisson)")),
+        }
+    };
+    let torsion = || -> Result<Vec<f64>, InputError> {
+        let v = n.f64_list("IT")?.ok_or_else(|| n.err("IT", "required for this method"))?;
+        per_girder(n, "IT", v, girders)
+    };
+    let unused = |keys: &[&str]| -> Result<(), InputError> {
+        for k in keys {
+            if n.has(k) {
+                return Err(n.err(k, format!("not used with method = \"{method}\"")));
+            }
+        }
+        Ok(())
+    };
+    let method = match method {
+        "eccentric-compression" => {
+            unused(&["IT", "G", "poisson", "E", "slab_width", "gamma"])?;
+            DistributionMethod::EccentricCompression { inertia: inertia()? }
+        }
+        "eccentric-compression-torsion" => {
+            unused(&["slab_width", "gamma"])?;
+            let e = e_mod()?;
+            DistributionMethod::EccentricCompressionTorsion {
+                inertia: inertia()?,
+                torsion: torsion()?,
+                e,
+                g: shear(e)?,
+                span: bridge.span,
+            }
+        }
+        "lever" => {
+            unused(&["I", "IT", "G", "poisson", "E", "slab_width", "gamma"])?;
+            DistributionMethod::Lever
+        }
+        "hinged-plate" => {
+            if positions.windows(3).any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0])) {
+                return Err(n.err("positions", "hinged-plate needs slabs of equal width (uniform spacing)"));
+            }
+            let gamma = if let Some(g) = n.f64("gamma")? {
+                unused(&["I", "IT", "G", "poisson", "E", "slab_width"])?;
+                n.non_negative("gamma", g)?
+            } else {
+                let pick = |k: &str, v: Vec<f64>| -> Result<f64, InputError> {
+                    if v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0]) {
+                        return Err(n.err(k, "hinged-plate needs identical slabs (one value)"));
+                    }
+                    Ok(v[0])
+                };
+                let i = pick("I", inertia()?)?;
+                if !n.has("I") && bridge.i.is_none() {
+                    return Err(n.err("I", "required for hinged-plate (or give bridge.I, or gamma)"));
+                }
+                let it = pick("IT", torsion()?)?;
+                let e = e_mod()?;
+                let g = shear(e)?;
+                let b = match n.pos_opt("slab_width")? {
+                    Some(b) => b,
+                    None => positions[1] - positions[0],
+                };
+                std::f64::consts::PI.powi(2) * e * i / (4.0 * g * it) * (b / bridge.span).powi(2)
+            };
+            DistributionMethod::HingedPlate { gamma }
+        }
+        other => {
+            return Err(n.err(
+                "method",
+                format!(
+                    "unknown method \"{other}\" (expected given, eccentric-compression, \
+                     eccentric-compression-torsion, lever, hinged-plate)"
+                ),
+            ))
+        }
+    };
+    Ok(Deck { method, positions, girder: girder - 1 })
+}
+
+fn axle(n: &Node, base: Option<&Axle>) -> Result<Axle, InputError> {
+    let get = |k: &str, fallback: Option<f64>| -> Result<f64, InputError> {
+        n.f64(k)?.or(fallback).ok_or_else(|| n.err(k, "required key is missing"))
+    };
+    let a = Axle {
+        offset: get("offset", base.map(|b| b.offset))?,
+        mass: n.positive("mass", get("mass", base.map(|b| b.mass))?)?,
+        suspension_stiffness: n.positive(
+            "suspension_stiffness",
+            get("suspension_stiffness", base.map(|b| b.suspension_stiffness))?,
+        )?,
+        suspension_damping: n.non_negative(
+            "suspension_damping",
+            get("suspension_damping", Some(base.map_or(0.0, |b| b.suspension_damping)))?,
+        )?,
+        tire_stiffness: n.positive("tire_stiffness", get("tire_stiffness", base.map(|b| b.tire_stiffness))?)?,
+        tire_damping: n.non_negative(
+            "tire_damping",
+            get("tire_damping", Some(base.map_or(0.0, |b| b.tire_damping)))?,
+        )?,
+    };
+    Ok(a)
+}
+
+fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
+    let base = match n.str("preset")? {
+        None => None,
+        Some(name) => Some(preset::vehicle(name).ok_or_else(|| {
+            n.err("preset", format!("unknown preset \"{name}\" (known: {})", preset::NAMES.join(", ")))
+        })?),
+    };
+    let body_mass = n.positive(
+        "body_mass",
+        n.f64("body_mass")?
+            .or(base.as_ref().map(|b| b.body_mass))
+            .ok_or_else(|| n.err("body_mass", "required key is missing"))?,
+    )?;
+    let pitch_inertia = match (n.f64("pitch_inertia")?, &base) {
+        (Some(i), _) => n.positive("pitch_inertia", i)?,
+        // A preset's body made heavier keeps its radius of gyration.
+        (None, Some(b)) => b.pitch_inertia * body_mass / b.body_mass,
+        (None, None) => return Err(n.err("pitch_inertia", "required key is missing")),
+    };
+    let track = match (n.f64("track")?, &base) {
+        (Some(t), _) => n.non_negative("track", t)?,
+        (None, Some(b)) => b.track,
+        (None, None) if needs_track => return Err(n.err("track", "required key is missing")),
+        (None, None) => 0.0,
+    };
+    let axles = match n.table.get("axles") {
+        None => match &base {
+            Some(b) => b.axles.clone(),
+            None => return Err(n.err("axles", "required: at least two [[vehicle.axles]]")),
+        },
+        Some(Value::Array(list)) => {
+            let mut out = Vec::with_capacity(list.len());
+            for (j, v) in list.iter().enumerate() {
+                let key = format!("axles[{}]", j + 1);
+                let Value::Table(t) = v else {
+                    return Err(n.err(&key, format!("expected a table, got {}", type_name(v))));
+                };
+                let child = Node::open(n.file, n.key(&key), t, AXLE)?;
+                out.push(axle(&child, base.as_ref().and_then(|b| b.axles.get(j)))?);
+            }
+            out
+        }
+        Some(other) => return Err(n.err("axles", format!("expected an array of tables, got {}", type_name(other)))),
+    };
+    if axles.len() < 2 {
+        return Err(n.err("axles", format!("at least two axles are required, got {}", axles.len())));
+    }
+    if axles.len() > 16 {
+        return Err(n.err("axles", format!("at most 16 axles are supported, got {}", axles.len())));
+    }
+    for j in 1..axles.len() {
+        if axles[..j].iter().any(|a| (a.offset - axles[j].offset).abs() < 1e-9) {
+            return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
+        }
+    }
+    Ok(Vehicle { preset: n.str("preset")?.map(String::from), body_mass, pitch_inertia, track, axles })
+}
+
+fn bump(n: &Node, bridge: &Bridge, vehicle: &Vehicle) -> Result<Bump, InputError> {
+    let height = n.non_negative("height", n.f64_req("height")?)?;
+    let axles = match n.table.get("axles") {
+        None => return Err(n.err("axles", "required key is missing (1-based axle numbers on the obstacle)")),
+        Some(Value::Array(a)) => {
+            let mut out = Vec::new();
+            for (j, v) in a.iter().enumerate() {
+                let k = match v {
+                    Value::Integer(i) => *i,
+                    other => return Err(n.err(&format!("axles[{j}]"), format!("expected an integer, got {}", type_name(other)))),
+                };
+                if k < 1 || k as usize > vehicle.axles.len() {
+                    return Err(n.err(
+                        "axles",
+                        format!("axle {k} does not exist (the vehicle has axles 1..={})", vehicle.axles.len()),
+                    ));
+                }
+                out.push(k as usize - 1);
+            }
+            if out.is_empty() {
+                return Err(n.err("axles", "at least one bumped axle is required"));
+            }
+            if out.windows(2).any(|w| w[1] <= w[0]) {
+                return Err(n.err("axles", "axle numbers must be strictly increasing"));
+            }
+            out
+        }
+        Some(Value::Integer(i)) => {
+            return Err(n.err("axles", format!("expected an array, e.g. axles = [{i}]")));
+        }
+        Some(other) => return Err(n.err("axles", format!("expected an array of integers, got {}", type_name(other)))),
+    };
+    let x = n.f64("x")?.unwrap_or(bridge.span / 2.0);
+    let lateral = n.f64("lateral")?.unwrap_or(0.0);
+    let facing = match n.str("facing")?.unwrap_or("+x") {
+        "+x" => Facing::PlusX,
+        "-x" => Facing::MinusX,
+        other => return Err(n.err("facing", format!("expected \"+x\" or \"-x\", got \"{other}\""))),
+    };
+    Ok(Bump { height, axles, x, lateral, facing })
+}
+
+fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {
+    let xs = sc.axle_positions();
+    let l = sc.bridge.span;
+    for &k in &sc.bump.axles {
+        if xs[k] < 0.0 || xs[k] > l {
+            let key = if k == sc.bump.axles[0] { "x" } else { "axles" };
+            return Err(n.err(
+                key,
+                format!("bumped axle {} stands at x = {:.4} m, off the bridge [0, {l}]", k + 1, xs[k]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn solver(n: &Node) -> Result<SolverOptions, InputError> {
+    let method = match n.str("method")?.unwrap_or("exact") {
+        "exact" => Method::Exact,
+        "rk4" => Method::Rk4,
+        other => return Err(n.err("method", format!("expected \"exact\" or \"rk4\", got \"{other}\""))),
+    };
+    let contact = match n.str("contact")?.unwrap_or("unilateral") {
+        "unilateral" => ContactLaw::Unilateral,
+        "bilateral" => ContactLaw::Bilateral,
+        other => return Err(n.err("contact", format!("expected \"unilateral\" or \"bilateral\", got \"{other}\""))),
+    };
+    let moment = match n.str("moment")?.unwrap_or("mode-acceleration") {
+        "mode-acceleration" => MomentMethod::ModeAcceleration,
+        "modal" => MomentMethod::Modal,
+        other => {
+            return Err(n.err("moment", format!("expected \"mode-acceleration\" or \"modal\", got \"{other}\"")))
+        }
+    };
+    let dt = n.pos_opt("dt")?.unwrap_or(1e-4);
+    let output_dt = n.pos_opt("output_dt")?.unwrap_or(1e-3);
+    let t_end = n.pos_opt("t_end")?.unwrap_or(5.0);
+    if dt > t_end {
+        return Err(n.err("dt", format!("step {dt} s exceeds t_end = {t_end} s")));
+    }
+    if t_end / dt > 1e9 {
+        return Err(n.err("dt", format!("{} steps: use a larger step or a shorter t_end", t_end / dt)));
+    }
+    if t_end / output_dt > 1e8 {
+        return Err(n.err("output_dt", "more than 1e8 history samples"));
+    }
+    let gravity = n.non_negative("gravity", n.f64("gravity")?.unwrap_or(STANDARD_GRAVITY))?;
+    Ok(SolverOptions { method, dt, output_dt, t_end, contact, moment, gravity })
+}
+
+fn output(n: &Node, bridge: &Bridge) -> Result<OutputOptions, InputError> {
+    let x = n.f64("x")?.unwrap_or(bridge.span / 2.0);
+    if !(x > 0.0 && x < bridge.span) {
+        return Err(n.err("x", format!("section must lie inside the span (0, {}), got {x}", bridge.span)));
+    }
+    let accel_cutoff_hz = n.pos_opt("accel_cutoff_hz")?.unwrap_or(100.0);
+    Ok(OutputOptions { x, accel_cutoff_hz })
+}

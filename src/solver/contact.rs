@@ -1,0 +1,187 @@
+//! The contact law as a state machine shared by both integrators: which
+//! tires are down, which switching events are armed, and the bookkeeping of
+//! landings, lift-offs and the measurement windows of SPEC's summary.
+
+use crate::model::{out, Model};
+use crate::scenario::ContactLaw;
+
+/// State of one tire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tire {
+    /// Pressing on the deck (or rigid ground).
+    Contact,
+    /// Off the deck; `armed` once its penetration has been negative, so that
+    /// the next upward zero crossing is a landing.
+    Off {
+        /// Ready to land.
+        armed: bool,
+    },
+}
+
+/// What an event does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventKind {
+    /// Tire k's force reaches zero: it leaves the deck.
+    Leave(usize),
+    /// Tire k's penetration crosses zero upward: it lands.
+    Land(usize),
+    /// Tire k's penetration (off the deck, still compressed) reaches zero.
+    Arm(usize),
+    /// Landed tire k reaches its first force maximum.
+    FirstMax(usize),
+}
+
+/// An event function: `sign × d^d Q_q/dt^d`; the event is its crossing from > 0 to ≤ 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EventFn {
+    /// The event.
+    pub kind: EventKind,
+    /// Output index.
+    pub q: usize,
+    /// Derivative order (0 or 1).
+    pub d: u32,
+    /// +1 or −1.
+    pub sign: f64,
+}
+
+/// Contact state and event bookkeeping.
+#[derive(Debug, Clone)]
+pub struct Contact {
+    /// Per tire.
+    pub tires: Vec<Tire>,
+    law: ContactLaw,
+    /// Bumped tires that left the deck at t = 0+ and have not landed yet.
+    pub waiting: Vec<bool>,
+    /// Landed tires whose first force maximum is still to come.
+    pub first_max_pending: Vec<bool>,
+    /// Time of the first landing of a bumped tire, s.
+    pub first_landing: Option<f64>,
+    /// Start of Stage III: the last bumped tire's first landing, s.
+    pub touchdown: Option<f64>,
+    /// Contact losses after the first landing.
+    pub liftoffs: u32,
+    /// Contact changes of any kind.
+    pub switches: usize,
+    /// Tires released at t = 0+ because they were in tension in Stage I (1-based axles).
+    pub released_in_tension: Vec<usize>,
+    /// Time from which the minimum tire force is measured, s.
+    pub tire_window_from: Option<f64>,
+}
+
+/// Penetration output index of axle k.
+fn pen(model: &Model, k: usize) -> usize {
+    model.pen_index(k)
+}
+
+impl Contact {
+    /// The state at t = 0+, from the Stage I tire forces `t1` (N).
+    pub fn at_release(model: &Model, t1: &[f64]) -> Self {
+        let k_ax = model.n_axles;
+        let mut tires = vec![Tire::Contact; k_ax];
+        let mut waiting = vec![false; k_ax];
+        let mut released = Vec::new();
+        for k in 0..k_ax {
+            let kt = model.axles[k].tire_stiffness;
+            if model.bumped.contains(&k) {
+                // Gap with the obstacle gone: -h + T_static / kt.
+                if t1[k] / kt - model.height < 0.0 {
+                    tires[k] = Tire::Off { armed: true };
+                    waiting[k] = true;
+                }
+            } else if model.contact == ContactLaw::Unilateral && t1[k] < 0.0 {
+                tires[k] = Tire::Off { armed: true };
+                released.push(k + 1);
+            }
+        }
+        let none_left = !waiting.iter().any(|w| *w);
+        Contact {
+            tires,
+            law: model.contact,
+            waiting,
+            first_max_pending: vec![false; k_ax],
+            first_landing: None,
+            touchdown: if none_left { Some(0.0) } else { None },
+            liftoffs: 0,
+            switches: 0,
+            released_in_tension: released,
+            tire_window_from: if none_left { Some(0.0) } else { None },
+        }
+    }
+
+    /// Contact mask (bit k: tire k down).
+    pub fn mask(&self) -> u32 {
+        self.tires
+            .iter()
+            .enumerate()
+            .filter(|(_, t)| **t == Tire::Contact)
+            .fold(0, |m, (k, _)| m | (1 << k))
+    }
+
+    /// Whether Stage III has begun.
+    pub fn in_stage3(&self) -> bool {
+        self.touchdown.is_some()
+    }
+
+    /// The armed event functions.
+    pub fn event_fns(&self, model: &Model) -> Vec<EventFn> {
+        let mut v = Vec::new();
+        for (k, t) in self.tires.iter().enumerate() {
+            match t {
+                Tire::Contact => {
+                    if self.law == ContactLaw::Unilateral {
+                        v.push(EventFn { kind: EventKind::Leave(k), q: out::TIRE0 + k, d: 0, sign: 1.0 });
+                    }
+                    if self.first_max_pending[k] {
+                        v.push(EventFn { kind: EventKind::FirstMax(k), q: out::TIRE0 + k, d: 1, sign: 1.0 });
+                    }
+                }
+                Tire::Off { armed: true } => {
+                    v.push(EventFn { kind: EventKind::Land(k), q: pen(model, k), d: 0, sign: -1.0 })
+                }
+                Tire::Off { armed: false } => {
+                    v.push(EventFn { kind: EventKind::Arm(k), q: pen(model, k), d: 0, sign: 1.0 })
+                }
+            }
+        }
+        v
+    }
+
+    /// Applies event `ev` at time `t`; `armed` tells a leaving tire whether its
+    /// penetration is already non-positive (undamped tire) or still positive.
+    pub fn apply(&mut self, ev: EventKind, t: f64, armed: bool) {
+        match ev {
+            EventKind::Leave(k) => {
+                self.tires[k] = Tire::Off { armed };
+                self.first_max_pending[k] = false;
+                if self.first_landing.is_some() {
+                    self.liftoffs += 1;
+                }
+                self.switches += 1;
+            }
+            EventKind::Land(k) => {
+                self.tires[k] = Tire::Contact;
+                self.switches += 1;
+                if self.waiting[k] {
+                    self.waiting[k] = false;
+                    self.first_max_pending[k] = true;
+                    self.first_landing.get_or_insert(t);
+                    if !self.waiting.iter().any(|w| *w) {
+                        self.touchdown = Some(t);
+                    }
+                }
+            }
+            EventKind::Arm(k) => self.tires[k] = Tire::Off { armed: true },
+            EventKind::FirstMax(k) => {
+                self.first_max_pending[k] = false;
+            }
+        }
+        if self.tire_window_from.is_none() && self.touchdown.is_some() && !self.first_max_pending.iter().any(|p| *p) {
+            self.tire_window_from = Some(t);
+        }
+    }
+
+    /// Whether the minimum-tire-force window is open.
+    pub fn tire_window(&self) -> bool {
+        self.tire_window_from.is_some()
+    }
+}

@@ -1,0 +1,537 @@
+//! The `exact` integrator: each contact configuration solved in closed form
+//! ([`lti`]), switching events located as roots of the closed-form
+//! expressions, and peaks found by branch and bound on them.
+//!
+//! Rigour comes from one bound. On `[a, b]` a function whose second
+//! derivative is bounded by `B2` lies within `(b-a)² B2 / 8` of its chord,
+//! and `B2 ≤ Σ |w_j| |λ_j|² e^{Re λ_j a} + 2|p2|`. So a grid interval can be
+//! discarded (no event inside, no value above the best so far) or bisected
+//! until it is resolved; no root or peak is missed however coarse the grid.
+//! The same envelope `Σ |w_j| e^{Re λ_j τ}` proves, once it has decayed far
+//! enough, that no later event or peak can change the summary: the solve then
+//! stops early, with the answer unchanged.
+
+use super::contact::{Contact, EventFn, EventKind, Tire};
+use super::lti::{ModalSystem, Segment};
+use super::{coupled_first, stage1, Extremum, History, Response};
+use crate::error::SolveError;
+use crate::model::{out, Model};
+use faer::c64;
+
+/// Options of the exact integrator.
+#[derive(Debug, Clone)]
+pub struct ExactOptions {
+    /// Scan grid, s: affects speed only, never the answer.
+    pub grid: f64,
+    /// Stop once the decaying response provably cannot change the summary.
+    pub early_stop: bool,
+    /// Sample a history at this interval, s.
+    pub history: Option<f64>,
+}
+
+impl Default for ExactOptions {
+    fn default() -> Self {
+        ExactOptions { grid: 2e-3, early_stop: true, history: None }
+    }
+}
+
+/// Most contact switches accepted before the contact is declared chattering.
+pub const MAX_SWITCHES: usize = 10_000;
+
+const G_DEFL: usize = 0;
+const G_MMAX: usize = 1;
+const G_MMIN: usize = 2;
+const G_ACC: usize = 3;
+const G_TIRE: usize = 4;
+
+#[derive(Clone, Copy)]
+struct Track {
+    q: usize,
+    sign: f64,
+    group: usize,
+}
+
+struct Cand {
+    track: usize,
+    a: f64,
+    fa: f64,
+    b: f64,
+    fb: f64,
+}
+
+/// Cache of diagonalised contact configurations of one model.
+#[derive(Default)]
+pub struct SystemCache {
+    systems: Vec<ModalSystem>,
+}
+
+impl SystemCache {
+    /// The system of `mask`, diagonalised on first use.
+    pub fn get(&mut self, model: &Model, mask: u32) -> Result<&ModalSystem, SolveError> {
+        if let Some(i) = self.systems.iter().position(|s| s.mask == mask) {
+            return Ok(&self.systems[i]);
+        }
+        self.systems.push(ModalSystem::new(model, mask)?);
+        Ok(self.systems.last().expect("just pushed"))
+    }
+}
+
+/// Solves the whole process of `model` up to `t_end` (s) in closed form.
+pub fn solve(model: &Model, t_end: f64, opts: &ExactOptions) -> Result<Response, SolveError> {
+    let mut cache = SystemCache::default();
+    solve_with(model, t_end, opts, &mut cache)
+}
+
+/// As [`solve`], reusing (and filling) a cache of diagonalised configurations.
+pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut SystemCache) -> Result<Response, SolveError> {
+    let s1 = stage1(model)?;
+    let all = model.all_contact();
+    let (f1c, z1c) = coupled_first(cache.get(model, all)?);
+    let u_st = model.static_solution(all, false)?;
+    let st_tires: Vec<f64> = (0..model.n_axles)
+        .map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st))
+        .collect();
+
+    let mut contact = Contact::at_release(model, &s1.tire);
+    let mut warnings = Vec::new();
+    if !contact.released_in_tension.is_empty() {
+        warnings.push(format!(
+            "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
+            contact.released_in_tension
+        ));
+    }
+    let mut run = Run {
+        model,
+        opts,
+        best: [
+            Extremum::new(s1.deflection, 0.0),
+            Extremum::new(s1.moment, 0.0),
+            Extremum::new(-s1.moment, 0.0),
+            Extremum::new(f64::NEG_INFINITY, 0.0),
+            Extremum::new(f64::NEG_INFINITY, 0.0),
+        ],
+        history: opts.history.map(|_| History::new(model.n_axles)),
+    };
+    if let Some(hist) = run.history.as_mut() {
+        let mut vals = vec![0.0; 3 + 2 * model.n_axles];
+        vals[out::DEFLECTION] = s1.deflection;
+        vals[out::MOMENT] = s1.moment;
+        vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
+        hist.push(model, 0.0, 1, &vals, &s1.u);
+    }
+
+    let n = model.ndof;
+    let mut u = s1.u.clone();
+    let mut v = vec![0.0; n];
+    let mut t = 0.0;
+    let mut seg = Segment::default();
+    let mut t_followed = t_end;
+    loop {
+        if contact.switches > MAX_SWITCHES {
+            return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
+        }
+        let sys = cache.get(model, contact.mask())?;
+        sys.start(&u, &v, &mut seg);
+        let evs = contact.event_fns(model);
+        if let Some(ev) = immediate(&seg, &evs) {
+            let armed = leaving_armed(model, &seg, ev.kind, 0.0);
+            contact.apply(ev.kind, t, armed);
+            continue;
+        }
+        let horizon = t_end - t;
+        if horizon <= 0.0 {
+            break;
+        }
+        let end = run.segment(sys, &seg, &contact, &evs, t, horizon);
+        let mut z = Vec::new();
+        seg.exps(end.tau, &mut z);
+        let event = end.event.map(|e| (e, leaving_armed(model, &seg, e.kind, end.tau)));
+        sys.state(&seg, end.tau, &z, &mut u, &mut v);
+        t += end.tau;
+        match event {
+            Some((e, armed)) => contact.apply(e.kind, t, armed),
+            None => {
+                if end.stopped {
+                    t_followed = t;
+                }
+                break;
+            }
+        }
+    }
+    if let Some(k) = contact.waiting.iter().position(|w| *w) {
+        return Err(SolveError::NoTouchdown { axle: k + 1, t_end });
+    }
+    let b = run.best;
+    let touchdown = contact.touchdown.unwrap_or(0.0);
+    Ok(Response {
+        t_touchdown: touchdown,
+        peak_deflection: b[G_DEFL],
+        peak_moment: b[G_MMAX],
+        min_moment: Extremum::new(-b[G_MMIN].value, b[G_MMIN].t),
+        peak_accel: if b[G_ACC].value.is_finite() { b[G_ACC] } else { Extremum::new(0.0, touchdown) },
+        min_tire_force: if b[G_TIRE].value.is_finite() {
+            Extremum::new(-b[G_TIRE].value, b[G_TIRE].t)
+        } else {
+            Extremum::new(f64::NAN, f64::NAN)
+        },
+        liftoffs: contact.liftoffs,
+        switches: contact.switches,
+        stage1_deflection: s1.deflection,
+        stage1_moment: s1.moment,
+        stage1_tire_forces: s1.tire,
+        static_deflection: model.deflection(&u_st),
+        static_moment: model.static_moment(&u_st, &st_tires),
+        static_tire_forces: st_tires,
+        f1_coupled_hz: f1c,
+        zeta1_coupled: z1c,
+        t_followed,
+        warnings,
+        history: run.history,
+    })
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Whether a tire leaving at `tau` is already at non-positive penetration
+/// (always so without tire damping, where the force and penetration vanish together).
+fn leaving_armed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> bool {
+    let EventKind::Leave(k) = kind else { return false };
+    if model.axles[k].tire_damping == 0.0 {
+        return true;
+    }
+    seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau)) <= 0.0
+}
+
+fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
+    let ones = vec![1.0; seg.h];
+    let base = if d == 0 { seg.konst[q].abs() + seg.poly[q][0].abs() } else { seg.poly[q][1].abs() };
+    base + seg.envelope(q, d, &ones)
+}
+
+/// An event already due at the start of a segment.
+fn immediate(seg: &Segment, evs: &[EventFn]) -> Option<EventFn> {
+    let z = vec![c64::new(1.0, 0.0); seg.h];
+    for e in evs {
+        let tol = 1e-10 * scale_of(seg, e.q, e.d);
+        let f0 = e.sign * seg.eval(e.q, e.d, 0.0, &z);
+        if f0 > tol {
+            continue;
+        }
+        if f0 < -tol {
+            return Some(*e);
+        }
+        let f1 = e.sign * seg.eval(e.q, e.d + 1, 0.0, &z);
+        if f1 > 0.0 {
+            continue;
+        }
+        if f1 < 0.0 || e.sign * seg.eval(e.q, e.d + 2, 0.0, &z) <= 0.0 {
+            return Some(*e);
+        }
+    }
+    None
+}
+
+struct SegEnd {
+    tau: f64,
+    event: Option<EventFn>,
+    stopped: bool,
+}
+
+struct Run<'a> {
+    model: &'a Model,
+    opts: &'a ExactOptions,
+    best: [Extremum; 5],
+    history: Option<History>,
+}
+
+fn abs_exps(seg: &Segment, tau: f64) -> Vec<f64> {
+    seg.lam.iter().map(|l| (l.re * tau).exp()).collect()
+}
+
+impl Run<'_> {
+    fn tracks(&self, contact: &Contact) -> Vec<Track> {
+        let mut t = vec![
+            Track { q: out::DEFLECTION, sign: 1.0, group: G_DEFL },
+            Track { q: out::MOMENT, sign: 1.0, group: G_MMAX },
+            Track { q: out::MOMENT, sign: -1.0, group: G_MMIN },
+        ];
+        if contact.in_stage3() {
+            t.push(Track { q: out::ACCEL, sign: 1.0, group: G_ACC });
+            t.push(Track { q: out::ACCEL, sign: -1.0, group: G_ACC });
+        }
+        if contact.tire_window() {
+            for (k, tire) in contact.tires.iter().enumerate() {
+                if *tire == Tire::Contact {
+                    t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: G_TIRE });
+                }
+            }
+        }
+        t
+    }
+
+    fn offer(&mut self, group: usize, value: f64, t: f64) {
+        if value > self.best[group].value {
+            self.best[group] = Extremum::new(value, t);
+        }
+    }
+
+    fn segment(&mut self, sys: &ModalSystem, seg: &Segment, contact: &Contact, evs: &[EventFn], t0: f64, horizon: f64) -> SegEnd {
+        let tracks = self.tracks(contact);
+        if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
+            // A tire off the deck carries 0 N.
+            self.offer(G_TIRE, 0.0, t0);
+        }
+        let h = seg.h;
+        let dt = self.opts.grid;
+        let step: Vec<c64> = seg.lam.iter().map(|l| (l * dt).exp()).collect();
+        let step_abs: Vec<f64> = step.iter().map(|s| s.norm()).collect();
+        let mut z = vec![c64::new(1.0, 0.0); h];
+        let mut za = vec![1.0; h];
+        let mut zb = vec![c64::new(0.0, 0.0); h];
+        let tr_tol: Vec<f64> = tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)).collect();
+        let ev_tol: Vec<f64> = evs.iter().map(|e| 1e-10 * scale_of(seg, e.q, e.d)).collect();
+        let b2 = |za: &[f64], q: usize, d: u32| seg.envelope(q, d + 2, za) + if d == 0 { 2.0 * seg.poly[q][2].abs() } else { 0.0 };
+        let mut tr_b2: Vec<f64> = tracks.iter().map(|tr| b2(&za, tr.q, 0)).collect();
+        let mut ev_b2: Vec<f64> = evs.iter().map(|e| b2(&za, e.q, e.d)).collect();
+        let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();
+        let mut fa_ev: Vec<f64> = evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z)).collect();
+        for (i, tr) in tracks.iter().enumerate() {
+            self.offer(tr.group, fa_tr[i], t0);
+        }
+        let mut fb_tr = fa_tr.clone();
+        let mut fb_ev = fa_ev.clone();
+        let mut cands: Vec<Cand> = Vec::new();
+        let stoppable = self.opts.early_stop
+            && self.history.is_none()
+            && sys.rigid() == 0
+            && contact.in_stage3()
+            && contact.tire_window()
+            && !evs.iter().any(|e| e.d != 0);
+        let mut a = 0.0;
+        let mut steps = 0usize;
+        let end = loop {
+            steps += 1;
+            let full = a + dt < horizon;
+            let mut b = if full { a + dt } else { horizon };
+            if full {
+                for j in 0..h {
+                    zb[j] = z[j] * step[j];
+                }
+            } else {
+                seg.exps(b, &mut zb);
+            }
+            for (i, e) in evs.iter().enumerate() {
+                fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, &zb);
+            }
+            // Earliest event in (a, b].
+            let mut first: Option<(f64, usize)> = None;
+            for (i, e) in evs.iter().enumerate() {
+                if let Some((lo, hi)) = first_bracket(seg, e, a, fa_ev[i], b, fb_ev[i], ev_b2[i], ev_tol[i], 0) {
+                    let root = refine_root(seg, e, lo, hi);
+                    if first.is_none_or(|f| root < f.0) {
+                        first = Some((root, i));
+                    }
+                }
+            }
+            if let Some((te, _)) = first {
+                b = te;
+                seg.exps(b, &mut zb);
+            }
+            for (i, tr) in tracks.iter().enumerate() {
+                fb_tr[i] = tr.sign * seg.eval(tr.q, 0, b, &zb);
+                self.offer(tr.group, fb_tr[i], t0 + b);
+                let w = b - a;
+                let ub = fa_tr[i].max(fb_tr[i]) + w * w / 8.0 * tr_b2[i];
+                if ub > self.best[tr.group].value + tr_tol[i] {
+                    cands.push(Cand { track: i, a, fa: fa_tr[i], b, fb: fb_tr[i] });
+                }
+            }
+            if let Some((te, i)) = first {
+                break SegEnd { tau: te, event: Some(evs[i]), stopped: false };
+            }
+            if !full {
+                break SegEnd { tau: b, event: None, stopped: false };
+            }
+            for j in 0..h {
+                za[j] *= step_abs[j];
+            }
+            if steps % 16 == 0 {
+                for (i, tr) in tracks.iter().enumerate() {
+                    tr_b2[i] = b2(&za, tr.q, 0);
+                }
+                for (i, e) in evs.iter().enumerate() {
+                    ev_b2[i] = b2(&za, e.q, e.d);
+                }
+                if stoppable && self.settled(seg, &tracks, evs, &za) {
+                    break SegEnd { tau: b, event: None, stopped: true };
+                }
+            }
+            a = b;
+            std::mem::swap(&mut z, &mut zb);
+            std::mem::swap(&mut fa_tr, &mut fb_tr);
+            std::mem::swap(&mut fa_ev, &mut fb_ev);
+        };
+
+        // Resolve the candidate intervals, most promising first.
+        cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
+        for c in &cands {
+            let tr = tracks[c.track];
+            let zabs = abs_exps(seg, c.a);
+            let bound = b2(&zabs, tr.q, 0);
+            self.refine(seg, tr, t0, c.a, c.fa, c.b, c.fb, bound, tr_tol[c.track], 0);
+        }
+        // Polish the peak times found in this segment (Newton on Q' = 0).
+        for tr in &tracks {
+            let best = self.best[tr.group];
+            let tau = best.t - t0;
+            if !(tau > 0.0 && tau < end.tau) {
+                continue;
+            }
+            let mut x = tau;
+            for _ in 0..4 {
+                let zz = exps_of(seg, x);
+                let d1 = seg.eval(tr.q, 1, x, &zz);
+                let d2 = seg.eval(tr.q, 2, x, &zz);
+                let nx = x - d1 / d2;
+                if tr.sign * d2 >= 0.0 || !(nx > 0.0 && nx < end.tau) || (nx - x).abs() > dt {
+                    break;
+                }
+                x = nx;
+            }
+            let val = tr.sign * seg.eval(tr.q, 0, x, &exps_of(seg, x));
+            if val >= best.value - 1e-13 * best.value.abs() {
+                self.best[tr.group] = Extremum::new(val.max(best.value), t0 + x);
+            }
+        }
+        if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
+            self.sample(sys, seg, contact, t0, end.tau, dt_out);
+        }
+        end
+    }
+
+    /// True when no later event can occur and no later value can beat the bests.
+    fn settled(&self, seg: &Segment, tracks: &[Track], evs: &[EventFn], za: &[f64]) -> bool {
+        for e in evs {
+            let env = seg.envelope(e.q, 0, za);
+            if e.sign * seg.konst[e.q] - env <= 0.0 {
+                return false;
+            }
+        }
+        for tr in tracks {
+            let env = seg.envelope(tr.q, 0, za);
+            if tr.sign * seg.konst[tr.q] + env > self.best[tr.group].value {
+                return false;
+            }
+        }
+        true
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn refine(&mut self, seg: &Segment, tr: Track, t0: f64, a: f64, fa: f64, b: f64, fb: f64, b2: f64, tol: f64, depth: u32) {
+        let w = b - a;
+        if fa.max(fb) + w * w / 8.0 * b2 <= self.best[tr.group].value + tol || depth >= 60 {
+            return;
+        }
+        let m = 0.5 * (a + b);
+        let fm = tr.sign * seg.eval(tr.q, 0, m, &exps_of(seg, m));
+        self.offer(tr.group, fm, t0 + m);
+        if fa >= fb {
+            self.refine(seg, tr, t0, a, fa, m, fm, b2, tol, depth + 1);
+            self.refine(seg, tr, t0, m, fm, b, fb, b2, tol, depth + 1);
+        } else {
+            self.refine(seg, tr, t0, m, fm, b, fb, b2, tol, depth + 1);
+            self.refine(seg, tr, t0, a, fa, m, fm, b2, tol, depth + 1);
+        }
+    }
+
+    fn sample(&mut self, sys: &ModalSystem, seg: &Segment, contact: &Contact, t0: f64, tau_end: f64, dt_out: f64) {
+        let model = self.model;
+        let hist = self.history.as_mut().expect("history");
+        let stage = if contact.in_stage3() { 3 } else { 2 };
+        let mut k = (t0 / dt_out).floor() as i64 + 1;
+        let n = model.ndof;
+        let mut u = vec![0.0; n];
+        let mut v = vec![0.0; n];
+        let mut vals = vec![0.0; seg.n_out];
+        loop {
+            let t = k as f64 * dt_out;
+            if t > t0 + tau_end + 1e-12 * dt_out {
+                break;
+            }
+            let tau = (t - t0).min(tau_end);
+            let z = exps_of(seg, tau);
+            for (q, val) in vals.iter_mut().enumerate() {
+                *val = seg.eval(q, 0, tau, &z);
+            }
+            sys.state(seg, tau, &z, &mut u, &mut v);
+            hist.push(model, t, stage, &vals, &u);
+            k += 1;
+        }
+    }
+}
+
+fn exps_of(seg: &Segment, tau: f64) -> Vec<c64> {
+    let mut z = Vec::with_capacity(seg.h);
+    seg.exps(tau, &mut z);
+    z
+}
+
+/// A bracket `(lo, hi)` around the first crossing of `e` from > 0 to ≤ 0 in `(a, b]`.
+#[allow(clippy::too_many_arguments)]
+fn first_bracket(seg: &Segment, e: &EventFn, a: f64, fa: f64, b: f64, fb: f64, b2: f64, tol: f64, depth: u32) -> Option<(f64, f64)> {
+    if fb <= 0.0 {
+        return Some((a, b));
+    }
+    let w = b - a;
+    if fa.min(fb) - w * w / 8.0 * b2 > 0.0 || depth > 50 || w <= 1e-14 * (1.0 + b) {
+        return None;
+    }
+    let za = exps_of(seg, a);
+    let da = e.sign * seg.eval(e.q, e.d + 1, a, &za);
+    if fa >= -tol && da - 0.5 * b2 * w > 0.0 {
+        return None; // rising away from a
+    }
+    let zb = exps_of(seg, b);
+    let db = e.sign * seg.eval(e.q, e.d + 1, b, &zb);
+    if db + 0.5 * b2 * w < 0.0 {
+        return None; // falling into b, and f(b) > 0
+    }
+    let m = 0.5 * (a + b);
+    let fm = e.sign * seg.eval(e.q, e.d, m, &exps_of(seg, m));
+    if fm <= 0.0 {
+        return Some((a, m));
+    }
+    first_bracket(seg, e, a, fa, m, fm, b2, tol, depth + 1).or_else(|| first_bracket(seg, e, m, fm, b, fb, b2, tol, depth + 1))
+}
+
+/// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:
+/// safeguarded Newton, falling back on bisection.
+fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
+    let eps = 4.0 * f64::EPSILON;
+    let mut x = 0.5 * (lo + hi);
+    for _ in 0..100 {
+        let z = exps_of(seg, x);
+        let fx = e.sign * seg.eval(e.q, e.d, x, &z);
+        let dx = e.sign * seg.eval(e.q, e.d + 1, x, &z);
+        if fx > 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        if fx == 0.0 || hi - lo <= eps * hi.abs().max(1.0) {
+            return x;
+        }
+        let nx = x - fx / dx;
+        if dx != 0.0 && nx > lo && nx < hi {
+            if (nx - x).abs() <= eps * x.abs().max(1.0) {
+                return nx;
+            }
+            x = nx;
+        } else {
+            x = lo + 0.5 * (hi - lo);
+        }
+    }
+    x
+}

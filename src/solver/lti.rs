@@ -1,0 +1,431 @@
+//! Closed-form solution of one contact configuration.
+//!
+//! `M u'' + C u' + K u = F` is transformed to undamped modal coordinates
+//! `u = Φ η` (Φ M-orthonormal). The rigid-body modes of configurations with
+//! fewer than two tires down (the body pivoting about its one grounded axle,
+//! or in free flight) have `K Φ_R = C Φ_R = 0` exactly and move as
+//! `η_R = η_R0 + η_R1 τ + ½ f_R τ²`. The flexible block is written first
+//! order, `x' = A x + f`, and diagonalised once, `A = V D V⁻¹`; then every
+//! affine output is, within the configuration,
+//!
+//! `Q(τ) = Q_c + p0 + p1 τ + p2 τ² + Re Σ_j w_j e^{λ_j τ}`
+//!
+//! with one term per eigenvalue of non-negative imaginary part (its
+//! conjugate folded in). Events, peaks and bounds are all evaluated on this
+//! expression: no time stepping is involved.
+
+use crate::error::SolveError;
+use crate::model::Model;
+use faer::linalg::solvers::DenseSolveCore;
+use faer::{c64, Mat, Side};
+
+/// One contact configuration diagonalised: everything that does not depend on the initial state.
+#[derive(Debug, Clone)]
+pub struct ModalSystem {
+    /// Contact mask.
+    pub mask: u32,
+    n: usize,
+    m: usize,
+    r: usize,
+    mass: Vec<f64>,
+    phi_f: Vec<f64>, // n × m, column-major
+    phi_r: Vec<f64>, // n × r, column-major
+    /// Eigenvalues kept (Im ≥ 0), rad/s.
+    pub lam: Vec<c64>,
+    fac: Vec<f64>,
+    v_half: Vec<c64>,    // 2m × h, column-major
+    vinv_half: Vec<c64>, // h × 2m, row-major
+    xp: Vec<f64>,        // 2m
+    f_r: Vec<f64>,       // r
+    /// Number of outputs.
+    pub n_out: usize,
+    konst: Vec<f64>, // n_out
+    p: Vec<c64>,     // n_out × h
+    ru: Vec<f64>,    // n_out × r
+    rv: Vec<f64>,    // n_out × r
+    /// Girder share of kinetic energy of each kept eigenpair.
+    pub girder_share: Vec<f64>,
+}
+
+impl ModalSystem {
+    /// Diagonalises configuration `mask` of `model`, with the model's output functionals.
+    pub fn new(model: &Model, mask: u32) -> Result<Self, SolveError> {
+        let n = model.ndof;
+        let kmat = model.stiffness(mask);
+        let cmat = model.damping(mask);
+        let force = model.force(false);
+        let mass = model.mass.clone();
+        let s: Vec<f64> = mass.iter().map(|x| x.sqrt()).collect();
+        let r = model.rigid_modes(mask);
+        let m = n - r;
+        let eig_err = |why: String| SolveError::Eigen { mask, why };
+
+        // Mass-normalised rigid modes and an orthonormal basis of their complement.
+        let rigid = model.rigid_basis(mask);
+        let mut rt = Mat::<f64>::zeros(n, r.max(1));
+        for (c, v) in rigid.iter().enumerate() {
+            for i in 0..n {
+                rt[(i, c)] = s[i] * v[i];
+            }
+        }
+        let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
+        // Q's first r columns span the rigid modes; the rest is the flexible complement.
+        let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
+        let qf = q.subcols(r, m).to_owned();
+        let kf = qf.transpose() * &ktil * &qf;
+        let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
+        let evd = kf.self_adjoint_eigen(Side::Lower).map_err(|e| eig_err(format!("{e:?}")))?;
+        let lam_u: Vec<f64> = evd.S().column_vector().iter().copied().collect();
+        if lam_u[0] <= 0.0 {
+            return Err(eig_err(format!("flexible stiffness not positive definite (λ = {})", lam_u[0])));
+        }
+        let qu = &qf * evd.U();
+        let phi_f: Vec<f64> = (0..m).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| qu[(i, c)] / s[i]).collect();
+        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
+
+        // Modal damping (flexible block) and loads.
+        let col = |p: &[f64], c: usize| -> Vec<f64> { p[c * n..(c + 1) * n].to_vec() };
+        let mut ctil = Mat::<f64>::zeros(m, m);
+        let cphi: Vec<Vec<f64>> = (0..m)
+            .map(|c| {
+                let ph = col(&phi_f, c);
+                (0..n).map(|i| (0..n).map(|j| cmat[i * n + j] * ph[j]).sum()).collect()
+            })
+            .collect();
+        for a in 0..m {
+            for b in 0..m {
+                ctil[(a, b)] = (0..n).map(|i| phi_f[a * n + i] * cphi[b][i]).sum();
+            }
+        }
+        let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
+        let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
+
+        // First-order flexible system and its eigendecomposition.
+        let a = Mat::<f64>::from_fn(2 * m, 2 * m, |i, j| {
+            if i < m {
+                if j == m + i {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else if j < m {
+                if j == i - m {
+                    -lam_u[j]
+                } else {
+                    0.0
+                }
+            } else {
+                -ctil[(i - m, j - m)]
+            }
+        });
+        let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
+        let u = eig.U();
+        let sv = eig.S();
+        let all: Vec<c64> = sv.column_vector().iter().copied().collect();
+        let mut keep = Vec::new();
+        let mut fac = Vec::new();
+        let mut reals = 0usize;
+        let mut pairs = 0usize;
+        for (j, l) in all.iter().enumerate() {
+            let tol = 1e-12 * l.norm();
+            if l.im > tol {
+                keep.push(j);
+                fac.push(2.0);
+                pairs += 1;
+            } else if l.im.abs() <= tol {
+                keep.push(j);
+                fac.push(1.0);
+                reals += 1;
+            }
+        }
+        if 2 * pairs + reals != 2 * m {
+            return Err(eig_err("eigenvalues do not pair as conjugates".into()));
+        }
+        let lu = u.partial_piv_lu();
+        let vinv = lu.inverse();
+        // Conditioning check: V⁻¹ V must be the identity to working accuracy.
+        let prod = &vinv * u;
+        let mut err = 0.0f64;
+        for i in 0..2 * m {
+            for j in 0..2 * m {
+                let e = prod[(i, j)] - if i == j { c64::new(1.0, 0.0) } else { c64::new(0.0, 0.0) };
+                err = err.max(e.norm());
+            }
+        }
+        if !(err < 1e-6) {
+            return Err(eig_err(format!("eigenvectors nearly dependent (|V⁻¹V - I| = {err:.1e}): a mode is close to critical damping")));
+        }
+        let h = keep.len();
+        let lam: Vec<c64> = keep
+            .iter()
+            .map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] })
+            .collect();
+        let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
+        let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
+        for (c, &j) in keep.iter().enumerate() {
+            for i in 0..2 * m {
+                v_half[c * 2 * m + i] = u[(i, j)];
+                vinv_half[c * 2 * m + i] = vinv[(j, i)];
+            }
+        }
+        let mut xp = vec![0.0; 2 * m];
+        for c in 0..m {
+            xp[c] = f_f[c] / lam_u[c];
+        }
+
+        // Girder share of kinetic energy of each eigenpair (velocity ∝ λ Φ_F η).
+        let nm = model.n_modes;
+        let girder_share: Vec<f64> = (0..h)
+            .map(|c| {
+                let mut tot = 0.0;
+                let mut gir = 0.0;
+                for i in 0..n {
+                    let mut ui = c64::new(0.0, 0.0);
+                    for k in 0..m {
+                        ui += v_half[c * 2 * m + k] * phi_f[k * n + i];
+                    }
+                    let e = mass[i] * ui.norm_sqr();
+                    tot += e;
+                    if i < nm {
+                        gir += e;
+                    }
+                }
+                if tot > 0.0 {
+                    gir / tot
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+
+        // Outputs projected on the modal solution.
+        let outs = model.outputs(mask);
+        let n_out = outs.rows.len();
+        let mut konst = vec![0.0; n_out];
+        let mut p = vec![c64::new(0.0, 0.0); n_out * h];
+        let mut ru = vec![0.0; n_out * r];
+        let mut rv = vec![0.0; n_out * r];
+        for (qi, row) in outs.rows.iter().enumerate() {
+            // G T_F: [g_u Φ_F, g_v Φ_F].
+            let mut gt = vec![0.0; 2 * m];
+            for c in 0..m {
+                let mut su = 0.0;
+                let mut sv = 0.0;
+                for i in 0..n {
+                    su += row.row[i] * phi_f[c * n + i];
+                    sv += row.row[n + i] * phi_f[c * n + i];
+                }
+                gt[c] = su;
+                gt[m + c] = sv;
+            }
+            konst[qi] = row.constant + gt.iter().zip(&xp).map(|(g, x)| g * x).sum::<f64>();
+            for c in 0..h {
+                let mut acc = c64::new(0.0, 0.0);
+                for i in 0..2 * m {
+                    acc += v_half[c * 2 * m + i] * gt[i];
+                }
+                p[qi * h + c] = acc;
+            }
+            for c in 0..r {
+                ru[qi * r + c] = (0..n).map(|i| row.row[i] * phi_r[c * n + i]).sum();
+                rv[qi * r + c] = (0..n).map(|i| row.row[n + i] * phi_r[c * n + i]).sum();
+            }
+        }
+        Ok(ModalSystem {
+            mask,
+            n,
+            m,
+            r,
+            mass,
+            phi_f,
+            phi_r,
+            lam,
+            fac,
+            v_half,
+            vinv_half,
+            xp,
+            f_r,
+            n_out,
+            konst,
+            p,
+            ru,
+            rv,
+            girder_share,
+        })
+    }
+
+    /// Number of rigid-body modes (the response has a quadratic part when > 0).
+    pub fn rigid(&self) -> usize {
+        self.r
+    }
+
+    /// Number of kept eigenvalues.
+    pub fn half(&self) -> usize {
+        self.lam.len()
+    }
+
+    /// Prepares the closed-form response from displacements `u0` and velocities `v0`.
+    pub fn start(&self, u0: &[f64], v0: &[f64], seg: &mut Segment) {
+        let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
+        seg.x0.clear();
+        seg.x0.resize(2 * m, 0.0);
+        for c in 0..m {
+            let ph = &self.phi_f[c * n..(c + 1) * n];
+            let mut a = 0.0;
+            let mut b = 0.0;
+            for i in 0..n {
+                a += ph[i] * self.mass[i] * u0[i];
+                b += ph[i] * self.mass[i] * v0[i];
+            }
+            seg.x0[c] = a - self.xp[c];
+            seg.x0[m + c] = b - self.xp[m + c];
+        }
+        seg.c.clear();
+        for j in 0..h {
+            let row = &self.vinv_half[j * 2 * m..(j + 1) * 2 * m];
+            let mut acc = c64::new(0.0, 0.0);
+            for i in 0..2 * m {
+                acc += row[i] * seg.x0[i];
+            }
+            seg.c.push(acc * self.fac[j]);
+        }
+        seg.er0.clear();
+        seg.er1.clear();
+        for c in 0..r {
+            let ph = &self.phi_r[c * n..(c + 1) * n];
+            seg.er0.push((0..n).map(|i| ph[i] * self.mass[i] * u0[i]).sum());
+            seg.er1.push((0..n).map(|i| ph[i] * self.mass[i] * v0[i]).sum());
+        }
+        seg.h = h;
+        seg.n_out = self.n_out;
+        seg.lam.clear();
+        seg.lam.extend_from_slice(&self.lam);
+        seg.w.clear();
+        seg.poly.clear();
+        seg.konst.clear();
+        for q in 0..self.n_out {
+            for j in 0..h {
+                seg.w.push(self.p[q * h + j] * seg.c[j]);
+            }
+            let (mut p0, mut p1, mut p2) = (0.0, 0.0, 0.0);
+            for c in 0..r {
+                let (gu, gv) = (self.ru[q * r + c], self.rv[q * r + c]);
+                p0 += gu * seg.er0[c] + gv * seg.er1[c];
+                p1 += gu * seg.er1[c] + gv * self.f_r[c];
+                p2 += 0.5 * gu * self.f_r[c];
+            }
+            seg.poly.push([p0, p1, p2]);
+            seg.konst.push(self.konst[q]);
+        }
+    }
+
+    /// Displacements and velocities at time `tau` of segment `seg`, with `z_j = e^{λ_j τ}`.
+    pub fn state(&self, seg: &Segment, tau: f64, z: &[c64], u: &mut [f64], v: &mut [f64]) {
+        let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
+        let mut y = vec![0.0; 2 * m];
+        y.copy_from_slice(&self.xp);
+        for j in 0..h {
+            let cz = seg.c[j] * z[j];
+            let col = &self.v_half[j * 2 * m..(j + 1) * 2 * m];
+            for i in 0..2 * m {
+                y[i] += (col[i] * cz).re;
+            }
+        }
+        u.fill(0.0);
+        v.fill(0.0);
+        for c in 0..m {
+            let ph = &self.phi_f[c * n..(c + 1) * n];
+            for i in 0..n {
+                u[i] += ph[i] * y[c];
+                v[i] += ph[i] * y[m + c];
+            }
+        }
+        for c in 0..r {
+            let ph = &self.phi_r[c * n..(c + 1) * n];
+            let e = seg.er0[c] + seg.er1[c] * tau + 0.5 * self.f_r[c] * tau * tau;
+            let ed = seg.er1[c] + self.f_r[c] * tau;
+            for i in 0..n {
+                u[i] += ph[i] * e;
+                v[i] += ph[i] * ed;
+            }
+        }
+    }
+}
+
+fn fac_is_real(l: c64) -> bool {
+    l.im.abs() <= 1e-12 * l.norm()
+}
+
+/// The closed-form response of one configuration from one initial state.
+#[derive(Debug, Clone, Default)]
+pub struct Segment {
+    x0: Vec<f64>,
+    c: Vec<c64>,
+    er0: Vec<f64>,
+    er1: Vec<f64>,
+    /// Kept eigenvalues.
+    pub lam: Vec<c64>,
+    /// Number of kept eigenvalues.
+    pub h: usize,
+    /// Number of outputs.
+    pub n_out: usize,
+    /// Weights `w_{q,j}` (n_out × h).
+    pub w: Vec<c64>,
+    /// Rigid-body polynomial `[p0, p1, p2]` per output.
+    pub poly: Vec<[f64; 3]>,
+    /// Constant (static) part per output.
+    pub konst: Vec<f64>,
+}
+
+impl Segment {
+    /// Fills `z` with `e^{λ_j τ}`.
+    pub fn exps(&self, tau: f64, z: &mut Vec<c64>) {
+        z.clear();
+        z.extend(self.lam.iter().map(|l| (l * tau).exp()));
+    }
+
+    /// The `d`-th time derivative (d ≤ 2) of output `q` at `tau`, with `z = e^{λ τ}`.
+    #[inline]
+    pub fn eval(&self, q: usize, d: u32, tau: f64, z: &[c64]) -> f64 {
+        let w = &self.w[q * self.h..(q + 1) * self.h];
+        let [p0, p1, p2] = self.poly[q];
+        let mut s = match d {
+            0 => self.konst[q] + p0 + tau * (p1 + tau * p2),
+            1 => p1 + 2.0 * p2 * tau,
+            _ => 2.0 * p2,
+        };
+        match d {
+            0 => {
+                for j in 0..self.h {
+                    s += w[j].re * z[j].re - w[j].im * z[j].im;
+                }
+            }
+            _ => {
+                for j in 0..self.h {
+                    let mut t = w[j] * z[j];
+                    for _ in 0..d {
+                        t *= self.lam[j];
+                    }
+                    s += t.re;
+                }
+            }
+        }
+        s
+    }
+
+    /// Bound on `|Q^{(d)}(τ) - (static + polynomial)|` for all τ ≥ `tau`, given `|z_j(tau)|` in `za`.
+    pub fn envelope(&self, q: usize, d: u32, za: &[f64]) -> f64 {
+        let w = &self.w[q * self.h..(q + 1) * self.h];
+        let mut s = 0.0;
+        for j in 0..self.h {
+            s += w[j].norm() * self.lam[j].norm().powi(d as i32) * za[j];
+        }
+        s
+    }
+
+    /// Whether the response has a rigid-body (polynomial) part for output `q`.
+    pub fn has_poly(&self, q: usize) -> bool {
+        let p = self.poly[q];
+        p[1] != 0.0 || p[2] != 0.0
+    }
+}

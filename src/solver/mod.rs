@@ -1,0 +1,151 @@
+//! The three-stage solver: Stage I static solve, Stage II (wheel falling),
+//! touchdown, Stage III (coupled free decay), with the contact law's
+//! switching events, by either integrator.
+//!
+//! [`exact`] solves every contact configuration in closed form; [`rk4`] is
+//! the paper's fixed-step Runge–Kutta, kept as an independent check. Both
+//! share the contact state machine ([`contact`]) and produce a [`Response`].
+
+pub mod contact;
+pub mod exact;
+pub mod lti;
+pub mod rk4;
+
+use crate::error::SolveError;
+use crate::model::{out, Model};
+use crate::scenario::{Method, Scenario};
+
+/// A value and the time it occurs, s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extremum {
+    /// The value.
+    pub value: f64,
+    /// Its time, s.
+    pub t: f64,
+}
+
+impl Extremum {
+    fn new(value: f64, t: f64) -> Self {
+        Self { value, t }
+    }
+}
+
+/// Sampled time history of one scenario.
+#[derive(Debug, Clone, Default)]
+pub struct History {
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Stage (1 static, 2 wheel falling, 3 coupled decay).
+    pub stage: Vec<u8>,
+    /// Deflection at the section, m.
+    pub deflection: Vec<f64>,
+    /// Moment at the section, N·m.
+    pub moment: Vec<f64>,
+    /// Band-limited acceleration at the section, m/s².
+    pub accel: Vec<f64>,
+    /// Tire forces per axle, N.
+    pub tire: Vec<Vec<f64>>,
+    /// Vehicle DOFs: body bounce (m), pitch (rad), axle displacements (m).
+    pub dofs: Vec<Vec<f64>>,
+}
+
+impl History {
+    fn new(k_ax: usize) -> Self {
+        History { tire: vec![Vec::new(); k_ax], dofs: vec![Vec::new(); 2 + k_ax], ..Default::default() }
+    }
+
+    /// Appends one sample; `vals` are the model outputs, `u` the displacements.
+    fn push(&mut self, model: &Model, t: f64, stage: u8, vals: &[f64], u: &[f64]) {
+        self.t.push(t);
+        self.stage.push(stage);
+        self.deflection.push(vals[out::DEFLECTION]);
+        self.moment.push(vals[out::MOMENT]);
+        self.accel.push(vals[out::ACCEL]);
+        for k in 0..model.n_axles {
+            self.tire[k].push(vals[out::TIRE0 + k]);
+        }
+        for (j, d) in self.dofs.iter_mut().enumerate() {
+            d.push(u[model.n_modes + j]);
+        }
+    }
+}
+
+/// What the whole process did: the raw results behind a summary row.
+#[derive(Debug, Clone)]
+pub struct Response {
+    /// Start of Stage III, s (0 when no bumped tire left the deck).
+    pub t_touchdown: f64,
+    /// Largest deflection at the section (Stage I included).
+    pub peak_deflection: Extremum,
+    /// Largest sagging moment (Stage I included).
+    pub peak_moment: Extremum,
+    /// Least moment.
+    pub min_moment: Extremum,
+    /// Largest |acceleration| from touchdown on.
+    pub peak_accel: Extremum,
+    /// Least tire force after the landing tires' first maxima, N.
+    pub min_tire_force: Extremum,
+    /// Contact losses after the first landing.
+    pub liftoffs: u32,
+    /// Contact switches of any kind.
+    pub switches: usize,
+    /// Stage I values: deflection, moment, tire forces.
+    pub stage1_deflection: f64,
+    /// Stage I moment, N·m.
+    pub stage1_moment: f64,
+    /// Stage I tire forces, N.
+    pub stage1_tire_forces: Vec<f64>,
+    /// Final static state (no obstacle, all tires down): deflection, m.
+    pub static_deflection: f64,
+    /// Final static moment, N·m.
+    pub static_moment: f64,
+    /// Final static tire forces, N.
+    pub static_tire_forces: Vec<f64>,
+    /// First coupled frequency (girder-dominated), Hz, and its damping ratio.
+    pub f1_coupled_hz: f64,
+    /// Damping ratio of that eigenpair.
+    pub zeta1_coupled: f64,
+    /// Time up to which the response was followed, s (the exact solver stops
+    /// early once a bound proves nothing later can change the summary).
+    pub t_followed: f64,
+    /// Warnings for the user.
+    pub warnings: Vec<String>,
+    /// Sampled history, when asked for.
+    pub history: Option<History>,
+}
+
+/// Stage I static state and its outputs.
+pub(crate) struct Stage1 {
+    pub u: Vec<f64>,
+    pub tire: Vec<f64>,
+    pub deflection: f64,
+    pub moment: f64,
+}
+
+pub(crate) fn stage1(model: &Model) -> Result<Stage1, SolveError> {
+    let u = model.static_solution(model.all_contact(), true)?;
+    let tire = model.stage1_tire_forces(&u);
+    Ok(Stage1 { deflection: model.deflection(&u), moment: model.static_moment(&u, &tire), tire, u })
+}
+
+/// First coupled girder-dominated frequency (Hz) and damping ratio of the Stage III system.
+pub(crate) fn coupled_first(sys: &lti::ModalSystem) -> (f64, f64) {
+    let mut best: Option<(f64, f64)> = None;
+    for (l, share) in sys.lam.iter().zip(&sys.girder_share) {
+        if l.im > 0.0 && *share >= 0.5 {
+            let f = l.im / (2.0 * std::f64::consts::PI);
+            if best.is_none_or(|(b, _)| f < b) {
+                best = Some((f, -l.re / l.norm()));
+            }
+        }
+    }
+    best.unwrap_or((f64::NAN, f64::NAN))
+}
+
+/// Solves one scenario with the integrator it asks for.
+pub fn simulate(sc: &Scenario, model: &Model, history: bool) -> Result<Response, crate::error::Error> {
+    match sc.solver.method {
+        Method::Exact => Ok(exact::solve(model, sc.solver.t_end, &exact::ExactOptions { history: history.then_some(sc.solver.output_dt), ..Default::default() })?),
+        Method::Rk4 => rk4::solve(model, sc.solver.t_end, sc.solver.dt, history.then_some(sc.solver.output_dt)),
+    }
+}

@@ -1,0 +1,435 @@
+//! The `rk4` integrator: the paper's fixed-step classical Runge–Kutta on the
+//! first-order form of each contact configuration, kept as an independent
+//! check on [`super::exact`]. Switching events are located inside the step
+//! (a root of the event function along a partial RK4 step), peaks are
+//! refined by a parabola through the three samples around a discrete maximum.
+
+use super::contact::{Contact, EventFn, EventKind, Tire};
+use super::{coupled_first, stage1, Extremum, History, Response};
+use crate::error::SolveError;
+use crate::model::{out, Affine, Model};
+use faer::Mat;
+
+/// First-order dense form `u' = v, v' = Ak u + Ac v + g` of one configuration.
+struct Dense {
+    mask: u32,
+    n: usize,
+    ak: Vec<f64>,
+    ac: Vec<f64>,
+    g: Vec<f64>,
+    rows: Vec<Affine>,
+}
+
+impl Dense {
+    fn new(model: &Model, mask: u32) -> Self {
+        let n = model.ndof;
+        let k = model.stiffness(mask);
+        let c = model.damping(mask);
+        let f = model.force(false);
+        let ak = (0..n * n).map(|i| -k[i] / model.mass[i / n]).collect();
+        let ac = (0..n * n).map(|i| -c[i] / model.mass[i / n]).collect();
+        let g = (0..n).map(|i| f[i] / model.mass[i]).collect();
+        Dense { mask, n, ak, ac, g, rows: model.outputs(mask).rows }
+    }
+
+    fn deriv(&self, y: &[f64], dy: &mut [f64]) {
+        let n = self.n;
+        let (u, v) = y.split_at(n);
+        dy[..n].copy_from_slice(v);
+        for i in 0..n {
+            let rk = &self.ak[i * n..(i + 1) * n];
+            let rc = &self.ac[i * n..(i + 1) * n];
+            let mut s = self.g[i];
+            for j in 0..n {
+                s += rk[j] * u[j] + rc[j] * v[j];
+            }
+            dy[n + i] = s;
+        }
+    }
+
+    fn step(&self, y: &[f64], h: f64, w: &mut Work, out: &mut [f64]) {
+        let m = y.len();
+        self.deriv(y, &mut w.k1);
+        for i in 0..m {
+            w.tmp[i] = y[i] + 0.5 * h * w.k1[i];
+        }
+        self.deriv(&w.tmp, &mut w.k2);
+        for i in 0..m {
+            w.tmp[i] = y[i] + 0.5 * h * w.k2[i];
+        }
+        self.deriv(&w.tmp, &mut w.k3);
+        for i in 0..m {
+            w.tmp[i] = y[i] + h * w.k3[i];
+        }
+        self.deriv(&w.tmp, &mut w.k4);
+        for i in 0..m {
+            out[i] = y[i] + h / 6.0 * (w.k1[i] + 2.0 * (w.k2[i] + w.k3[i]) + w.k4[i]);
+        }
+    }
+
+    /// `d`-th derivative (0 or 1) of output `q` at state `y` with derivative `dy`.
+    fn eval(&self, q: usize, d: u32, y: &[f64], dy: &[f64]) -> f64 {
+        let r = &self.rows[q];
+        match d {
+            0 => r.constant + dot(&r.row, y),
+            _ => dot(&r.row, dy),
+        }
+    }
+}
+
+struct Work {
+    k1: Vec<f64>,
+    k2: Vec<f64>,
+    k3: Vec<f64>,
+    k4: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The RK4 amplification factor `R(z) = 1 + z + z²/2 + z³/6 + z⁴/24`.
+fn amplification(z: faer::c64) -> f64 {
+    let one = faer::c64::new(1.0, 0.0);
+    (one + z * (one + z * (one * 0.5 + z * (one / 6.0 + z / 24.0)))).norm()
+}
+
+/// Largest stable RK4 step for the stiffest configuration of `model`, s.
+pub fn max_stable_step(model: &Model) -> Result<f64, SolveError> {
+    let mut lams = Vec::new();
+    let n = model.ndof;
+    let mut masks = vec![model.all_contact()];
+    let released = model.bumped.iter().fold(model.all_contact(), |m, k| m & !(1 << k));
+    masks.push(released);
+    for mask in masks {
+        let d = Dense::new(model, mask);
+        let a = Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| {
+            if i < n {
+                if j == n + i {
+                    1.0
+                } else {
+                    0.0
+                }
+            } else if j < n {
+                d.ak[(i - n) * n + j]
+            } else {
+                d.ac[(i - n) * n + j - n]
+            }
+        });
+        let ev = a.eigenvalues().map_err(|e| SolveError::Eigen { mask, why: format!("{e:?}") })?;
+        lams.extend(ev.into_iter().filter(|l| l.norm() > 0.0));
+    }
+    let stable = |h: f64| lams.iter().all(|l| amplification(*l * h) <= 1.0 + 1e-12);
+    let lmax = lams.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let (mut lo, mut hi) = (0.0, 3.0 / lmax);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if stable(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(lo)
+}
+
+/// A step well inside the stability limit, rounded down to 1, 2 or 5 × 10^k s.
+pub fn suggested_step(max_stable: f64) -> f64 {
+    let target = 0.5 * max_stable;
+    let e = target.log10().floor();
+    let base = 10f64.powf(e);
+    [5.0, 2.0, 1.0].iter().map(|m| m * base).find(|s| *s <= target).unwrap_or(base)
+}
+
+/// Three-point record of one tracked function for parabolic peak refinement.
+#[derive(Clone, Copy, Default)]
+struct Tri {
+    t: [f64; 3],
+    f: [f64; 3],
+    len: usize,
+}
+
+impl Tri {
+    fn push(&mut self, t: f64, f: f64) {
+        self.t = [self.t[1], self.t[2], t];
+        self.f = [self.f[1], self.f[2], f];
+        self.len = (self.len + 1).min(3);
+    }
+
+    /// The vertex of the parabola through the three samples, when the middle one is a local maximum.
+    fn vertex(&self) -> Option<(f64, f64)> {
+        if self.len < 3 || !(self.f[1] >= self.f[0] && self.f[1] >= self.f[2]) {
+            return None;
+        }
+        let [t0, t1, t2] = self.t;
+        let [f0, f1, f2] = self.f;
+        let d01 = (f1 - f0) / (t1 - t0);
+        let d12 = (f2 - f1) / (t2 - t1);
+        let c2 = (d12 - d01) / (t2 - t0);
+        if c2 >= 0.0 {
+            return None;
+        }
+        // f = f1 + b (t - t1) + c2 (t - t1)^2 with b the derivative at t1.
+        let b = d01 + c2 * (t1 - t0);
+        let tv = t1 - b / (2.0 * c2);
+        if tv < t0 || tv > t2 {
+            return None;
+        }
+        Some((tv, f1 - b * b / (4.0 * c2)))
+    }
+}
+
+/// Solves the whole process of `model` to `t_end` with fixed step `dt` (s).
+pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result<Response, crate::error::Error> {
+    let s1 = stage1(model)?;
+    let all = model.all_contact();
+    let sys3 = super::lti::ModalSystem::new(model, all)?;
+    let (f1c, z1c) = coupled_first(&sys3);
+    let u_st = model.static_solution(all, false)?;
+    let st_tires: Vec<f64> = (0..model.n_axles)
+        .map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st))
+        .collect();
+    let n = model.ndof;
+    let mut contact = Contact::at_release(model, &s1.tire);
+    let mut warnings = Vec::new();
+    if !contact.released_in_tension.is_empty() {
+        warnings.push(format!(
+            "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
+            contact.released_in_tension
+        ));
+    }
+    let mut systems: Vec<Dense> = Vec::new();
+    let mut work = Work { k1: vec![0.0; 2 * n], k2: vec![0.0; 2 * n], k3: vec![0.0; 2 * n], k4: vec![0.0; 2 * n], tmp: vec![0.0; 2 * n] };
+    let mut y = vec![0.0; 2 * n];
+    y[..n].copy_from_slice(&s1.u);
+    let mut y1 = y.clone();
+    let mut dy = vec![0.0; 2 * n];
+    let mut dy1 = vec![0.0; 2 * n];
+    let mut ytry = y.clone();
+
+    // Groups: deflection max, moment max, -moment max, |accel| max, -tire min.
+    let mut best = [
+        Extremum::new(s1.deflection, 0.0),
+        Extremum::new(s1.moment, 0.0),
+        Extremum::new(-s1.moment, 0.0),
+        Extremum::new(f64::NEG_INFINITY, 0.0),
+        Extremum::new(f64::NEG_INFINITY, 0.0),
+    ];
+    let offer = |best: &mut [Extremum; 5], g: usize, v: f64, t: f64| {
+        if v > best[g].value {
+            best[g] = Extremum::new(v, t);
+        }
+    };
+    let mut hist = history.map(|_| History::new(model.n_axles));
+    if let Some(hh) = hist.as_mut() {
+        let mut vals = vec![0.0; 3 + 2 * model.n_axles];
+        vals[out::DEFLECTION] = s1.deflection;
+        vals[out::MOMENT] = s1.moment;
+        vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
+        hh.push(model, 0.0, 1, &vals, &s1.u);
+    }
+    let mut next_sample = 1i64;
+    let mut t = 0.0;
+    'outer: while t < t_end {
+        if contact.switches > super::exact::MAX_SWITCHES {
+            return Err(SolveError::TooManyEvents { limit: super::exact::MAX_SWITCHES, time: t }.into());
+        }
+        let mask = contact.mask();
+        let si = match systems.iter().position(|s| s.mask == mask) {
+            Some(i) => i,
+            None => {
+                systems.push(Dense::new(model, mask));
+                systems.len() - 1
+            }
+        };
+        let sys = &systems[si];
+        let evs = contact.event_fns(model);
+        sys.deriv(&y, &mut dy);
+        // Events due at once (the state sits on a switching surface moving the wrong way).
+        let mut due = None;
+        for e in &evs {
+            let f0 = e.sign * sys.eval(e.q, e.d, &y, &dy);
+            let scale = sys.rows[e.q].row.iter().zip(&y).map(|(a, b)| (a * b).abs()).sum::<f64>() + sys.rows[e.q].constant.abs();
+            let tol = 1e-10 * if e.d == 0 { scale } else { scale / dt };
+            let due_now = if f0 < -tol {
+                true
+            } else if f0 <= tol {
+                // Direction from one tiny step.
+                sys.step(&y, dt * 1e-3, &mut work, &mut ytry);
+                sys.deriv(&ytry, &mut dy1);
+                e.sign * sys.eval(e.q, e.d, &ytry, &dy1) <= f0
+            } else {
+                false
+            };
+            if due_now {
+                due = Some(*e);
+                break;
+            }
+        }
+        if let Some(e) = due {
+            let armed = armed_after(model, sys, e.kind, &y);
+            contact.apply(e.kind, t, armed);
+            continue;
+        }
+        let tracks = tracks(&contact);
+        let mut tri = vec![Tri::default(); tracks.len()];
+        if contact.tire_window() && contact.tires.iter().any(|x| *x != Tire::Contact) {
+            offer(&mut best, 4, 0.0, t);
+        }
+        for (i, &(q, sign, g)) in tracks.iter().enumerate() {
+            let f = sign * sys.eval(q, 0, &y, &dy);
+            offer(&mut best, g, f, t);
+            tri[i].push(t, f);
+        }
+        loop {
+            let h = dt.min(t_end - t);
+            sys.step(&y, h, &mut work, &mut y1);
+            sys.deriv(&y1, &mut dy1);
+            // Earliest event inside the step.
+            let mut first: Option<(f64, EventFn)> = None;
+            for e in &evs {
+                let fb = e.sign * sys.eval(e.q, e.d, &y1, &dy1);
+                if fb > 0.0 {
+                    continue;
+                }
+                let fa = e.sign * sys.eval(e.q, e.d, &y, &dy);
+                let g = |tau: f64, w: &mut Work, yt: &mut Vec<f64>, dyt: &mut Vec<f64>| {
+                    sys.step(&y, tau, w, yt);
+                    sys.deriv(yt, dyt);
+                    e.sign * sys.eval(e.q, e.d, yt, dyt)
+                };
+                let tau = illinois(|x| g(x, &mut work, &mut ytry, &mut dy1.clone()), 0.0, fa, h, fb);
+                if first.is_none_or(|f| tau < f.0) {
+                    first = Some((tau, *e));
+                }
+            }
+            let h_used = first.map_or(h, |f| f.0);
+            if first.is_some() {
+                sys.step(&y, h_used, &mut work, &mut y1);
+                sys.deriv(&y1, &mut dy1);
+            }
+            // History samples inside (t, t + h_used], by cubic Hermite interpolation.
+            if let (Some(dto), Some(hh)) = (history, hist.as_mut()) {
+                while (next_sample as f64) * dto <= t + h_used + 1e-12 * dto && (next_sample as f64) * dto <= t_end + 1e-12 * dto {
+                    let ts = next_sample as f64 * dto;
+                    let s = ((ts - t) / h_used).clamp(0.0, 1.0);
+                    let (h00, h10, h01, h11) = (
+                        2.0 * s.powi(3) - 3.0 * s * s + 1.0,
+                        s.powi(3) - 2.0 * s * s + s,
+                        -2.0 * s.powi(3) + 3.0 * s * s,
+                        s.powi(3) - s * s,
+                    );
+                    let yi: Vec<f64> = (0..2 * n)
+                        .map(|i| h00 * y[i] + h10 * h_used * dy[i] + h01 * y1[i] + h11 * h_used * dy1[i])
+                        .collect();
+                    let vals: Vec<f64> = (0..sys.rows.len()).map(|q| sys.eval(q, 0, &yi, &dy)).collect();
+                    hh.push(model, ts, if contact.in_stage3() { 3 } else { 2 }, &vals, &yi[..n]);
+                    next_sample += 1;
+                }
+            }
+            t += h_used;
+            std::mem::swap(&mut y, &mut y1);
+            std::mem::swap(&mut dy, &mut dy1);
+            for (i, &(q, sign, g)) in tracks.iter().enumerate() {
+                let f = sign * sys.eval(q, 0, &y, &dy);
+                offer(&mut best, g, f, t);
+                tri[i].push(t, f);
+                if let Some((tv, fv)) = tri[i].vertex() {
+                    offer(&mut best, g, fv, tv);
+                }
+            }
+            if let Some((_, e)) = first {
+                let armed = armed_after(model, sys, e.kind, &y);
+                contact.apply(e.kind, t, armed);
+                continue 'outer;
+            }
+            if t >= t_end - 1e-12 * dt {
+                break 'outer;
+            }
+        }
+    }
+    if let Some(k) = contact.waiting.iter().position(|w| *w) {
+        return Err(SolveError::NoTouchdown { axle: k + 1, t_end }.into());
+    }
+    let touchdown = contact.touchdown.unwrap_or(0.0);
+    Ok(Response {
+        t_touchdown: touchdown,
+        peak_deflection: best[0],
+        peak_moment: best[1],
+        min_moment: Extremum::new(-best[2].value, best[2].t),
+        peak_accel: if best[3].value.is_finite() { best[3] } else { Extremum::new(0.0, touchdown) },
+        min_tire_force: if best[4].value.is_finite() {
+            Extremum::new(-best[4].value, best[4].t)
+        } else {
+            Extremum::new(f64::NAN, f64::NAN)
+        },
+        liftoffs: contact.liftoffs,
+        switches: contact.switches,
+        stage1_deflection: s1.deflection,
+        stage1_moment: s1.moment,
+        stage1_tire_forces: s1.tire,
+        static_deflection: model.deflection(&u_st),
+        static_moment: model.static_moment(&u_st, &st_tires),
+        static_tire_forces: st_tires,
+        f1_coupled_hz: f1c,
+        zeta1_coupled: z1c,
+        t_followed: t_end,
+        warnings,
+        history: hist,
+    })
+}
+
+/// Tracked functions `(output, sign, group)` in the current contact state.
+fn tracks(contact: &Contact) -> Vec<(usize, f64, usize)> {
+    let mut t = vec![(out::DEFLECTION, 1.0, 0), (out::MOMENT, 1.0, 1), (out::MOMENT, -1.0, 2)];
+    if contact.in_stage3() {
+        t.push((out::ACCEL, 1.0, 3));
+        t.push((out::ACCEL, -1.0, 3));
+    }
+    if contact.tire_window() {
+        for (k, tire) in contact.tires.iter().enumerate() {
+            if *tire == Tire::Contact {
+                t.push((out::TIRE0 + k, -1.0, 4));
+            }
+        }
+    }
+    t
+}
+
+fn armed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> bool {
+    let EventKind::Leave(k) = kind else { return false };
+    model.axles[k].tire_damping == 0.0 || sys.eval(model.pen_index(k), 0, y, y) <= 0.0
+}
+
+/// Root of `g` in `(a, b]` with g(a) > 0 ≥ g(b), by the Illinois variant of regula falsi.
+fn illinois(mut g: impl FnMut(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 {
+    let mut side = 0i32;
+    for _ in 0..200 {
+        if (b - a).abs() <= 1e-16 * b.abs().max(1e-3) {
+            break;
+        }
+        let c = if fa != fb { (a * fb - b * fa) / (fb - fa) } else { 0.5 * (a + b) };
+        let c = if c > a && c < b { c } else { 0.5 * (a + b) };
+        let fc = g(c);
+        if fc > 0.0 {
+            a = c;
+            fa = fc;
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = c;
+            fb = fc;
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+            if fc == 0.0 {
+                break;
+            }
+        }
+    }
+    b
+}

@@ -1,0 +1,147 @@
+//! The summary row of one scenario: SPEC's column names, SI units.
+
+use crate::model::Model;
+use crate::scenario::{ContactLaw, Method, MomentMethod, Scenario};
+use crate::solver::Response;
+use serde::Serialize;
+
+/// One scenario's results, as a row of `DIR/summary/*.parquet` and the object of `simulate --json`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Summary {
+    /// Stable id of the scenario within its sweep (0 for `simulate`).
+    pub scenario_id: u64,
+    /// "ok", or the error message.
+    pub status: String,
+    /// Obstacle height, m.
+    pub bump_height_m: f64,
+    /// Vehicle centreline from girder 1, m.
+    pub lateral_m: f64,
+    /// Body mass, kg.
+    pub body_mass_kg: f64,
+    /// Span, m.
+    pub span_m: f64,
+    /// Studied girder, 1-based.
+    pub girder: u32,
+    /// Transverse distribution coefficient.
+    pub eta: f64,
+    /// Start of Stage III, s.
+    pub t_touchdown_s: f64,
+    /// Peak deflection at the section (Stage I included), m.
+    pub peak_deflection_m: f64,
+    /// Its time, s.
+    pub t_peak_deflection_s: f64,
+    /// Peak sagging moment (Stage I included), N·m.
+    #[serde(rename = "peak_moment_Nm")]
+    pub peak_moment_nm: f64,
+    /// Its time, s.
+    pub t_peak_moment_s: f64,
+    /// Least moment, N·m.
+    #[serde(rename = "min_moment_Nm")]
+    pub min_moment_nm: f64,
+    /// Final static moment, N·m.
+    #[serde(rename = "static_moment_Nm")]
+    pub static_moment_nm: f64,
+    /// Peak moment / static moment.
+    pub daf: f64,
+    /// Bottom-fibre strain at the peak moment (null without `bridge.y_bottom`).
+    pub peak_strain: Option<f64>,
+    /// Largest |acceleration| from touchdown on, band-limited, m/s².
+    pub peak_accel_m_s2: f64,
+    /// Least tire force after the landing tires' first maxima, N (null if that window never opened).
+    #[serde(rename = "min_tire_force_N")]
+    pub min_tire_force_n: Option<f64>,
+    /// Contact losses after the first landing.
+    pub liftoffs: u32,
+    /// First frequency of the empty girder, Hz.
+    pub f1_bridge_hz: f64,
+    /// First girder-dominated frequency of the loaded (Stage III) system, Hz.
+    pub f1_coupled_hz: Option<f64>,
+    // ---- extensions beyond SPEC ----
+    /// Damping ratio of that coupled eigenpair.
+    pub zeta1_coupled: Option<f64>,
+    /// Integrator used.
+    pub method: &'static str,
+    /// Contact law used.
+    pub contact: &'static str,
+    /// Moment recovery used.
+    pub moment_method: &'static str,
+    /// Number of girder modes.
+    pub modes: u32,
+    /// Stage I (static, obstacle in place) moment, N·m.
+    #[serde(rename = "stage1_moment_Nm")]
+    pub stage1_moment_nm: f64,
+    /// Final static deflection, m.
+    pub static_deflection_m: f64,
+    /// Impact coefficient μ = DAF − 1.
+    pub impact_coefficient: f64,
+    /// Time of the least moment, s.
+    pub t_min_moment_s: f64,
+    /// Time of the peak acceleration, s.
+    pub t_peak_accel_s: f64,
+    /// Peak moment / design moment (null without `bridge.design_moment`).
+    pub moment_utilisation: Option<f64>,
+    /// Contact switches of any kind.
+    pub contact_switches: u32,
+    /// Time up to which the response was followed, s.
+    pub t_followed_s: f64,
+    /// Warnings, "; "-separated (empty when none).
+    pub warnings: String,
+}
+
+fn finite(x: f64) -> Option<f64> {
+    x.is_finite().then_some(x)
+}
+
+impl Summary {
+    /// Builds the row of scenario `sc` from its model and response.
+    pub fn new(sc: &Scenario, model: &Model, r: &Response) -> Self {
+        let daf = r.peak_moment.value / r.static_moment;
+        Summary {
+            scenario_id: 0,
+            status: "ok".into(),
+            bump_height_m: sc.bump.height,
+            lateral_m: sc.bump.lateral,
+            body_mass_kg: sc.vehicle.body_mass,
+            span_m: sc.bridge.span,
+            girder: sc.deck.girder as u32 + 1,
+            eta: model.eta,
+            t_touchdown_s: r.t_touchdown,
+            peak_deflection_m: r.peak_deflection.value,
+            t_peak_deflection_s: r.peak_deflection.t,
+            peak_moment_nm: r.peak_moment.value,
+            t_peak_moment_s: r.peak_moment.t,
+            min_moment_nm: r.min_moment.value,
+            static_moment_nm: r.static_moment,
+            daf,
+            peak_strain: model.strain(r.peak_moment.value),
+            peak_accel_m_s2: r.peak_accel.value,
+            min_tire_force_n: finite(r.min_tire_force.value),
+            liftoffs: r.liftoffs,
+            f1_bridge_hz: model.f1_bridge_hz(),
+            f1_coupled_hz: finite(r.f1_coupled_hz),
+            zeta1_coupled: finite(r.zeta1_coupled),
+            method: match sc.solver.method {
+                Method::Exact => "exact",
+                Method::Rk4 => "rk4",
+            },
+            contact: match sc.solver.contact {
+                ContactLaw::Unilateral => "unilateral",
+                ContactLaw::Bilateral => "bilateral",
+            },
+            moment_method: match sc.solver.moment {
+                MomentMethod::ModeAcceleration => "mode-acceleration",
+                MomentMethod::Modal => "modal",
+            },
+            modes: sc.bridge.modes as u32,
+            stage1_moment_nm: r.stage1_moment,
+            static_deflection_m: r.static_deflection,
+            impact_coefficient: daf - 1.0,
+            t_min_moment_s: r.min_moment.t,
+            t_peak_accel_s: r.peak_accel.t,
+            moment_utilisation: sc.bridge.design_moment.map(|d| r.peak_moment.value / d),
+            contact_switches: r.switches as u32,
+            t_followed_s: r.t_followed,
+            warnings: r.warnings.join("; "),
+        }
+    }
+}
