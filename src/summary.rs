@@ -80,6 +80,11 @@ pub struct Summary {
     pub t_peak_accel_s: f64,
     /// Peak moment / design moment (null without `bridge.design_moment`).
     pub moment_utilisation: Option<f64>,
+    /// Largest force of any tire over the whole process, N (the impact on the deck).
+    #[serde(rename = "peak_tire_force_N")]
+    pub peak_tire_force_n: f64,
+    /// Its time, s.
+    pub t_peak_tire_force_s: f64,
     /// Contact switches of any kind.
     pub contact_switches: u32,
     /// Time up to which the response was followed, s.
@@ -139,6 +144,8 @@ impl Summary {
             t_min_moment_s: r.min_moment.t,
             t_peak_accel_s: r.peak_accel.t,
             moment_utilisation: sc.bridge.design_moment.map(|d| r.peak_moment.value / d),
+            peak_tire_force_n: r.peak_tire_force.value,
+            t_peak_tire_force_s: r.peak_tire_force.t,
             contact_switches: r.switches as u32,
             t_followed_s: r.t_followed,
             warnings: r.warnings.join("; "),

@@ -43,6 +43,7 @@ const G_MMAX: usize = 1;
 const G_MMIN: usize = 2;
 const G_ACC: usize = 3;
 const G_TIRE: usize = 4;
+const G_TMAX: usize = 5;
 
 #[derive(Clone, Copy)]
 struct Track {
@@ -109,6 +110,7 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
             Extremum::new(-s1.moment, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
+            Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
         ],
         history: opts.history.map(|_| History::new(model.n_axles)),
     };
@@ -117,7 +119,7 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
         vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
-        hist.push(model, 0.0, 1, &vals, &s1.u);
+        hist.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
     }
 
     let n = model.ndof;
@@ -169,11 +171,8 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
         peak_moment: b[G_MMAX],
         min_moment: Extremum::new(-b[G_MMIN].value, b[G_MMIN].t),
         peak_accel: if b[G_ACC].value.is_finite() { b[G_ACC] } else { Extremum::new(0.0, touchdown) },
-        min_tire_force: if b[G_TIRE].value.is_finite() {
-            Extremum::new(-b[G_TIRE].value, b[G_TIRE].t)
-        } else {
-            Extremum::new(f64::NAN, f64::NAN)
-        },
+        min_tire_force: super::min_tire(model, b[G_TIRE]),
+        peak_tire_force: b[G_TMAX],
         liftoffs: contact.liftoffs,
         switches: contact.switches,
         stage1_deflection: s1.deflection,
@@ -242,7 +241,7 @@ struct SegEnd {
 struct Run<'a> {
     model: &'a Model,
     opts: &'a ExactOptions,
-    best: [Extremum; 5],
+    best: [Extremum; 6],
     history: Option<History>,
 }
 
@@ -261,9 +260,10 @@ impl Run<'_> {
             t.push(Track { q: out::ACCEL, sign: 1.0, group: G_ACC });
             t.push(Track { q: out::ACCEL, sign: -1.0, group: G_ACC });
         }
-        if contact.tire_window() {
-            for (k, tire) in contact.tires.iter().enumerate() {
-                if *tire == Tire::Contact {
+        for (k, tire) in contact.tires.iter().enumerate() {
+            if *tire == Tire::Contact {
+                t.push(Track { q: out::TIRE0 + k, sign: 1.0, group: G_TMAX });
+                if contact.tire_window() {
                     t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: G_TIRE });
                 }
             }
@@ -364,7 +364,7 @@ impl Run<'_> {
                 for (i, e) in evs.iter().enumerate() {
                     ev_b2[i] = b2(&za, e.q, e.d);
                 }
-                if stoppable && self.settled(seg, &tracks, evs, &za) {
+                if stoppable && self.settled(seg, &tracks, evs, &za, &tr_tol) {
                     break SegEnd { tau: b, event: None, stopped: true };
                 }
             }
@@ -412,16 +412,17 @@ impl Run<'_> {
     }
 
     /// True when no later event can occur and no later value can beat the bests.
-    fn settled(&self, seg: &Segment, tracks: &[Track], evs: &[EventFn], za: &[f64]) -> bool {
+    /// (Comparisons allow 1e-12 of each function's scale: below rounding of the sums.)
+    fn settled(&self, seg: &Segment, tracks: &[Track], evs: &[EventFn], za: &[f64], tols: &[f64]) -> bool {
         for e in evs {
             let env = seg.envelope(e.q, 0, za);
             if e.sign * seg.konst[e.q] - env <= 0.0 {
                 return false;
             }
         }
-        for tr in tracks {
+        for (tr, tol) in tracks.iter().zip(tols) {
             let env = seg.envelope(tr.q, 0, za);
-            if tr.sign * seg.konst[tr.q] + env > self.best[tr.group].value {
+            if tr.sign * seg.konst[tr.q] + env > self.best[tr.group].value + tol {
                 return false;
             }
         }
@@ -466,7 +467,7 @@ impl Run<'_> {
                 *val = seg.eval(q, 0, tau, &z);
             }
             sys.state(seg, tau, &z, &mut u, &mut v);
-            hist.push(model, t, stage, &vals, &u);
+            hist.push(model, t, stage, &vals, &[u.as_slice(), v.as_slice()].concat());
             k += 1;
         }
     }

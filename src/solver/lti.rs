@@ -100,24 +100,29 @@ impl ModalSystem {
         let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
         let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
 
-        // First-order flexible system and its eigendecomposition.
+        // First-order flexible system, balanced as x = [η; η'/ω] so that both
+        // off-diagonal blocks are ±Ω (the eigenvalues are unchanged, their
+        // accuracy no longer suffers from the spread ω_max²/ω_min²).
+        let om: Vec<f64> = lam_u.iter().map(|l| l.sqrt()).collect();
         let a = Mat::<f64>::from_fn(2 * m, 2 * m, |i, j| {
             if i < m {
                 if j == m + i {
-                    1.0
+                    om[i]
                 } else {
                     0.0
                 }
             } else if j < m {
                 if j == i - m {
-                    -lam_u[j]
+                    -om[j]
                 } else {
                     0.0
                 }
             } else {
-                -ctil[(i - m, j - m)]
+                -ctil[(i - m, j - m)] * om[j - m] / om[i - m]
             }
         });
+        // Physical first-order coordinates are D x with D = diag(1, ω).
+        let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
         let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
         let u = eig.U();
         let sv = eig.S();
@@ -164,8 +169,8 @@ impl ModalSystem {
         let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
         for (c, &j) in keep.iter().enumerate() {
             for i in 0..2 * m {
-                v_half[c * 2 * m + i] = u[(i, j)];
-                vinv_half[c * 2 * m + i] = vinv[(j, i)];
+                v_half[c * 2 * m + i] = u[(i, j)] * dscale(i);
+                vinv_half[c * 2 * m + i] = vinv[(j, i)] / dscale(i);
             }
         }
         let mut xp = vec![0.0; 2 * m];

@@ -47,6 +47,8 @@ pub struct History {
     pub tire: Vec<Vec<f64>>,
     /// Vehicle DOFs: body bounce (m), pitch (rad), axle displacements (m).
     pub dofs: Vec<Vec<f64>>,
+    /// Full state `[u; v]` per sample (modal girder coordinates included).
+    pub state: Vec<Vec<f64>>,
 }
 
 impl History {
@@ -54,8 +56,9 @@ impl History {
         History { tire: vec![Vec::new(); k_ax], dofs: vec![Vec::new(); 2 + k_ax], ..Default::default() }
     }
 
-    /// Appends one sample; `vals` are the model outputs, `u` the displacements.
-    fn push(&mut self, model: &Model, t: f64, stage: u8, vals: &[f64], u: &[f64]) {
+    /// Appends one sample; `vals` are the model outputs, `y` the state `[u; v]`.
+    fn push(&mut self, model: &Model, t: f64, stage: u8, vals: &[f64], y: &[f64]) {
+        let u = y;
         self.t.push(t);
         self.stage.push(stage);
         self.deflection.push(vals[out::DEFLECTION]);
@@ -67,6 +70,7 @@ impl History {
         for (j, d) in self.dofs.iter_mut().enumerate() {
             d.push(u[model.n_modes + j]);
         }
+        self.state.push(y.to_vec());
     }
 }
 
@@ -85,6 +89,8 @@ pub struct Response {
     pub peak_accel: Extremum,
     /// Least tire force after the landing tires' first maxima, N.
     pub min_tire_force: Extremum,
+    /// Largest tire force of any tire over the whole process (Stage I included), N.
+    pub peak_tire_force: Extremum,
     /// Contact losses after the first landing.
     pub liftoffs: u32,
     /// Contact switches of any kind.
@@ -140,6 +146,17 @@ pub(crate) fn coupled_first(sys: &lti::ModalSystem) -> (f64, f64) {
         }
     }
     best.unwrap_or((f64::NAN, f64::NAN))
+}
+
+/// The least tire force from the group best (stored negated); under the
+/// unilateral law a tire leaves at exactly 0 N, so rounding below 0 is cleared.
+pub(crate) fn min_tire(model: &Model, best: Extremum) -> Extremum {
+    if !best.value.is_finite() {
+        return Extremum::new(f64::NAN, f64::NAN);
+    }
+    let v = -best.value;
+    let v = if model.contact == crate::scenario::ContactLaw::Unilateral { v.max(0.0) } else { v };
+    Extremum::new(v, best.t)
 }
 
 /// Solves one scenario with the integrator it asks for.

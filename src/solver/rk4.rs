@@ -215,8 +215,9 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         Extremum::new(-s1.moment, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
+        Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
     ];
-    let offer = |best: &mut [Extremum; 5], g: usize, v: f64, t: f64| {
+    let offer = |best: &mut [Extremum; 6], g: usize, v: f64, t: f64| {
         if v > best[g].value {
             best[g] = Extremum::new(v, t);
         }
@@ -227,7 +228,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
         vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
-        hh.push(model, 0.0, 1, &vals, &s1.u);
+        hh.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; n]].concat());
     }
     let mut next_sample = 1i64;
     let mut t = 0.0;
@@ -324,7 +325,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
                         .map(|i| h00 * y[i] + h10 * h_used * dy[i] + h01 * y1[i] + h11 * h_used * dy1[i])
                         .collect();
                     let vals: Vec<f64> = (0..sys.rows.len()).map(|q| sys.eval(q, 0, &yi, &dy)).collect();
-                    hh.push(model, ts, if contact.in_stage3() { 3 } else { 2 }, &vals, &yi[..n]);
+                    hh.push(model, ts, if contact.in_stage3() { 3 } else { 2 }, &vals, &yi);
                     next_sample += 1;
                 }
             }
@@ -359,11 +360,8 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         peak_moment: best[1],
         min_moment: Extremum::new(-best[2].value, best[2].t),
         peak_accel: if best[3].value.is_finite() { best[3] } else { Extremum::new(0.0, touchdown) },
-        min_tire_force: if best[4].value.is_finite() {
-            Extremum::new(-best[4].value, best[4].t)
-        } else {
-            Extremum::new(f64::NAN, f64::NAN)
-        },
+        min_tire_force: super::min_tire(model, best[4]),
+        peak_tire_force: best[5],
         liftoffs: contact.liftoffs,
         switches: contact.switches,
         stage1_deflection: s1.deflection,
@@ -387,9 +385,10 @@ fn tracks(contact: &Contact) -> Vec<(usize, f64, usize)> {
         t.push((out::ACCEL, 1.0, 3));
         t.push((out::ACCEL, -1.0, 3));
     }
-    if contact.tire_window() {
-        for (k, tire) in contact.tires.iter().enumerate() {
-            if *tire == Tire::Contact {
+    for (k, tire) in contact.tires.iter().enumerate() {
+        if *tire == Tire::Contact {
+            t.push((out::TIRE0 + k, 1.0, 5));
+            if contact.tire_window() {
                 t.push((out::TIRE0 + k, -1.0, 4));
             }
         }
