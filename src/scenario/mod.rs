@@ -277,3 +277,20 @@ impl Scenario {
         self.vehicle.axles.iter().map(|a| self.bump.x + s * (a.offset - a_b)).collect()
     }
 }
+
+/// Sets the scalar at dotted path `key` (e.g. `bump.height`) of a scenario
+/// table, creating intermediate tables; the sweep planner's override.
+pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut t = table;
+    for p in parts {
+        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        t = match entry {
+            toml::Value::Table(inner) => inner,
+            _ => return Err(format!("`{p}` in `{key}` is not a table")),
+        };
+    }
+    t.insert(last.to_string(), value);
+    Ok(())
+}
