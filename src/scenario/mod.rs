@@ -243,9 +243,15 @@ pub struct OutputOptions {
 impl Scenario {
     /// Reads and validates a scenario from TOML text; `file` names it in error messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, InputError> {
-        let table: toml::Table = text
-            .parse()
-            .map_err(|e: toml::de::Error| InputError::new(file, "", format!("not valid TOML: {}", e.message().trim())))?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let at = e.span().map_or(String::new(), |s| {
+                let before = &text[..s.start.min(text.len())];
+                let line = before.matches('\n').count() + 1;
+                let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
+                format!(" at line {line}, column {col}")
+            });
+            InputError::new(file, "", format!("not valid TOML{at}: {}", e.message().trim()))
+        })?;
         Self::from_table(&table, file)
     }
 
