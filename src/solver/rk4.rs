@@ -120,7 +120,11 @@ pub fn max_stable_step(model: &Model) -> Result<f64, SolveError> {
         let ev = a.eigenvalues().map_err(|e| SolveError::Eigen { mask, why: format!("{e:?}") })?;
         lams.extend(ev.into_iter().filter(|l| l.norm() > 0.0));
     }
-    let stable = |h: f64| lams.iter().all(|l| amplification(*l * h) <= 1.0 + 1e-12);
+    // Eigenvalues with |λ h| ≪ 1 (the rigid-body pivot of Stage II, whose
+    // defective zero pair the eigensolver returns as ±O(√ε)) are integrated
+    // accurately by RK4 whatever the sign of their rounding: only the
+    // stiff end of the spectrum limits the step.
+    let stable = |h: f64| lams.iter().filter(|l| l.norm() * h > 1e-2).all(|l| amplification(*l * h) <= 1.0 + 1e-12);
     let lmax = lams.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let (mut lo, mut hi) = (0.0, 3.0 / lmax);
     for _ in 0..60 {

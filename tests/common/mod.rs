@@ -12,10 +12,16 @@ pub const TBEAM: &str = include_str!("../../sweeps/tbeam-20m.toml");
 /// The three-axle truck on the 16 m hollow-slab span.
 pub const TRUCK3: &str = include_str!("../../sweeps/truck-3axle-slab16m.toml");
 
-/// Parses `base` and applies `overrides` (dotted key, TOML value text).
+/// Parses `base` and applies `overrides` (dotted key, TOML value text, or
+/// `"!remove"` to delete a key of a top-level table).
 pub fn scenario(base: &str, overrides: &[(&str, &str)]) -> Scenario {
     let mut table: toml::Table = base.parse().expect("base scenario parses");
     for (k, v) in overrides {
+        if *v == "!remove" {
+            let (t, key) = k.rsplit_once('.').expect("dotted key");
+            table[t].as_table_mut().expect("table").remove(key);
+            continue;
+        }
         let value: toml::Table = format!("x = {v}").parse().expect("override value parses");
         set_dotted(&mut table, k, value["x"].clone()).expect("override applies");
     }
