@@ -1,1 +1,64 @@
-fn main() {}
+//! One scenario end to end (assembly, diagonalisation, three stages, summary)
+//! for both integrators: the T-beam case of sweeps/tbeam-20m.toml, 10 and 20
+//! modes, t_end = 5 s.
+
+use bumpsweep::scenario::{set_dotted, Scenario};
+use bumpsweep::{run_scenario, Model};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::hint::black_box;
+
+fn tbeam(modes: i64, method: &str) -> Scenario {
+    let mut t: toml::Table = include_str!("../sweeps/tbeam-20m.toml").parse().unwrap();
+    set_dotted(&mut t, "bridge.modes", toml::Value::Integer(modes)).unwrap();
+    set_dotted(&mut t, "solver.method", toml::Value::String(method.into())).unwrap();
+    set_dotted(&mut t, "solver.dt", toml::Value::Float(1e-4)).unwrap();
+    set_dotted(&mut t, "solver.t_end", toml::Value::Float(5.0)).unwrap();
+    Scenario::from_table(&t, "bench").unwrap()
+}
+
+fn scenario(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scenario");
+    for modes in [10, 20] {
+        let ex = tbeam(modes, "exact");
+        g.bench_with_input(BenchmarkId::new("exact", modes), &ex, |b, sc| {
+            b.iter(|| run_scenario(black_box(sc), "bench", false).unwrap())
+        });
+        let rk = tbeam(modes, "rk4");
+        g.sample_size(20);
+        g.bench_with_input(BenchmarkId::new("rk4_dt1e-4", modes), &rk, |b, sc| {
+            b.iter(|| run_scenario(black_box(sc), "bench", false).unwrap())
+        });
+        g.sample_size(100);
+    }
+    g.finish();
+    // Where the time of `exact` goes: diagonalising the two contact sets versus the rest.
+    let mut g = c.benchmark_group("exact_parts");
+    for modes in [10, 20] {
+        let sc = tbeam(modes, "exact");
+        let m = Model::new(&sc);
+        g.bench_with_input(BenchmarkId::new("diagonalise_stage3", modes), &m, |b, m| {
+            b.iter(|| {
+                bumpsweep::solver::lti::ModalSystem::new(black_box(m), m.all_contact()).unwrap()
+            })
+        });
+        g.bench_with_input(BenchmarkId::new("assemble_model", modes), &sc, |b, sc| {
+            b.iter(|| Model::new(black_box(sc)))
+        });
+        let mut cache = bumpsweep::solver::exact::SystemCache::default();
+        let opts = bumpsweep::solver::exact::ExactOptions::default();
+        g.bench_with_input(
+            BenchmarkId::new("solve_cached_systems", modes),
+            &m,
+            |b, m| {
+                b.iter(|| {
+                    bumpsweep::solver::exact::solve_with(black_box(m), 5.0, &opts, &mut cache)
+                        .unwrap()
+                })
+            },
+        );
+    }
+    g.finish();
+}
+
+criterion_group!(benches, scenario);
+criterion_main!(benches);

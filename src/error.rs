@@ -51,7 +51,9 @@ pub enum SolveError {
         why: String,
     },
     /// A bumped tire never landed before `solver.t_end`.
-    #[error("bumped tire of axle {axle} did not land before t_end = {t_end} s; increase solver.t_end")]
+    #[error(
+        "bumped tire of axle {axle} did not land before t_end = {t_end} s; increase solver.t_end"
+    )]
     NoTouchdown {
         /// 1-based axle number.
         axle: usize,

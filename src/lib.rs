@@ -23,6 +23,10 @@
 //! The physics is written out in `../shared/MODEL.md`; each function's doc
 //! says which equation it implements.
 
+// Numeric kernels index several parallel arrays with one loop variable; the
+// iterator form clippy suggests obscures the equations they transcribe.
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod io;
 pub mod model;

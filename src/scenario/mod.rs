@@ -76,7 +76,10 @@ impl Damping {
         match *self {
             Damping::Constant(xi) => xi,
             Damping::Rayleigh { f1, f2, xi1, xi2 } => {
-                let (w1, w2) = (2.0 * std::f64::consts::PI * f1, 2.0 * std::f64::consts::PI * f2);
+                let (w1, w2) = (
+                    2.0 * std::f64::consts::PI * f1,
+                    2.0 * std::f64::consts::PI * f2,
+                );
                 // xi(w) = alpha/(2w) + beta w/2 through both points.
                 let beta = 2.0 * (xi2 * w2 - xi1 * w1) / (w2 * w2 - w1 * w1);
                 let alpha = 2.0 * xi1 * w1 - beta * w1 * w1;
@@ -250,7 +253,11 @@ impl Scenario {
                 let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
                 format!(" at line {line}, column {col}")
             });
-            InputError::new(file, "", format!("not valid TOML{at}: {}", e.message().trim()))
+            InputError::new(
+                file,
+                "",
+                format!("not valid TOML{at}: {}", e.message().trim()),
+            )
         })?;
         Self::from_table(&table, file)
     }
@@ -262,14 +269,19 @@ impl Scenario {
 
     /// Reads a scenario from a TOML table, ignoring the listed top-level tables
     /// (a sweep file's `sweep` and `limit`).
-    pub fn from_table_ignoring(table: &toml::Table, file: &str, ignore: &[&str]) -> Result<Self, InputError> {
+    pub fn from_table_ignoring(
+        table: &toml::Table,
+        file: &str,
+        ignore: &[&str],
+    ) -> Result<Self, InputError> {
         parse::scenario(table, file, ignore)
     }
 
     /// Reads a scenario file from disk.
     pub fn from_file(path: &std::path::Path) -> Result<Self, InputError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
         Self::from_toml_str(&text, &name)
     }
 
@@ -280,7 +292,11 @@ impl Scenario {
             Facing::PlusX => 1.0,
             Facing::MinusX => -1.0,
         };
-        self.vehicle.axles.iter().map(|a| self.bump.x + s * (a.offset - a_b)).collect()
+        self.vehicle
+            .axles
+            .iter()
+            .map(|a| self.bump.x + s * (a.offset - a_b))
+            .collect()
     }
 }
 
@@ -291,7 +307,9 @@ pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Res
     let last = parts.pop().ok_or("empty key")?;
     let mut t = table;
     for p in parts {
-        let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        let entry = t
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
         t = match entry {
             toml::Value::Table(inner) => inner,
             _ => return Err(format!("`{p}` in `{key}` is not a table")),

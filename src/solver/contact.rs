@@ -129,18 +129,34 @@ impl Contact {
             match t {
                 Tire::Contact => {
                     if self.law == ContactLaw::Unilateral {
-                        v.push(EventFn { kind: EventKind::Leave(k), q: out::TIRE0 + k, d: 0, sign: 1.0 });
+                        v.push(EventFn {
+                            kind: EventKind::Leave(k),
+                            q: out::TIRE0 + k,
+                            d: 0,
+                            sign: 1.0,
+                        });
                     }
                     if self.first_max_pending[k] {
-                        v.push(EventFn { kind: EventKind::FirstMax(k), q: out::TIRE0 + k, d: 1, sign: 1.0 });
+                        v.push(EventFn {
+                            kind: EventKind::FirstMax(k),
+                            q: out::TIRE0 + k,
+                            d: 1,
+                            sign: 1.0,
+                        });
                     }
                 }
-                Tire::Off { armed: true } => {
-                    v.push(EventFn { kind: EventKind::Land(k), q: pen(model, k), d: 0, sign: -1.0 })
-                }
-                Tire::Off { armed: false } => {
-                    v.push(EventFn { kind: EventKind::Arm(k), q: pen(model, k), d: 0, sign: 1.0 })
-                }
+                Tire::Off { armed: true } => v.push(EventFn {
+                    kind: EventKind::Land(k),
+                    q: pen(model, k),
+                    d: 0,
+                    sign: -1.0,
+                }),
+                Tire::Off { armed: false } => v.push(EventFn {
+                    kind: EventKind::Arm(k),
+                    q: pen(model, k),
+                    d: 0,
+                    sign: 1.0,
+                }),
             }
         }
         v
@@ -175,7 +191,10 @@ impl Contact {
                 self.first_max_pending[k] = false;
             }
         }
-        if self.tire_window_from.is_none() && self.touchdown.is_some() && !self.first_max_pending.iter().any(|p| *p) {
+        if self.tire_window_from.is_none()
+            && self.touchdown.is_some()
+            && !self.first_max_pending.iter().any(|p| *p)
+        {
             self.tire_window_from = Some(t);
         }
     }

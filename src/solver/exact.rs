@@ -21,8 +21,9 @@ use faer::c64;
 /// Options of the exact integrator.
 #[derive(Debug, Clone)]
 pub struct ExactOptions {
-    /// Scan grid, s: affects speed only, never the answer.
-    pub grid: f64,
+    /// Scan grid, s (default: 1/20 of the girder's first period, within
+    /// 0.5–10 ms): it affects the speed only, never the answer.
+    pub grid: Option<f64>,
     /// Stop once the decaying response provably cannot change the summary.
     pub early_stop: bool,
     /// Sample a history at this interval, s.
@@ -31,7 +32,11 @@ pub struct ExactOptions {
 
 impl Default for ExactOptions {
     fn default() -> Self {
-        ExactOptions { grid: 2e-3, early_stop: true, history: None }
+        ExactOptions {
+            grid: None,
+            early_stop: true,
+            history: None,
+        }
     }
 }
 
@@ -58,21 +63,49 @@ struct Cand {
     fa: f64,
     b: f64,
     fb: f64,
+    /// `e^{λ a}`.
+    za: Vec<c64>,
+    /// Whether `b - a` is the full grid step (the halving table applies).
+    full: bool,
 }
 
-/// Cache of diagonalised contact configurations of one model.
+/// `e^{λ m}` at the midpoint of an interval at bisection depth `depth` starting at `a`.
+fn midpoint_exps(
+    seg: &Segment,
+    table: Option<&[Vec<c64>]>,
+    za: &[c64],
+    depth: u32,
+    m: f64,
+) -> Vec<c64> {
+    match table {
+        Some(t) if (depth as usize + 1) < t.len() => za
+            .iter()
+            .zip(&t[depth as usize + 1])
+            .map(|(a, e)| a * e)
+            .collect(),
+        _ => exps_of(seg, m),
+    }
+}
+
+/// Cache of diagonalised contact configurations of one model (and scan grid).
 #[derive(Default)]
 pub struct SystemCache {
     systems: Vec<ModalSystem>,
 }
 
 impl SystemCache {
-    /// The system of `mask`, diagonalised on first use.
-    pub fn get(&mut self, model: &Model, mask: u32) -> Result<&ModalSystem, SolveError> {
-        if let Some(i) = self.systems.iter().position(|s| s.mask == mask) {
+    /// The system of `mask`, diagonalised (with its grid table for `grid`) on first use.
+    pub fn get(&mut self, model: &Model, mask: u32, grid: f64) -> Result<&ModalSystem, SolveError> {
+        if let Some(i) = self
+            .systems
+            .iter()
+            .position(|s| s.mask == mask && s.grid == grid)
+        {
             return Ok(&self.systems[i]);
         }
-        self.systems.push(ModalSystem::new(model, mask)?);
+        let mut sys = ModalSystem::new(model, mask)?;
+        sys.set_grid(grid);
+        self.systems.push(sys);
         Ok(self.systems.last().expect("just pushed"))
     }
 }
@@ -84,10 +117,22 @@ pub fn solve(model: &Model, t_end: f64, opts: &ExactOptions) -> Result<Response,
 }
 
 /// As [`solve`], reusing (and filling) a cache of diagonalised configurations.
-pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut SystemCache) -> Result<Response, SolveError> {
+pub fn solve_with(
+    model: &Model,
+    t_end: f64,
+    opts: &ExactOptions,
+    cache: &mut SystemCache,
+) -> Result<Response, SolveError> {
+    let grid = opts
+        .grid
+        .unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
+    let opts = &ExactOptions {
+        grid: Some(grid),
+        ..opts.clone()
+    };
     let s1 = stage1(model)?;
     let all = model.all_contact();
-    let (f1c, z1c) = coupled_first(cache.get(model, all)?);
+    let (f1c, z1c) = coupled_first(cache.get(model, all, grid)?);
     let u_st = model.static_solution(all, false)?;
     let st_tires: Vec<f64> = (0..model.n_axles)
         .map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st))
@@ -110,7 +155,10 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
             Extremum::new(-s1.moment, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
-            Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
+            Extremum::new(
+                s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                0.0,
+            ),
         ],
         history: opts.history.map(|_| History::new(model.n_axles)),
     };
@@ -119,7 +167,13 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
         vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
-        hist.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
+        hist.push(
+            model,
+            0.0,
+            1,
+            &vals,
+            &[s1.u.clone(), vec![0.0; model.ndof]].concat(),
+        );
     }
 
     let n = model.ndof;
@@ -130,9 +184,12 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
     let mut t_followed = t_end;
     loop {
         if contact.switches > MAX_SWITCHES {
-            return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
+            return Err(SolveError::TooManyEvents {
+                limit: MAX_SWITCHES,
+                time: t,
+            });
         }
-        let sys = cache.get(model, contact.mask())?;
+        let sys = cache.get(model, contact.mask(), grid)?;
         sys.start(&u, &v, &mut seg);
         let evs = contact.event_fns(model);
         if let Some(ev) = immediate(&seg, &evs) {
@@ -147,7 +204,9 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
         let end = run.segment(sys, &seg, &contact, &evs, t, horizon);
         let mut z = Vec::new();
         seg.exps(end.tau, &mut z);
-        let event = end.event.map(|e| (e, leaving_armed(model, &seg, e.kind, end.tau)));
+        let event = end
+            .event
+            .map(|e| (e, leaving_armed(model, &seg, e.kind, end.tau)));
         sys.state(&seg, end.tau, &z, &mut u, &mut v);
         t += end.tau;
         match event {
@@ -170,7 +229,11 @@ pub fn solve_with(model: &Model, t_end: f64, opts: &ExactOptions, cache: &mut Sy
         peak_deflection: b[G_DEFL],
         peak_moment: b[G_MMAX],
         min_moment: Extremum::new(-b[G_MMIN].value, b[G_MMIN].t),
-        peak_accel: if b[G_ACC].value.is_finite() { b[G_ACC] } else { Extremum::new(0.0, touchdown) },
+        peak_accel: if b[G_ACC].value.is_finite() {
+            b[G_ACC]
+        } else {
+            Extremum::new(0.0, touchdown)
+        },
         min_tire_force: super::min_tire(model, b[G_TIRE]),
         peak_tire_force: b[G_TMAX],
         liftoffs: contact.liftoffs,
@@ -196,7 +259,9 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
 /// Whether a tire leaving at `tau` is already at non-positive penetration
 /// (always so without tire damping, where the force and penetration vanish together).
 fn leaving_armed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> bool {
-    let EventKind::Leave(k) = kind else { return false };
+    let EventKind::Leave(k) = kind else {
+        return false;
+    };
     if model.axles[k].tire_damping == 0.0 {
         return true;
     }
@@ -205,7 +270,11 @@ fn leaving_armed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> boo
 
 fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
     let ones = vec![1.0; seg.h];
-    let base = if d == 0 { seg.konst[q].abs() + seg.poly[q][0].abs() } else { seg.poly[q][1].abs() };
+    let base = if d == 0 {
+        seg.konst[q].abs() + seg.poly[q][0].abs()
+    } else {
+        seg.poly[q][1].abs()
+    };
     base + seg.envelope(q, d, &ones)
 }
 
@@ -245,26 +314,50 @@ struct Run<'a> {
     history: Option<History>,
 }
 
-fn abs_exps(seg: &Segment, tau: f64) -> Vec<f64> {
-    seg.lam.iter().map(|l| (l.re * tau).exp()).collect()
-}
-
 impl Run<'_> {
     fn tracks(&self, contact: &Contact) -> Vec<Track> {
         let mut t = vec![
-            Track { q: out::DEFLECTION, sign: 1.0, group: G_DEFL },
-            Track { q: out::MOMENT, sign: 1.0, group: G_MMAX },
-            Track { q: out::MOMENT, sign: -1.0, group: G_MMIN },
+            Track {
+                q: out::DEFLECTION,
+                sign: 1.0,
+                group: G_DEFL,
+            },
+            Track {
+                q: out::MOMENT,
+                sign: 1.0,
+                group: G_MMAX,
+            },
+            Track {
+                q: out::MOMENT,
+                sign: -1.0,
+                group: G_MMIN,
+            },
         ];
         if contact.in_stage3() {
-            t.push(Track { q: out::ACCEL, sign: 1.0, group: G_ACC });
-            t.push(Track { q: out::ACCEL, sign: -1.0, group: G_ACC });
+            t.push(Track {
+                q: out::ACCEL,
+                sign: 1.0,
+                group: G_ACC,
+            });
+            t.push(Track {
+                q: out::ACCEL,
+                sign: -1.0,
+                group: G_ACC,
+            });
         }
         for (k, tire) in contact.tires.iter().enumerate() {
             if *tire == Tire::Contact {
-                t.push(Track { q: out::TIRE0 + k, sign: 1.0, group: G_TMAX });
+                t.push(Track {
+                    q: out::TIRE0 + k,
+                    sign: 1.0,
+                    group: G_TMAX,
+                });
                 if contact.tire_window() {
-                    t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: G_TIRE });
+                    t.push(Track {
+                        q: out::TIRE0 + k,
+                        sign: -1.0,
+                        group: G_TIRE,
+                    });
                 }
             }
         }
@@ -277,26 +370,48 @@ impl Run<'_> {
         }
     }
 
-    fn segment(&mut self, sys: &ModalSystem, seg: &Segment, contact: &Contact, evs: &[EventFn], t0: f64, horizon: f64) -> SegEnd {
+    fn segment(
+        &mut self,
+        sys: &ModalSystem,
+        seg: &Segment,
+        contact: &Contact,
+        evs: &[EventFn],
+        t0: f64,
+        horizon: f64,
+    ) -> SegEnd {
         let tracks = self.tracks(contact);
         if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
             // A tire off the deck carries 0 N.
             self.offer(G_TIRE, 0.0, t0);
         }
         let h = seg.h;
-        let dt = self.opts.grid;
+        let dt = self.opts.grid.expect("grid set in solve_with");
         let step: Vec<c64> = seg.lam.iter().map(|l| (l * dt).exp()).collect();
         let step_abs: Vec<f64> = step.iter().map(|s| s.norm()).collect();
         let mut z = vec![c64::new(1.0, 0.0); h];
         let mut za = vec![1.0; h];
         let mut zb = vec![c64::new(0.0, 0.0); h];
-        let tr_tol: Vec<f64> = tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)).collect();
-        let ev_tol: Vec<f64> = evs.iter().map(|e| 1e-10 * scale_of(seg, e.q, e.d)).collect();
-        let b2 = |za: &[f64], q: usize, d: u32| seg.envelope(q, d + 2, za) + if d == 0 { 2.0 * seg.poly[q][2].abs() } else { 0.0 };
-        let mut tr_b2: Vec<f64> = tracks.iter().map(|tr| b2(&za, tr.q, 0)).collect();
-        let mut ev_b2: Vec<f64> = evs.iter().map(|e| b2(&za, e.q, e.d)).collect();
-        let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();
-        let mut fa_ev: Vec<f64> = evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z)).collect();
+        let tr_tol: Vec<f64> = tracks
+            .iter()
+            .map(|tr| 1e-12 * scale_of(seg, tr.q, 0))
+            .collect();
+        let ev_tol: Vec<f64> = evs
+            .iter()
+            .map(|e| 1e-10 * scale_of(seg, e.q, e.d))
+            .collect();
+        let mut tr_slack: Vec<f64> = tracks
+            .iter()
+            .map(|tr| seg.slack(tr.q, 0, &za, dt))
+            .collect();
+        let mut ev_slack: Vec<f64> = evs.iter().map(|e| seg.slack(e.q, e.d, &za, dt)).collect();
+        let mut fa_tr: Vec<f64> = tracks
+            .iter()
+            .map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z))
+            .collect();
+        let mut fa_ev: Vec<f64> = evs
+            .iter()
+            .map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z))
+            .collect();
         for (i, tr) in tracks.iter().enumerate() {
             self.offer(tr.group, fa_tr[i], t0);
         }
@@ -328,7 +443,20 @@ impl Run<'_> {
             // Earliest event in (a, b].
             let mut first: Option<(f64, usize)> = None;
             for (i, e) in evs.iter().enumerate() {
-                if let Some((lo, hi)) = first_bracket(seg, e, a, fa_ev[i], b, fb_ev[i], ev_b2[i], ev_tol[i], 0) {
+                if fa_ev[i].min(fb_ev[i]) - ev_slack[i] > 0.0 {
+                    continue;
+                }
+                let table = full.then_some(sys.halving.as_slice());
+                if let Some((lo, hi)) = first_bracket(
+                    seg,
+                    e,
+                    table,
+                    (a, fa_ev[i], &z),
+                    (b, fb_ev[i], &zb),
+                    &za,
+                    ev_tol[i],
+                    0,
+                ) {
                     let root = refine_root(seg, e, lo, hi);
                     if first.is_none_or(|f| root < f.0) {
                         first = Some((root, i));
@@ -342,30 +470,49 @@ impl Run<'_> {
             for (i, tr) in tracks.iter().enumerate() {
                 fb_tr[i] = tr.sign * seg.eval(tr.q, 0, b, &zb);
                 self.offer(tr.group, fb_tr[i], t0 + b);
-                let w = b - a;
-                let ub = fa_tr[i].max(fb_tr[i]) + w * w / 8.0 * tr_b2[i];
+                let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
                 if ub > self.best[tr.group].value + tr_tol[i] {
-                    cands.push(Cand { track: i, a, fa: fa_tr[i], b, fb: fb_tr[i] });
+                    cands.push(Cand {
+                        track: i,
+                        a,
+                        fa: fa_tr[i],
+                        b,
+                        fb: fb_tr[i],
+                        za: z.clone(),
+                        full: full && first.is_none(),
+                    });
                 }
             }
             if let Some((te, i)) = first {
-                break SegEnd { tau: te, event: Some(evs[i]), stopped: false };
+                break SegEnd {
+                    tau: te,
+                    event: Some(evs[i]),
+                    stopped: false,
+                };
             }
             if !full {
-                break SegEnd { tau: b, event: None, stopped: false };
+                break SegEnd {
+                    tau: b,
+                    event: None,
+                    stopped: false,
+                };
             }
             for j in 0..h {
                 za[j] *= step_abs[j];
             }
             if steps % 16 == 0 {
                 for (i, tr) in tracks.iter().enumerate() {
-                    tr_b2[i] = b2(&za, tr.q, 0);
+                    tr_slack[i] = seg.slack(tr.q, 0, &za, dt);
                 }
                 for (i, e) in evs.iter().enumerate() {
-                    ev_b2[i] = b2(&za, e.q, e.d);
+                    ev_slack[i] = seg.slack(e.q, e.d, &za, dt);
                 }
                 if stoppable && self.settled(seg, &tracks, evs, &za, &tr_tol) {
-                    break SegEnd { tau: b, event: None, stopped: true };
+                    break SegEnd {
+                        tau: b,
+                        event: None,
+                        stopped: true,
+                    };
                 }
             }
             a = b;
@@ -378,9 +525,19 @@ impl Run<'_> {
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         for c in &cands {
             let tr = tracks[c.track];
-            let zabs = abs_exps(seg, c.a);
-            let bound = b2(&zabs, tr.q, 0);
-            self.refine(seg, tr, t0, c.a, c.fa, c.b, c.fb, bound, tr_tol[c.track], 0);
+            let zabs: Vec<f64> = c.za.iter().map(|z| z.norm()).collect();
+            let table = c.full.then_some(sys.halving.as_slice());
+            self.refine(
+                seg,
+                tr,
+                t0,
+                (c.a, c.fa, &c.za),
+                (c.b, c.fb),
+                table,
+                &zabs,
+                tr_tol[c.track],
+                0,
+            );
         }
         // Polish the peak times found in this segment (Newton on Q' = 0).
         for tr in &tracks {
@@ -413,7 +570,14 @@ impl Run<'_> {
 
     /// True when no later event can occur and no later value can beat the bests.
     /// (Comparisons allow 1e-12 of each function's scale: below rounding of the sums.)
-    fn settled(&self, seg: &Segment, tracks: &[Track], evs: &[EventFn], za: &[f64], tols: &[f64]) -> bool {
+    fn settled(
+        &self,
+        seg: &Segment,
+        tracks: &[Track],
+        evs: &[EventFn],
+        za: &[f64],
+        tols: &[f64],
+    ) -> bool {
         for e in evs {
             let env = seg.envelope(e.q, 0, za);
             if e.sign * seg.konst[e.q] - env <= 0.0 {
@@ -429,25 +593,75 @@ impl Run<'_> {
         true
     }
 
+    /// Branch and bound for the maximum of track `tr` on `[a, b]`: an interval
+    /// whose end values plus its slack cannot beat the best is dropped.
     #[allow(clippy::too_many_arguments)]
-    fn refine(&mut self, seg: &Segment, tr: Track, t0: f64, a: f64, fa: f64, b: f64, fb: f64, b2: f64, tol: f64, depth: u32) {
+    fn refine(
+        &mut self,
+        seg: &Segment,
+        tr: Track,
+        t0: f64,
+        (a, fa, za): (f64, f64, &[c64]),
+        (b, fb): (f64, f64),
+        table: Option<&[Vec<c64>]>,
+        zabs: &[f64],
+        tol: f64,
+        depth: u32,
+    ) {
         let w = b - a;
-        if fa.max(fb) + w * w / 8.0 * b2 <= self.best[tr.group].value + tol || depth >= 60 {
+        if depth >= 60
+            || fa.max(fb) + seg.slack(tr.q, 0, zabs, w) <= self.best[tr.group].value + tol
+        {
             return;
         }
         let m = 0.5 * (a + b);
-        let fm = tr.sign * seg.eval(tr.q, 0, m, &exps_of(seg, m));
+        let zm = midpoint_exps(seg, table, za, depth, m);
+        let fm = tr.sign * seg.eval(tr.q, 0, m, &zm);
         self.offer(tr.group, fm, t0 + m);
+        let left = |s: &mut Self| {
+            s.refine(
+                seg,
+                tr,
+                t0,
+                (a, fa, za),
+                (m, fm),
+                table,
+                zabs,
+                tol,
+                depth + 1,
+            )
+        };
+        let right = |s: &mut Self| {
+            s.refine(
+                seg,
+                tr,
+                t0,
+                (m, fm, &zm),
+                (b, fb),
+                table,
+                zabs,
+                tol,
+                depth + 1,
+            )
+        };
         if fa >= fb {
-            self.refine(seg, tr, t0, a, fa, m, fm, b2, tol, depth + 1);
-            self.refine(seg, tr, t0, m, fm, b, fb, b2, tol, depth + 1);
+            left(self);
+            right(self);
         } else {
-            self.refine(seg, tr, t0, m, fm, b, fb, b2, tol, depth + 1);
-            self.refine(seg, tr, t0, a, fa, m, fm, b2, tol, depth + 1);
+            right(self);
+            left(self);
         }
     }
 
-    fn sample(&mut self, sys: &ModalSystem, seg: &Segment, contact: &Contact, t0: f64, tau_end: f64, dt_out: f64) {
+    fn sample(
+        &mut self,
+        sys: &ModalSystem,
+        seg: &Segment,
+        contact: &Contact,
+        t0: f64,
+        tau_end: f64,
+        dt_out: f64,
+    ) {
         let model = self.model;
         let hist = self.history.as_mut().expect("history");
         let stage = if contact.in_stage3() { 3 } else { 2 };
@@ -467,7 +681,13 @@ impl Run<'_> {
                 *val = seg.eval(q, 0, tau, &z);
             }
             sys.state(seg, tau, &z, &mut u, &mut v);
-            hist.push(model, t, stage, &vals, &[u.as_slice(), v.as_slice()].concat());
+            hist.push(
+                model,
+                t,
+                stage,
+                &vals,
+                &[u.as_slice(), v.as_slice()].concat(),
+            );
             k += 1;
         }
     }
@@ -479,32 +699,69 @@ fn exps_of(seg: &Segment, tau: f64) -> Vec<c64> {
     z
 }
 
-/// A bracket `(lo, hi)` around the first crossing of `e` from > 0 to ≤ 0 in `(a, b]`.
+/// A bracket `(lo, hi)` around the first crossing of `e` from > 0 to ≤ 0 in `(a, b]`;
+/// `zabs` bounds `|e^{λ τ}|` on the interval.
 #[allow(clippy::too_many_arguments)]
-fn first_bracket(seg: &Segment, e: &EventFn, a: f64, fa: f64, b: f64, fb: f64, b2: f64, tol: f64, depth: u32) -> Option<(f64, f64)> {
+fn first_bracket(
+    seg: &Segment,
+    e: &EventFn,
+    table: Option<&[Vec<c64>]>,
+    (a, fa, za): (f64, f64, &[c64]),
+    (b, fb, zb): (f64, f64, &[c64]),
+    zabs: &[f64],
+    tol: f64,
+    depth: u32,
+) -> Option<(f64, f64)> {
     if fb <= 0.0 {
         return Some((a, b));
     }
     let w = b - a;
-    if fa.min(fb) - w * w / 8.0 * b2 > 0.0 || depth > 50 || w <= 1e-14 * (1.0 + b) {
+    if fa.min(fb) - seg.slack(e.q, e.d, zabs, w) > 0.0 || depth > 50 || w <= 1e-14 * (1.0 + b) {
         return None;
     }
-    let za = exps_of(seg, a);
-    let da = e.sign * seg.eval(e.q, e.d + 1, a, &za);
+    // Derivative tests at the ends, with the curvature bound of the whole interval.
+    let b2 = seg.envelope(e.q, e.d + 2, zabs)
+        + if e.d == 0 {
+            2.0 * seg.poly[e.q][2].abs()
+        } else {
+            0.0
+        };
+    let da = e.sign * seg.eval(e.q, e.d + 1, a, za);
     if fa >= -tol && da - 0.5 * b2 * w > 0.0 {
         return None; // rising away from a
     }
-    let zb = exps_of(seg, b);
-    let db = e.sign * seg.eval(e.q, e.d + 1, b, &zb);
+    let db = e.sign * seg.eval(e.q, e.d + 1, b, zb);
     if db + 0.5 * b2 * w < 0.0 {
         return None; // falling into b, and f(b) > 0
     }
     let m = 0.5 * (a + b);
-    let fm = e.sign * seg.eval(e.q, e.d, m, &exps_of(seg, m));
+    let zm = midpoint_exps(seg, table, za, depth, m);
+    let fm = e.sign * seg.eval(e.q, e.d, m, &zm);
     if fm <= 0.0 {
         return Some((a, m));
     }
-    first_bracket(seg, e, a, fa, m, fm, b2, tol, depth + 1).or_else(|| first_bracket(seg, e, m, fm, b, fb, b2, tol, depth + 1))
+    first_bracket(
+        seg,
+        e,
+        table,
+        (a, fa, za),
+        (m, fm, &zm),
+        zabs,
+        tol,
+        depth + 1,
+    )
+    .or_else(|| {
+        first_bracket(
+            seg,
+            e,
+            table,
+            (m, fm, &zm),
+            (b, fb, zb),
+            zabs,
+            tol,
+            depth + 1,
+        )
+    })
 }
 
 /// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:

@@ -45,7 +45,14 @@ pub struct ModalSystem {
     rv: Vec<f64>,    // n_out × r
     /// Girder share of kinetic energy of each kept eigenpair.
     pub girder_share: Vec<f64>,
+    /// `e^{λ_j Δ / 2^d}` for d = 0..=[`HALVINGS`], for the scan grid Δ of [`Self::set_grid`].
+    pub halving: Vec<Vec<c64>>,
+    /// The grid Δ of `halving`, s.
+    pub grid: f64,
 }
+
+/// Depth of the table of halved grid steps (Δ / 2^40 ≈ 2e-15 s at Δ = 2 ms).
+pub const HALVINGS: usize = 40;
 
 impl ModalSystem {
     /// Diagonalises configuration `mask` of `model`, with the model's output functionals.
@@ -68,20 +75,35 @@ impl ModalSystem {
                 rt[(i, c)] = s[i] * v[i];
             }
         }
-        let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
+        let q = if r == 0 {
+            Mat::<f64>::identity(n, n)
+        } else {
+            rt.qr().compute_Q()
+        };
         // Q's first r columns span the rigid modes; the rest is the flexible complement.
         let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
         let qf = q.subcols(r, m).to_owned();
         let kf = qf.transpose() * &ktil * &qf;
         let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
-        let evd = kf.self_adjoint_eigen(Side::Lower).map_err(|e| eig_err(format!("{e:?}")))?;
+        let evd = kf
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|e| eig_err(format!("{e:?}")))?;
         let lam_u: Vec<f64> = evd.S().column_vector().iter().copied().collect();
         if lam_u[0] <= 0.0 {
-            return Err(eig_err(format!("flexible stiffness not positive definite (λ = {})", lam_u[0])));
+            return Err(eig_err(format!(
+                "flexible stiffness not positive definite (λ = {})",
+                lam_u[0]
+            )));
         }
         let qu = &qf * evd.U();
-        let phi_f: Vec<f64> = (0..m).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| qu[(i, c)] / s[i]).collect();
-        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
+        let phi_f: Vec<f64> = (0..m)
+            .flat_map(|c| (0..n).map(move |i| (c, i)))
+            .map(|(c, i)| qu[(i, c)] / s[i])
+            .collect();
+        let phi_r: Vec<f64> = (0..r)
+            .flat_map(|c| (0..n).map(move |i| (c, i)))
+            .map(|(c, i)| q[(i, c)] / s[i])
+            .collect();
 
         // Modal damping (flexible block) and loads.
         let col = |p: &[f64], c: usize| -> Vec<f64> { p[c * n..(c + 1) * n].to_vec() };
@@ -89,7 +111,9 @@ impl ModalSystem {
         let cphi: Vec<Vec<f64>> = (0..m)
             .map(|c| {
                 let ph = col(&phi_f, c);
-                (0..n).map(|i| (0..n).map(|j| cmat[i * n + j] * ph[j]).sum()).collect()
+                (0..n)
+                    .map(|i| (0..n).map(|j| cmat[i * n + j] * ph[j]).sum())
+                    .collect()
             })
             .collect();
         for a in 0..m {
@@ -97,8 +121,12 @@ impl ModalSystem {
                 ctil[(a, b)] = (0..n).map(|i| phi_f[a * n + i] * cphi[b][i]).sum();
             }
         }
-        let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
-        let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
+        let f_f: Vec<f64> = (0..m)
+            .map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum())
+            .collect();
+        let f_r: Vec<f64> = (0..r)
+            .map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum())
+            .collect();
 
         // First-order flexible system, balanced as x = [η; η'/ω] so that both
         // off-diagonal blocks are ±Ω (the eigenvalues are unchanged, their
@@ -153,17 +181,28 @@ impl ModalSystem {
         let mut err = 0.0f64;
         for i in 0..2 * m {
             for j in 0..2 * m {
-                let e = prod[(i, j)] - if i == j { c64::new(1.0, 0.0) } else { c64::new(0.0, 0.0) };
+                let e = prod[(i, j)]
+                    - if i == j {
+                        c64::new(1.0, 0.0)
+                    } else {
+                        c64::new(0.0, 0.0)
+                    };
                 err = err.max(e.norm());
             }
         }
-        if !(err < 1e-6) {
+        if err.is_nan() || err >= 1e-6 {
             return Err(eig_err(format!("eigenvectors nearly dependent (|V⁻¹V - I| = {err:.1e}): a mode is close to critical damping")));
         }
         let h = keep.len();
         let lam: Vec<c64> = keep
             .iter()
-            .map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] })
+            .map(|&j| {
+                if fac_is_real(all[j]) {
+                    c64::new(all[j].re, 0.0)
+                } else {
+                    all[j]
+                }
+            })
             .collect();
         let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
         let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
@@ -236,6 +275,7 @@ impl ModalSystem {
                 rv[qi * r + c] = (0..n).map(|i| row.row[n + i] * phi_r[c * n + i]).sum();
             }
         }
+        clear_avx_state();
         Ok(ModalSystem {
             mask,
             n,
@@ -256,7 +296,21 @@ impl ModalSystem {
             ru,
             rv,
             girder_share,
+            halving: Vec::new(),
+            grid: 0.0,
         })
+    }
+
+    /// Tabulates the exponentials of the scan grid `dt` and its halvings, so
+    /// that bisection inside a grid interval costs one multiply per mode.
+    pub fn set_grid(&mut self, dt: f64) {
+        self.grid = dt;
+        self.halving = (0..=HALVINGS)
+            .map(|d| {
+                let w = dt / (1u64 << d) as f64;
+                self.lam.iter().map(|l| (l * w).exp()).collect()
+            })
+            .collect();
     }
 
     /// Number of rigid-body modes (the response has a quadratic part when > 0).
@@ -298,19 +352,30 @@ impl ModalSystem {
         seg.er1.clear();
         for c in 0..r {
             let ph = &self.phi_r[c * n..(c + 1) * n];
-            seg.er0.push((0..n).map(|i| ph[i] * self.mass[i] * u0[i]).sum());
-            seg.er1.push((0..n).map(|i| ph[i] * self.mass[i] * v0[i]).sum());
+            seg.er0
+                .push((0..n).map(|i| ph[i] * self.mass[i] * u0[i]).sum());
+            seg.er1
+                .push((0..n).map(|i| ph[i] * self.mass[i] * v0[i]).sum());
         }
         seg.h = h;
         seg.n_out = self.n_out;
         seg.lam.clear();
         seg.lam.extend_from_slice(&self.lam);
         seg.w.clear();
+        seg.wabs.clear();
         seg.poly.clear();
         seg.konst.clear();
+        seg.labs.clear();
+        seg.labs.extend(self.lam.iter().map(|l| l.norm()));
+        seg.order.clear();
+        seg.order.extend(0..h);
+        seg.order
+            .sort_by(|&a, &b| seg.labs[a].total_cmp(&seg.labs[b]));
         for q in 0..self.n_out {
             for j in 0..h {
-                seg.w.push(self.p[q * h + j] * seg.c[j]);
+                let w = self.p[q * h + j] * seg.c[j];
+                seg.w.push(w);
+                seg.wabs.push(w.norm());
             }
             let (mut p0, mut p1, mut p2) = (0.0, 0.0, 0.0);
             for c in 0..r {
@@ -357,6 +422,29 @@ impl ModalSystem {
     }
 }
 
+/// Clears the upper halves of the AVX registers after faer's vectorised code.
+///
+/// faer returns with them dirty; the SSE-encoded libm entry points (`exp`,
+/// `sin`, `cos`) then pay a state-transition penalty on every call: measured
+/// here, a complex `exp` went from 12.6 ns to 293 ns after one eigensolve.
+pub fn clear_avx_state() {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU supports AVX (checked above); vzeroupper only
+            // zeroes the upper register halves, which no live value occupies
+            // between Rust statements.
+            unsafe { zeroupper() }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn zeroupper() {
+    std::arch::x86_64::_mm256_zeroupper();
+}
+
 fn fac_is_real(l: c64) -> bool {
     l.im.abs() <= 1e-12 * l.norm()
 }
@@ -376,6 +464,12 @@ pub struct Segment {
     pub n_out: usize,
     /// Weights `w_{q,j}` (n_out × h).
     pub w: Vec<c64>,
+    /// Their moduli.
+    pub wabs: Vec<f64>,
+    /// Moduli of the eigenvalues.
+    pub labs: Vec<f64>,
+    /// Eigenvalue indices by increasing modulus.
+    pub order: Vec<usize>,
     /// Rigid-body polynomial `[p0, p1, p2]` per output.
     pub poly: Vec<[f64; 3]>,
     /// Constant (static) part per output.
@@ -420,12 +514,40 @@ impl Segment {
 
     /// Bound on `|Q^{(d)}(τ) - (static + polynomial)|` for all τ ≥ `tau`, given `|z_j(tau)|` in `za`.
     pub fn envelope(&self, q: usize, d: u32, za: &[f64]) -> f64 {
-        let w = &self.w[q * self.h..(q + 1) * self.h];
+        let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let mut s = 0.0;
         for j in 0..self.h {
-            s += w[j].norm() * self.lam[j].norm().powi(d as i32) * za[j];
+            s += w[j] * self.labs[j].powi(d as i32) * za[j];
         }
         s
+    }
+
+    /// How far the `d`-th derivative of output `q` can stray, on an interval
+    /// of width `width` starting at a τ where `|z_j| = za[j]`, from the chord
+    /// through its end values: split the modes at the best point into slow
+    /// ones, bounded through their curvature (`width² / 8 · Σ |w| |λ|^(d+2) |z|`),
+    /// and fast ones, bounded by their amplitude (twice `Σ |w| |λ|^d |z|`).
+    pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64) -> f64 {
+        let w = &self.wabs[q * self.h..(q + 1) * self.h];
+        let c2 = width * width / 8.0;
+        let poly = if d == 0 {
+            c2 * 2.0 * self.poly[q][2].abs()
+        } else {
+            0.0
+        };
+        let mut fast: f64 = 0.0;
+        for j in 0..self.h {
+            fast += w[j] * self.labs[j].powi(d as i32) * za[j];
+        }
+        let mut best = 2.0 * fast;
+        let mut slow = 0.0;
+        for &j in &self.order {
+            let a = w[j] * self.labs[j].powi(d as i32) * za[j];
+            fast -= a;
+            slow += a * self.labs[j] * self.labs[j];
+            best = best.min(2.0 * fast.max(0.0) + c2 * slow);
+        }
+        best + poly
     }
 
     /// Whether the response has a rigid-body (polynomial) part for output `q`.
