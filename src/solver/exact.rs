@@ -12,7 +12,7 @@
 //! stops early, with the answer unchanged.
 
 use super::contact::{Contact, EventFn, EventKind, Tire};
-use super::lti::{ModalSystem, Segment};
+use super::lti::{ModalSystem, Segment, Slack};
 use super::{coupled_first, stage1, Extremum, History, Response};
 use crate::error::SolveError;
 use crate::model::{out, Model};
@@ -65,25 +65,28 @@ struct Cand {
     fb: f64,
     /// `e^{λ a}`.
     za: Vec<c64>,
-    /// Whether `b - a` is the full grid step (the halving table applies).
+    /// `|e^{λ a}|`.
+    zabs: Vec<f64>,
+    /// Whether `[a, a + Δ]` is a grid step of the segment (the halving table
+    /// applies); `b` may then lie before `a + Δ` (the segment ended there).
     full: bool,
 }
 
-/// `e^{λ m}` at the midpoint of an interval at bisection depth `depth` starting at `a`.
+/// `e^{λ m}` at the midpoint `m` of an interval at bisection depth `depth` starting at `a`, into `out`.
 fn midpoint_exps(
     seg: &Segment,
     table: Option<&[Vec<c64>]>,
     za: &[c64],
     depth: u32,
     m: f64,
-) -> Vec<c64> {
+    out: &mut Vec<c64>,
+) {
     match table {
-        Some(t) if (depth as usize + 1) < t.len() => za
-            .iter()
-            .zip(&t[depth as usize + 1])
-            .map(|(a, e)| a * e)
-            .collect(),
-        _ => exps_of(seg, m),
+        Some(t) if (depth as usize + 1) < t.len() => {
+            out.clear();
+            out.extend(za.iter().zip(&t[depth as usize + 1]).map(|(a, e)| a * e));
+        }
+        _ => seg.exps(m, out),
     }
 }
 
@@ -161,6 +164,7 @@ pub fn solve_with(
             ),
         ],
         history: opts.history.map(|_| History::new(model.n_axles)),
+        pool: vec![Vec::new(); 61],
     };
     if let Some(hist) = run.history.as_mut() {
         let mut vals = vec![0.0; 3 + 2 * model.n_axles];
@@ -312,6 +316,8 @@ struct Run<'a> {
     opts: &'a ExactOptions,
     best: [Extremum; 6],
     history: Option<History>,
+    /// One `e^{λ τ}` buffer per bisection depth.
+    pool: Vec<Vec<c64>>,
 }
 
 impl Run<'_> {
@@ -424,6 +430,8 @@ impl Run<'_> {
             && contact.in_stage3()
             && contact.tire_window()
             && !evs.iter().any(|e| e.d != 0);
+        let mut live_tr = vec![true; tracks.len()];
+        let mut live_ev = vec![true; evs.len()];
         let mut a = 0.0;
         let mut steps = 0usize;
         let end = loop {
@@ -438,12 +446,14 @@ impl Run<'_> {
                 seg.exps(b, &mut zb);
             }
             for (i, e) in evs.iter().enumerate() {
-                fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, &zb);
+                if live_ev[i] {
+                    fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, &zb);
+                }
             }
             // Earliest event in (a, b].
             let mut first: Option<(f64, usize)> = None;
             for (i, e) in evs.iter().enumerate() {
-                if fa_ev[i].min(fb_ev[i]) - ev_slack[i] > 0.0 {
+                if !live_ev[i] || fa_ev[i].min(fb_ev[i]) - ev_slack[i] > 0.0 {
                     continue;
                 }
                 let table = full.then_some(sys.halving.as_slice());
@@ -468,6 +478,9 @@ impl Run<'_> {
                 seg.exps(b, &mut zb);
             }
             for (i, tr) in tracks.iter().enumerate() {
+                if !live_tr[i] {
+                    continue;
+                }
                 fb_tr[i] = tr.sign * seg.eval(tr.q, 0, b, &zb);
                 self.offer(tr.group, fb_tr[i], t0 + b);
                 let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
@@ -479,7 +492,8 @@ impl Run<'_> {
                         b,
                         fb: fb_tr[i],
                         za: z.clone(),
-                        full: full && first.is_none(),
+                        zabs: za.clone(),
+                        full: a + dt < horizon,
                     });
                 }
             }
@@ -501,13 +515,28 @@ impl Run<'_> {
                 za[j] *= step_abs[j];
             }
             if steps % 16 == 0 {
+                // A channel whose envelope can no longer reach its best (a
+                // track) or zero (an event) is dropped for the rest of the
+                // segment; when all are, the summary is final.
                 for (i, tr) in tracks.iter().enumerate() {
-                    tr_slack[i] = seg.slack(tr.q, 0, &za, dt);
+                    if live_tr[i] {
+                        tr_slack[i] = seg.slack(tr.q, 0, &za, dt);
+                        let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, &za);
+                        if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
+                            live_tr[i] = false;
+                        }
+                    }
                 }
                 for (i, e) in evs.iter().enumerate() {
-                    ev_slack[i] = seg.slack(e.q, e.d, &za, dt);
+                    if live_ev[i] {
+                        ev_slack[i] = seg.slack(e.q, e.d, &za, dt);
+                        let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, &za);
+                        if e.d == 0 && !seg.has_poly(e.q) && low > 0.0 {
+                            live_ev[i] = false;
+                        }
+                    }
                 }
-                if stoppable && self.settled(seg, &tracks, evs, &za, &tr_tol) {
+                if stoppable && !live_tr.iter().chain(&live_ev).any(|l| *l) {
                     break SegEnd {
                         tau: b,
                         event: None,
@@ -525,16 +554,21 @@ impl Run<'_> {
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         for c in &cands {
             let tr = tracks[c.track];
-            let zabs: Vec<f64> = c.za.iter().map(|z| z.norm()).collect();
-            let table = c.full.then_some(sys.halving.as_slice());
+            let slack = seg.slack_table(tr.q, 0, &c.zabs);
+            let (table, e) = if c.full {
+                (Some(sys.halving.as_slice()), c.a + dt)
+            } else {
+                (None, c.b)
+            };
             self.refine(
                 seg,
                 tr,
                 t0,
                 (c.a, c.fa, &c.za),
-                (c.b, c.fb),
+                (e, c.fb),
+                c.b,
                 table,
-                &zabs,
+                &slack,
                 tr_tol[c.track],
                 0,
             );
@@ -568,54 +602,46 @@ impl Run<'_> {
         end
     }
 
-    /// True when no later event can occur and no later value can beat the bests.
-    /// (Comparisons allow 1e-12 of each function's scale: below rounding of the sums.)
-    fn settled(
-        &self,
-        seg: &Segment,
-        tracks: &[Track],
-        evs: &[EventFn],
-        za: &[f64],
-        tols: &[f64],
-    ) -> bool {
-        for e in evs {
-            let env = seg.envelope(e.q, 0, za);
-            if e.sign * seg.konst[e.q] - env <= 0.0 {
-                return false;
-            }
-        }
-        for (tr, tol) in tracks.iter().zip(tols) {
-            let env = seg.envelope(tr.q, 0, za);
-            if tr.sign * seg.konst[tr.q] + env > self.best[tr.group].value + tol {
-                return false;
-            }
-        }
-        true
-    }
-
-    /// Branch and bound for the maximum of track `tr` on `[a, b]`: an interval
-    /// whose end values plus its slack cannot beat the best is dropped.
+    /// Branch and bound for the maximum of track `tr` on `[c, min(e, end)]`:
+    /// an interval whose end values plus its slack cannot beat the best is
+    /// dropped. Past `end` (where the segment stopped inside a grid step)
+    /// nothing is evaluated; `fe` is then the value at `end`, and the chord
+    /// bound of the wider interval still holds for the clipped one.
     #[allow(clippy::too_many_arguments)]
     fn refine(
         &mut self,
         seg: &Segment,
         tr: Track,
         t0: f64,
-        (a, fa, za): (f64, f64, &[c64]),
-        (b, fb): (f64, f64),
+        (c, fc, zc): (f64, f64, &[c64]),
+        (e, fe): (f64, f64),
+        end: f64,
         table: Option<&[Vec<c64>]>,
-        zabs: &[f64],
+        slack: &Slack,
         tol: f64,
         depth: u32,
     ) {
-        let w = b - a;
-        if depth >= 60
-            || fa.max(fb) + seg.slack(tr.q, 0, zabs, w) <= self.best[tr.group].value + tol
-        {
+        if depth >= 60 || fc.max(fe) + slack.at(e - c) <= self.best[tr.group].value + tol {
             return;
         }
-        let m = 0.5 * (a + b);
-        let zm = midpoint_exps(seg, table, za, depth, m);
+        let m = 0.5 * (c + e);
+        if m >= end {
+            self.refine(
+                seg,
+                tr,
+                t0,
+                (c, fc, zc),
+                (m, fe),
+                end,
+                table,
+                slack,
+                tol,
+                depth + 1,
+            );
+            return;
+        }
+        let mut zm = std::mem::take(&mut self.pool[depth as usize]);
+        midpoint_exps(seg, table, zc, depth, m, &mut zm);
         let fm = tr.sign * seg.eval(tr.q, 0, m, &zm);
         self.offer(tr.group, fm, t0 + m);
         let left = |s: &mut Self| {
@@ -623,34 +649,37 @@ impl Run<'_> {
                 seg,
                 tr,
                 t0,
-                (a, fa, za),
+                (c, fc, zc),
                 (m, fm),
+                end,
                 table,
-                zabs,
+                slack,
                 tol,
                 depth + 1,
             )
         };
-        let right = |s: &mut Self| {
+        let right = |s: &mut Self, zm: &[c64]| {
             s.refine(
                 seg,
                 tr,
                 t0,
-                (m, fm, &zm),
-                (b, fb),
+                (m, fm, zm),
+                (e, fe),
+                end,
                 table,
-                zabs,
+                slack,
                 tol,
                 depth + 1,
             )
         };
-        if fa >= fb {
+        if fc >= fe {
             left(self);
-            right(self);
+            right(self, &zm);
         } else {
-            right(self);
+            right(self, &zm);
             left(self);
         }
+        self.pool[depth as usize] = zm;
     }
 
     fn sample(
@@ -735,7 +764,8 @@ fn first_bracket(
         return None; // falling into b, and f(b) > 0
     }
     let m = 0.5 * (a + b);
-    let zm = midpoint_exps(seg, table, za, depth, m);
+    let mut zm = Vec::new();
+    midpoint_exps(seg, table, za, depth, m, &mut zm);
     let fm = e.sign * seg.eval(e.q, e.d, m, &zm);
     if fm <= 0.0 {
         return Some((a, m));
@@ -765,14 +795,29 @@ fn first_bracket(
 }
 
 /// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:
-/// safeguarded Newton, falling back on bisection.
+/// safeguarded Newton from the secant point, falling back on bisection.
 fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
     let eps = 4.0 * f64::EPSILON;
-    let mut x = 0.5 * (lo + hi);
+    let mut z = Vec::with_capacity(seg.h);
+    let f = |x: f64, z: &mut Vec<c64>| {
+        seg.exps(x, z);
+        (
+            e.sign * seg.eval(e.q, e.d, x, z),
+            e.sign * seg.eval(e.q, e.d + 1, x, z),
+        )
+    };
+    let (flo, _) = f(lo, &mut z);
+    let (fhi, _) = f(hi, &mut z);
+    let mut x = if flo > fhi {
+        lo + (hi - lo) * flo / (flo - fhi)
+    } else {
+        0.5 * (lo + hi)
+    };
+    if !(x > lo && x < hi) {
+        x = 0.5 * (lo + hi);
+    }
     for _ in 0..100 {
-        let z = exps_of(seg, x);
-        let fx = e.sign * seg.eval(e.q, e.d, x, &z);
-        let dx = e.sign * seg.eval(e.q, e.d + 1, x, &z);
+        let (fx, dx) = f(x, &mut z);
         if fx > 0.0 {
             lo = x;
         } else {

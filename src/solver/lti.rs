@@ -449,6 +449,30 @@ fn fac_is_real(l: c64) -> bool {
     l.im.abs() <= 1e-12 * l.norm()
 }
 
+/// Bound on how far a closed-form output strays from its chord on an interval
+/// of width `w`: split the modes (by |λ|) into slow ones, bounded through
+/// their curvature (`w²/8 Σ |w_j| |λ_j|² |z_j|`), and fast ones, bounded by
+/// their amplitude (twice `Σ |w_j| |z_j|`), at the split that gives the least.
+#[derive(Debug, Clone)]
+pub struct Slack {
+    fast: Vec<f64>,
+    slow: Vec<f64>,
+    poly: f64,
+}
+
+impl Slack {
+    /// The bound for width `w`, s.
+    #[inline]
+    pub fn at(&self, w: f64) -> f64 {
+        let c2 = w * w / 8.0;
+        let mut best = f64::INFINITY;
+        for k in 0..self.fast.len() {
+            best = best.min(2.0 * self.fast[k] + c2 * self.slow[k]);
+        }
+        best + c2 * self.poly
+    }
+}
+
 /// The closed-form response of one configuration from one initial state.
 #[derive(Debug, Clone, Default)]
 pub struct Segment {
@@ -524,30 +548,47 @@ impl Segment {
 
     /// How far the `d`-th derivative of output `q` can stray, on an interval
     /// of width `width` starting at a τ where `|z_j| = za[j]`, from the chord
-    /// through its end values: split the modes at the best point into slow
-    /// ones, bounded through their curvature (`width² / 8 · Σ |w| |λ|^(d+2) |z|`),
-    /// and fast ones, bounded by their amplitude (twice `Σ |w| |λ|^d |z|`).
+    /// through its end values (see [`Slack`]).
     pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64) -> f64 {
+        self.slack_table(q, d, za).at(width)
+    }
+
+    /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ where `|z_j| = za[j]`.
+    pub fn slack_table(&self, q: usize, d: u32, za: &[f64]) -> Slack {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
-        let c2 = width * width / 8.0;
-        let poly = if d == 0 {
-            c2 * 2.0 * self.poly[q][2].abs()
-        } else {
-            0.0
-        };
-        let mut fast: f64 = 0.0;
-        for j in 0..self.h {
-            fast += w[j] * self.labs[j].powi(d as i32) * za[j];
+        let mut amp: Vec<f64> = self
+            .order
+            .iter()
+            .map(|&j| {
+                w[j] * za[j]
+                    * if d == 0 {
+                        1.0
+                    } else {
+                        self.labs[j].powi(d as i32)
+                    }
+            })
+            .collect();
+        // fast[k] = Σ_{i ≥ k} amp_i, slow[k] = Σ_{i < k} amp_i |λ_i|², in |λ| order.
+        let h = amp.len();
+        let mut fast = vec![0.0; h + 1];
+        let mut slow = vec![0.0; h + 1];
+        for k in (0..h).rev() {
+            fast[k] = fast[k + 1] + amp[k];
         }
-        let mut best = 2.0 * fast;
-        let mut slow = 0.0;
-        for &j in &self.order {
-            let a = w[j] * self.labs[j].powi(d as i32) * za[j];
-            fast -= a;
-            slow += a * self.labs[j] * self.labs[j];
-            best = best.min(2.0 * fast.max(0.0) + c2 * slow);
+        for k in 0..h {
+            let l = self.labs[self.order[k]];
+            slow[k + 1] = slow[k] + amp[k] * l * l;
         }
-        best + poly
+        amp.clear();
+        Slack {
+            fast,
+            slow,
+            poly: if d == 0 {
+                2.0 * self.poly[q][2].abs()
+            } else {
+                0.0
+            },
+        }
     }
 
     /// Whether the response has a rigid-body (polynomial) part for output `q`.
