@@ -33,6 +33,7 @@ pub mod model;
 pub mod scenario;
 pub mod solver;
 pub mod summary;
+pub mod sweep;
 
 pub use error::{Error, InputError, Result, SolveError};
 pub use model::Model;

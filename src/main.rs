@@ -1,6 +1,8 @@
 //! The `bumpsweep` command line: parses and validates, then hands over to the library.
 
-use bumpsweep::{io, run_scenario, Error, Scenario, Summary};
+use bumpsweep::sweep::run::{self as runner, RunOptions};
+use bumpsweep::sweep::{limit, Sweep};
+use bumpsweep::{io, run_scenario, Error, InputError, Scenario, Summary};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,6 +31,76 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         history: Option<PathBuf>,
     },
+    /// Show a sweep's axes, scenario count and estimated run time, without running it.
+    Plan {
+        /// Sweep file (TOML).
+        sweep: PathBuf,
+        /// Threads assumed for the estimate (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Run a sweep: every scenario of the plan, results streamed to DIR/summary/ as Parquet.
+    Run {
+        /// Sweep file (TOML).
+        sweep: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Run shard K of N (1-based); also read from SLURM_ARRAY_TASK_ID/COUNT.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Keep finished parts of an interrupted run and do the rest.
+        #[arg(long)]
+        resume: bool,
+        /// Discard this shard's earlier results in DIR.
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Also write time histories to DIR/histories/ (long format).
+        #[arg(long)]
+        histories: bool,
+        /// Re-diagonalise for every scenario (benchmark of the reuse; same results).
+        #[arg(long, hide = true)]
+        no_reuse: bool,
+        /// Scenarios per Parquet part (default 65536, or 64 with --histories).
+        #[arg(long, hide = true)]
+        part_rows: Option<u64>,
+        /// No progress output.
+        #[arg(long, short)]
+        quiet: bool,
+    },
+    /// Find the limit (and minimum useful) obstacle height of every configuration; writes DIR/limits.parquet.
+    Limit {
+        /// Sweep file (TOML) with a [limit] table.
+        sweep: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+}
+
+/// How a command failed: bad input or I/O (exit 2 or 1), or some scenarios of a sweep (exit 3).
+enum Failure {
+    Other(Error),
+    Failed(u64),
+}
+use Failure::{Failed, Other};
+
+impl From<Error> for Failure {
+    fn from(e: Error) -> Self {
+        Other(e)
+    }
+}
+
+impl From<InputError> for Failure {
+    fn from(e: InputError) -> Self {
+        Other(e.into())
+    }
 }
 
 fn main() -> ExitCode {
@@ -39,10 +111,46 @@ fn main() -> ExitCode {
             json,
             history,
         } => simulate(&scenario, json, history.as_deref()),
+        Command::Plan { sweep, threads } => plan(&sweep, threads),
+        Command::Run {
+            sweep,
+            out,
+            shard,
+            resume,
+            force,
+            threads,
+            histories,
+            no_reuse,
+            part_rows,
+            quiet,
+        } => run(
+            &sweep,
+            RunOptions {
+                out,
+                shard: None,
+                resume,
+                force,
+                threads,
+                histories,
+                no_reuse,
+                quiet,
+                part_rows,
+            },
+            shard.as_deref(),
+        ),
+        Command::Limit {
+            sweep,
+            out,
+            threads,
+        } => limits(&sweep, &out, threads),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
+        Err(Failed(n)) => {
+            eprintln!("error: {n} scenario(s) failed (their rows carry the message in `status`)");
+            ExitCode::from(3)
+        }
+        Err(Other(e)) => {
             eprintln!("error: {e}");
             ExitCode::from(match e {
                 Error::Input(_) => 2,
@@ -56,7 +164,7 @@ fn simulate(
     path: &std::path::Path,
     json: bool,
     history: Option<&std::path::Path>,
-) -> Result<(), Error> {
+) -> Result<(), Failure> {
     let name = path.display().to_string();
     let sc = Scenario::from_file(path)?;
     let (model, resp) = run_scenario(&sc, &name, history.is_some())?;
@@ -173,4 +281,207 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         ),
         None => println!("min tire force  (no landing maximum before t_end)"),
     }
+}
+
+fn threads_or_cores(t: Option<usize>) -> usize {
+    t.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+fn axis_line(a: &bumpsweep::sweep::Axis) -> String {
+    let show = |v: &toml::Value| match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    };
+    let vals: Vec<String> = a
+        .keys
+        .iter()
+        .zip(&a.values)
+        .map(|(k, v)| {
+            let range = if v.len() <= 4 {
+                v.iter().map(show).collect::<Vec<_>>().join(", ")
+            } else {
+                format!(
+                    "{}, {}, …, {}",
+                    show(&v[0]),
+                    show(&v[1]),
+                    show(&v[v.len() - 1])
+                )
+            };
+            format!("{k} = [{range}]")
+        })
+        .collect();
+    format!("{:>8} × {}", a.len(), vals.join("  zipped with  "))
+}
+
+fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
+    let sweep = Sweep::from_file(path)?;
+    let threads = threads_or_cores(threads);
+    println!(
+        "sweep       {} (sweep hash {})",
+        sweep.file,
+        runner::sweep_hash(&sweep)
+    );
+    println!(
+        "axes        outermost first; the height axis innermost, so each group shares one model"
+    );
+    for a in &sweep.axes {
+        println!("  {}", axis_line(a));
+    }
+    let ch = runner::Chunking::new(&sweep, runner::PART_ROWS);
+    println!(
+        "scenarios   {} in {} group(s) of {}",
+        sweep.len(),
+        sweep.groups(),
+        sweep.group_len()
+    );
+    println!(
+        "parts       {} summary part(s) of ≤ {} scenarios",
+        ch.chunks,
+        ch.groups_per_chunk * sweep.group_len()
+    );
+    // Estimate from a sample: the first scenarios of the plan, up to 40.
+    let n = sweep.len().min(40);
+    let t = std::time::Instant::now();
+    let mut failed = 0u64;
+    let mut cache = bumpsweep::solver::exact::SystemCache::default();
+    let mut last_group = u64::MAX;
+    for id in 0..n {
+        let sc = sweep.scenario(id)?;
+        let g = id / sweep.group_len();
+        if g != last_group {
+            cache = Default::default();
+            last_group = g;
+        }
+        let model = bumpsweep::Model::new(&sc);
+        let ok = match sc.solver.method {
+            bumpsweep::scenario::Method::Exact => bumpsweep::solver::exact::solve_with(
+                &model,
+                sc.solver.t_end,
+                &Default::default(),
+                &mut cache,
+            )
+            .is_ok(),
+            bumpsweep::scenario::Method::Rk4 => run_scenario(&sc, &sweep.file, false).is_ok(),
+        };
+        failed += (!ok) as u64;
+    }
+    let per = t.elapsed().as_secs_f64() / n.max(1) as f64;
+    println!(
+        "estimate    {} on {threads} thread(s) ({:.0} µs per scenario over a {n}-scenario sample{})",
+        runner::hms(per * sweep.len() as f64 / threads as f64),
+        per * 1e6,
+        if failed > 0 { format!(", {failed} of them failed") } else { String::new() }
+    );
+    if let Some(l) = &sweep.limit {
+        println!(
+            "limit       criterion {}, tolerance {} m, bracket [{}, {}] m, {} configuration(s)",
+            l.criterion.name(),
+            l.tolerance,
+            l.bracket.0,
+            l.bracket.1,
+            sweep.groups()
+        );
+    }
+    Ok(())
+}
+
+fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>) -> Result<(), Failure> {
+    let sweep = Sweep::from_file(path)?;
+    let name = path.display().to_string();
+    opts.shard = match shard {
+        Some(s) => Some(runner::parse_shard(s).map_err(|m| InputError::new(&name, "--shard", m))?),
+        None => runner::shard_from_env(),
+    };
+    let threads = threads_or_cores(opts.threads);
+    let rep = runner::run(&sweep, &opts)?;
+    let shard = opts
+        .shard
+        .map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
+    let sum = opts.out.join("summary");
+    if rep.solved == 0 {
+        println!(
+            "nothing to do{shard}: all {} scenarios are already in {}",
+            rep.shard_scenarios,
+            sum.display()
+        );
+    } else {
+        println!(
+            "solved      {} scenarios{shard} in {:.2} s ({:.0}/s on {threads} threads){}",
+            rep.solved,
+            rep.seconds,
+            rep.solved as f64 / rep.seconds,
+            if rep.kept > 0 {
+                format!("; {} kept from an earlier run", rep.kept)
+            } else {
+                String::new()
+            }
+        );
+    }
+    println!(
+        "results     {}/**/*.parquet  ({} part(s) written now; provenance in {}/manifest*.json)",
+        sum.display(),
+        rep.parts_written,
+        opts.out.display()
+    );
+    println!(
+        "read them   duckdb -c \"SELECT bump_height_m, lateral_m, peak_moment_Nm, daf FROM read_parquet('{}/**/*.parquet') ORDER BY scenario_id LIMIT 10\"",
+        sum.display()
+    );
+    let failed: u64 = rep.failures.values().sum();
+    if failed > 0 {
+        eprintln!("failed      {failed} scenario(s):");
+        let mut by: Vec<_> = rep.failures.iter().collect();
+        by.sort_by(|a, b| b.1.cmp(a.1));
+        for (msg, n) in by.iter().take(10) {
+            eprintln!("  {n:>8} × {msg}");
+        }
+        return Err(Failed(failed));
+    }
+    Ok(())
+}
+
+fn limits(
+    path: &std::path::Path,
+    out: &std::path::Path,
+    threads: Option<usize>,
+) -> Result<(), Failure> {
+    use rayon::prelude::*;
+    let sweep = Sweep::from_file(path)?;
+    let name = path.display().to_string();
+    let spec = sweep
+        .limit
+        .clone()
+        .ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Output {
+            path: out.to_path_buf(),
+            message: e.to_string(),
+        })?;
+    let t = std::time::Instant::now();
+    let results: Vec<limit::LimitResult> = pool.install(|| {
+        (0..sweep.groups())
+            .into_par_iter()
+            .map(|g| limit::search(&sweep, &spec, g))
+            .collect()
+    });
+    let secs = t.elapsed().as_secs_f64();
+    std::fs::create_dir_all(out).map_err(|e| Error::Io {
+        path: out.to_path_buf(),
+        source: e,
+    })?;
+    let file = out.join("limits.parquet");
+    io::limits::write(&file, &sweep, &spec, &results)?;
+    io::limits::print_table(&sweep, &spec, &results);
+    let solves: u32 = results.iter().map(|r| r.iterations).sum();
+    println!(
+        "\n{} configuration(s) in {:.2} s ({:.1} ms of one thread each, {} solves); written to {}",
+        results.len(),
+        secs,
+        1e3 * secs * threads_or_cores(threads) as f64 / results.len().max(1) as f64,
+        solves,
+        file.display()
+    );
+    Ok(())
 }

@@ -1,3 +1,5 @@
 //! Output sinks: what leaves the engine, kept apart from the physics.
 
 pub mod history;
+pub mod limits;
+pub mod summary;

@@ -300,21 +300,78 @@ impl Scenario {
     }
 }
 
-/// Sets the scalar at dotted path `key` (e.g. `bump.height`) of a scenario
-/// table, creating intermediate tables; the sweep planner's override.
+/// Sets the value at dotted path `key` (e.g. `bump.height`, or
+/// `vehicle.axles.2.tire_stiffness` with a 1-based array index) of a
+/// scenario table, creating intermediate tables; the sweep planner's override.
 pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
-    let mut parts: Vec<&str> = key.split('.').collect();
-    let last = parts.pop().ok_or("empty key")?;
-    let mut t = table;
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("`{key}` is not a dotted path"));
+    }
+    set_in_table(table, &parts, value, key)
+}
+
+fn set_in_table(
+    t: &mut toml::Table,
+    parts: &[&str],
+    value: toml::Value,
+    key: &str,
+) -> Result<(), String> {
+    let (head, rest) = (parts[0], &parts[1..]);
+    if rest.is_empty() {
+        t.insert(head.to_string(), value);
+        return Ok(());
+    }
+    let index_next = rest[0].parse::<usize>().ok();
+    let entry = t.entry(head.to_string()).or_insert_with(|| {
+        if index_next.is_some() {
+            toml::Value::Array(Vec::new())
+        } else {
+            toml::Value::Table(toml::Table::new())
+        }
+    });
+    set_in_value(entry, rest, value, key)
+}
+
+fn set_in_value(
+    v: &mut toml::Value,
+    parts: &[&str],
+    value: toml::Value,
+    key: &str,
+) -> Result<(), String> {
+    match v {
+        toml::Value::Table(t) => set_in_table(t, parts, value, key),
+        toml::Value::Array(a) => {
+            let i: usize = parts[0]
+                .parse()
+                .map_err(|_| format!("`{}` in `{key}` must be a 1-based index", parts[0]))?;
+            if i == 0 || i > 64 {
+                return Err(format!("index {i} in `{key}` is out of range (1-based)"));
+            }
+            while a.len() < i {
+                a.push(toml::Value::Table(toml::Table::new()));
+            }
+            if parts.len() == 1 {
+                a[i - 1] = value;
+                Ok(())
+            } else {
+                set_in_value(&mut a[i - 1], &parts[1..], value, key)
+            }
+        }
+        _ => Err(format!("`{}` in `{key}` is not a table", parts[0])),
+    }
+}
+
+/// The value at dotted path `key` of a table, if present (1-based array indices).
+pub fn get_dotted<'a>(table: &'a toml::Table, key: &str) -> Option<&'a toml::Value> {
+    let mut parts = key.split('.');
+    let mut v = table.get(parts.next()?)?;
     for p in parts {
-        let entry = t
-            .entry(p.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        t = match entry {
-            toml::Value::Table(inner) => inner,
-            _ => return Err(format!("`{p}` in `{key}` is not a table")),
+        v = match v {
+            toml::Value::Table(t) => t.get(p)?,
+            toml::Value::Array(a) => a.get(p.parse::<usize>().ok()?.checked_sub(1)?)?,
+            _ => return None,
         };
     }
-    t.insert(last.to_string(), value);
-    Ok(())
+    Some(v)
 }

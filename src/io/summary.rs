@@ -1,0 +1,246 @@
+//! The summary sink: Parquet part files of summary rows (SPEC column names,
+//! swept parameters by their dotted names), zstd-compressed, f64 columns in
+//! BYTE_STREAM_SPLIT, provenance in the key-value metadata. Each part is
+//! written under a hidden temporary name, synced and renamed, so a reader
+//! never sees a torn file.
+
+use crate::error::{Error, Result};
+use crate::summary::Summary;
+use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
+use arrow_array::{ArrayRef, RecordBatch};
+use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::ArrowWriter;
+use parquet::basic::{Compression, Encoding, ZstdLevel};
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::WriterProperties;
+use parquet::schema::types::ColumnPath;
+use std::path::Path;
+use std::sync::Arc;
+
+/// One row: a scenario's id, content hash, status, swept values and results.
+#[derive(Debug, Clone)]
+pub struct Row {
+    /// Plan id.
+    pub id: u64,
+    /// Content hash of the scenario's inputs.
+    pub hash: u64,
+    /// "ok" or the error message.
+    pub status: String,
+    /// Swept parameter values, in [`crate::sweep::Sweep::swept_columns`] order.
+    pub params: Vec<toml::Value>,
+    /// Results (None when the scenario failed).
+    pub summary: Option<Summary>,
+}
+
+enum Col {
+    F64(fn(&Summary) -> Option<f64>),
+    U32(fn(&Summary) -> u32),
+    Str(fn(&Summary) -> String),
+}
+
+/// The result columns, in order: SPEC's, then the extensions.
+fn result_columns() -> Vec<(&'static str, Col)> {
+    use Col::*;
+    vec![
+        ("bump_height_m", F64(|s| Some(s.bump_height_m))),
+        ("lateral_m", F64(|s| Some(s.lateral_m))),
+        ("body_mass_kg", F64(|s| Some(s.body_mass_kg))),
+        ("span_m", F64(|s| Some(s.span_m))),
+        ("girder", U32(|s| s.girder)),
+        ("eta", F64(|s| Some(s.eta))),
+        ("t_touchdown_s", F64(|s| Some(s.t_touchdown_s))),
+        ("peak_deflection_m", F64(|s| Some(s.peak_deflection_m))),
+        ("t_peak_deflection_s", F64(|s| Some(s.t_peak_deflection_s))),
+        ("peak_moment_Nm", F64(|s| Some(s.peak_moment_nm))),
+        ("t_peak_moment_s", F64(|s| Some(s.t_peak_moment_s))),
+        ("min_moment_Nm", F64(|s| Some(s.min_moment_nm))),
+        ("static_moment_Nm", F64(|s| Some(s.static_moment_nm))),
+        ("daf", F64(|s| Some(s.daf))),
+        ("peak_strain", F64(|s| s.peak_strain)),
+        ("peak_accel_m_s2", F64(|s| Some(s.peak_accel_m_s2))),
+        ("min_tire_force_N", F64(|s| s.min_tire_force_n)),
+        ("liftoffs", U32(|s| s.liftoffs)),
+        ("f1_bridge_hz", F64(|s| Some(s.f1_bridge_hz))),
+        ("f1_coupled_hz", F64(|s| s.f1_coupled_hz)),
+        ("zeta1_coupled", F64(|s| s.zeta1_coupled)),
+        ("method", Str(|s| s.method.to_string())),
+        ("contact", Str(|s| s.contact.to_string())),
+        ("moment_method", Str(|s| s.moment_method.to_string())),
+        ("modes", U32(|s| s.modes)),
+        ("stage1_moment_Nm", F64(|s| Some(s.stage1_moment_nm))),
+        ("static_deflection_m", F64(|s| Some(s.static_deflection_m))),
+        ("impact_coefficient", F64(|s| Some(s.impact_coefficient))),
+        ("t_min_moment_s", F64(|s| Some(s.t_min_moment_s))),
+        ("t_peak_accel_s", F64(|s| Some(s.t_peak_accel_s))),
+        ("moment_utilisation", F64(|s| s.moment_utilisation)),
+        ("peak_tire_force_N", F64(|s| Some(s.peak_tire_force_n))),
+        ("t_peak_tire_force_s", F64(|s| Some(s.t_peak_tire_force_s))),
+        ("contact_switches", U32(|s| s.contact_switches)),
+        ("t_followed_s", F64(|s| Some(s.t_followed_s))),
+        ("warnings", Str(|s| s.warnings.clone())),
+    ]
+}
+
+/// Arrow schema of a summary part: id, hash, status, swept parameters, results.
+pub fn schema(swept: &[(String, bool)]) -> Schema {
+    let mut f = vec![
+        Field::new("scenario_id", DataType::UInt64, false),
+        Field::new("scenario_hash", DataType::Utf8, false),
+        Field::new("status", DataType::Utf8, false),
+    ];
+    for (k, text) in swept {
+        f.push(Field::new(
+            k,
+            if *text {
+                DataType::Utf8
+            } else {
+                DataType::Float64
+            },
+            true,
+        ));
+    }
+    for (name, c) in result_columns() {
+        let t = match c {
+            Col::F64(_) => DataType::Float64,
+            Col::U32(_) => DataType::UInt32,
+            Col::Str(_) => DataType::Utf8,
+        };
+        f.push(Field::new(name, t, true));
+    }
+    Schema::new(f)
+}
+
+fn value_f64(v: &toml::Value) -> Option<f64> {
+    match v {
+        toml::Value::Float(x) => Some(*x),
+        toml::Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+fn value_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// The rows as one Arrow batch.
+pub fn batch(
+    swept: &[(String, bool)],
+    rows: &[Row],
+) -> Result<RecordBatch, arrow_schema::ArrowError> {
+    let schema = Arc::new(schema(swept));
+    let mut cols: Vec<ArrayRef> = Vec::new();
+    let mut ids = UInt64Builder::with_capacity(rows.len());
+    let mut hashes = StringBuilder::new();
+    let mut status = StringBuilder::new();
+    for r in rows {
+        ids.append_value(r.id);
+        hashes.append_value(format!("{:016x}", r.hash));
+        status.append_value(&r.status);
+    }
+    cols.push(Arc::new(ids.finish()));
+    cols.push(Arc::new(hashes.finish()));
+    cols.push(Arc::new(status.finish()));
+    for (j, (_, text)) in swept.iter().enumerate() {
+        if *text {
+            let mut b = StringBuilder::new();
+            for r in rows {
+                b.append_value(value_text(&r.params[j]));
+            }
+            cols.push(Arc::new(b.finish()));
+        } else {
+            let mut b = Float64Builder::with_capacity(rows.len());
+            for r in rows {
+                b.append_option(value_f64(&r.params[j]));
+            }
+            cols.push(Arc::new(b.finish()));
+        }
+    }
+    for (_, c) in result_columns() {
+        match c {
+            Col::F64(f) => {
+                let mut b = Float64Builder::with_capacity(rows.len());
+                for r in rows {
+                    b.append_option(
+                        r.summary
+                            .as_ref()
+                            .and_then(|s| f(s).filter(|x| x.is_finite())),
+                    );
+                }
+                cols.push(Arc::new(b.finish()));
+            }
+            Col::U32(f) => {
+                let mut b = UInt32Builder::with_capacity(rows.len());
+                for r in rows {
+                    b.append_option(r.summary.as_ref().map(f));
+                }
+                cols.push(Arc::new(b.finish()));
+            }
+            Col::Str(f) => {
+                let mut b = StringBuilder::new();
+                for r in rows {
+                    b.append_option(r.summary.as_ref().map(f));
+                }
+                cols.push(Arc::new(b.finish()));
+            }
+        }
+    }
+    RecordBatch::try_new(schema, cols)
+}
+
+/// Writer properties: zstd, dictionary off and BYTE_STREAM_SPLIT for the f64 columns.
+pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> WriterProperties {
+    let mut b = WriterProperties::builder()
+        .set_compression(Compression::ZSTD(
+            ZstdLevel::try_new(3).expect("valid zstd level"),
+        ))
+        .set_max_row_group_row_count(Some(row_group))
+        .set_key_value_metadata(Some(kv));
+    for f in schema.fields() {
+        if f.data_type() == &DataType::Float64 {
+            let p = ColumnPath::from(f.name().as_str());
+            b = b
+                .set_column_dictionary_enabled(p.clone(), false)
+                .set_column_encoding(p, Encoding::BYTE_STREAM_SPLIT);
+        }
+    }
+    b.build()
+}
+
+/// Writes `batch` to `path` atomically: hidden temporary name, finish, fsync, rename.
+pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -> Result<()> {
+    let name = path
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let out_err = |e: &dyn std::fmt::Display| Error::Output {
+        path: tmp.clone(),
+        message: e.to_string(),
+    };
+    let res = (|| -> Result<()> {
+        let f = std::fs::File::create(&tmp).map_err(|e| Error::Io {
+            path: tmp.clone(),
+            source: e,
+        })?;
+        let mut w =
+            ArrowWriter::try_new(f, batch.schema(), Some(props)).map_err(|e| out_err(&e))?;
+        w.write(batch).map_err(|e| out_err(&e))?;
+        let f = w.into_inner().map_err(|e| out_err(&e))?;
+        f.sync_all().map_err(|e| Error::Io {
+            path: tmp.clone(),
+            source: e,
+        })?;
+        Ok(())
+    })();
+    if let Err(e) = res {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io {
+        path: path.to_path_buf(),
+        source: e,
+    })
+}

@@ -1,0 +1,384 @@
+//! Limit heights: for every configuration of the non-height axes, the
+//! obstacle height at which the `[limit]` criterion is first reached, and
+//! optionally the least height whose free-decay signal reaches a sensor
+//! threshold. A coarse scan of the bracket finds the first crossing and
+//! reports non-monotone or unreached cases; bisection then narrows the
+//! crossing to the tolerance.
+
+use super::{num, Criterion, LimitSpec, Signal, Sweep};
+use crate::error::InputError;
+use crate::model::Model;
+use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
+use crate::solver::Response;
+use toml::Value;
+
+/// Points of the initial scan of the bracket.
+pub const SCAN_POINTS: usize = 9;
+
+pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSpec, InputError> {
+    let e = |k: &str, m: String| InputError::new(file, format!("limit.{k}"), m);
+    let Value::Table(t) = v else {
+        return Err(InputError::new(file, "limit", "expected a table"));
+    };
+    for k in t.keys() {
+        if ![
+            "criterion",
+            "target",
+            "bracket",
+            "tolerance",
+            "min_signal",
+            "margin",
+        ]
+        .contains(&k.as_str())
+        {
+            return Err(e(k, "unknown key (expected one of: criterion, target, bracket, tolerance, min_signal, margin)".into()));
+        }
+    }
+    let criterion = match t.get("criterion") {
+        None => Criterion::Moment,
+        Some(Value::String(s)) => match s.as_str() {
+            "moment" => Criterion::Moment,
+            "strain" => Criterion::Strain,
+            "deflection" => Criterion::Deflection,
+            "liftoff" => Criterion::Liftoff,
+            other => {
+                return Err(e(
+                    "criterion",
+                    format!(
+                    "unknown criterion \"{other}\" (expected moment, strain, deflection, liftoff)"
+                ),
+                ))
+            }
+        },
+        Some(_) => return Err(e("criterion", "expected a string".into())),
+    };
+    let target = match t.get("target") {
+        None | Some(Value::String(_)) if criterion == Criterion::Liftoff => None,
+        None if criterion == Criterion::Moment => None,
+        Some(Value::String(s)) if s == "design_moment" && criterion == Criterion::Moment => None,
+        Some(Value::String(s)) => return Err(e("target", format!("\"{s}\": give a number in the criterion's unit (or \"design_moment\" for the moment)"))),
+        None => return Err(e("target", format!("required for criterion \"{}\"", criterion.name()))),
+        Some(x) => match num(x) {
+            Some(f) if f.is_finite() && f > 0.0 => Some(f),
+            _ => return Err(e("target", "must be a positive number".into())),
+        },
+    };
+    if criterion == Criterion::Moment && target.is_none() {
+        let swept = sweep
+            .axes
+            .iter()
+            .any(|a| a.keys.iter().any(|k| k == "bridge.design_moment"));
+        if sweep.base_scenario.bridge.design_moment.is_none() && !swept {
+            return Err(e(
+                "target",
+                "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into(),
+            ));
+        }
+    }
+    if criterion == Criterion::Strain && sweep.base_scenario.bridge.y_bottom.is_none() {
+        return Err(e("criterion", "\"strain\" needs bridge.y_bottom".into()));
+    }
+    let bracket = match t.get("bracket") {
+        None => (0.0, 0.6),
+        Some(Value::Array(a)) if a.len() == 2 => match (num(&a[0]), num(&a[1])) {
+            (Some(lo), Some(hi)) if lo >= 0.0 && hi > lo && hi.is_finite() => (lo, hi),
+            _ => {
+                return Err(e(
+                    "bracket",
+                    "expected [low, high] in m with 0 <= low < high".into(),
+                ))
+            }
+        },
+        Some(_) => return Err(e("bracket", "expected [low, high] in m".into())),
+    };
+    let tolerance = match t.get("tolerance").map(num) {
+        None => 1e-4,
+        Some(Some(x)) if x > 0.0 && x <= 1e-3 => x,
+        Some(_) => {
+            return Err(e(
+                "tolerance",
+                "must be in (0, 0.001] m (1 mm or better)".into(),
+            ))
+        }
+    };
+    let margin = match t.get("margin").map(num) {
+        None => 0.1,
+        Some(Some(x)) if (0.0..1.0).contains(&x) => x,
+        Some(_) => return Err(e("margin", "must be in [0, 1)".into())),
+    };
+    let min_signal = match t.get("min_signal") {
+        None => None,
+        Some(Value::Table(s)) if s.len() == 1 => {
+            let (k, v) = s.iter().next().expect("one entry");
+            let x = num(v)
+                .filter(|x| *x > 0.0 && x.is_finite())
+                .ok_or_else(|| {
+                    e(
+                        &format!("min_signal.{k}"),
+                        "must be a positive number".into(),
+                    )
+                })?;
+            match k.as_str() {
+                "strain" => {
+                    if sweep.base_scenario.bridge.y_bottom.is_none() {
+                        return Err(e("min_signal.strain", "needs bridge.y_bottom".into()));
+                    }
+                    Some(Signal::Strain(x))
+                }
+                "accel" => Some(Signal::Accel(x)),
+                other => {
+                    return Err(e(
+                        &format!("min_signal.{other}"),
+                        "expected { strain = ... } or { accel = ... }".into(),
+                    ))
+                }
+            }
+        }
+        Some(_) => {
+            return Err(e(
+                "min_signal",
+                "expected { strain = ... } or { accel = ... }".into(),
+            ))
+        }
+    };
+    Ok(LimitSpec {
+        criterion,
+        target,
+        bracket,
+        tolerance,
+        min_signal,
+        margin,
+    })
+}
+
+/// The outcome for one configuration.
+#[derive(Debug, Clone)]
+pub struct LimitResult {
+    /// Group index (configuration of the non-height axes).
+    pub group: u64,
+    /// The configuration's swept values (non-height axes, column order).
+    pub params: Vec<Value>,
+    /// The target used, in the criterion's unit.
+    pub target: f64,
+    /// Limit height, m (None: not reached in the bracket).
+    pub limit_height: Option<f64>,
+    /// Minimum useful height, m (None: not asked or not reached).
+    pub min_useful_height: Option<f64>,
+    /// Solves performed.
+    pub iterations: u32,
+    /// "ok", "not reached", "non-monotone: ...", or the error.
+    pub status: String,
+    /// Recommended height range, m.
+    pub recommended: Option<(f64, f64)>,
+    /// Peak moment at the top of the recommended range, N·m.
+    pub peak_moment_at_recommended: Option<f64>,
+    /// Peak strain at the top of the recommended range.
+    pub peak_strain_at_recommended: Option<f64>,
+}
+
+/// One configuration's model, its diagonalisation cache and its solves.
+struct Probe<'a> {
+    model: Model,
+    cache: SystemCache,
+    t_end: f64,
+    y_bottom: Option<f64>,
+    ei: f64,
+    solves: u32,
+    _sweep: &'a Sweep,
+}
+
+impl Probe<'_> {
+    fn at(&mut self, h: f64) -> Result<Response, String> {
+        self.model.height = h;
+        self.solves += 1;
+        solve_with(
+            &self.model,
+            self.t_end,
+            &ExactOptions::default(),
+            &mut self.cache,
+        )
+        .map_err(|e| e.to_string())
+    }
+
+    fn criterion(&mut self, c: Criterion, h: f64) -> Result<f64, String> {
+        let r = self.at(h)?;
+        Ok(match c {
+            Criterion::Moment => r.peak_moment.value,
+            Criterion::Strain => r.peak_moment.value * self.y_bottom.unwrap_or(0.0) / self.ei,
+            Criterion::Deflection => r.peak_deflection.value,
+            Criterion::Liftoff => r.liftoffs as f64,
+        })
+    }
+
+    fn signal(&mut self, s: Signal, h: f64) -> Result<f64, String> {
+        let r = self.at(h)?;
+        Ok(match s {
+            Signal::Strain(_) => {
+                let amp = (r.peak_moment.value - r.static_moment)
+                    .max(r.static_moment - r.min_moment.value);
+                amp * self.y_bottom.unwrap_or(0.0) / self.ei
+            }
+            Signal::Accel(_) => r.peak_accel.value,
+        })
+    }
+}
+
+/// First height in `[lo, hi]` where `f(h) >= target`: scan, then bisection.
+/// Returns (height, note) — note says why there is none or that f is non-monotone.
+fn first_crossing(
+    mut f: impl FnMut(f64) -> Result<f64, String>,
+    (lo, hi): (f64, f64),
+    target: f64,
+    tol: f64,
+) -> Result<(Option<f64>, Option<String>), String> {
+    let hs: Vec<f64> = (0..SCAN_POINTS)
+        .map(|i| lo + (hi - lo) * i as f64 / (SCAN_POINTS - 1) as f64)
+        .collect();
+    let mut vals = Vec::with_capacity(SCAN_POINTS);
+    for &h in &hs {
+        vals.push(f(h)?);
+    }
+    let mut note = None;
+    for i in 1..vals.len() {
+        if vals[i] < vals[i - 1] - 1e-9 * vals[i - 1].abs() {
+            note = Some(format!(
+                "non-monotone: the criterion falls between h = {:.4} and {:.4} m",
+                hs[i - 1],
+                hs[i]
+            ));
+            break;
+        }
+    }
+    let Some(i) = vals.iter().position(|v| *v >= target) else {
+        let (imax, vmax) = vals
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::NEG_INFINITY),
+                |b, (i, v)| if *v > b.1 { (i, *v) } else { b },
+            );
+        return Ok((
+            None,
+            Some(format!(
+                "not reached in [{lo}, {hi}] m (largest {vmax:.6e} at h = {:.4} m)",
+                hs[imax]
+            )),
+        ));
+    };
+    if i == 0 {
+        return Ok((
+            Some(lo),
+            Some(note.unwrap_or_else(|| "reached at the bracket's lower end".into())),
+        ));
+    }
+    let (mut a, mut b) = (hs[i - 1], hs[i]);
+    while b - a > tol {
+        let m = 0.5 * (a + b);
+        if f(m)? >= target {
+            b = m;
+        } else {
+            a = m;
+        }
+    }
+    Ok((Some(b), note))
+}
+
+/// Searches the limit (and minimum useful) height of configuration `group`.
+pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
+    let first = group * sweep.group_len();
+    let params: Vec<Value> = sweep
+        .overrides(first)
+        .into_iter()
+        .filter(|(k, _)| *k != super::HEIGHT)
+        .map(|(_, v)| v.clone())
+        .collect();
+    let mut res = LimitResult {
+        group,
+        params,
+        target: f64::NAN,
+        limit_height: None,
+        min_useful_height: None,
+        iterations: 0,
+        status: "ok".into(),
+        recommended: None,
+        peak_moment_at_recommended: None,
+        peak_strain_at_recommended: None,
+    };
+    let sc = match sweep.scenario(first) {
+        Ok(s) => s,
+        Err(e) => {
+            res.status = e.to_string();
+            return res;
+        }
+    };
+    let target = match (spec.criterion, spec.target) {
+        (Criterion::Liftoff, _) => 0.5,
+        (_, Some(t)) => t,
+        (Criterion::Moment, None) => match sc.bridge.design_moment {
+            Some(d) => d,
+            None => {
+                res.status = "no bridge.design_moment for this configuration".into();
+                return res;
+            }
+        },
+        (_, None) => unreachable!("validated: target required"),
+    };
+    res.target = target;
+    let mut probe = Probe {
+        model: Model::new(&sc),
+        cache: SystemCache::default(),
+        t_end: sc.solver.t_end,
+        y_bottom: sc.bridge.y_bottom,
+        ei: sc.bridge.ei,
+        solves: 0,
+        _sweep: sweep,
+    };
+    let outcome = (|| -> Result<(), String> {
+        let (limit, note) = first_crossing(
+            |h| probe.criterion(spec.criterion, h),
+            spec.bracket,
+            target,
+            spec.tolerance,
+        )?;
+        res.limit_height = limit;
+        if let Some(n) = note {
+            res.status = if limit.is_none() {
+                format!("not reached: {n}")
+            } else {
+                n
+            };
+        }
+        if let Some(sig) = spec.min_signal {
+            let thr = match sig {
+                Signal::Strain(x) | Signal::Accel(x) => x,
+            };
+            let hi = limit.unwrap_or(spec.bracket.1);
+            let (m, _) = first_crossing(
+                |h| probe.signal(sig, h),
+                (spec.bracket.0, hi.max(spec.bracket.0 + spec.tolerance)),
+                thr,
+                spec.tolerance,
+            )?;
+            res.min_useful_height = m;
+        }
+        let top = limit.map_or(spec.bracket.1, |l| (1.0 - spec.margin) * l);
+        let bottom = res.min_useful_height.unwrap_or(spec.bracket.0);
+        if bottom <= top && (spec.min_signal.is_none() || res.min_useful_height.is_some()) {
+            res.recommended = Some((bottom, top));
+            let r = probe.at(top)?;
+            res.peak_moment_at_recommended = Some(r.peak_moment.value);
+            res.peak_strain_at_recommended = sc
+                .bridge
+                .y_bottom
+                .map(|y| r.peak_moment.value * y / sc.bridge.ei);
+        } else if res.status == "ok" {
+            res.status = "no useful height below the limit (with its margin)".into();
+        }
+        Ok(())
+    })();
+    if let Err(e) = outcome {
+        res.status = e;
+    }
+    res.iterations = probe.solves;
+    res
+}

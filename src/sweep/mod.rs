@@ -1,0 +1,586 @@
+//! Sweeps: a scenario plus axes of parameter values (SPEC "Sweep file").
+//!
+//! [`Sweep`] expands the axes lazily: scenario `id` maps to one value per
+//! axis by mixed-radix arithmetic, with the `bump.height` axis innermost so
+//! that consecutive ids share everything but the height — a *group* — and
+//! reuse one model and its diagonalised contact configurations
+//! ([`crate::solver::exact::SystemCache`]). Nothing is materialised: a plan
+//! of a million scenarios is a few axis vectors.
+
+pub mod limit;
+pub mod run;
+
+use crate::error::InputError;
+use crate::scenario::{get_dotted, set_dotted, Scenario};
+use toml::{Table, Value};
+
+/// The key of the height axis.
+pub const HEIGHT: &str = "bump.height";
+
+/// One axis: a single parameter, or a zip group of parameters varying together.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// Dotted parameter paths.
+    pub keys: Vec<String>,
+    /// `values[k][i]`: value of key k at position i.
+    pub values: Vec<Vec<Value>>,
+}
+
+impl Axis {
+    /// Number of positions.
+    pub fn len(&self) -> usize {
+        self.values[0].len()
+    }
+
+    /// Whether the axis has no positions (never true for a validated sweep).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// What the limit search looks for (SPEC `[limit]`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LimitSpec {
+    /// The criterion.
+    pub criterion: Criterion,
+    /// Its target, in the criterion's unit; `None` means the girder's design moment.
+    pub target: Option<f64>,
+    /// Height bracket, m.
+    pub bracket: (f64, f64),
+    /// Height tolerance, m.
+    pub tolerance: f64,
+    /// Minimum useful signal, if asked.
+    pub min_signal: Option<Signal>,
+    /// Fraction of the limit height kept as a margin in the recommended range.
+    pub margin: f64,
+}
+
+/// A limit criterion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Criterion {
+    /// Peak sagging moment, N·m.
+    Moment,
+    /// Peak bottom-fibre strain.
+    Strain,
+    /// Peak deflection, m.
+    Deflection,
+    /// First tire lift-off after landing (target ignored).
+    Liftoff,
+}
+
+impl Criterion {
+    /// Name as in the sweep file.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Criterion::Moment => "moment",
+            Criterion::Strain => "strain",
+            Criterion::Deflection => "deflection",
+            Criterion::Liftoff => "liftoff",
+        }
+    }
+}
+
+/// A sensor threshold for the minimum useful height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Signal {
+    /// Dynamic strain amplitude (peak − static, or static − least), dimensionless.
+    Strain(f64),
+    /// Peak acceleration from touchdown on, m/s².
+    Accel(f64),
+}
+
+/// A validated sweep file.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The file name, for messages.
+    pub file: String,
+    /// FNV-1a hash of the file's text.
+    pub file_hash: u64,
+    /// The scenario tables (without `sweep` and `limit`).
+    pub base: Table,
+    /// The base scenario, validated.
+    pub base_scenario: Scenario,
+    /// Axes, outermost first; the height axis, if any, is last.
+    pub axes: Vec<Axis>,
+    /// The limit search, if the file has `[limit]`.
+    pub limit: Option<LimitSpec>,
+    /// Whether an axis sets `vehicle.body_mass` while none sets `vehicle.pitch_inertia`.
+    scale_inertia: bool,
+}
+
+/// FNV-1a, 64 bit: a stable content hash (std's hasher may change between releases).
+pub fn fnv1a(bytes: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf29ce484222325;
+    for b in bytes {
+        h ^= *b as u64;
+        h = h.wrapping_mul(0x100000001b3);
+    }
+    h
+}
+
+fn err(file: &str, key: &str, msg: impl Into<String>) -> InputError {
+    InputError::new(file, key, msg)
+}
+
+fn num(v: &Value) -> Option<f64> {
+    match v {
+        Value::Float(x) => Some(*x),
+        Value::Integer(i) => Some(*i as f64),
+        _ => None,
+    }
+}
+
+/// Rounds to 12 significant digits, so that 0.1 + 2 × 0.1 reads as 0.3.
+fn tidy(x: f64) -> f64 {
+    if x == 0.0 {
+        return 0.0;
+    }
+    format!("{x:.11e}").parse().unwrap_or(x)
+}
+
+/// Expands one axis value spec: a list, or `{from, to, step}` / `{from, to, count}`.
+fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
+    let k = format!("sweep.{key}");
+    match v {
+        Value::Array(a) => {
+            if a.is_empty() {
+                return Err(err(file, &k, "empty list of values"));
+            }
+            for (i, x) in a.iter().enumerate() {
+                match x {
+                    Value::Float(f) if !f.is_finite() => {
+                        return Err(err(file, &k, format!("value {} is not finite", i + 1)))
+                    }
+                    Value::Float(_) | Value::Integer(_) | Value::String(_) | Value::Boolean(_) => {}
+                    _ => {
+                        return Err(err(
+                            file,
+                            &k,
+                            format!("value {} must be a number or a string", i + 1),
+                        ))
+                    }
+                }
+            }
+            Ok(a.clone())
+        }
+        Value::Table(t) => {
+            for key in t.keys() {
+                if !["from", "to", "step", "count"].contains(&key.as_str()) {
+                    return Err(err(
+                        file,
+                        &k,
+                        format!("unknown range key `{key}` (expected from, to, and step or count)"),
+                    ));
+                }
+            }
+            let get = |name: &str| -> Result<Option<f64>, InputError> {
+                match t.get(name) {
+                    None => Ok(None),
+                    Some(x) => match num(x) {
+                        Some(f) if f.is_finite() => Ok(Some(f)),
+                        _ => Err(err(file, &format!("{k}.{name}"), "must be a finite number")),
+                    },
+                }
+            };
+            let from = get("from")?
+                .ok_or_else(|| err(file, &format!("{k}.from"), "required key is missing"))?;
+            let to = get("to")?
+                .ok_or_else(|| err(file, &format!("{k}.to"), "required key is missing"))?;
+            let values: Vec<f64> = match (get("step")?, t.get("count")) {
+                (Some(_), Some(_)) => return Err(err(file, &k, "give step or count, not both")),
+                (Some(step), None) => {
+                    if step <= 0.0 {
+                        return Err(err(
+                            file,
+                            &format!("{k}.step"),
+                            format!("must be > 0, got {step}"),
+                        ));
+                    }
+                    if to < from {
+                        return Err(err(
+                            file,
+                            &k,
+                            format!("empty range: to = {to} < from = {from}"),
+                        ));
+                    }
+                    let n = ((to - from) / step * (1.0 + 1e-12) + 1e-9).floor() as u64 + 1;
+                    if n > 10_000_000 {
+                        return Err(err(file, &k, format!("{n} values: too many for one axis")));
+                    }
+                    (0..n).map(|i| tidy(from + i as f64 * step)).collect()
+                }
+                (None, Some(c)) => {
+                    let n = match c {
+                        Value::Integer(n) if *n >= 1 && *n <= 10_000_000 => *n as u64,
+                        _ => {
+                            return Err(err(
+                                file,
+                                &format!("{k}.count"),
+                                "must be an integer between 1 and 1e7",
+                            ))
+                        }
+                    };
+                    if n == 1 {
+                        if from != to {
+                            return Err(err(
+                                file,
+                                &format!("{k}.count"),
+                                "count = 1 needs from = to",
+                            ));
+                        }
+                        vec![from]
+                    } else {
+                        (0..n)
+                            .map(|i| tidy(from + (to - from) * i as f64 / (n - 1) as f64))
+                            .collect()
+                    }
+                }
+                (None, None) => return Err(err(file, &k, "a range needs step or count")),
+            };
+            Ok(values.into_iter().map(Value::Float).collect())
+        }
+        Value::Float(_) | Value::Integer(_) | Value::String(_) => Ok(vec![v.clone()]),
+        _ => Err(err(
+            file,
+            &k,
+            "expected a list of values or a {from, to, step|count} range",
+        )),
+    }
+}
+
+/// Flattens `[sweep]` into (dotted key, value spec), accepting both quoted
+/// dotted keys and nested tables.
+fn flatten<'a>(prefix: &str, t: &'a Table, out: &mut Vec<(String, &'a Value)>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v {
+            Value::Table(inner)
+                if !inner
+                    .keys()
+                    .any(|x| ["from", "to", "step", "count"].contains(&x.as_str())) =>
+            {
+                flatten(&key, inner, out)
+            }
+            _ => out.push((key, v)),
+        }
+    }
+}
+
+impl Sweep {
+    /// Reads and validates a sweep file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, InputError> {
+        let name = path.display().to_string();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| err(&name, "", format!("cannot read: {e}")))?;
+        Self::from_toml_str(&text, &name)
+    }
+
+    /// Reads and validates a sweep from TOML text; `file` names it in messages.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Self, InputError> {
+        // Parse errors with position come from the scenario reader.
+        let mut table: Table = match text.parse() {
+            Ok(t) => t,
+            Err(_) => return Err(Scenario::from_toml_str(text, file).expect_err("invalid TOML")),
+        };
+        let sweep_t = match table.remove("sweep") {
+            None => Table::new(),
+            Some(Value::Table(t)) => t,
+            Some(_) => return Err(err(file, "sweep", "expected a table")),
+        };
+        let limit_v = table.remove("limit");
+        let base_scenario = Scenario::from_table(&table, file)?;
+        let mut axes: Vec<Axis> = Vec::new();
+        let mut zips: Vec<Axis> = Vec::new();
+        let zip_v = sweep_t.get("zip");
+        let mut rest = sweep_t.clone();
+        rest.remove("zip");
+        let mut flat = Vec::new();
+        flatten("", &rest, &mut flat);
+        let entries: Vec<(String, Value)> = flat.into_iter().map(|(k, v)| (k, v.clone())).collect();
+        for (k, v) in &entries {
+            axes.push(Axis {
+                keys: vec![k.clone()],
+                values: vec![expand(file, k, v)?],
+            });
+        }
+        if let Some(z) = zip_v {
+            let groups = match z {
+                Value::Array(a) => a.clone(),
+                Value::Table(t) => vec![Value::Table(t.clone())],
+                _ => return Err(err(file, "sweep.zip", "expected [[sweep.zip]] tables")),
+            };
+            for (gi, g) in groups.iter().enumerate() {
+                let Value::Table(t) = g else {
+                    return Err(err(
+                        file,
+                        &format!("sweep.zip[{}]", gi + 1),
+                        "expected a table",
+                    ));
+                };
+                let mut flat = Vec::new();
+                flatten("", t, &mut flat);
+                let mut axis = Axis {
+                    keys: Vec::new(),
+                    values: Vec::new(),
+                };
+                for (k, v) in flat {
+                    let vals = expand(file, &format!("zip[{}].{k}", gi + 1), v)?;
+                    if let Some(first) = axis.values.first() {
+                        if first.len() != vals.len() {
+                            return Err(err(
+                                file,
+                                &format!("sweep.zip[{}].{k}", gi + 1),
+                                format!("has {} values, but `{}` has {}: zipped parameters vary together", vals.len(), axis.keys[0], first.len()),
+                            ));
+                        }
+                    }
+                    axis.keys.push(k);
+                    axis.values.push(vals);
+                }
+                if axis.keys.is_empty() {
+                    return Err(err(
+                        file,
+                        &format!("sweep.zip[{}]", gi + 1),
+                        "empty zip group",
+                    ));
+                }
+                zips.push(axis);
+            }
+        }
+        axes.extend(zips);
+        // Each key on one axis only.
+        let mut seen = std::collections::HashSet::new();
+        for a in &axes {
+            for k in &a.keys {
+                if !seen.insert(k.clone()) {
+                    return Err(err(file, &format!("sweep.{k}"), "swept twice"));
+                }
+            }
+        }
+        // The pure height axis goes innermost.
+        if let Some(i) = axes.iter().position(|a| a.keys == [HEIGHT]) {
+            let h = axes.remove(i);
+            axes.push(h);
+        }
+        let scale_inertia =
+            seen.contains("vehicle.body_mass") && !seen.contains("vehicle.pitch_inertia");
+        let mut sw = Sweep {
+            file: file.to_string(),
+            file_hash: fnv1a(text.as_bytes()),
+            base: table,
+            base_scenario,
+            axes,
+            limit: None,
+            scale_inertia,
+        };
+        let total = sw
+            .axes
+            .iter()
+            .try_fold(1u64, |acc, a| acc.checked_mul(a.len() as u64));
+        match total {
+            Some(n) if n <= 1u64 << 40 => {}
+            _ => return Err(err(file, "sweep", "the plan has more than 2^40 scenarios")),
+        }
+        sw.validate_axes()?;
+        if let Some(l) = limit_v {
+            sw.limit = Some(limit::parse_spec(file, &l, &sw)?);
+        }
+        Ok(sw)
+    }
+
+    /// Every axis value, with the other axes at their first value, must make a valid scenario.
+    fn validate_axes(&self) -> Result<(), InputError> {
+        for (ai, axis) in self.axes.iter().enumerate() {
+            for key in &axis.keys {
+                if let Some(Value::Table(_)) | Some(Value::Array(_)) = get_dotted(&self.base, key) {
+                    return Err(err(
+                        &self.file,
+                        &format!("sweep.{key}"),
+                        "is a table or list, not a scalar parameter",
+                    ));
+                }
+            }
+            for i in 0..axis.len() {
+                let mut pos = vec![0usize; self.axes.len()];
+                pos[ai] = i;
+                if let Err(e) = self.scenario_at(&pos) {
+                    let what: Vec<String> = axis
+                        .keys
+                        .iter()
+                        .zip(&axis.values)
+                        .map(|(k, v)| format!("sweep.{k} = {}", v[i]))
+                        .collect();
+                    return Err(InputError::new(
+                        &self.file,
+                        e.key.clone(),
+                        format!(
+                            "{} (with {}, value {} of the axis)",
+                            e.message,
+                            what.join(", "),
+                            i + 1
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Number of scenarios in the plan.
+    pub fn len(&self) -> u64 {
+        self.axes.iter().map(|a| a.len() as u64).product()
+    }
+
+    /// Whether the plan is empty (never, for a validated sweep).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Whether the innermost axis is the pure height axis.
+    pub fn has_height_axis(&self) -> bool {
+        self.axes.last().is_some_and(|a| a.keys == [HEIGHT])
+    }
+
+    /// Scenarios per group (the height axis length, or 1).
+    pub fn group_len(&self) -> u64 {
+        if self.has_height_axis() {
+            self.axes.last().map_or(1, |a| a.len() as u64)
+        } else {
+            1
+        }
+    }
+
+    /// Number of groups (configurations of the non-height axes).
+    pub fn groups(&self) -> u64 {
+        self.len() / self.group_len()
+    }
+
+    /// Axis positions of scenario `id` (innermost axis fastest).
+    pub fn positions(&self, id: u64) -> Vec<usize> {
+        let mut pos = vec![0usize; self.axes.len()];
+        let mut r = id;
+        for (i, a) in self.axes.iter().enumerate().rev() {
+            let n = a.len() as u64;
+            pos[i] = (r % n) as usize;
+            r /= n;
+        }
+        pos
+    }
+
+    /// The swept (key, value) pairs of scenario `id`, in axis order.
+    pub fn overrides(&self, id: u64) -> Vec<(&str, &Value)> {
+        self.overrides_at(&self.positions(id))
+    }
+
+    fn overrides_at(&self, pos: &[usize]) -> Vec<(&str, &Value)> {
+        let mut out = Vec::new();
+        for (a, &p) in self.axes.iter().zip(pos) {
+            for (k, key) in a.keys.iter().enumerate() {
+                out.push((key.as_str(), &a.values[k][p]));
+            }
+        }
+        out
+    }
+
+    fn scenario_at(&self, pos: &[usize]) -> Result<Scenario, InputError> {
+        let mut t = self.base.clone();
+        for (k, v) in self.overrides_at(pos) {
+            set_dotted(&mut t, k, v.clone())
+                .map_err(|m| err(&self.file, &format!("sweep.{k}"), m))?;
+            if k == "vehicle.body_mass"
+                && self.scale_inertia
+                && get_dotted(&self.base, "vehicle.pitch_inertia").is_some()
+            {
+                // Keep the body's radius of gyration.
+                let b = &self.base_scenario.vehicle;
+                let m = num(v).unwrap_or(b.body_mass);
+                set_dotted(
+                    &mut t,
+                    "vehicle.pitch_inertia",
+                    Value::Float(b.pitch_inertia * m / b.body_mass),
+                )
+                .map_err(|m| err(&self.file, "sweep", m))?;
+            }
+        }
+        Scenario::from_table(&t, &self.file)
+    }
+
+    /// The scenario with plan id `id`.
+    pub fn scenario(&self, id: u64) -> Result<Scenario, InputError> {
+        self.scenario_at(&self.positions(id))
+    }
+
+    /// Content hash of scenario `id`: the base file's tables and its swept values.
+    pub fn scenario_hash(&self, id: u64) -> u64 {
+        let mut s = toml::to_string(&self.base).unwrap_or_default();
+        for (k, v) in self.overrides(id) {
+            s.push_str(&format!("\n{k}={v}"));
+        }
+        fnv1a(s.as_bytes())
+    }
+
+    /// The swept keys in column order, and whether each holds text.
+    pub fn swept_columns(&self) -> Vec<(String, bool)> {
+        self.axes
+            .iter()
+            .flat_map(|a| {
+                a.keys.iter().zip(&a.values).map(|(k, v)| {
+                    (
+                        k.clone(),
+                        v.iter()
+                            .any(|x| matches!(x, Value::String(_) | Value::Boolean(_))),
+                    )
+                })
+            })
+            .collect()
+    }
+
+    /// The height values of the innermost axis (empty without a height axis).
+    pub fn heights(&self) -> Vec<f64> {
+        if self.has_height_axis() {
+            self.axes
+                .last()
+                .map(|a| a.values[0].iter().filter_map(num).collect())
+                .unwrap_or_default()
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// A canonical, flattened description of the sweep (for manifests and change reports).
+    pub fn describe(&self) -> std::collections::BTreeMap<String, String> {
+        let mut out = std::collections::BTreeMap::new();
+        fn walk(prefix: &str, v: &Value, out: &mut std::collections::BTreeMap<String, String>) {
+            match v {
+                Value::Table(t) => {
+                    for (k, x) in t {
+                        walk(
+                            &if prefix.is_empty() {
+                                k.clone()
+                            } else {
+                                format!("{prefix}.{k}")
+                            },
+                            x,
+                            out,
+                        );
+                    }
+                }
+                other => {
+                    out.insert(prefix.to_string(), other.to_string());
+                }
+            }
+        }
+        walk("", &Value::Table(self.base.clone()), &mut out);
+        for a in &self.axes {
+            for (k, vals) in a.keys.iter().zip(&a.values) {
+                let shown: Vec<String> = vals.iter().map(|v| v.to_string()).collect();
+                out.insert(format!("sweep.{k}"), format!("[{}]", shown.join(", ")));
+            }
+        }
+        out
+    }
+}
