@@ -37,25 +37,16 @@ fn scenario(c: &mut Criterion) {
         let sc = tbeam(modes, "exact");
         let m = Model::new(&sc);
         g.bench_with_input(BenchmarkId::new("diagonalise_stage3", modes), &m, |b, m| {
-            b.iter(|| {
-                bumpsweep::solver::lti::ModalSystem::new(black_box(m), m.all_contact()).unwrap()
-            })
+            b.iter(|| bumpsweep::solver::lti::ModalSystem::new(black_box(m), m.all_contact()).unwrap())
         });
         g.bench_with_input(BenchmarkId::new("assemble_model", modes), &sc, |b, sc| {
             b.iter(|| Model::new(black_box(sc)))
         });
         let mut cache = bumpsweep::solver::exact::SystemCache::default();
         let opts = bumpsweep::solver::exact::ExactOptions::default();
-        g.bench_with_input(
-            BenchmarkId::new("solve_cached_systems", modes),
-            &m,
-            |b, m| {
-                b.iter(|| {
-                    bumpsweep::solver::exact::solve_with(black_box(m), 5.0, &opts, &mut cache)
-                        .unwrap()
-                })
-            },
-        );
+        g.bench_with_input(BenchmarkId::new("solve_cached_systems", modes), &m, |b, m| {
+            b.iter(|| bumpsweep::solver::exact::solve_with(black_box(m), 5.0, &opts, &mut cache).unwrap())
+        });
     }
     g.finish();
 }

@@ -7,10 +7,7 @@ fn main() {
     let sc = bumpsweep::Scenario::from_file(std::path::Path::new(&p)).unwrap();
     let m = bumpsweep::Model::new(&sc);
     for grid in [None, Some(2e-3), Some(4e-3), Some(1.6e-2)] {
-        let opts = ExactOptions {
-            grid,
-            ..Default::default()
-        };
+        let opts = ExactOptions { grid, ..Default::default() };
         let t = std::time::Instant::now();
         for _ in 0..n {
             std::hint::black_box(solve(&m, sc.solver.t_end, &opts).unwrap());

@@ -25,11 +25,7 @@ fn key_prefix(key: &str) -> String {
 impl InputError {
     /// An error about `key` in `file`.
     pub fn new(file: &str, key: impl Into<String>, message: impl Into<String>) -> Self {
-        Self {
-            file: file.to_string(),
-            key: key.into(),
-            message: message.into(),
-        }
+        Self { file: file.to_string(), key: key.into(), message: message.into() }
     }
 }
 
@@ -51,9 +47,7 @@ pub enum SolveError {
         why: String,
     },
     /// A bumped tire never landed before `solver.t_end`.
-    #[error(
-        "bumped tire of axle {axle} did not land before t_end = {t_end} s; increase solver.t_end"
-    )]
+    #[error("bumped tire of axle {axle} did not land before t_end = {t_end} s; increase solver.t_end")]
     NoTouchdown {
         /// 1-based axle number.
         axle: usize,

@@ -104,45 +104,22 @@ impl From<InputError> for Failure {
 }
 
 fn main() -> ExitCode {
+    // Die quietly when the reader of our output goes away (`... | head`), as Unix tools do.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let res = match cli.command {
-        Command::Simulate {
-            scenario,
-            json,
-            history,
-        } => simulate(&scenario, json, history.as_deref()),
+        Command::Simulate { scenario, json, history } => simulate(&scenario, json, history.as_deref()),
         Command::Plan { sweep, threads } => plan(&sweep, threads),
-        Command::Run {
-            sweep,
-            out,
-            shard,
-            resume,
-            force,
-            threads,
-            histories,
-            no_reuse,
-            part_rows,
-            quiet,
-        } => run(
+        Command::Run { sweep, out, shard, resume, force, threads, histories, no_reuse, part_rows, quiet } => run(
             &sweep,
-            RunOptions {
-                out,
-                shard: None,
-                resume,
-                force,
-                threads,
-                histories,
-                no_reuse,
-                quiet,
-                part_rows,
-            },
+            RunOptions { out, shard: None, resume, force, threads, histories, no_reuse, quiet, part_rows },
             shard.as_deref(),
         ),
-        Command::Limit {
-            sweep,
-            out,
-            threads,
-        } => limits(&sweep, &out, threads),
+        Command::Limit { sweep, out, threads } => limits(&sweep, &out, threads),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
@@ -160,11 +137,7 @@ fn main() -> ExitCode {
     }
 }
 
-fn simulate(
-    path: &std::path::Path,
-    json: bool,
-    history: Option<&std::path::Path>,
-) -> Result<(), Failure> {
+fn simulate(path: &std::path::Path, json: bool, history: Option<&std::path::Path>) -> Result<(), Failure> {
     let name = path.display().to_string();
     let sc = Scenario::from_file(path)?;
     let (model, resp) = run_scenario(&sc, &name, history.is_some())?;
@@ -173,18 +146,11 @@ fn simulate(
         io::history::write(p, &model, h)?;
     }
     if json {
-        println!(
-            "{}",
-            serde_json::to_string(&summary).expect("summary serialises")
-        );
+        println!("{}", serde_json::to_string(&summary).expect("summary serialises"));
     } else {
         print_human(&name, &sc, &summary, &resp);
         if let Some(p) = history {
-            println!(
-                "history     {} ({} samples)",
-                p.display(),
-                resp.history.as_ref().map_or(0, |h| h.t.len())
-            );
+            println!("history     {} ({} samples)", p.display(), resp.history.as_ref().map_or(0, |h| h.t.len()));
         }
     }
     for w in &resp.warnings {
@@ -206,10 +172,7 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         s.f1_bridge_hz,
         s.f1_coupled_hz.unwrap_or(f64::NAN)
     );
-    println!(
-        "girder      {} (eta = {:.4}), section x = {:.3} m",
-        s.girder, s.eta, sc.output.x
-    );
+    println!("girder      {} (eta = {:.4}), section x = {:.3} m", s.girder, s.eta, sc.output.x);
     println!(
         "bump        h = {:.4} m under axle(s) {}, vehicle {:.0} kg at lateral {:.3} m",
         s.bump_height_m,
@@ -218,67 +181,32 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         s.lateral_m
     );
     println!();
-    println!(
-        "Stage I     static moment {:>12.3} kN·m  (obstacle in place)",
-        s.stage1_moment_nm / 1e3
-    );
+    println!("Stage I     static moment {:>12.3} kN·m  (obstacle in place)", s.stage1_moment_nm / 1e3);
     if s.t_touchdown_s > 0.0 {
-        println!(
-            "Stage II    wheel falls; touchdown at t = {:.6} s",
-            s.t_touchdown_s
-        );
+        println!("Stage II    wheel falls; touchdown at t = {:.6} s", s.t_touchdown_s);
     } else {
         println!("Stage II    none: the obstacle is lower than the static tire compression");
     }
-    println!(
-        "Stage III   coupled free decay to t = {:.3} s",
-        r.t_followed
-    );
+    println!("Stage III   coupled free decay to t = {:.3} s", r.t_followed);
     println!();
-    println!(
-        "peak moment     {:>12.3} kN·m  at t = {:.5} s",
-        s.peak_moment_nm / 1e3,
-        s.t_peak_moment_s
-    );
-    println!(
-        "min moment      {:>12.3} kN·m  at t = {:.5} s",
-        s.min_moment_nm / 1e3,
-        s.t_min_moment_s
-    );
-    println!(
-        "static moment   {:>12.3} kN·m  (vehicle at rest, no obstacle)",
-        s.static_moment_nm / 1e3
-    );
-    println!(
-        "DAF             {:>12.4}       (impact coefficient {:.4})",
-        s.daf, s.impact_coefficient
-    );
+    println!("peak moment     {:>12.3} kN·m  at t = {:.5} s", s.peak_moment_nm / 1e3, s.t_peak_moment_s);
+    println!("min moment      {:>12.3} kN·m  at t = {:.5} s", s.min_moment_nm / 1e3, s.t_min_moment_s);
+    println!("static moment   {:>12.3} kN·m  (vehicle at rest, no obstacle)", s.static_moment_nm / 1e3);
+    println!("DAF             {:>12.4}       (impact coefficient {:.4})", s.daf, s.impact_coefficient);
     if let Some(d) = sc.bridge.design_moment {
-        println!(
-            "design moment   {:>12.3} kN·m  (peak uses {:.1} %)",
-            d / 1e3,
-            100.0 * s.peak_moment_nm / d
-        );
+        println!("design moment   {:>12.3} kN·m  (peak uses {:.1} %)", d / 1e3, 100.0 * s.peak_moment_nm / d);
     }
     match s.peak_strain {
         Some(e) => println!("peak strain     {:>12.3} µε", e * 1e6),
         None => println!("peak strain     (give bridge.y_bottom)"),
     }
-    println!(
-        "peak deflection {:>12.4} mm    at t = {:.5} s",
-        s.peak_deflection_m * 1e3,
-        s.t_peak_deflection_s
-    );
+    println!("peak deflection {:>12.4} mm    at t = {:.5} s", s.peak_deflection_m * 1e3, s.t_peak_deflection_s);
     println!(
         "peak accel      {:>12.4} m/s²  at t = {:.5} s (modes ≤ {} Hz)",
         s.peak_accel_m_s2, s.t_peak_accel_s, sc.output.accel_cutoff_hz
     );
     match s.min_tire_force_n {
-        Some(f) => println!(
-            "min tire force  {:>12.3} kN    ({} lift-off(s))",
-            f / 1e3,
-            s.liftoffs
-        ),
+        Some(f) => println!("min tire force  {:>12.3} kN    ({} lift-off(s))", f / 1e3, s.liftoffs),
         None => println!("min tire force  (no landing maximum before t_end)"),
     }
 }
@@ -300,12 +228,7 @@ fn axis_line(a: &bumpsweep::sweep::Axis) -> String {
             let range = if v.len() <= 4 {
                 v.iter().map(show).collect::<Vec<_>>().join(", ")
             } else {
-                format!(
-                    "{}, {}, …, {}",
-                    show(&v[0]),
-                    show(&v[1]),
-                    show(&v[v.len() - 1])
-                )
+                format!("{}, {}, …, {}", show(&v[0]), show(&v[1]), show(&v[v.len() - 1]))
             };
             format!("{k} = [{range}]")
         })
@@ -316,29 +239,14 @@ fn axis_line(a: &bumpsweep::sweep::Axis) -> String {
 fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     let sweep = Sweep::from_file(path)?;
     let threads = threads_or_cores(threads);
-    println!(
-        "sweep       {} (sweep hash {})",
-        sweep.file,
-        runner::sweep_hash(&sweep)
-    );
-    println!(
-        "axes        outermost first; the height axis innermost, so each group shares one model"
-    );
+    println!("sweep       {} (sweep hash {})", sweep.file, runner::sweep_hash(&sweep));
+    println!("axes        outermost first; the height axis innermost, so each group shares one model");
     for a in &sweep.axes {
         println!("  {}", axis_line(a));
     }
     let ch = runner::Chunking::new(&sweep, runner::PART_ROWS);
-    println!(
-        "scenarios   {} in {} group(s) of {}",
-        sweep.len(),
-        sweep.groups(),
-        sweep.group_len()
-    );
-    println!(
-        "parts       {} summary part(s) of ≤ {} scenarios",
-        ch.chunks,
-        ch.groups_per_chunk * sweep.group_len()
-    );
+    println!("scenarios   {} in {} group(s) of {}", sweep.len(), sweep.groups(), sweep.group_len());
+    println!("parts       {} summary part(s) of ≤ {} scenarios", ch.chunks, ch.groups_per_chunk * sweep.group_len());
     // Estimate from a sample: the first scenarios of the plan, up to 40.
     let n = sweep.len().min(40);
     let t = std::time::Instant::now();
@@ -354,13 +262,9 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
         }
         let model = bumpsweep::Model::new(&sc);
         let ok = match sc.solver.method {
-            bumpsweep::scenario::Method::Exact => bumpsweep::solver::exact::solve_with(
-                &model,
-                sc.solver.t_end,
-                &Default::default(),
-                &mut cache,
-            )
-            .is_ok(),
+            bumpsweep::scenario::Method::Exact => {
+                bumpsweep::solver::exact::solve_with(&model, sc.solver.t_end, &Default::default(), &mut cache).is_ok()
+            }
             bumpsweep::scenario::Method::Rk4 => run_scenario(&sc, &sweep.file, false).is_ok(),
         };
         failed += (!ok) as u64;
@@ -394,27 +298,17 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>) -> Res
     };
     let threads = threads_or_cores(opts.threads);
     let rep = runner::run(&sweep, &opts)?;
-    let shard = opts
-        .shard
-        .map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
+    let shard = opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
     let sum = opts.out.join("summary");
     if rep.solved == 0 {
-        println!(
-            "nothing to do{shard}: all {} scenarios are already in {}",
-            rep.shard_scenarios,
-            sum.display()
-        );
+        println!("nothing to do{shard}: all {} scenarios are already in {}", rep.shard_scenarios, sum.display());
     } else {
         println!(
             "solved      {} scenarios{shard} in {:.2} s ({:.0}/s on {threads} threads){}",
             rep.solved,
             rep.seconds,
             rep.solved as f64 / rep.seconds,
-            if rep.kept > 0 {
-                format!("; {} kept from an earlier run", rep.kept)
-            } else {
-                String::new()
-            }
+            if rep.kept > 0 { format!("; {} kept from an earlier run", rep.kept) } else { String::new() }
         );
     }
     println!(
@@ -440,37 +334,20 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>) -> Res
     Ok(())
 }
 
-fn limits(
-    path: &std::path::Path,
-    out: &std::path::Path,
-    threads: Option<usize>,
-) -> Result<(), Failure> {
+fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     use rayon::prelude::*;
     let sweep = Sweep::from_file(path)?;
     let name = path.display().to_string();
-    let spec = sweep
-        .limit
-        .clone()
-        .ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
+    let spec = sweep.limit.clone().ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
-        .map_err(|e| Error::Output {
-            path: out.to_path_buf(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| Error::Output { path: out.to_path_buf(), message: e.to_string() })?;
     let t = std::time::Instant::now();
-    let results: Vec<limit::LimitResult> = pool.install(|| {
-        (0..sweep.groups())
-            .into_par_iter()
-            .map(|g| limit::search(&sweep, &spec, g))
-            .collect()
-    });
+    let results: Vec<limit::LimitResult> =
+        pool.install(|| (0..sweep.groups()).into_par_iter().map(|g| limit::search(&sweep, &spec, g)).collect());
     let secs = t.elapsed().as_secs_f64();
-    std::fs::create_dir_all(out).map_err(|e| Error::Io {
-        path: out.to_path_buf(),
-        source: e,
-    })?;
+    std::fs::create_dir_all(out).map_err(|e| Error::Io { path: out.to_path_buf(), source: e })?;
     let file = out.join("limits.parquet");
     io::limits::write(&file, &sweep, &spec, &results)?;
     io::limits::print_table(&sweep, &spec, &results);

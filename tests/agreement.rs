@@ -21,54 +21,16 @@ fn both(base: &str, overrides: &[(&str, &str)]) -> (Response, Response) {
 
 fn assert_agree(name: &str, ex: &Response, rk: &Response, tol: f64) {
     let close = |what: &str, a: f64, b: f64, scale: f64| {
-        assert!(
-            (a - b).abs() <= tol * scale.abs().max(1e-300),
-            "{name}: {what}: exact {a} vs rk4 {b}"
-        );
+        assert!((a - b).abs() <= tol * scale.abs().max(1e-300), "{name}: {what}: exact {a} vs rk4 {b}");
     };
-    close(
-        "peak moment",
-        ex.peak_moment.value,
-        rk.peak_moment.value,
-        ex.peak_moment.value,
-    );
-    close(
-        "peak deflection",
-        ex.peak_deflection.value,
-        rk.peak_deflection.value,
-        ex.peak_deflection.value,
-    );
-    close(
-        "touchdown",
-        ex.t_touchdown,
-        rk.t_touchdown,
-        ex.t_touchdown.max(1e-3),
-    );
-    close(
-        "min moment",
-        ex.min_moment.value,
-        rk.min_moment.value,
-        ex.peak_moment.value,
-    );
-    close(
-        "peak accel",
-        ex.peak_accel.value,
-        rk.peak_accel.value,
-        ex.peak_accel.value.max(1e-3),
-    );
-    close(
-        "peak tire force",
-        ex.peak_tire_force.value,
-        rk.peak_tire_force.value,
-        ex.peak_tire_force.value,
-    );
+    close("peak moment", ex.peak_moment.value, rk.peak_moment.value, ex.peak_moment.value);
+    close("peak deflection", ex.peak_deflection.value, rk.peak_deflection.value, ex.peak_deflection.value);
+    close("touchdown", ex.t_touchdown, rk.t_touchdown, ex.t_touchdown.max(1e-3));
+    close("min moment", ex.min_moment.value, rk.min_moment.value, ex.peak_moment.value);
+    close("peak accel", ex.peak_accel.value, rk.peak_accel.value, ex.peak_accel.value.max(1e-3));
+    close("peak tire force", ex.peak_tire_force.value, rk.peak_tire_force.value, ex.peak_tire_force.value);
     if ex.min_tire_force.value.is_finite() || rk.min_tire_force.value.is_finite() {
-        close(
-            "min tire force",
-            ex.min_tire_force.value,
-            rk.min_tire_force.value,
-            ex.peak_tire_force.value,
-        );
+        close("min tire force", ex.min_tire_force.value, rk.min_tire_force.value, ex.peak_tire_force.value);
     }
     assert_eq!(ex.liftoffs, rk.liftoffs, "{name}: lift-offs");
     eprintln!(
@@ -98,16 +60,8 @@ fn named_scenarios_agree() {
     type Case<'a> = (&'a str, &'a str, Vec<(&'a str, &'a str)>);
     let cases: Vec<Case> = vec![
         ("T-beam, 23 cm, unilateral", TBEAM, vec![two_s]),
-        (
-            "T-beam, bilateral",
-            TBEAM,
-            vec![two_s, ("solver.contact", "\"bilateral\"")],
-        ),
-        (
-            "T-beam, modal moment",
-            TBEAM,
-            vec![two_s, ("solver.moment", "\"modal\"")],
-        ),
+        ("T-beam, bilateral", TBEAM, vec![two_s, ("solver.contact", "\"bilateral\"")]),
+        ("T-beam, modal moment", TBEAM, vec![two_s, ("solver.moment", "\"modal\"")]),
         (
             "T-beam, Rayleigh, 20 modes",
             TBEAM,
@@ -115,60 +69,25 @@ fn named_scenarios_agree() {
                 ("solver.t_end", "1.0"),
                 ("bridge.modes", "20"),
                 ("bridge.damping_ratio", "!remove"),
-                (
-                    "bridge.rayleigh",
-                    "{f1 = 6.0, f2 = 30.0, xi1 = 0.02, xi2 = 0.03}",
-                ),
+                ("bridge.rayleigh", "{f1 = 6.0, f2 = 30.0, xi1 = 0.02, xi2 = 0.03}"),
             ],
         ),
-        (
-            "T-beam, facing -x",
-            TBEAM,
-            vec![two_s, ("bump.facing", "\"-x\"")],
-        ),
-        (
-            "T-beam, front axle bumped",
-            TBEAM,
-            vec![two_s, ("bump.axles", "[1]"), ("bump.x", "9.75")],
-        ),
+        ("T-beam, facing -x", TBEAM, vec![two_s, ("bump.facing", "\"-x\"")]),
+        ("T-beam, front axle bumped", TBEAM, vec![two_s, ("bump.axles", "[1]"), ("bump.x", "9.75")]),
         (
             "T-beam, both axles bumped",
             TBEAM,
-            vec![
-                two_s,
-                ("bump.axles", "[1, 2]"),
-                ("bump.x", "14.25"),
-                ("bump.height", "0.12"),
-            ],
+            vec![two_s, ("bump.axles", "[1, 2]"), ("bump.x", "14.25"), ("bump.height", "0.12")],
         ),
-        (
-            "T-beam, front axle off the bridge",
-            TBEAM,
-            vec![two_s, ("bump.x", "17.0"), ("output.x", "12.0")],
-        ),
+        ("T-beam, front axle off the bridge", TBEAM, vec![two_s, ("bump.x", "17.0"), ("output.x", "12.0")]),
         (
             "T-beam, damped tires, 30 cm",
             TBEAM,
-            vec![
-                two_s,
-                ("bump.height", "0.30"),
-                (
-                    "vehicle.axles",
-                    "[{tire_damping = 4.0e3}, {tire_damping = 8.0e3}]",
-                ),
-            ],
+            vec![two_s, ("bump.height", "0.30"), ("vehicle.axles", "[{tire_damping = 4.0e3}, {tire_damping = 8.0e3}]")],
         ),
-        (
-            "T-beam, obstacle below tire compression",
-            TBEAM,
-            vec![two_s, ("bump.height", "0.02")],
-        ),
+        ("T-beam, obstacle below tire compression", TBEAM, vec![two_s, ("bump.height", "0.02")]),
         ("three-axle truck on hollow slabs", TRUCK3, vec![two_s]),
-        (
-            "three-axle truck, tandem bumped",
-            TRUCK3,
-            vec![two_s, ("bump.axles", "[2, 3]"), ("bump.x", "9.0")],
-        ),
+        ("three-axle truck, tandem bumped", TRUCK3, vec![two_s, ("bump.axles", "[2, 3]"), ("bump.x", "9.0")]),
     ];
     for (name, base, o) in cases {
         let (ex, rk) = both(base, &o);

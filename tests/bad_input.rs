@@ -33,12 +33,7 @@ fn fails(text: &str, key: &str) -> String {
     let file = write(dir.path(), "bad.toml", text);
     let hist = dir.path().join("h.parquet");
     let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
-        .args([
-            "simulate",
-            file.to_str().unwrap(),
-            "--history",
-            hist.to_str().unwrap(),
-        ])
+        .args(["simulate", file.to_str().unwrap(), "--history", hist.to_str().unwrap()])
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr).to_string();
@@ -51,11 +46,7 @@ fn fails(text: &str, key: &str) -> String {
         assert!(err.contains(&format!("`{key}`")), "names `{key}`: {err}");
     }
     assert!(!hist.exists(), "no history written");
-    assert_eq!(
-        std::fs::read_dir(dir.path()).unwrap().count(),
-        1,
-        "nothing else written"
-    );
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1, "nothing else written");
     err
 }
 
@@ -67,11 +58,7 @@ fn the_base_scenario_is_valid() {
         .args(["simulate", file.to_str().unwrap(), "--json"])
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["status"], "ok");
 }
@@ -81,20 +68,14 @@ fn unknown_keys() {
     let e = fails(&variant("bridge.spann", Some("20.0")), "bridge.spann");
     assert!(e.contains("unknown key"));
     fails(&variant("solver.tend", Some("2.0")), "solver.tend");
-    fails(
-        &variant("vehicle.axles", Some("[{masss = 3.0}]")),
-        "vehicle.axles[1].masss",
-    );
+    fails(&variant("vehicle.axles", Some("[{masss = 3.0}]")), "vehicle.axles[1].masss");
     fails(&format!("{}\n[extra]\na = 1\n", common::TBEAM), "extra");
 }
 
 #[test]
 fn missing_required_keys() {
     fails(&variant("bridge.span", None), "bridge.span");
-    fails(
-        &variant("bridge.damping_ratio", None),
-        "bridge.damping_ratio",
-    );
+    fails(&variant("bridge.damping_ratio", None), "bridge.damping_ratio");
     fails(&variant("deck.girder", None), "deck.girder");
     fails(&variant("bump.axles", None), "bump.axles");
     fails(&variant("bump.height", None), "bump.height");
@@ -105,10 +86,7 @@ fn wrong_types() {
     fails(&variant("bridge.span", Some("\"19.5\"")), "bridge.span");
     fails(&variant("bridge.modes", Some("1.5")), "bridge.modes");
     fails(&variant("bump.axles", Some("2")), "bump.axles");
-    fails(
-        &variant("solver.method", Some("\"euler\"")),
-        "solver.method",
-    );
+    fails(&variant("solver.method", Some("\"euler\"")), "solver.method");
     fails(&variant("deck.method", Some("\"guess\"")), "deck.method");
 }
 
@@ -116,26 +94,14 @@ fn wrong_types() {
 fn nan_and_infinite_numbers() {
     fails(&variant("bridge.span", Some("nan")), "bridge.span");
     fails(&variant("bump.height", Some("inf")), "bump.height");
-    fails(
-        &variant("vehicle.body_mass", Some("-inf")),
-        "vehicle.body_mass",
-    );
+    fails(&variant("vehicle.body_mass", Some("-inf")), "vehicle.body_mass");
 }
 
 #[test]
 fn non_positive_physical_values() {
-    fails(
-        &variant("vehicle.body_mass", Some("-36000.0")),
-        "vehicle.body_mass",
-    );
-    fails(
-        &variant("vehicle.axles", Some("[{tire_stiffness = 0.0}]")),
-        "vehicle.axles[1].tire_stiffness",
-    );
-    fails(
-        &variant("vehicle.axles", Some("[{mass = 0.0}]")),
-        "vehicle.axles[1].mass",
-    );
+    fails(&variant("vehicle.body_mass", Some("-36000.0")), "vehicle.body_mass");
+    fails(&variant("vehicle.axles", Some("[{tire_stiffness = 0.0}]")), "vehicle.axles[1].tire_stiffness");
+    fails(&variant("vehicle.axles", Some("[{mass = 0.0}]")), "vehicle.axles[1].mass");
     fails(&variant("bridge.span", Some("0.0")), "bridge.span");
     fails(&variant("bridge.E", Some("-1.0")), "bridge.E");
     fails(&variant("bump.height", Some("-0.05")), "bump.height");
@@ -143,14 +109,8 @@ fn non_positive_physical_values() {
 
 #[test]
 fn damping_outside_the_unit_interval() {
-    fails(
-        &variant("bridge.damping_ratio", Some("1.0")),
-        "bridge.damping_ratio",
-    );
-    fails(
-        &variant("bridge.damping_ratio", Some("-0.01")),
-        "bridge.damping_ratio",
-    );
+    fails(&variant("bridge.damping_ratio", Some("1.0")), "bridge.damping_ratio");
+    fails(&variant("bridge.damping_ratio", Some("-0.01")), "bridge.damping_ratio");
 }
 
 #[test]
@@ -177,10 +137,7 @@ fn rk4_step_too_large_says_so_and_suggests_one() {
 fn not_toml_and_missing_file() {
     let e = fails("[bridge\nspan = 3", "");
     assert!(e.contains("not valid TOML at line 1"), "{e}");
-    let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
-        .args(["simulate", "/nonexistent/x.toml"])
-        .output()
-        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", "/nonexistent/x.toml"]).output().unwrap();
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/x.toml"));
 }

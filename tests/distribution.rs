@@ -5,17 +5,11 @@ use bumpsweep::model::distribution::{coefficient, hinged_plate_shares, ordinate,
 use bumpsweep::scenario::{Deck, DistributionMethod};
 
 fn tbeam_deck(method: DistributionMethod) -> Deck {
-    Deck {
-        method,
-        positions: (0..5).map(|j| j as f64 * 1.6).collect(),
-        girder: 0,
-    }
+    Deck { method, positions: (0..5).map(|j| j as f64 * 1.6).collect(), girder: 0 }
 }
 
 fn rigid() -> Deck {
-    tbeam_deck(DistributionMethod::EccentricCompression {
-        inertia: vec![0.066275; 5],
-    })
+    tbeam_deck(DistributionMethod::EccentricCompression { inertia: vec![0.066275; 5] })
 }
 
 fn torsion() -> Deck {
@@ -29,10 +23,7 @@ fn torsion() -> Deck {
 }
 
 fn mean_over(deck: &Deck, wheel_lines: &[f64]) -> f64 {
-    0.5 * wheel_lines
-        .iter()
-        .map(|e| ordinate(deck, deck.girder, *e))
-        .sum::<f64>()
+    0.5 * wheel_lines.iter().map(|e| ordinate(deck, deck.girder, *e)).sum::<f64>()
 }
 
 #[test]
@@ -40,10 +31,7 @@ fn eccentric_compression_textbook() {
     let d = rigid();
     assert!((ordinate(&d, 0, 0.0) - 0.60).abs() < 1e-12);
     assert!((ordinate(&d, 0, 6.4) + 0.20).abs() < 1e-12);
-    assert!(
-        ordinate(&d, 0, 4.80).abs() < 1e-12,
-        "influence line zero 4.80 m from girder 1"
-    );
+    assert!(ordinate(&d, 0, 4.80).abs() < 1e-12, "influence line zero 4.80 m from girder 1");
     // Two trucks, wheel lines 0.2, 2.0, 3.3, 5.1 m from girder 1: m_cq = 0.538.
     assert!((mean_over(&d, &[0.2, 2.0, 3.3, 5.1]) - 0.538).abs() < 5e-4);
     // One truck at the curb (centreline 1.1 m, track 1.8 m): 0.4625.
@@ -52,18 +40,8 @@ fn eccentric_compression_textbook() {
 
 #[test]
 fn torsion_corrected_textbook() {
-    let beta = torsion_beta(
-        &[0.0, 1.6, 3.2, 4.8, 6.4],
-        &[0.066275; 5],
-        &[2.8005e-3; 5],
-        3.25e10,
-        1.3e10,
-        19.5,
-    );
-    assert!(
-        (beta - 0.905).abs() < 5e-4,
-        "β = {beta} (the textbook prints 0.877, which its formula does not give)"
-    );
+    let beta = torsion_beta(&[0.0, 1.6, 3.2, 4.8, 6.4], &[0.066275; 5], &[2.8005e-3; 5], 3.25e10, 1.3e10, 19.5);
+    assert!((beta - 0.905).abs() < 5e-4, "β = {beta} (the textbook prints 0.877, which its formula does not give)");
     let d = torsion();
     assert!((ordinate(&d, 0, 0.0) - 0.562).abs() < 5e-4);
     assert!((mean_over(&d, &[0.2, 2.0, 3.3, 5.1]) - 0.524).abs() < 5e-4);
@@ -91,12 +69,7 @@ fn hinged_plate_textbook_tables() {
     for (gamma, p, table) in tables {
         let s = hinged_plate_shares(9, gamma, p);
         for (j, (x, y)) in s.iter().zip(table).enumerate() {
-            assert!(
-                (1000.0 * x - y).abs() <= 0.55,
-                "γ = {gamma}, load on slab {}: slab {} {x} vs {y}",
-                p + 1,
-                j + 1
-            );
+            assert!((1000.0 * x - y).abs() <= 0.55, "γ = {gamma}, load on slab {}: slab {} {x} vs {y}", p + 1, j + 1);
         }
     }
 }
@@ -125,9 +98,7 @@ height = 0.1
 axles = [2]
 "#;
     let sc = bumpsweep::Scenario::from_toml_str(toml, "<test>").unwrap();
-    let DistributionMethod::HingedPlate { gamma } = sc.deck.method else {
-        panic!()
-    };
+    let DistributionMethod::HingedPlate { gamma } = sc.deck.method else { panic!() };
     assert!((gamma - 0.0214).abs() < 1e-4, "γ = {gamma}");
 }
 
@@ -147,24 +118,13 @@ fn ordinates_sum_to_one_and_are_reciprocal() {
         let n = d.positions.len();
         for e in [-0.5, 0.0, 0.37, 1.6, 2.9, 4.1, 6.4, 7.0, 9.99] {
             let s: f64 = (0..n).map(|i| ordinate(d, i, e)).sum();
-            assert!(
-                (s - 1.0).abs() < 1e-12,
-                "{:?} at e = {e}: Σ = {s}",
-                d.method
-            );
+            assert!((s - 1.0).abs() < 1e-12, "{:?} at e = {e}: Σ = {s}", d.method);
         }
         // Reciprocity (equal girders): η_i at girder j = η_j at girder i.
         for i in 0..n {
             for j in 0..n {
-                let (a, b) = (
-                    ordinate(d, i, d.positions[j]),
-                    ordinate(d, j, d.positions[i]),
-                );
-                assert!(
-                    (a - b).abs() < 1e-12,
-                    "{:?}: η_{i}{j} = {a}, η_{j}{i} = {b}",
-                    d.method
-                );
+                let (a, b) = (ordinate(d, i, d.positions[j]), ordinate(d, j, d.positions[i]));
+                assert!((a - b).abs() < 1e-12, "{:?}: η_{i}{j} = {a}, η_{j}{i} = {b}", d.method);
             }
         }
     }

@@ -16,9 +16,7 @@ fn det(k: &[f64], m: &[f64], n: usize, lam: f64) -> f64 {
     }
     let mut d = 1.0;
     for c in 0..n {
-        let p = (c..n)
-            .max_by(|x, y| a[x * n + c].abs().total_cmp(&a[y * n + c].abs()))
-            .unwrap();
+        let p = (c..n).max_by(|x, y| a[x * n + c].abs().total_cmp(&a[y * n + c].abs())).unwrap();
         if p != c {
             for j in 0..n {
                 a.swap(c * n + j, p * n + j);
@@ -87,28 +85,15 @@ fn symmetric_sprung_vehicle_on_one_mode_girder() {
     let sc = scenario(SIMPLE, &[("bridge.modes", "1"), ("bump.x", "2.0")]);
     let f = coupled(&sc);
     assert_eq!(f.len(), 5);
-    let (mb, ib, ma, ks, kt, a): (f64, f64, f64, f64, f64, f64) =
-        (20000.0, 40000.0, 600.0, 1.5e6, 3.0e6, 3.0);
+    let (mb, ib, ma, ks, kt, a): (f64, f64, f64, f64, f64, f64) = (20000.0, 40000.0, 600.0, 1.5e6, 3.0e6, 3.0);
     let mq = 2000.0 * 10.0 / 2.0;
     let kq = (PI / 10.0f64).powi(4) * 2.0e9 * mq / 2000.0;
     let phi = (PI * 0.2).sin();
     // Pitch (θ, antisymmetric axle z_d): a closed-form quadratic in ω².
-    let (k11, k12, k22, m1, m2) = (
-        2.0 * ks * a * a,
-        -2.0 * ks * a,
-        2.0 * ks + 2.0 * kt,
-        ib,
-        2.0 * ma,
-    );
-    let (b, c) = (
-        -(k11 * m2 + k22 * m1) / (m1 * m2),
-        (k11 * k22 - k12 * k12) / (m1 * m2),
-    );
+    let (k11, k12, k22, m1, m2) = (2.0 * ks * a * a, -2.0 * ks * a, 2.0 * ks + 2.0 * kt, ib, 2.0 * ma);
+    let (b, c) = (-(k11 * m2 + k22 * m1) / (m1 * m2), (k11 * k22 - k12 * k12) / (m1 * m2));
     let disc = (b * b - 4.0 * c).sqrt();
-    let mut expect = vec![
-        ((-b - disc) / 2.0).sqrt() / (2.0 * PI),
-        ((-b + disc) / 2.0).sqrt() / (2.0 * PI),
-    ];
+    let mut expect = vec![((-b - disc) / 2.0).sqrt() / (2.0 * PI), ((-b + disc) / 2.0).sqrt() / (2.0 * PI)];
     // Bounce (q, z_b, common axle z_a): 3×3 determinant.
     let k3 = [
         kq + 2.0 * kt * phi * phi,
@@ -138,10 +123,7 @@ fn rigid_deck_limit_is_the_vehicle_alone() {
             ("bridge.E", "1.6e16"),
             ("deck.E", "3.25e10"),
             ("bridge.damping_ratio", "0.0"),
-            (
-                "vehicle.axles",
-                "[{suspension_damping = 0.0}, {suspension_damping = 0.0}]",
-            ),
+            ("vehicle.axles", "[{suspension_damping = 0.0}, {suspension_damping = 0.0}]"),
         ],
     );
     let f = coupled(&sc);
@@ -150,12 +132,7 @@ fn rigid_deck_limit_is_the_vehicle_alone() {
     // Vehicle alone: z_b, θ, z_1, z_2 on rigid ground.
     let mut k = [0.0; 16];
     for (j, ax) in [a1, a2].iter().enumerate() {
-        let d = [
-            1.0,
-            ax.offset,
-            if j == 0 { -1.0 } else { 0.0 },
-            if j == 1 { -1.0 } else { 0.0 },
-        ];
+        let d = [1.0, ax.offset, if j == 0 { -1.0 } else { 0.0 }, if j == 1 { -1.0 } else { 0.0 }];
         for r in 0..4 {
             for c in 0..4 {
                 k[r * 4 + c] += ax.suspension_stiffness * d[r] * d[c];

@@ -12,24 +12,12 @@ fn parquet_and_csv_histories_read_back() {
     let csv = dir.path().join("h.csv");
     for p in [&pq, &csv] {
         let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
-            .args([
-                "simulate",
-                "sweeps/tbeam-20m.toml",
-                "--history",
-                p.to_str().unwrap(),
-            ])
+            .args(["simulate", "sweeps/tbeam-20m.toml", "--history", p.to_str().unwrap()])
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
-    let reader = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&pq).unwrap())
-        .unwrap()
-        .build()
-        .unwrap();
+    let reader = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&pq).unwrap()).unwrap().build().unwrap();
     let batches: Vec<_> = reader.map(|b| b.unwrap()).collect();
     let rows: usize = batches.iter().map(|b| b.num_rows()).sum();
     assert_eq!(rows, 5001, "t = 0 (Stage I) plus 5000 samples at 1 ms");
@@ -53,11 +41,7 @@ fn parquet_and_csv_histories_read_back() {
     }
     let text = std::fs::read_to_string(&csv).unwrap();
     assert_eq!(text.lines().count(), 5002);
-    assert!(text
-        .lines()
-        .next()
-        .unwrap()
-        .starts_with("t_s,stage,deflection_m,moment_Nm"));
+    assert!(text.lines().next().unwrap().starts_with("t_s,stage,deflection_m,moment_Nm"));
     // No temporary files left behind.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
     // The history's peak moment cannot exceed the summary's (which is the exact maximum).
@@ -99,10 +83,7 @@ fn json_summary_has_the_spec_names() {
         "f1_bridge_hz",
         "f1_coupled_hz",
     ] {
-        assert!(
-            v.get(k).is_some_and(|x| !x.is_null()),
-            "{k} missing or null"
-        );
+        assert!(v.get(k).is_some_and(|x| !x.is_null()), "{k} missing or null");
     }
 }
 
@@ -111,25 +92,9 @@ fn scan_grid_changes_nothing_but_speed() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
     let sc = common::scenario(common::TBEAM, &[]);
     let m = bumpsweep::Model::new(&sc);
-    let base = solve(
-        &m,
-        5.0,
-        &ExactOptions {
-            grid: Some(1e-3),
-            ..Default::default()
-        },
-    )
-    .unwrap();
+    let base = solve(&m, 5.0, &ExactOptions { grid: Some(1e-3), ..Default::default() }).unwrap();
     for g in [3e-3, 1e-2, 3e-2] {
-        let r = solve(
-            &m,
-            5.0,
-            &ExactOptions {
-                grid: Some(g),
-                ..Default::default()
-            },
-        )
-        .unwrap();
+        let r = solve(&m, 5.0, &ExactOptions { grid: Some(g), ..Default::default() }).unwrap();
         for (a, b) in [
             (r.peak_moment.value, base.peak_moment.value),
             (r.min_moment.value, base.min_moment.value),
@@ -147,26 +112,12 @@ fn scan_grid_changes_nothing_but_speed() {
 #[test]
 fn early_stop_changes_nothing() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
-    for (base, o) in [
-        (common::TBEAM, vec![]),
-        (common::TRUCK3, vec![]),
-        (common::TBEAM, vec![("bump.height", "0.08")]),
-    ] {
+    for (base, o) in [(common::TBEAM, vec![]), (common::TRUCK3, vec![]), (common::TBEAM, vec![("bump.height", "0.08")])]
+    {
         let m = bumpsweep::Model::new(&common::scenario(base, &o));
         let stop = solve(&m, 5.0, &ExactOptions::default()).unwrap();
-        let full = solve(
-            &m,
-            5.0,
-            &ExactOptions {
-                early_stop: false,
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        assert!(
-            stop.t_followed < 5.0,
-            "the bound should settle before t_end"
-        );
+        let full = solve(&m, 5.0, &ExactOptions { early_stop: false, ..Default::default() }).unwrap();
+        assert!(stop.t_followed < 5.0, "the bound should settle before t_end");
         assert_eq!(full.t_followed, 5.0);
         for (a, b) in [
             (stop.peak_moment, full.peak_moment),
@@ -176,11 +127,7 @@ fn early_stop_changes_nothing() {
             (stop.min_tire_force, full.min_tire_force),
             (stop.peak_tire_force, full.peak_tire_force),
         ] {
-            assert_eq!(
-                a, b,
-                "early stop at {} s changed the answer",
-                stop.t_followed
-            );
+            assert_eq!(a, b, "early stop at {} s changed the answer", stop.t_followed);
         }
         assert_eq!(stop.liftoffs, full.liftoffs);
     }

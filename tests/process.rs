@@ -12,27 +12,13 @@ const G: f64 = 9.80665;
 #[test]
 fn zero_height_nothing_moves() {
     for method in ["\"exact\"", "\"rk4\""] {
-        let sc = scenario(
-            TBEAM,
-            &[
-                ("bump.height", "0.0"),
-                ("solver.method", method),
-                ("solver.t_end", "0.5"),
-            ],
-        );
+        let sc = scenario(TBEAM, &[("bump.height", "0.0"), ("solver.method", method), ("solver.t_end", "0.5")]);
         let (_, r) = solve_history(&sc);
         assert_eq!(r.t_touchdown, 0.0);
         assert_eq!(r.liftoffs, 0);
-        assert!(
-            rel(r.peak_moment.value, r.static_moment) < 1e-12,
-            "{method}"
-        );
+        assert!(rel(r.peak_moment.value, r.static_moment) < 1e-12, "{method}");
         assert!(rel(r.min_moment.value, r.static_moment) < 1e-12, "{method}");
-        assert!(
-            r.peak_accel.value.abs() < 1e-9,
-            "{method}: {}",
-            r.peak_accel.value
-        );
+        assert!(r.peak_accel.value.abs() < 1e-9, "{method}: {}", r.peak_accel.value);
         let h = r.history.unwrap();
         for d in &h.deflection {
             assert!(rel(*d, r.static_deflection) < 1e-12);
@@ -46,10 +32,7 @@ fn below_static_tire_compression_stage2_has_zero_length() {
     let sc = scenario(TBEAM, &[("bump.height", "0.02")]);
     let (_, r) = solve(&sc);
     assert_eq!(r.t_touchdown, 0.0);
-    assert!(
-        r.peak_moment.value > r.static_moment * 1.05,
-        "the released preload still excites the girder"
-    );
+    assert!(r.peak_moment.value > r.static_moment * 1.05, "the released preload still excites the girder");
     let sc = scenario(TBEAM, &[("bump.height", "0.04")]);
     let (_, r) = solve(&sc);
     assert!(r.t_touchdown > 0.0);
@@ -81,23 +64,17 @@ fn undamped_bilateral_stage3_conserves_energy() {
                 ("solver.dt", "2e-5"),
                 ("solver.t_end", "1.0"),
                 ("bridge.damping_ratio", "0.0"),
-                (
-                    "vehicle.axles",
-                    "[{suspension_damping = 0.0}, {suspension_damping = 0.0}]",
-                ),
+                ("vehicle.axles", "[{suspension_damping = 0.0}, {suspension_damping = 0.0}]"),
             ],
         );
         let (m, r) = solve_history(&sc);
         let h = r.history.unwrap();
         let all = m.all_contact();
-        let e: Vec<f64> = (0..h.t.len())
-            .filter(|&i| h.stage[i] == 3)
-            .map(|i| energy(&m, all, &h.state[i]))
-            .collect();
+        let e: Vec<f64> = (0..h.t.len()).filter(|&i| h.stage[i] == 3).map(|i| energy(&m, all, &h.state[i])).collect();
         assert!(e.len() > 500);
         // Scale: the kinetic energy at touchdown is ~ m g h ≈ 1.6e3 J; compare with the total swing.
-        let swing = e.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
-            - e.iter().cloned().fold(f64::INFINITY, f64::min);
+        let swing =
+            e.iter().cloned().fold(f64::NEG_INFINITY, f64::max) - e.iter().cloned().fold(f64::INFINITY, f64::min);
         let scale = 1600.0 * 9.80665 * 0.23;
         assert!(swing / scale < tol, "{method}: energy drifts by {swing} J");
     }
@@ -143,10 +120,7 @@ fn drop_closed_form(h: f64, t_end: f64) -> (f64, f64) {
     // 2-DOF on the tires: M = diag(mb, 2ma), K = [[2ks, -2ks], [-2ks, 2ks + 2kt]].
     let (k11, k12, k22, m1, m2) = (2.0 * ks, -2.0 * ks, 2.0 * ks + 2.0 * kt, mb, 2.0 * ma);
     let det = k11 * k22 - k12 * k12;
-    let xs = [
-        (k22 * mb * G - k12 * 2.0 * ma * G) / det,
-        (k11 * 2.0 * ma * G - k12 * mb * G) / det,
-    ];
+    let xs = [(k22 * mb * G - k12 * 2.0 * ma * G) / det, (k11 * 2.0 * ma * G - k12 * mb * G) / det];
     let bq = -(k11 * m2 + k22 * m1) / (m1 * m2);
     let cq = det / (m1 * m2);
     let disc = (bq * bq - 4.0 * cq).sqrt();
@@ -220,16 +194,8 @@ fn symmetric_drop_on_rigid_ground_matches_closed_form() {
             ],
         );
         let (m, r) = solve(&sc);
-        assert_eq!(
-            (m.axle_x[0], m.axle_x[1]),
-            (6.0, 0.0),
-            "both axles on the supports: rigid ground"
-        );
-        assert!(
-            rel(r.t_touchdown, tc) < tol,
-            "{method}: touchdown {} vs {tc}",
-            r.t_touchdown
-        );
+        assert_eq!((m.axle_x[0], m.axle_x[1]), (6.0, 0.0), "both axles on the supports: rigid ground");
+        assert!(rel(r.t_touchdown, tc) < tol, "{method}: touchdown {} vs {tc}", r.t_touchdown);
         assert!(
             rel(r.peak_tire_force.value, fpk) < tol,
             "{method}: peak tire force {} vs {fpk}",

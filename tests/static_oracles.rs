@@ -10,13 +10,7 @@ const G: f64 = 9.80665;
 /// SIMPLE with the front axle off the bridge: a single point load at mid-span,
 /// the rear axle's load by statics (the two-axle body is determinate).
 fn point_load(modes: usize, moment: &str) -> (f64, bumpsweep::Model, bumpsweep::Response) {
-    let sc = scenario(
-        SIMPLE,
-        &[
-            ("bridge.modes", &modes.to_string()),
-            ("solver.moment", moment),
-        ],
-    );
+    let sc = scenario(SIMPLE, &[("bridge.modes", &modes.to_string()), ("solver.moment", moment)]);
     let (m, r) = solve(&sc);
     assert!(m.axle_x[0] > m.span, "front axle must stand off the bridge");
     let p = 20000.0 * G * 3.0 / 6.0 + 600.0 * G;
@@ -31,12 +25,7 @@ fn midspan_deflection_converges_to_pl3_over_48ei() {
         let (p, _, r) = point_load(n, "\"mode-acceleration\"");
         let exact = p * l.powi(3) / (48.0 * ei);
         // Truncated series: (96/π⁴) Σ_{odd k ≤ N} 1/k⁴ of the exact value.
-        let series: f64 = (1..=n)
-            .step_by(2)
-            .map(|k| 1.0 / (k as f64).powi(4))
-            .sum::<f64>()
-            * 96.0
-            / PI.powi(4);
+        let series: f64 = (1..=n).step_by(2).map(|k| 1.0 / (k as f64).powi(4)).sum::<f64>() * 96.0 / PI.powi(4);
         assert!(
             rel(r.static_deflection, exact * series) < 1e-12,
             "N = {n}: {} vs {}",
@@ -49,10 +38,7 @@ fn midspan_deflection_converges_to_pl3_over_48ei() {
         last_err = err;
     }
     // Series remainder (96/π⁴) Σ_{odd k > 51} 1/k⁴ ≈ (96/π⁴) / (6·51³) = 1.24e-6.
-    assert!(
-        last_err < 1.3e-6 && last_err > 1.1e-6,
-        "51 modes: {last_err}"
-    );
+    assert!(last_err < 1.3e-6 && last_err > 1.1e-6, "51 modes: {last_err}");
 }
 
 #[test]
@@ -72,16 +58,8 @@ fn modal_moment_converges_as_the_textbook_table() {
         let (p, _, r) = point_load(n, "\"modal\"");
         let ratio = r.static_moment / (p * 10.0 / 4.0);
         assert!((ratio - table).abs() < 5e-4, "N = {n}: ratio {ratio}");
-        let series: f64 = (1..=n)
-            .step_by(2)
-            .map(|k| 1.0 / (k as f64).powi(2))
-            .sum::<f64>()
-            * 8.0
-            / (PI * PI);
-        assert!(
-            (ratio - series).abs() < 1e-12,
-            "N = {n}: {ratio} vs {series}"
-        );
+        let series: f64 = (1..=n).step_by(2).map(|k| 1.0 / (k as f64).powi(2)).sum::<f64>() * 8.0 / (PI * PI);
+        assert!((ratio - series).abs() < 1e-12, "N = {n}: {ratio} vs {series}");
     }
 }
 
@@ -96,9 +74,5 @@ fn empty_girder_frequencies_follow_the_beam_formula() {
     }
     // The 20 m T-beam of MODEL.md 9.1: f1 ≈ 6.14 Hz.
     let t = bumpsweep::Model::new(&scenario(TBEAM, &[]));
-    assert!(
-        (t.f1_bridge_hz() - 6.14).abs() < 0.005,
-        "{}",
-        t.f1_bridge_hz()
-    );
+    assert!((t.f1_bridge_hz() - 6.14).abs() < 0.005, "{}", t.f1_bridge_hz());
 }

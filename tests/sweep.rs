@@ -41,43 +41,15 @@ fn plan_expansion() {
     assert_eq!(s.len(), 6 * 2 * 3);
     assert_eq!(s.group_len(), 6);
     assert_eq!(s.groups(), 6);
-    assert_eq!(
-        s.heights(),
-        vec![0.0, 0.05, 0.1, 0.15, 0.2, 0.25],
-        "inclusive, tidy"
-    );
+    assert_eq!(s.heights(), vec![0.0, 0.05, 0.1, 0.15, 0.2, 0.25], "inclusive, tidy");
     let keys: Vec<String> = s.swept_columns().into_iter().map(|c| c.0).collect();
-    assert_eq!(
-        keys,
-        [
-            "vehicle.body_mass",
-            "bump.lateral",
-            "deck.girder",
-            "bump.height"
-        ]
-    );
+    assert_eq!(keys, ["vehicle.body_mass", "bump.lateral", "deck.girder", "bump.height"]);
     // Mixed radix, height fastest; the zip moves together.
     let o = s.overrides(6 * 3 + 6 + 2);
     let shown: Vec<String> = o.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    assert_eq!(
-        shown,
-        [
-            "vehicle.body_mass=36000.0",
-            "bump.lateral=2.0",
-            "deck.girder=2",
-            "bump.height=0.1"
-        ]
-    );
+    assert_eq!(shown, ["vehicle.body_mass=36000.0", "bump.lateral=2.0", "deck.girder=2", "bump.height=0.1"]);
     let sc = s.scenario(6 * 3 + 6 + 2).unwrap();
-    assert_eq!(
-        (
-            sc.vehicle.body_mass,
-            sc.bump.lateral,
-            sc.deck.girder,
-            sc.bump.height
-        ),
-        (36000.0, 2.0, 1, 0.1)
-    );
+    assert_eq!((sc.vehicle.body_mass, sc.bump.lateral, sc.deck.girder, sc.bump.height), (36000.0, 2.0, 1, 0.1));
     // Body mass swept at constant radius of gyration (preset: 65,600 kg·m² at 36 t).
     let light = s.scenario(0).unwrap();
     assert!((light.vehicle.pitch_inertia - 65600.0 * 20000.0 / 36000.0).abs() < 1e-6);
@@ -86,83 +58,37 @@ fn plan_expansion() {
     assert_eq!(again.scenario_hash(17), s.scenario_hash(17));
     assert_ne!(s.scenario_hash(17), s.scenario_hash(18));
     // count ranges are inclusive linspaces.
-    let c = sweep(&sweep_text(
-        "[sweep]\n\"bump.height\" = { from = 0.0, to = 0.2, count = 5 }",
-    ));
+    let c = sweep(&sweep_text("[sweep]\n\"bump.height\" = { from = 0.0, to = 0.2, count = 5 }"));
     assert_eq!(c.heights(), vec![0.0, 0.05, 0.1, 0.15, 0.2]);
     // Axle parameters by 1-based index.
-    let a = sweep(&sweep_text(
-        "[sweep]\n\"vehicle.axles.2.tire_stiffness\" = [6.0e6, 9.0e6]",
-    ));
-    assert_eq!(
-        a.scenario(1).unwrap().vehicle.axles[1].tire_stiffness,
-        9.0e6
-    );
-    assert_eq!(
-        a.scenario(1).unwrap().vehicle.axles[0].tire_stiffness,
-        4.0e6,
-        "the preset's other values stay"
-    );
+    let a = sweep(&sweep_text("[sweep]\n\"vehicle.axles.2.tire_stiffness\" = [6.0e6, 9.0e6]"));
+    assert_eq!(a.scenario(1).unwrap().vehicle.axles[1].tire_stiffness, 9.0e6);
+    assert_eq!(a.scenario(1).unwrap().vehicle.axles[0].tire_stiffness, 4.0e6, "the preset's other values stay");
     // A million scenarios plan instantly and index lazily.
     let big = Sweep::from_file(Path::new("sweeps/overnight-1m.toml")).unwrap();
     assert_eq!(big.len(), 1_015_560);
     let last = big.scenario(big.len() - 1).unwrap();
     assert_eq!((last.bridge.span, last.bump.height), (26.5, 0.25));
     assert_eq!(parse_shard("2/8"), Ok((2, 8)));
-    assert!(
-        parse_shard("9/8").is_err() && parse_shard("0/8").is_err() && parse_shard("x").is_err()
-    );
+    assert!(parse_shard("9/8").is_err() && parse_shard("0/8").is_err() && parse_shard("x").is_err());
 }
 
 #[test]
 fn bad_sweep_files() {
-    let e = bad(
-        &sweep_text("[sweep]\n\"bridge.spann\" = [10.0, 20.0]"),
-        "bridge.spann",
-    );
+    let e = bad(&sweep_text("[sweep]\n\"bridge.spann\" = [10.0, 20.0]"), "bridge.spann");
     assert!(e.contains("unknown key"), "{e}");
-    bad(
-        &sweep_text("[sweep]\n\"bump.height\" = [0.1, -0.05]"),
-        "bump.height",
-    );
-    bad(
-        &sweep_text("[sweep]\n\"bump.height\" = { from = 0.3, to = 0.1, step = 0.01 }"),
-        "sweep.bump.height",
-    );
-    bad(
-        &sweep_text("[sweep]\n\"bump.height\" = { from = 0.0, to = 0.1, step = 0.0 }"),
-        "sweep.bump.height.step",
-    );
-    bad(
-        &sweep_text("[sweep]\n\"bump.height\" = { from = 0.0, to = 0.1 }"),
-        "sweep.bump.height",
-    );
-    bad(
-        &sweep_text("[sweep]\n\"bump.height\" = []"),
-        "sweep.bump.height",
-    );
-    bad(
-        &sweep_text("[[sweep.zip]]\n\"bridge.span\" = [16.0, 20.0]\n\"bridge.EI\" = [1e9]"),
-        "sweep.zip[1].bridge.EI",
-    );
-    bad(
-        &sweep_text("[sweep]\n\"vehicle.axles\" = [1.0]"),
-        "vehicle.axles",
-    );
-    bad(
-        &sweep_text("[sweep]\n\"deck.girder\" = [1, 9]"),
-        "deck.girder",
-    );
+    bad(&sweep_text("[sweep]\n\"bump.height\" = [0.1, -0.05]"), "bump.height");
+    bad(&sweep_text("[sweep]\n\"bump.height\" = { from = 0.3, to = 0.1, step = 0.01 }"), "sweep.bump.height");
+    bad(&sweep_text("[sweep]\n\"bump.height\" = { from = 0.0, to = 0.1, step = 0.0 }"), "sweep.bump.height.step");
+    bad(&sweep_text("[sweep]\n\"bump.height\" = { from = 0.0, to = 0.1 }"), "sweep.bump.height");
+    bad(&sweep_text("[sweep]\n\"bump.height\" = []"), "sweep.bump.height");
+    bad(&sweep_text("[[sweep.zip]]\n\"bridge.span\" = [16.0, 20.0]\n\"bridge.EI\" = [1e9]"), "sweep.zip[1].bridge.EI");
+    bad(&sweep_text("[sweep]\n\"vehicle.axles\" = [1.0]"), "vehicle.axles");
+    bad(&sweep_text("[sweep]\n\"deck.girder\" = [1, 9]"), "deck.girder");
     bad(&sweep_text("[sweep]\n\"bump.x\" = [5.0, 30.0]"), "bump.x");
-    bad(
-        &sweep_text("[limit]\ncriterion = \"wobble\""),
-        "limit.criterion",
-    );
+    bad(&sweep_text("[limit]\ncriterion = \"wobble\""), "limit.criterion");
     bad(&sweep_text("[limit]\ntolerance = 0.01"), "limit.tolerance");
-    bad(
-        &sweep_text("[limit]\ncriterion = \"deflection\""),
-        "limit.target",
-    );
+    bad(&sweep_text("[limit]\ncriterion = \"deflection\""), "limit.target");
 }
 
 fn read_dir_rows(dir: &Path) -> Vec<RecordBatch> {
@@ -197,41 +123,11 @@ fn read_dir_rows(dir: &Path) -> Vec<RecordBatch> {
 fn table(dir: &Path) -> BTreeMap<u64, (String, Option<f64>, Option<f64>, String)> {
     let mut out = BTreeMap::new();
     for b in read_dir_rows(dir) {
-        let id = b
-            .column_by_name("scenario_id")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<UInt64Array>()
-            .unwrap()
-            .clone();
-        let st = b
-            .column_by_name("status")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<StringArray>()
-            .unwrap()
-            .clone();
-        let hs = b
-            .column_by_name("scenario_hash")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<StringArray>()
-            .unwrap()
-            .clone();
-        let pm = b
-            .column_by_name("peak_moment_Nm")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<Float64Array>()
-            .unwrap()
-            .clone();
-        let td = b
-            .column_by_name("t_touchdown_s")
-            .unwrap()
-            .as_any()
-            .downcast_ref::<Float64Array>()
-            .unwrap()
-            .clone();
+        let id = b.column_by_name("scenario_id").unwrap().as_any().downcast_ref::<UInt64Array>().unwrap().clone();
+        let st = b.column_by_name("status").unwrap().as_any().downcast_ref::<StringArray>().unwrap().clone();
+        let hs = b.column_by_name("scenario_hash").unwrap().as_any().downcast_ref::<StringArray>().unwrap().clone();
+        let pm = b.column_by_name("peak_moment_Nm").unwrap().as_any().downcast_ref::<Float64Array>().unwrap().clone();
+        let td = b.column_by_name("t_touchdown_s").unwrap().as_any().downcast_ref::<Float64Array>().unwrap().clone();
         for i in 0..b.num_rows() {
             let prev = out.insert(
                 id.value(i),
@@ -249,13 +145,7 @@ fn table(dir: &Path) -> BTreeMap<u64, (String, Option<f64>, Option<f64>, String)
 }
 
 fn opts(out: &Path) -> RunOptions {
-    RunOptions {
-        out: out.to_path_buf(),
-        quiet: true,
-        part_rows: Some(12),
-        threads: Some(2),
-        ..Default::default()
-    }
+    RunOptions { out: out.to_path_buf(), quiet: true, part_rows: Some(12), threads: Some(2), ..Default::default() }
 }
 
 #[test]
@@ -308,29 +198,18 @@ fn rows_equal_simulate_and_read_back_with_the_spec_schema() {
         ("f1_bridge_hz", Float64),
         ("f1_coupled_hz", Float64),
     ] {
-        let f = schema
-            .field_with_name(name)
-            .unwrap_or_else(|_| panic!("missing column {name}"));
+        let f = schema.field_with_name(name).unwrap_or_else(|_| panic!("missing column {name}"));
         assert_eq!(f.data_type(), &ty, "{name}");
     }
     // Provenance in the key-value metadata and the manifest.
     let f = std::fs::File::open(dir.path().join("summary/part-000000.parquet")).unwrap();
-    let meta = ParquetRecordBatchReaderBuilder::try_new(f)
-        .unwrap()
-        .metadata()
-        .clone();
+    let meta = ParquetRecordBatchReaderBuilder::try_new(f).unwrap().metadata().clone();
     let kv = meta.file_metadata().key_value_metadata().unwrap();
-    for k in [
-        "bumpsweep_version",
-        "sweep_hash",
-        "plan_scenarios",
-        "model_options",
-    ] {
+    for k in ["bumpsweep_version", "sweep_hash", "plan_scenarios", "model_options"] {
         assert!(kv.iter().any(|e| e.key == k), "metadata {k}");
     }
     let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.path().join("manifest.json")).unwrap())
-            .unwrap();
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("manifest.json")).unwrap()).unwrap();
     assert_eq!(m["state"], "complete");
     assert_eq!(m["plan_scenarios"], "36");
 }
@@ -342,34 +221,14 @@ fn shards_together_equal_the_unsharded_run() {
     run(&s, &opts(whole.path())).unwrap();
     let sharded = tempfile::tempdir().unwrap();
     for k in 1..=3 {
-        run(
-            &s,
-            &RunOptions {
-                shard: Some((k, 3)),
-                ..opts(sharded.path())
-            },
-        )
-        .unwrap();
+        run(&s, &RunOptions { shard: Some((k, 3)), ..opts(sharded.path()) }).unwrap();
     }
     assert!(sharded.path().join("summary/shard=2-of-3").is_dir());
-    assert_eq!(
-        table(&whole.path().join("summary")),
-        table(&sharded.path().join("summary"))
-    );
+    assert_eq!(table(&whole.path().join("summary")), table(&sharded.path().join("summary")));
     // Reuse across heights changes nothing.
     let fresh = tempfile::tempdir().unwrap();
-    run(
-        &s,
-        &RunOptions {
-            no_reuse: true,
-            ..opts(fresh.path())
-        },
-    )
-    .unwrap();
-    assert_eq!(
-        table(&whole.path().join("summary")),
-        table(&fresh.path().join("summary"))
-    );
+    run(&s, &RunOptions { no_reuse: true, ..opts(fresh.path()) }).unwrap();
+    assert_eq!(table(&whole.path().join("summary")), table(&fresh.path().join("summary")));
 }
 
 #[test]
@@ -383,26 +242,14 @@ fn resume_after_kill_loses_nothing_and_duplicates_nothing() {
     .unwrap();
     let out = dir.path().join("out");
     let bin = env!("CARGO_BIN_EXE_bumpsweep");
-    let args = [
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--threads",
-        "1",
-        "--part-rows",
-        "52",
-        "-q",
-    ];
+    let args =
+        ["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1", "--part-rows", "52", "-q"];
     let mut child = Command::new(bin).args(args).spawn().unwrap();
     let parts = out.join("summary");
     let t0 = std::time::Instant::now();
     let count = || {
-        std::fs::read_dir(&parts).map_or(0, |d| {
-            d.flatten()
-                .filter(|e| e.file_name().to_string_lossy().ends_with(".parquet"))
-                .count()
-        })
+        std::fs::read_dir(&parts)
+            .map_or(0, |d| d.flatten().filter(|e| e.file_name().to_string_lossy().ends_with(".parquet")).count())
     };
     while count() < 5 && t0.elapsed().as_secs() < 120 {
         std::thread::sleep(std::time::Duration::from_millis(2));
@@ -410,45 +257,23 @@ fn resume_after_kill_loses_nothing_and_duplicates_nothing() {
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     let at_kill = count();
-    assert!(
-        (5..60).contains(&at_kill),
-        "killed with {at_kill} of 60 parts"
-    );
+    assert!((5..60).contains(&at_kill), "killed with {at_kill} of 60 parts");
     // A torn part (garbage under the final name) and a stale temporary file.
     std::fs::write(parts.join("part-000059.parquet"), b"PAR1 torn").unwrap();
     std::fs::write(parts.join(".part-000058.parquet.tmp"), b"half").unwrap();
     let again = Command::new(bin).args(args).output().unwrap();
     assert!(!again.status.success(), "refused without --resume");
-    let ok = Command::new(bin)
-        .args(args)
-        .arg("--resume")
-        .output()
-        .unwrap();
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    let ok = Command::new(bin).args(args).arg("--resume").output().unwrap();
+    assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     assert!(!parts.join(".part-000058.parquet.tmp").exists());
     let resumed = table(&parts);
     let s = Sweep::from_file(&file).unwrap();
     let whole = dir.path().join("whole");
-    run(
-        &s,
-        &RunOptions {
-            part_rows: Some(52),
-            ..opts(&whole)
-        },
-    )
-    .unwrap();
+    run(&s, &RunOptions { part_rows: Some(52), ..opts(&whole) }).unwrap();
     assert_eq!(resumed, table(&whole.join("summary")));
     assert_eq!(resumed.len() as u64, s.len());
     // A finished sweep resumed does nothing, and says so.
-    let noop = Command::new(bin)
-        .args(args)
-        .arg("--resume")
-        .output()
-        .unwrap();
+    let noop = Command::new(bin).args(args).arg("--resume").output().unwrap();
     assert!(String::from_utf8_lossy(&noop.stdout).contains("nothing to do"));
 }
 
@@ -456,22 +281,9 @@ fn resume_after_kill_loses_nothing_and_duplicates_nothing() {
 fn a_changed_sweep_is_refused_with_what_changed() {
     let dir = tempfile::tempdir().unwrap();
     run(&sweep(&sweep_text(SMALL)), &opts(dir.path())).unwrap();
-    let changed = sweep(&sweep_text(
-        &SMALL.replace("[20000.0, 36000.0]", "[20000.0, 30000.0]"),
-    ));
-    let e = run(
-        &changed,
-        &RunOptions {
-            resume: true,
-            ..opts(dir.path())
-        },
-    )
-    .expect_err("refused")
-    .to_string();
-    assert!(
-        e.contains("different sweep") && e.contains("sweep.vehicle.body_mass"),
-        "{e}"
-    );
+    let changed = sweep(&sweep_text(&SMALL.replace("[20000.0, 36000.0]", "[20000.0, 30000.0]")));
+    let e = run(&changed, &RunOptions { resume: true, ..opts(dir.path()) }).expect_err("refused").to_string();
+    assert!(e.contains("different sweep") && e.contains("sweep.vehicle.body_mass"), "{e}");
 }
 
 #[test]
@@ -487,33 +299,50 @@ fn limit_search_finds_a_height_known_by_construction() {
     let s = sweep(&text);
     let res = limit::search(&s, s.limit.as_ref().unwrap(), 0);
     let h = res.limit_height.expect("reached");
-    assert!(
-        (h - h_star).abs() <= 1e-5,
-        "limit {h} vs {h_star}: {}",
-        res.status
-    );
+    assert!((h - h_star).abs() <= 1e-5, "limit {h} vs {h_star}: {}", res.status);
     assert!(res.iterations > 9);
     // Unreachable target: no number, a status that says so.
-    let s = sweep(&sweep_text(
-        "[sweep]\n\"bump.height\" = [0.0]\n[limit]\ntarget = 1e9\nbracket = [0.0, 0.3]",
-    ));
+    let s = sweep(&sweep_text("[sweep]\n\"bump.height\" = [0.0]\n[limit]\ntarget = 1e9\nbracket = [0.0, 0.3]"));
     let res = limit::search(&s, s.limit.as_ref().unwrap(), 0);
-    assert!(
-        res.limit_height.is_none() && res.status.starts_with("not reached"),
-        "{}",
-        res.status
-    );
+    assert!(res.limit_height.is_none() && res.status.starts_with("not reached"), "{}", res.status);
     // The default: girder 1's design moment.
     let s = Sweep::from_file(Path::new("sweeps/tbeam-height.toml")).unwrap();
     let res = limit::search(&s, s.limit.as_ref().unwrap(), 0);
     let h = res.limit_height.unwrap();
-    let (_, at) = common::solve(&common::scenario(
-        common::TBEAM,
-        &[("bump.height", &format!("{h}"))],
-    ));
-    let (_, below) = common::solve(&common::scenario(
-        common::TBEAM,
-        &[("bump.height", &format!("{}", h - 1e-4))],
-    ));
+    let (_, at) = common::solve(&common::scenario(common::TBEAM, &[("bump.height", &format!("{h}"))]));
+    let (_, below) = common::solve(&common::scenario(common::TBEAM, &[("bump.height", &format!("{}", h - 1e-4))]));
     assert!(at.peak_moment.value >= 1.63639e6 && below.peak_moment.value < 1.63639e6);
+}
+
+#[test]
+fn histories_in_long_format_one_scenario_at_a_time() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = sweep(
+        &sweep_text("[sweep]\n\"bump.height\" = [0.1, 0.2]\n\"bump.lateral\" = [1.1, 2.0]\n")
+            .replace("t_end = 5.0", "t_end = 0.5"),
+    );
+    run(&s, &RunOptions { histories: true, ..opts(dir.path()) }).unwrap();
+    let batches = read_dir_rows(&dir.path().join("histories"));
+    let rows: usize = batches.iter().map(|b| b.num_rows()).sum();
+    assert_eq!(rows, 4 * 501, "t = 0 plus 500 samples per scenario");
+    let b = &batches[0];
+    for c in
+        ["scenario_id", "t_s", "stage", "deflection_m", "moment_Nm", "accel_m_s2", "tire_force_1_N", "tire_force_2_N"]
+    {
+        assert!(b.column_by_name(c).is_some(), "{c}");
+    }
+    // Each scenario's history matches `simulate --history` for it.
+    let sc = s.scenario(3).unwrap();
+    let (_, r) = common::solve_history(&sc);
+    let h = r.history.unwrap();
+    let mut mine = Vec::new();
+    for b in &batches {
+        let ids = b.column_by_name("scenario_id").unwrap().as_any().downcast_ref::<UInt64Array>().unwrap();
+        let m = b.column_by_name("moment_Nm").unwrap().as_any().downcast_ref::<Float64Array>().unwrap();
+        mine.extend((0..b.num_rows()).filter(|&i| ids.value(i) == 3).map(|i| m.value(i)));
+    }
+    assert_eq!(mine.len(), h.moment.len());
+    for (a, b) in mine.iter().zip(&h.moment) {
+        assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0));
+    }
 }

@@ -23,13 +23,7 @@ pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
         ("moment_Nm".to_string(), h.moment.clone()),
     ];
     if model.y_bottom.is_some() {
-        cols.push((
-            "strain".into(),
-            h.moment
-                .iter()
-                .map(|m| model.strain(*m).unwrap_or(0.0))
-                .collect(),
-        ));
+        cols.push(("strain".into(), h.moment.iter().map(|m| model.strain(*m).unwrap_or(0.0)).collect()));
     }
     cols.push(("accel_m_s2".into(), h.accel.clone()));
     for (k, t) in h.tire.iter().enumerate() {
@@ -44,27 +38,18 @@ pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
 }
 
 fn temp_name(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     path.with_file_name(format!(".{name}.tmp"))
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| Error::Io { path: path.to_path_buf(), source }
 }
 
 /// Writes `h` to `path` (CSV when it ends in `.csv`, else Parquet).
 pub fn write(path: &Path, model: &Model, h: &History) -> Result<()> {
     let tmp = temp_name(path);
-    let res = if path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
-    {
+    let res = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
         write_csv(&tmp, model, h)
     } else {
         write_parquet(&tmp, model, h)
@@ -96,28 +81,18 @@ fn write_csv(tmp: &Path, model: &Model, h: &History) -> Result<()> {
 
 fn write_parquet(tmp: &Path, model: &Model, h: &History) -> Result<()> {
     let cols = columns(model, h);
-    let mut fields = vec![
-        Field::new("t_s", DataType::Float64, false),
-        Field::new("stage", DataType::UInt8, false),
-    ];
-    let mut arrays: Vec<ArrayRef> = vec![
-        Arc::new(Float64Array::from(h.t.clone())),
-        Arc::new(UInt8Array::from(h.stage.clone())),
-    ];
+    let mut fields = vec![Field::new("t_s", DataType::Float64, false), Field::new("stage", DataType::UInt8, false)];
+    let mut arrays: Vec<ArrayRef> =
+        vec![Arc::new(Float64Array::from(h.t.clone())), Arc::new(UInt8Array::from(h.stage.clone()))];
     for (name, v) in cols.into_iter().skip(1) {
         fields.push(Field::new(name, DataType::Float64, false));
         arrays.push(Arc::new(Float64Array::from(v)));
     }
     let schema = Arc::new(Schema::new(fields));
-    let out_err = |e: &dyn std::fmt::Display| Error::Output {
-        path: tmp.to_path_buf(),
-        message: e.to_string(),
-    };
+    let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };
     let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| out_err(&e))?;
     let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(
-            ZstdLevel::try_new(3).map_err(|e| out_err(&e))?,
-        ))
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).map_err(|e| out_err(&e))?))
         .build();
     let f = std::fs::File::create(tmp).map_err(io_err(tmp))?;
     let mut w = ArrowWriter::try_new(f, schema, Some(props)).map_err(|e| out_err(&e))?;

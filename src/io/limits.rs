@@ -12,11 +12,7 @@ use std::path::Path;
 use std::sync::Arc;
 
 fn config_columns(sweep: &Sweep) -> Vec<(String, bool)> {
-    sweep
-        .swept_columns()
-        .into_iter()
-        .filter(|(k, _)| k != HEIGHT)
-        .collect()
+    sweep.swept_columns().into_iter().filter(|(k, _)| k != HEIGHT).collect()
 }
 
 /// Writes `DIR/limits.parquet` atomically.
@@ -25,15 +21,7 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
     let mut fields: Vec<Field> = Vec::new();
     let mut arrays: Vec<ArrayRef> = Vec::new();
     for (j, (k, text)) in cfg.iter().enumerate() {
-        fields.push(Field::new(
-            k,
-            if *text {
-                DataType::Utf8
-            } else {
-                DataType::Float64
-            },
-            true,
-        ));
+        fields.push(Field::new(k, if *text { DataType::Utf8 } else { DataType::Float64 }, true));
         if *text {
             let mut b = StringBuilder::new();
             for r in rows {
@@ -88,41 +76,23 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
     let ext: Vec<(&str, ArrayRef)> = vec![
         ("recommended_min_m", f64col(&|r| r.recommended.map(|x| x.0))),
         ("recommended_max_m", f64col(&|r| r.recommended.map(|x| x.1))),
-        (
-            "peak_moment_at_recommended_Nm",
-            f64col(&|r| r.peak_moment_at_recommended),
-        ),
-        (
-            "peak_strain_at_recommended",
-            f64col(&|r| r.peak_strain_at_recommended),
-        ),
+        ("peak_moment_at_recommended_Nm", f64col(&|r| r.peak_moment_at_recommended)),
+        ("peak_strain_at_recommended", f64col(&|r| r.peak_strain_at_recommended)),
     ];
     for (n, a) in ext {
         fields.push(Field::new(n, DataType::Float64, true));
         arrays.push(a);
     }
     let schema = Arc::new(Schema::new(fields));
-    let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| Error::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let batch = RecordBatch::try_new(schema.clone(), arrays)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
     let kv = vec![
-        KeyValue::new(
-            "bumpsweep_version".to_string(),
-            env!("CARGO_PKG_VERSION").to_string(),
-        ),
+        KeyValue::new("bumpsweep_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
         KeyValue::new("sweep_file".to_string(), sweep.file.clone()),
-        KeyValue::new(
-            "sweep_hash".to_string(),
-            crate::sweep::run::sweep_hash(sweep),
-        ),
+        KeyValue::new("sweep_hash".to_string(), crate::sweep::run::sweep_hash(sweep)),
         KeyValue::new("limit".to_string(), format!("{spec:?}")),
     ];
-    super::summary::write_atomic(
-        path,
-        &batch,
-        super::summary::properties(&schema, 65_536, kv),
-    )
+    super::summary::write_atomic(path, &batch, super::summary::properties(&schema, 65_536, kv))
 }
 
 fn cm(x: Option<f64>) -> String {
@@ -173,19 +143,15 @@ pub fn print_table(sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) {
             crate::sweep::Criterion::Deflection => r.target * 1e3,
             crate::sweep::Criterion::Liftoff => 1.0,
         };
-        let rec = r.recommended.map_or("—".into(), |(a, b)| {
-            format!("{:.1}–{:.1}", 100.0 * a, 100.0 * b)
-        });
+        let rec = r.recommended.map_or("—".into(), |(a, b)| format!("{:.1}–{:.1}", 100.0 * a, 100.0 * b));
         println!(
             "{line}{:>10.1}  {:>9}  {:>10}  {:>13}  {:>12}  {:>9}  {}",
             target,
             cm(r.limit_height),
             cm(r.min_useful_height),
             rec,
-            r.peak_moment_at_recommended
-                .map_or("—".into(), |m| format!("{:.1}", m / 1e3)),
-            r.peak_strain_at_recommended
-                .map_or("—".into(), |e| format!("{:.1}", e * 1e6)),
+            r.peak_moment_at_recommended.map_or("—".into(), |m| format!("{:.1}", m / 1e3)),
+            r.peak_strain_at_recommended.map_or("—".into(), |e| format!("{:.1}", e * 1e6)),
             r.status
         );
     }

@@ -89,15 +89,7 @@ pub fn schema(swept: &[(String, bool)]) -> Schema {
         Field::new("status", DataType::Utf8, false),
     ];
     for (k, text) in swept {
-        f.push(Field::new(
-            k,
-            if *text {
-                DataType::Utf8
-            } else {
-                DataType::Float64
-            },
-            true,
-        ));
+        f.push(Field::new(k, if *text { DataType::Utf8 } else { DataType::Float64 }, true));
     }
     for (name, c) in result_columns() {
         let t = match c {
@@ -126,10 +118,7 @@ fn value_text(v: &toml::Value) -> String {
 }
 
 /// The rows as one Arrow batch.
-pub fn batch(
-    swept: &[(String, bool)],
-    rows: &[Row],
-) -> Result<RecordBatch, arrow_schema::ArrowError> {
+pub fn batch(swept: &[(String, bool)], rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowError> {
     let schema = Arc::new(schema(swept));
     let mut cols: Vec<ArrayRef> = Vec::new();
     let mut ids = UInt64Builder::with_capacity(rows.len());
@@ -163,11 +152,7 @@ pub fn batch(
             Col::F64(f) => {
                 let mut b = Float64Builder::with_capacity(rows.len());
                 for r in rows {
-                    b.append_option(
-                        r.summary
-                            .as_ref()
-                            .and_then(|s| f(s).filter(|x| x.is_finite())),
-                    );
+                    b.append_option(r.summary.as_ref().and_then(|s| f(s).filter(|x| x.is_finite())));
                 }
                 cols.push(Arc::new(b.finish()));
             }
@@ -193,17 +178,13 @@ pub fn batch(
 /// Writer properties: zstd, dictionary off and BYTE_STREAM_SPLIT for the f64 columns.
 pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> WriterProperties {
     let mut b = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(
-            ZstdLevel::try_new(3).expect("valid zstd level"),
-        ))
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).expect("valid zstd level")))
         .set_max_row_group_row_count(Some(row_group))
         .set_key_value_metadata(Some(kv));
     for f in schema.fields() {
         if f.data_type() == &DataType::Float64 {
             let p = ColumnPath::from(f.name().as_str());
-            b = b
-                .set_column_dictionary_enabled(p.clone(), false)
-                .set_column_encoding(p, Encoding::BYTE_STREAM_SPLIT);
+            b = b.set_column_dictionary_enabled(p.clone(), false).set_column_encoding(p, Encoding::BYTE_STREAM_SPLIT);
         }
     }
     b.build()
@@ -211,36 +192,20 @@ pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> Write
 
 /// Writes `batch` to `path` atomically: hidden temporary name, finish, fsync, rename.
 pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -> Result<()> {
-    let name = path
-        .file_name()
-        .map(|s| s.to_string_lossy().to_string())
-        .unwrap_or_default();
+    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let out_err = |e: &dyn std::fmt::Display| Error::Output {
-        path: tmp.clone(),
-        message: e.to_string(),
-    };
+    let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.clone(), message: e.to_string() };
     let res = (|| -> Result<()> {
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::Io {
-            path: tmp.clone(),
-            source: e,
-        })?;
-        let mut w =
-            ArrowWriter::try_new(f, batch.schema(), Some(props)).map_err(|e| out_err(&e))?;
+        let f = std::fs::File::create(&tmp).map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
+        let mut w = ArrowWriter::try_new(f, batch.schema(), Some(props)).map_err(|e| out_err(&e))?;
         w.write(batch).map_err(|e| out_err(&e))?;
         let f = w.into_inner().map_err(|e| out_err(&e))?;
-        f.sync_all().map_err(|e| Error::Io {
-            path: tmp.clone(),
-            source: e,
-        })?;
+        f.sync_all().map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
         Ok(())
     })();
     if let Err(e) = res {
         let _ = std::fs::remove_file(&tmp);
         return Err(e);
     }
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io {
-        path: path.to_path_buf(),
-        source: e,
-    })
+    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
 }

@@ -13,8 +13,7 @@ pub fn coefficient(deck: &Deck, lateral: f64, track: f64) -> f64 {
     if let DistributionMethod::Given(eta) = deck.method {
         return eta;
     }
-    0.5 * (ordinate(deck, deck.girder, lateral - 0.5 * track)
-        + ordinate(deck, deck.girder, lateral + 0.5 * track))
+    0.5 * (ordinate(deck, deck.girder, lateral - 0.5 * track) + ordinate(deck, deck.girder, lateral + 0.5 * track))
 }
 
 /// Influence ordinate of girder `i` (0-based) for a unit load at `e` (m from girder 1).
@@ -23,20 +22,12 @@ pub fn ordinate(deck: &Deck, i: usize, e: f64) -> f64 {
     match &deck.method {
         DistributionMethod::Given(eta) => *eta,
         DistributionMethod::EccentricCompression { inertia } => eccentric(p, inertia, i, e, 1.0),
-        DistributionMethod::EccentricCompressionTorsion {
-            inertia,
-            torsion,
-            e: young,
-            g,
-            span,
-        } => {
+        DistributionMethod::EccentricCompressionTorsion { inertia, torsion, e: young, g, span } => {
             let b = torsion_beta(p, inertia, torsion, *young, *g, *span);
             eccentric(p, inertia, i, e, b)
         }
         DistributionMethod::Lever => {
-            let at_girders: Vec<f64> = (0..p.len())
-                .map(|j| if j == i { 1.0 } else { 0.0 })
-                .collect();
+            let at_girders: Vec<f64> = (0..p.len()).map(|j| if j == i { 1.0 } else { 0.0 }).collect();
             interpolate(p, &at_girders, e)
         }
         DistributionMethod::HingedPlate { gamma } => {
@@ -51,42 +42,22 @@ pub fn ordinate(deck: &Deck, i: usize, e: f64) -> f64 {
 /// Centroid of the girder group, m from girder 1, weighted by the inertias.
 fn centroid(positions: &[f64], inertia: &[f64]) -> f64 {
     let s: f64 = inertia.iter().sum();
-    positions
-        .iter()
-        .zip(inertia)
-        .map(|(p, i)| p * i)
-        .sum::<f64>()
-        / s
+    positions.iter().zip(inertia).map(|(p, i)| p * i).sum::<f64>() / s
 }
 
 /// Eccentric-compression ordinate (rigid cross beams), the eccentric term scaled by `beta`.
 fn eccentric(positions: &[f64], inertia: &[f64], i: usize, e: f64, beta: f64) -> f64 {
     let c = centroid(positions, inertia);
     let sum_i: f64 = inertia.iter().sum();
-    let sum_a2i: f64 = positions
-        .iter()
-        .zip(inertia)
-        .map(|(p, ii)| (p - c).powi(2) * ii)
-        .sum();
+    let sum_a2i: f64 = positions.iter().zip(inertia).map(|(p, ii)| (p - c).powi(2) * ii).sum();
     let a_i = positions[i] - c;
     inertia[i] / sum_i + beta * (e - c) * a_i * inertia[i] / sum_a2i
 }
 
 /// Torsion correction factor β = 1 / (1 + G L² ΣIT / (12 E Σ a² I)).
-pub fn torsion_beta(
-    positions: &[f64],
-    inertia: &[f64],
-    torsion: &[f64],
-    e: f64,
-    g: f64,
-    span: f64,
-) -> f64 {
+pub fn torsion_beta(positions: &[f64], inertia: &[f64], torsion: &[f64], e: f64, g: f64, span: f64) -> f64 {
     let c = centroid(positions, inertia);
-    let sum_a2i: f64 = positions
-        .iter()
-        .zip(inertia)
-        .map(|(p, ii)| (p - c).powi(2) * ii)
-        .sum();
+    let sum_a2i: f64 = positions.iter().zip(inertia).map(|(p, ii)| (p - c).powi(2) * ii).sum();
     let sum_it: f64 = torsion.iter().sum();
     1.0 / (1.0 + g * span * span * sum_it / (12.0 * e * sum_a2i))
 }
@@ -120,9 +91,7 @@ pub fn hinged_plate_shares(n: usize, gamma: f64, p: usize) -> Vec<f64> {
             d[j as usize]
         }
     };
-    (0..n)
-        .map(|j| load(j) + g(j as isize - 1) - g(j as isize))
-        .collect()
+    (0..n).map(|j| load(j) + g(j as isize - 1) - g(j as isize)).collect()
 }
 
 /// Piecewise-linear interpolation of ordinates given at the girder positions,

@@ -127,9 +127,7 @@ impl Model {
         let ei = sc.bridge.ei;
         let mbar = sc.bridge.mass_per_length;
         let eta = distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
-        let omega: Vec<f64> = (1..=nm)
-            .map(|j| (j as f64 * PI / l).powi(2) * (ei / mbar).sqrt())
-            .collect();
+        let omega: Vec<f64> = (1..=nm).map(|j| (j as f64 * PI / l).powi(2) * (ei / mbar).sqrt()).collect();
         let xi: Vec<f64> = omega.iter().map(|w| sc.bridge.damping.ratio(*w)).collect();
         let gen_mass = mbar * l / (2.0 * eta);
         let mut mass = vec![gen_mass; nm];
@@ -138,15 +136,7 @@ impl Model {
         mass.extend(sc.vehicle.axles.iter().map(|a| a.mass));
         let axle_x = sc.axle_positions();
         let shape = |x: f64| -> Vec<f64> {
-            (1..=nm)
-                .map(|j| {
-                    if x <= 0.0 || x >= l {
-                        0.0
-                    } else {
-                        (j as f64 * PI * x / l).sin()
-                    }
-                })
-                .collect()
+            (1..=nm).map(|j| if x <= 0.0 || x >= l { 0.0 } else { (j as f64 * PI * x / l).sin() }).collect()
         };
         let phi_axle: Vec<Vec<f64>> = axle_x.iter().map(|x| shape(*x)).collect();
         let phi_out = shape(sc.output.x);
@@ -275,18 +265,12 @@ impl Model {
         let f = self.force(obstacle);
         let km = faer::Mat::<f64>::from_fn(n, n, |i, j| k[i * n + j]);
         let fm = faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]);
-        let llt = km
-            .llt(faer::Side::Lower)
-            .map_err(|_| SolveError::Singular {
-                what: "static stiffness",
-            })?;
+        let llt = km.llt(faer::Side::Lower).map_err(|_| SolveError::Singular { what: "static stiffness" })?;
         let x = faer::linalg::solvers::Solve::solve(&llt, &fm);
         let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
         crate::solver::lti::clear_avx_state();
         if out.iter().any(|v| !v.is_finite()) {
-            return Err(SolveError::Singular {
-                what: "static stiffness",
-            });
+            return Err(SolveError::Singular { what: "static stiffness" });
         }
         Ok(out)
     }
@@ -308,10 +292,7 @@ impl Model {
         let kmat = self.stiffness(mask);
         let cmat = self.damping(mask);
         let f = self.force(false);
-        let zero = || Affine {
-            row: vec![0.0; 2 * n],
-            constant: 0.0,
-        };
+        let zero = || Affine { row: vec![0.0; 2 * n], constant: 0.0 };
         // Modal acceleration q_j'' = (F_j - C_j·v - K_j·u) / M_j (F_j = 0 for girder modes).
         let accel_row = |j: usize| -> Affine {
             let mut a = zero();
@@ -342,16 +323,14 @@ impl Model {
             })
             .collect();
 
-        let curv: Vec<f64> = (0..nm)
-            .map(|j| self.ei * ((j + 1) as f64 * PI / self.span).powi(2) * self.phi_out[j])
-            .collect();
+        let curv: Vec<f64> =
+            (0..nm).map(|j| self.ei * ((j + 1) as f64 * PI / self.span).powi(2) * self.phi_out[j]).collect();
         let mut moment = zero();
         match self.moment_method {
             MomentMethod::Modal => moment.row[..nm].copy_from_slice(&curv),
             MomentMethod::ModeAcceleration => {
                 for (k, t) in tires.iter().enumerate() {
-                    let s =
-                        self.eta * static_moment_influence(self.span, self.x_out, self.axle_x[k]);
+                    let s = self.eta * static_moment_influence(self.span, self.x_out, self.axle_x[k]);
                     if s != 0.0 {
                         for c in 0..2 * n {
                             moment.row[c] += s * t.row[c];
@@ -397,11 +376,7 @@ impl Model {
         (0..self.n_axles)
             .map(|k| {
                 let b = self.tire_vector(k);
-                let r = if self.bumped.contains(&k) {
-                    self.height
-                } else {
-                    0.0
-                };
+                let r = if self.bumped.contains(&k) { self.height } else { 0.0 };
                 let d: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() + r;
                 self.axles[k].tire_stiffness * d
             })
@@ -412,16 +387,12 @@ impl Model {
     pub fn static_moment(&self, u: &[f64], tire_forces: &[f64]) -> f64 {
         match self.moment_method {
             MomentMethod::Modal => (0..self.n_modes)
-                .map(|j| {
-                    self.ei * ((j + 1) as f64 * PI / self.span).powi(2) * self.phi_out[j] * u[j]
-                })
+                .map(|j| self.ei * ((j + 1) as f64 * PI / self.span).powi(2) * self.phi_out[j] * u[j])
                 .sum(),
             MomentMethod::ModeAcceleration => tire_forces
                 .iter()
                 .enumerate()
-                .map(|(k, t)| {
-                    self.eta * t * static_moment_influence(self.span, self.x_out, self.axle_x[k])
-                })
+                .map(|(k, t)| self.eta * t * static_moment_influence(self.span, self.x_out, self.axle_x[k]))
                 .sum(),
         }
     }

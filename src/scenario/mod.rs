@@ -76,10 +76,7 @@ impl Damping {
         match *self {
             Damping::Constant(xi) => xi,
             Damping::Rayleigh { f1, f2, xi1, xi2 } => {
-                let (w1, w2) = (
-                    2.0 * std::f64::consts::PI * f1,
-                    2.0 * std::f64::consts::PI * f2,
-                );
+                let (w1, w2) = (2.0 * std::f64::consts::PI * f1, 2.0 * std::f64::consts::PI * f2);
                 // xi(w) = alpha/(2w) + beta w/2 through both points.
                 let beta = 2.0 * (xi2 * w2 - xi1 * w1) / (w2 * w2 - w1 * w1);
                 let alpha = 2.0 * xi1 * w1 - beta * w1 * w1;
@@ -253,11 +250,7 @@ impl Scenario {
                 let col = before.len() - before.rfind('\n').map_or(0, |i| i + 1) + 1;
                 format!(" at line {line}, column {col}")
             });
-            InputError::new(
-                file,
-                "",
-                format!("not valid TOML{at}: {}", e.message().trim()),
-            )
+            InputError::new(file, "", format!("not valid TOML{at}: {}", e.message().trim()))
         })?;
         Self::from_table(&table, file)
     }
@@ -269,19 +262,15 @@ impl Scenario {
 
     /// Reads a scenario from a TOML table, ignoring the listed top-level tables
     /// (a sweep file's `sweep` and `limit`).
-    pub fn from_table_ignoring(
-        table: &toml::Table,
-        file: &str,
-        ignore: &[&str],
-    ) -> Result<Self, InputError> {
+    pub fn from_table_ignoring(table: &toml::Table, file: &str, ignore: &[&str]) -> Result<Self, InputError> {
         parse::scenario(table, file, ignore)
     }
 
     /// Reads a scenario file from disk.
     pub fn from_file(path: &std::path::Path) -> Result<Self, InputError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
+        let text =
+            std::fs::read_to_string(path).map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
         Self::from_toml_str(&text, &name)
     }
 
@@ -292,11 +281,7 @@ impl Scenario {
             Facing::PlusX => 1.0,
             Facing::MinusX => -1.0,
         };
-        self.vehicle
-            .axles
-            .iter()
-            .map(|a| self.bump.x + s * (a.offset - a_b))
-            .collect()
+        self.vehicle.axles.iter().map(|a| self.bump.x + s * (a.offset - a_b)).collect()
     }
 }
 
@@ -311,12 +296,7 @@ pub fn set_dotted(table: &mut toml::Table, key: &str, value: toml::Value) -> Res
     set_in_table(table, &parts, value, key)
 }
 
-fn set_in_table(
-    t: &mut toml::Table,
-    parts: &[&str],
-    value: toml::Value,
-    key: &str,
-) -> Result<(), String> {
+fn set_in_table(t: &mut toml::Table, parts: &[&str], value: toml::Value, key: &str) -> Result<(), String> {
     let (head, rest) = (parts[0], &parts[1..]);
     if rest.is_empty() {
         t.insert(head.to_string(), value);
@@ -333,18 +313,12 @@ fn set_in_table(
     set_in_value(entry, rest, value, key)
 }
 
-fn set_in_value(
-    v: &mut toml::Value,
-    parts: &[&str],
-    value: toml::Value,
-    key: &str,
-) -> Result<(), String> {
+fn set_in_value(v: &mut toml::Value, parts: &[&str], value: toml::Value, key: &str) -> Result<(), String> {
     match v {
         toml::Value::Table(t) => set_in_table(t, parts, value, key),
         toml::Value::Array(a) => {
-            let i: usize = parts[0]
-                .parse()
-                .map_err(|_| format!("`{}` in `{key}` must be a 1-based index", parts[0]))?;
+            let i: usize =
+                parts[0].parse().map_err(|_| format!("`{}` in `{key}` must be a 1-based index", parts[0]))?;
             if i == 0 || i > 64 {
                 return Err(format!("index {i} in `{key}` is out of range (1-based)"));
             }

@@ -26,19 +26,11 @@ fn type_name(v: &Value) -> &'static str {
 
 impl<'a> Node<'a> {
     /// Opens `table` at `path`, refusing keys not in `allowed`.
-    fn open(
-        file: &'a str,
-        path: String,
-        table: &'a Table,
-        allowed: &[&str],
-    ) -> Result<Self, InputError> {
+    fn open(file: &'a str, path: String, table: &'a Table, allowed: &[&str]) -> Result<Self, InputError> {
         let node = Node { file, path, table };
         for k in table.keys() {
             if !allowed.contains(&k.as_str()) {
-                return Err(node.err(
-                    k,
-                    format!("unknown key (expected one of: {})", allowed.join(", ")),
-                ));
+                return Err(node.err(k, format!("unknown key (expected one of: {})", allowed.join(", "))));
             }
         }
         Ok(node)
@@ -64,9 +56,7 @@ impl<'a> Node<'a> {
         let x = match v {
             Value::Float(x) => *x,
             Value::Integer(i) => *i as f64,
-            other => {
-                return Err(self.err(k, format!("expected a number, got {}", type_name(other))))
-            }
+            other => return Err(self.err(k, format!("expected a number, got {}", type_name(other)))),
         };
         if !x.is_finite() {
             return Err(self.err(k, format!("must be a finite number, got {x}")));
@@ -79,8 +69,7 @@ impl<'a> Node<'a> {
     }
 
     fn f64_req(&self, k: &str) -> Result<f64, InputError> {
-        self.f64(k)?
-            .ok_or_else(|| self.err(k, "required key is missing"))
+        self.f64(k)?.ok_or_else(|| self.err(k, "required key is missing"))
     }
 
     fn str(&self, k: &str) -> Result<Option<&'a str>, InputError> {
@@ -95,15 +84,9 @@ impl<'a> Node<'a> {
         match self.table.get(k) {
             None => Ok(None),
             Some(Value::Integer(i)) if *i >= 0 => Ok(Some(*i as usize)),
-            Some(Value::Integer(i)) => {
-                Err(self.err(k, format!("must be a non-negative integer, got {i}")))
-            }
-            Some(Value::Float(x)) if x.fract() == 0.0 && *x >= 0.0 && *x < 1e9 => {
-                Ok(Some(*x as usize))
-            }
-            Some(other) => {
-                Err(self.err(k, format!("expected an integer, got {}", type_name(other))))
-            }
+            Some(Value::Integer(i)) => Err(self.err(k, format!("must be a non-negative integer, got {i}"))),
+            Some(Value::Float(x)) if x.fract() == 0.0 && *x >= 0.0 && *x < 1e9 => Ok(Some(*x as usize)),
+            Some(other) => Err(self.err(k, format!("expected an integer, got {}", type_name(other)))),
         }
     }
 
@@ -195,24 +178,10 @@ const DECK: &[&str] = &[
     "gamma",
 ];
 const VEHICLE: &[&str] = &["preset", "body_mass", "pitch_inertia", "track", "axles"];
-const AXLE: &[&str] = &[
-    "offset",
-    "mass",
-    "suspension_stiffness",
-    "suspension_damping",
-    "tire_stiffness",
-    "tire_damping",
-];
+const AXLE: &[&str] =
+    &["offset", "mass", "suspension_stiffness", "suspension_damping", "tire_stiffness", "tire_damping"];
 const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing"];
-const SOLVER: &[&str] = &[
-    "method",
-    "dt",
-    "output_dt",
-    "t_end",
-    "contact",
-    "moment",
-    "gravity",
-];
+const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
 const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
 
 /// Largest mode count accepted (beyond it the modal sums say nothing more).
@@ -223,16 +192,11 @@ pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Sce
     allowed.extend_from_slice(ignore);
     let top = Node::open(file, String::new(), table, &allowed)?;
     let req = |k: &str, allowed: &[&str]| -> Result<Node, InputError> {
-        top.child(k, allowed)?
-            .ok_or_else(|| top.err(k, "required table is missing"))
+        top.child(k, allowed)?.ok_or_else(|| top.err(k, "required table is missing"))
     };
     let empty = Table::new();
     let opt = |k: &str, allowed: &[&str]| -> Result<Node, InputError> {
-        Ok(top.child(k, allowed)?.unwrap_or(Node {
-            file,
-            path: k.to_string(),
-            table: &empty,
-        }))
+        Ok(top.child(k, allowed)?.unwrap_or(Node { file, path: k.to_string(), table: &empty }))
     };
 
     let bridge = bridge(&req("bridge", BRIDGE)?)?;
@@ -248,14 +212,7 @@ pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Sce
     let bump = bump(&bump_node, &bridge, &vehicle)?;
     let output = output(&output_node, &bridge)?;
 
-    let sc = Scenario {
-        bridge,
-        deck,
-        vehicle,
-        bump,
-        solver,
-        output,
-    };
+    let sc = Scenario { bridge, deck, vehicle, bump, solver, output };
     check_axles_on_deck(&sc, &bump_node)?;
     Ok(sc)
 }
@@ -276,30 +233,14 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
     let density = n.pos_opt("density")?;
     let mass_per_length = match (n.pos_opt("mass_per_length")?, area, density) {
         (Some(m), Some(a), Some(r)) if ((a * r - m) / m).abs() > 1e-9 => {
-            return Err(n.err(
-                "mass_per_length",
-                format!("{m} contradicts area × density = {}", a * r),
-            ))
+            return Err(n.err("mass_per_length", format!("{m} contradicts area × density = {}", a * r)))
         }
         (Some(m), _, _) => m,
         (None, Some(a), Some(r)) => a * r,
-        (None, _, _) => {
-            return Err(n.err(
-                "mass_per_length",
-                "required key is missing (or give both area and density)",
-            ))
-        }
+        (None, _, _) => return Err(n.err("mass_per_length", "required key is missing (or give both area and density)")),
     };
-    let damping = match (
-        n.f64("damping_ratio")?,
-        n.child("rayleigh", &["f1", "f2", "xi1", "xi2"])?,
-    ) {
-        (Some(_), Some(_)) => {
-            return Err(n.err(
-                "rayleigh",
-                "give either damping_ratio or [bridge.rayleigh], not both",
-            ))
-        }
+    let damping = match (n.f64("damping_ratio")?, n.child("rayleigh", &["f1", "f2", "xi1", "xi2"])?) {
+        (Some(_), Some(_)) => return Err(n.err("rayleigh", "give either damping_ratio or [bridge.rayleigh], not both")),
         (Some(xi), None) => Damping::Constant(n.ratio("damping_ratio", xi)?),
         (None, Some(r)) => {
             let f1 = r.pos_req("f1")?;
@@ -313,27 +254,16 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
             // alpha < 0 or beta < 0 would make some mode's damping negative.
             for (k, f) in [("f1", f1.min(f2) * 1e-3), ("f2", f1.max(f2) * 1e3)] {
                 if d.ratio(2.0 * std::f64::consts::PI * f) < 0.0 {
-                    return Err(r.err(
-                        k,
-                        "these two ratios give negative damping to some modes (α or β < 0)",
-                    ));
+                    return Err(r.err(k, "these two ratios give negative damping to some modes (α or β < 0)"));
                 }
             }
             d
         }
-        (None, None) => {
-            return Err(n.err(
-                "damping_ratio",
-                "required key is missing (or give [bridge.rayleigh])",
-            ))
-        }
+        (None, None) => return Err(n.err("damping_ratio", "required key is missing (or give [bridge.rayleigh])")),
     };
     let modes = n.uint("modes")?.unwrap_or(10);
     if modes == 0 || modes > MAX_MODES {
-        return Err(n.err(
-            "modes",
-            format!("must be between 1 and {MAX_MODES}, got {modes}"),
-        ));
+        return Err(n.err("modes", format!("must be between 1 and {MAX_MODES}, got {modes}")));
     }
     Ok(Bridge {
         span,
@@ -357,66 +287,37 @@ fn per_girder(n: &Node, k: &str, values: Vec<f64>, girders: usize) -> Result<Vec
     match values.len() {
         1 => Ok(vec![values[0]; girders]),
         m if m == girders => Ok(values),
-        m => Err(n.err(
-            k,
-            format!("give one value or one per girder ({girders}), got {m}"),
-        )),
+        m => Err(n.err(k, format!("give one value or one per girder ({girders}), got {m}"))),
     }
 }
 
 fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
-    let method = n
-        .str("method")?
-        .ok_or_else(|| n.err("method", "required key is missing"))?;
+    let method = n.str("method")?.ok_or_else(|| n.err("method", "required key is missing"))?;
     if method == "given" {
         let eta = n.f64_req("eta")?;
         if !(eta > 0.0 && eta <= 1.0) {
             return Err(n.err("eta", format!("must be in (0, 1], got {eta}")));
         }
-        for k in [
-            "girders",
-            "spacing",
-            "positions",
-            "I",
-            "IT",
-            "G",
-            "poisson",
-            "slab_width",
-            "gamma",
-        ] {
+        for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma"] {
             if n.has(k) {
                 return Err(n.err(k, "not used with method = \"given\""));
             }
         }
         let girder = n.uint("girder")?.unwrap_or(1).max(1) - 1;
-        return Ok(Deck {
-            method: DistributionMethod::Given(eta),
-            positions: vec![0.0],
-            girder,
-        });
+        return Ok(Deck { method: DistributionMethod::Given(eta), positions: vec![0.0], girder });
     }
     if n.has("eta") {
-        return Err(n.err(
-            "eta",
-            format!("only used with method = \"given\" (method is \"{method}\")"),
-        ));
+        return Err(n.err("eta", format!("only used with method = \"given\" (method is \"{method}\")")));
     }
-    let girders = n
-        .uint("girders")?
-        .ok_or_else(|| n.err("girders", "required key is missing"))?;
+    let girders = n.uint("girders")?.ok_or_else(|| n.err("girders", "required key is missing"))?;
     if girders < 2 {
         return Err(n.err("girders", format!("must be at least 2, got {girders}")));
     }
     let positions = match (n.f64_list("positions")?, n.f64("spacing")?) {
-        (Some(_), Some(_)) => {
-            return Err(n.err("positions", "give either spacing or positions, not both"))
-        }
+        (Some(_), Some(_)) => return Err(n.err("positions", "give either spacing or positions, not both")),
         (Some(p), None) => {
             if p.len() != girders {
-                return Err(n.err(
-                    "positions",
-                    format!("has {} entries for {girders} girders", p.len()),
-                ));
+                return Err(n.err("positions", format!("has {} entries for {girders} girders", p.len())));
             }
             if p.windows(2).any(|w| w[1] <= w[0]) {
                 return Err(n.err("positions", "must be strictly increasing"));
@@ -429,14 +330,9 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
         }
         (None, None) => return Err(n.err("spacing", "required key is missing (or give positions)")),
     };
-    let girder = n
-        .uint("girder")?
-        .ok_or_else(|| n.err("girder", "required key is missing"))?;
+    let girder = n.uint("girder")?.ok_or_else(|| n.err("girder", "required key is missing"))?;
     if girder < 1 || girder > girders {
-        return Err(n.err(
-            "girder",
-            format!("must be between 1 and {girders}, got {girder}"),
-        ));
+        return Err(n.err("girder", format!("must be between 1 and {girders}, got {girder}")));
     }
     let inertia = || -> Result<Vec<f64>, InputError> {
         match n.f64_list("I")? {
@@ -445,9 +341,7 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
         }
     };
     let e_mod = || -> Result<f64, InputError> {
-        n.pos_opt("E")?
-            .or(bridge.e)
-            .ok_or_else(|| n.err("E", "required for this method (or give bridge.E)"))
+        n.pos_opt("E")?.or(bridge.e).ok_or_else(|| n.err("E", "required for this method (or give bridge.E)"))
     };
     let shear = |e: f64| -> Result<f64, InputError> {
         match (n.pos_opt("G")?, n.f64("poisson")?) {
@@ -459,9 +353,7 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
         }
     };
     let torsion = || -> Result<Vec<f64>, InputError> {
-        let v = n
-            .f64_list("IT")?
-            .ok_or_else(|| n.err("IT", "required for this method"))?;
+        let v = n.f64_list("IT")?.ok_or_else(|| n.err("IT", "required for this method"))?;
         per_girder(n, "IT", v, girders)
     };
     let unused = |keys: &[&str]| -> Result<(), InputError> {
@@ -475,9 +367,7 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
     let method = match method {
         "eccentric-compression" => {
             unused(&["IT", "G", "poisson", "E", "slab_width", "gamma"])?;
-            DistributionMethod::EccentricCompression {
-                inertia: inertia()?,
-            }
+            DistributionMethod::EccentricCompression { inertia: inertia()? }
         }
         "eccentric-compression-torsion" => {
             unused(&["slab_width", "gamma"])?;
@@ -495,14 +385,8 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             DistributionMethod::Lever
         }
         "hinged-plate" => {
-            if positions
-                .windows(3)
-                .any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0]))
-            {
-                return Err(n.err(
-                    "positions",
-                    "hinged-plate needs slabs of equal width (uniform spacing)",
-                ));
+            if positions.windows(3).any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0])) {
+                return Err(n.err("positions", "hinged-plate needs slabs of equal width (uniform spacing)"));
             }
             let gamma = if let Some(g) = n.f64("gamma")? {
                 unused(&["I", "IT", "G", "poisson", "E", "slab_width"])?;
@@ -516,10 +400,7 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
                 };
                 let i = pick("I", inertia()?)?;
                 if !n.has("I") && bridge.i.is_none() {
-                    return Err(n.err(
-                        "I",
-                        "required for hinged-plate (or give bridge.I, or gamma)",
-                    ));
+                    return Err(n.err("I", "required for hinged-plate (or give bridge.I, or gamma)"));
                 }
                 let it = pick("IT", torsion()?)?;
                 let e = e_mod()?;
@@ -542,41 +423,25 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             ))
         }
     };
-    Ok(Deck {
-        method,
-        positions,
-        girder: girder - 1,
-    })
+    Ok(Deck { method, positions, girder: girder - 1 })
 }
 
 fn axle(n: &Node, base: Option<&Axle>) -> Result<Axle, InputError> {
     let get = |k: &str, fallback: Option<f64>| -> Result<f64, InputError> {
-        n.f64(k)?
-            .or(fallback)
-            .ok_or_else(|| n.err(k, "required key is missing"))
+        n.f64(k)?.or(fallback).ok_or_else(|| n.err(k, "required key is missing"))
     };
     let a = Axle {
         offset: get("offset", base.map(|b| b.offset))?,
         mass: n.positive("mass", get("mass", base.map(|b| b.mass))?)?,
-        suspension_stiffness: n.positive(
-            "suspension_stiffness",
-            get("suspension_stiffness", base.map(|b| b.suspension_stiffness))?,
-        )?,
+        suspension_stiffness: n
+            .positive("suspension_stiffness", get("suspension_stiffness", base.map(|b| b.suspension_stiffness))?)?,
         suspension_damping: n.non_negative(
             "suspension_damping",
-            get(
-                "suspension_damping",
-                Some(base.map_or(0.0, |b| b.suspension_damping)),
-            )?,
+            get("suspension_damping", Some(base.map_or(0.0, |b| b.suspension_damping)))?,
         )?,
-        tire_stiffness: n.positive(
-            "tire_stiffness",
-            get("tire_stiffness", base.map(|b| b.tire_stiffness))?,
-        )?,
-        tire_damping: n.non_negative(
-            "tire_damping",
-            get("tire_damping", Some(base.map_or(0.0, |b| b.tire_damping)))?,
-        )?,
+        tire_stiffness: n.positive("tire_stiffness", get("tire_stiffness", base.map(|b| b.tire_stiffness))?)?,
+        tire_damping: n
+            .non_negative("tire_damping", get("tire_damping", Some(base.map_or(0.0, |b| b.tire_damping)))?)?,
     };
     Ok(a)
 }
@@ -585,13 +450,7 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
     let base = match n.str("preset")? {
         None => None,
         Some(name) => Some(preset::vehicle(name).ok_or_else(|| {
-            n.err(
-                "preset",
-                format!(
-                    "unknown preset \"{name}\" (known: {})",
-                    preset::NAMES.join(", ")
-                ),
-            )
+            n.err("preset", format!("unknown preset \"{name}\" (known: {})", preset::NAMES.join(", ")))
         })?),
     };
     let body_mass = n.positive(
@@ -629,73 +488,41 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
             }
             out
         }
-        Some(other) => {
-            return Err(n.err(
-                "axles",
-                format!("expected an array of tables, got {}", type_name(other)),
-            ))
-        }
+        Some(other) => return Err(n.err("axles", format!("expected an array of tables, got {}", type_name(other)))),
     };
     if axles.len() < 2 {
-        return Err(n.err(
-            "axles",
-            format!("at least two axles are required, got {}", axles.len()),
-        ));
+        return Err(n.err("axles", format!("at least two axles are required, got {}", axles.len())));
     }
     if axles.len() > 16 {
-        return Err(n.err(
-            "axles",
-            format!("at most 16 axles are supported, got {}", axles.len()),
-        ));
+        return Err(n.err("axles", format!("at most 16 axles are supported, got {}", axles.len())));
     }
     for j in 1..axles.len() {
-        if axles[..j]
-            .iter()
-            .any(|a| (a.offset - axles[j].offset).abs() < 1e-9)
-        {
-            return Err(n.err(
-                &format!("axles[{}].offset", j + 1),
-                "two axles at the same offset",
-            ));
+        if axles[..j].iter().any(|a| (a.offset - axles[j].offset).abs() < 1e-9) {
+            return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
         }
     }
-    Ok(Vehicle {
-        preset: n.str("preset")?.map(String::from),
-        body_mass,
-        pitch_inertia,
-        track,
-        axles,
-    })
+    Ok(Vehicle { preset: n.str("preset")?.map(String::from), body_mass, pitch_inertia, track, axles })
 }
 
 fn bump(n: &Node, bridge: &Bridge, vehicle: &Vehicle) -> Result<Bump, InputError> {
     let height = n.non_negative("height", n.f64_req("height")?)?;
     let axles = match n.table.get("axles") {
-        None => {
-            return Err(n.err(
-                "axles",
-                "required key is missing (1-based axle numbers on the obstacle)",
-            ))
-        }
+        None => return Err(n.err("axles", "required key is missing (1-based axle numbers on the obstacle)")),
         Some(Value::Array(a)) => {
             let mut out = Vec::new();
             for (j, v) in a.iter().enumerate() {
                 let k = match v {
                     Value::Integer(i) => *i,
                     other => {
-                        return Err(n.err(
-                            &format!("axles[{j}]"),
-                            format!("expected an integer, got {}", type_name(other)),
-                        ))
+                        return Err(
+                            n.err(&format!("axles[{j}]"), format!("expected an integer, got {}", type_name(other)))
+                        )
                     }
                 };
                 if k < 1 || k as usize > vehicle.axles.len() {
                     return Err(n.err(
                         "axles",
-                        format!(
-                            "axle {k} does not exist (the vehicle has axles 1..={})",
-                            vehicle.axles.len()
-                        ),
+                        format!("axle {k} does not exist (the vehicle has axles 1..={})", vehicle.axles.len()),
                     ));
                 }
                 out.push(k as usize - 1);
@@ -711,32 +538,16 @@ fn bump(n: &Node, bridge: &Bridge, vehicle: &Vehicle) -> Result<Bump, InputError
         Some(Value::Integer(i)) => {
             return Err(n.err("axles", format!("expected an array, e.g. axles = [{i}]")));
         }
-        Some(other) => {
-            return Err(n.err(
-                "axles",
-                format!("expected an array of integers, got {}", type_name(other)),
-            ))
-        }
+        Some(other) => return Err(n.err("axles", format!("expected an array of integers, got {}", type_name(other)))),
     };
     let x = n.f64("x")?.unwrap_or(bridge.span / 2.0);
     let lateral = n.f64("lateral")?.unwrap_or(0.0);
     let facing = match n.str("facing")?.unwrap_or("+x") {
         "+x" => Facing::PlusX,
         "-x" => Facing::MinusX,
-        other => {
-            return Err(n.err(
-                "facing",
-                format!("expected \"+x\" or \"-x\", got \"{other}\""),
-            ))
-        }
+        other => return Err(n.err("facing", format!("expected \"+x\" or \"-x\", got \"{other}\""))),
     };
-    Ok(Bump {
-        height,
-        axles,
-        x,
-        lateral,
-        facing,
-    })
+    Ok(Bump { height, axles, x, lateral, facing })
 }
 
 fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {
@@ -745,14 +556,9 @@ fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {
     for &k in &sc.bump.axles {
         if xs[k] < 0.0 || xs[k] > l {
             let key = if k == sc.bump.axles[0] { "x" } else { "axles" };
-            return Err(n.err(
-                key,
-                format!(
-                    "bumped axle {} stands at x = {:.4} m, off the bridge [0, {l}]",
-                    k + 1,
-                    xs[k]
-                ),
-            ));
+            return Err(
+                n.err(key, format!("bumped axle {} stands at x = {:.4} m, off the bridge [0, {l}]", k + 1, xs[k]))
+            );
         }
     }
     Ok(())
@@ -762,32 +568,17 @@ fn solver(n: &Node) -> Result<SolverOptions, InputError> {
     let method = match n.str("method")?.unwrap_or("exact") {
         "exact" => Method::Exact,
         "rk4" => Method::Rk4,
-        other => {
-            return Err(n.err(
-                "method",
-                format!("expected \"exact\" or \"rk4\", got \"{other}\""),
-            ))
-        }
+        other => return Err(n.err("method", format!("expected \"exact\" or \"rk4\", got \"{other}\""))),
     };
     let contact = match n.str("contact")?.unwrap_or("unilateral") {
         "unilateral" => ContactLaw::Unilateral,
         "bilateral" => ContactLaw::Bilateral,
-        other => {
-            return Err(n.err(
-                "contact",
-                format!("expected \"unilateral\" or \"bilateral\", got \"{other}\""),
-            ))
-        }
+        other => return Err(n.err("contact", format!("expected \"unilateral\" or \"bilateral\", got \"{other}\""))),
     };
     let moment = match n.str("moment")?.unwrap_or("mode-acceleration") {
         "mode-acceleration" => MomentMethod::ModeAcceleration,
         "modal" => MomentMethod::Modal,
-        other => {
-            return Err(n.err(
-                "moment",
-                format!("expected \"mode-acceleration\" or \"modal\", got \"{other}\""),
-            ))
-        }
+        other => return Err(n.err("moment", format!("expected \"mode-acceleration\" or \"modal\", got \"{other}\""))),
     };
     let dt = n.pos_opt("dt")?.unwrap_or(1e-4);
     let output_dt = n.pos_opt("output_dt")?.unwrap_or(1e-3);
@@ -796,36 +587,19 @@ fn solver(n: &Node) -> Result<SolverOptions, InputError> {
         return Err(n.err("dt", format!("step {dt} s exceeds t_end = {t_end} s")));
     }
     if t_end / dt > 1e9 {
-        return Err(n.err(
-            "dt",
-            format!("{} steps: use a larger step or a shorter t_end", t_end / dt),
-        ));
+        return Err(n.err("dt", format!("{} steps: use a larger step or a shorter t_end", t_end / dt)));
     }
     if t_end / output_dt > 1e8 {
         return Err(n.err("output_dt", "more than 1e8 history samples"));
     }
     let gravity = n.non_negative("gravity", n.f64("gravity")?.unwrap_or(STANDARD_GRAVITY))?;
-    Ok(SolverOptions {
-        method,
-        dt,
-        output_dt,
-        t_end,
-        contact,
-        moment,
-        gravity,
-    })
+    Ok(SolverOptions { method, dt, output_dt, t_end, contact, moment, gravity })
 }
 
 fn output(n: &Node, bridge: &Bridge) -> Result<OutputOptions, InputError> {
     let x = n.f64("x")?.unwrap_or(bridge.span / 2.0);
     if !(x > 0.0 && x < bridge.span) {
-        return Err(n.err(
-            "x",
-            format!(
-                "section must lie inside the span (0, {}), got {x}",
-                bridge.span
-            ),
-        ));
+        return Err(n.err("x", format!("section must lie inside the span (0, {}), got {x}", bridge.span)));
     }
     let accel_cutoff_hz = n.pos_opt("accel_cutoff_hz")?.unwrap_or(100.0);
     Ok(OutputOptions { x, accel_cutoff_hz })

@@ -110,11 +110,7 @@ impl Contact {
 
     /// Contact mask (bit k: tire k down).
     pub fn mask(&self) -> u32 {
-        self.tires
-            .iter()
-            .enumerate()
-            .filter(|(_, t)| **t == Tire::Contact)
-            .fold(0, |m, (k, _)| m | (1 << k))
+        self.tires.iter().enumerate().filter(|(_, t)| **t == Tire::Contact).fold(0, |m, (k, _)| m | (1 << k))
     }
 
     /// Whether Stage III has begun.
@@ -129,34 +125,18 @@ impl Contact {
             match t {
                 Tire::Contact => {
                     if self.law == ContactLaw::Unilateral {
-                        v.push(EventFn {
-                            kind: EventKind::Leave(k),
-                            q: out::TIRE0 + k,
-                            d: 0,
-                            sign: 1.0,
-                        });
+                        v.push(EventFn { kind: EventKind::Leave(k), q: out::TIRE0 + k, d: 0, sign: 1.0 });
                     }
                     if self.first_max_pending[k] {
-                        v.push(EventFn {
-                            kind: EventKind::FirstMax(k),
-                            q: out::TIRE0 + k,
-                            d: 1,
-                            sign: 1.0,
-                        });
+                        v.push(EventFn { kind: EventKind::FirstMax(k), q: out::TIRE0 + k, d: 1, sign: 1.0 });
                     }
                 }
-                Tire::Off { armed: true } => v.push(EventFn {
-                    kind: EventKind::Land(k),
-                    q: pen(model, k),
-                    d: 0,
-                    sign: -1.0,
-                }),
-                Tire::Off { armed: false } => v.push(EventFn {
-                    kind: EventKind::Arm(k),
-                    q: pen(model, k),
-                    d: 0,
-                    sign: 1.0,
-                }),
+                Tire::Off { armed: true } => {
+                    v.push(EventFn { kind: EventKind::Land(k), q: pen(model, k), d: 0, sign: -1.0 })
+                }
+                Tire::Off { armed: false } => {
+                    v.push(EventFn { kind: EventKind::Arm(k), q: pen(model, k), d: 0, sign: 1.0 })
+                }
             }
         }
         v
@@ -191,10 +171,7 @@ impl Contact {
                 self.first_max_pending[k] = false;
             }
         }
-        if self.tire_window_from.is_none()
-            && self.touchdown.is_some()
-            && !self.first_max_pending.iter().any(|p| *p)
-        {
+        if self.tire_window_from.is_none() && self.touchdown.is_some() && !self.first_max_pending.iter().any(|p| *p) {
             self.tire_window_from = Some(t);
         }
     }

@@ -32,11 +32,7 @@ pub struct ExactOptions {
 
 impl Default for ExactOptions {
     fn default() -> Self {
-        ExactOptions {
-            grid: None,
-            early_stop: true,
-            history: None,
-        }
+        ExactOptions { grid: None, early_stop: true, history: None }
     }
 }
 
@@ -73,14 +69,7 @@ struct Cand {
 }
 
 /// `e^{λ m}` at the midpoint `m` of an interval at bisection depth `depth` starting at `a`, into `out`.
-fn midpoint_exps(
-    seg: &Segment,
-    table: Option<&[Vec<c64>]>,
-    za: &[c64],
-    depth: u32,
-    m: f64,
-    out: &mut Vec<c64>,
-) {
+fn midpoint_exps(seg: &Segment, table: Option<&[Vec<c64>]>, za: &[c64], depth: u32, m: f64, out: &mut Vec<c64>) {
     match table {
         Some(t) if (depth as usize + 1) < t.len() => {
             out.clear();
@@ -99,11 +88,7 @@ pub struct SystemCache {
 impl SystemCache {
     /// The system of `mask`, diagonalised (with its grid table for `grid`) on first use.
     pub fn get(&mut self, model: &Model, mask: u32, grid: f64) -> Result<&ModalSystem, SolveError> {
-        if let Some(i) = self
-            .systems
-            .iter()
-            .position(|s| s.mask == mask && s.grid == grid)
-        {
+        if let Some(i) = self.systems.iter().position(|s| s.mask == mask && s.grid == grid) {
             return Ok(&self.systems[i]);
         }
         let mut sys = ModalSystem::new(model, mask)?;
@@ -126,20 +111,14 @@ pub fn solve_with(
     opts: &ExactOptions,
     cache: &mut SystemCache,
 ) -> Result<Response, SolveError> {
-    let grid = opts
-        .grid
-        .unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
-    let opts = &ExactOptions {
-        grid: Some(grid),
-        ..opts.clone()
-    };
+    let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
+    let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
     let s1 = stage1(model)?;
     let all = model.all_contact();
     let (f1c, z1c) = coupled_first(cache.get(model, all, grid)?);
     let u_st = model.static_solution(all, false)?;
-    let st_tires: Vec<f64> = (0..model.n_axles)
-        .map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st))
-        .collect();
+    let st_tires: Vec<f64> =
+        (0..model.n_axles).map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st)).collect();
 
     let mut contact = Contact::at_release(model, &s1.tire);
     let mut warnings = Vec::new();
@@ -158,10 +137,7 @@ pub fn solve_with(
             Extremum::new(-s1.moment, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
-            Extremum::new(
-                s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-                0.0,
-            ),
+            Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
         ],
         history: opts.history.map(|_| History::new(model.n_axles)),
         pool: vec![Vec::new(); 61],
@@ -171,13 +147,7 @@ pub fn solve_with(
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
         vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
-        hist.push(
-            model,
-            0.0,
-            1,
-            &vals,
-            &[s1.u.clone(), vec![0.0; model.ndof]].concat(),
-        );
+        hist.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
     }
 
     let n = model.ndof;
@@ -188,10 +158,7 @@ pub fn solve_with(
     let mut t_followed = t_end;
     loop {
         if contact.switches > MAX_SWITCHES {
-            return Err(SolveError::TooManyEvents {
-                limit: MAX_SWITCHES,
-                time: t,
-            });
+            return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
         }
         let sys = cache.get(model, contact.mask(), grid)?;
         sys.start(&u, &v, &mut seg);
@@ -208,9 +175,7 @@ pub fn solve_with(
         let end = run.segment(sys, &seg, &contact, &evs, t, horizon);
         let mut z = Vec::new();
         seg.exps(end.tau, &mut z);
-        let event = end
-            .event
-            .map(|e| (e, leaving_armed(model, &seg, e.kind, end.tau)));
+        let event = end.event.map(|e| (e, leaving_armed(model, &seg, e.kind, end.tau)));
         sys.state(&seg, end.tau, &z, &mut u, &mut v);
         t += end.tau;
         match event {
@@ -233,11 +198,7 @@ pub fn solve_with(
         peak_deflection: b[G_DEFL],
         peak_moment: b[G_MMAX],
         min_moment: Extremum::new(-b[G_MMIN].value, b[G_MMIN].t),
-        peak_accel: if b[G_ACC].value.is_finite() {
-            b[G_ACC]
-        } else {
-            Extremum::new(0.0, touchdown)
-        },
+        peak_accel: if b[G_ACC].value.is_finite() { b[G_ACC] } else { Extremum::new(0.0, touchdown) },
         min_tire_force: super::min_tire(model, b[G_TIRE]),
         peak_tire_force: b[G_TMAX],
         liftoffs: contact.liftoffs,
@@ -274,11 +235,7 @@ fn leaving_armed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> boo
 
 fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
     let ones = vec![1.0; seg.h];
-    let base = if d == 0 {
-        seg.konst[q].abs() + seg.poly[q][0].abs()
-    } else {
-        seg.poly[q][1].abs()
-    };
+    let base = if d == 0 { seg.konst[q].abs() + seg.poly[q][0].abs() } else { seg.poly[q][1].abs() };
     base + seg.envelope(q, d, &ones)
 }
 
@@ -323,47 +280,19 @@ struct Run<'a> {
 impl Run<'_> {
     fn tracks(&self, contact: &Contact) -> Vec<Track> {
         let mut t = vec![
-            Track {
-                q: out::DEFLECTION,
-                sign: 1.0,
-                group: G_DEFL,
-            },
-            Track {
-                q: out::MOMENT,
-                sign: 1.0,
-                group: G_MMAX,
-            },
-            Track {
-                q: out::MOMENT,
-                sign: -1.0,
-                group: G_MMIN,
-            },
+            Track { q: out::DEFLECTION, sign: 1.0, group: G_DEFL },
+            Track { q: out::MOMENT, sign: 1.0, group: G_MMAX },
+            Track { q: out::MOMENT, sign: -1.0, group: G_MMIN },
         ];
         if contact.in_stage3() {
-            t.push(Track {
-                q: out::ACCEL,
-                sign: 1.0,
-                group: G_ACC,
-            });
-            t.push(Track {
-                q: out::ACCEL,
-                sign: -1.0,
-                group: G_ACC,
-            });
+            t.push(Track { q: out::ACCEL, sign: 1.0, group: G_ACC });
+            t.push(Track { q: out::ACCEL, sign: -1.0, group: G_ACC });
         }
         for (k, tire) in contact.tires.iter().enumerate() {
             if *tire == Tire::Contact {
-                t.push(Track {
-                    q: out::TIRE0 + k,
-                    sign: 1.0,
-                    group: G_TMAX,
-                });
+                t.push(Track { q: out::TIRE0 + k, sign: 1.0, group: G_TMAX });
                 if contact.tire_window() {
-                    t.push(Track {
-                        q: out::TIRE0 + k,
-                        sign: -1.0,
-                        group: G_TIRE,
-                    });
+                    t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: G_TIRE });
                 }
             }
         }
@@ -397,27 +326,12 @@ impl Run<'_> {
         let mut z = vec![c64::new(1.0, 0.0); h];
         let mut za = vec![1.0; h];
         let mut zb = vec![c64::new(0.0, 0.0); h];
-        let tr_tol: Vec<f64> = tracks
-            .iter()
-            .map(|tr| 1e-12 * scale_of(seg, tr.q, 0))
-            .collect();
-        let ev_tol: Vec<f64> = evs
-            .iter()
-            .map(|e| 1e-10 * scale_of(seg, e.q, e.d))
-            .collect();
-        let mut tr_slack: Vec<f64> = tracks
-            .iter()
-            .map(|tr| seg.slack(tr.q, 0, &za, dt))
-            .collect();
+        let tr_tol: Vec<f64> = tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)).collect();
+        let ev_tol: Vec<f64> = evs.iter().map(|e| 1e-10 * scale_of(seg, e.q, e.d)).collect();
+        let mut tr_slack: Vec<f64> = tracks.iter().map(|tr| seg.slack(tr.q, 0, &za, dt)).collect();
         let mut ev_slack: Vec<f64> = evs.iter().map(|e| seg.slack(e.q, e.d, &za, dt)).collect();
-        let mut fa_tr: Vec<f64> = tracks
-            .iter()
-            .map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z))
-            .collect();
-        let mut fa_ev: Vec<f64> = evs
-            .iter()
-            .map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z))
-            .collect();
+        let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();
+        let mut fa_ev: Vec<f64> = evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z)).collect();
         for (i, tr) in tracks.iter().enumerate() {
             self.offer(tr.group, fa_tr[i], t0);
         }
@@ -457,16 +371,9 @@ impl Run<'_> {
                     continue;
                 }
                 let table = full.then_some(sys.halving.as_slice());
-                if let Some((lo, hi)) = first_bracket(
-                    seg,
-                    e,
-                    table,
-                    (a, fa_ev[i], &z),
-                    (b, fb_ev[i], &zb),
-                    &za,
-                    ev_tol[i],
-                    0,
-                ) {
+                if let Some((lo, hi)) =
+                    first_bracket(seg, e, table, (a, fa_ev[i], &z), (b, fb_ev[i], &zb), &za, ev_tol[i], 0)
+                {
                     let root = refine_root(seg, e, lo, hi);
                     if first.is_none_or(|f| root < f.0) {
                         first = Some((root, i));
@@ -498,18 +405,10 @@ impl Run<'_> {
                 }
             }
             if let Some((te, i)) = first {
-                break SegEnd {
-                    tau: te,
-                    event: Some(evs[i]),
-                    stopped: false,
-                };
+                break SegEnd { tau: te, event: Some(evs[i]), stopped: false };
             }
             if !full {
-                break SegEnd {
-                    tau: b,
-                    event: None,
-                    stopped: false,
-                };
+                break SegEnd { tau: b, event: None, stopped: false };
             }
             for j in 0..h {
                 za[j] *= step_abs[j];
@@ -537,11 +436,7 @@ impl Run<'_> {
                     }
                 }
                 if stoppable && !live_tr.iter().chain(&live_ev).any(|l| *l) {
-                    break SegEnd {
-                        tau: b,
-                        event: None,
-                        stopped: true,
-                    };
+                    break SegEnd { tau: b, event: None, stopped: true };
                 }
             }
             a = b;
@@ -555,23 +450,8 @@ impl Run<'_> {
         for c in &cands {
             let tr = tracks[c.track];
             let slack = seg.slack_table(tr.q, 0, &c.zabs);
-            let (table, e) = if c.full {
-                (Some(sys.halving.as_slice()), c.a + dt)
-            } else {
-                (None, c.b)
-            };
-            self.refine(
-                seg,
-                tr,
-                t0,
-                (c.a, c.fa, &c.za),
-                (e, c.fb),
-                c.b,
-                table,
-                &slack,
-                tr_tol[c.track],
-                0,
-            );
+            let (table, e) = if c.full { (Some(sys.halving.as_slice()), c.a + dt) } else { (None, c.b) };
+            self.refine(seg, tr, t0, (c.a, c.fa, &c.za), (e, c.fb), c.b, table, &slack, tr_tol[c.track], 0);
         }
         // Polish the peak times found in this segment (Newton on Q' = 0).
         for tr in &tracks {
@@ -626,52 +506,16 @@ impl Run<'_> {
         }
         let m = 0.5 * (c + e);
         if m >= end {
-            self.refine(
-                seg,
-                tr,
-                t0,
-                (c, fc, zc),
-                (m, fe),
-                end,
-                table,
-                slack,
-                tol,
-                depth + 1,
-            );
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fe), end, table, slack, tol, depth + 1);
             return;
         }
         let mut zm = std::mem::take(&mut self.pool[depth as usize]);
         midpoint_exps(seg, table, zc, depth, m, &mut zm);
         let fm = tr.sign * seg.eval(tr.q, 0, m, &zm);
         self.offer(tr.group, fm, t0 + m);
-        let left = |s: &mut Self| {
-            s.refine(
-                seg,
-                tr,
-                t0,
-                (c, fc, zc),
-                (m, fm),
-                end,
-                table,
-                slack,
-                tol,
-                depth + 1,
-            )
-        };
-        let right = |s: &mut Self, zm: &[c64]| {
-            s.refine(
-                seg,
-                tr,
-                t0,
-                (m, fm, zm),
-                (e, fe),
-                end,
-                table,
-                slack,
-                tol,
-                depth + 1,
-            )
-        };
+        let left = |s: &mut Self| s.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, slack, tol, depth + 1);
+        let right =
+            |s: &mut Self, zm: &[c64]| s.refine(seg, tr, t0, (m, fm, zm), (e, fe), end, table, slack, tol, depth + 1);
         if fc >= fe {
             left(self);
             right(self, &zm);
@@ -682,15 +526,7 @@ impl Run<'_> {
         self.pool[depth as usize] = zm;
     }
 
-    fn sample(
-        &mut self,
-        sys: &ModalSystem,
-        seg: &Segment,
-        contact: &Contact,
-        t0: f64,
-        tau_end: f64,
-        dt_out: f64,
-    ) {
+    fn sample(&mut self, sys: &ModalSystem, seg: &Segment, contact: &Contact, t0: f64, tau_end: f64, dt_out: f64) {
         let model = self.model;
         let hist = self.history.as_mut().expect("history");
         let stage = if contact.in_stage3() { 3 } else { 2 };
@@ -710,13 +546,7 @@ impl Run<'_> {
                 *val = seg.eval(q, 0, tau, &z);
             }
             sys.state(seg, tau, &z, &mut u, &mut v);
-            hist.push(
-                model,
-                t,
-                stage,
-                &vals,
-                &[u.as_slice(), v.as_slice()].concat(),
-            );
+            hist.push(model, t, stage, &vals, &[u.as_slice(), v.as_slice()].concat());
             k += 1;
         }
     }
@@ -749,12 +579,7 @@ fn first_bracket(
         return None;
     }
     // Derivative tests at the ends, with the curvature bound of the whole interval.
-    let b2 = seg.envelope(e.q, e.d + 2, zabs)
-        + if e.d == 0 {
-            2.0 * seg.poly[e.q][2].abs()
-        } else {
-            0.0
-        };
+    let b2 = seg.envelope(e.q, e.d + 2, zabs) + if e.d == 0 { 2.0 * seg.poly[e.q][2].abs() } else { 0.0 };
     let da = e.sign * seg.eval(e.q, e.d + 1, a, za);
     if fa >= -tol && da - 0.5 * b2 * w > 0.0 {
         return None; // rising away from a
@@ -770,28 +595,8 @@ fn first_bracket(
     if fm <= 0.0 {
         return Some((a, m));
     }
-    first_bracket(
-        seg,
-        e,
-        table,
-        (a, fa, za),
-        (m, fm, &zm),
-        zabs,
-        tol,
-        depth + 1,
-    )
-    .or_else(|| {
-        first_bracket(
-            seg,
-            e,
-            table,
-            (m, fm, &zm),
-            (b, fb, zb),
-            zabs,
-            tol,
-            depth + 1,
-        )
-    })
+    first_bracket(seg, e, table, (a, fa, za), (m, fm, &zm), zabs, tol, depth + 1)
+        .or_else(|| first_bracket(seg, e, table, (m, fm, &zm), (b, fb, zb), zabs, tol, depth + 1))
 }
 
 /// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:
@@ -801,18 +606,11 @@ fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
     let mut z = Vec::with_capacity(seg.h);
     let f = |x: f64, z: &mut Vec<c64>| {
         seg.exps(x, z);
-        (
-            e.sign * seg.eval(e.q, e.d, x, z),
-            e.sign * seg.eval(e.q, e.d + 1, x, z),
-        )
+        (e.sign * seg.eval(e.q, e.d, x, z), e.sign * seg.eval(e.q, e.d + 1, x, z))
     };
     let (flo, _) = f(lo, &mut z);
     let (fhi, _) = f(hi, &mut z);
-    let mut x = if flo > fhi {
-        lo + (hi - lo) * flo / (flo - fhi)
-    } else {
-        0.5 * (lo + hi)
-    };
+    let mut x = if flo > fhi { lo + (hi - lo) * flo / (flo - fhi) } else { 0.5 * (lo + hi) };
     if !(x > lo && x < hi) {
         x = 0.5 * (lo + hi);
     }

@@ -75,35 +75,21 @@ impl ModalSystem {
                 rt[(i, c)] = s[i] * v[i];
             }
         }
-        let q = if r == 0 {
-            Mat::<f64>::identity(n, n)
-        } else {
-            rt.qr().compute_Q()
-        };
+        let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
         // Q's first r columns span the rigid modes; the rest is the flexible complement.
         let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
         let qf = q.subcols(r, m).to_owned();
         let kf = qf.transpose() * &ktil * &qf;
         let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
-        let evd = kf
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|e| eig_err(format!("{e:?}")))?;
+        let evd = kf.self_adjoint_eigen(Side::Lower).map_err(|e| eig_err(format!("{e:?}")))?;
         let lam_u: Vec<f64> = evd.S().column_vector().iter().copied().collect();
         if lam_u[0] <= 0.0 {
-            return Err(eig_err(format!(
-                "flexible stiffness not positive definite (λ = {})",
-                lam_u[0]
-            )));
+            return Err(eig_err(format!("flexible stiffness not positive definite (λ = {})", lam_u[0])));
         }
         let qu = &qf * evd.U();
-        let phi_f: Vec<f64> = (0..m)
-            .flat_map(|c| (0..n).map(move |i| (c, i)))
-            .map(|(c, i)| qu[(i, c)] / s[i])
-            .collect();
-        let phi_r: Vec<f64> = (0..r)
-            .flat_map(|c| (0..n).map(move |i| (c, i)))
-            .map(|(c, i)| q[(i, c)] / s[i])
-            .collect();
+        let phi_f: Vec<f64> =
+            (0..m).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| qu[(i, c)] / s[i]).collect();
+        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
 
         // Modal damping (flexible block) and loads.
         let col = |p: &[f64], c: usize| -> Vec<f64> { p[c * n..(c + 1) * n].to_vec() };
@@ -111,9 +97,7 @@ impl ModalSystem {
         let cphi: Vec<Vec<f64>> = (0..m)
             .map(|c| {
                 let ph = col(&phi_f, c);
-                (0..n)
-                    .map(|i| (0..n).map(|j| cmat[i * n + j] * ph[j]).sum())
-                    .collect()
+                (0..n).map(|i| (0..n).map(|j| cmat[i * n + j] * ph[j]).sum()).collect()
             })
             .collect();
         for a in 0..m {
@@ -121,12 +105,8 @@ impl ModalSystem {
                 ctil[(a, b)] = (0..n).map(|i| phi_f[a * n + i] * cphi[b][i]).sum();
             }
         }
-        let f_f: Vec<f64> = (0..m)
-            .map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum())
-            .collect();
-        let f_r: Vec<f64> = (0..r)
-            .map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum())
-            .collect();
+        let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
+        let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
 
         // First-order flexible system, balanced as x = [η; η'/ω] so that both
         // off-diagonal blocks are ±Ω (the eigenvalues are unchanged, their
@@ -181,29 +161,18 @@ impl ModalSystem {
         let mut err = 0.0f64;
         for i in 0..2 * m {
             for j in 0..2 * m {
-                let e = prod[(i, j)]
-                    - if i == j {
-                        c64::new(1.0, 0.0)
-                    } else {
-                        c64::new(0.0, 0.0)
-                    };
+                let e = prod[(i, j)] - if i == j { c64::new(1.0, 0.0) } else { c64::new(0.0, 0.0) };
                 err = err.max(e.norm());
             }
         }
         if err.is_nan() || err >= 1e-6 {
-            return Err(eig_err(format!("eigenvectors nearly dependent (|V⁻¹V - I| = {err:.1e}): a mode is close to critical damping")));
+            return Err(eig_err(format!(
+                "eigenvectors nearly dependent (|V⁻¹V - I| = {err:.1e}): a mode is close to critical damping"
+            )));
         }
         let h = keep.len();
-        let lam: Vec<c64> = keep
-            .iter()
-            .map(|&j| {
-                if fac_is_real(all[j]) {
-                    c64::new(all[j].re, 0.0)
-                } else {
-                    all[j]
-                }
-            })
-            .collect();
+        let lam: Vec<c64> =
+            keep.iter().map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] }).collect();
         let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
         let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
         for (c, &j) in keep.iter().enumerate() {
@@ -352,10 +321,8 @@ impl ModalSystem {
         seg.er1.clear();
         for c in 0..r {
             let ph = &self.phi_r[c * n..(c + 1) * n];
-            seg.er0
-                .push((0..n).map(|i| ph[i] * self.mass[i] * u0[i]).sum());
-            seg.er1
-                .push((0..n).map(|i| ph[i] * self.mass[i] * v0[i]).sum());
+            seg.er0.push((0..n).map(|i| ph[i] * self.mass[i] * u0[i]).sum());
+            seg.er1.push((0..n).map(|i| ph[i] * self.mass[i] * v0[i]).sum());
         }
         seg.h = h;
         seg.n_out = self.n_out;
@@ -369,8 +336,7 @@ impl ModalSystem {
         seg.labs.extend(self.lam.iter().map(|l| l.norm()));
         seg.order.clear();
         seg.order.extend(0..h);
-        seg.order
-            .sort_by(|&a, &b| seg.labs[a].total_cmp(&seg.labs[b]));
+        seg.order.sort_by(|&a, &b| seg.labs[a].total_cmp(&seg.labs[b]));
         for q in 0..self.n_out {
             for j in 0..h {
                 let w = self.p[q * h + j] * seg.c[j];
@@ -556,18 +522,8 @@ impl Segment {
     /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ where `|z_j| = za[j]`.
     pub fn slack_table(&self, q: usize, d: u32, za: &[f64]) -> Slack {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
-        let mut amp: Vec<f64> = self
-            .order
-            .iter()
-            .map(|&j| {
-                w[j] * za[j]
-                    * if d == 0 {
-                        1.0
-                    } else {
-                        self.labs[j].powi(d as i32)
-                    }
-            })
-            .collect();
+        let mut amp: Vec<f64> =
+            self.order.iter().map(|&j| w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }).collect();
         // fast[k] = Σ_{i ≥ k} amp_i, slow[k] = Σ_{i < k} amp_i |λ_i|², in |λ| order.
         let h = amp.len();
         let mut fast = vec![0.0; h + 1];
@@ -580,15 +536,7 @@ impl Segment {
             slow[k + 1] = slow[k] + amp[k] * l * l;
         }
         amp.clear();
-        Slack {
-            fast,
-            slow,
-            poly: if d == 0 {
-                2.0 * self.poly[q][2].abs()
-            } else {
-                0.0
-            },
-        }
+        Slack { fast, slow, poly: if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 } }
     }
 
     /// Whether the response has a rigid-body (polynomial) part for output `q`.

@@ -53,11 +53,7 @@ pub struct History {
 
 impl History {
     fn new(k_ax: usize) -> Self {
-        History {
-            tire: vec![Vec::new(); k_ax],
-            dofs: vec![Vec::new(); 2 + k_ax],
-            ..Default::default()
-        }
+        History { tire: vec![Vec::new(); k_ax], dofs: vec![Vec::new(); 2 + k_ax], ..Default::default() }
     }
 
     /// Appends one sample; `vals` are the model outputs, `y` the state `[u; v]`.
@@ -135,12 +131,7 @@ pub(crate) struct Stage1 {
 pub(crate) fn stage1(model: &Model) -> Result<Stage1, SolveError> {
     let u = model.static_solution(model.all_contact(), true)?;
     let tire = model.stage1_tire_forces(&u);
-    Ok(Stage1 {
-        deflection: model.deflection(&u),
-        moment: model.static_moment(&u, &tire),
-        tire,
-        u,
-    })
+    Ok(Stage1 { deflection: model.deflection(&u), moment: model.static_moment(&u, &tire), tire, u })
 }
 
 /// First coupled girder-dominated frequency (Hz) and damping ratio of the Stage III system.
@@ -164,34 +155,18 @@ pub(crate) fn min_tire(model: &Model, best: Extremum) -> Extremum {
         return Extremum::new(f64::NAN, f64::NAN);
     }
     let v = -best.value;
-    let v = if model.contact == crate::scenario::ContactLaw::Unilateral {
-        v.max(0.0)
-    } else {
-        v
-    };
+    let v = if model.contact == crate::scenario::ContactLaw::Unilateral { v.max(0.0) } else { v };
     Extremum::new(v, best.t)
 }
 
 /// Solves one scenario with the integrator it asks for.
-pub fn simulate(
-    sc: &Scenario,
-    model: &Model,
-    history: bool,
-) -> Result<Response, crate::error::Error> {
+pub fn simulate(sc: &Scenario, model: &Model, history: bool) -> Result<Response, crate::error::Error> {
     match sc.solver.method {
         Method::Exact => Ok(exact::solve(
             model,
             sc.solver.t_end,
-            &exact::ExactOptions {
-                history: history.then_some(sc.solver.output_dt),
-                ..Default::default()
-            },
+            &exact::ExactOptions { history: history.then_some(sc.solver.output_dt), ..Default::default() },
         )?),
-        Method::Rk4 => rk4::solve(
-            model,
-            sc.solver.t_end,
-            sc.solver.dt,
-            history.then_some(sc.solver.output_dt),
-        ),
+        Method::Rk4 => rk4::solve(model, sc.solver.t_end, sc.solver.dt, history.then_some(sc.solver.output_dt)),
     }
 }

@@ -29,14 +29,7 @@ impl Dense {
         let ak = (0..n * n).map(|i| -k[i] / model.mass[i / n]).collect();
         let ac = (0..n * n).map(|i| -c[i] / model.mass[i / n]).collect();
         let g = (0..n).map(|i| f[i] / model.mass[i]).collect();
-        Dense {
-            mask,
-            n,
-            ak,
-            ac,
-            g,
-            rows: model.outputs(mask).rows,
-        }
+        Dense { mask, n, ak, ac, g, rows: model.outputs(mask).rows }
     }
 
     fn deriv(&self, y: &[f64], dy: &mut [f64]) {
@@ -107,10 +100,7 @@ pub fn max_stable_step(model: &Model) -> Result<f64, SolveError> {
     let mut lams = Vec::new();
     let n = model.ndof;
     let mut masks = vec![model.all_contact()];
-    let released = model
-        .bumped
-        .iter()
-        .fold(model.all_contact(), |m, k| m & !(1 << k));
+    let released = model.bumped.iter().fold(model.all_contact(), |m, k| m & !(1 << k));
     masks.push(released);
     for mask in masks {
         let d = Dense::new(model, mask);
@@ -127,10 +117,7 @@ pub fn max_stable_step(model: &Model) -> Result<f64, SolveError> {
                 d.ac[(i - n) * n + j - n]
             }
         });
-        let ev = a.eigenvalues().map_err(|e| SolveError::Eigen {
-            mask,
-            why: format!("{e:?}"),
-        })?;
+        let ev = a.eigenvalues().map_err(|e| SolveError::Eigen { mask, why: format!("{e:?}") })?;
         super::lti::clear_avx_state();
         lams.extend(ev.into_iter().filter(|l| l.norm() > 0.0));
     }
@@ -138,11 +125,7 @@ pub fn max_stable_step(model: &Model) -> Result<f64, SolveError> {
     // defective zero pair the eigensolver returns as ±O(√ε)) are integrated
     // accurately by RK4 whatever the sign of their rounding: only the
     // stiff end of the spectrum limits the step.
-    let stable = |h: f64| {
-        lams.iter()
-            .filter(|l| l.norm() * h > 1e-2)
-            .all(|l| amplification(*l * h) <= 1.0 + 1e-12)
-    };
+    let stable = |h: f64| lams.iter().filter(|l| l.norm() * h > 1e-2).all(|l| amplification(*l * h) <= 1.0 + 1e-12);
     let lmax = lams.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let (mut lo, mut hi) = (0.0, 3.0 / lmax);
     for _ in 0..60 {
@@ -161,11 +144,7 @@ pub fn suggested_step(max_stable: f64) -> f64 {
     let target = 0.5 * max_stable;
     let e = target.log10().floor();
     let base = 10f64.powf(e);
-    [5.0, 2.0, 1.0]
-        .iter()
-        .map(|m| m * base)
-        .find(|s| *s <= target)
-        .unwrap_or(base)
+    [5.0, 2.0, 1.0].iter().map(|m| m * base).find(|s| *s <= target).unwrap_or(base)
 }
 
 /// Three-point record of one tracked function for parabolic peak refinement.
@@ -207,20 +186,14 @@ impl Tri {
 }
 
 /// Solves the whole process of `model` to `t_end` with fixed step `dt` (s).
-pub fn solve(
-    model: &Model,
-    t_end: f64,
-    dt: f64,
-    history: Option<f64>,
-) -> Result<Response, crate::error::Error> {
+pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result<Response, crate::error::Error> {
     let s1 = stage1(model)?;
     let all = model.all_contact();
     let sys3 = super::lti::ModalSystem::new(model, all)?;
     let (f1c, z1c) = coupled_first(&sys3);
     let u_st = model.static_solution(all, false)?;
-    let st_tires: Vec<f64> = (0..model.n_axles)
-        .map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st))
-        .collect();
+    let st_tires: Vec<f64> =
+        (0..model.n_axles).map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st)).collect();
     let n = model.ndof;
     let mut contact = Contact::at_release(model, &s1.tire);
     let mut warnings = Vec::new();
@@ -252,10 +225,7 @@ pub fn solve(
         Extremum::new(-s1.moment, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(
-            s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            0.0,
-        ),
+        Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
     ];
     let offer = |best: &mut [Extremum; 6], g: usize, v: f64, t: f64| {
         if v > best[g].value {
@@ -274,11 +244,7 @@ pub fn solve(
     let mut t = 0.0;
     'outer: while t < t_end {
         if contact.switches > super::exact::MAX_SWITCHES {
-            return Err(SolveError::TooManyEvents {
-                limit: super::exact::MAX_SWITCHES,
-                time: t,
-            }
-            .into());
+            return Err(SolveError::TooManyEvents { limit: super::exact::MAX_SWITCHES, time: t }.into());
         }
         let mask = contact.mask();
         let si = match systems.iter().position(|s| s.mask == mask) {
@@ -295,12 +261,7 @@ pub fn solve(
         let mut due = None;
         for e in &evs {
             let f0 = e.sign * sys.eval(e.q, e.d, &y, &dy);
-            let scale = sys.rows[e.q]
-                .row
-                .iter()
-                .zip(&y)
-                .map(|(a, b)| (a * b).abs())
-                .sum::<f64>()
+            let scale = sys.rows[e.q].row.iter().zip(&y).map(|(a, b)| (a * b).abs()).sum::<f64>()
                 + sys.rows[e.q].constant.abs();
             let tol = 1e-10 * if e.d == 0 { scale } else { scale / dt };
             let due_now = if f0 < -tol {
@@ -350,13 +311,7 @@ pub fn solve(
                     sys.deriv(yt, dyt);
                     e.sign * sys.eval(e.q, e.d, yt, dyt)
                 };
-                let tau = illinois(
-                    |x| g(x, &mut work, &mut ytry, &mut dy1.clone()),
-                    0.0,
-                    fa,
-                    h,
-                    fb,
-                );
+                let tau = illinois(|x| g(x, &mut work, &mut ytry, &mut dy1.clone()), 0.0, fa, h, fb);
                 if first.is_none_or(|f| tau < f.0) {
                     first = Some((tau, *e));
                 }
@@ -380,20 +335,10 @@ pub fn solve(
                         s.powi(3) - s * s,
                     );
                     let yi: Vec<f64> = (0..2 * n)
-                        .map(|i| {
-                            h00 * y[i] + h10 * h_used * dy[i] + h01 * y1[i] + h11 * h_used * dy1[i]
-                        })
+                        .map(|i| h00 * y[i] + h10 * h_used * dy[i] + h01 * y1[i] + h11 * h_used * dy1[i])
                         .collect();
-                    let vals: Vec<f64> = (0..sys.rows.len())
-                        .map(|q| sys.eval(q, 0, &yi, &dy))
-                        .collect();
-                    hh.push(
-                        model,
-                        ts,
-                        if contact.in_stage3() { 3 } else { 2 },
-                        &vals,
-                        &yi,
-                    );
+                    let vals: Vec<f64> = (0..sys.rows.len()).map(|q| sys.eval(q, 0, &yi, &dy)).collect();
+                    hh.push(model, ts, if contact.in_stage3() { 3 } else { 2 }, &vals, &yi);
                     next_sample += 1;
                 }
             }
@@ -427,11 +372,7 @@ pub fn solve(
         peak_deflection: best[0],
         peak_moment: best[1],
         min_moment: Extremum::new(-best[2].value, best[2].t),
-        peak_accel: if best[3].value.is_finite() {
-            best[3]
-        } else {
-            Extremum::new(0.0, touchdown)
-        },
+        peak_accel: if best[3].value.is_finite() { best[3] } else { Extremum::new(0.0, touchdown) },
         min_tire_force: super::min_tire(model, best[4]),
         peak_tire_force: best[5],
         liftoffs: contact.liftoffs,
@@ -452,11 +393,7 @@ pub fn solve(
 
 /// Tracked functions `(output, sign, group)` in the current contact state.
 fn tracks(contact: &Contact) -> Vec<(usize, f64, usize)> {
-    let mut t = vec![
-        (out::DEFLECTION, 1.0, 0),
-        (out::MOMENT, 1.0, 1),
-        (out::MOMENT, -1.0, 2),
-    ];
+    let mut t = vec![(out::DEFLECTION, 1.0, 0), (out::MOMENT, 1.0, 1), (out::MOMENT, -1.0, 2)];
     if contact.in_stage3() {
         t.push((out::ACCEL, 1.0, 3));
         t.push((out::ACCEL, -1.0, 3));
@@ -480,23 +417,13 @@ fn armed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> bool {
 }
 
 /// Root of `g` in `(a, b]` with g(a) > 0 ≥ g(b), by the Illinois variant of regula falsi.
-fn illinois(
-    mut g: impl FnMut(f64) -> f64,
-    mut a: f64,
-    mut fa: f64,
-    mut b: f64,
-    mut fb: f64,
-) -> f64 {
+fn illinois(mut g: impl FnMut(f64) -> f64, mut a: f64, mut fa: f64, mut b: f64, mut fb: f64) -> f64 {
     let mut side = 0i32;
     for _ in 0..200 {
         if (b - a).abs() <= 1e-16 * b.abs().max(1e-3) {
             break;
         }
-        let c = if fa != fb {
-            (a * fb - b * fa) / (fb - fa)
-        } else {
-            0.5 * (a + b)
-        };
+        let c = if fa != fb { (a * fb - b * fa) / (fb - fa) } else { 0.5 * (a + b) };
         let c = if c > a && c < b { c } else { 0.5 * (a + b) };
         let fc = g(c);
         if fc > 0.0 {

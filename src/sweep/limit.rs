@@ -21,17 +21,11 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         return Err(InputError::new(file, "limit", "expected a table"));
     };
     for k in t.keys() {
-        if ![
-            "criterion",
-            "target",
-            "bracket",
-            "tolerance",
-            "min_signal",
-            "margin",
-        ]
-        .contains(&k.as_str())
-        {
-            return Err(e(k, "unknown key (expected one of: criterion, target, bracket, tolerance, min_signal, margin)".into()));
+        if !["criterion", "target", "bracket", "tolerance", "min_signal", "margin"].contains(&k.as_str()) {
+            return Err(e(
+                k,
+                "unknown key (expected one of: criterion, target, bracket, tolerance, min_signal, margin)".into(),
+            ));
         }
     }
     let criterion = match t.get("criterion") {
@@ -44,9 +38,7 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
             other => {
                 return Err(e(
                     "criterion",
-                    format!(
-                    "unknown criterion \"{other}\" (expected moment, strain, deflection, liftoff)"
-                ),
+                    format!("unknown criterion \"{other}\" (expected moment, strain, deflection, liftoff)"),
                 ))
             }
         },
@@ -56,7 +48,12 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         None | Some(Value::String(_)) if criterion == Criterion::Liftoff => None,
         None if criterion == Criterion::Moment => None,
         Some(Value::String(s)) if s == "design_moment" && criterion == Criterion::Moment => None,
-        Some(Value::String(s)) => return Err(e("target", format!("\"{s}\": give a number in the criterion's unit (or \"design_moment\" for the moment)"))),
+        Some(Value::String(s)) => {
+            return Err(e(
+                "target",
+                format!("\"{s}\": give a number in the criterion's unit (or \"design_moment\" for the moment)"),
+            ))
+        }
         None => return Err(e("target", format!("required for criterion \"{}\"", criterion.name()))),
         Some(x) => match num(x) {
             Some(f) if f.is_finite() && f > 0.0 => Some(f),
@@ -64,15 +61,9 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         },
     };
     if criterion == Criterion::Moment && target.is_none() {
-        let swept = sweep
-            .axes
-            .iter()
-            .any(|a| a.keys.iter().any(|k| k == "bridge.design_moment"));
+        let swept = sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "bridge.design_moment"));
         if sweep.base_scenario.bridge.design_moment.is_none() && !swept {
-            return Err(e(
-                "target",
-                "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into(),
-            ));
+            return Err(e("target", "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into()));
         }
     }
     if criterion == Criterion::Strain && sweep.base_scenario.bridge.y_bottom.is_none() {
@@ -82,24 +73,14 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         None => (0.0, 0.6),
         Some(Value::Array(a)) if a.len() == 2 => match (num(&a[0]), num(&a[1])) {
             (Some(lo), Some(hi)) if lo >= 0.0 && hi > lo && hi.is_finite() => (lo, hi),
-            _ => {
-                return Err(e(
-                    "bracket",
-                    "expected [low, high] in m with 0 <= low < high".into(),
-                ))
-            }
+            _ => return Err(e("bracket", "expected [low, high] in m with 0 <= low < high".into())),
         },
         Some(_) => return Err(e("bracket", "expected [low, high] in m".into())),
     };
     let tolerance = match t.get("tolerance").map(num) {
         None => 1e-4,
         Some(Some(x)) if x > 0.0 && x <= 1e-3 => x,
-        Some(_) => {
-            return Err(e(
-                "tolerance",
-                "must be in (0, 0.001] m (1 mm or better)".into(),
-            ))
-        }
+        Some(_) => return Err(e("tolerance", "must be in (0, 0.001] m (1 mm or better)".into())),
     };
     let margin = match t.get("margin").map(num) {
         None => 0.1,
@@ -112,12 +93,7 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
             let (k, v) = s.iter().next().expect("one entry");
             let x = num(v)
                 .filter(|x| *x > 0.0 && x.is_finite())
-                .ok_or_else(|| {
-                    e(
-                        &format!("min_signal.{k}"),
-                        "must be a positive number".into(),
-                    )
-                })?;
+                .ok_or_else(|| e(&format!("min_signal.{k}"), "must be a positive number".into()))?;
             match k.as_str() {
                 "strain" => {
                     if sweep.base_scenario.bridge.y_bottom.is_none() {
@@ -134,21 +110,9 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
                 }
             }
         }
-        Some(_) => {
-            return Err(e(
-                "min_signal",
-                "expected { strain = ... } or { accel = ... }".into(),
-            ))
-        }
+        Some(_) => return Err(e("min_signal", "expected { strain = ... } or { accel = ... }".into())),
     };
-    Ok(LimitSpec {
-        criterion,
-        target,
-        bracket,
-        tolerance,
-        min_signal,
-        margin,
-    })
+    Ok(LimitSpec { criterion, target, bracket, tolerance, min_signal, margin })
 }
 
 /// The outcome for one configuration.
@@ -191,13 +155,7 @@ impl Probe<'_> {
     fn at(&mut self, h: f64) -> Result<Response, String> {
         self.model.height = h;
         self.solves += 1;
-        solve_with(
-            &self.model,
-            self.t_end,
-            &ExactOptions::default(),
-            &mut self.cache,
-        )
-        .map_err(|e| e.to_string())
+        solve_with(&self.model, self.t_end, &ExactOptions::default(), &mut self.cache).map_err(|e| e.to_string())
     }
 
     fn criterion(&mut self, c: Criterion, h: f64) -> Result<f64, String> {
@@ -214,8 +172,7 @@ impl Probe<'_> {
         let r = self.at(h)?;
         Ok(match s {
             Signal::Strain(_) => {
-                let amp = (r.peak_moment.value - r.static_moment)
-                    .max(r.static_moment - r.min_moment.value);
+                let amp = (r.peak_moment.value - r.static_moment).max(r.static_moment - r.min_moment.value);
                 amp * self.y_bottom.unwrap_or(0.0) / self.ei
             }
             Signal::Accel(_) => r.peak_accel.value,
@@ -231,9 +188,7 @@ fn first_crossing(
     target: f64,
     tol: f64,
 ) -> Result<(Option<f64>, Option<String>), String> {
-    let hs: Vec<f64> = (0..SCAN_POINTS)
-        .map(|i| lo + (hi - lo) * i as f64 / (SCAN_POINTS - 1) as f64)
-        .collect();
+    let hs: Vec<f64> = (0..SCAN_POINTS).map(|i| lo + (hi - lo) * i as f64 / (SCAN_POINTS - 1) as f64).collect();
     let mut vals = Vec::with_capacity(SCAN_POINTS);
     for &h in &hs {
         vals.push(f(h)?);
@@ -241,35 +196,20 @@ fn first_crossing(
     let mut note = None;
     for i in 1..vals.len() {
         if vals[i] < vals[i - 1] - 1e-9 * vals[i - 1].abs() {
-            note = Some(format!(
-                "non-monotone: the criterion falls between h = {:.4} and {:.4} m",
-                hs[i - 1],
-                hs[i]
-            ));
+            note = Some(format!("non-monotone: the criterion falls between h = {:.4} and {:.4} m", hs[i - 1], hs[i]));
             break;
         }
     }
     let Some(i) = vals.iter().position(|v| *v >= target) else {
-        let (imax, vmax) = vals
-            .iter()
-            .enumerate()
-            .fold(
-                (0, f64::NEG_INFINITY),
-                |b, (i, v)| if *v > b.1 { (i, *v) } else { b },
-            );
+        let (imax, vmax) =
+            vals.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (i, v)| if *v > b.1 { (i, *v) } else { b });
         return Ok((
             None,
-            Some(format!(
-                "not reached in [{lo}, {hi}] m (largest {vmax:.6e} at h = {:.4} m)",
-                hs[imax]
-            )),
+            Some(format!("not reached in [{lo}, {hi}] m (largest {vmax:.6e} at h = {:.4} m)", hs[imax])),
         ));
     };
     if i == 0 {
-        return Ok((
-            Some(lo),
-            Some(note.unwrap_or_else(|| "reached at the bracket's lower end".into())),
-        ));
+        return Ok((Some(lo), Some(note.unwrap_or_else(|| "reached at the bracket's lower end".into()))));
     }
     let (mut a, mut b) = (hs[i - 1], hs[i]);
     while b - a > tol {
@@ -286,12 +226,8 @@ fn first_crossing(
 /// Searches the limit (and minimum useful) height of configuration `group`.
 pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     let first = group * sweep.group_len();
-    let params: Vec<Value> = sweep
-        .overrides(first)
-        .into_iter()
-        .filter(|(k, _)| *k != super::HEIGHT)
-        .map(|(_, v)| v.clone())
-        .collect();
+    let params: Vec<Value> =
+        sweep.overrides(first).into_iter().filter(|(k, _)| *k != super::HEIGHT).map(|(_, v)| v.clone()).collect();
     let mut res = LimitResult {
         group,
         params,
@@ -334,19 +270,11 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         _sweep: sweep,
     };
     let outcome = (|| -> Result<(), String> {
-        let (limit, note) = first_crossing(
-            |h| probe.criterion(spec.criterion, h),
-            spec.bracket,
-            target,
-            spec.tolerance,
-        )?;
+        let (limit, note) =
+            first_crossing(|h| probe.criterion(spec.criterion, h), spec.bracket, target, spec.tolerance)?;
         res.limit_height = limit;
         if let Some(n) = note {
-            res.status = if limit.is_none() {
-                format!("not reached: {n}")
-            } else {
-                n
-            };
+            res.status = if limit.is_none() { format!("not reached: {n}") } else { n };
         }
         if let Some(sig) = spec.min_signal {
             let thr = match sig {
@@ -367,10 +295,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
             res.recommended = Some((bottom, top));
             let r = probe.at(top)?;
             res.peak_moment_at_recommended = Some(r.peak_moment.value);
-            res.peak_strain_at_recommended = sc
-                .bridge
-                .y_bottom
-                .map(|y| r.peak_moment.value * y / sc.bridge.ei);
+            res.peak_strain_at_recommended = sc.bridge.y_bottom.map(|y| r.peak_moment.value * y / sc.bridge.ei);
         } else if res.status == "ok" {
             res.status = "no useful height below the limit (with its margin)".into();
         }

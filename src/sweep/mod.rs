@@ -152,13 +152,7 @@ fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
                         return Err(err(file, &k, format!("value {} is not finite", i + 1)))
                     }
                     Value::Float(_) | Value::Integer(_) | Value::String(_) | Value::Boolean(_) => {}
-                    _ => {
-                        return Err(err(
-                            file,
-                            &k,
-                            format!("value {} must be a number or a string", i + 1),
-                        ))
-                    }
+                    _ => return Err(err(file, &k, format!("value {} must be a number or a string", i + 1))),
                 }
             }
             Ok(a.clone())
@@ -182,26 +176,16 @@ fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
                     },
                 }
             };
-            let from = get("from")?
-                .ok_or_else(|| err(file, &format!("{k}.from"), "required key is missing"))?;
-            let to = get("to")?
-                .ok_or_else(|| err(file, &format!("{k}.to"), "required key is missing"))?;
+            let from = get("from")?.ok_or_else(|| err(file, &format!("{k}.from"), "required key is missing"))?;
+            let to = get("to")?.ok_or_else(|| err(file, &format!("{k}.to"), "required key is missing"))?;
             let values: Vec<f64> = match (get("step")?, t.get("count")) {
                 (Some(_), Some(_)) => return Err(err(file, &k, "give step or count, not both")),
                 (Some(step), None) => {
                     if step <= 0.0 {
-                        return Err(err(
-                            file,
-                            &format!("{k}.step"),
-                            format!("must be > 0, got {step}"),
-                        ));
+                        return Err(err(file, &format!("{k}.step"), format!("must be > 0, got {step}")));
                     }
                     if to < from {
-                        return Err(err(
-                            file,
-                            &k,
-                            format!("empty range: to = {to} < from = {from}"),
-                        ));
+                        return Err(err(file, &k, format!("empty range: to = {to} < from = {from}")));
                     }
                     let n = ((to - from) / step * (1.0 + 1e-12) + 1e-9).floor() as u64 + 1;
                     if n > 10_000_000 {
@@ -212,27 +196,15 @@ fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
                 (None, Some(c)) => {
                     let n = match c {
                         Value::Integer(n) if *n >= 1 && *n <= 10_000_000 => *n as u64,
-                        _ => {
-                            return Err(err(
-                                file,
-                                &format!("{k}.count"),
-                                "must be an integer between 1 and 1e7",
-                            ))
-                        }
+                        _ => return Err(err(file, &format!("{k}.count"), "must be an integer between 1 and 1e7")),
                     };
                     if n == 1 {
                         if from != to {
-                            return Err(err(
-                                file,
-                                &format!("{k}.count"),
-                                "count = 1 needs from = to",
-                            ));
+                            return Err(err(file, &format!("{k}.count"), "count = 1 needs from = to"));
                         }
                         vec![from]
                     } else {
-                        (0..n)
-                            .map(|i| tidy(from + (to - from) * i as f64 / (n - 1) as f64))
-                            .collect()
+                        (0..n).map(|i| tidy(from + (to - from) * i as f64 / (n - 1) as f64)).collect()
                     }
                 }
                 (None, None) => return Err(err(file, &k, "a range needs step or count")),
@@ -240,11 +212,7 @@ fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
             Ok(values.into_iter().map(Value::Float).collect())
         }
         Value::Float(_) | Value::Integer(_) | Value::String(_) => Ok(vec![v.clone()]),
-        _ => Err(err(
-            file,
-            &k,
-            "expected a list of values or a {from, to, step|count} range",
-        )),
+        _ => Err(err(file, &k, "expected a list of values or a {from, to, step|count} range")),
     }
 }
 
@@ -252,17 +220,9 @@ fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
 /// dotted keys and nested tables.
 fn flatten<'a>(prefix: &str, t: &'a Table, out: &mut Vec<(String, &'a Value)>) {
     for (k, v) in t {
-        let key = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
         match v {
-            Value::Table(inner)
-                if !inner
-                    .keys()
-                    .any(|x| ["from", "to", "step", "count"].contains(&x.as_str())) =>
-            {
+            Value::Table(inner) if !inner.keys().any(|x| ["from", "to", "step", "count"].contains(&x.as_str())) => {
                 flatten(&key, inner, out)
             }
             _ => out.push((key, v)),
@@ -274,8 +234,7 @@ impl Sweep {
     /// Reads and validates a sweep file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, InputError> {
         let name = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| err(&name, "", format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| err(&name, "", format!("cannot read: {e}")))?;
         Self::from_toml_str(&text, &name)
     }
 
@@ -302,10 +261,7 @@ impl Sweep {
         flatten("", &rest, &mut flat);
         let entries: Vec<(String, Value)> = flat.into_iter().map(|(k, v)| (k, v.clone())).collect();
         for (k, v) in &entries {
-            axes.push(Axis {
-                keys: vec![k.clone()],
-                values: vec![expand(file, k, v)?],
-            });
+            axes.push(Axis { keys: vec![k.clone()], values: vec![expand(file, k, v)?] });
         }
         if let Some(z) = zip_v {
             let groups = match z {
@@ -315,18 +271,11 @@ impl Sweep {
             };
             for (gi, g) in groups.iter().enumerate() {
                 let Value::Table(t) = g else {
-                    return Err(err(
-                        file,
-                        &format!("sweep.zip[{}]", gi + 1),
-                        "expected a table",
-                    ));
+                    return Err(err(file, &format!("sweep.zip[{}]", gi + 1), "expected a table"));
                 };
                 let mut flat = Vec::new();
                 flatten("", t, &mut flat);
-                let mut axis = Axis {
-                    keys: Vec::new(),
-                    values: Vec::new(),
-                };
+                let mut axis = Axis { keys: Vec::new(), values: Vec::new() };
                 for (k, v) in flat {
                     let vals = expand(file, &format!("zip[{}].{k}", gi + 1), v)?;
                     if let Some(first) = axis.values.first() {
@@ -334,7 +283,12 @@ impl Sweep {
                             return Err(err(
                                 file,
                                 &format!("sweep.zip[{}].{k}", gi + 1),
-                                format!("has {} values, but `{}` has {}: zipped parameters vary together", vals.len(), axis.keys[0], first.len()),
+                                format!(
+                                    "has {} values, but `{}` has {}: zipped parameters vary together",
+                                    vals.len(),
+                                    axis.keys[0],
+                                    first.len()
+                                ),
                             ));
                         }
                     }
@@ -342,11 +296,7 @@ impl Sweep {
                     axis.values.push(vals);
                 }
                 if axis.keys.is_empty() {
-                    return Err(err(
-                        file,
-                        &format!("sweep.zip[{}]", gi + 1),
-                        "empty zip group",
-                    ));
+                    return Err(err(file, &format!("sweep.zip[{}]", gi + 1), "empty zip group"));
                 }
                 zips.push(axis);
             }
@@ -366,8 +316,7 @@ impl Sweep {
             let h = axes.remove(i);
             axes.push(h);
         }
-        let scale_inertia =
-            seen.contains("vehicle.body_mass") && !seen.contains("vehicle.pitch_inertia");
+        let scale_inertia = seen.contains("vehicle.body_mass") && !seen.contains("vehicle.pitch_inertia");
         let mut sw = Sweep {
             file: file.to_string(),
             file_hash: fnv1a(text.as_bytes()),
@@ -377,10 +326,7 @@ impl Sweep {
             limit: None,
             scale_inertia,
         };
-        let total = sw
-            .axes
-            .iter()
-            .try_fold(1u64, |acc, a| acc.checked_mul(a.len() as u64));
+        let total = sw.axes.iter().try_fold(1u64, |acc, a| acc.checked_mul(a.len() as u64));
         match total {
             Some(n) if n <= 1u64 << 40 => {}
             _ => return Err(err(file, "sweep", "the plan has more than 2^40 scenarios")),
@@ -397,32 +343,19 @@ impl Sweep {
         for (ai, axis) in self.axes.iter().enumerate() {
             for key in &axis.keys {
                 if let Some(Value::Table(_)) | Some(Value::Array(_)) = get_dotted(&self.base, key) {
-                    return Err(err(
-                        &self.file,
-                        &format!("sweep.{key}"),
-                        "is a table or list, not a scalar parameter",
-                    ));
+                    return Err(err(&self.file, &format!("sweep.{key}"), "is a table or list, not a scalar parameter"));
                 }
             }
             for i in 0..axis.len() {
                 let mut pos = vec![0usize; self.axes.len()];
                 pos[ai] = i;
                 if let Err(e) = self.scenario_at(&pos) {
-                    let what: Vec<String> = axis
-                        .keys
-                        .iter()
-                        .zip(&axis.values)
-                        .map(|(k, v)| format!("sweep.{k} = {}", v[i]))
-                        .collect();
+                    let what: Vec<String> =
+                        axis.keys.iter().zip(&axis.values).map(|(k, v)| format!("sweep.{k} = {}", v[i])).collect();
                     return Err(InputError::new(
                         &self.file,
                         e.key.clone(),
-                        format!(
-                            "{} (with {}, value {} of the axis)",
-                            e.message,
-                            what.join(", "),
-                            i + 1
-                        ),
+                        format!("{} (with {}, value {} of the axis)", e.message, what.join(", "), i + 1),
                     ));
                 }
             }
@@ -489,8 +422,7 @@ impl Sweep {
     fn scenario_at(&self, pos: &[usize]) -> Result<Scenario, InputError> {
         let mut t = self.base.clone();
         for (k, v) in self.overrides_at(pos) {
-            set_dotted(&mut t, k, v.clone())
-                .map_err(|m| err(&self.file, &format!("sweep.{k}"), m))?;
+            set_dotted(&mut t, k, v.clone()).map_err(|m| err(&self.file, &format!("sweep.{k}"), m))?;
             if k == "vehicle.body_mass"
                 && self.scale_inertia
                 && get_dotted(&self.base, "vehicle.pitch_inertia").is_some()
@@ -498,12 +430,8 @@ impl Sweep {
                 // Keep the body's radius of gyration.
                 let b = &self.base_scenario.vehicle;
                 let m = num(v).unwrap_or(b.body_mass);
-                set_dotted(
-                    &mut t,
-                    "vehicle.pitch_inertia",
-                    Value::Float(b.pitch_inertia * m / b.body_mass),
-                )
-                .map_err(|m| err(&self.file, "sweep", m))?;
+                set_dotted(&mut t, "vehicle.pitch_inertia", Value::Float(b.pitch_inertia * m / b.body_mass))
+                    .map_err(|m| err(&self.file, "sweep", m))?;
             }
         }
         Scenario::from_table(&t, &self.file)
@@ -528,13 +456,10 @@ impl Sweep {
         self.axes
             .iter()
             .flat_map(|a| {
-                a.keys.iter().zip(&a.values).map(|(k, v)| {
-                    (
-                        k.clone(),
-                        v.iter()
-                            .any(|x| matches!(x, Value::String(_) | Value::Boolean(_))),
-                    )
-                })
+                a.keys
+                    .iter()
+                    .zip(&a.values)
+                    .map(|(k, v)| (k.clone(), v.iter().any(|x| matches!(x, Value::String(_) | Value::Boolean(_)))))
             })
             .collect()
     }
@@ -542,10 +467,7 @@ impl Sweep {
     /// The height values of the innermost axis (empty without a height axis).
     pub fn heights(&self) -> Vec<f64> {
         if self.has_height_axis() {
-            self.axes
-                .last()
-                .map(|a| a.values[0].iter().filter_map(num).collect())
-                .unwrap_or_default()
+            self.axes.last().map(|a| a.values[0].iter().filter_map(num).collect()).unwrap_or_default()
         } else {
             Vec::new()
         }
@@ -558,15 +480,7 @@ impl Sweep {
             match v {
                 Value::Table(t) => {
                     for (k, x) in t {
-                        walk(
-                            &if prefix.is_empty() {
-                                k.clone()
-                            } else {
-                                format!("{prefix}.{k}")
-                            },
-                            x,
-                            out,
-                        );
+                        walk(&if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") }, x, out);
                     }
                 }
                 other => {

@@ -24,7 +24,7 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Scenarios per summary part (a multiple of the group size is used).
-pub const PART_ROWS: u64 = 65_536;
+pub const PART_ROWS: u64 = 32_768;
 /// Scenarios per part when histories are written too.
 pub const PART_ROWS_HISTORIES: u64 = 64;
 
@@ -77,16 +77,10 @@ pub fn shard_from_env() -> Option<(u64, u64)> {
 
 /// Parses `K/N`.
 pub fn parse_shard(s: &str) -> std::result::Result<(u64, u64), String> {
-    let (k, n) = s
-        .split_once('/')
-        .ok_or_else(|| format!("`{s}`: expected K/N, e.g. 2/8"))?;
+    let (k, n) = s.split_once('/').ok_or_else(|| format!("`{s}`: expected K/N, e.g. 2/8"))?;
     let (k, n): (u64, u64) = (
-        k.trim()
-            .parse()
-            .map_err(|_| format!("`{s}`: K is not a number"))?,
-        n.trim()
-            .parse()
-            .map_err(|_| format!("`{s}`: N is not a number"))?,
+        k.trim().parse().map_err(|_| format!("`{s}`: K is not a number"))?,
+        n.trim().parse().map_err(|_| format!("`{s}`: N is not a number"))?,
     );
     if n == 0 || k == 0 || k > n {
         return Err(format!("`{s}`: need 1 <= K <= N"));
@@ -107,10 +101,7 @@ impl Chunking {
     /// Chunks of about `rows` scenarios, in whole groups.
     pub fn new(sweep: &Sweep, rows: u64) -> Self {
         let gpc = (rows / sweep.group_len()).max(1);
-        Chunking {
-            groups_per_chunk: gpc,
-            chunks: sweep.groups().div_ceil(gpc),
-        }
+        Chunking { groups_per_chunk: gpc, chunks: sweep.groups().div_ceil(gpc) }
     }
 
     /// Group range of chunk `c`.
@@ -142,10 +133,7 @@ pub fn sweep_hash(sweep: &Sweep) -> String {
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    }
+    move |source| Error::Io { path: path.to_path_buf(), source }
 }
 
 /// Refuses to mix sweeps in one directory: explains what changed.
@@ -157,21 +145,15 @@ fn check_directory(sweep: &Sweep, opts: &RunOptions) -> Result<()> {
     };
     for e in entries.flatten() {
         let p = e.path();
-        let name = p
-            .file_name()
-            .map(|s| s.to_string_lossy().to_string())
-            .unwrap_or_default();
+        let name = p.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         if !(name.starts_with("manifest") && name.ends_with(".json")) {
             continue;
         }
         let text = std::fs::read_to_string(&p).map_err(io(&p))?;
-        let m: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Output {
-            path: p.clone(),
-            message: e.to_string(),
-        })?;
+        let m: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| Error::Output { path: p.clone(), message: e.to_string() })?;
         if m["sweep_hash"].as_str() != Some(hash.as_str()) {
-            let old: BTreeMap<String, String> =
-                serde_json::from_value(m["sweep"].clone()).unwrap_or_default();
+            let old: BTreeMap<String, String> = serde_json::from_value(m["sweep"].clone()).unwrap_or_default();
             let new = sweep.describe();
             let mut changes = Vec::new();
             for (k, v) in &new {
@@ -200,7 +182,11 @@ fn check_directory(sweep: &Sweep, opts: &RunOptions) -> Result<()> {
             return Err(InputError::new(
                 &sweep.file,
                 "",
-                format!("{} already holds results of this sweep{}; use --resume to finish it or --force to discard them", opts.out.display(), opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"))),
+                format!(
+                    "{} already holds results of this sweep{}; use --resume to finish it or --force to discard them",
+                    opts.out.display(),
+                    opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"))
+                ),
             )
             .into());
         }
@@ -216,10 +202,15 @@ fn part_rows(path: &Path) -> Option<u64> {
     Some(r.metadata().file_metadata().num_rows() as u64)
 }
 
-/// Solves every scenario of group `g`, reusing one model and its diagonalisations across heights.
+/// Heights per work unit: long height axes are split so that a few groups still keep every thread busy.
+const UNIT_HEIGHTS: u64 = 256;
+
+/// Solves the scenarios at height positions `js` of group `g`, reusing one
+/// model and its diagonalisations across the heights.
 fn solve_group(
     sweep: &Sweep,
     g: u64,
+    js: std::ops::Range<u64>,
     histories: bool,
     no_reuse: bool,
 ) -> Vec<(Row, Option<(Model, crate::solver::History)>)> {
@@ -229,69 +220,53 @@ fn solve_group(
         id,
         hash: sweep.scenario_hash(id),
         status: msg,
-        params: sweep
-            .overrides(id)
-            .into_iter()
-            .map(|(_, v)| v.clone())
-            .collect(),
+        params: sweep.overrides(id).into_iter().map(|(_, v)| v.clone()).collect(),
         summary: None,
     };
     let sc0 = match sweep.scenario(first) {
         Ok(s) => s,
-        Err(e) => {
-            return (first..first + gl)
-                .map(|id| (fail(id, e.message.clone()), None))
-                .collect()
-        }
+        Err(e) => return js.map(|j| (fail(first + j, e.message.clone()), None)).collect(),
     };
     let heights = sweep.heights();
     let mut model = Model::new(&sc0);
     let mut cache = SystemCache::default();
-    let opts = ExactOptions {
-        history: histories.then_some(sc0.solver.output_dt),
-        ..Default::default()
-    };
-    (0..gl)
-        .map(|j| {
-            let id = first + j;
-            let mut sc = sc0.clone();
-            if let Some(h) = heights.get(j as usize) {
-                sc.bump.height = *h;
-                model.height = *h;
-            }
-            let res = match sc.solver.method {
-                Method::Exact => {
-                    if no_reuse {
-                        cache = SystemCache::default();
-                    }
-                    solve_with(&model, sc.solver.t_end, &opts, &mut cache).map_err(Error::from)
+    let opts = ExactOptions { history: histories.then_some(sc0.solver.output_dt), ..Default::default() };
+    js.map(|j| {
+        let id = first + j;
+        let mut sc = sc0.clone();
+        if let Some(h) = heights.get(j as usize) {
+            sc.bump.height = *h;
+            model.height = *h;
+        }
+        let res = match sc.solver.method {
+            Method::Exact => {
+                if no_reuse {
+                    cache = SystemCache::default();
                 }
-                Method::Rk4 => crate::run_scenario(&sc, &sweep.file, histories).map(|(_, r)| r),
-            };
-            match res {
-                Ok(mut r) => {
-                    let mut s = Summary::new(&sc, &model, &r);
-                    s.scenario_id = id;
-                    let hist = r.history.take().map(|h| (model.clone(), h));
-                    (
-                        Row {
-                            id,
-                            hash: sweep.scenario_hash(id),
-                            status: "ok".into(),
-                            params: sweep
-                                .overrides(id)
-                                .into_iter()
-                                .map(|(_, v)| v.clone())
-                                .collect(),
-                            summary: Some(s),
-                        },
-                        hist,
-                    )
-                }
-                Err(e) => (fail(id, e.to_string()), None),
+                solve_with(&model, sc.solver.t_end, &opts, &mut cache).map_err(Error::from)
             }
-        })
-        .collect()
+            Method::Rk4 => crate::run_scenario(&sc, &sweep.file, histories).map(|(_, r)| r),
+        };
+        match res {
+            Ok(mut r) => {
+                let mut s = Summary::new(&sc, &model, &r);
+                s.scenario_id = id;
+                let hist = r.history.take().map(|h| (model.clone(), h));
+                (
+                    Row {
+                        id,
+                        hash: sweep.scenario_hash(id),
+                        status: "ok".into(),
+                        params: sweep.overrides(id).into_iter().map(|(_, v)| v.clone()).collect(),
+                        summary: Some(s),
+                    },
+                    hist,
+                )
+            }
+            Err(e) => (fail(id, e.to_string()), None),
+        }
+    })
+    .collect()
 }
 
 /// Key-value provenance written into every part and the manifest.
@@ -301,17 +276,11 @@ fn provenance(sweep: &Sweep, opts: &RunOptions, ch: &Chunking) -> Vec<(String, S
         ("bumpsweep_version".into(), env!("CARGO_PKG_VERSION").into()),
         ("sweep_file".into(), sweep.file.clone()),
         ("sweep_hash".into(), sweep_hash(sweep)),
-        (
-            "sweep_file_fnv1a".into(),
-            format!("{:016x}", sweep.file_hash),
-        ),
+        ("sweep_file_fnv1a".into(), format!("{:016x}", sweep.file_hash)),
         ("plan_scenarios".into(), sweep.len().to_string()),
         ("plan_groups".into(), sweep.groups().to_string()),
         ("plan_chunks".into(), ch.chunks.to_string()),
-        (
-            "shard".into(),
-            opts.shard.map_or("1/1".into(), |(k, n)| format!("{k}/{n}")),
-        ),
+        ("shard".into(), opts.shard.map_or("1/1".into(), |(k, n)| format!("{k}/{n}"))),
         (
             "model_options".into(),
             format!(
@@ -328,9 +297,7 @@ fn provenance(sweep: &Sweep, opts: &RunOptions, ch: &Chunking) -> Vec<(String, S
 }
 
 fn now() -> String {
-    let s = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
+    let s = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
     // UTC, RFC 3339, without a date crate: civil-from-days (H. Hinnant's algorithm).
     let (days, rem) = ((s / 86400) as i64, s % 86400);
     let z = days + 719468;
@@ -342,12 +309,7 @@ fn now() -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + if m <= 2 { 1 } else { 0 };
-    format!(
-        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem % 3600 / 60,
-        rem % 60
-    )
+    format!("{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z", rem / 3600, rem % 3600 / 60, rem % 60)
 }
 
 fn write_manifest(
@@ -363,15 +325,11 @@ fn write_manifest(
     }
     m.insert("groups_per_chunk".into(), ch.groups_per_chunk.into());
     m.insert("histories".into(), opts.histories.into());
-    m.insert(
-        "sweep".into(),
-        serde_json::to_value(sweep.describe()).expect("map serialises"),
-    );
+    m.insert("sweep".into(), serde_json::to_value(sweep.describe()).expect("map serialises"));
     if let serde_json::Value::Object(e) = extra {
         m.extend(e);
     }
-    let text =
-        serde_json::to_string_pretty(&serde_json::Value::Object(m)).expect("manifest serialises");
+    let text = serde_json::to_string_pretty(&serde_json::Value::Object(m)).expect("manifest serialises");
     let tmp = path.with_extension("json.tmp");
     std::fs::write(&tmp, text).map_err(io(&tmp))?;
     std::fs::rename(&tmp, path).map_err(io(path))
@@ -392,9 +350,7 @@ impl Progress {
             let (done, stop) = (done.clone(), stop.clone());
             std::thread::spawn(move || {
                 let t0 = Instant::now();
-                if std::io::stderr().is_terminal()
-                    && std::env::var("TERM").map_or(true, |t| t != "dumb")
-                {
+                if std::io::stderr().is_terminal() && std::env::var("TERM").map_or(true, |t| t != "dumb") {
                     let bar = indicatif::ProgressBar::new(total);
                     bar.set_style(
                         indicatif::ProgressStyle::with_template(
@@ -416,11 +372,7 @@ impl Progress {
                             last = Instant::now();
                             let d = done.load(Ordering::Relaxed);
                             let rate = d as f64 / t0.elapsed().as_secs_f64();
-                            let eta = if rate > 0.0 {
-                                (total - d) as f64 / rate
-                            } else {
-                                f64::INFINITY
-                            };
+                            let eta = if rate > 0.0 { (total - d) as f64 / rate } else { f64::INFINITY };
                             eprintln!(
                                 "progress: {d}/{total} scenarios ({:.1} %), {rate:.0}/s, ETA {}",
                                 100.0 * d as f64 / total.max(1) as f64,
@@ -455,14 +407,8 @@ pub fn hms(s: f64) -> String {
 pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     let t0 = Instant::now();
     check_directory(sweep, opts)?;
-    let ch = Chunking::new(
-        sweep,
-        opts.part_rows.unwrap_or(if opts.histories {
-            PART_ROWS_HISTORIES
-        } else {
-            PART_ROWS
-        }),
-    );
+    let ch =
+        Chunking::new(sweep, opts.part_rows.unwrap_or(if opts.histories { PART_ROWS_HISTORIES } else { PART_ROWS }));
     let mpath = manifest_path(&opts.out, opts.shard);
     if let (true, Ok(text)) = (opts.resume, std::fs::read_to_string(&mpath)) {
         let m: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
@@ -471,7 +417,11 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
                 return Err(InputError::new(
                     &sweep.file,
                     "--part-rows",
-                    format!("{} was written in parts of {g} groups, this run would use {}: resume with the same part size", opts.out.display(), ch.groups_per_chunk),
+                    format!(
+                        "{} was written in parts of {g} groups, this run would use {}: resume with the same part size",
+                        opts.out.display(),
+                        ch.groups_per_chunk
+                    ),
                 )
                 .into());
             }
@@ -484,9 +434,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     if opts.histories {
         std::fs::create_dir_all(&hist_dir).map_err(io(&hist_dir))?;
     }
-    let mine: Vec<u64> = (0..ch.chunks)
-        .filter(|c| opts.shard.is_none_or(|(k, n)| c % n == k - 1))
-        .collect();
+    let mine: Vec<u64> = (0..ch.chunks).filter(|c| opts.shard.is_none_or(|(k, n)| c % n == k - 1)).collect();
     let part_name = |c: u64| format!("part-{c:06}.parquet");
     let rows_of = |c: u64| ch.groups(sweep, c).count() as u64 * sweep.group_len();
     if opts.force {
@@ -522,46 +470,36 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
         .collect();
     let shard_scenarios: u64 = mine.iter().map(|&c| rows_of(c)).sum();
     let kept: u64 = shard_scenarios - pending.iter().map(|&c| rows_of(c)).sum::<u64>();
-    let mut report = RunReport {
-        shard_scenarios,
-        kept,
-        ..Default::default()
-    };
+    let mut report = RunReport { shard_scenarios, kept, ..Default::default() };
     if pending.is_empty() {
         report.seconds = t0.elapsed().as_secs_f64();
         return Ok(report);
     }
     let started = now();
-    write_manifest(
-        &mpath,
-        sweep,
-        opts,
-        &ch,
-        serde_json::json!({ "started": started, "state": "running" }),
-    )?;
+    write_manifest(&mpath, sweep, opts, &ch, serde_json::json!({ "started": started, "state": "running" }))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads.unwrap_or(0))
         .build()
-        .map_err(|e| Error::Output {
-            path: opts.out.clone(),
-            message: e.to_string(),
-        })?;
+        .map_err(|e| Error::Output { path: opts.out.clone(), message: e.to_string() })?;
     let total: u64 = pending.iter().map(|&c| rows_of(c)).sum();
     let progress = Progress::start(total, opts.quiet);
     let swept = sweep.swept_columns();
-    let kv: Vec<KeyValue> = provenance(sweep, opts, &ch)
-        .into_iter()
-        .map(|(k, v)| KeyValue::new(k, v))
-        .collect();
+    let kv: Vec<KeyValue> = provenance(sweep, opts, &ch).into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
     let schema = summary::schema(&swept);
     for &c in &pending {
-        let groups: Vec<u64> = ch.groups(sweep, c).collect();
+        let gl = sweep.group_len();
+        let units: Vec<(u64, std::ops::Range<u64>)> = ch
+            .groups(sweep, c)
+            .flat_map(|g| {
+                (0..gl.div_ceil(UNIT_HEIGHTS)).map(move |u| (g, u * UNIT_HEIGHTS..((u + 1) * UNIT_HEIGHTS).min(gl)))
+            })
+            .collect();
         let done = progress.done.clone();
         let results: Vec<Vec<_>> = pool.install(|| {
-            groups
+            units
                 .par_iter()
-                .map(|&g| {
-                    let r = solve_group(sweep, g, opts.histories, opts.no_reuse);
+                .map(|(g, js)| {
+                    let r = solve_group(sweep, *g, js.clone(), opts.histories, opts.no_reuse);
                     done.fetch_add(r.len() as u64, Ordering::Relaxed);
                     r
                 })
@@ -578,10 +516,8 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             }
             rows.push(row);
         }
-        let batch = summary::batch(&swept, &rows).map_err(|e| Error::Output {
-            path: sum_dir.clone(),
-            message: e.to_string(),
-        })?;
+        let batch = summary::batch(&swept, &rows)
+            .map_err(|e| Error::Output { path: sum_dir.clone(), message: e.to_string() })?;
         if opts.histories {
             write_histories(&hist_dir.join(part_name(c)), &hists, &kv)?;
         }
@@ -607,11 +543,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
 }
 
 /// Long-format histories of one part: scenario_id, t_s, stage, section outputs, tire forces.
-fn write_histories(
-    path: &Path,
-    hists: &[(u64, (Model, crate::solver::History))],
-    kv: &[KeyValue],
-) -> Result<()> {
+fn write_histories(path: &Path, hists: &[(u64, (Model, crate::solver::History))], kv: &[KeyValue]) -> Result<()> {
     use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt64Array, UInt8Array};
     use arrow_schema::{DataType, Field, Schema};
     let k_ax = hists.first().map_or(0, |(_, (m, _))| m.n_axles);
@@ -635,34 +567,21 @@ fn write_histories(
         Field::new("t_s", DataType::Float64, false),
         Field::new("stage", DataType::UInt8, false),
     ];
-    let mut names: Vec<String> = vec![
-        "deflection_m".into(),
-        "moment_Nm".into(),
-        "accel_m_s2".into(),
-    ];
+    let mut names: Vec<String> = vec!["deflection_m".into(), "moment_Nm".into(), "accel_m_s2".into()];
     names.extend((0..k_ax).map(|k| format!("tire_force_{}_N", k + 1)));
     let _ = out::DEFLECTION;
     for n in &names {
         fields.push(Field::new(n, DataType::Float64, false));
     }
     let schema = Arc::new(Schema::new(fields));
-    let mut arrays: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from(id)),
-        Arc::new(Float64Array::from(t)),
-        Arc::new(UInt8Array::from(stage)),
-    ];
+    let mut arrays: Vec<ArrayRef> =
+        vec![Arc::new(UInt64Array::from(id)), Arc::new(Float64Array::from(t)), Arc::new(UInt8Array::from(stage))];
     for c in cols {
         arrays.push(Arc::new(Float64Array::from(c)));
     }
-    let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| Error::Output {
-        path: path.to_path_buf(),
-        message: e.to_string(),
-    })?;
+    let batch = RecordBatch::try_new(schema.clone(), arrays)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
     // Row groups of about 8 scenarios: statistics on scenario_id let a reader skip the rest.
     let per = hists.first().map_or(1, |(_, (_, h))| h.t.len()).max(1);
-    summary::write_atomic(
-        path,
-        &batch,
-        summary::properties(&schema, 8 * per, kv.to_vec()),
-    )
+    summary::write_atomic(path, &batch, summary::properties(&schema, 8 * per, kv.to_vec()))
 }

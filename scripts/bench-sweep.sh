@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Sweep throughput on this machine: scenarios/s of `bumpsweep run` on the
+# 10,000-scenario T-beam height benchmark (10 modes, t_end = 5 s, summary
+# only, Parquet written), with and without the per-group reuse of the
+# eigendecompositions, and with rk4 at dt = 1e-4 s on a 100-scenario subset.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+threads=${THREADS:-2}
+cargo build --release -q
+bin=target/release/bumpsweep
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+echo "== exact, reuse across heights"
+$bin run sweeps/bench-tbeam-heights.toml --out "$tmp/reuse" --threads "$threads" -q | head -1
+echo "== exact, no reuse"
+$bin run sweeps/bench-tbeam-heights.toml --out "$tmp/noreuse" --threads "$threads" --no-reuse -q | head -1
+echo "== rk4, dt = 1e-4 s (100 scenarios)"
+sed -e 's/^count = 2000/count = 20/' -e 's/"bump.height" = { from = 0.0, to = 0.25, count = 2000 }/"bump.height" = { from = 0.0, to = 0.25, count = 20 }/' \
+    -e 's/^method = "exact"/method = "rk4"\ndt = 1.0e-4/' sweeps/bench-tbeam-heights.toml > "$tmp/rk4.toml"
+$bin run "$tmp/rk4.toml" --out "$tmp/rk4" --threads "$threads" -q | head -1
