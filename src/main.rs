@@ -247,29 +247,8 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     let ch = runner::Chunking::new(&sweep, runner::PART_ROWS);
     println!("scenarios   {} in {} group(s) of {}", sweep.len(), sweep.groups(), sweep.group_len());
     println!("parts       {} summary part(s) of ≤ {} scenarios", ch.chunks, ch.groups_per_chunk * sweep.group_len());
-    // Estimate from a sample: the first scenarios of the plan, up to 40.
-    let n = sweep.len().min(40);
-    let t = std::time::Instant::now();
-    let mut failed = 0u64;
-    let mut cache = bumpsweep::solver::exact::SystemCache::default();
-    let mut last_group = u64::MAX;
-    for id in 0..n {
-        let sc = sweep.scenario(id)?;
-        let g = id / sweep.group_len();
-        if g != last_group {
-            cache = Default::default();
-            last_group = g;
-        }
-        let model = bumpsweep::Model::new(&sc);
-        let ok = match sc.solver.method {
-            bumpsweep::scenario::Method::Exact => {
-                bumpsweep::solver::exact::solve_with(&model, sc.solver.t_end, &Default::default(), &mut cache).is_ok()
-            }
-            bumpsweep::scenario::Method::Rk4 => run_scenario(&sc, &sweep.file, false).is_ok(),
-        };
-        failed += (!ok) as u64;
-    }
-    let per = t.elapsed().as_secs_f64() / n.max(1) as f64;
+    // Estimate from a sample solved exactly as `run` does (the first groups, up to 64 scenarios).
+    let (per, n, failed) = runner::time_sample(&sweep, 64);
     println!(
         "estimate    {} on {threads} thread(s) ({:.0} µs per scenario over a {n}-scenario sample{})",
         runner::hms(per * sweep.len() as f64 / threads as f64),

@@ -274,7 +274,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
             first_crossing(|h| probe.criterion(spec.criterion, h), spec.bracket, target, spec.tolerance)?;
         res.limit_height = limit;
         if let Some(n) = note {
-            res.status = if limit.is_none() { format!("not reached: {n}") } else { n };
+            res.status = n;
         }
         if let Some(sig) = spec.min_signal {
             let thr = match sig {

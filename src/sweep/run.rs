@@ -269,6 +269,26 @@ fn solve_group(
     .collect()
 }
 
+/// Seconds per scenario (one thread) over a sample of about `max` scenarios
+/// from the start of the plan, solved as `run` solves them; with the sample
+/// size and the number that failed.
+pub fn time_sample(sweep: &Sweep, max: u64) -> (f64, u64, u64) {
+    let gl = sweep.group_len();
+    let t = Instant::now();
+    let mut n = 0;
+    let mut failed = 0;
+    let mut g = 0;
+    while n < max && g < sweep.groups() {
+        let take = gl.min(max - n).min(UNIT_HEIGHTS);
+        for (row, _) in solve_group(sweep, g, 0..take, false, false) {
+            failed += (row.status != "ok") as u64;
+            n += 1;
+        }
+        g += 1;
+    }
+    (t.elapsed().as_secs_f64() / n.max(1) as f64, n, failed)
+}
+
 /// Key-value provenance written into every part and the manifest.
 fn provenance(sweep: &Sweep, opts: &RunOptions, ch: &Chunking) -> Vec<(String, String)> {
     let sc = &sweep.base_scenario;
