@@ -187,6 +187,20 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
     } else {
         println!("Stage II    none: the obstacle is lower than the static tire compression");
     }
+    if !r.contact_log.is_empty() {
+        let shown: Vec<String> = r
+            .contact_log
+            .iter()
+            .take(8)
+            .map(|e| format!("{} {} at {:.5} s", if e.landing { "lands" } else { "leaves" }, e.axle + 1, e.t))
+            .collect();
+        let more = r.contact_log.len().saturating_sub(8);
+        println!(
+            "contact     axle {}{}",
+            shown.join(", axle "),
+            if more > 0 { format!(" (+{more} more)") } else { String::new() }
+        );
+    }
     println!("Stage III   coupled free decay to t = {:.3} s", r.t_followed);
     println!();
     println!("peak moment     {:>12.3} kN·m  at t = {:.5} s", s.peak_moment_nm / 1e3, s.t_peak_moment_s);

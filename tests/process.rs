@@ -85,7 +85,7 @@ fn undamped_bilateral_stage3_conserves_energy() {
 /// the centre of mass plus the body–axle oscillation, then a 2-DOF
 /// oscillation on the (bilateral) tires. Returns (touchdown time, peak tire
 /// force up to `t_end`).
-fn drop_closed_form(h: f64, t_end: f64) -> (f64, f64) {
+fn drop_closed_form(h: f64, t_end: f64) -> (f64, f64, f64) {
     let (mb, ma, ks, kt) = (20000.0f64, 600.0f64, 1.5e6f64, 3.0e6f64);
     let mt = mb + 2.0 * ma;
     let ds = (mb / 2.0 + ma) * G / kt;
@@ -173,12 +173,26 @@ fn drop_closed_form(h: f64, t_end: f64) -> (f64, f64) {
             lo = c
         }
     }
-    (tc, kt * z_axle(0.5 * (lo + hi)))
+    // First lift-off under the unilateral law: z_a back to 0 after the first compression.
+    let mut tau = 1e-3;
+    while z_axle(tau) > 0.0 {
+        tau += 1e-5;
+    }
+    let (mut a, mut b) = (tau - 1e-5, tau);
+    for _ in 0..200 {
+        let c = 0.5 * (a + b);
+        if z_axle(c) > 0.0 {
+            a = c
+        } else {
+            b = c
+        }
+    }
+    (tc, kt * z_axle(0.5 * (lo + hi)), tc + 0.5 * (a + b))
 }
 
 #[test]
 fn symmetric_drop_on_rigid_ground_matches_closed_form() {
-    let (tc, fpk) = drop_closed_form(0.1, 1.0);
+    let (tc, fpk, _) = drop_closed_form(0.1, 1.0);
     for (method, tol) in [("\"exact\"", 1e-10), ("\"rk4\"", 1e-8)] {
         let sc = scenario(
             SIMPLE,
@@ -201,5 +215,37 @@ fn symmetric_drop_on_rigid_ground_matches_closed_form() {
             "{method}: peak tire force {} vs {fpk}",
             r.peak_tire_force.value
         );
+    }
+}
+
+#[test]
+fn unilateral_drop_lifts_off_when_the_closed_form_says() {
+    let (tc, _, t_off) = drop_closed_form(0.1, 1.0);
+    for (method, tol) in [("\"exact\"", 1e-10), ("\"rk4\"", 1e-8)] {
+        let sc = scenario(
+            SIMPLE,
+            &[
+                ("bridge.span", "6.0"),
+                ("bump.axles", "[1, 2]"),
+                ("bump.x", "6.0"),
+                ("bump.height", "0.1"),
+                ("output.x", "3.0"),
+                ("solver.method", method),
+                ("solver.dt", "1e-5"),
+            ],
+        );
+        let (_, r) = solve(&sc);
+        let lands: Vec<f64> = r.contact_log.iter().filter(|e| e.landing).map(|e| e.t).collect();
+        let leaves: Vec<f64> = r.contact_log.iter().filter(|e| !e.landing).map(|e| e.t).collect();
+        assert!(lands.len() >= 2 && leaves.len() >= 2, "{method}: {:?}", r.contact_log);
+        // Both axles land together, then leave together.
+        for t in &lands[..2] {
+            assert!(rel(*t, tc) < tol, "{method}: landing {t} vs {tc}");
+        }
+        for t in &leaves[..2] {
+            assert!(rel(*t, t_off) < tol, "{method}: lift-off {t} vs {t_off}");
+        }
+        assert!(r.liftoffs >= 2);
+        assert_eq!(r.min_tire_force.value, 0.0);
     }
 }

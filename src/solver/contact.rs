@@ -44,6 +44,17 @@ pub struct EventFn {
     pub sign: f64,
 }
 
+/// A contact change: a tire landing or leaving the deck.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactEvent {
+    /// Time, s.
+    pub t: f64,
+    /// 0-based axle.
+    pub axle: usize,
+    /// True for a landing, false for a lift-off.
+    pub landing: bool,
+}
+
 /// Contact state and event bookkeeping.
 #[derive(Debug, Clone)]
 pub struct Contact {
@@ -66,6 +77,8 @@ pub struct Contact {
     pub released_in_tension: Vec<usize>,
     /// Time from which the minimum tire force is measured, s.
     pub tire_window_from: Option<f64>,
+    /// Every landing and lift-off after t = 0+, in time order.
+    pub log: Vec<ContactEvent>,
 }
 
 /// Penetration output index of axle k.
@@ -105,6 +118,7 @@ impl Contact {
             switches: 0,
             released_in_tension: released,
             tire_window_from: if none_left { Some(0.0) } else { None },
+            log: Vec::new(),
         }
     }
 
@@ -147,6 +161,7 @@ impl Contact {
     pub fn apply(&mut self, ev: EventKind, t: f64, armed: bool) {
         match ev {
             EventKind::Leave(k) => {
+                self.log.push(ContactEvent { t, axle: k, landing: false });
                 self.tires[k] = Tire::Off { armed };
                 self.first_max_pending[k] = false;
                 if self.first_landing.is_some() {
@@ -155,6 +170,7 @@ impl Contact {
                 self.switches += 1;
             }
             EventKind::Land(k) => {
+                self.log.push(ContactEvent { t, axle: k, landing: true });
                 self.tires[k] = Tire::Contact;
                 self.switches += 1;
                 if self.waiting[k] {

@@ -203,6 +203,7 @@ pub fn solve_with(
         peak_tire_force: b[G_TMAX],
         liftoffs: contact.liftoffs,
         switches: contact.switches,
+        contact_log: contact.log.clone(),
         stage1_deflection: s1.deflection,
         stage1_moment: s1.moment,
         stage1_tire_forces: s1.tire,

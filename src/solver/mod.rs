@@ -95,6 +95,8 @@ pub struct Response {
     pub liftoffs: u32,
     /// Contact switches of any kind.
     pub switches: usize,
+    /// Landings and lift-offs, in time order.
+    pub contact_log: Vec<contact::ContactEvent>,
     /// Stage I values: deflection, moment, tire forces.
     pub stage1_deflection: f64,
     /// Stage I moment, N·m.

@@ -377,6 +377,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         peak_tire_force: best[5],
         liftoffs: contact.liftoffs,
         switches: contact.switches,
+        contact_log: contact.log.clone(),
         stage1_deflection: s1.deflection,
         stage1_moment: s1.moment,
         stage1_tire_forces: s1.tire,

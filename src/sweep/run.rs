@@ -373,11 +373,16 @@ impl Progress {
                 if std::io::stderr().is_terminal() && std::env::var("TERM").map_or(true, |t| t != "dumb") {
                     let bar = indicatif::ProgressBar::new(total);
                     bar.set_style(
-                        indicatif::ProgressStyle::with_template("{bar:40} {human_pos}/{human_len} scenarios  {rate}  ETA {eta}")
-                            .expect("valid template")
-                            .with_key("rate", |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        indicatif::ProgressStyle::with_template(
+                            "{bar:40} {human_pos}/{human_len} scenarios  {rate}  ETA {eta}",
+                        )
+                        .expect("valid template")
+                        .with_key(
+                            "rate",
+                            |st: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
                                 let _ = write!(w, "{:.0}/s", st.per_sec());
-                            }),
+                            },
+                        ),
                     );
                     while !stop.load(Ordering::Relaxed) {
                         bar.set_position(done.load(Ordering::Relaxed));
