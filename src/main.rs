@@ -192,12 +192,12 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
             .contact_log
             .iter()
             .take(8)
-            .map(|e| format!("{} {} at {:.5} s", if e.landing { "lands" } else { "leaves" }, e.axle + 1, e.t))
+            .map(|e| format!("axle {} {} at {:.5} s", e.axle + 1, if e.landing { "lands" } else { "leaves" }, e.t))
             .collect();
         let more = r.contact_log.len().saturating_sub(8);
         println!(
-            "contact     axle {}{}",
-            shown.join(", axle "),
+            "contact     {}{}",
+            shown.join(", "),
             if more > 0 { format!(" (+{more} more)") } else { String::new() }
         );
     }
