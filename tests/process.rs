@@ -249,3 +249,24 @@ fn unilateral_drop_lifts_off_when_the_closed_form_says() {
         assert_eq!(r.min_tire_force.value, 0.0);
     }
 }
+
+#[test]
+fn many_modes_converge_and_stay_at_rest_without_an_obstacle() {
+    // Regression: above 128 unknowns faer's symmetric eigensolver lost relative
+    // accuracy on the graded girder spectrum and the peak moment jumped by 23 %.
+    let peak = |n: &str, h: &str| {
+        let (_, r) = solve(&scenario(TBEAM, &[("bridge.modes", n), ("bump.height", h), ("solver.t_end", "1.0")]));
+        r
+    };
+    let r60 = peak("60", "0.23");
+    let r150 = peak("150", "0.23");
+    assert!(
+        rel(r150.peak_moment.value, r60.peak_moment.value) < 1e-7,
+        "{} vs {}",
+        r150.peak_moment.value,
+        r60.peak_moment.value
+    );
+    assert!((r150.t_touchdown - r60.t_touchdown).abs() < 1e-8);
+    let rest = peak("150", "0.0");
+    assert!(rel(rest.peak_moment.value, rest.static_moment) < 1e-12);
+}

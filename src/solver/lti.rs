@@ -1,11 +1,12 @@
 //! Closed-form solution of one contact configuration.
 //!
-//! `M u'' + C u' + K u = F` is transformed to undamped modal coordinates
+//! `M u'' + C u' + K u = F` is written in mass-normalised coordinates
 //! `u = Φ η` (Φ M-orthonormal). The rigid-body modes of configurations with
 //! fewer than two tires down (the body pivoting about its one grounded axle,
-//! or in free flight) have `K Φ_R = C Φ_R = 0` exactly and move as
-//! `η_R = η_R0 + η_R1 τ + ½ f_R τ²`. The flexible block is written first
-//! order, `x' = A x + f`, and diagonalised once, `A = V D V⁻¹`; then every
+//! or in free flight) are known in closed form, have `K Φ_R = C Φ_R = 0`
+//! exactly and move as `η_R = η_R0 + η_R1 τ + ½ f_R τ²`; Φ_F spans their
+//! M-orthogonal complement. The flexible block is written first order,
+//! `x' = A x + f` (balanced), and diagonalised once, `A = V D V⁻¹`; then every
 //! affine output is, within the configuration,
 //!
 //! `Q(τ) = Q_c + p0 + p1 τ + p2 τ² + Re Σ_j w_j e^{λ_j τ}`
@@ -77,41 +78,49 @@ impl ModalSystem {
         }
         let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
         // Q's first r columns span the rigid modes; the rest is the flexible complement.
+        // In the mass-normalised complement coordinates ξ (u = Φ_F ξ, Φ_F = M^-1/2 Q_F,
+        // M-orthonormal) the flexible block is ξ'' + C_F ξ' + K_F ξ = f_F. No
+        // undamped eigenproblem is solved: faer's symmetric solver loses relative
+        // accuracy on such graded matrices above n = 128 (measured: residual 25×
+        // the smallest eigenvalue at n = 134), and the first-order eigensolve
+        // below does not need one.
         let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
-        let qf = q.subcols(r, m).to_owned();
-        let kf = qf.transpose() * &ktil * &qf;
+        let ctil_full = Mat::<f64>::from_fn(n, n, |i, j| cmat[i * n + j] / (s[i] * s[j]));
+        let (kf, cf) = if r == 0 {
+            (ktil, ctil_full)
+        } else {
+            let qf = q.subcols(r, m).to_owned();
+            (qf.transpose() * &ktil * &qf, qf.transpose() * &ctil_full * &qf)
+        };
         let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
-        let evd = kf.self_adjoint_eigen(Side::Lower).map_err(|e| eig_err(format!("{e:?}")))?;
-        let lam_u: Vec<f64> = evd.S().column_vector().iter().copied().collect();
-        if lam_u[0] <= 0.0 {
-            return Err(eig_err(format!("flexible stiffness not positive definite (λ = {})", lam_u[0])));
-        }
-        let qu = &qf * evd.U();
-        let phi_f: Vec<f64> =
-            (0..m).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| qu[(i, c)] / s[i]).collect();
-        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
-
-        // Modal damping (flexible block) and loads.
-        let col = |p: &[f64], c: usize| -> Vec<f64> { p[c * n..(c + 1) * n].to_vec() };
-        let mut ctil = Mat::<f64>::zeros(m, m);
-        let cphi: Vec<Vec<f64>> = (0..m)
-            .map(|c| {
-                let ph = col(&phi_f, c);
-                (0..n).map(|i| (0..n).map(|j| cmat[i * n + j] * ph[j]).sum()).collect()
+        let ctil = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (cf[(i, j)] + cf[(j, i)]));
+        let phi_f: Vec<f64> = (0..m)
+            .flat_map(|c| (0..n).map(move |i| (c, i)))
+            .map(|(c, i)| {
+                if r == 0 {
+                    if i == c {
+                        1.0 / s[i]
+                    } else {
+                        0.0
+                    }
+                } else {
+                    q[(i, r + c)] / s[i]
+                }
             })
             .collect();
-        for a in 0..m {
-            for b in 0..m {
-                ctil[(a, b)] = (0..n).map(|i| phi_f[a * n + i] * cphi[b][i]).sum();
-            }
-        }
+        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
         let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
         let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
+        // Static particular solution K_F ξ_p = f_F (Cholesky: K_F is positive definite).
+        let llt = kf.llt(Side::Lower).map_err(|_| eig_err("flexible stiffness not positive definite".into()))?;
+        let fcol = Mat::<f64>::from_fn(m, 1, |i, _| f_f[i]);
+        let xi_p = faer::linalg::solvers::Solve::solve(&llt, &fcol);
 
-        // First-order flexible system, balanced as x = [η; η'/ω] so that both
-        // off-diagonal blocks are ±Ω (the eigenvalues are unchanged, their
-        // accuracy no longer suffers from the spread ω_max²/ω_min²).
-        let om: Vec<f64> = lam_u.iter().map(|l| l.sqrt()).collect();
+        // First-order flexible system, balanced as x = [ξ; ξ'/d] with d_i = √K_F,ii,
+        // so that both off-diagonal blocks are of the size of the frequencies
+        // (the eigenvalues are unchanged; their accuracy no longer suffers from
+        // the spread of the girder's ω_n²).
+        let om: Vec<f64> = (0..m).map(|i| kf[(i, i)].sqrt()).collect();
         let a = Mat::<f64>::from_fn(2 * m, 2 * m, |i, j| {
             if i < m {
                 if j == m + i {
@@ -120,16 +129,12 @@ impl ModalSystem {
                     0.0
                 }
             } else if j < m {
-                if j == i - m {
-                    -om[j]
-                } else {
-                    0.0
-                }
+                -kf[(i - m, j)] / om[i - m]
             } else {
                 -ctil[(i - m, j - m)] * om[j - m] / om[i - m]
             }
         });
-        // Physical first-order coordinates are D x with D = diag(1, ω).
+        // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
         let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
         let u = eig.U();
@@ -183,7 +188,7 @@ impl ModalSystem {
         }
         let mut xp = vec![0.0; 2 * m];
         for c in 0..m {
-            xp[c] = f_f[c] / lam_u[c];
+            xp[c] = xi_p[(c, 0)];
         }
 
         // Girder share of kinetic energy of each eigenpair (velocity ∝ λ Φ_F η).
