@@ -159,6 +159,28 @@ impl ModalSystem {
         if 2 * pairs + reals != 2 * m {
             return Err(eig_err("eigenvalues do not pair as conjugates".into()));
         }
+        // Each kept eigenpair must satisfy A u = λ u to working accuracy (a cheap
+        // guard against a silently inaccurate eigensolver; see the note above).
+        let anorm = (0..2 * m).map(|i| (0..2 * m).map(|k| a[(i, k)].powi(2)).sum::<f64>()).sum::<f64>().sqrt();
+        for &j in &keep {
+            let mut res = 0.0f64;
+            let mut un = 0.0f64;
+            for i in 0..2 * m {
+                let mut acc = -all[j] * u[(i, j)];
+                for k in 0..2 * m {
+                    acc += u[(k, j)] * a[(i, k)];
+                }
+                res += acc.norm_sqr();
+                un += u[(i, j)].norm_sqr();
+            }
+            if res.sqrt() > 1e-9 * anorm * un.sqrt() {
+                return Err(eig_err(format!(
+                    "inaccurate eigenpair λ = {} (residual {:.1e})",
+                    all[j],
+                    res.sqrt() / (anorm * un.sqrt())
+                )));
+            }
+        }
         let lu = u.partial_piv_lu();
         let vinv = lu.inverse();
         // Conditioning check: V⁻¹ V must be the identity to working accuracy.
