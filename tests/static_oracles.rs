@@ -76,3 +76,28 @@ fn empty_girder_frequencies_follow_the_beam_formula() {
     let t = bumpsweep::Model::new(&scenario(TBEAM, &[]));
     assert!((t.f1_bridge_hz() - 6.14).abs() < 0.005, "{}", t.f1_bridge_hz());
 }
+
+#[test]
+fn axle_positions_and_mirror_symmetry() {
+    let plus = scenario(TBEAM, &[]);
+    assert_eq!(plus.axle_positions(), vec![14.25, 9.75]);
+    let minus = scenario(TBEAM, &[("bump.facing", "\"-x\"")]);
+    assert_eq!(minus.axle_positions(), vec![5.25, 9.75]);
+    // The mirror image of a scenario (x → L − x, facing reversed) must respond identically.
+    let a = scenario(TBEAM, &[("bump.x", "7.0"), ("output.x", "8.0"), ("solver.t_end", "2.0")]);
+    let b = scenario(
+        TBEAM,
+        &[("bump.x", "12.5"), ("output.x", "11.5"), ("bump.facing", "\"-x\""), ("solver.t_end", "2.0")],
+    );
+    let (_, ra) = solve(&a);
+    let (_, rb) = solve(&b);
+    for (x, y) in [
+        (ra.peak_moment.value, rb.peak_moment.value),
+        (ra.peak_deflection.value, rb.peak_deflection.value),
+        (ra.min_moment.value, rb.min_moment.value),
+        (ra.t_touchdown, rb.t_touchdown),
+        (ra.peak_moment.t, rb.peak_moment.t),
+    ] {
+        assert!(rel(x, y) < 1e-9, "mirror: {x} vs {y}");
+    }
+}

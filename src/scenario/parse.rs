@@ -295,8 +295,10 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
     let method = n.str("method")?.ok_or_else(|| n.err("method", "required key is missing"))?;
     if method == "given" {
         let eta = n.f64_req("eta")?;
-        if !(eta > 0.0 && eta <= 1.0) {
-            return Err(n.err("eta", format!("must be in (0, 1], got {eta}")));
+        // A coefficient above 1 is possible for an edge girder under a
+        // cantilevered wheel line (lever rule); 2 is far beyond any deck.
+        if !(eta > 0.0 && eta <= 2.0) {
+            return Err(n.err("eta", format!("must be in (0, 2], got {eta}")));
         }
         for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma"] {
             if n.has(k) {
