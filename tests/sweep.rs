@@ -346,3 +346,23 @@ fn histories_in_long_format_one_scenario_at_a_time() {
         assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0));
     }
 }
+
+#[test]
+fn slurm_array_variables_select_the_shard() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("s.toml");
+    std::fs::write(&file, sweep_text(SMALL)).unwrap();
+    let out = dir.path().join("out");
+    for task in 0..2 {
+        let o = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+            .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--part-rows", "12", "-q"])
+            .env("SLURM_ARRAY_TASK_ID", task.to_string())
+            .env("SLURM_ARRAY_TASK_COUNT", "2")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("(shard {}/2)", task + 1)));
+    }
+    assert!(out.join("summary/shard=1-of-2").is_dir() && out.join("summary/shard=2-of-2").is_dir());
+    assert_eq!(table(&out.join("summary")).len(), 36);
+}
