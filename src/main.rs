@@ -71,6 +71,24 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Plot as SVG: a history file (moment against time, stages shaded) or a sweep's results
+    /// (peak moment against obstacle height, one line per configuration).
+    Plot {
+        /// A history (.parquet or .csv from `simulate --history`) or a `run` output directory.
+        source: PathBuf,
+        /// The SVG file to write.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+        /// Column on the x axis (default t_s for a history, bump_height_m for a sweep).
+        #[arg(long)]
+        x: Option<String>,
+        /// Column on the y axis (default moment_Nm for a history, peak_moment_Nm for a sweep).
+        #[arg(long)]
+        y: Option<String>,
+        /// One line per value of this column (sweeps; default: the first swept parameter that varies).
+        #[arg(long)]
+        by: Option<String>,
+    },
     /// Find the limit (and minimum useful) obstacle height of every configuration; writes DIR/limits.parquet.
     Limit {
         /// Sweep file (TOML) with a [limit] table.
@@ -120,6 +138,7 @@ fn main() -> ExitCode {
             shard.as_deref(),
         ),
         Command::Limit { sweep, out, threads } => limits(&sweep, &out, threads),
+        Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
@@ -353,5 +372,18 @@ fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>)
         solves,
         file.display()
     );
+    Ok(())
+}
+
+fn plot(
+    source: &std::path::Path,
+    out: &std::path::Path,
+    x: Option<&str>,
+    y: Option<&str>,
+    by: Option<&str>,
+) -> Result<(), Failure> {
+    let p = bumpsweep::io::plot::render(source, x, y, by)?;
+    std::fs::write(out, &p.svg).map_err(|e| Error::Io { path: out.to_path_buf(), source: e })?;
+    println!("plot        {} ({} line(s), {} points)", out.display(), p.lines, p.points);
     Ok(())
 }

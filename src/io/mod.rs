@@ -2,4 +2,5 @@
 
 pub mod history;
 pub mod limits;
+pub mod plot;
 pub mod summary;

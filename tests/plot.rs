@@ -1,0 +1,38 @@
+//! `bumpsweep plot`: SVG of a history and of a sweep, one polyline per configuration.
+
+use std::process::Command;
+
+fn bs(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(args).output().unwrap()
+}
+
+fn polylines(svg: &str) -> Vec<usize> {
+    svg.lines().filter(|l| l.starts_with("<polyline")).map(|l| l.matches(',').count()).collect()
+}
+
+#[test]
+fn history_and_sweep_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    assert!(bs(&["simulate", "sweeps/tbeam-20m.toml", "--history", &d("h.parquet")]).status.success());
+    let o = bs(&["plot", &d("h.parquet"), "--out", &d("h.svg")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(d("h.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert_eq!(polylines(&svg), vec![5001], "one line through every sample");
+    assert!(svg.contains("moment (kN·m)") && svg.contains("Stage II"));
+
+    assert!(bs(&["run", "sweeps/slab16m-height.toml", "--out", &d("s"), "-q"]).status.success());
+    let o = bs(&["plot", &d("s"), "--out", &d("s.svg"), "--by", "deck.girder"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(d("s.svg")).unwrap();
+    assert_eq!(polylines(&svg), vec![16, 16], "two girders, 16 heights each, lateral held at its least value");
+    assert!(svg.contains("with bump.lateral = 0.9"));
+    let o = bs(&["plot", &d("s"), "--out", &d("s2.svg")]);
+    assert_eq!(polylines(&std::fs::read_to_string(d("s2.svg")).unwrap()).len(), 6, "every configuration");
+
+    let bad = bs(&["plot", &d("s"), "--out", &d("x.svg"), "--y", "peak_momnet_Nm"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("no numeric column `peak_momnet_Nm`"));
+    let _ = o;
+}
