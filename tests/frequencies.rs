@@ -150,3 +150,48 @@ fn rigid_deck_limit_is_the_vehicle_alone() {
         assert!(rel(*x, y) < 0.006, "{alone:?}");
     }
 }
+
+#[test]
+fn both_eigen_paths_give_the_same_closed_form() {
+    // The quadratic-problem eigenvectors (default for small systems) against
+    // faer's full eigendecomposition, on Stage II (one rigid mode) and Stage III.
+    for base in [TBEAM, TRUCK3] {
+        let sc = scenario(base, &[]);
+        let m = bumpsweep::Model::new(&sc);
+        let released = m.bumped.iter().fold(m.all_contact(), |k, b| k & !(1 << b));
+        for mask in [m.all_contact(), released] {
+            let fast = ModalSystem::new_with(&m, mask, true).unwrap();
+            let full = ModalSystem::new_with(&m, mask, false).unwrap();
+            let mut fl: Vec<f64> = fast.lam.iter().map(|l| l.im).collect();
+            let mut fu: Vec<f64> = full.lam.iter().map(|l| l.im).collect();
+            fl.sort_by(f64::total_cmp);
+            fu.sort_by(f64::total_cmp);
+            for (a, b) in fl.iter().zip(&fu) {
+                assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0));
+            }
+            // Same response from the Stage I state at a few times.
+            let u0 = m.static_solution(m.all_contact(), true).unwrap();
+            let v0 = vec![0.1; m.ndof];
+            let (mut s1, mut s2) = (Default::default(), Default::default());
+            fast.start(&u0, &v0, &mut s1);
+            full.start(&u0, &v0, &mut s2);
+            for tau in [0.0, 0.013, 0.2, 0.77] {
+                let (mut z1, mut z2) = (Vec::new(), Vec::new());
+                s1.exps(tau, &mut z1);
+                s2.exps(tau, &mut z2);
+                let (mut u1, mut v1, mut u2, mut v2) =
+                    (vec![0.0; m.ndof], vec![0.0; m.ndof], vec![0.0; m.ndof], vec![0.0; m.ndof]);
+                fast.state(&s1, tau, &z1, &mut u1, &mut v1);
+                full.state(&s2, tau, &z2, &mut u2, &mut v2);
+                let scale = u2.iter().chain(&v2).fold(0.0f64, |a, b| a.max(b.abs()));
+                for (a, b) in u1.iter().chain(&v1).zip(u2.iter().chain(&v2)) {
+                    assert!((a - b).abs() <= 1e-9 * scale, "τ = {tau}: {a} vs {b}");
+                }
+                for q in 0..s1.n_out {
+                    let (a, b) = (s1.eval(q, 0, tau, &z1), s2.eval(q, 0, tau, &z2));
+                    assert!((a - b).abs() <= 1e-9 * b.abs().max(1e-6), "output {q} at τ = {tau}: {a} vs {b}");
+                }
+            }
+        }
+    }
+}

@@ -120,28 +120,6 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
 }
 
-/// Splits (x, y) rows into one series per value of `by` (or one series), sorted by x.
-pub fn series(x: &[f64], y: &[f64], by: Option<(&str, &[f64])>) -> Vec<Series> {
-    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-    for i in 0..x.len().min(y.len()) {
-        if !(x[i].is_finite() && y[i].is_finite()) {
-            continue;
-        }
-        let key = match by {
-            Some((name, v)) => format!("{name} = {}", v[i]),
-            None => String::new(),
-        };
-        groups.entry(key).or_default().push((x[i], y[i]));
-    }
-    groups
-        .into_iter()
-        .map(|(label, mut points)| {
-            points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Series { label, points }
-        })
-        .collect()
-}
-
 /// "Nice" tick positions (1, 2, 5 × 10^k) covering `[lo, hi]`.
 pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     let span = (hi - lo).abs().max(f64::MIN_POSITIVE);

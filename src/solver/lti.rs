@@ -52,12 +52,23 @@ pub struct ModalSystem {
     pub grid: f64,
 }
 
+/// Largest flexible block (unknowns) for the quadratic-problem eigenvectors:
+/// measured faster than the full eigendecomposition up to about 45 (7 % at
+/// 14 unknowns, 10 % at 24), slower beyond (its per-eigenvalue LU is O(m³)).
+pub const QUADRATIC_MAX: usize = 40;
+
 /// Depth of the table of halved grid steps (Δ / 2^40 ≈ 2e-15 s at Δ = 2 ms).
 pub const HALVINGS: usize = 40;
 
 impl ModalSystem {
     /// Diagonalises configuration `mask` of `model`, with the model's output functionals.
     pub fn new(model: &Model, mask: u32) -> Result<Self, SolveError> {
+        Self::new_with(model, mask, true)
+    }
+
+    /// As [`Self::new`]; `quadratic = false` forces faer's full
+    /// eigendecomposition instead of the quadratic-problem path (for tests).
+    pub fn new_with(model: &Model, mask: u32, quadratic: bool) -> Result<Self, SolveError> {
         let n = model.ndof;
         let kmat = model.stiffness(mask);
         let cmat = model.damping(mask);
@@ -136,78 +147,12 @@ impl ModalSystem {
         });
         // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
-        let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
-        let u = eig.U();
-        let sv = eig.S();
-        let all: Vec<c64> = sv.column_vector().iter().copied().collect();
-        let mut keep = Vec::new();
-        let mut fac = Vec::new();
-        let mut reals = 0usize;
-        let mut pairs = 0usize;
-        for (j, l) in all.iter().enumerate() {
-            let tol = 1e-12 * l.norm();
-            if l.im > tol {
-                keep.push(j);
-                fac.push(2.0);
-                pairs += 1;
-            } else if l.im.abs() <= tol {
-                keep.push(j);
-                fac.push(1.0);
-                reals += 1;
-            }
-        }
-        if 2 * pairs + reals != 2 * m {
-            return Err(eig_err("eigenvalues do not pair as conjugates".into()));
-        }
-        // Each kept eigenpair must satisfy A u = λ u to working accuracy (a cheap
-        // guard against a silently inaccurate eigensolver; see the note above).
-        let anorm = (0..2 * m).map(|i| (0..2 * m).map(|k| a[(i, k)].powi(2)).sum::<f64>()).sum::<f64>().sqrt();
-        for &j in &keep {
-            let mut res = 0.0f64;
-            let mut un = 0.0f64;
-            for i in 0..2 * m {
-                let mut acc = -all[j] * u[(i, j)];
-                for k in 0..2 * m {
-                    acc += u[(k, j)] * a[(i, k)];
-                }
-                res += acc.norm_sqr();
-                un += u[(i, j)].norm_sqr();
-            }
-            if res.sqrt() > 1e-9 * anorm * un.sqrt() {
-                return Err(eig_err(format!(
-                    "inaccurate eigenpair λ = {} (residual {:.1e})",
-                    all[j],
-                    res.sqrt() / (anorm * un.sqrt())
-                )));
-            }
-        }
-        let lu = u.partial_piv_lu();
-        let vinv = lu.inverse();
-        // Conditioning check: V⁻¹ V must be the identity to working accuracy.
-        let prod = &vinv * u;
-        let mut err = 0.0f64;
-        for i in 0..2 * m {
-            for j in 0..2 * m {
-                let e = prod[(i, j)] - if i == j { c64::new(1.0, 0.0) } else { c64::new(0.0, 0.0) };
-                err = err.max(e.norm());
-            }
-        }
-        if err.is_nan() || err >= 1e-6 {
-            return Err(eig_err(format!(
-                "eigenvectors nearly dependent (|V⁻¹V - I| = {err:.1e}): a mode is close to critical damping"
-            )));
-        }
-        let h = keep.len();
-        let lam: Vec<c64> =
-            keep.iter().map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] }).collect();
-        let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
-        let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
-        for (c, &j) in keep.iter().enumerate() {
-            for i in 0..2 * m {
-                v_half[c * 2 * m + i] = u[(i, j)] * dscale(i);
-                vinv_half[c * 2 * m + i] = vinv[(j, i)] / dscale(i);
-            }
-        }
+        let fast = if quadratic && m <= QUADRATIC_MAX { quadratic_eigen(&a, &kf, &ctil, m) } else { None };
+        let (lam, fac, v_half, vinv_half) = match fast {
+            Some(sp) => sp,
+            None => full_eigen(&a, m, &dscale, mask)?,
+        };
+        let h = lam.len();
         let mut xp = vec![0.0; 2 * m];
         for c in 0..m {
             xp[c] = xi_p[(c, 0)];
@@ -413,6 +358,182 @@ impl ModalSystem {
             }
         }
     }
+}
+
+/// Eigenvalues kept (Im ≥ 0), their weights, right eigenvectors (2m × h,
+/// column-major) and the matching rows of V⁻¹ (h × 2m), in physical first-order coordinates.
+type Spectral = (Vec<c64>, Vec<f64>, Vec<c64>, Vec<c64>);
+
+/// Indices of the eigenvalues with Im ≥ 0 and their weights (2 for a
+/// conjugate pair, 1 for a real one); None if they do not pair up.
+fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
+    let mut keep = Vec::new();
+    let mut fac = Vec::new();
+    let (mut pairs, mut reals) = (0, 0);
+    for (j, l) in all.iter().enumerate() {
+        let tol = 1e-12 * l.norm();
+        if l.im > tol {
+            keep.push(j);
+            fac.push(2.0);
+            pairs += 1;
+        } else if l.im.abs() <= tol {
+            keep.push(j);
+            fac.push(1.0);
+            reals += 1;
+        }
+    }
+    (2 * pairs + reals == all.len()).then_some((keep, fac))
+}
+
+fn frobenius(a: &Mat<f64>) -> f64 {
+    let mut s = 0.0;
+    for j in 0..a.ncols() {
+        for i in 0..a.nrows() {
+            s += a[(i, j)] * a[(i, j)];
+        }
+    }
+    s.sqrt()
+}
+
+/// The fast path: eigenvalues of the balanced first-order matrix `a`, then
+/// each eigenvector from the quadratic problem `(λ² + λ C + K) v = 0` (inverse
+/// iteration at the computed λ) and, since C and K are symmetric, its left
+/// eigenvector in closed form, `l = [(λ + C) v; v]`, so that `V⁻¹` needs no
+/// inversion. None — and the caller falls back on the full eigendecomposition
+/// — when eigenvalues nearly coincide or any check on accuracy fails.
+fn quadratic_eigen(a: &Mat<f64>, kf: &Mat<f64>, cf: &Mat<f64>, m: usize) -> Option<Spectral> {
+    let all = a.eigenvalues().ok()?;
+    clear_avx_state();
+    let (keep, fac) = classify(&all)?;
+    let h = keep.len();
+    for x in 0..h {
+        for y in 0..x {
+            let (p, q) = (all[keep[x]], all[keep[y]]);
+            if (p - q).norm() <= 1e-6 * p.norm().max(q.norm()) {
+                return None;
+            }
+        }
+    }
+    let (knorm, cnorm) = (frobenius(kf), frobenius(cf));
+    let lam: Vec<c64> =
+        keep.iter().map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] }).collect();
+    let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
+    let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
+    for (c, &l) in lam.iter().enumerate() {
+        let q = Mat::<c64>::from_fn(m, m, |i, k| {
+            let d = if i == k { l * l } else { c64::new(0.0, 0.0) };
+            d + l * cf[(i, k)] + kf[(i, k)]
+        });
+        let lu = q.partial_piv_lu();
+        let mut v = Mat::<c64>::from_fn(m, 1, |i, _| c64::new(1.0 + 0.37 * i as f64, 0.1 * (i % 3) as f64));
+        for _ in 0..2 {
+            v = faer::linalg::solvers::Solve::solve(&lu, &v);
+            let n = (0..m).map(|i| v[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+            if !(n.is_finite() && n > 0.0) {
+                clear_avx_state();
+                return None;
+            }
+            for i in 0..m {
+                v[(i, 0)] /= n;
+            }
+        }
+        let qv = &q * &v;
+        let cv = Mat::<c64>::from_fn(m, 1, |i, _| (0..m).map(|k| v[(k, 0)] * cf[(i, k)]).sum());
+        clear_avx_state();
+        let res = (0..m).map(|i| qv[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+        if res.is_nan() || res > 1e-10 * (l.norm_sqr() + l.norm() * cnorm + knorm) {
+            return None;
+        }
+        // lᵀ r = vᵀ(λ + C)v + λ vᵀv (transposes, not conjugates).
+        let mut vtv = c64::new(0.0, 0.0);
+        let mut vcv = c64::new(0.0, 0.0);
+        for i in 0..m {
+            vtv += v[(i, 0)] * v[(i, 0)];
+            vcv += v[(i, 0)] * cv[(i, 0)];
+        }
+        let denom = l * vtv * 2.0 + vcv;
+        if denom.norm().is_nan() || denom.norm() <= 1e-8 * (2.0 * l.norm() + cnorm) {
+            return None;
+        }
+        for i in 0..m {
+            v_half[c * 2 * m + i] = v[(i, 0)];
+            v_half[c * 2 * m + m + i] = l * v[(i, 0)];
+            vinv_half[c * 2 * m + i] = (l * v[(i, 0)] + cv[(i, 0)]) / denom;
+            vinv_half[c * 2 * m + m + i] = v[(i, 0)] / denom;
+        }
+    }
+    // The expansion must reproduce an arbitrary state: Σ fac Re(r (l·y)) = y.
+    let y: Vec<f64> = (0..2 * m).map(|i| 1.0 + ((i * 7) % 5) as f64 * 0.3).collect();
+    let mut back = vec![0.0; 2 * m];
+    for c in 0..h {
+        let coef: c64 = (0..2 * m).map(|i| vinv_half[c * 2 * m + i] * y[i]).sum();
+        for i in 0..2 * m {
+            back[i] += fac[c] * (v_half[c * 2 * m + i] * coef).re;
+        }
+    }
+    let err = back.iter().zip(&y).map(|(b, y)| (b - y).abs()).fold(0.0, f64::max);
+    (err <= 1e-9 * y.iter().fold(0.0f64, |a, b| a.max(b.abs()))).then_some((lam, fac, v_half, vinv_half))
+}
+
+/// The robust path: faer's full eigendecomposition and an explicit inverse.
+fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: u32) -> Result<Spectral, SolveError> {
+    let eig_err = |why: String| SolveError::Eigen { mask, why };
+    let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
+    let u = eig.U();
+    let sv = eig.S();
+    let all: Vec<c64> = sv.column_vector().iter().copied().collect();
+    let (keep, fac) = classify(&all).ok_or_else(|| eig_err("eigenvalues do not pair as conjugates".into()))?;
+    // Each kept eigenpair must satisfy A u = λ u to working accuracy (a cheap
+    // guard against a silently inaccurate eigensolver; see the note above).
+    let anorm = (0..2 * m).map(|i| (0..2 * m).map(|k| a[(i, k)].powi(2)).sum::<f64>()).sum::<f64>().sqrt();
+    for &j in &keep {
+        let mut res = 0.0f64;
+        let mut un = 0.0f64;
+        for i in 0..2 * m {
+            let mut acc = -all[j] * u[(i, j)];
+            for k in 0..2 * m {
+                acc += u[(k, j)] * a[(i, k)];
+            }
+            res += acc.norm_sqr();
+            un += u[(i, j)].norm_sqr();
+        }
+        if res.sqrt() > 1e-9 * anorm * un.sqrt() {
+            return Err(eig_err(format!(
+                "inaccurate eigenpair λ = {} (residual {:.1e})",
+                all[j],
+                res.sqrt() / (anorm * un.sqrt())
+            )));
+        }
+    }
+    let lu = u.partial_piv_lu();
+    let vinv = lu.inverse();
+    // Conditioning check: V⁻¹ V must be the identity to working accuracy.
+    let prod = &vinv * u;
+    let mut err = 0.0f64;
+    for i in 0..2 * m {
+        for j in 0..2 * m {
+            let e = prod[(i, j)] - if i == j { c64::new(1.0, 0.0) } else { c64::new(0.0, 0.0) };
+            err = err.max(e.norm());
+        }
+    }
+    if err.is_nan() || err >= 1e-6 {
+        return Err(eig_err(format!(
+            "eigenvectors nearly dependent (|V⁻¹V - I| = {err:.1e}): a mode is close to critical damping"
+        )));
+    }
+    let h = keep.len();
+    let lam: Vec<c64> =
+        keep.iter().map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] }).collect();
+    let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
+    let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
+    for (c, &j) in keep.iter().enumerate() {
+        for i in 0..2 * m {
+            v_half[c * 2 * m + i] = u[(i, j)] * dscale(i);
+            vinv_half[c * 2 * m + i] = vinv[(j, i)] / dscale(i);
+        }
+    }
+    clear_avx_state();
+    Ok((lam, fac, v_half, vinv_half))
 }
 
 /// Clears the upper halves of the AVX registers after faer's vectorised code.
