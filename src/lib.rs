@@ -18,7 +18,11 @@
 //!    [`solver::exact`] solves each contact configuration in closed form;
 //!    [`solver::rk4`] is the paper's fixed-step integrator, kept as a check.
 //! 4. [`summary`] — the summary row (SPEC column names, SI units).
-//! 5. [`io`] — sinks: time histories as CSV or Parquet.
+//! 5. [`io`] — sinks: time histories (CSV or Parquet), summary parts and
+//!    `limits.parquet` (zstd Parquet, written atomically), SVG plots.
+//! 6. [`sweep`] — the sweep file and its lazy plan ([`sweep::Sweep`]), the
+//!    parallel runner with shards and resume ([`sweep::run`]), and the
+//!    limit-height search ([`sweep::limit`]).
 //!
 //! The physics is written out in `../shared/MODEL.md`; each function's doc
 //! says which equation it implements.
