@@ -1,5 +1,5 @@
 //! The `exact` integrator: each contact configuration solved in closed form
-//! ([`lti`]), switching events located as roots of the closed-form
+//! ([`super::lti`]), switching events located as roots of the closed-form
 //! expressions, and peaks found by branch and bound on them.
 //!
 //! Rigour comes from one bound. On `[a, b]` a function whose second
