@@ -13,9 +13,9 @@
 
 use super::contact::{Contact, EventFn, EventKind, Tire};
 use super::lti::{ModalSystem, Segment, Slack};
-use super::{coupled_first, stage1, Extremum, History, Response};
+use super::{coupled_first, finish, start, tracks, Extremum, History, Response, Track};
 use crate::error::SolveError;
-use crate::model::{out, Model};
+use crate::model::Model;
 use faer::c64;
 
 /// Options of the exact integrator.
@@ -39,19 +39,7 @@ impl Default for ExactOptions {
 /// Most contact switches accepted before the contact is declared chattering.
 pub const MAX_SWITCHES: usize = 10_000;
 
-const G_DEFL: usize = 0;
-const G_MMAX: usize = 1;
-const G_MMIN: usize = 2;
-const G_ACC: usize = 3;
-const G_TIRE: usize = 4;
-const G_TMAX: usize = 5;
-
-#[derive(Clone, Copy)]
-struct Track {
-    q: usize,
-    sign: f64,
-    group: usize,
-}
+use super::group::TIRE as G_TIRE;
 
 struct Cand {
     track: usize,
@@ -113,45 +101,11 @@ pub fn solve_with(
 ) -> Result<Response, SolveError> {
     let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
-    let s1 = stage1(model)?;
-    let all = model.all_contact();
-    let (f1c, z1c) = coupled_first(cache.get(model, all, grid)?);
-    let u_st = model.static_solution(all, false)?;
-    let st_tires: Vec<f64> =
-        (0..model.n_axles).map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st)).collect();
-
-    let mut contact = Contact::at_release(model, &s1.tire);
-    let mut warnings = Vec::new();
-    if !contact.released_in_tension.is_empty() {
-        warnings.push(format!(
-            "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
-            contact.released_in_tension
-        ));
-    }
-    let mut run = Run {
-        model,
-        opts,
-        best: [
-            Extremum::new(s1.deflection, 0.0),
-            Extremum::new(s1.moment, 0.0),
-            Extremum::new(-s1.moment, 0.0),
-            Extremum::new(f64::NEG_INFINITY, 0.0),
-            Extremum::new(f64::NEG_INFINITY, 0.0),
-            Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
-        ],
-        history: opts.history.map(|_| History::new(model.n_axles)),
-        pool: vec![Vec::new(); 61],
-    };
-    if let Some(hist) = run.history.as_mut() {
-        let mut vals = vec![0.0; 3 + 2 * model.n_axles];
-        vals[out::DEFLECTION] = s1.deflection;
-        vals[out::MOMENT] = s1.moment;
-        vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
-        hist.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
-    }
-
+    let (st, mut contact, best, history) = start(model, opts.history.is_some())?;
+    let (f1c, z1c) = coupled_first(cache.get(model, model.all_contact(), grid)?);
+    let mut run = Run { model, opts, best, history, pool: vec![Vec::new(); 61] };
     let n = model.ndof;
-    let mut u = s1.u.clone();
+    let mut u = st.s1.u.clone();
     let mut v = vec![0.0; n];
     let mut t = 0.0;
     let mut seg = Segment::default();
@@ -188,38 +142,7 @@ pub fn solve_with(
             }
         }
     }
-    if let Some(k) = contact.waiting.iter().position(|w| *w) {
-        return Err(SolveError::NoTouchdown { axle: k + 1, t_end });
-    }
-    let b = run.best;
-    let touchdown = contact.touchdown.unwrap_or(0.0);
-    Ok(Response {
-        t_touchdown: touchdown,
-        peak_deflection: b[G_DEFL],
-        peak_moment: b[G_MMAX],
-        min_moment: Extremum::new(-b[G_MMIN].value, b[G_MMIN].t),
-        peak_accel: if b[G_ACC].value.is_finite() { b[G_ACC] } else { Extremum::new(0.0, touchdown) },
-        min_tire_force: super::min_tire(model, b[G_TIRE]),
-        peak_tire_force: b[G_TMAX],
-        liftoffs: contact.liftoffs,
-        switches: contact.switches,
-        contact_log: contact.log.clone(),
-        stage1_deflection: s1.deflection,
-        stage1_moment: s1.moment,
-        stage1_tire_forces: s1.tire,
-        static_deflection: model.deflection(&u_st),
-        static_moment: model.static_moment(&u_st, &st_tires),
-        static_tire_forces: st_tires,
-        f1_coupled_hz: f1c,
-        zeta1_coupled: z1c,
-        t_followed,
-        warnings,
-        history: run.history,
-    })
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    finish(model, st, &contact, run.best, (f1c, z1c), t_end, t_followed, run.history)
 }
 
 /// Whether a tire leaving at `tau` is already at non-positive penetration
@@ -279,27 +202,6 @@ struct Run<'a> {
 }
 
 impl Run<'_> {
-    fn tracks(&self, contact: &Contact) -> Vec<Track> {
-        let mut t = vec![
-            Track { q: out::DEFLECTION, sign: 1.0, group: G_DEFL },
-            Track { q: out::MOMENT, sign: 1.0, group: G_MMAX },
-            Track { q: out::MOMENT, sign: -1.0, group: G_MMIN },
-        ];
-        if contact.in_stage3() {
-            t.push(Track { q: out::ACCEL, sign: 1.0, group: G_ACC });
-            t.push(Track { q: out::ACCEL, sign: -1.0, group: G_ACC });
-        }
-        for (k, tire) in contact.tires.iter().enumerate() {
-            if *tire == Tire::Contact {
-                t.push(Track { q: out::TIRE0 + k, sign: 1.0, group: G_TMAX });
-                if contact.tire_window() {
-                    t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: G_TIRE });
-                }
-            }
-        }
-        t
-    }
-
     fn offer(&mut self, group: usize, value: f64, t: f64) {
         if value > self.best[group].value {
             self.best[group] = Extremum::new(value, t);
@@ -315,7 +217,7 @@ impl Run<'_> {
         t0: f64,
         horizon: f64,
     ) -> SegEnd {
-        let tracks = self.tracks(contact);
+        let tracks = tracks(contact);
         if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
             // A tire off the deck carries 0 N.
             self.offer(G_TIRE, 0.0, t0);

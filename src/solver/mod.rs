@@ -161,6 +161,143 @@ pub(crate) fn min_tire(model: &Model, best: Extremum) -> Extremum {
     Extremum::new(v, best.t)
 }
 
+/// The extrema both integrators follow, each kept as the maximum of `sign × output`.
+pub(crate) mod group {
+    /// Deflection maximum.
+    pub const DEFL: usize = 0;
+    /// Moment maximum.
+    pub const MMAX: usize = 1;
+    /// Moment minimum (stored negated).
+    pub const MMIN: usize = 2;
+    /// |acceleration| maximum, from touchdown on.
+    pub const ACC: usize = 3;
+    /// Tire force minimum (stored negated), in its window.
+    pub const TIRE: usize = 4;
+    /// Tire force maximum.
+    pub const TMAX: usize = 5;
+}
+
+/// A followed function: `sign × output q`, feeding extremum `group`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Track {
+    pub q: usize,
+    pub sign: f64,
+    pub group: usize,
+}
+
+/// The followed functions in the current contact state (the windows of SPEC's summary).
+pub(crate) fn tracks(contact: &contact::Contact) -> Vec<Track> {
+    let mut t = vec![
+        Track { q: out::DEFLECTION, sign: 1.0, group: group::DEFL },
+        Track { q: out::MOMENT, sign: 1.0, group: group::MMAX },
+        Track { q: out::MOMENT, sign: -1.0, group: group::MMIN },
+    ];
+    if contact.in_stage3() {
+        t.push(Track { q: out::ACCEL, sign: 1.0, group: group::ACC });
+        t.push(Track { q: out::ACCEL, sign: -1.0, group: group::ACC });
+    }
+    for (k, tire) in contact.tires.iter().enumerate() {
+        if *tire == contact::Tire::Contact {
+            t.push(Track { q: out::TIRE0 + k, sign: 1.0, group: group::TMAX });
+            if contact.tire_window() {
+                t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: group::TIRE });
+            }
+        }
+    }
+    t
+}
+
+/// What both integrators compute before the first step: Stage I, the final
+/// static state, the contact state at t = 0+, the Stage I extrema and history row.
+pub(crate) struct Start {
+    pub s1: Stage1,
+    pub u_static: Vec<f64>,
+    pub static_tires: Vec<f64>,
+    pub warnings: Vec<String>,
+}
+
+/// Stage I and the statics, with the contact state, extrema and history to carry forward.
+pub(crate) type Begun = (Start, contact::Contact, [Extremum; 6], Option<History>);
+
+pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
+    let s1 = stage1(model)?;
+    let all = model.all_contact();
+    let u_static = model.static_solution(all, false)?;
+    let static_tires: Vec<f64> = (0..model.n_axles)
+        .map(|k| {
+            let b = model.tire_vector(k);
+            model.axles[k].tire_stiffness * b.iter().zip(&u_static).map(|(x, y)| x * y).sum::<f64>()
+        })
+        .collect();
+    let contact = contact::Contact::at_release(model, &s1.tire);
+    let mut warnings = Vec::new();
+    if !contact.released_in_tension.is_empty() {
+        warnings.push(format!(
+            "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
+            contact.released_in_tension
+        ));
+    }
+    let best = [
+        Extremum::new(s1.deflection, 0.0),
+        Extremum::new(s1.moment, 0.0),
+        Extremum::new(-s1.moment, 0.0),
+        Extremum::new(f64::NEG_INFINITY, 0.0),
+        Extremum::new(f64::NEG_INFINITY, 0.0),
+        Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
+    ];
+    let history = history.then(|| {
+        let mut h = History::new(model.n_axles);
+        let mut vals = vec![0.0; 3 + 2 * model.n_axles];
+        vals[out::DEFLECTION] = s1.deflection;
+        vals[out::MOMENT] = s1.moment;
+        vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
+        h.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
+        h
+    });
+    Ok((Start { s1, u_static, static_tires, warnings }, contact, best, history))
+}
+
+/// The response from the integrator's extrema and final contact state.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn finish(
+    model: &Model,
+    st: Start,
+    contact: &contact::Contact,
+    best: [Extremum; 6],
+    (f1_coupled_hz, zeta1_coupled): (f64, f64),
+    t_end: f64,
+    t_followed: f64,
+    history: Option<History>,
+) -> Result<Response, SolveError> {
+    if let Some(k) = contact.waiting.iter().position(|w| *w) {
+        return Err(SolveError::NoTouchdown { axle: k + 1, t_end });
+    }
+    let touchdown = contact.touchdown.unwrap_or(0.0);
+    Ok(Response {
+        t_touchdown: touchdown,
+        peak_deflection: best[group::DEFL],
+        peak_moment: best[group::MMAX],
+        min_moment: Extremum::new(-best[group::MMIN].value, best[group::MMIN].t),
+        peak_accel: if best[group::ACC].value.is_finite() { best[group::ACC] } else { Extremum::new(0.0, touchdown) },
+        min_tire_force: min_tire(model, best[group::TIRE]),
+        peak_tire_force: best[group::TMAX],
+        liftoffs: contact.liftoffs,
+        switches: contact.switches,
+        contact_log: contact.log.clone(),
+        stage1_deflection: st.s1.deflection,
+        stage1_moment: st.s1.moment,
+        stage1_tire_forces: st.s1.tire,
+        static_deflection: model.deflection(&st.u_static),
+        static_moment: model.static_moment(&st.u_static, &st.static_tires),
+        static_tire_forces: st.static_tires,
+        f1_coupled_hz,
+        zeta1_coupled,
+        t_followed,
+        warnings: st.warnings,
+        history,
+    })
+}
+
 /// Solves one scenario with the integrator it asks for.
 pub fn simulate(sc: &Scenario, model: &Model, history: bool) -> Result<Response, crate::error::Error> {
     match sc.solver.method {

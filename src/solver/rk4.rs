@@ -4,10 +4,10 @@
 //! (a root of the event function along a partial RK4 step), peaks are
 //! refined by a parabola through the three samples around a discrete maximum.
 
-use super::contact::{Contact, EventFn, EventKind, Tire};
-use super::{coupled_first, stage1, Extremum, History, Response};
+use super::contact::{EventFn, EventKind, Tire};
+use super::{coupled_first, finish, start, tracks, Extremum, Response};
 use crate::error::SolveError;
-use crate::model::{out, Affine, Model};
+use crate::model::{Affine, Model};
 use faer::Mat;
 
 /// First-order dense form `u' = v, v' = Ak u + Ac v + g` of one configuration.
@@ -187,22 +187,10 @@ impl Tri {
 
 /// Solves the whole process of `model` to `t_end` with fixed step `dt` (s).
 pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result<Response, crate::error::Error> {
-    let s1 = stage1(model)?;
-    let all = model.all_contact();
-    let sys3 = super::lti::ModalSystem::new(model, all)?;
-    let (f1c, z1c) = coupled_first(&sys3);
-    let u_st = model.static_solution(all, false)?;
-    let st_tires: Vec<f64> =
-        (0..model.n_axles).map(|k| model.axles[k].tire_stiffness * dot(&model.tire_vector(k), &u_st)).collect();
+    let (st, mut contact, mut best, mut hist) = start(model, history.is_some())?;
+    let s1 = &st.s1;
+    let (f1c, z1c) = coupled_first(&super::lti::ModalSystem::new(model, model.all_contact())?);
     let n = model.ndof;
-    let mut contact = Contact::at_release(model, &s1.tire);
-    let mut warnings = Vec::new();
-    if !contact.released_in_tension.is_empty() {
-        warnings.push(format!(
-            "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
-            contact.released_in_tension
-        ));
-    }
     let mut systems: Vec<Dense> = Vec::new();
     let mut work = Work {
         k1: vec![0.0; 2 * n],
@@ -218,28 +206,11 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
     let mut dy1 = vec![0.0; 2 * n];
     let mut ytry = y.clone();
 
-    // Groups: deflection max, moment max, -moment max, |accel| max, -tire min.
-    let mut best = [
-        Extremum::new(s1.deflection, 0.0),
-        Extremum::new(s1.moment, 0.0),
-        Extremum::new(-s1.moment, 0.0),
-        Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
-    ];
     let offer = |best: &mut [Extremum; 6], g: usize, v: f64, t: f64| {
         if v > best[g].value {
             best[g] = Extremum::new(v, t);
         }
     };
-    let mut hist = history.map(|_| History::new(model.n_axles));
-    if let Some(hh) = hist.as_mut() {
-        let mut vals = vec![0.0; 3 + 2 * model.n_axles];
-        vals[out::DEFLECTION] = s1.deflection;
-        vals[out::MOMENT] = s1.moment;
-        vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
-        hh.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; n]].concat());
-    }
     let mut next_sample = 1i64;
     let mut t = 0.0;
     'outer: while t < t_end {
@@ -289,7 +260,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         if contact.tire_window() && contact.tires.iter().any(|x| *x != Tire::Contact) {
             offer(&mut best, 4, 0.0, t);
         }
-        for (i, &(q, sign, g)) in tracks.iter().enumerate() {
+        for (i, &super::Track { q, sign, group: g }) in tracks.iter().enumerate() {
             let f = sign * sys.eval(q, 0, &y, &dy);
             offer(&mut best, g, f, t);
             tri[i].push(t, f);
@@ -345,7 +316,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
             t += h_used;
             std::mem::swap(&mut y, &mut y1);
             std::mem::swap(&mut dy, &mut dy1);
-            for (i, &(q, sign, g)) in tracks.iter().enumerate() {
+            for (i, &super::Track { q, sign, group: g }) in tracks.iter().enumerate() {
                 let f = sign * sys.eval(q, 0, &y, &dy);
                 offer(&mut best, g, f, t);
                 tri[i].push(t, f);
@@ -363,51 +334,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
             }
         }
     }
-    if let Some(k) = contact.waiting.iter().position(|w| *w) {
-        return Err(SolveError::NoTouchdown { axle: k + 1, t_end }.into());
-    }
-    let touchdown = contact.touchdown.unwrap_or(0.0);
-    Ok(Response {
-        t_touchdown: touchdown,
-        peak_deflection: best[0],
-        peak_moment: best[1],
-        min_moment: Extremum::new(-best[2].value, best[2].t),
-        peak_accel: if best[3].value.is_finite() { best[3] } else { Extremum::new(0.0, touchdown) },
-        min_tire_force: super::min_tire(model, best[4]),
-        peak_tire_force: best[5],
-        liftoffs: contact.liftoffs,
-        switches: contact.switches,
-        contact_log: contact.log.clone(),
-        stage1_deflection: s1.deflection,
-        stage1_moment: s1.moment,
-        stage1_tire_forces: s1.tire,
-        static_deflection: model.deflection(&u_st),
-        static_moment: model.static_moment(&u_st, &st_tires),
-        static_tire_forces: st_tires,
-        f1_coupled_hz: f1c,
-        zeta1_coupled: z1c,
-        t_followed: t_end,
-        warnings,
-        history: hist,
-    })
-}
-
-/// Tracked functions `(output, sign, group)` in the current contact state.
-fn tracks(contact: &Contact) -> Vec<(usize, f64, usize)> {
-    let mut t = vec![(out::DEFLECTION, 1.0, 0), (out::MOMENT, 1.0, 1), (out::MOMENT, -1.0, 2)];
-    if contact.in_stage3() {
-        t.push((out::ACCEL, 1.0, 3));
-        t.push((out::ACCEL, -1.0, 3));
-    }
-    for (k, tire) in contact.tires.iter().enumerate() {
-        if *tire == Tire::Contact {
-            t.push((out::TIRE0 + k, 1.0, 5));
-            if contact.tire_window() {
-                t.push((out::TIRE0 + k, -1.0, 4));
-            }
-        }
-    }
-    t
+    Ok(finish(model, st, &contact, best, (f1c, z1c), t_end, t_end, hist)?)
 }
 
 fn armed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> bool {
