@@ -190,23 +190,28 @@ fn drop_closed_form(h: f64, t_end: f64) -> (f64, f64, f64) {
     (tc, kt * z_axle(0.5 * (lo + hi)), tc + 0.5 * (a + b))
 }
 
+/// SIMPLE on a 6 m span with both axles on the supports (rigid ground), dropped from 10 cm.
+fn drop_scenario(method: &str, contact: &str) -> bumpsweep::Scenario {
+    scenario(
+        SIMPLE,
+        &[
+            ("bridge.span", "6.0"),
+            ("bump.axles", "[1, 2]"),
+            ("bump.x", "6.0"),
+            ("bump.height", "0.1"),
+            ("output.x", "3.0"),
+            ("solver.method", method),
+            ("solver.contact", contact),
+            ("solver.dt", "1e-5"),
+        ],
+    )
+}
+
 #[test]
 fn symmetric_drop_on_rigid_ground_matches_closed_form() {
     let (tc, fpk, _) = drop_closed_form(0.1, 1.0);
     for (method, tol) in [("\"exact\"", 1e-10), ("\"rk4\"", 1e-8)] {
-        let sc = scenario(
-            SIMPLE,
-            &[
-                ("bridge.span", "6.0"),
-                ("bump.axles", "[1, 2]"),
-                ("bump.x", "6.0"),
-                ("bump.height", "0.1"),
-                ("output.x", "3.0"),
-                ("solver.method", method),
-                ("solver.contact", "\"bilateral\""),
-                ("solver.dt", "1e-5"),
-            ],
-        );
+        let sc = drop_scenario(method, "\"bilateral\"");
         let (m, r) = solve(&sc);
         assert_eq!((m.axle_x[0], m.axle_x[1]), (6.0, 0.0), "both axles on the supports: rigid ground");
         assert!(rel(r.t_touchdown, tc) < tol, "{method}: touchdown {} vs {tc}", r.t_touchdown);
@@ -222,18 +227,7 @@ fn symmetric_drop_on_rigid_ground_matches_closed_form() {
 fn unilateral_drop_lifts_off_when_the_closed_form_says() {
     let (tc, _, t_off) = drop_closed_form(0.1, 1.0);
     for (method, tol) in [("\"exact\"", 1e-10), ("\"rk4\"", 1e-8)] {
-        let sc = scenario(
-            SIMPLE,
-            &[
-                ("bridge.span", "6.0"),
-                ("bump.axles", "[1, 2]"),
-                ("bump.x", "6.0"),
-                ("bump.height", "0.1"),
-                ("output.x", "3.0"),
-                ("solver.method", method),
-                ("solver.dt", "1e-5"),
-            ],
-        );
+        let sc = drop_scenario(method, "\"unilateral\"");
         let (_, r) = solve(&sc);
         let lands: Vec<f64> = r.contact_log.iter().filter(|e| e.landing).map(|e| e.t).collect();
         let leaves: Vec<f64> = r.contact_log.iter().filter(|e| !e.landing).map(|e| e.t).collect();
