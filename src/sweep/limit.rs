@@ -141,17 +141,16 @@ pub struct LimitResult {
 }
 
 /// One configuration's model, its diagonalisation cache and its solves.
-struct Probe<'a> {
+struct Probe {
     model: Model,
     cache: SystemCache,
     t_end: f64,
     y_bottom: Option<f64>,
     ei: f64,
     solves: u32,
-    _sweep: &'a Sweep,
 }
 
-impl Probe<'_> {
+impl Probe {
     fn at(&mut self, h: f64) -> Result<Response, String> {
         self.model.height = h;
         self.solves += 1;
@@ -267,7 +266,6 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         y_bottom: sc.bridge.y_bottom,
         ei: sc.bridge.ei,
         solves: 0,
-        _sweep: sweep,
     };
     let outcome = (|| -> Result<(), String> {
         let (limit, note) =

@@ -10,7 +10,7 @@
 use super::Sweep;
 use crate::error::{Error, InputError, Result};
 use crate::io::summary::{self, Row};
-use crate::model::{out, Model};
+use crate::model::Model;
 use crate::scenario::Method;
 use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
 use crate::summary::Summary;
@@ -595,7 +595,6 @@ fn write_histories(path: &Path, hists: &[(u64, (Model, crate::solver::History))]
     ];
     let mut names: Vec<String> = vec!["deflection_m".into(), "moment_Nm".into(), "accel_m_s2".into()];
     names.extend((0..k_ax).map(|k| format!("tire_force_{}_N", k + 1)));
-    let _ = out::DEFLECTION;
     for n in &names {
         fields.push(Field::new(n, DataType::Float64, false));
     }
