@@ -170,3 +170,26 @@ proptest! {
         assert_agree(&text, &ex, &rk, 1e-6);
     }
 }
+
+#[test]
+fn histories_agree() {
+    // RK4's history is interpolated (cubic Hermite) inside its steps; exact's is the closed form.
+    let o = [("solver.t_end", "1.0"), ("solver.output_dt", "0.002")];
+    let (_, ex) = solve_history(&scenario(TBEAM, &[o[0], o[1], ("solver.method", "\"exact\"")]));
+    let (_, rk) = solve_history(&scenario(TBEAM, &[o[0], o[1], ("solver.method", "\"rk4\""), ("solver.dt", "1e-5")]));
+    let (he, hr) = (ex.history.unwrap(), rk.history.unwrap());
+    assert_eq!(he.t.len(), hr.t.len());
+    assert_eq!(he.stage, hr.stage);
+    let scale = he.moment.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    for i in 0..he.t.len() {
+        assert!((he.t[i] - hr.t[i]).abs() < 1e-12);
+        assert!(
+            (he.moment[i] - hr.moment[i]).abs() < 1e-6 * scale,
+            "t = {}: {} vs {}",
+            he.t[i],
+            he.moment[i],
+            hr.moment[i]
+        );
+        assert!((he.dofs[0][i] - hr.dofs[0][i]).abs() < 1e-9, "body bounce at t = {}", he.t[i]);
+    }
+}
