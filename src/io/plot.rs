@@ -241,6 +241,16 @@ pub fn svg(title: &str, xlabel: &str, ylabel: &str, series: &[Series], bands: &[
         w - l - r,
         h - t - b
     );
+    if series.len() > 1 {
+        let rows = series.len().min(16) as f64;
+        let _ = writeln!(
+            o,
+            r##"<rect x="{:.1}" y="{:.1}" width="214" height="{:.1}" fill="white" fill-opacity="0.85" stroke="#ccc"/>"##,
+            w - r - 218.0,
+            t + 6.0,
+            17.0 * rows + 8.0
+        );
+    }
     for (i, s) in series.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
         let p: Vec<String> = s.points.iter().map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y))).collect();
@@ -257,7 +267,38 @@ pub fn svg(title: &str, xlabel: &str, ylabel: &str, series: &[Series], bands: &[
             );
         }
     }
-    let _ = writeln!(o, r#"<text x="{:.1}" y="28" text-anchor="middle" font-size="16">{}</text>"#, w / 2.0, esc(title));
+    // A long title (the held parameters of a slice) wraps at ", with ", and is clipped to the width.
+    let clip = |s: &str, n: usize| {
+        if s.chars().count() > n {
+            format!("{}…", s.chars().take(n).collect::<String>())
+        } else {
+            s.to_string()
+        }
+    };
+    match title.split_once(", with ") {
+        Some((head, tail)) => {
+            let _ = writeln!(
+                o,
+                r#"<text x="{:.1}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
+                w / 2.0,
+                esc(&clip(head, 95))
+            );
+            let _ = writeln!(
+                o,
+                r##"<text x="{:.1}" y="40" text-anchor="middle" font-size="12" fill="#444">with {}</text>"##,
+                w / 2.0,
+                esc(&clip(tail, 130))
+            );
+        }
+        None => {
+            let _ = writeln!(
+                o,
+                r#"<text x="{:.1}" y="28" text-anchor="middle" font-size="16">{}</text>"#,
+                w / 2.0,
+                esc(&clip(title, 95))
+            );
+        }
+    }
     let _ = writeln!(
         o,
         r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
