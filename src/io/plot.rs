@@ -241,6 +241,12 @@ pub fn svg(title: &str, xlabel: &str, ylabel: &str, series: &[Series], bands: &[
         w - l - r,
         h - t - b
     );
+    for (i, s) in series.iter().enumerate() {
+        let c = COLOURS[i % COLOURS.len()];
+        let p: Vec<String> = s.points.iter().map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y))).collect();
+        let _ = writeln!(o, r#"<polyline fill="none" stroke="{c}" stroke-width="1.6" points="{}"/>"#, p.join(" "));
+    }
+    // The legend goes over the lines, on a translucent box.
     if series.len() > 1 {
         let rows = series.len().min(16) as f64;
         let _ = writeln!(
@@ -250,12 +256,8 @@ pub fn svg(title: &str, xlabel: &str, ylabel: &str, series: &[Series], bands: &[
             t + 6.0,
             17.0 * rows + 8.0
         );
-    }
-    for (i, s) in series.iter().enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
-        let p: Vec<String> = s.points.iter().map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y))).collect();
-        let _ = writeln!(o, r#"<polyline fill="none" stroke="{c}" stroke-width="1.6" points="{}"/>"#, p.join(" "));
-        if series.len() > 1 && i < 16 {
+        for (i, s) in series.iter().enumerate().take(16) {
+            let c = COLOURS[i % COLOURS.len()];
             let (lx, ly) = (w - r - 210.0, t + 18.0 + 17.0 * i as f64);
             let _ = writeln!(
                 o,
