@@ -54,6 +54,16 @@ pub enum SolveError {
         /// The simulated duration, s.
         t_end: f64,
     },
+    /// The state left the range in which the model means anything (a tire
+    /// deep in the deck, a body turned over, a girder folded): the answer
+    /// would be a confident wrong number, so the scenario fails instead.
+    #[error("non-physical state at t = {t:.6} s: {what}")]
+    NonPhysical {
+        /// What went out of range, with the value and the bound.
+        what: String,
+        /// Time, s.
+        t: f64,
+    },
     /// More contact events than the solver allows (chattering contact).
     #[error("more than {limit} contact events before t = {time:.6} s (chattering contact)")]
     TooManyEvents {

@@ -48,7 +48,8 @@ impl Affine {
 }
 
 /// The outputs of one contact configuration: deflection, moment,
-/// acceleration, then K tire forces, then K tire penetrations (m).
+/// acceleration, then K tire forces, K tire penetrations (m) and K tire
+/// force laws `kt δ + ct δ'` (N, whether the tire is in contact or not).
 #[derive(Debug, Clone)]
 pub struct Outputs {
     /// All functionals, indexed by [`out`] constants and [`Model::pen_index`].
@@ -195,6 +196,13 @@ impl Model {
         out::TIRE0 + self.n_axles + k
     }
 
+    /// Index of the force-law output `kt δ + ct δ'` of axle `k` in
+    /// [`Outputs::rows`]: the tire force while in contact, and what decides
+    /// when a free, still compressed tire carries load again (MODEL.md section 5).
+    pub fn law_index(&self, k: usize) -> usize {
+        out::TIRE0 + 2 * self.n_axles + k
+    }
+
     /// The tire vector `b_k = [-phi(x_k); 0; 0; e_k]`: penetration = b_k · u + r_k.
     pub fn tire_vector(&self, k: usize) -> Vec<f64> {
         let n = self.ndof;
@@ -303,7 +311,7 @@ impl Model {
             a.constant = f[j] / self.mass[j];
             a
         };
-        let mut rows = Vec::with_capacity(3 + 2 * self.n_axles);
+        let mut rows = Vec::with_capacity(3 + 3 * self.n_axles);
 
         let mut defl = zero();
         defl.row[..nm].copy_from_slice(&self.phi_out);
@@ -367,6 +375,15 @@ impl Model {
             let mut p = zero();
             p.row[..n].copy_from_slice(&self.tire_vector(k));
             rows.push(p);
+        }
+        for k in 0..self.n_axles {
+            let mut law = zero();
+            let b = self.tire_vector(k);
+            for j in 0..n {
+                law.row[j] = self.axles[k].tire_stiffness * b[j];
+                law.row[n + j] = self.axles[k].tire_damping * b[j];
+            }
+            rows.push(law);
         }
         Outputs { rows }
     }

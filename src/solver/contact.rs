@@ -10,11 +10,14 @@ use crate::scenario::ContactLaw;
 pub enum Tire {
     /// Pressing on the deck (or rigid ground).
     Contact,
-    /// Off the deck; `armed` once its penetration has been negative, so that
-    /// the next upward zero crossing is a landing.
+    /// Off the deck. A damped tire leaves where its force law
+    /// `kt δ + ct δ'` reaches zero, with its penetration δ still positive
+    /// (`compressed`): it carries load again as soon as the force law turns
+    /// positive while δ > 0, or, once δ has dropped to zero, when δ crosses
+    /// zero upward (MODEL.md section 5, the clipped Kelvin–Voigt law).
     Off {
-        /// Ready to land.
-        armed: bool,
+        /// Penetration still positive since the tire left.
+        compressed: bool,
     },
 }
 
@@ -25,8 +28,12 @@ pub enum EventKind {
     Leave(usize),
     /// Tire k's penetration crosses zero upward: it lands.
     Land(usize),
-    /// Tire k's penetration (off the deck, still compressed) reaches zero.
-    Arm(usize),
+    /// Free, still compressed tire k: its force law `kt δ + ct δ'` crosses
+    /// zero upward: it carries load again without δ having gone negative.
+    Regrip(usize),
+    /// Free, still compressed tire k: its penetration reaches zero, so the
+    /// tread is clear of the deck and the next landing is δ crossing zero upward.
+    Clear(usize),
     /// Landed tire k reaches its first force maximum.
     FirstMax(usize),
 }
@@ -81,11 +88,6 @@ pub struct Contact {
     pub log: Vec<ContactEvent>,
 }
 
-/// Penetration output index of axle k.
-fn pen(model: &Model, k: usize) -> usize {
-    model.pen_index(k)
-}
-
 impl Contact {
     /// The state at t = 0+, from the Stage I tire forces `t1` (N).
     pub fn at_release(model: &Model, t1: &[f64]) -> Self {
@@ -98,11 +100,12 @@ impl Contact {
             if model.bumped.contains(&k) {
                 // Gap with the obstacle gone: -h + T_static / kt.
                 if t1[k] / kt - model.height < 0.0 {
-                    tires[k] = Tire::Off { armed: true };
+                    tires[k] = Tire::Off { compressed: false };
                     waiting[k] = true;
                 }
             } else if model.contact == ContactLaw::Unilateral && t1[k] < 0.0 {
-                tires[k] = Tire::Off { armed: true };
+                // In tension at rest: its penetration is negative.
+                tires[k] = Tire::Off { compressed: false };
                 released.push(k + 1);
             }
         }
@@ -145,31 +148,32 @@ impl Contact {
                         v.push(EventFn { kind: EventKind::FirstMax(k), q: out::TIRE0 + k, d: 1, sign: 1.0 });
                     }
                 }
-                Tire::Off { armed: true } => {
-                    v.push(EventFn { kind: EventKind::Land(k), q: pen(model, k), d: 0, sign: -1.0 })
+                Tire::Off { compressed: false } => {
+                    v.push(EventFn { kind: EventKind::Land(k), q: model.pen_index(k), d: 0, sign: -1.0 })
                 }
-                Tire::Off { armed: false } => {
-                    v.push(EventFn { kind: EventKind::Arm(k), q: pen(model, k), d: 0, sign: 1.0 })
+                Tire::Off { compressed: true } => {
+                    v.push(EventFn { kind: EventKind::Regrip(k), q: model.law_index(k), d: 0, sign: -1.0 });
+                    v.push(EventFn { kind: EventKind::Clear(k), q: model.pen_index(k), d: 0, sign: 1.0 });
                 }
             }
         }
         v
     }
 
-    /// Applies event `ev` at time `t`; `armed` tells a leaving tire whether its
-    /// penetration is already non-positive (undamped tire) or still positive.
-    pub fn apply(&mut self, ev: EventKind, t: f64, armed: bool) {
+    /// Applies event `ev` at time `t`; `compressed` tells a leaving tire whether
+    /// its penetration is still positive (a damped tire) or already zero.
+    pub fn apply(&mut self, ev: EventKind, t: f64, compressed: bool) {
         match ev {
             EventKind::Leave(k) => {
                 self.log.push(ContactEvent { t, axle: k, landing: false });
-                self.tires[k] = Tire::Off { armed };
+                self.tires[k] = Tire::Off { compressed };
                 self.first_max_pending[k] = false;
                 if self.first_landing.is_some() {
                     self.liftoffs += 1;
                 }
                 self.switches += 1;
             }
-            EventKind::Land(k) => {
+            EventKind::Land(k) | EventKind::Regrip(k) => {
                 self.log.push(ContactEvent { t, axle: k, landing: true });
                 self.tires[k] = Tire::Contact;
                 self.switches += 1;
@@ -182,7 +186,7 @@ impl Contact {
                     }
                 }
             }
-            EventKind::Arm(k) => self.tires[k] = Tire::Off { armed: true },
+            EventKind::Clear(k) => self.tires[k] = Tire::Off { compressed: false },
             EventKind::FirstMax(k) => {
                 self.first_max_pending[k] = false;
             }

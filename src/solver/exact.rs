@@ -117,23 +117,32 @@ pub fn solve_with(
         let sys = cache.get(model, contact.mask(), grid)?;
         sys.start(&u, &v, &mut seg);
         let evs = contact.event_fns(model);
-        if let Some(ev) = immediate(&seg, &evs) {
-            let armed = leaving_armed(model, &seg, ev.kind, 0.0);
-            contact.apply(ev.kind, t, armed);
+        if let Some(ev) = immediate(&seg, &evs, model, (&u, &v), &st.static_tires) {
+            let compressed = leaving_compressed(model, &seg, ev.kind, 0.0);
+            contact.apply(ev.kind, t, compressed);
             continue;
         }
         let horizon = t_end - t;
         if horizon <= 0.0 {
             break;
         }
-        let end = run.segment(sys, &seg, &contact, &evs, t, horizon);
+        // An event function starting within rounding below zero and rising
+        // (the tire has just switched the other way) is not a crossing.
+        let ev_tol: Vec<f64> = evs
+            .iter()
+            .map(|e| {
+                IMMEDIATE_BAND * 1e-10 * scale_of(&seg, e.q, e.d).max(state_scale(model, e, &u, &v, &st.static_tires))
+            })
+            .collect();
+        let end = run.segment(sys, &seg, &contact, (&evs, &ev_tol), t, horizon);
         let mut z = Vec::new();
         seg.exps(end.tau, &mut z);
-        let event = end.event.map(|e| (e, leaving_armed(model, &seg, e.kind, end.tau)));
+        let event = end.event.map(|e| (e, leaving_compressed(model, &seg, e.kind, end.tau)));
         sys.state(&seg, end.tau, &z, &mut u, &mut v);
         t += end.tau;
+        st.sanity.check(model, &u, t)?;
         match event {
-            Some((e, armed)) => contact.apply(e.kind, t, armed),
+            Some((e, compressed)) => contact.apply(e.kind, t, compressed),
             None => {
                 if end.stopped {
                     t_followed = t;
@@ -145,16 +154,16 @@ pub fn solve_with(
     finish(model, st, &contact, run.best, (f1c, z1c), t_end, t_followed, run.history)
 }
 
-/// Whether a tire leaving at `tau` is already at non-positive penetration
-/// (always so without tire damping, where the force and penetration vanish together).
-fn leaving_armed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> bool {
+/// Whether a tire leaving at `tau` still has a positive penetration (never
+/// so without tire damping, where the force and penetration vanish together).
+fn leaving_compressed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> bool {
     let EventKind::Leave(k) = kind else {
         return false;
     };
     if model.axles[k].tire_damping == 0.0 {
-        return true;
+        return false;
     }
-    seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau)) <= 0.0
+    seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau)) > 0.0
 }
 
 fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
@@ -163,16 +172,58 @@ fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
     base + seg.envelope(q, d, &ones)
 }
 
-/// An event already due at the start of a segment.
-fn immediate(seg: &Segment, evs: &[EventFn]) -> Option<EventFn> {
+/// The size of the terms that make up a tire's penetration or force law in
+/// state `(u, v)`: where they cancel (a tire at a switching point) the
+/// closed form's own coefficients can all be tiny (free flight), and a
+/// tolerance relative to them would read rounding as a crossing.
+fn state_scale(model: &Model, e: &EventFn, u: &[f64], v: &[f64], ref_force: &[f64]) -> f64 {
+    let (k, d) = match e.kind {
+        EventKind::Leave(k) | EventKind::Land(k) | EventKind::Regrip(k) | EventKind::Clear(k) => (k, e.d),
+        EventKind::FirstMax(_) => return 0.0,
+    };
+    let b = model.tire_vector(k);
+    let su: f64 = b.iter().zip(u).map(|(x, y)| (x * y).abs()).sum();
+    let sv: f64 = b.iter().zip(v).map(|(x, y)| (x * y).abs()).sum();
+    let a = &model.axles[k];
+    // The static tire force (and compression) floors the scale: at a
+    // lift-off the penetration's terms are all near zero.
+    let f_ref = ref_force[k].abs();
+    if e.q == model.pen_index(k) {
+        if d == 0 {
+            su.max(f_ref / a.tire_stiffness)
+        } else {
+            sv
+        }
+    } else {
+        (a.tire_stiffness * su + a.tire_damping * sv).max(f_ref)
+    }
+}
+
+/// How far past its surface (in units of the rounding tolerance) an event
+/// function must be to be due at once whatever its direction.
+pub(crate) const IMMEDIATE_BAND: f64 = 100.0;
+
+/// An event already due at the start of a segment in state `(u, v)`: past
+/// its switching surface beyond rounding, or on it and moving the wrong way.
+fn immediate(
+    seg: &Segment,
+    evs: &[EventFn],
+    model: &Model,
+    (u, v): (&[f64], &[f64]),
+    ref_force: &[f64],
+) -> Option<EventFn> {
     let z = vec![c64::new(1.0, 0.0); seg.h];
     for e in evs {
-        let tol = 1e-10 * scale_of(seg, e.q, e.d);
+        let tol = 1e-10 * scale_of(seg, e.q, e.d).max(state_scale(model, e, u, v, ref_force));
         let f0 = e.sign * seg.eval(e.q, e.d, 0.0, &z);
         if f0 > tol {
             continue;
         }
-        if f0 < -tol {
+        // Within rounding of its surface the direction decides, in a band
+        // wider below than above: a tire that has just left (or landed) sits
+        // a rounding error on the far side of the opposite event's surface,
+        // and firing that event would switch it back and forth for ever.
+        if f0 < -IMMEDIATE_BAND * tol {
             return Some(*e);
         }
         let f1 = e.sign * seg.eval(e.q, e.d + 1, 0.0, &z);
@@ -213,7 +264,7 @@ impl Run<'_> {
         sys: &ModalSystem,
         seg: &Segment,
         contact: &Contact,
-        evs: &[EventFn],
+        (evs, ev_tol): (&[EventFn], &[f64]),
         t0: f64,
         horizon: f64,
     ) -> SegEnd {
@@ -230,7 +281,6 @@ impl Run<'_> {
         let mut za = vec![1.0; h];
         let mut zb = vec![c64::new(0.0, 0.0); h];
         let tr_tol: Vec<f64> = tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)).collect();
-        let ev_tol: Vec<f64> = evs.iter().map(|e| 1e-10 * scale_of(seg, e.q, e.d)).collect();
         let mut tr_slack: Vec<f64> = tracks.iter().map(|tr| seg.slack(tr.q, 0, &za, dt)).collect();
         let mut ev_slack: Vec<f64> = evs.iter().map(|e| seg.slack(e.q, e.d, &za, dt)).collect();
         let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();

@@ -214,6 +214,61 @@ pub(crate) struct Start {
     pub u_static: Vec<f64>,
     pub static_tires: Vec<f64>,
     pub warnings: Vec<String>,
+    /// Bounds of a physical state, from the statics.
+    pub sanity: Sanity,
+}
+
+/// Bounds beyond which a state is not physical whatever the input: they
+/// sit far outside any response of a bump test, so they never cut a real
+/// answer, and far inside the states a wrong contact law or a unit slip
+/// produces (an axle 32 m below the deck).
+#[derive(Debug, Clone)]
+pub(crate) struct Sanity {
+    /// Largest tire penetration, per axle, m: 10 × its larger static
+    /// compression (Stage I or final), and at least 0.3 m (about a truck
+    /// tire's section height: beyond it the rim is in the deck).
+    pub penetration: Vec<f64>,
+    /// Largest body pitch, rad (20°).
+    pub pitch: f64,
+    /// Largest deflection at the section, m (span / 20).
+    pub deflection: f64,
+}
+
+impl Sanity {
+    fn new(model: &Model, stage1: &[f64], final_static: &[f64]) -> Self {
+        let penetration = (0..model.n_axles)
+            .map(|k| {
+                let kt = model.axles[k].tire_stiffness;
+                (10.0 * stage1[k].abs().max(final_static[k].abs()) / kt).max(0.3)
+            })
+            .collect();
+        Sanity { penetration, pitch: 20f64.to_radians(), deflection: model.span / 20.0 }
+    }
+
+    /// Fails when displacements `u` at time `t` (s) are out of bounds.
+    pub fn check(&self, model: &Model, u: &[f64], t: f64) -> Result<(), SolveError> {
+        let fail = |what: String| Err(SolveError::NonPhysical { what, t });
+        for k in 0..model.n_axles {
+            let b = model.tire_vector(k);
+            let pen: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum();
+            if !(pen <= self.penetration[k]) {
+                return fail(format!(
+                    "tire of axle {} is {pen:.4} m into the deck (bound {:.3} m, 10 × its static compression)",
+                    k + 1,
+                    self.penetration[k]
+                ));
+            }
+        }
+        let pitch = u[model.n_modes + 1];
+        if !(pitch.abs() <= self.pitch) {
+            return fail(format!("body pitch {:.1}° (bound 20°)", pitch.to_degrees()));
+        }
+        let w = model.deflection(u);
+        if !(w.abs() <= self.deflection) {
+            return fail(format!("deflection {w:.4} m at the section (bound span / 20 = {:.3} m)", self.deflection));
+        }
+        Ok(())
+    }
 }
 
 /// Stage I and the statics, with the contact state, extrema and history to carry forward.
@@ -247,14 +302,16 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
     ];
     let history = history.then(|| {
         let mut h = History::new(model.n_axles);
-        let mut vals = vec![0.0; 3 + 2 * model.n_axles];
+        let mut vals = vec![0.0; 3 + 3 * model.n_axles];
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
         vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
         h.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
         h
     });
-    Ok((Start { s1, u_static, static_tires, warnings }, contact, best, history))
+    let sanity = Sanity::new(model, &s1.tire, &static_tires);
+    sanity.check(model, &s1.u, 0.0)?;
+    Ok((Start { s1, u_static, static_tires, warnings, sanity }, contact, best, history))
 }
 
 /// The response from the integrator's extrema and final contact state.
@@ -269,6 +326,16 @@ pub(crate) fn finish(
     t_followed: f64,
     history: Option<History>,
 ) -> Result<Response, SolveError> {
+    if best[group::DEFL].value.abs() > st.sanity.deflection {
+        return Err(SolveError::NonPhysical {
+            what: format!(
+                "peak deflection {:.4} m at the section (bound span / 20 = {:.3} m)",
+                best[group::DEFL].value,
+                st.sanity.deflection
+            ),
+            t: best[group::DEFL].t,
+        });
+    }
     if let Some(k) = contact.waiting.iter().position(|w| *w) {
         return Err(SolveError::NoTouchdown { axle: k + 1, t_end });
     }

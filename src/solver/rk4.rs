@@ -235,7 +235,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
             let scale = sys.rows[e.q].row.iter().zip(&y).map(|(a, b)| (a * b).abs()).sum::<f64>()
                 + sys.rows[e.q].constant.abs();
             let tol = 1e-10 * if e.d == 0 { scale } else { scale / dt };
-            let due_now = if f0 < -tol {
+            let due_now = if f0 < -super::exact::IMMEDIATE_BAND * tol {
                 true
             } else if f0 <= tol {
                 // Direction from one tiny step.
@@ -251,8 +251,8 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
             }
         }
         if let Some(e) = due {
-            let armed = armed_after(model, sys, e.kind, &y);
-            contact.apply(e.kind, t, armed);
+            let compressed = compressed_after(model, sys, e.kind, &y);
+            contact.apply(e.kind, t, compressed);
             continue;
         }
         let tracks = tracks(&contact);
@@ -324,9 +324,12 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
                     offer(&mut best, g, fv, tv);
                 }
             }
+            if first.is_some() || t >= t_end - 1e-12 * dt {
+                st.sanity.check(model, &y[..n], t)?;
+            }
             if let Some((_, e)) = first {
-                let armed = armed_after(model, sys, e.kind, &y);
-                contact.apply(e.kind, t, armed);
+                let compressed = compressed_after(model, sys, e.kind, &y);
+                contact.apply(e.kind, t, compressed);
                 continue 'outer;
             }
             if t >= t_end - 1e-12 * dt {
@@ -337,11 +340,12 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
     Ok(finish(model, st, &contact, best, (f1c, z1c), t_end, t_end, hist)?)
 }
 
-fn armed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> bool {
+/// Whether a tire that has just left still has a positive penetration.
+fn compressed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> bool {
     let EventKind::Leave(k) = kind else {
         return false;
     };
-    model.axles[k].tire_damping == 0.0 || sys.eval(model.pen_index(k), 0, y, y) <= 0.0
+    model.axles[k].tire_damping != 0.0 && sys.eval(model.pen_index(k), 0, y, y) > 0.0
 }
 
 /// Root of `g` in `(a, b]` with g(a) > 0 ≥ g(b), by the Illinois variant of regula falsi.

@@ -1,0 +1,175 @@
+//! The corrected contact law of MODEL.md section 5: a damped tire that
+//! leaves the deck while still compressed lands again when its force law
+//! `kt δ + ct δ'` turns positive, without its penetration going negative.
+//!
+//! Oracle: a rigid vehicle (suspension 1e6 × stiffer than the tires,
+//! about critically damped against the axle) on a
+//! rigid girder (first frequency ~160 kHz; its undamped ringing after
+//! the damped tire's force jump at landing shifts the lift-off by ~1e-7 s) is one mass M on one Kelvin–Voigt
+//! tire (2 kt, 2 ct). Dropped from the obstacle it falls freely, lands,
+//! follows the closed-form damped oscillator until its force reaches zero
+//! on the rebound, flies on a parabola and regrips at the closed-form time
+//! `s* = -2 (K v0 + C g) / (K g)`. None of it is computed by the solver.
+
+mod common;
+use bumpsweep::solver::contact::ContactEvent;
+use common::*;
+
+const G: f64 = 9.80665;
+
+/// The rigid vehicle's vertical stiffness, 2 kt. The 1e12 N/m suspensions in
+/// series with the tires soften it by kt / ks = 1e-6 and delay the force by
+/// ~ct / ks = 2e-8 s: a few 1e-8 s on the times compared below.
+const K_TIRES: f64 = 2.0e6;
+
+/// Both axles of a symmetric, nearly rigid vehicle on the obstacle.
+const RIGID_DROP: &str = r#"
+[bridge]
+span = 10.0
+EI = 1.0e17
+mass_per_length = 1000.0
+damping_ratio = 0.0
+modes = 1
+
+[deck]
+method = "given"
+eta = 1.0
+
+[vehicle]
+body_mass = 2800.0
+pitch_inertia = 4000.0
+[[vehicle.axles]]
+offset = 1.0
+mass = 100.0
+suspension_stiffness = 1.0e12
+suspension_damping = 1.0e7
+tire_stiffness = 1.0e6
+tire_damping = 2.0e4
+[[vehicle.axles]]
+offset = -1.0
+mass = 100.0
+suspension_stiffness = 1.0e12
+suspension_damping = 1.0e7
+tire_stiffness = 1.0e6
+tire_damping = 2.0e4
+
+[bump]
+height = 0.1
+axles = [1, 2]
+x = 6.0
+
+[solver]
+t_end = 0.6
+"#;
+
+/// The 1-DOF oracle: (landing, lift-off, regrip) times and the least
+/// penetration in flight, for mass `m`, stiffness `k`, damping `c`, drop `h`.
+fn one_dof(m: f64, k: f64, c: f64, h: f64) -> (f64, f64, f64, f64) {
+    let ds = m * G / k;
+    let fall = h - ds;
+    let v = (2.0 * G * fall).sqrt();
+    let t_land = (2.0 * fall / G).sqrt();
+    let wn = (k / m).sqrt();
+    let zeta = c / (2.0 * (k * m).sqrt());
+    let wd = wn * (1.0 - zeta * zeta).sqrt();
+    let (a, b) = (-ds, (v - zeta * wn * ds) / wd);
+    let state = |t: f64| {
+        let e = (-zeta * wn * t).exp();
+        let (s, co) = (wd * t).sin_cos();
+        let d = ds + e * (a * co + b * s);
+        let dv = e * ((-zeta * wn * a + wd * b) * co + (-zeta * wn * b - wd * a) * s);
+        (d, dv)
+    };
+    let force = |t: f64| {
+        let (d, dv) = state(t);
+        k * d + c * dv
+    };
+    // First downward zero of the force after it has risen: scan, then bisect.
+    let dt = 1e-5;
+    let mut t = dt;
+    while force(t + dt) > 0.0 {
+        t += dt;
+        assert!(t < 1.0, "oracle: the tire never leaves");
+    }
+    let (mut lo, mut hi) = (t, t + dt);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if force(mid) > 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let tau = 0.5 * (lo + hi);
+    let (d0, v0) = state(tau);
+    let s_star = -2.0 * (k * v0 + c * G) / (k * G);
+    let d_min = d0 - v0 * v0 / (2.0 * G);
+    (t_land, t_land + tau, t_land + tau + s_star, d_min)
+}
+
+fn times(log: &[ContactEvent], landing: bool) -> Vec<f64> {
+    log.iter().filter(|e| e.landing == landing).map(|e| e.t).collect()
+}
+
+#[test]
+fn compressed_tire_regrips_at_the_closed_form_time() {
+    let (t_land, t_off, t_regrip, d_min) = one_dof(3000.0, K_TIRES, 4.0e4, 0.1);
+    // The case is the one the old law got wrong: it leaves compressed, and
+    // its penetration stays positive in flight (0.87 mm at its least).
+    assert!(d_min > 5e-4, "oracle case must stay compressed in flight: {d_min}");
+    for method in ["\"exact\"", "\"rk4\""] {
+        let sc = scenario(RIGID_DROP, &[("solver.method", method), ("solver.dt", "1e-6")]);
+        let (_, r) = solve(&sc);
+        let lands = times(&r.contact_log, true);
+        let offs = times(&r.contact_log, false);
+        assert!(lands.len() >= 4 && offs.len() >= 2, "{method}: log {:?}", r.contact_log);
+        for (what, got, want) in [
+            ("landing, axle 1", lands[0], t_land),
+            ("landing, axle 2", lands[1], t_land),
+            ("lift-off, axle 1", offs[0], t_off),
+            ("lift-off, axle 2", offs[1], t_off),
+            ("regrip, axle 1", lands[2], t_regrip),
+            ("regrip, axle 2", lands[3], t_regrip),
+        ] {
+            // The vehicle and girder are rigid to ~1e-6 of the tire compliance; rk4
+            // locates its events to ~1e-8 s at dt = 1e-6 s.
+            assert!((got - want).abs() < 5e-7, "{method}: {what}: {got} s vs closed form {want} s");
+        }
+        assert_eq!(r.liftoffs as usize, offs.len(), "{method}");
+        // It comes back to rest on the deck: final static tire forces carry the vehicle.
+        let total: f64 = r.static_tire_forces.iter().sum();
+        assert!(rel(total, 3000.0 * G) < 1e-9);
+    }
+}
+
+#[test]
+fn undamped_tire_needs_negative_penetration_and_gets_it() {
+    // Without tire damping the force and penetration vanish together: the
+    // flight is the classic bouncing ball, landing again at δ = 0 after
+    // 2 |v0| / g, with |v0| the rebound speed at δ = 0.
+    let sc = scenario(
+        RIGID_DROP,
+        &[
+            ("vehicle.axles.1.tire_damping", "0.0"),
+            ("vehicle.axles.2.tire_damping", "0.0"),
+            ("bump.height", "0.2"),
+            ("solver.t_end", "1.0"),
+        ],
+    );
+    let (_, r) = solve(&sc);
+    let lands = times(&r.contact_log, true);
+    let offs = times(&r.contact_log, false);
+    let (m, k) = (3000.0, K_TIRES);
+    let ds = m * G / k;
+    let v = (2.0 * G * (0.2 - ds)).sqrt();
+    let t_land = (2.0 * (0.2 - ds) / G).sqrt();
+    // Contact: δ = ds + A sin(ωt − φ) with sin φ = ds / A, back at δ = 0 at
+    // ωt = π + 2φ with speed −v (energy), then a flight of 2 v / g.
+    let w = (k / m).sqrt();
+    let amp = (ds * ds + (v / w).powi(2)).sqrt();
+    let t_contact = (std::f64::consts::PI + 2.0 * (ds / amp).asin()) / w;
+    assert!((lands[0] - t_land).abs() < 5e-7, "landing {} vs {t_land}", lands[0]);
+    assert!((offs[0] - (t_land + t_contact)).abs() < 5e-7, "lift-off {} vs {}", offs[0], t_land + t_contact);
+    let t_again = t_land + t_contact + 2.0 * v / G;
+    assert!((lands[2] - t_again).abs() < 5e-7, "second landing {} vs {t_again}", lands[2]);
+}
