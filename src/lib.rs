@@ -17,7 +17,8 @@
 //!    Stage III (coupled decay), with unilateral or bilateral tire contact.
 //!    [`solver::exact`] solves each contact configuration in closed form;
 //!    [`solver::rk4`] is the paper's fixed-step integrator, kept as a check.
-//! 4. [`summary`] — the summary row (SPEC column names, SI units).
+//! 4. [`summary`] — the summary row (SPEC column names, SI units), with the
+//!    plausibility warnings of [`checks`] (unit slips named by their key).
 //! 5. [`io`] — sinks: time histories (CSV or Parquet), summary parts and
 //!    `limits.parquet` (zstd Parquet, written atomically), SVG plots.
 //! 6. [`sweep`] — the sweep file and its lazy plan ([`sweep::Sweep`]), the
@@ -31,6 +32,7 @@
 // iterator form clippy suggests obscures the equations they transcribe.
 #![allow(clippy::needless_range_loop)]
 
+pub mod checks;
 pub mod error;
 pub mod io;
 pub mod model;

@@ -30,6 +30,9 @@ enum Command {
         /// Write the time history to FILE (Parquet, or CSV when FILE ends in .csv).
         #[arg(long, value_name = "FILE")]
         history: Option<PathBuf>,
+        /// Treat plausibility warnings (likely unit slips) as errors (exit 2).
+        #[arg(long)]
+        strict: bool,
     },
     /// Show a sweep's axes, scenario count and estimated run time, without running it.
     Plan {
@@ -70,6 +73,9 @@ enum Command {
         /// No progress output.
         #[arg(long, short)]
         quiet: bool,
+        /// Treat plausibility warnings (likely unit slips) as errors (exit 2), checked before anything runs.
+        #[arg(long)]
+        strict: bool,
     },
     /// Plot as SVG: a history file (moment against time, stages shaded) or a sweep's results
     /// (peak moment against obstacle height, one line per configuration).
@@ -99,6 +105,9 @@ enum Command {
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
+        /// Treat plausibility warnings (likely unit slips) as errors (exit 2), checked before anything runs.
+        #[arg(long)]
+        strict: bool,
     },
 }
 
@@ -130,14 +139,17 @@ fn main() -> ExitCode {
     }
     let cli = Cli::parse();
     let res = match cli.command {
-        Command::Simulate { scenario, json, history } => simulate(&scenario, json, history.as_deref()),
+        Command::Simulate { scenario, json, history, strict } => simulate(&scenario, json, history.as_deref(), strict),
         Command::Plan { sweep, threads } => plan(&sweep, threads),
-        Command::Run { sweep, out, shard, resume, force, threads, histories, no_reuse, part_rows, quiet } => run(
-            &sweep,
-            RunOptions { out, shard: None, resume, force, threads, histories, no_reuse, quiet, part_rows },
-            shard.as_deref(),
-        ),
-        Command::Limit { sweep, out, threads } => limits(&sweep, &out, threads),
+        Command::Run { sweep, out, shard, resume, force, threads, histories, no_reuse, part_rows, quiet, strict } => {
+            run(
+                &sweep,
+                RunOptions { out, shard: None, resume, force, threads, histories, no_reuse, quiet, part_rows },
+                shard.as_deref(),
+                strict,
+            )
+        }
+        Command::Limit { sweep, out, threads, strict } => limits(&sweep, &out, threads, strict),
         Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
     match res {
@@ -156,11 +168,25 @@ fn main() -> ExitCode {
     }
 }
 
-fn simulate(path: &std::path::Path, json: bool, history: Option<&std::path::Path>) -> Result<(), Failure> {
+fn simulate(path: &std::path::Path, json: bool, history: Option<&std::path::Path>, strict: bool) -> Result<(), Failure> {
     let name = path.display().to_string();
     let sc = Scenario::from_file(path)?;
     let (model, resp) = run_scenario(&sc, &name, history.is_some())?;
     let summary = Summary::new(&sc, &model, &resp);
+    let checks = bumpsweep::checks::plausibility(
+        &sc,
+        &model,
+        &bumpsweep::checks::Statics {
+            deflection: resp.static_deflection,
+            moment: resp.static_moment,
+            tire_forces: &resp.static_tire_forces,
+        },
+    );
+    if strict {
+        if let Some(w) = checks.first() {
+            return Err(InputError::new(&name, w.key, format!("{} (--strict)", w.message)).into());
+        }
+    }
     if let (Some(p), Some(h)) = (history, resp.history.as_ref()) {
         io::history::write(p, &model, h)?;
     }
@@ -174,6 +200,60 @@ fn simulate(path: &std::path::Path, json: bool, history: Option<&std::path::Path
     }
     for w in &resp.warnings {
         eprintln!("warning: {w}");
+    }
+    for w in &checks {
+        eprintln!("warning: {name}: {w}");
+    }
+    Ok(())
+}
+
+/// The plausibility warnings of a sweep, checked on the first and last
+/// scenario of every configuration (the height axis is innermost), each
+/// distinct message once with how many configurations it concerns.
+fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
+    let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
+    for g in 0..sweep.groups() {
+        let ids = [g * sweep.group_len(), (g + 1) * sweep.group_len() - 1];
+        let mut seen_here: Vec<&'static str> = Vec::new();
+        for id in ids {
+            let Ok(sc) = sweep.scenario(id) else { continue };
+            let model = bumpsweep::Model::new(&sc);
+            let Ok((u, tires)) = bumpsweep::solver::final_static(&model) else { continue };
+            let st = bumpsweep::checks::Statics {
+                deflection: model.deflection(&u),
+                moment: model.static_moment(&u, &tires),
+                tire_forces: &tires,
+            };
+            for w in bumpsweep::checks::plausibility(&sc, &model, &st) {
+                if seen_here.contains(&w.key) {
+                    continue;
+                }
+                seen_here.push(w.key);
+                match out.iter_mut().find(|(o, _)| o.key == w.key) {
+                    Some((_, n)) => *n += 1,
+                    None => out.push((w, 1)),
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Prints a sweep's plausibility warnings, or fails on the first with `strict`.
+fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
+    let ws = sweep_warnings(sweep);
+    if strict {
+        if let Some((w, n)) = ws.first() {
+            return Err(InputError::new(
+                &sweep.file,
+                w.key,
+                format!("{} ({n} configuration(s); --strict)", w.message),
+            )
+            .into());
+        }
+    }
+    for (w, n) in &ws {
+        eprintln!("warning: {}: {w} ({n} configuration(s))", sweep.file);
     }
     Ok(())
 }
@@ -199,6 +279,7 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         s.body_mass_kg,
         s.lateral_m
     );
+    print_truck(sc, s, r);
     println!();
     println!("Stage I     static moment {:>12.3} kN·m  (obstacle in place)", s.stage1_moment_nm / 1e3);
     if s.t_touchdown_s > 0.0 {
@@ -226,9 +307,29 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
     println!("min moment      {:>12.3} kN·m  at t = {:.5} s", s.min_moment_nm / 1e3, s.t_min_moment_s);
     println!("static moment   {:>12.3} kN·m  (vehicle at rest, no obstacle)", s.static_moment_nm / 1e3);
     println!("DAF             {:>12.4}       (impact coefficient {:.4})", s.daf, s.impact_coefficient);
+    println!(
+        "dead load       {:>12.3} kN·m  ({}); dead + peak {:.3} kN·m",
+        s.dead_load_moment_nm / 1e3,
+        if sc.bridge.dead_load_moment.is_some() {
+            "bridge.dead_load_moment".to_string()
+        } else {
+            format!("self-weight + {:.0} N/m superimposed", sc.bridge.superimposed_dead_load)
+        },
+        s.total_peak_moment_nm / 1e3
+    );
     if let Some(d) = sc.bridge.design_moment {
-        println!("design moment   {:>12.3} kN·m  (peak uses {:.1} %)", d / 1e3, 100.0 * s.peak_moment_nm / d);
+        println!(
+            "design moment   {:>12.3} kN·m  (vehicle moment alone uses {:.1} % of it; dead + vehicle uses {:.1} %)",
+            d / 1e3,
+            100.0 * s.peak_moment_nm / d,
+            100.0 * s.total_peak_moment_nm / d
+        );
     }
+    println!(
+        "decay signal    {:>12.3} kN·m  (largest moment excursion from the final static value after touchdown{})",
+        s.decay_moment_amplitude_nm / 1e3,
+        s.decay_strain_amplitude.map_or(String::new(), |e| format!("; {:.2} µε", e * 1e6))
+    );
     match s.peak_strain {
         Some(e) => println!("peak strain     {:>12.3} µε", e * 1e6),
         None => println!("peak strain     (give bridge.y_bottom)"),
@@ -238,9 +339,57 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         "peak accel      {:>12.4} m/s²  at t = {:.5} s (modes ≤ {} Hz)",
         s.peak_accel_m_s2, s.t_peak_accel_s, sc.output.accel_cutoff_hz
     );
+    println!(
+        "peak tire force {:>12.3} kN    axle {} at t = {:.5} s",
+        s.peak_tire_force_n / 1e3,
+        s.peak_tire_force_axle,
+        s.t_peak_tire_force_s
+    );
     match s.min_tire_force_n {
         Some(f) => println!("min tire force  {:>12.3} kN    ({} lift-off(s))", f / 1e3, s.liftoffs),
         None => println!("min tire force  (no landing maximum before t_end)"),
+    }
+}
+
+/// The truck as an engineer knows it: gross mass, static axle loads (given
+/// beside achieved), and which axles stand off the span.
+fn print_truck(sc: &Scenario, s: &Summary, r: &bumpsweep::Response) {
+    let loads: Vec<String> = s.static_axle_loads_n.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
+    println!(
+        "truck       gross {:.0} kg ({:.1} kN), {} axles; static axle loads on rigid ground {} kN",
+        s.gross_mass_kg,
+        s.gross_mass_kg * bumpsweep::scenario::STANDARD_GRAVITY / 1e3,
+        sc.vehicle.axles.len(),
+        loads.join(" / ")
+    );
+    if let Some(g) = &sc.vehicle.given_axle_loads {
+        let given: Vec<String> = g.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
+        let worst = g.iter().zip(&s.static_axle_loads_n).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        println!(
+            "            given {} kN (largest difference {:.2} kN); body {:.0} kg with its CG where the given loads balance",
+            given.join(" / "),
+            worst / 1e3,
+            sc.vehicle.body_mass
+        );
+        if g.len() >= 3 {
+            println!(
+                "            {} axles on a rigid body are statically indeterminate: the split follows each axle's \
+                 suspension and tire stiffness in series, so it can differ from the weighbridge's",
+                g.len()
+            );
+        }
+    }
+    let deck: Vec<String> = r.static_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
+    println!("            tire forces at rest on the deck {} kN", deck.join(" / "));
+    let xs = sc.axle_positions();
+    let off: Vec<String> = xs
+        .iter()
+        .enumerate()
+        .filter(|(_, x)| **x <= 0.0 || **x >= sc.bridge.span)
+        .map(|(k, x)| format!("axle {} at x = {x:.2} m", k + 1))
+        .collect();
+    if !off.is_empty() {
+        println!("            off the span, on rigid ground: {}", off.join(", "));
     }
 }
 
@@ -301,8 +450,9 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     Ok(())
 }
 
-fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>) -> Result<(), Failure> {
+fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict: bool) -> Result<(), Failure> {
     let sweep = Sweep::from_file(path)?;
+    check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
     opts.shard = match shard {
         Some(s) => Some(runner::parse_shard(s).map_err(|m| InputError::new(&name, "--shard", m))?),
@@ -346,9 +496,10 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>) -> Res
     Ok(())
 }
 
-fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
+fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>, strict: bool) -> Result<(), Failure> {
     use rayon::prelude::*;
     let sweep = Sweep::from_file(path)?;
+    check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
     let spec = sweep.limit.clone().ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
     let pool = rayon::ThreadPoolBuilder::new()

@@ -89,7 +89,30 @@ pub struct Summary {
     pub contact_switches: u32,
     /// Time up to which the response was followed, s.
     pub t_followed_s: f64,
-    /// Warnings, "; "-separated (empty when none).
+    /// Free-decay signal: largest excursion of the moment from its final
+    /// static value from touchdown on, N·m (what the gauges ring with; the
+    /// minimum useful height is judged on it, never on `peak_moment_Nm`).
+    #[serde(rename = "decay_moment_amplitude_Nm")]
+    pub decay_moment_amplitude_nm: f64,
+    /// That amplitude as bottom-fibre strain (null without `bridge.y_bottom`).
+    pub decay_strain_amplitude: Option<f64>,
+    /// Dead-load moment at the section, N·m (given, or self-weight plus superimposed dead load).
+    #[serde(rename = "dead_load_moment_Nm")]
+    pub dead_load_moment_nm: f64,
+    /// Dead-load moment plus the vehicle's peak moment, N·m.
+    #[serde(rename = "total_peak_moment_Nm")]
+    pub total_peak_moment_nm: f64,
+    /// (Dead + vehicle peak moment) / design moment (null without `bridge.design_moment`).
+    pub total_moment_utilisation: Option<f64>,
+    /// Axle (1-based) whose tire carries `peak_tire_force_N`.
+    pub peak_tire_force_axle: u32,
+    /// Gross vehicle mass: body plus axles, kg.
+    pub gross_mass_kg: f64,
+    /// Static axle loads on rigid level ground, N, front first (`simulate --json` only).
+    #[serde(rename = "static_axle_loads_N")]
+    pub static_axle_loads_n: Vec<f64>,
+    /// Warnings, "; "-separated (empty when none): solver notes and the
+    /// plausibility checks of [`crate::checks`].
     pub warnings: String,
 }
 
@@ -101,6 +124,16 @@ impl Summary {
     /// Builds the row of scenario `sc` from its model and response.
     pub fn new(sc: &Scenario, model: &Model, r: &Response) -> Self {
         let daf = r.peak_moment.value / r.static_moment;
+        let dead = sc.dead_load_moment();
+        let checks = crate::checks::plausibility(
+            sc,
+            model,
+            &crate::checks::Statics {
+                deflection: r.static_deflection,
+                moment: r.static_moment,
+                tire_forces: &r.static_tire_forces,
+            },
+        );
         Summary {
             scenario_id: 0,
             status: "ok".into(),
@@ -148,7 +181,15 @@ impl Summary {
             t_peak_tire_force_s: r.peak_tire_force.t,
             contact_switches: r.switches as u32,
             t_followed_s: r.t_followed,
-            warnings: r.warnings.join("; "),
+            decay_moment_amplitude_nm: r.decay_amplitude(),
+            decay_strain_amplitude: model.strain(r.decay_amplitude()),
+            dead_load_moment_nm: dead,
+            total_peak_moment_nm: dead + r.peak_moment.value,
+            total_moment_utilisation: sc.bridge.design_moment.map(|d| (dead + r.peak_moment.value) / d),
+            peak_tire_force_axle: r.peak_tire_axle as u32 + 1,
+            gross_mass_kg: sc.vehicle.gross_mass(),
+            static_axle_loads_n: sc.vehicle.rigid_ground_axle_loads(crate::scenario::STANDARD_GRAVITY),
+            warnings: r.warnings.iter().cloned().chain(checks.iter().map(|w| w.to_string())).collect::<Vec<_>>().join("; "),
         }
     }
 }

@@ -173,3 +173,91 @@ fn undamped_tire_needs_negative_penetration_and_gets_it() {
     let t_again = t_land + t_contact + 2.0 * v / G;
     assert!((lands[2] - t_again).abs() < 5e-7, "second landing {} vs {t_again}", lands[2]);
 }
+
+/// The user trial of issue 9 (sweeps/slab13m-3axle-damped.toml) at one lateral position.
+fn slab13m(overrides: &[(&str, &str)]) -> bumpsweep::Scenario {
+    let mut table: toml::Table =
+        include_str!("../sweeps/slab13m-3axle-damped.toml").parse().expect("sweep file parses");
+    for (k, v) in overrides {
+        let value: toml::Table = format!("x = {v}").parse().expect("override parses");
+        bumpsweep::scenario::set_dotted(&mut table, k, value["x"].clone()).expect("override applies");
+    }
+    bumpsweep::Scenario::from_table_ignoring(&table, "slab13m", &["sweep", "limit"]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Least height (m) in `[lo, hi]` with a lift-off, by bisection to 1e-7 m.
+fn onset(lateral: &str, mut lo: f64, mut hi: f64) -> f64 {
+    let lifts = |h: f64| solve(&slab13m(&[("bump.lateral", lateral), ("bump.height", &format!("{h}"))])).1.liftoffs;
+    assert_eq!(lifts(lo), 0, "no lift-off at the low end");
+    assert!(lifts(hi) > 0, "lift-off at the high end");
+    while hi - lo > 1e-7 {
+        let m = 0.5 * (lo + hi);
+        if lifts(m) > 0 {
+            hi = m;
+        } else {
+            lo = m;
+        }
+    }
+    hi
+}
+
+#[test]
+fn summary_is_continuous_in_height_across_the_liftoff_onset() {
+    for lateral in ["0.9", "2.7"] {
+        let h0 = onset(lateral, 0.01, 0.15);
+        // 2,001 heights 0.01 mm apart centred on the onset (±1 cm).
+        let rows: Vec<(f64, bumpsweep::Response)> = (0..=2000)
+            .map(|i| {
+                let h = h0 + (i as f64 - 1000.0) * 1e-5;
+                let sc = slab13m(&[("bump.lateral", lateral), ("bump.height", &format!("{h}"))]);
+                (h, solve(&sc).1)
+            })
+            .collect();
+        assert!(rows.iter().any(|(_, r)| r.liftoffs == 0) && rows.iter().any(|(_, r)| r.liftoffs > 0));
+        let values = |r: &bumpsweep::Response| {
+            [
+                ("peak moment", r.peak_moment.value, r.peak_moment.value),
+                ("min moment", r.min_moment.value, r.peak_moment.value),
+                ("peak deflection", r.peak_deflection.value, r.peak_deflection.value),
+                ("peak accel", r.peak_accel.value, r.peak_accel.value),
+                ("touchdown", r.t_touchdown, r.t_touchdown),
+                ("peak tire force", r.peak_tire_force.value, r.peak_tire_force.value),
+                ("min tire force", r.min_tire_force.value, r.peak_tire_force.value),
+                ("decay amplitude", r.decay_amplitude(), r.peak_moment.value),
+            ]
+        };
+        let mut worst = [0.0f64; 8];
+        for w in rows.windows(2) {
+            let (a, b) = (values(&w[0].1), values(&w[1].1));
+            for (j, ((name, x, scale), (_, y, _))) in a.iter().zip(&b).enumerate() {
+                let step = (y - x).abs() / scale.abs();
+                worst[j] = worst[j].max(step);
+                // 0.01 mm of extra drop changes a smooth response by ~1e-4; a
+                // tire that cannot land again (the old law) jumps by tens of %.
+                assert!(step < 2e-3, "lateral {lateral}: {name} steps by {step:.2e} between h = {} and {} m", w[0].0, w[1].0);
+            }
+        }
+        eprintln!("lateral {lateral}: onset h = {h0:.7} m; largest relative steps {worst:?}");
+        // The two integrators agree just below and just above the onset.
+        for dh in [-2e-6, 2e-6, 1e-3] {
+            let h = format!("{}", h0 + dh);
+            let ex = solve(&slab13m(&[("bump.lateral", lateral), ("bump.height", &h)])).1;
+            let rk = solve(&slab13m(&[
+                ("bump.lateral", lateral),
+                ("bump.height", &h),
+                ("solver.method", "\"rk4\""),
+                ("solver.dt", "1e-5"),
+            ]))
+            .1;
+            assert_eq!(ex.liftoffs, rk.liftoffs, "lateral {lateral}, h = {h}: lift-offs");
+            for (name, a, b, scale) in [
+                ("peak moment", ex.peak_moment.value, rk.peak_moment.value, ex.peak_moment.value),
+                ("min moment", ex.min_moment.value, rk.min_moment.value, ex.peak_moment.value),
+                ("peak tire force", ex.peak_tire_force.value, rk.peak_tire_force.value, ex.peak_tire_force.value),
+                ("decay amplitude", ex.decay_amplitude(), rk.decay_amplitude(), ex.peak_moment.value),
+            ] {
+                assert!((a - b).abs() < 1e-6 * scale.abs(), "lateral {lateral}, h = {h}: {name}: exact {a} vs rk4 {b}");
+            }
+        }
+    }
+}

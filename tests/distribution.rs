@@ -96,6 +96,7 @@ preset = "tbeam-36t"
 [bump]
 height = 0.1
 axles = [2]
+lateral = 0.9
 "#;
     let sc = bumpsweep::Scenario::from_toml_str(toml, "<test>").unwrap();
     let DistributionMethod::HingedPlate { gamma } = sc.deck.method else { panic!() };

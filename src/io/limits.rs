@@ -78,11 +78,26 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
         ("recommended_max_m", f64col(&|r| r.recommended.map(|x| x.1))),
         ("peak_moment_at_recommended_Nm", f64col(&|r| r.peak_moment_at_recommended)),
         ("peak_strain_at_recommended", f64col(&|r| r.peak_strain_at_recommended)),
+        ("recommended_height_m", f64col(&|r| r.recommended_height)),
+        ("liftoff_onset_m", f64col(&|r| r.liftoff_onset)),
+        ("signal_height_m", f64col(&|r| r.signal_height)),
+        ("signal_at_recommended", f64col(&|r| r.signal_at_recommended)),
+        ("dead_load_moment_Nm", f64col(&|r| Some(r.dead_load_moment))),
     ];
     for (n, a) in ext {
         fields.push(Field::new(n, DataType::Float64, true));
         arrays.push(a);
     }
+    let mut by = StringBuilder::new();
+    let mut basis = StringBuilder::new();
+    for r in rows {
+        by.append_value(&r.recommended_by);
+        basis.append_value(spec.moment_basis.name());
+    }
+    fields.push(Field::new("recommended_by", DataType::Utf8, false));
+    arrays.push(Arc::new(by.finish()));
+    fields.push(Field::new("moment_basis", DataType::Utf8, false));
+    arrays.push(Arc::new(basis.finish()));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
@@ -93,6 +108,17 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
         KeyValue::new("limit".to_string(), format!("{spec:?}")),
     ];
     super::summary::write_atomic(path, &batch, super::summary::properties(&schema, 65_536, kv))
+}
+
+/// The criterion and its basis in words.
+pub fn describe(spec: &LimitSpec) -> String {
+    use crate::sweep::Criterion;
+    let first = "limit = least height where";
+    match spec.criterion {
+        Criterion::Moment | Criterion::Strain => format!("{first} {} reaches the target", spec.moment_basis.words()),
+        Criterion::Deflection => format!("{first} the vehicle-induced peak deflection reaches the target"),
+        Criterion::Liftoff => format!("{first} a tire first leaves the deck after touchdown"),
+    }
 }
 
 fn cm(x: Option<f64>) -> String {
@@ -108,11 +134,32 @@ pub fn print_table(sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) {
         crate::sweep::Criterion::Deflection => "mm",
         crate::sweep::Criterion::Liftoff => "",
     };
-    println!(
-        "Height selection: limit = first height where the peak {} reaches the target; recommended = [minimum useful, {:.0} % of the limit]",
-        spec.criterion.name(),
-        100.0 * (1.0 - spec.margin)
-    );
+    println!("Height selection ({}: {})", spec.criterion.name(), describe(spec));
+    if let Some(sig) = spec.min_signal {
+        let (what, thr) = match sig {
+            crate::sweep::Signal::Strain(x) => ("strain", format!("{:.1} µε", x * 1e6)),
+            crate::sweep::Signal::Accel(x) => ("acceleration", format!("{x} m/s²")),
+        };
+        println!(
+            "  useful = least height whose free-decay signal — the largest {what} excursion from the final static \
+             value after touchdown (not the peak, which includes the static part) — reaches {thr}"
+        );
+        println!(
+            "  recommended = least height whose signal reaches {}× that, capped by the limit less {:.0} %{}, and {:.1} cm; \
+             `by` names the constraint that decided it; range = [useful, limit less its margin]",
+            spec.signal_margin,
+            100.0 * spec.margin,
+            if spec.avoid_liftoff { ", the lift-off onset" } else { "" },
+            100.0 * spec.max_height
+        );
+    } else {
+        println!(
+            "  recommended = the largest height within the limit less {:.0} %{} and {:.1} cm (no sensor threshold given)",
+            100.0 * spec.margin,
+            if spec.avoid_liftoff { ", the lift-off onset" } else { "" },
+            100.0 * spec.max_height
+        );
+    }
     let head: Vec<String> = cfg.iter().map(|(k, _)| k.clone()).collect();
     let w = head.iter().map(|h| h.len().max(10)).collect::<Vec<_>>();
     let mut line = String::new();
@@ -120,11 +167,14 @@ pub fn print_table(sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) {
         line.push_str(&format!("{h:>w$}  "));
     }
     println!(
-        "{line}{:>10}  {:>9}  {:>10}  {:>13}  {:>12}  {:>9}  status",
+        "{line}{:>10}  {:>9}  {:>10}  {:>9}  {:>10}  {:>11}  {:>13}  {:>12}  {:>9}  status",
         format!("target {unit}"),
         "limit cm",
         "useful cm",
-        "recommend cm",
+        "lift cm",
+        "rec. cm",
+        "by",
+        "range cm",
         "M at rec kN·m",
         "ε at rec µε"
     );
@@ -144,15 +194,20 @@ pub fn print_table(sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) {
             crate::sweep::Criterion::Liftoff => 1.0,
         };
         let rec = r.recommended.map_or("—".into(), |(a, b)| format!("{:.1}–{:.1}", 100.0 * a, 100.0 * b));
+        let by = r.recommended_by.split(':').next().unwrap_or("");
         println!(
-            "{line}{:>10.1}  {:>9}  {:>10}  {:>13}  {:>12}  {:>9}  {}",
+            "{line}{:>10.1}  {:>9}  {:>10}  {:>9}  {:>10}  {:>11}  {:>13}  {:>12}  {:>9}  {}{}",
             target,
             cm(r.limit_height),
             cm(r.min_useful_height),
+            cm(r.liftoff_onset),
+            cm(r.recommended_height),
+            by,
             rec,
             r.peak_moment_at_recommended.map_or("—".into(), |m| format!("{:.1}", m / 1e3)),
             r.peak_strain_at_recommended.map_or("—".into(), |e| format!("{:.1}", e * 1e6)),
-            r.status
+            r.status,
+            if r.recommended_by.starts_with("none") { format!(" ({})", r.recommended_by) } else { String::new() }
         );
     }
 }

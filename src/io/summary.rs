@@ -77,6 +77,13 @@ fn result_columns() -> Vec<(&'static str, Col)> {
         ("t_peak_tire_force_s", F64(|s| Some(s.t_peak_tire_force_s))),
         ("contact_switches", U32(|s| s.contact_switches)),
         ("t_followed_s", F64(|s| Some(s.t_followed_s))),
+        ("decay_moment_amplitude_Nm", F64(|s| Some(s.decay_moment_amplitude_nm))),
+        ("decay_strain_amplitude", F64(|s| s.decay_strain_amplitude)),
+        ("dead_load_moment_Nm", F64(|s| Some(s.dead_load_moment_nm))),
+        ("total_peak_moment_Nm", F64(|s| Some(s.total_peak_moment_nm))),
+        ("total_moment_utilisation", F64(|s| s.total_moment_utilisation)),
+        ("peak_tire_force_axle", U32(|s| s.peak_tire_force_axle)),
+        ("gross_mass_kg", F64(|s| Some(s.gross_mass_kg))),
         ("warnings", Str(|s| s.warnings.clone())),
     ]
 }

@@ -50,6 +50,10 @@ pub struct Bridge {
     pub e: Option<f64>,
     /// Second moment of area, m⁴, when given (used by the deck methods).
     pub i: Option<f64>,
+    /// Dead-load moment at the studied section, N·m, when stated.
+    pub dead_load_moment: Option<f64>,
+    /// Superimposed dead load (surfacing, kerbs...) carried by the girder, N/m.
+    pub superimposed_dead_load: f64,
 }
 
 /// Girder damping model.
@@ -142,6 +146,39 @@ pub struct Vehicle {
     pub track: f64,
     /// Axles, front first.
     pub axles: Vec<Axle>,
+    /// Static axle loads on rigid ground as given (weighbridge), N, front
+    /// first, when the vehicle was described by them.
+    pub given_axle_loads: Option<Vec<f64>>,
+}
+
+impl Vehicle {
+    /// Gross mass: body plus axles, kg.
+    pub fn gross_mass(&self) -> f64 {
+        self.body_mass + self.axles.iter().map(|a| a.mass).sum::<f64>()
+    }
+
+    /// Static axle loads on rigid level ground under gravity `g`, N, front
+    /// first: the rigid body on each axle's suspension and tire in series
+    /// (statically indeterminate from three axles on, resolved by those
+    /// stiffnesses).
+    pub fn rigid_ground_axle_loads(&self, g: f64) -> Vec<f64> {
+        let k: Vec<f64> = self
+            .axles
+            .iter()
+            .map(|a| a.suspension_stiffness * a.tire_stiffness / (a.suspension_stiffness + a.tire_stiffness))
+            .collect();
+        let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+        for (a, ki) in self.axles.iter().zip(&k) {
+            s0 += ki;
+            s1 += ki * a.offset;
+            s2 += ki * a.offset * a.offset;
+        }
+        // Bounce z and pitch θ of the body: [s0 s1; s1 s2] [z; θ] = [W; 0].
+        let w = self.body_mass * g;
+        let det = s0 * s2 - s1 * s1;
+        let (z, th) = (w * s2 / det, -w * s1 / det);
+        self.axles.iter().zip(&k).map(|(a, ki)| ki * (z + a.offset * th) + a.mass * g).collect()
+    }
 }
 
 /// One axle with its suspension and tire.
@@ -272,6 +309,27 @@ impl Scenario {
         let text =
             std::fs::read_to_string(path).map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
         Self::from_toml_str(&text, &name)
+    }
+
+    /// Dead-load moment at the studied section, N·m: `bridge.dead_load_moment`
+    /// when given, else the girder's self-weight `m̄ g` plus the superimposed
+    /// dead load on the simply supported span, `q x (L − x) / 2`.
+    pub fn dead_load_moment(&self) -> f64 {
+        self.bridge.dead_load_moment.unwrap_or_else(|| {
+            let q = self.bridge.mass_per_length * self.solver.gravity + self.bridge.superimposed_dead_load;
+            q * self.output.x * (self.bridge.span - self.output.x) / 2.0
+        })
+    }
+
+    /// Lateral extent of the deck, m on the `bump.lateral` axis: half a
+    /// girder spacing beyond the outer girders (their tributary strips).
+    pub fn deck_extent(&self) -> Option<(f64, f64)> {
+        let p = &self.deck.positions;
+        if p.len() < 2 {
+            return None;
+        }
+        let n = p.len();
+        Some((p[0] - 0.5 * (p[1] - p[0]), p[n - 1] + 0.5 * (p[n - 1] - p[n - 2])))
     }
 
     /// Longitudinal positions of the axles on the span, m (may lie outside [0, L]).

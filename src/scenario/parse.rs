@@ -161,6 +161,8 @@ const BRIDGE: &[&str] = &[
     "I",
     "area",
     "density",
+    "dead_load_moment",
+    "superimposed_dead_load",
 ];
 const DECK: &[&str] = &[
     "method",
@@ -178,8 +180,16 @@ const DECK: &[&str] = &[
     "gamma",
 ];
 const VEHICLE: &[&str] = &["preset", "body_mass", "pitch_inertia", "track", "axles"];
-const AXLE: &[&str] =
-    &["offset", "mass", "suspension_stiffness", "suspension_damping", "tire_stiffness", "tire_damping"];
+const AXLE: &[&str] = &[
+    "offset",
+    "load",
+    "position",
+    "mass",
+    "suspension_stiffness",
+    "suspension_damping",
+    "tire_stiffness",
+    "tire_damping",
+];
 const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing"];
 const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
 const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
@@ -214,6 +224,7 @@ pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Sce
 
     let sc = Scenario { bridge, deck, vehicle, bump, solver, output };
     check_axles_on_deck(&sc, &bump_node)?;
+    check_lateral(&sc, &bump_node)?;
     Ok(sc)
 }
 
@@ -275,6 +286,20 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
         design_moment: n.pos_opt("design_moment")?,
         e,
         i,
+        dead_load_moment: match (n.f64("dead_load_moment")?, n.has("superimposed_dead_load")) {
+            (Some(_), true) => {
+                return Err(n.err(
+                    "superimposed_dead_load",
+                    "give either dead_load_moment (at the section) or superimposed_dead_load (added to self-weight), not both",
+                ))
+            }
+            (Some(m), false) => Some(n.non_negative("dead_load_moment", m)?),
+            (None, _) => None,
+        },
+        superimposed_dead_load: n.non_negative(
+            "superimposed_dead_load",
+            n.f64("superimposed_dead_load")?.unwrap_or(0.0),
+        )?,
     })
 }
 
@@ -433,7 +458,8 @@ fn axle(n: &Node, base: Option<&Axle>) -> Result<Axle, InputError> {
         n.f64(k)?.or(fallback).ok_or_else(|| n.err(k, "required key is missing"))
     };
     let a = Axle {
-        offset: get("offset", base.map(|b| b.offset))?,
+        // With axle loads the offset follows from the CG (set by the caller).
+        offset: if n.has("load") { 0.0 } else { get("offset", base.map(|b| b.offset))? },
         mass: n.positive("mass", get("mass", base.map(|b| b.mass))?)?,
         suspension_stiffness: n
             .positive("suspension_stiffness", get("suspension_stiffness", base.map(|b| b.suspension_stiffness))?)?,
@@ -455,12 +481,19 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
             n.err("preset", format!("unknown preset \"{name}\" (known: {})", preset::NAMES.join(", ")))
         })?),
     };
-    let body_mass = n.positive(
-        "body_mass",
-        n.f64("body_mass")?
+    let loads = axle_loads(n)?;
+    let body_mass = match &loads {
+        Some(l) => {
+            if n.has("body_mass") {
+                return Err(n.err("body_mass", "given with axle loads: the body mass follows from the loads"));
+            }
+            l.body_weight / STANDARD_GRAVITY
+        }
+        None => n.f64("body_mass")?
             .or(base.as_ref().map(|b| b.body_mass))
-            .ok_or_else(|| n.err("body_mass", "required key is missing"))?,
-    )?;
+            .ok_or_else(|| n.err("body_mass", "required key is missing (or give every axle's load and position)"))?,
+    };
+    let body_mass = n.positive("body_mass", body_mass)?;
     let pitch_inertia = match (n.f64("pitch_inertia")?, &base) {
         (Some(i), _) => n.positive("pitch_inertia", i)?,
         // A preset's body made heavier keeps its radius of gyration.
@@ -473,7 +506,7 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
         (None, None) if needs_track => return Err(n.err("track", "required key is missing")),
         (None, None) => 0.0,
     };
-    let axles = match n.table.get("axles") {
+    let mut axles = match n.table.get("axles") {
         None => match &base {
             Some(b) => b.axles.clone(),
             None => return Err(n.err("axles", "required: at least two [[vehicle.axles]]")),
@@ -495,6 +528,33 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
     if axles.len() < 2 {
         return Err(n.err("axles", format!("at least two axles are required, got {}", axles.len())));
     }
+    let given_axle_loads = match &loads {
+        None => None,
+        Some(l) => {
+            if l.loads.len() != axles.len() {
+                return Err(n.err("axles", "give load and position on every axle, or on none"));
+            }
+            // A weighbridge reads in standard gravity, whatever `solver.gravity` says.
+            let g = STANDARD_GRAVITY;
+            // The body rests on each axle's suspension with the axle load
+            // less the axle's own weight; its CG is where those balance.
+            let sprung: Vec<f64> = l.loads.iter().zip(&axles).map(|(p, a)| p - a.mass * g).collect();
+            for (j, s) in sprung.iter().enumerate() {
+                if *s <= 0.0 {
+                    return Err(n.err(
+                        &format!("axles[{}].load", j + 1),
+                        format!("{} N does not exceed the axle's own weight {:.1} N", l.loads[j], axles[j].mass * g),
+                    ));
+                }
+            }
+            let total: f64 = sprung.iter().sum();
+            let x_cg = sprung.iter().zip(&l.positions).map(|(s, p)| s * p).sum::<f64>() / total;
+            for (a, p) in axles.iter_mut().zip(&l.positions) {
+                a.offset = x_cg - p;
+            }
+            Some(l.loads.clone())
+        }
+    };
     if axles.len() > 16 {
         return Err(n.err("axles", format!("at most 16 axles are supported, got {}", axles.len())));
     }
@@ -503,7 +563,54 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
             return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
         }
     }
-    Ok(Vehicle { preset: n.str("preset")?.map(String::from), body_mass, pitch_inertia, track, axles })
+    Ok(Vehicle { preset: n.str("preset")?.map(String::from), body_mass, pitch_inertia, track, axles, given_axle_loads })
+}
+
+/// Static axle loads (N) and positions behind the first axle (m), as given.
+struct AxleLoads {
+    loads: Vec<f64>,
+    positions: Vec<f64>,
+    /// Σ loads − Σ axle weights is the body's weight, N (set by the caller).
+    body_weight: f64,
+}
+
+/// Reads `load` and `position` of every `[[vehicle.axles]]` entry, if given
+/// (all or none), with the body weight they imply.
+fn axle_loads(n: &Node) -> Result<Option<AxleLoads>, InputError> {
+    let Some(Value::Array(list)) = n.table.get("axles") else {
+        return Ok(None);
+    };
+    let tables: Vec<&Table> = list.iter().filter_map(|v| v.as_table()).collect();
+    let with = tables.iter().filter(|t| t.contains_key("load") || t.contains_key("position")).count();
+    if with == 0 {
+        return Ok(None);
+    }
+    let mut loads = Vec::new();
+    let mut positions = Vec::new();
+    let mut weight = 0.0;
+    for (j, t) in tables.iter().enumerate() {
+        let child = Node { file: n.file, path: n.key(&format!("axles[{}]", j + 1)), table: t };
+        if with != tables.len() || !t.contains_key("load") || !t.contains_key("position") {
+            let k = if t.contains_key("load") { "position" } else { "load" };
+            return Err(child.err(k, "required on every axle when axle loads describe the vehicle"));
+        }
+        if t.contains_key("offset") {
+            return Err(child.err("offset", "given with a load and position: the offset follows from the loads"));
+        }
+        let p = child.pos_req("load")?;
+        let x = child.f64_req("position")?;
+        if j == 0 && x != 0.0 {
+            return Err(child.err("position", format!("the first axle is the reference: must be 0, got {x}")));
+        }
+        if j > 0 && x <= positions[j - 1] {
+            return Err(child.err("position", "positions must increase from the front axle backward"));
+        }
+        let m = child.f64("mass")?.ok_or_else(|| child.err("mass", "required key is missing"))?;
+        weight += p - m * STANDARD_GRAVITY;
+        loads.push(p);
+        positions.push(x);
+    }
+    Ok(Some(AxleLoads { loads, positions, body_weight: weight }))
 }
 
 fn bump(n: &Node, bridge: &Bridge, vehicle: &Vehicle) -> Result<Bump, InputError> {
@@ -562,6 +669,37 @@ fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {
                 n.err(key, format!("bumped axle {} stands at x = {:.4} m, off the bridge [0, {l}]", k + 1, xs[k]))
             );
         }
+    }
+    Ok(())
+}
+
+/// The truck's wheel lines must stand on the deck, and the studied girder
+/// must carry a share of its load (η > 0: the model's girder mass is m̄ L / 2η).
+fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
+    if let Some((lo, hi)) = sc.deck_extent() {
+        let (e, half) = (sc.bump.lateral, sc.vehicle.track / 2.0);
+        if e - half < lo - 1e-9 || e + half > hi + 1e-9 {
+            return Err(n.err(
+                "lateral",
+                format!(
+                    "{e} m puts the wheel lines at {:.3} and {:.3} m, beyond the deck [{lo:.3}, {hi:.3}] m \
+                     (half a girder spacing outside the outer girders)",
+                    e - half,
+                    e + half
+                ),
+            ));
+        }
+    }
+    let eta = crate::model::distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
+    if !(eta > 0.0) {
+        return Err(n.err(
+            "lateral",
+            format!(
+                "at {} m girder {} carries no share of the truck (η = {eta:.4}): study another girder or position",
+                sc.bump.lateral,
+                sc.deck.girder + 1
+            ),
+        ));
     }
     Ok(())
 }

@@ -51,5 +51,6 @@ pub fn tbeam_36t() -> Vehicle {
                 tire_damping: 0.0,
             },
         ],
+        given_axle_loads: None,
     }
 }

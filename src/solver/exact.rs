@@ -13,7 +13,7 @@
 
 use super::contact::{Contact, EventFn, EventKind, Tire};
 use super::lti::{ModalSystem, Segment, Slack};
-use super::{coupled_first, finish, start, tracks, Extremum, History, Response, Track};
+use super::{coupled_first, finish, start, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
 use crate::model::Model;
 use faer::c64;
@@ -246,16 +246,16 @@ struct SegEnd {
 struct Run<'a> {
     model: &'a Model,
     opts: &'a ExactOptions,
-    best: [Extremum; 6],
+    best: Extrema,
     history: Option<History>,
     /// One `e^{λ τ}` buffer per bisection depth.
     pool: Vec<Vec<c64>>,
 }
 
 impl Run<'_> {
-    fn offer(&mut self, group: usize, value: f64, t: f64) {
+    fn offer(&mut self, group: usize, value: f64, t: f64, q: usize) {
         if value > self.best[group].value {
-            self.best[group] = Extremum::new(value, t);
+            self.best[group] = Extremum::from(value, t, q);
         }
     }
 
@@ -271,7 +271,7 @@ impl Run<'_> {
         let tracks = tracks(contact);
         if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
             // A tire off the deck carries 0 N.
-            self.offer(G_TIRE, 0.0, t0);
+            self.offer(G_TIRE, 0.0, t0, usize::MAX);
         }
         let h = seg.h;
         let dt = self.opts.grid.expect("grid set in solve_with");
@@ -286,7 +286,9 @@ impl Run<'_> {
         let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();
         let mut fa_ev: Vec<f64> = evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z)).collect();
         for (i, tr) in tracks.iter().enumerate() {
-            self.offer(tr.group, fa_tr[i], t0);
+            for g in tr.groups() {
+                self.offer(g, fa_tr[i], t0, tr.q);
+            }
         }
         let mut fb_tr = fa_tr.clone();
         let mut fb_ev = fa_ev.clone();
@@ -342,7 +344,9 @@ impl Run<'_> {
                     continue;
                 }
                 fb_tr[i] = tr.sign * seg.eval(tr.q, 0, b, &zb);
-                self.offer(tr.group, fb_tr[i], t0 + b);
+                for g in tr.groups() {
+                    self.offer(g, fb_tr[i], t0 + b, tr.q);
+                }
                 let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
                 if ub > self.best[tr.group].value + tr_tol[i] {
                     cands.push(Cand {
@@ -407,8 +411,8 @@ impl Run<'_> {
             self.refine(seg, tr, t0, (c.a, c.fa, &c.za), (e, c.fb), c.b, table, &slack, tr_tol[c.track], 0);
         }
         // Polish the peak times found in this segment (Newton on Q' = 0).
-        for tr in &tracks {
-            let best = self.best[tr.group];
+        for (tr, g) in tracks.iter().flat_map(|tr| tr.groups().map(move |g| (tr, g))) {
+            let best = self.best[g];
             let tau = best.t - t0;
             if !(tau > 0.0 && tau < end.tau) {
                 continue;
@@ -426,7 +430,7 @@ impl Run<'_> {
             }
             let val = tr.sign * seg.eval(tr.q, 0, x, &exps_of(seg, x));
             if val >= best.value - 1e-13 * best.value.abs() {
-                self.best[tr.group] = Extremum::new(val.max(best.value), t0 + x);
+                self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
             }
         }
         if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
@@ -465,7 +469,9 @@ impl Run<'_> {
         let mut zm = std::mem::take(&mut self.pool[depth as usize]);
         midpoint_exps(seg, table, zc, depth, m, &mut zm);
         let fm = tr.sign * seg.eval(tr.q, 0, m, &zm);
-        self.offer(tr.group, fm, t0 + m);
+        for g in tr.groups() {
+            self.offer(g, fm, t0 + m, tr.q);
+        }
         let left = |s: &mut Self| s.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, slack, tol, depth + 1);
         let right =
             |s: &mut Self, zm: &[c64]| s.refine(seg, tr, t0, (m, fm, zm), (e, fe), end, table, slack, tol, depth + 1);

@@ -22,11 +22,18 @@ pub struct Extremum {
     pub value: f64,
     /// Its time, s.
     pub t: f64,
+    /// Output index it came from (which tire, for the tire-force extrema);
+    /// `usize::MAX` for the Stage I value or none.
+    pub source: usize,
 }
 
 impl Extremum {
     fn new(value: f64, t: f64) -> Self {
-        Self { value, t }
+        Self { value, t, source: usize::MAX }
+    }
+
+    fn from(value: f64, t: f64, source: usize) -> Self {
+        Self { value, t, source }
     }
 }
 
@@ -91,6 +98,12 @@ pub struct Response {
     pub min_tire_force: Extremum,
     /// Largest tire force of any tire over the whole process (Stage I included), N.
     pub peak_tire_force: Extremum,
+    /// The axle (0-based) whose tire carries that force.
+    pub peak_tire_axle: usize,
+    /// Largest moment of the free decay (Stage III, from touchdown on), N·m.
+    pub decay_moment_max: Extremum,
+    /// Least moment of the free decay, N·m.
+    pub decay_moment_min: Extremum,
     /// Contact losses after the first landing.
     pub liftoffs: u32,
     /// Contact switches of any kind.
@@ -175,32 +188,57 @@ pub(crate) mod group {
     pub const TIRE: usize = 4;
     /// Tire force maximum.
     pub const TMAX: usize = 5;
+    /// Moment maximum in Stage III (the free decay).
+    pub const M3MAX: usize = 6;
+    /// Moment minimum in Stage III (stored negated).
+    pub const M3MIN: usize = 7;
+    /// Number of followed extrema.
+    pub const COUNT: usize = 8;
 }
 
-/// A followed function: `sign × output q`, feeding extremum `group`.
+/// The followed extrema, indexed by [`group`] constants.
+pub(crate) type Extrema = [Extremum; group::COUNT];
+
+/// A followed function: `sign × output q`, feeding extremum `group` and,
+/// when set, `also` (whose best is never below `group`'s: a window inside
+/// a wider one, so pruning against `group` is safe for both).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Track {
     pub q: usize,
     pub sign: f64,
     pub group: usize,
+    pub also: Option<usize>,
+}
+
+impl Track {
+    fn new(q: usize, sign: f64, group: usize) -> Self {
+        Track { q, sign, group, also: None }
+    }
+
+    /// The extrema this track feeds.
+    pub fn groups(&self) -> impl Iterator<Item = usize> {
+        std::iter::once(self.group).chain(self.also)
+    }
 }
 
 /// The followed functions in the current contact state (the windows of SPEC's summary).
 pub(crate) fn tracks(contact: &contact::Contact) -> Vec<Track> {
-    let mut t = vec![
-        Track { q: out::DEFLECTION, sign: 1.0, group: group::DEFL },
-        Track { q: out::MOMENT, sign: 1.0, group: group::MMAX },
-        Track { q: out::MOMENT, sign: -1.0, group: group::MMIN },
-    ];
+    let mut t = vec![Track::new(out::DEFLECTION, 1.0, group::DEFL)];
     if contact.in_stage3() {
-        t.push(Track { q: out::ACCEL, sign: 1.0, group: group::ACC });
-        t.push(Track { q: out::ACCEL, sign: -1.0, group: group::ACC });
+        // The free-decay window's moment extrema, inside the whole process's.
+        t.push(Track { also: Some(group::MMAX), ..Track::new(out::MOMENT, 1.0, group::M3MAX) });
+        t.push(Track { also: Some(group::MMIN), ..Track::new(out::MOMENT, -1.0, group::M3MIN) });
+        t.push(Track::new(out::ACCEL, 1.0, group::ACC));
+        t.push(Track::new(out::ACCEL, -1.0, group::ACC));
+    } else {
+        t.push(Track::new(out::MOMENT, 1.0, group::MMAX));
+        t.push(Track::new(out::MOMENT, -1.0, group::MMIN));
     }
     for (k, tire) in contact.tires.iter().enumerate() {
         if *tire == contact::Tire::Contact {
-            t.push(Track { q: out::TIRE0 + k, sign: 1.0, group: group::TMAX });
+            t.push(Track::new(out::TIRE0 + k, 1.0, group::TMAX));
             if contact.tire_window() {
-                t.push(Track { q: out::TIRE0 + k, sign: -1.0, group: group::TIRE });
+                t.push(Track::new(out::TIRE0 + k, -1.0, group::TIRE));
             }
         }
     }
@@ -272,18 +310,24 @@ impl Sanity {
 }
 
 /// Stage I and the statics, with the contact state, extrema and history to carry forward.
-pub(crate) type Begun = (Start, contact::Contact, [Extremum; 6], Option<History>);
+pub(crate) type Begun = (Start, contact::Contact, Extrema, Option<History>);
 
-pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
-    let s1 = stage1(model)?;
-    let all = model.all_contact();
-    let u_static = model.static_solution(all, false)?;
+/// The final static state (truck at rest on the deck, no obstacle): the
+/// displacements and the tire forces, N.
+pub fn final_static(model: &Model) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
+    let u_static = model.static_solution(model.all_contact(), false)?;
     let static_tires: Vec<f64> = (0..model.n_axles)
         .map(|k| {
             let b = model.tire_vector(k);
             model.axles[k].tire_stiffness * b.iter().zip(&u_static).map(|(x, y)| x * y).sum::<f64>()
         })
         .collect();
+    Ok((u_static, static_tires))
+}
+
+pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
+    let s1 = stage1(model)?;
+    let (u_static, static_tires) = final_static(model)?;
     let contact = contact::Contact::at_release(model, &s1.tire);
     let mut warnings = Vec::new();
     if !contact.released_in_tension.is_empty() {
@@ -298,7 +342,18 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
         Extremum::new(-s1.moment, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(s1.tire.iter().copied().fold(f64::NEG_INFINITY, f64::max), 0.0),
+        {
+            let (k, f) = s1.tire.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |b, (k, f)| {
+                if f > b.1 {
+                    (k, f)
+                } else {
+                    b
+                }
+            });
+            Extremum::from(f, 0.0, out::TIRE0 + k)
+        },
+        Extremum::new(f64::NEG_INFINITY, 0.0),
+        Extremum::new(f64::NEG_INFINITY, 0.0),
     ];
     let history = history.then(|| {
         let mut h = History::new(model.n_axles);
@@ -320,7 +375,7 @@ pub(crate) fn finish(
     model: &Model,
     st: Start,
     contact: &contact::Contact,
-    best: [Extremum; 6],
+    best: Extrema,
     (f1_coupled_hz, zeta1_coupled): (f64, f64),
     t_end: f64,
     t_followed: f64,
@@ -348,6 +403,9 @@ pub(crate) fn finish(
         peak_accel: if best[group::ACC].value.is_finite() { best[group::ACC] } else { Extremum::new(0.0, touchdown) },
         min_tire_force: min_tire(model, best[group::TIRE]),
         peak_tire_force: best[group::TMAX],
+        peak_tire_axle: best[group::TMAX].source.saturating_sub(out::TIRE0),
+        decay_moment_max: best[group::M3MAX],
+        decay_moment_min: Extremum::new(-best[group::M3MIN].value, best[group::M3MIN].t),
         liftoffs: contact.liftoffs,
         switches: contact.switches,
         contact_log: contact.log.clone(),
@@ -363,6 +421,16 @@ pub(crate) fn finish(
         warnings: st.warnings,
         history,
     })
+}
+
+impl Response {
+    /// The free-decay signal: the largest excursion of the moment from its
+    /// final static value from touchdown on (Stage III), N·m. This is what a
+    /// strain gauge records as the ringing after the drop; `peak_moment`
+    /// includes the static part and Stage I, and is the overload measure.
+    pub fn decay_amplitude(&self) -> f64 {
+        (self.decay_moment_max.value - self.static_moment).max(self.static_moment - self.decay_moment_min.value)
+    }
 }
 
 /// Solves one scenario with the integrator it asks for.

@@ -5,7 +5,7 @@
 //! refined by a parabola through the three samples around a discrete maximum.
 
 use super::contact::{EventFn, EventKind, Tire};
-use super::{coupled_first, finish, start, tracks, Extremum, Response};
+use super::{coupled_first, finish, start, tracks, Extrema, Extremum, Response};
 use crate::error::SolveError;
 use crate::model::{Affine, Model};
 use faer::Mat;
@@ -206,9 +206,9 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
     let mut dy1 = vec![0.0; 2 * n];
     let mut ytry = y.clone();
 
-    let offer = |best: &mut [Extremum; 6], g: usize, v: f64, t: f64| {
+    let offer = |best: &mut Extrema, g: usize, v: f64, t: f64, q: usize| {
         if v > best[g].value {
-            best[g] = Extremum::new(v, t);
+            best[g] = Extremum::from(v, t, q);
         }
     };
     let mut next_sample = 1i64;
@@ -258,11 +258,13 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         let tracks = tracks(&contact);
         let mut tri = vec![Tri::default(); tracks.len()];
         if contact.tire_window() && contact.tires.iter().any(|x| *x != Tire::Contact) {
-            offer(&mut best, 4, 0.0, t);
+            offer(&mut best, super::group::TIRE, 0.0, t, usize::MAX);
         }
-        for (i, &super::Track { q, sign, group: g }) in tracks.iter().enumerate() {
-            let f = sign * sys.eval(q, 0, &y, &dy);
-            offer(&mut best, g, f, t);
+        for (i, tr) in tracks.iter().enumerate() {
+            let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
+            for g in tr.groups() {
+                offer(&mut best, g, f, t, tr.q);
+            }
             tri[i].push(t, f);
         }
         loop {
@@ -316,12 +318,14 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
             t += h_used;
             std::mem::swap(&mut y, &mut y1);
             std::mem::swap(&mut dy, &mut dy1);
-            for (i, &super::Track { q, sign, group: g }) in tracks.iter().enumerate() {
-                let f = sign * sys.eval(q, 0, &y, &dy);
-                offer(&mut best, g, f, t);
+            for (i, tr) in tracks.iter().enumerate() {
+                let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
                 tri[i].push(t, f);
-                if let Some((tv, fv)) = tri[i].vertex() {
-                    offer(&mut best, g, fv, tv);
+                for g in tr.groups() {
+                    offer(&mut best, g, f, t, tr.q);
+                    if let Some((tv, fv)) = tri[i].vertex() {
+                        offer(&mut best, g, fv, tv, tr.q);
+                    }
                 }
             }
             if first.is_some() || t >= t_end - 1e-12 * dt {

@@ -5,7 +5,7 @@
 //! reports non-monotone or unreached cases; bisection then narrows the
 //! crossing to the tolerance.
 
-use super::{num, Criterion, LimitSpec, Signal, Sweep};
+use super::{num, Criterion, LimitSpec, MomentBasis, Signal, Sweep};
 use crate::error::InputError;
 use crate::model::Model;
 use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
@@ -15,17 +15,27 @@ use toml::Value;
 /// Points of the initial scan of the bracket.
 pub const SCAN_POINTS: usize = 9;
 
+const KEYS: &[&str] = &[
+    "criterion",
+    "target",
+    "bracket",
+    "tolerance",
+    "min_signal",
+    "margin",
+    "moment_basis",
+    "signal_margin",
+    "avoid_liftoff",
+    "max_height",
+];
+
 pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSpec, InputError> {
     let e = |k: &str, m: String| InputError::new(file, format!("limit.{k}"), m);
     let Value::Table(t) = v else {
         return Err(InputError::new(file, "limit", "expected a table"));
     };
     for k in t.keys() {
-        if !["criterion", "target", "bracket", "tolerance", "min_signal", "margin"].contains(&k.as_str()) {
-            return Err(e(
-                k,
-                "unknown key (expected one of: criterion, target, bracket, tolerance, min_signal, margin)".into(),
-            ));
+        if !KEYS.contains(&k.as_str()) {
+            return Err(e(k, format!("unknown key (expected one of: {})", KEYS.join(", "))));
         }
     }
     let criterion = match t.get("criterion") {
@@ -112,7 +122,42 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         }
         Some(_) => return Err(e("min_signal", "expected { strain = ... } or { accel = ... }".into())),
     };
-    Ok(LimitSpec { criterion, target, bracket, tolerance, min_signal, margin })
+    let moment_basis = match t.get("moment_basis") {
+        None => MomentBasis::Vehicle,
+        Some(Value::String(s)) if s == "vehicle" => MomentBasis::Vehicle,
+        Some(Value::String(s)) if s == "total" => MomentBasis::Total,
+        Some(_) => return Err(e("moment_basis", "expected \"vehicle\" or \"total\"".into())),
+    };
+    if moment_basis == MomentBasis::Total && !matches!(criterion, Criterion::Moment | Criterion::Strain) {
+        return Err(e("moment_basis", format!("\"total\" applies to the moment and strain criteria, not \"{}\"", criterion.name())));
+    }
+    let signal_margin = match t.get("signal_margin").map(num) {
+        None => 2.0,
+        Some(Some(x)) if (1.0..=100.0).contains(&x) => x,
+        Some(_) => return Err(e("signal_margin", "must be a factor in [1, 100]".into())),
+    };
+    let avoid_liftoff = match t.get("avoid_liftoff") {
+        None => true,
+        Some(Value::Boolean(b)) => *b,
+        Some(_) => return Err(e("avoid_liftoff", "expected true or false".into())),
+    };
+    let max_height = match t.get("max_height").map(num) {
+        None => 0.15,
+        Some(Some(x)) if x > 0.0 && x.is_finite() => x,
+        Some(_) => return Err(e("max_height", "must be a positive height in m".into())),
+    };
+    Ok(LimitSpec {
+        criterion,
+        target,
+        bracket,
+        tolerance,
+        min_signal,
+        margin,
+        moment_basis,
+        signal_margin,
+        avoid_liftoff,
+        max_height,
+    })
 }
 
 /// The outcome for one configuration.
@@ -132,12 +177,24 @@ pub struct LimitResult {
     pub iterations: u32,
     /// "ok", "not reached", "non-monotone: ...", or the error.
     pub status: String,
-    /// Recommended height range, m.
+    /// Recommended height range, m: [minimum useful, limit less its margin].
     pub recommended: Option<(f64, f64)>,
-    /// Peak moment at the top of the recommended range, N·m.
+    /// The one recommended height, m.
+    pub recommended_height: Option<f64>,
+    /// What decided it: "signal", "limit", "liftoff", "max_height", or why none exists.
+    pub recommended_by: String,
+    /// Least height with a lift-off after touchdown, m (None: none in the bracket, or not searched).
+    pub liftoff_onset: Option<f64>,
+    /// Least height whose free-decay signal reaches `signal_margin` × the threshold, m.
+    pub signal_height: Option<f64>,
+    /// Dead-load moment at the section, N·m.
+    pub dead_load_moment: f64,
+    /// Vehicle peak moment at the recommended height, N·m.
     pub peak_moment_at_recommended: Option<f64>,
-    /// Peak strain at the top of the recommended range.
+    /// Vehicle peak strain at the recommended height.
     pub peak_strain_at_recommended: Option<f64>,
+    /// Free-decay signal at the recommended height (strain, or m/s² for an accel threshold).
+    pub signal_at_recommended: Option<f64>,
 }
 
 /// One configuration's model, its diagonalisation cache and its solves.
@@ -167,15 +224,18 @@ impl Probe {
         })
     }
 
+    /// The free-decay signal at height `h`: the moment's excursion from its
+    /// final static value after touchdown, as strain, or the peak acceleration.
     fn signal(&mut self, s: Signal, h: f64) -> Result<f64, String> {
         let r = self.at(h)?;
-        Ok(match s {
-            Signal::Strain(_) => {
-                let amp = (r.peak_moment.value - r.static_moment).max(r.static_moment - r.min_moment.value);
-                amp * self.y_bottom.unwrap_or(0.0) / self.ei
-            }
-            Signal::Accel(_) => r.peak_accel.value,
-        })
+        Ok(signal_of(s, &r, self.y_bottom, self.ei))
+    }
+}
+
+fn signal_of(s: Signal, r: &Response, y_bottom: Option<f64>, ei: f64) -> f64 {
+    match s {
+        Signal::Strain(_) => r.decay_amplitude() * y_bottom.unwrap_or(0.0) / ei,
+        Signal::Accel(_) => r.peak_accel.value,
     }
 }
 
@@ -236,16 +296,25 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         iterations: 0,
         status: "ok".into(),
         recommended: None,
+        recommended_height: None,
+        recommended_by: String::new(),
+        liftoff_onset: None,
+        signal_height: None,
+        dead_load_moment: f64::NAN,
         peak_moment_at_recommended: None,
         peak_strain_at_recommended: None,
+        signal_at_recommended: None,
     };
     let sc = match sweep.scenario(first) {
         Ok(s) => s,
         Err(e) => {
             res.status = e.to_string();
+            res.recommended_by = "none: the configuration is invalid".into();
             return res;
         }
     };
+    let dead = sc.dead_load_moment();
+    res.dead_load_moment = dead;
     let target = match (spec.criterion, spec.target) {
         (Criterion::Liftoff, _) => 0.5,
         (_, Some(t)) => t,
@@ -253,12 +322,25 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
             Some(d) => d,
             None => {
                 res.status = "no bridge.design_moment for this configuration".into();
+                res.recommended_by = "none: no design moment".into();
                 return res;
             }
         },
         (_, None) => unreachable!("validated: target required"),
     };
     res.target = target;
+    // The search runs on the vehicle-induced response; with the total basis
+    // the dead load's share is taken off the target.
+    let vehicle_target = match (spec.moment_basis, spec.criterion) {
+        (MomentBasis::Total, Criterion::Moment) => target - dead,
+        (MomentBasis::Total, Criterion::Strain) => target - dead * sc.bridge.y_bottom.unwrap_or(0.0) / sc.bridge.ei,
+        _ => target,
+    };
+    if !(vehicle_target > 0.0) {
+        res.status = format!("the dead load alone ({:.1} kN·m) reaches the target", dead / 1e3);
+        res.recommended_by = "none: no capacity left for the vehicle".into();
+        return res;
+    }
     let mut probe = Probe {
         model: Model::new(&sc),
         cache: SystemCache::default(),
@@ -269,38 +351,87 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     };
     let outcome = (|| -> Result<(), String> {
         let (limit, note) =
-            first_crossing(|h| probe.criterion(spec.criterion, h), spec.bracket, target, spec.tolerance)?;
+            first_crossing(|h| probe.criterion(spec.criterion, h), spec.bracket, vehicle_target, spec.tolerance)?;
         res.limit_height = limit;
         if let Some(n) = note {
             res.status = n;
         }
+        let hi = limit.unwrap_or(spec.bracket.1).max(spec.bracket.0 + spec.tolerance);
+        let mut thr = None;
         if let Some(sig) = spec.min_signal {
-            let thr = match sig {
+            let x = match sig {
                 Signal::Strain(x) | Signal::Accel(x) => x,
             };
-            let hi = limit.unwrap_or(spec.bracket.1);
-            let (m, _) = first_crossing(
-                |h| probe.signal(sig, h),
-                (spec.bracket.0, hi.max(spec.bracket.0 + spec.tolerance)),
-                thr,
-                spec.tolerance,
-            )?;
-            res.min_useful_height = m;
+            thr = Some(x);
+            let search = |probe: &mut Probe, level: f64| {
+                first_crossing(|h| probe.signal(sig, h), (spec.bracket.0, hi), level, spec.tolerance)
+            };
+            res.min_useful_height = search(&mut probe, x)?.0;
+            if res.min_useful_height.is_some() {
+                res.signal_height = search(&mut probe, spec.signal_margin * x)?.0;
+            }
+        }
+        if spec.avoid_liftoff {
+            let (onset, _) =
+                first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance)?;
+            res.liftoff_onset = onset;
         }
         let top = limit.map_or(spec.bracket.1, |l| (1.0 - spec.margin) * l);
         let bottom = res.min_useful_height.unwrap_or(spec.bracket.0);
         if bottom <= top && (spec.min_signal.is_none() || res.min_useful_height.is_some()) {
             res.recommended = Some((bottom, top));
-            let r = probe.at(top)?;
+        }
+        // The caps, tightest first; just below the lift-off onset (by the
+        // search tolerance) so the recommended drop itself does not bounce.
+        let mut caps: Vec<(f64, &str)> = vec![(spec.max_height, "max_height")];
+        if let Some(l) = limit {
+            caps.push(((1.0 - spec.margin) * l, "limit"));
+        }
+        if let Some(o) = res.liftoff_onset {
+            caps.push(((o - spec.tolerance).max(spec.bracket.0), "liftoff"));
+        }
+        let (cap, cap_by) = caps.iter().copied().fold((f64::INFINITY, ""), |b, c| if c.0 < b.0 { c } else { b });
+        let (h, by) = match (thr, res.signal_height, res.min_useful_height) {
+            (None, _, _) => (Some(cap), cap_by.to_string()),
+            (Some(_), Some(hs), _) if hs <= cap => (Some(hs), "signal".to_string()),
+            (Some(_), _, Some(hu)) if hu <= cap => (Some(cap), cap_by.to_string()),
+            (Some(_), _, Some(hu)) => (
+                None,
+                format!(
+                    "none: the minimum useful height {:.1} cm is above the {} cap {:.1} cm",
+                    100.0 * hu,
+                    cap_by.replace('_', " "),
+                    100.0 * cap
+                ),
+            ),
+            (Some(_), _, None) => (None, "none: the signal never reaches the sensor threshold in the bracket".into()),
+        };
+        res.recommended_height = h;
+        res.recommended_by = by;
+        if let Some(h) = h {
+            let r = probe.at(h)?;
             res.peak_moment_at_recommended = Some(r.peak_moment.value);
             res.peak_strain_at_recommended = sc.bridge.y_bottom.map(|y| r.peak_moment.value * y / sc.bridge.ei);
+            if let Some(sig) = spec.min_signal {
+                let v = signal_of(sig, &r, sc.bridge.y_bottom, sc.bridge.ei);
+                res.signal_at_recommended = Some(v);
+                if res.recommended_by != "signal" && res.status == "ok" {
+                    res.status = format!(
+                        "signal margin not reached: {:.2}× the threshold at the recommended height",
+                        v / thr.unwrap_or(1.0)
+                    );
+                }
+            }
         } else if res.status == "ok" {
-            res.status = "no useful height below the limit (with its margin)".into();
+            res.status = "no recommended height (see recommended_by)".into();
         }
         Ok(())
     })();
     if let Err(e) = outcome {
         res.status = e;
+        if res.recommended_by.is_empty() {
+            res.recommended_by = "none: a solve failed".into();
+        }
     }
     res.iterations = probe.solves;
     res

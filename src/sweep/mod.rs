@@ -53,6 +53,41 @@ pub struct LimitSpec {
     pub min_signal: Option<Signal>,
     /// Fraction of the limit height kept as a margin in the recommended range.
     pub margin: f64,
+    /// What the moment (or strain) criterion compares with its target.
+    pub moment_basis: MomentBasis,
+    /// Factor over the sensor threshold the recommended height's signal must reach.
+    pub signal_margin: f64,
+    /// Keep the recommended height below the lift-off onset.
+    pub avoid_liftoff: bool,
+    /// Practical largest obstacle, m.
+    pub max_height: f64,
+}
+
+/// What the moment criterion compares with the design moment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MomentBasis {
+    /// The vehicle-induced moment alone (the paper's choice).
+    Vehicle,
+    /// Dead-load moment plus the vehicle-induced moment.
+    Total,
+}
+
+impl MomentBasis {
+    /// The name used in files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            MomentBasis::Vehicle => "vehicle",
+            MomentBasis::Total => "total",
+        }
+    }
+
+    /// The comparison in words, for tables and reports.
+    pub fn words(&self) -> &'static str {
+        match self {
+            MomentBasis::Vehicle => "the vehicle-induced peak alone (dead load not included: the paper's choice)",
+            MomentBasis::Total => "the dead-load part + the vehicle-induced peak",
+        }
+    }
 }
 
 /// A limit criterion.
