@@ -168,25 +168,27 @@ fn main() -> ExitCode {
     }
 }
 
-fn simulate(path: &std::path::Path, json: bool, history: Option<&std::path::Path>, strict: bool) -> Result<(), Failure> {
+fn simulate(
+    path: &std::path::Path,
+    json: bool,
+    history: Option<&std::path::Path>,
+    strict: bool,
+) -> Result<(), Failure> {
     let name = path.display().to_string();
     let sc = Scenario::from_file(path)?;
-    let (model, resp) = run_scenario(&sc, &name, history.is_some())?;
-    let summary = Summary::new(&sc, &model, &resp);
-    let checks = bumpsweep::checks::plausibility(
-        &sc,
-        &model,
-        &bumpsweep::checks::Statics {
-            deflection: resp.static_deflection,
-            moment: resp.static_moment,
-            tire_forces: &resp.static_tire_forces,
-        },
-    );
+    // The checks need only the statics: they run (and `--strict` refuses)
+    // before the solve, and are printed even when the solve then fails.
+    let checks = scenario_warnings(&sc);
     if strict {
         if let Some(w) = checks.first() {
             return Err(InputError::new(&name, w.key, format!("{} (--strict)", w.message)).into());
         }
     }
+    for w in &checks {
+        eprintln!("warning: {name}: {w}");
+    }
+    let (model, resp) = run_scenario(&sc, &name, history.is_some())?;
+    let summary = Summary::new(&sc, &model, &resp);
     if let (Some(p), Some(h)) = (history, resp.history.as_ref()) {
         io::history::write(p, &model, h)?;
     }
@@ -201,10 +203,21 @@ fn simulate(path: &std::path::Path, json: bool, history: Option<&std::path::Path
     for w in &resp.warnings {
         eprintln!("warning: {w}");
     }
-    for w in &checks {
-        eprintln!("warning: {name}: {w}");
-    }
     Ok(())
+}
+
+/// The plausibility warnings of one scenario, from its final static state.
+fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
+    let model = bumpsweep::Model::new(sc);
+    let Ok((u, tires)) = bumpsweep::solver::final_static(&model) else {
+        return Vec::new();
+    };
+    let st = bumpsweep::checks::Statics {
+        deflection: model.deflection(&u),
+        moment: model.static_moment(&u, &tires),
+        tire_forces: &tires,
+    };
+    bumpsweep::checks::plausibility(sc, &model, &st)
 }
 
 /// The plausibility warnings of a sweep, checked on the first and last
@@ -217,14 +230,7 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
         let mut seen_here: Vec<&'static str> = Vec::new();
         for id in ids {
             let Ok(sc) = sweep.scenario(id) else { continue };
-            let model = bumpsweep::Model::new(&sc);
-            let Ok((u, tires)) = bumpsweep::solver::final_static(&model) else { continue };
-            let st = bumpsweep::checks::Statics {
-                deflection: model.deflection(&u),
-                moment: model.static_moment(&u, &tires),
-                tire_forces: &tires,
-            };
-            for w in bumpsweep::checks::plausibility(&sc, &model, &st) {
+            for w in scenario_warnings(&sc) {
                 if seen_here.contains(&w.key) {
                     continue;
                 }
@@ -244,12 +250,9 @@ fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     let ws = sweep_warnings(sweep);
     if strict {
         if let Some((w, n)) = ws.first() {
-            return Err(InputError::new(
-                &sweep.file,
-                w.key,
-                format!("{} ({n} configuration(s); --strict)", w.message),
-            )
-            .into());
+            return Err(
+                InputError::new(&sweep.file, w.key, format!("{} ({n} configuration(s); --strict)", w.message)).into()
+            );
         }
     }
     for (w, n) in &ws {

@@ -189,7 +189,13 @@ impl Summary {
             peak_tire_force_axle: r.peak_tire_axle as u32 + 1,
             gross_mass_kg: sc.vehicle.gross_mass(),
             static_axle_loads_n: sc.vehicle.rigid_ground_axle_loads(crate::scenario::STANDARD_GRAVITY),
-            warnings: r.warnings.iter().cloned().chain(checks.iter().map(|w| w.to_string())).collect::<Vec<_>>().join("; "),
+            warnings: r
+                .warnings
+                .iter()
+                .cloned()
+                .chain(checks.iter().map(|w| w.to_string()))
+                .collect::<Vec<_>>()
+                .join("; "),
         }
     }
 }

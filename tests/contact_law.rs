@@ -234,7 +234,12 @@ fn summary_is_continuous_in_height_across_the_liftoff_onset() {
                 worst[j] = worst[j].max(step);
                 // 0.01 mm of extra drop changes a smooth response by ~1e-4; a
                 // tire that cannot land again (the old law) jumps by tens of %.
-                assert!(step < 2e-3, "lateral {lateral}: {name} steps by {step:.2e} between h = {} and {} m", w[0].0, w[1].0);
+                assert!(
+                    step < 2e-3,
+                    "lateral {lateral}: {name} steps by {step:.2e} between h = {} and {} m",
+                    w[0].0,
+                    w[1].0
+                );
             }
         }
         eprintln!("lateral {lateral}: onset h = {h0:.7} m; largest relative steps {worst:?}");

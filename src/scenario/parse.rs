@@ -489,7 +489,8 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
             }
             l.body_weight / STANDARD_GRAVITY
         }
-        None => n.f64("body_mass")?
+        None => n
+            .f64("body_mass")?
             .or(base.as_ref().map(|b| b.body_mass))
             .ok_or_else(|| n.err("body_mass", "required key is missing (or give every axle's load and position)"))?,
     };
@@ -691,7 +692,7 @@ fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
         }
     }
     let eta = crate::model::distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
-    if !(eta > 0.0) {
+    if eta.is_nan() || eta <= 0.0 {
         return Err(n.err(
             "lateral",
             format!(

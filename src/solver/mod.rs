@@ -289,7 +289,7 @@ impl Sanity {
         for k in 0..model.n_axles {
             let b = model.tire_vector(k);
             let pen: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum();
-            if !(pen <= self.penetration[k]) {
+            if pen.is_nan() || pen > self.penetration[k] {
                 return fail(format!(
                     "tire of axle {} is {pen:.4} m into the deck (bound {:.3} m, 10 × its static compression)",
                     k + 1,
@@ -298,11 +298,11 @@ impl Sanity {
             }
         }
         let pitch = u[model.n_modes + 1];
-        if !(pitch.abs() <= self.pitch) {
+        if pitch.is_nan() || pitch.abs() > self.pitch {
             return fail(format!("body pitch {:.1}° (bound 20°)", pitch.to_degrees()));
         }
         let w = model.deflection(u);
-        if !(w.abs() <= self.deflection) {
+        if w.is_nan() || w.abs() > self.deflection {
             return fail(format!("deflection {w:.4} m at the section (bound span / 20 = {:.3} m)", self.deflection));
         }
         Ok(())
@@ -343,13 +343,17 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
         Extremum::new(f64::NEG_INFINITY, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
         {
-            let (k, f) = s1.tire.iter().copied().enumerate().fold((0, f64::NEG_INFINITY), |b, (k, f)| {
-                if f > b.1 {
-                    (k, f)
-                } else {
-                    b
-                }
-            });
+            let (k, f) =
+                s1.tire.iter().copied().enumerate().fold(
+                    (0, f64::NEG_INFINITY),
+                    |b, (k, f)| {
+                        if f > b.1 {
+                            (k, f)
+                        } else {
+                            b
+                        }
+                    },
+                );
             Extremum::from(f, 0.0, out::TIRE0 + k)
         },
         Extremum::new(f64::NEG_INFINITY, 0.0),

@@ -129,7 +129,10 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         Some(_) => return Err(e("moment_basis", "expected \"vehicle\" or \"total\"".into())),
     };
     if moment_basis == MomentBasis::Total && !matches!(criterion, Criterion::Moment | Criterion::Strain) {
-        return Err(e("moment_basis", format!("\"total\" applies to the moment and strain criteria, not \"{}\"", criterion.name())));
+        return Err(e(
+            "moment_basis",
+            format!("\"total\" applies to the moment and strain criteria, not \"{}\"", criterion.name()),
+        ));
     }
     let signal_margin = match t.get("signal_margin").map(num) {
         None => 2.0,
@@ -336,7 +339,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         (MomentBasis::Total, Criterion::Strain) => target - dead * sc.bridge.y_bottom.unwrap_or(0.0) / sc.bridge.ei,
         _ => target,
     };
-    if !(vehicle_target > 0.0) {
+    if vehicle_target.is_nan() || vehicle_target <= 0.0 {
         res.status = format!("the dead load alone ({:.1} kN·m) reaches the target", dead / 1e3);
         res.recommended_by = "none: no capacity left for the vehicle".into();
         return res;
