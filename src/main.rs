@@ -115,8 +115,32 @@ enum Command {
 enum Failure {
     Other(Error),
     Failed(u64),
+    /// Stopped by SIGTERM/SIGINT with the solved work kept (exit 75).
+    Interrupted,
 }
-use Failure::{Failed, Other};
+use Failure::{Failed, Interrupted, Other};
+
+/// SIGTERM (a scheduler's time limit, `scancel`) and SIGINT (Ctrl-C) ask the
+/// runner to stop; a second one kills at once. SIGXFSZ is ignored so that a
+/// file-size limit is a write error naming the file, not a silent death.
+fn install_stop_handlers() {
+    #[cfg(unix)]
+    {
+        extern "C" fn on_signal(sig: libc::c_int) {
+            runner::request_stop();
+            // SAFETY: signal() is async-signal-safe; restores the default for a second signal.
+            unsafe {
+                libc::signal(sig, libc::SIG_DFL);
+            }
+        }
+        // SAFETY: installing handlers that only store an atomic and reset themselves.
+        unsafe {
+            libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+            libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+        }
+    }
+}
 
 impl From<Error> for Failure {
     fn from(e: Error) -> Self {
@@ -154,6 +178,7 @@ fn main() -> ExitCode {
     };
     match res {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Interrupted) => ExitCode::from(runner::EXIT_INTERRUPTED),
         Err(Failed(n)) => {
             eprintln!("error: {n} scenario(s) failed (their rows carry the message in `status`)");
             ExitCode::from(3)
@@ -459,9 +484,11 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
     let name = path.display().to_string();
     opts.shard = match shard {
         Some(s) => Some(runner::parse_shard(s).map_err(|m| InputError::new(&name, "--shard", m))?),
-        None => runner::shard_from_env(),
+        None => runner::shard_from_env()
+            .map_err(|m| InputError::new(&name, "", format!("shard from the environment: {m}")))?,
     };
     let threads = threads_or_cores(opts.threads);
+    install_stop_handlers();
     let rep = runner::run(&sweep, &opts)?;
     let shard = opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
     let sum = opts.out.join("summary");
@@ -486,6 +513,13 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
         "read them   duckdb -c \"SELECT bump_height_m, lateral_m, peak_moment_Nm, daf FROM read_parquet('{}/**/*.parquet') ORDER BY scenario_id LIMIT 10\"",
         sum.display()
     );
+    if rep.interrupted {
+        eprintln!(
+            "interrupted: {} scenarios solved now are kept as complete parts; finish with the same command and --resume",
+            rep.solved
+        );
+        return Err(Interrupted);
+    }
     let failed: u64 = rep.failures.values().sum();
     if failed > 0 {
         eprintln!("failed      {failed} scenario(s):");

@@ -202,7 +202,7 @@ fn rows_equal_simulate_and_read_back_with_the_spec_schema() {
         assert_eq!(f.data_type(), &ty, "{name}");
     }
     // Provenance in the key-value metadata and the manifest.
-    let f = std::fs::File::open(dir.path().join("summary/part-000000.parquet")).unwrap();
+    let f = std::fs::File::open(dir.path().join("summary/part-000000000000-000000000012.parquet")).unwrap();
     let meta = ParquetRecordBatchReaderBuilder::try_new(f).unwrap().metadata().clone();
     let kv = meta.file_metadata().key_value_metadata().unwrap();
     for k in ["bumpsweep_version", "sweep_hash", "plan_scenarios", "model_options"] {
@@ -259,13 +259,13 @@ fn resume_after_kill_loses_nothing_and_duplicates_nothing() {
     let at_kill = count();
     assert!((5..60).contains(&at_kill), "killed with {at_kill} of 60 parts");
     // A torn part (garbage under the final name) and a stale temporary file.
-    std::fs::write(parts.join("part-000059.parquet"), b"PAR1 torn").unwrap();
-    std::fs::write(parts.join(".part-000058.parquet.tmp"), b"half").unwrap();
+    std::fs::write(parts.join("part-000000003068-000000003120.parquet"), b"PAR1 torn").unwrap();
+    std::fs::write(parts.join(".part-000000003016-000000003068.parquet.999.tmp"), b"half").unwrap();
     let again = Command::new(bin).args(args).output().unwrap();
     assert!(!again.status.success(), "refused without --resume");
     let ok = Command::new(bin).args(args).arg("--resume").output().unwrap();
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
-    assert!(!parts.join(".part-000058.parquet.tmp").exists());
+    assert!(!parts.join(".part-000000003016-000000003068.parquet.999.tmp").exists());
     let resumed = table(&parts);
     let s = Sweep::from_file(&file).unwrap();
     let whole = dir.path().join("whole");

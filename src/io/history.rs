@@ -12,7 +12,7 @@ use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, ZstdLevel};
 use parquet::file::properties::WriterProperties;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 /// Column names and values of a history, in output order.
@@ -37,28 +37,19 @@ pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
     cols
 }
 
-fn temp_name(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-    path.with_file_name(format!(".{name}.tmp"))
-}
-
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |source| Error::Io { path: path.to_path_buf(), source }
 }
 
 /// Writes `h` to `path` (CSV when it ends in `.csv`, else Parquet).
 pub fn write(path: &Path, model: &Model, h: &History) -> Result<()> {
-    let tmp = temp_name(path);
-    let res = if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-        write_csv(&tmp, model, h)
-    } else {
-        write_parquet(&tmp, model, h)
-    };
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, path).map_err(io_err(path))
+    super::atomic::replace_with(path, |tmp| {
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+            write_csv(tmp, model, h)
+        } else {
+            write_parquet(tmp, model, h)
+        }
+    })
 }
 
 fn write_csv(tmp: &Path, model: &Model, h: &History) -> Result<()> {

@@ -1,5 +1,6 @@
 //! Output sinks: what leaves the engine, kept apart from the physics.
 
+pub mod atomic;
 pub mod history;
 pub mod limits;
 pub mod plot;

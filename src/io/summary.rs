@@ -199,20 +199,12 @@ pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> Write
 
 /// Writes `batch` to `path` atomically: hidden temporary name, finish, fsync, rename.
 pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -> Result<()> {
-    let name = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
-    let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.clone(), message: e.to_string() };
-    let res = (|| -> Result<()> {
-        let f = std::fs::File::create(&tmp).map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
+    super::atomic::replace_with(path, |tmp| {
+        let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };
+        let f = std::fs::File::create(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
         let mut w = ArrowWriter::try_new(f, batch.schema(), Some(props)).map_err(|e| out_err(&e))?;
         w.write(batch).map_err(|e| out_err(&e))?;
-        let f = w.into_inner().map_err(|e| out_err(&e))?;
-        f.sync_all().map_err(|e| Error::Io { path: tmp.clone(), source: e })?;
+        w.into_inner().map_err(|e| out_err(&e))?;
         Ok(())
-    })();
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })
+    })
 }

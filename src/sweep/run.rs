@@ -1,11 +1,18 @@
-//! The sweep runner: plan chunks, a rayon pool over configurations, Parquet
-//! parts written atomically, shards, resume, progress, failure report.
+//! The sweep runner: a rayon pool over configurations, Parquet parts written
+//! atomically, shards, resume, stop on a signal, progress, failure report.
 //!
-//! The plan is cut into chunks of whole groups (about 64k scenarios, or 64
-//! with histories); chunk `c` becomes `summary/[shard=K-of-N/]part-c.parquet`.
-//! A part exists only once complete (temporary name, fsync, rename), so after
-//! a crash `--resume` keeps every part on disk and redoes the rest: nothing is
-//! lost or duplicated. Shard K of N owns the chunks with `c mod N = K - 1`.
+//! A part holds a range of scenario ids and is named by it:
+//! `summary/[shard=K-of-N/]part-{first:012}-{end:012}.parquet` (end exclusive).
+//! Fresh parts are cut at multiples of about 32k scenarios in whole groups
+//! (64 with histories). A part exists only once complete (temporary name,
+//! fsync, rename, directory fsync), so after a crash `--resume` keeps every
+//! part on disk and redoes the rest: nothing is lost or duplicated. Shard K
+//! of N owns a contiguous range of whole groups, `[⌊(K−1)G/N⌋, ⌊KG/N⌋)`, so
+//! every shard gets within one group of 1/N of the scenarios. One process
+//! writes a shard at a time (an OS file lock on `DIR/.lock.shard=K-of-N`).
+//! On SIGTERM/SIGINT ([`request_stop`]) the runner takes no new work,
+//! writes what it solved as complete parts, marks the manifest
+//! `interrupted` and returns: `--resume` finishes the job.
 
 use super::Sweep;
 use crate::error::{Error, InputError, Result};
@@ -66,13 +73,81 @@ pub struct RunReport {
     pub seconds: f64,
     /// Parts written now.
     pub parts_written: usize,
+    /// Stopped by [`request_stop`] before the shard was complete.
+    pub interrupted: bool,
 }
 
-/// The shard from `--shard K/N`, or SLURM's array variables (0-based task id).
-pub fn shard_from_env() -> Option<(u64, u64)> {
-    let id: u64 = std::env::var("SLURM_ARRAY_TASK_ID").ok()?.parse().ok()?;
-    let n: u64 = std::env::var("SLURM_ARRAY_TASK_COUNT").ok()?.parse().ok()?;
-    (n >= 1 && id < n).then_some((id + 1, n))
+/// The shard from the scheduler's variables: a SLURM job array
+/// (`SLURM_ARRAY_TASK_ID` mapped through `SLURM_ARRAY_TASK_MIN`, `_STEP`
+/// and `_COUNT`: shard `(ID − MIN) / STEP + 1` of `COUNT`), or a Kubernetes
+/// Indexed Job (`JOB_COMPLETION_INDEX`, 0-based, of `JOB_COMPLETIONS`, which
+/// the Job must set to its `completions`). None outside either; an id that
+/// does not fit is an error naming the variables, never a full run.
+pub fn shard_from_env() -> std::result::Result<Option<(u64, u64)>, String> {
+    shard_from_vars(|k| std::env::var(k).ok())
+}
+
+/// [`shard_from_env`] over any variable lookup.
+pub fn shard_from_vars(var: impl Fn(&str) -> Option<String>) -> std::result::Result<Option<(u64, u64)>, String> {
+    let num = |k: &str| -> std::result::Result<Option<u64>, String> {
+        match var(k) {
+            None => Ok(None),
+            Some(v) => v.trim().parse().map(Some).map_err(|_| format!("{k}={v} is not a non-negative integer")),
+        }
+    };
+    if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+        let count = num("SLURM_ARRAY_TASK_COUNT")?
+            .ok_or("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not: give --shard K/N")?;
+        let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+        let step = num("SLURM_ARRAY_TASK_STEP")?.unwrap_or(1).max(1);
+        let fits = id >= min && (id - min) % step == 0 && (id - min) / step < count;
+        if !fits {
+            return Err(format!(
+                "SLURM_ARRAY_TASK_ID={id} is not one of the array's {count} tasks MIN + i × STEP \
+                 (SLURM_ARRAY_TASK_MIN={min}, SLURM_ARRAY_TASK_STEP={step}); for an array given as a \
+                 list, pass --shard K/N"
+            ));
+        }
+        return Ok(Some(((id - min) / step + 1, count)));
+    }
+    if let Some(i) = num("JOB_COMPLETION_INDEX")? {
+        let n = num("JOB_COMPLETIONS")?.ok_or(
+            "JOB_COMPLETION_INDEX is set but JOB_COMPLETIONS is not: set it to the Job's completions (see scripts/k8s/)",
+        )?;
+        if n == 0 || i >= n {
+            return Err(format!("JOB_COMPLETION_INDEX={i} does not fit JOB_COMPLETIONS={n}"));
+        }
+        return Ok(Some((i + 1, n)));
+    }
+    Ok(None)
+}
+
+/// Set by [`request_stop`]: take no new work, keep what is solved.
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Asks a running sweep to stop (async-signal-safe: one atomic store).
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Whether a stop was requested.
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::SeqCst)
+}
+
+/// Exit code of a run stopped by a signal with its solved work kept
+/// (EX_TEMPFAIL: resume with `--resume`).
+pub const EXIT_INTERRUPTED: u8 = 75;
+
+/// The scenario ids of shard `(k, n)`: whole groups `[⌊(k−1)G/n⌋, ⌊kG/n⌋)`.
+pub fn shard_range(sweep: &Sweep, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
+    let g = sweep.groups() as u128;
+    let (a, b) = match shard {
+        None => (0, g),
+        Some((k, n)) => ((k as u128 - 1) * g / n as u128, k as u128 * g / n as u128),
+    };
+    let gl = sweep.group_len();
+    (a as u64) * gl..(b as u64) * gl
 }
 
 /// Parses `K/N`.
@@ -104,11 +179,65 @@ impl Chunking {
         Chunking { groups_per_chunk: gpc, chunks: sweep.groups().div_ceil(gpc) }
     }
 
-    /// Group range of chunk `c`.
-    pub fn groups(&self, sweep: &Sweep, c: u64) -> std::ops::Range<u64> {
-        let a = c * self.groups_per_chunk;
-        a..((c + 1) * self.groups_per_chunk).min(sweep.groups())
+    /// Scenarios per fresh part.
+    pub fn rows_per_part(&self, sweep: &Sweep) -> u64 {
+        self.groups_per_chunk * sweep.group_len()
     }
+}
+
+/// File name of the part holding scenario ids `r`.
+fn part_name(r: &std::ops::Range<u64>) -> String {
+    format!("part-{:012}-{:012}.parquet", r.start, r.end)
+}
+
+/// The id range of a part's file name.
+fn parse_part_name(name: &str) -> Option<std::ops::Range<u64>> {
+    let (a, b) = name.strip_prefix("part-")?.strip_suffix(".parquet")?.split_once('-')?;
+    let (a, b): (u64, u64) = (a.parse().ok()?, b.parse().ok()?);
+    (a < b).then_some(a..b)
+}
+
+/// The parts still to write: `mine` cut at multiples of `per` and less the
+/// ranges already `done` (which an interrupted run may have cut anywhere).
+fn pending_parts(mine: std::ops::Range<u64>, done: &[std::ops::Range<u64>], per: u64) -> Vec<std::ops::Range<u64>> {
+    let mut done: Vec<_> = done.iter().filter(|d| d.start < mine.end && d.end > mine.start).cloned().collect();
+    done.sort_by_key(|d| d.start);
+    let mut out = Vec::new();
+    let mut a = mine.start;
+    while a < mine.end {
+        let b = ((a / per + 1) * per).min(mine.end);
+        // Subtract the done ranges from [a, b).
+        let mut x = a;
+        for d in &done {
+            if d.end <= x || d.start >= b {
+                continue;
+            }
+            if d.start > x {
+                out.push(x..d.start);
+            }
+            x = x.max(d.end);
+        }
+        if x < b {
+            out.push(x..b);
+        }
+        a = b;
+    }
+    out
+}
+
+/// Work units of a part: pieces of one group each, split at multiples of
+/// [`UNIT_HEIGHTS`] heights.
+fn units_of(sweep: &Sweep, r: &std::ops::Range<u64>) -> Vec<(u64, std::ops::Range<u64>)> {
+    let gl = sweep.group_len();
+    let mut out = Vec::new();
+    let mut id = r.start;
+    while id < r.end {
+        let (g, j0) = (id / gl, id % gl);
+        let j1 = ((j0 / UNIT_HEIGHTS + 1) * UNIT_HEIGHTS).min(gl).min(r.end - g * gl);
+        out.push((g, j0..j1));
+        id = g * gl + j1;
+    }
+    out
 }
 
 fn shard_dir(shard: Option<(u64, u64)>) -> String {
@@ -174,6 +303,29 @@ fn check_directory(sweep: &Sweep, opts: &RunOptions) -> Result<()> {
                     opts.out.display(),
                     name,
                     if changes.is_empty() { "(layout only)".to_string() } else { changes.join("; ") }
+                ),
+            )
+            .into());
+        }
+        // Shards of one count, or one unsharded run: never a mix, which would
+        // hold some scenarios twice.
+        let theirs_n = name
+            .strip_prefix("manifest.shard=")
+            .and_then(|r| r.strip_suffix(".json"))
+            .and_then(|r| r.split_once("-of-"))
+            .and_then(|(_, n)| n.parse::<u64>().ok());
+        let mine_n = opts.shard.map(|(_, n)| n);
+        if theirs_n != mine_n && !(opts.force && p == mine) {
+            let say = |n: Option<u64>| n.map_or("an unsharded run".to_string(), |n| format!("{n} shards"));
+            return Err(InputError::new(
+                &sweep.file,
+                "--shard",
+                format!(
+                    "{} holds results of this sweep as {} ({name}); this run would add {}: their union would \
+                     repeat scenarios. Use the same shard count, or another --out",
+                    opts.out.display(),
+                    say(theirs_n),
+                    say(mine_n)
                 ),
             )
             .into());
@@ -350,9 +502,7 @@ fn write_manifest(
         m.extend(e);
     }
     let text = serde_json::to_string_pretty(&serde_json::Value::Object(m)).expect("manifest serialises");
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(&tmp, text).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+    crate::io::atomic::write_bytes(path, text.as_bytes())
 }
 
 /// Progress: an indicatif bar on a terminal, else one plain line every few seconds.
@@ -432,27 +582,12 @@ pub fn hms(s: f64) -> String {
 /// Runs (this shard of) the sweep into `opts.out`.
 pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     let t0 = Instant::now();
+    std::fs::create_dir_all(&opts.out).map_err(io(&opts.out))?;
+    let _lock = lock_shard(&opts.out, opts.shard, &sweep.file)?;
     check_directory(sweep, opts)?;
     let ch =
         Chunking::new(sweep, opts.part_rows.unwrap_or(if opts.histories { PART_ROWS_HISTORIES } else { PART_ROWS }));
     let mpath = manifest_path(&opts.out, opts.shard);
-    if let (true, Ok(text)) = (opts.resume, std::fs::read_to_string(&mpath)) {
-        let m: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-        if let Some(g) = m["groups_per_chunk"].as_u64() {
-            if g != ch.groups_per_chunk {
-                return Err(InputError::new(
-                    &sweep.file,
-                    "--part-rows",
-                    format!(
-                        "{} was written in parts of {g} groups, this run would use {}: resume with the same part size",
-                        opts.out.display(),
-                        ch.groups_per_chunk
-                    ),
-                )
-                .into());
-            }
-        }
-    }
     let sd = shard_dir(opts.shard);
     let sum_dir = opts.out.join("summary").join(&sd);
     let hist_dir = opts.out.join("histories").join(&sd);
@@ -460,9 +595,6 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     if opts.histories {
         std::fs::create_dir_all(&hist_dir).map_err(io(&hist_dir))?;
     }
-    let mine: Vec<u64> = (0..ch.chunks).filter(|c| opts.shard.is_none_or(|(k, n)| c % n == k - 1)).collect();
-    let part_name = |c: u64| format!("part-{c:06}.parquet");
-    let rows_of = |c: u64| ch.groups(sweep, c).count() as u64 * sweep.group_len();
     if opts.force {
         for dir in [&sum_dir, &hist_dir] {
             if let Ok(rd) = std::fs::read_dir(dir) {
@@ -474,7 +606,8 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             }
         }
     }
-    // Leftover temporary files of a killed run are never read; remove them.
+    // Leftover temporary files of a killed run are never read; remove them
+    // (under the shard's lock, so they cannot be another writer's).
     for dir in [&sum_dir, &hist_dir] {
         if let Ok(rd) = std::fs::read_dir(dir) {
             for e in rd.flatten() {
@@ -485,18 +618,36 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             }
         }
     }
-    let pending: Vec<u64> = mine
-        .iter()
-        .copied()
-        .filter(|&c| {
-            let done = part_rows(&sum_dir.join(part_name(c))) == Some(rows_of(c));
-            let hist_ok = !opts.histories || hist_dir.join(part_name(c)).exists();
-            !(done && hist_ok)
-        })
-        .collect();
-    let shard_scenarios: u64 = mine.iter().map(|&c| rows_of(c)).sum();
-    let kept: u64 = shard_scenarios - pending.iter().map(|&c| rows_of(c)).sum::<u64>();
-    let mut report = RunReport { shard_scenarios, kept, ..Default::default() };
+    let mine = shard_range(sweep, opts.shard);
+    let mut done = Vec::new();
+    if let Ok(rd) = std::fs::read_dir(&sum_dir) {
+        for e in rd.flatten() {
+            let n = e.file_name().to_string_lossy().to_string();
+            if n.starts_with("part-") && n.ends_with(".parquet") {
+                let Some(r) = parse_part_name(&n) else {
+                    return Err(InputError::new(
+                        &sweep.file,
+                        "",
+                        format!(
+                            "{} holds {n}, a part of an earlier bumpsweep layout: finish that run with its version, \
+                             or use --force (or another --out)",
+                            sum_dir.display()
+                        ),
+                    )
+                    .into());
+                };
+                let complete = part_rows(&e.path()) == Some(r.end - r.start);
+                let hist_ok = !opts.histories || hist_dir.join(&n).exists();
+                if complete && hist_ok {
+                    done.push(r);
+                }
+            }
+        }
+    }
+    let pending = pending_parts(mine.clone(), &done, ch.rows_per_part(sweep));
+    let shard_scenarios = mine.end - mine.start;
+    let todo: u64 = pending.iter().map(|r| r.end - r.start).sum();
+    let mut report = RunReport { shard_scenarios, kept: shard_scenarios - todo, ..Default::default() };
     if pending.is_empty() {
         report.seconds = t0.elapsed().as_secs_f64();
         return Ok(report);
@@ -507,65 +658,136 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
         .num_threads(opts.threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::Output { path: opts.out.clone(), message: e.to_string() })?;
-    let total: u64 = pending.iter().map(|&c| rows_of(c)).sum();
-    let progress = Progress::start(total, opts.quiet);
+    let progress = Progress::start(todo, opts.quiet);
     let swept = sweep.swept_columns();
     let kv: Vec<KeyValue> = provenance(sweep, opts, &ch).into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
     let schema = summary::schema(&swept);
-    for &c in &pending {
-        let gl = sweep.group_len();
-        let units: Vec<(u64, std::ops::Range<u64>)> = ch
-            .groups(sweep, c)
-            .flat_map(|g| {
-                (0..gl.div_ceil(UNIT_HEIGHTS)).map(move |u| (g, u * UNIT_HEIGHTS..((u + 1) * UNIT_HEIGHTS).min(gl)))
-            })
-            .collect();
+    for part in &pending {
+        if stop_requested() {
+            report.interrupted = true;
+            break;
+        }
+        let units = units_of(sweep, part);
         let done = progress.done.clone();
-        let results: Vec<Vec<_>> = pool.install(|| {
+        // A unit not started when a stop arrives is skipped (None); the
+        // solved ones are written below as complete parts of their own.
+        let results: Vec<Option<Vec<_>>> = pool.install(|| {
             units
                 .par_iter()
                 .map(|(g, js)| {
+                    if stop_requested() {
+                        return None;
+                    }
                     let r = solve_group(sweep, *g, js.clone(), opts.histories, opts.no_reuse);
                     done.fetch_add(r.len() as u64, Ordering::Relaxed);
-                    r
+                    Some(r)
                 })
                 .collect()
         });
-        let mut rows = Vec::with_capacity(rows_of(c) as usize);
-        let mut hists = Vec::new();
-        for (row, h) in results.into_iter().flatten() {
-            if row.status != "ok" {
-                *report.failures.entry(row.status.clone()).or_insert(0) += 1;
+        // Maximal runs of solved units, in id order.
+        let mut runs: Vec<(std::ops::Range<u64>, Vec<_>)> = Vec::new();
+        let gl = sweep.group_len();
+        let mut last_solved = false;
+        for ((g, js), r) in units.iter().zip(results) {
+            match r {
+                None => {
+                    report.interrupted = true;
+                    last_solved = false;
+                }
+                Some(rows) => {
+                    let range = g * gl + js.start..g * gl + js.end;
+                    match runs.last_mut() {
+                        Some((rr, v)) if last_solved => {
+                            rr.end = range.end;
+                            v.extend(rows);
+                        }
+                        _ => runs.push((range, rows)),
+                    }
+                    last_solved = true;
+                }
             }
-            if let Some(h) = h {
-                hists.push((row.id, h));
+        }
+        for (range, results) in runs {
+            let mut rows = Vec::with_capacity(results.len());
+            let mut hists = Vec::new();
+            for (row, h) in results {
+                if row.status != "ok" {
+                    *report.failures.entry(row.status.clone()).or_insert(0) += 1;
+                }
+                if let Some(h) = h {
+                    hists.push((row.id, h));
+                }
+                rows.push(row);
             }
-            rows.push(row);
+            let batch = summary::batch(&swept, &rows)
+                .map_err(|e| Error::Output { path: sum_dir.clone(), message: e.to_string() })?;
+            let name = part_name(&range);
+            if opts.histories {
+                write_histories(&hist_dir.join(&name), &hists, &kv)?;
+            }
+            summary::write_atomic(
+                &sum_dir.join(&name),
+                &batch,
+                summary::properties(&schema, PART_ROWS as usize, kv.clone()),
+            )?;
+            report.solved += rows.len() as u64;
+            report.parts_written += 1;
         }
-        let batch = summary::batch(&swept, &rows)
-            .map_err(|e| Error::Output { path: sum_dir.clone(), message: e.to_string() })?;
-        if opts.histories {
-            write_histories(&hist_dir.join(part_name(c)), &hists, &kv)?;
-        }
-        summary::write_atomic(
-            &sum_dir.join(part_name(c)),
-            &batch,
-            summary::properties(&schema, PART_ROWS as usize, kv.clone()),
-        )?;
-        report.solved += rows.len() as u64;
-        report.parts_written += 1;
     }
     progress.finish();
     report.seconds = t0.elapsed().as_secs_f64();
     let failures: u64 = report.failures.values().sum();
-    write_manifest(
-        &mpath,
-        sweep,
-        opts,
-        &ch,
-        serde_json::json!({ "started": started, "finished": now(), "state": "complete", "solved_this_run": report.solved, "failed_this_run": failures, "seconds_this_run": report.seconds }),
-    )?;
+    let state = if report.interrupted { "interrupted" } else { "complete" };
+    let mut extra = serde_json::json!({ "started": started, "state": state, "solved_this_run": report.solved, "failed_this_run": failures, "seconds_this_run": report.seconds });
+    if !report.interrupted {
+        extra["finished"] = now().into();
+    }
+    write_manifest(&mpath, sweep, opts, &ch, extra)?;
     Ok(report)
+}
+
+/// An exclusive OS lock (flock) on `DIR/.lock[.shard=K-of-N]`, held while
+/// the returned file lives: a second writer of the same shard is refused,
+/// and a crashed holder's lock dies with it, so `--resume` is never blocked.
+fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::fs::File> {
+    let path = match shard {
+        Some((k, n)) => out.join(format!(".lock.shard={k}-of-{n}")),
+        None => out.join(".lock"),
+    };
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .read(true)
+        .write(true)
+        .open(&path)
+        .map_err(io(&path))?;
+    #[cfg(unix)]
+    {
+        use std::io::{Read, Seek, Write};
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: flock on a descriptor this function owns; no memory is shared.
+        let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+        if rc != 0 {
+            let mut holder = String::new();
+            let _ = f.read_to_string(&mut holder);
+            return Err(InputError::new(
+                file,
+                "--out",
+                format!(
+                    "another bumpsweep process{} is writing {} into {}: one writer per shard (wait for it, or use \
+                     another shard or --out)",
+                    if holder.trim().is_empty() { String::new() } else { format!(" (pid {})", holder.trim()) },
+                    shard.map_or("this sweep".to_string(), |(k, n)| format!("shard {k}/{n}")),
+                    out.display()
+                ),
+            )
+            .into());
+        }
+        let _ = f.set_len(0);
+        let _ = f.rewind();
+        let _ = write!(f, "{}", std::process::id());
+    }
+    Ok(f)
 }
 
 /// Long-format histories of one part: scenario_id, t_s, stage, section outputs, tire forces.
