@@ -141,3 +141,21 @@ fn not_toml_and_missing_file() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/x.toml"));
 }
+
+#[test]
+fn counts_and_magnitudes_are_bounded() {
+    // Found by a user trial: an 800 GB allocation, a wrapped axis count, a
+    // silent girder 1.
+    let e = fails(&variant("deck.girders", Some("99999999999")), "deck.girders");
+    assert!(e.contains("between 2 and"), "{e}");
+    let text = format!("{}\n[sweep]\n\"bump.height\" = {{ from = 0.0, to = 0.2, step = 1e-320 }}\n", common::TBEAM);
+    let e = bumpsweep::sweep::Sweep::from_toml_str(&text, "s.toml").expect_err("refused");
+    assert_eq!(e.key, "sweep.bump.height");
+    assert!(e.message.contains("more than"), "{e}");
+    let given = common::SIMPLE.replace("eta = 1.0", "eta = 1.0\ngirder = 0");
+    fails(&given, "deck.girder");
+    fails(&variant("vehicle.axles", Some("[{offset = -1e308}]")), "vehicle.axles[1].offset");
+    fails(&variant("vehicle.axles", Some("[{offset = 1000.0}, {}]")), "vehicle.axles[1].offset");
+    let e = fails(&variant("bump.lateral", Some("-3.0")), "bump.lateral");
+    assert!(e.contains("beyond the deck"), "{e}");
+}

@@ -61,6 +61,13 @@ impl<'a> Node<'a> {
         if !x.is_finite() {
             return Err(self.err(k, format!("must be a finite number, got {x}")));
         }
+        // No quantity of a bridge or a truck in SI units comes near 1e20 (a
+        // stiff girder's EI is ~1e12 N·m²); beyond it products overflow.
+        if x.abs() > MAX_MAGNITUDE {
+            return Err(
+                self.err(k, format!("{x:e} is beyond any physical value here (|x| ≤ {MAX_MAGNITUDE:e} in SI units)"))
+            );
+        }
         Ok(x)
     }
 
@@ -193,6 +200,16 @@ const AXLE: &[&str] = &[
 const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing"];
 const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
 const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
+
+/// Largest magnitude of any number in a scenario file.
+pub const MAX_MAGNITUDE: f64 = 1e20;
+
+/// Largest distance of an axle from the body's CG, m.
+pub const MAX_AXLE_OFFSET: f64 = 100.0;
+
+/// Most girders (or slab strips) of a deck: far beyond any bridge's, and
+/// small enough that the per-girder tables stay tiny.
+pub const MAX_GIRDERS: usize = 200;
 
 /// Largest mode count accepted (beyond it the modal sums say nothing more).
 pub const MAX_MODES: usize = 400;
@@ -330,15 +347,19 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
                 return Err(n.err(k, "not used with method = \"given\""));
             }
         }
-        let girder = n.uint("girder")?.unwrap_or(1).max(1) - 1;
+        let girder = match n.uint("girder")? {
+            None => 0,
+            Some(0) => return Err(n.err("girder", "girders are numbered from 1, got 0")),
+            Some(g) => g - 1,
+        };
         return Ok(Deck { method: DistributionMethod::Given(eta), positions: vec![0.0], girder });
     }
     if n.has("eta") {
         return Err(n.err("eta", format!("only used with method = \"given\" (method is \"{method}\")")));
     }
     let girders = n.uint("girders")?.ok_or_else(|| n.err("girders", "required key is missing"))?;
-    if girders < 2 {
-        return Err(n.err("girders", format!("must be at least 2, got {girders}")));
+    if !(2..=MAX_GIRDERS).contains(&girders) {
+        return Err(n.err("girders", format!("must be between 2 and {MAX_GIRDERS}, got {girders}")));
     }
     let positions = match (n.f64_list("positions")?, n.f64("spacing")?) {
         (Some(_), Some(_)) => return Err(n.err("positions", "give either spacing or positions, not both")),
@@ -559,6 +580,15 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
     if axles.len() > 16 {
         return Err(n.err("axles", format!("at most 16 axles are supported, got {}", axles.len())));
     }
+    for (j, a) in axles.iter().enumerate() {
+        if a.offset.abs() > MAX_AXLE_OFFSET {
+            let k = if given_axle_loads.is_some() { "position" } else { "offset" };
+            return Err(n.err(
+                &format!("axles[{}].{k}", j + 1),
+                format!("axle {} m from the CG: more than {MAX_AXLE_OFFSET} m, not a truck", a.offset),
+            ));
+        }
+    }
     for j in 1..axles.len() {
         if axles[..j].iter().any(|a| (a.offset - axles[j].offset).abs() < 1e-9) {
             return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
@@ -696,7 +726,8 @@ fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
         return Err(n.err(
             "lateral",
             format!(
-                "at {} m girder {} carries no share of the truck (η = {eta:.4}): study another girder or position",
+                "at {} m girder {} carries no share of the truck (η = {eta:.4}): the η model has no equivalent \
+                 beam there; study another girder or lateral position",
                 sc.bump.lateral,
                 sc.deck.girder + 1
             ),

@@ -173,6 +173,9 @@ fn tidy(x: f64) -> f64 {
     format!("{x:.11e}").parse().unwrap_or(x)
 }
 
+/// Most values one axis may take.
+pub const MAX_AXIS: u64 = 10_000_000;
+
 /// Expands one axis value spec: a list, or `{from, to, step}` / `{from, to, count}`.
 fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
     let k = format!("sweep.{key}");
@@ -222,16 +225,28 @@ fn expand(file: &str, key: &str, v: &Value) -> Result<Vec<Value>, InputError> {
                     if to < from {
                         return Err(err(file, &k, format!("empty range: to = {to} < from = {from}")));
                     }
-                    let n = ((to - from) / step * (1.0 + 1e-12) + 1e-9).floor() as u64 + 1;
-                    if n > 10_000_000 {
-                        return Err(err(file, &k, format!("{n} values: too many for one axis")));
+                    // In floating point first: a tiny step overflows any integer.
+                    let nf = ((to - from) / step * (1.0 + 1e-12) + 1e-9).floor() + 1.0;
+                    if nf.is_nan() || nf > MAX_AXIS as f64 {
+                        return Err(err(
+                            file,
+                            &k,
+                            format!("{nf:.3e} values: more than {MAX_AXIS} for one axis (step {step} too small?)"),
+                        ));
                     }
+                    let n = nf as u64;
                     (0..n).map(|i| tidy(from + i as f64 * step)).collect()
                 }
                 (None, Some(c)) => {
                     let n = match c {
-                        Value::Integer(n) if *n >= 1 && *n <= 10_000_000 => *n as u64,
-                        _ => return Err(err(file, &format!("{k}.count"), "must be an integer between 1 and 1e7")),
+                        Value::Integer(n) if *n >= 1 && *n as u64 <= MAX_AXIS => *n as u64,
+                        _ => {
+                            return Err(err(
+                                file,
+                                &format!("{k}.count"),
+                                format!("must be an integer between 1 and {MAX_AXIS}"),
+                            ))
+                        }
                     };
                     if n == 1 {
                         if from != to {
