@@ -282,3 +282,19 @@ fn one_or_two_threads_sharded_or_not_give_identical_rows() {
     assert_eq!(a, go("t2", 2, 1));
     assert_eq!(a, go("t2s3", 2, 3));
 }
+
+#[test]
+fn results_of_another_version_are_not_mixed_in() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = sweep_file(dir.path(), "\"bump.height\" = [0.0, 0.1]");
+    let s = Sweep::from_file(&file).unwrap();
+    let out = dir.path().join("out");
+    run(&s, &RunOptions { out: out.clone(), quiet: true, ..Default::default() }).unwrap();
+    let m = out.join("manifest.json");
+    let text = std::fs::read_to_string(&m).unwrap();
+    let v = env!("CARGO_PKG_VERSION");
+    std::fs::write(&m, text.replace(&format!("\"bumpsweep_version\": \"{v}\""), "\"bumpsweep_version\": \"0.0.1\""))
+        .unwrap();
+    let e = run(&s, &RunOptions { out: out.clone(), quiet: true, resume: true, ..Default::default() }).unwrap_err();
+    assert!(e.to_string().contains("written by bumpsweep 0.0.1"), "{e}");
+}

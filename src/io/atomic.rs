@@ -33,7 +33,13 @@ pub fn replace_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Resu
     });
     if let Err(e) = res {
         let _ = std::fs::remove_file(&tmp);
-        return Err(e);
+        // Name the file the user knows, and keep the cause (e.g. "No space left on device").
+        let cause = match e {
+            Error::Io { source, .. } => source.to_string(),
+            Error::Output { message, .. } => message,
+            other => other.to_string(),
+        };
+        return Err(Error::Output { path: path.to_path_buf(), message: format!("not written ({cause})") });
     }
     if let Err(e) = std::fs::rename(&tmp, path) {
         let _ = std::fs::remove_file(&tmp);

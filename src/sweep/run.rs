@@ -330,6 +330,21 @@ fn check_directory(sweep: &Sweep, opts: &RunOptions) -> Result<()> {
             )
             .into());
         }
+        // Another version may solve differently: its rows and ours would mix.
+        let version = env!("CARGO_PKG_VERSION");
+        if !opts.force && m["bumpsweep_version"].as_str().is_some_and(|v| v != version) {
+            return Err(InputError::new(
+                &sweep.file,
+                "",
+                format!(
+                    "{} holds results written by bumpsweep {} ({name}); this is {version}: finish them with that \
+                     version, or use another --out (or --force for this shard)",
+                    opts.out.display(),
+                    m["bumpsweep_version"].as_str().unwrap_or("?")
+                ),
+            )
+            .into());
+        }
         if p == mine && !opts.resume && !opts.force {
             return Err(InputError::new(
                 &sweep.file,
