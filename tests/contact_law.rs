@@ -134,6 +134,7 @@ fn compressed_tire_regrips_at_the_closed_form_time() {
             // The vehicle and girder are rigid to ~1e-6 of the tire compliance; rk4
             // locates its events to ~1e-8 s at dt = 1e-6 s.
             assert!((got - want).abs() < 5e-7, "{method}: {what}: {got} s vs closed form {want} s");
+            eprintln!("{method:>7} {what:<17} {got:.9} s, closed form {want:.9} s, error {:.1e} s", got - want);
         }
         assert_eq!(r.liftoffs as usize, offs.len(), "{method}");
         // It comes back to rest on the deck: final static tire forces carry the vehicle.
@@ -262,6 +263,7 @@ fn summary_is_continuous_in_height_across_the_liftoff_onset() {
                 ("decay amplitude", ex.decay_amplitude(), rk.decay_amplitude(), ex.peak_moment.value),
             ] {
                 assert!((a - b).abs() < 1e-6 * scale.abs(), "lateral {lateral}, h = {h}: {name}: exact {a} vs rk4 {b}");
+                eprintln!("lateral {lateral}, h = {h}: {name}: exact vs rk4 {:.1e} relative", (a - b).abs() / scale.abs());
             }
         }
     }
