@@ -42,7 +42,7 @@ pub enum SolveError {
     #[error("eigendecomposition failed for contact set {mask:#b}: {why}")]
     Eigen {
         /// Contact set (bit k set: tire k+1 in contact).
-        mask: u32,
+        mask: crate::model::ContactSet,
         /// What went wrong.
         why: String,
     },

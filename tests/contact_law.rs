@@ -263,7 +263,10 @@ fn summary_is_continuous_in_height_across_the_liftoff_onset() {
                 ("decay amplitude", ex.decay_amplitude(), rk.decay_amplitude(), ex.peak_moment.value),
             ] {
                 assert!((a - b).abs() < 1e-6 * scale.abs(), "lateral {lateral}, h = {h}: {name}: exact {a} vs rk4 {b}");
-                eprintln!("lateral {lateral}, h = {h}: {name}: exact vs rk4 {:.1e} relative", (a - b).abs() / scale.abs());
+                eprintln!(
+                    "lateral {lateral}, h = {h}: {name}: exact vs rk4 {:.1e} relative",
+                    (a - b).abs() / scale.abs()
+                );
             }
         }
     }

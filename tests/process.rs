@@ -38,7 +38,7 @@ fn below_static_tire_compression_stage2_has_zero_length() {
     assert!(r.t_touchdown > 0.0);
 }
 
-fn energy(m: &Model, mask: u32, y: &[f64]) -> f64 {
+fn energy(m: &Model, mask: bumpsweep::model::ContactSet, y: &[f64]) -> f64 {
     let n = m.ndof;
     let k = m.stiffness(mask);
     let f = m.force(false);

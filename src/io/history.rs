@@ -31,7 +31,7 @@ pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
     }
     cols.push(("body_bounce_m".into(), h.dofs[0].clone()));
     cols.push(("body_pitch_rad".into(), h.dofs[1].clone()));
-    for k in 0..model.n_axles {
+    for k in 0..model.n_tires {
         cols.push((format!("axle_{}_m", k + 1), h.dofs[2 + k].clone()));
     }
     cols

@@ -1,18 +1,30 @@
-//! Model assembly: from a [`Scenario`] to the matrices of the coupled
-//! girder–vehicle system (MODEL.md sections 3–5) and the affine output
-//! functionals of section 7.
+//! Model assembly: a bridge model ([`bridge`]) and a vehicle model
+//! ([`vehicle`]) joined by the vehicle's tires into the coupled system of
+//! MODEL.md sections 3–5, with the affine output functionals of section 7.
 //!
-//! Unknowns `u = [q_1..q_N, z_b, theta, z_1..z_K]` (displacements positive
+//! Unknowns `u = [q_1..q_N; vehicle DOFs]` (the bridge's modal coordinates,
+//! then e.g. `z_b, θ, z_1..z_K` of the half-car; displacements positive
 //! downward, from the unstressed reference state). In every contact
 //! configuration the system is linear and time invariant,
-//! `M u'' + C u' + K u = F`; a configuration is a bit mask of the tires in
-//! contact (bit k: axle k+1).
+//! `M u'' + C u' + K u = F`; a configuration is a [`ContactSet`] of the tires
+//! in contact (bit k: tire k). A new bridge model implements
+//! [`bridge::Bridge`], a new vehicle [`vehicle::Vehicle`]; nothing here
+//! changes.
 
+pub mod bridge;
 pub mod distribution;
+pub mod vehicle;
 
 use crate::error::SolveError;
-use crate::scenario::{Axle, ContactLaw, MomentMethod, Scenario};
+use crate::scenario::{ContactLaw, MomentMethod, Scenario};
+use bridge::{Bridge, SineGirder};
 use std::f64::consts::PI;
+use std::sync::Arc;
+use vehicle::{HalfCar, Tire, Vehicle};
+
+/// A contact configuration: bit k set while tire k is on the deck (or on
+/// rigid ground). 64 bits: a 3-D truck of 16 axles has 32 tires.
+pub type ContactSet = u64;
 
 /// Index of each recovered output in [`Outputs`].
 pub mod out {
@@ -56,40 +68,39 @@ pub struct Outputs {
     pub rows: Vec<Affine>,
 }
 
-/// The assembled coupled model of one scenario.
+/// The assembled coupled model of one scenario: a bridge model and a
+/// vehicle model joined by their tires.
 #[derive(Debug, Clone)]
 pub struct Model {
-    /// Number of girder modes N.
+    /// The bridge as modal coordinates (the first [`Self::n_modes`] unknowns).
+    pub bridge: Arc<dyn Bridge>,
+    /// The vehicle (the remaining unknowns).
+    pub vehicle: Arc<dyn Vehicle>,
+    /// Number of bridge modal coordinates N.
     pub n_modes: usize,
-    /// Number of axles K.
-    pub n_axles: usize,
-    /// Number of unknowns N + 2 + K.
+    /// Number of tires.
+    pub n_tires: usize,
+    /// Number of unknowns (bridge plus vehicle).
     pub ndof: usize,
     /// Span, m.
     pub span: f64,
-    /// Girder EI, N·m².
-    pub ei: f64,
-    /// Girder mass per length, kg/m.
-    pub mbar: f64,
-    /// Transverse distribution coefficient of the studied girder.
+    /// Load share of the bridge model's coordinates (η of the single girder).
     pub eta: f64,
     /// Gravity, m/s².
     pub gravity: f64,
-    /// Empty-girder circular frequencies ω_n, rad/s.
+    /// Empty-bridge circular frequencies, rad/s.
     pub omega: Vec<f64>,
-    /// Modal damping ratios ξ_n.
+    /// Modal damping ratios.
     pub xi: Vec<f64>,
-    /// Diagonal of the mass matrix (generalised masses `mbar L / (2 eta)` for the modes).
+    /// Diagonal of the mass matrix (generalised masses, then the vehicle's).
     pub mass: Vec<f64>,
-    /// Axle positions along the span, m (outside [0, L]: on rigid ground).
+    /// Wheel points along the span, per tire, m (outside [0, L]: on rigid ground).
     pub axle_x: Vec<f64>,
-    /// Axles.
-    pub axles: Vec<Axle>,
-    /// Mode shapes under each axle, `phi_axle[k][n]` (zero off the bridge).
-    pub phi_axle: Vec<Vec<f64>>,
-    /// Mode shapes at the studied section.
-    pub phi_out: Vec<f64>,
-    /// Bumped axles, 0-based.
+    /// The tires.
+    pub tires: Vec<Tire>,
+    /// Mode shapes under each tire (zero off the bridge).
+    phi_tire: Vec<Vec<f64>>,
+    /// Tires under the obstacle in Stage I, 0-based.
     pub bumped: Vec<usize>,
     /// Obstacle height, m.
     pub height: f64,
@@ -101,127 +112,116 @@ pub struct Model {
     pub accel_cutoff_hz: f64,
     /// Neutral axis to bottom fibre, m.
     pub y_bottom: Option<f64>,
-    /// Studied section, m.
-    pub x_out: f64,
     k0: Vec<f64>,
     c0: Vec<f64>,
 }
 
-/// Static moment at `x` of a simply supported beam of span `l` under a unit load at `a`.
-pub fn static_moment_influence(l: f64, x: f64, a: f64) -> f64 {
-    if a <= 0.0 || a >= l {
-        0.0
-    } else if a <= x {
-        a * (l - x) / l
-    } else {
-        x * (l - a) / l
-    }
-}
+pub use bridge::static_moment_influence;
 
 impl Model {
-    /// Assembles the model of a validated scenario.
+    /// Assembles the model of a validated scenario: the single girder of
+    /// MODEL.md 4 with its η, and the half-car of section 3.
     pub fn new(sc: &Scenario) -> Self {
-        let nm = sc.bridge.modes;
-        let k_ax = sc.vehicle.axles.len();
-        let n = nm + 2 + k_ax;
-        let l = sc.bridge.span;
-        let ei = sc.bridge.ei;
-        let mbar = sc.bridge.mass_per_length;
         let eta = distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
-        let omega: Vec<f64> = (1..=nm).map(|j| (j as f64 * PI / l).powi(2) * (ei / mbar).sqrt()).collect();
-        let xi: Vec<f64> = omega.iter().map(|w| sc.bridge.damping.ratio(*w)).collect();
-        let gen_mass = mbar * l / (2.0 * eta);
-        let mut mass = vec![gen_mass; nm];
-        mass.push(sc.vehicle.body_mass);
-        mass.push(sc.vehicle.pitch_inertia);
-        mass.extend(sc.vehicle.axles.iter().map(|a| a.mass));
-        let axle_x = sc.axle_positions();
-        let shape = |x: f64| -> Vec<f64> {
-            (1..=nm).map(|j| if x <= 0.0 || x >= l { 0.0 } else { (j as f64 * PI * x / l).sin() }).collect()
-        };
-        let phi_axle: Vec<Vec<f64>> = axle_x.iter().map(|x| shape(*x)).collect();
-        let phi_out = shape(sc.output.x);
+        let bridge = Arc::new(SineGirder::new(sc, eta));
+        let vehicle = Arc::new(HalfCar::new(sc));
+        Self::assemble(sc, bridge, vehicle)
+    }
 
+    /// Joins `bridge` and `vehicle` through the vehicle's tires (MODEL.md 5):
+    /// `M = diag(bridge, vehicle)`, the suspension block, and per tire in
+    /// contact `kt b bᵀ`, `ct b bᵀ` with `b = [−φ(x, y); coupling]`.
+    pub fn assemble(sc: &Scenario, bridge: Arc<dyn Bridge>, vehicle: Arc<dyn Vehicle>) -> Self {
+        let nm = bridge.n_modes();
+        let nv = vehicle.n_dofs();
+        let n = nm + nv;
+        let omega = bridge.omega().to_vec();
+        let xi = bridge.xi().to_vec();
+        let mut mass = bridge.modal_mass().to_vec();
+        mass.extend_from_slice(vehicle.mass());
+        let tires = vehicle.tires().to_vec();
+        let phi_tire: Vec<Vec<f64>> = tires.iter().map(|t| bridge.shape_at(t.x, t.y)).collect();
         let mut k0 = vec![0.0; n * n];
         let mut c0 = vec![0.0; n * n];
         for j in 0..nm {
-            k0[j * n + j] = omega[j] * omega[j] * gen_mass;
-            c0[j * n + j] = 2.0 * xi[j] * omega[j] * gen_mass;
+            k0[j * n + j] = omega[j] * omega[j] * mass[j];
+            c0[j * n + j] = 2.0 * xi[j] * omega[j] * mass[j];
         }
-        for (k, a) in sc.vehicle.axles.iter().enumerate() {
-            // Suspension acts on y_k - z_k = z_b + a_k theta - z_k.
-            let d = [(nm, 1.0), (nm + 1, a.offset), (nm + 2 + k, -1.0)];
-            for &(r, dr) in &d {
-                for &(c, dc) in &d {
-                    k0[r * n + c] += a.suspension_stiffness * dr * dc;
-                    c0[r * n + c] += a.suspension_damping * dr * dc;
-                }
+        let (kv, cv) = (vehicle.stiffness(), vehicle.damping());
+        for r in 0..nv {
+            for c in 0..nv {
+                k0[(nm + r) * n + nm + c] = kv[r * nv + c];
+                c0[(nm + r) * n + nm + c] = cv[r * nv + c];
             }
         }
         Model {
             n_modes: nm,
-            n_axles: k_ax,
+            n_tires: tires.len(),
             ndof: n,
-            span: l,
-            ei,
-            mbar,
-            eta,
+            span: bridge.span(),
+            eta: bridge.load_share(),
             gravity: sc.solver.gravity,
             omega,
             xi,
             mass,
-            axle_x,
-            axles: sc.vehicle.axles.clone(),
-            phi_axle,
-            phi_out,
-            bumped: sc.bump.axles.clone(),
+            axle_x: tires.iter().map(|t| t.x).collect(),
+            bumped: (0..tires.len()).filter(|&k| tires[k].bumped).collect(),
+            tires,
+            phi_tire,
             height: sc.bump.height,
             moment_method: sc.solver.moment,
             contact: sc.solver.contact,
             accel_cutoff_hz: sc.output.accel_cutoff_hz,
             y_bottom: sc.bridge.y_bottom,
-            x_out: sc.output.x,
+            bridge,
+            vehicle,
             k0,
             c0,
         }
     }
 
     /// Mask with every tire in contact.
-    pub fn all_contact(&self) -> u32 {
-        (1u32 << self.n_axles) - 1
+    pub fn all_contact(&self) -> ContactSet {
+        if self.n_tires >= 64 {
+            ContactSet::MAX
+        } else {
+            (1 << self.n_tires) - 1
+        }
     }
 
-    /// Index of the penetration output of axle `k` in [`Outputs::rows`].
+    /// Index of the penetration output of tire `k` in [`Outputs::rows`].
     pub fn pen_index(&self, k: usize) -> usize {
-        out::TIRE0 + self.n_axles + k
+        out::TIRE0 + self.n_tires + k
     }
 
-    /// Index of the force-law output `kt δ + ct δ'` of axle `k` in
+    /// Index of the force-law output `kt δ + ct δ'` of tire `k` in
     /// [`Outputs::rows`]: the tire force while in contact, and what decides
     /// when a free, still compressed tire carries load again (MODEL.md section 5).
     pub fn law_index(&self, k: usize) -> usize {
-        out::TIRE0 + 2 * self.n_axles + k
+        out::TIRE0 + 2 * self.n_tires + k
     }
 
-    /// The tire vector `b_k = [-phi(x_k); 0; 0; e_k]`: penetration = b_k · u + r_k.
+    /// The tire vector `b_k = [−φ(x_k, y_k); coupling_k]`: penetration = b_k · u + r_k.
     pub fn tire_vector(&self, k: usize) -> Vec<f64> {
         let n = self.ndof;
         let mut b = vec![0.0; n];
         for j in 0..self.n_modes {
-            b[j] = -self.phi_axle[k][j];
+            b[j] = -self.phi_tire[k][j];
         }
-        b[self.n_modes + 2 + k] = 1.0;
+        for &(i, c) in &self.tires[k].coupling {
+            b[self.n_modes + i] = c;
+        }
         b
     }
 
-    fn add_tires(&self, base: &[f64], mask: u32, coef: impl Fn(&Axle) -> f64) -> Vec<f64> {
+    fn add_tires(&self, base: &[f64], mask: ContactSet, coef: impl Fn(&Tire) -> f64) -> Vec<f64> {
         let n = self.ndof;
         let mut m = base.to_vec();
-        for k in 0..self.n_axles {
+        for k in 0..self.n_tires {
             if mask & (1 << k) == 0 {
                 continue;
             }
-            let c = coef(&self.axles[k]);
+            let c = coef(&self.tires[k]);
             if c == 0.0 {
                 continue;
             }
@@ -237,27 +237,26 @@ impl Model {
     }
 
     /// Stiffness matrix (row-major n × n) of contact configuration `mask`.
-    pub fn stiffness(&self, mask: u32) -> Vec<f64> {
-        self.add_tires(&self.k0, mask, |a| a.tire_stiffness)
+    pub fn stiffness(&self, mask: ContactSet) -> Vec<f64> {
+        self.add_tires(&self.k0, mask, |t| t.stiffness)
     }
 
     /// Damping matrix (row-major n × n) of contact configuration `mask`.
-    pub fn damping(&self, mask: u32) -> Vec<f64> {
-        self.add_tires(&self.c0, mask, |a| a.tire_damping)
+    pub fn damping(&self, mask: ContactSet) -> Vec<f64> {
+        self.add_tires(&self.c0, mask, |t| t.damping)
     }
 
     /// Load vector: gravity, plus the obstacle's `-kt r b_k` when `obstacle` is true.
     pub fn force(&self, obstacle: bool) -> Vec<f64> {
         let nm = self.n_modes;
         let mut f = vec![0.0; self.ndof];
-        f[nm] = self.mass[nm] * self.gravity;
-        for k in 0..self.n_axles {
-            f[nm + 2 + k] = self.axles[k].mass * self.gravity;
+        for (i, g) in self.vehicle.gravity(self.gravity).into_iter().enumerate() {
+            f[nm + i] = g;
         }
         if obstacle {
             for &k in &self.bumped {
                 let b = self.tire_vector(k);
-                let kt = self.axles[k].tire_stiffness;
+                let kt = self.tires[k].stiffness;
                 for j in 0..self.ndof {
                     f[j] -= kt * self.height * b[j];
                 }
@@ -267,7 +266,7 @@ impl Model {
     }
 
     /// Static displacements of configuration `mask` (all its stiffness must be positive definite).
-    pub fn static_solution(&self, mask: u32, obstacle: bool) -> Result<Vec<f64>, SolveError> {
+    pub fn static_solution(&self, mask: ContactSet, obstacle: bool) -> Result<Vec<f64>, SolveError> {
         let n = self.ndof;
         let k = self.stiffness(mask);
         let f = self.force(obstacle);
@@ -283,25 +282,25 @@ impl Model {
         Ok(out)
     }
 
-    /// First natural frequency of the empty girder, Hz.
+    /// First natural frequency of the empty bridge, Hz.
     pub fn f1_bridge_hz(&self) -> f64 {
         self.omega[0] / (2.0 * PI)
     }
 
     /// Converts a moment to bottom-fibre strain (None without `y_bottom`).
     pub fn strain(&self, moment: f64) -> Option<f64> {
-        self.y_bottom.map(|y| moment * y / self.ei)
+        self.y_bottom.map(|y| moment * y / self.bridge.flexural_rigidity())
     }
 
     /// The output functionals of configuration `mask` (obstacle gone, r = 0).
-    pub fn outputs(&self, mask: u32) -> Outputs {
+    pub fn outputs(&self, mask: ContactSet) -> Outputs {
         let n = self.ndof;
         let nm = self.n_modes;
         let kmat = self.stiffness(mask);
         let cmat = self.damping(mask);
         let f = self.force(false);
         let zero = || Affine { row: vec![0.0; 2 * n], constant: 0.0 };
-        // Modal acceleration q_j'' = (F_j - C_j·v - K_j·u) / M_j (F_j = 0 for girder modes).
+        // Modal acceleration q_j'' = (F_j - C_j·v - K_j·u) / M_j (F_j = 0 for bridge modes).
         let accel_row = |j: usize| -> Affine {
             let mut a = zero();
             for c in 0..n {
@@ -311,34 +310,34 @@ impl Model {
             a.constant = f[j] / self.mass[j];
             a
         };
-        let mut rows = Vec::with_capacity(3 + 3 * self.n_axles);
+        let phi_out = self.bridge.section_shape();
+        let mut rows = Vec::with_capacity(3 + 3 * self.n_tires);
 
         let mut defl = zero();
-        defl.row[..nm].copy_from_slice(&self.phi_out);
+        defl.row[..nm].copy_from_slice(phi_out);
         rows.push(defl);
 
-        let tires: Vec<Affine> = (0..self.n_axles)
+        let tires: Vec<Affine> = (0..self.n_tires)
             .map(|k| {
                 let mut t = zero();
                 if mask & (1 << k) != 0 {
                     let b = self.tire_vector(k);
                     for j in 0..n {
-                        t.row[j] = self.axles[k].tire_stiffness * b[j];
-                        t.row[n + j] = self.axles[k].tire_damping * b[j];
+                        t.row[j] = self.tires[k].stiffness * b[j];
+                        t.row[n + j] = self.tires[k].damping * b[j];
                     }
                 }
                 t
             })
             .collect();
 
-        let curv: Vec<f64> =
-            (0..nm).map(|j| self.ei * ((j + 1) as f64 * PI / self.span).powi(2) * self.phi_out[j]).collect();
+        let curv = self.bridge.curvature();
         let mut moment = zero();
         match self.moment_method {
-            MomentMethod::Modal => moment.row[..nm].copy_from_slice(&curv),
+            MomentMethod::Modal => moment.row[..nm].copy_from_slice(curv),
             MomentMethod::ModeAcceleration => {
                 for (k, t) in tires.iter().enumerate() {
-                    let s = self.eta * static_moment_influence(self.span, self.x_out, self.axle_x[k]);
+                    let s = self.bridge.static_moment_influence(self.tires[k].x, self.tires[k].y);
                     if s != 0.0 {
                         for c in 0..2 * n {
                             moment.row[c] += s * t.row[c];
@@ -364,24 +363,24 @@ impl Model {
             if self.omega[j] / (2.0 * PI) <= self.accel_cutoff_hz {
                 let a = accel_row(j);
                 for c in 0..2 * n {
-                    acc.row[c] += self.phi_out[j] * a.row[c];
+                    acc.row[c] += phi_out[j] * a.row[c];
                 }
-                acc.constant += self.phi_out[j] * a.constant;
+                acc.constant += phi_out[j] * a.constant;
             }
         }
         rows.push(acc);
         rows.extend(tires);
-        for k in 0..self.n_axles {
+        for k in 0..self.n_tires {
             let mut p = zero();
             p.row[..n].copy_from_slice(&self.tire_vector(k));
             rows.push(p);
         }
-        for k in 0..self.n_axles {
+        for k in 0..self.n_tires {
             let mut law = zero();
             let b = self.tire_vector(k);
             for j in 0..n {
-                law.row[j] = self.axles[k].tire_stiffness * b[j];
-                law.row[n + j] = self.axles[k].tire_damping * b[j];
+                law.row[j] = self.tires[k].stiffness * b[j];
+                law.row[n + j] = self.tires[k].damping * b[j];
             }
             rows.push(law);
         }
@@ -390,12 +389,12 @@ impl Model {
 
     /// Tire forces in a static state with the obstacle in place (Stage I), N.
     pub fn stage1_tire_forces(&self, u: &[f64]) -> Vec<f64> {
-        (0..self.n_axles)
+        (0..self.n_tires)
             .map(|k| {
                 let b = self.tire_vector(k);
                 let r = if self.bumped.contains(&k) { self.height } else { 0.0 };
                 let d: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() + r;
-                self.axles[k].tire_stiffness * d
+                self.tires[k].stiffness * d
             })
             .collect()
     }
@@ -403,50 +402,41 @@ impl Model {
     /// Moment at the studied section in a static state under tire forces `t` and modal displacements `u`.
     pub fn static_moment(&self, u: &[f64], tire_forces: &[f64]) -> f64 {
         match self.moment_method {
-            MomentMethod::Modal => (0..self.n_modes)
-                .map(|j| self.ei * ((j + 1) as f64 * PI / self.span).powi(2) * self.phi_out[j] * u[j])
-                .sum(),
-            MomentMethod::ModeAcceleration => tire_forces
-                .iter()
-                .enumerate()
-                .map(|(k, t)| self.eta * t * static_moment_influence(self.span, self.x_out, self.axle_x[k]))
-                .sum(),
+            MomentMethod::Modal => {
+                let curv = self.bridge.curvature();
+                (0..self.n_modes).map(|j| curv[j] * u[j]).sum()
+            }
+            MomentMethod::ModeAcceleration => {
+                let loads: Vec<(f64, f64, f64)> =
+                    self.tires.iter().zip(tire_forces).map(|(t, f)| (t.x, t.y, *f)).collect();
+                self.bridge.static_moment(&loads)
+            }
         }
     }
 
     /// Deflection at the studied section for modal displacements `u`, m.
     pub fn deflection(&self, u: &[f64]) -> f64 {
-        (0..self.n_modes).map(|j| self.phi_out[j] * u[j]).sum()
+        let phi = self.bridge.section_shape();
+        (0..self.n_modes).map(|j| phi[j] * u[j]).sum()
     }
 
-    /// Number of rigid-body modes of configuration `mask`: the body's bounce and
-    /// pitch are held only by tires in contact (axle offsets are distinct).
-    pub fn rigid_modes(&self, mask: u32) -> usize {
-        2usize.saturating_sub(mask.count_ones() as usize)
+    /// Number of rigid-body modes of configuration `mask`.
+    pub fn rigid_modes(&self, mask: ContactSet) -> usize {
+        self.vehicle.rigid_basis(mask).len()
     }
 
     /// Rigid-body displacement modes of configuration `mask` (columns, length n each):
-    /// girder still, every suspension and contact tire unstressed.
-    pub fn rigid_basis(&self, mask: u32) -> Vec<Vec<f64>> {
+    /// bridge still, every suspension and contact tire unstressed.
+    pub fn rigid_basis(&self, mask: ContactSet) -> Vec<Vec<f64>> {
         let nm = self.n_modes;
-        let n = self.ndof;
-        let body_mode = |zb: f64, th: f64| -> Vec<f64> {
-            let mut v = vec![0.0; n];
-            v[nm] = zb;
-            v[nm + 1] = th;
-            for k in 0..self.n_axles {
-                v[nm + 2 + k] = zb + self.axles[k].offset * th;
-            }
-            v
-        };
-        match mask.count_ones() {
-            0 => vec![body_mode(1.0, 0.0), body_mode(0.0, 1.0)],
-            1 => {
-                let s = mask.trailing_zeros() as usize;
-                // Pitch about the contact axle: z_b + a_s theta = 0.
-                vec![body_mode(-self.axles[s].offset, 1.0)]
-            }
-            _ => vec![],
-        }
+        self.vehicle
+            .rigid_basis(mask)
+            .into_iter()
+            .map(|v| {
+                let mut full = vec![0.0; self.ndof];
+                full[nm..].copy_from_slice(&v);
+                full
+            })
+            .collect()
     }
 }

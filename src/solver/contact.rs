@@ -2,7 +2,7 @@
 //! tires are down, which switching events are armed, and the bookkeeping of
 //! landings, lift-offs and the measurement windows of SPEC's summary.
 
-use crate::model::{out, Model};
+use crate::model::{out, ContactSet, Model};
 use crate::scenario::ContactLaw;
 
 /// State of one tire.
@@ -91,12 +91,12 @@ pub struct Contact {
 impl Contact {
     /// The state at t = 0+, from the Stage I tire forces `t1` (N).
     pub fn at_release(model: &Model, t1: &[f64]) -> Self {
-        let k_ax = model.n_axles;
+        let k_ax = model.n_tires;
         let mut tires = vec![Tire::Contact; k_ax];
         let mut waiting = vec![false; k_ax];
         let mut released = Vec::new();
         for k in 0..k_ax {
-            let kt = model.axles[k].tire_stiffness;
+            let kt = model.tires[k].stiffness;
             if model.bumped.contains(&k) {
                 // Gap with the obstacle gone: -h + T_static / kt.
                 if t1[k] / kt - model.height < 0.0 {
@@ -126,7 +126,7 @@ impl Contact {
     }
 
     /// Contact mask (bit k: tire k down).
-    pub fn mask(&self) -> u32 {
+    pub fn mask(&self) -> ContactSet {
         self.tires.iter().enumerate().filter(|(_, t)| **t == Tire::Contact).fold(0, |m, (k, _)| m | (1 << k))
     }
 

@@ -15,6 +15,7 @@ use super::contact::{Contact, EventFn, EventKind, Tire};
 use super::lti::{ModalSystem, Segment, Slack};
 use super::{coupled_first, finish, start, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
+use crate::model::ContactSet;
 use crate::model::Model;
 use faer::c64;
 
@@ -75,7 +76,7 @@ pub struct SystemCache {
 
 impl SystemCache {
     /// The system of `mask`, diagonalised (with its grid table for `grid`) on first use.
-    pub fn get(&mut self, model: &Model, mask: u32, grid: f64) -> Result<&ModalSystem, SolveError> {
+    pub fn get(&mut self, model: &Model, mask: ContactSet, grid: f64) -> Result<&ModalSystem, SolveError> {
         if let Some(i) = self.systems.iter().position(|s| s.mask == mask && s.grid == grid) {
             return Ok(&self.systems[i]);
         }
@@ -160,7 +161,7 @@ fn leaving_compressed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -
     let EventKind::Leave(k) = kind else {
         return false;
     };
-    if model.axles[k].tire_damping == 0.0 {
+    if model.tires[k].damping == 0.0 {
         return false;
     }
     seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau)) > 0.0
@@ -184,18 +185,18 @@ fn state_scale(model: &Model, e: &EventFn, u: &[f64], v: &[f64], ref_force: &[f6
     let b = model.tire_vector(k);
     let su: f64 = b.iter().zip(u).map(|(x, y)| (x * y).abs()).sum();
     let sv: f64 = b.iter().zip(v).map(|(x, y)| (x * y).abs()).sum();
-    let a = &model.axles[k];
+    let a = &model.tires[k];
     // The static tire force (and compression) floors the scale: at a
     // lift-off the penetration's terms are all near zero.
     let f_ref = ref_force[k].abs();
     if e.q == model.pen_index(k) {
         if d == 0 {
-            su.max(f_ref / a.tire_stiffness)
+            su.max(f_ref / a.stiffness)
         } else {
             sv
         }
     } else {
-        (a.tire_stiffness * su + a.tire_damping * sv).max(f_ref)
+        (a.stiffness * su + a.damping * sv).max(f_ref)
     }
 }
 

@@ -16,6 +16,7 @@
 //! expression: no time stepping is involved.
 
 use crate::error::SolveError;
+use crate::model::ContactSet;
 use crate::model::Model;
 use faer::linalg::solvers::DenseSolveCore;
 use faer::{c64, Mat, Side};
@@ -24,7 +25,7 @@ use faer::{c64, Mat, Side};
 #[derive(Debug, Clone)]
 pub struct ModalSystem {
     /// Contact mask.
-    pub mask: u32,
+    pub mask: ContactSet,
     n: usize,
     m: usize,
     r: usize,
@@ -62,13 +63,13 @@ pub const HALVINGS: usize = 40;
 
 impl ModalSystem {
     /// Diagonalises configuration `mask` of `model`, with the model's output functionals.
-    pub fn new(model: &Model, mask: u32) -> Result<Self, SolveError> {
+    pub fn new(model: &Model, mask: ContactSet) -> Result<Self, SolveError> {
         Self::new_with(model, mask, true)
     }
 
     /// As [`Self::new`]; `quadratic = false` forces faer's full
     /// eigendecomposition instead of the quadratic-problem path (for tests).
-    pub fn new_with(model: &Model, mask: u32, quadratic: bool) -> Result<Self, SolveError> {
+    pub fn new_with(model: &Model, mask: ContactSet, quadratic: bool) -> Result<Self, SolveError> {
         let n = model.ndof;
         let kmat = model.stiffness(mask);
         let cmat = model.damping(mask);
@@ -476,7 +477,7 @@ fn quadratic_eigen(a: &Mat<f64>, kf: &Mat<f64>, cf: &Mat<f64>, m: usize) -> Opti
 }
 
 /// The robust path: faer's full eigendecomposition and an explicit inverse.
-fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: u32) -> Result<Spectral, SolveError> {
+fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: ContactSet) -> Result<Spectral, SolveError> {
     let eig_err = |why: String| SolveError::Eigen { mask, why };
     let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
     let u = eig.U();

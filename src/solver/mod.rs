@@ -71,7 +71,7 @@ impl History {
         self.deflection.push(vals[out::DEFLECTION]);
         self.moment.push(vals[out::MOMENT]);
         self.accel.push(vals[out::ACCEL]);
-        for k in 0..model.n_axles {
+        for k in 0..model.n_tires {
             self.tire[k].push(vals[out::TIRE0 + k]);
         }
         for (j, d) in self.dofs.iter_mut().enumerate() {
@@ -274,9 +274,9 @@ pub(crate) struct Sanity {
 
 impl Sanity {
     fn new(model: &Model, stage1: &[f64], final_static: &[f64]) -> Self {
-        let penetration = (0..model.n_axles)
+        let penetration = (0..model.n_tires)
             .map(|k| {
-                let kt = model.axles[k].tire_stiffness;
+                let kt = model.tires[k].stiffness;
                 (10.0 * stage1[k].abs().max(final_static[k].abs()) / kt).max(0.3)
             })
             .collect();
@@ -286,7 +286,7 @@ impl Sanity {
     /// Fails when displacements `u` at time `t` (s) are out of bounds.
     pub fn check(&self, model: &Model, u: &[f64], t: f64) -> Result<(), SolveError> {
         let fail = |what: String| Err(SolveError::NonPhysical { what, t });
-        for k in 0..model.n_axles {
+        for k in 0..model.n_tires {
             let b = model.tire_vector(k);
             let pen: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum();
             if pen.is_nan() || pen > self.penetration[k] {
@@ -316,10 +316,10 @@ pub(crate) type Begun = (Start, contact::Contact, Extrema, Option<History>);
 /// displacements and the tire forces, N.
 pub fn final_static(model: &Model) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
     let u_static = model.static_solution(model.all_contact(), false)?;
-    let static_tires: Vec<f64> = (0..model.n_axles)
+    let static_tires: Vec<f64> = (0..model.n_tires)
         .map(|k| {
             let b = model.tire_vector(k);
-            model.axles[k].tire_stiffness * b.iter().zip(&u_static).map(|(x, y)| x * y).sum::<f64>()
+            model.tires[k].stiffness * b.iter().zip(&u_static).map(|(x, y)| x * y).sum::<f64>()
         })
         .collect();
     Ok((u_static, static_tires))
@@ -360,11 +360,11 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
         Extremum::new(f64::NEG_INFINITY, 0.0),
     ];
     let history = history.then(|| {
-        let mut h = History::new(model.n_axles);
-        let mut vals = vec![0.0; 3 + 3 * model.n_axles];
+        let mut h = History::new(model.n_tires);
+        let mut vals = vec![0.0; 3 + 3 * model.n_tires];
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
-        vals[out::TIRE0..out::TIRE0 + model.n_axles].copy_from_slice(&s1.tire);
+        vals[out::TIRE0..out::TIRE0 + model.n_tires].copy_from_slice(&s1.tire);
         h.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
         h
     });

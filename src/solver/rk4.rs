@@ -7,12 +7,12 @@
 use super::contact::{EventFn, EventKind, Tire};
 use super::{coupled_first, finish, start, tracks, Extrema, Extremum, Response};
 use crate::error::SolveError;
-use crate::model::{Affine, Model};
+use crate::model::{Affine, ContactSet, Model};
 use faer::Mat;
 
 /// First-order dense form `u' = v, v' = Ak u + Ac v + g` of one configuration.
 struct Dense {
-    mask: u32,
+    mask: ContactSet,
     n: usize,
     ak: Vec<f64>,
     ac: Vec<f64>,
@@ -21,7 +21,7 @@ struct Dense {
 }
 
 impl Dense {
-    fn new(model: &Model, mask: u32) -> Self {
+    fn new(model: &Model, mask: ContactSet) -> Self {
         let n = model.ndof;
         let k = model.stiffness(mask);
         let c = model.damping(mask);
@@ -349,7 +349,7 @@ fn compressed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> b
     let EventKind::Leave(k) = kind else {
         return false;
     };
-    model.axles[k].tire_damping != 0.0 && sys.eval(model.pen_index(k), 0, y, y) > 0.0
+    model.tires[k].damping != 0.0 && sys.eval(model.pen_index(k), 0, y, y) > 0.0
 }
 
 /// Root of `g` in `(a, b]` with g(a) > 0 ≥ g(b), by the Illinois variant of regula falsi.

@@ -809,7 +809,7 @@ fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::
 fn write_histories(path: &Path, hists: &[(u64, (Model, crate::solver::History))], kv: &[KeyValue]) -> Result<()> {
     use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt64Array, UInt8Array};
     use arrow_schema::{DataType, Field, Schema};
-    let k_ax = hists.first().map_or(0, |(_, (m, _))| m.n_axles);
+    let k_ax = hists.first().map_or(0, |(_, (m, _))| m.n_tires);
     let mut id = Vec::new();
     let mut t = Vec::new();
     let mut stage = Vec::new();
