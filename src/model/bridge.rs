@@ -28,18 +28,23 @@ pub trait Bridge: std::fmt::Debug + Send + Sync {
     /// Mode shapes at a wheel contact point: `x` along the span (m), `y` on
     /// the lateral axis of `bump.lateral` (m); zero off the bridge.
     fn shape_at(&self, x: f64, y: f64) -> Vec<f64>;
-    /// Mode shapes at the studied section (deflection per modal coordinate).
-    fn section_shape(&self) -> &[f64];
-    /// Moment at the studied section per modal coordinate, N·m (curvature × EI).
-    fn curvature(&self) -> &[f64];
-    /// Exact static moment at the studied section of a unit wheel load at (x, y), m.
-    fn static_moment_influence(&self, x: f64, y: f64) -> f64;
-    /// Exact static moment at the studied section under wheel loads `(x, y, force)`, N·m.
-    fn static_moment(&self, loads: &[(f64, f64, f64)]) -> f64;
+    /// Members probed at the studied section (girders or slab strips):
+    /// rank 0 is the studied member `deck.girder`, then the others in order.
+    fn members(&self) -> usize {
+        1
+    }
+    /// Mode shapes at the studied section of member rank `m` (deflection per modal coordinate).
+    fn section_shape(&self, m: usize) -> &[f64];
+    /// Moment at the studied section of member rank `m` per modal coordinate, N·m.
+    fn curvature(&self, m: usize) -> &[f64];
+    /// Exact static moment at the section of member rank `m` under a unit wheel load at (x, y), m.
+    fn static_moment_influence(&self, m: usize, x: f64, y: f64) -> f64;
+    /// Exact static moment at the section of member rank `m` under wheel loads `(x, y, force)`, N·m.
+    fn static_moment(&self, m: usize, loads: &[(f64, f64, f64)]) -> f64;
     /// Span, m.
     fn span(&self) -> f64;
-    /// Flexural rigidity of the studied member, N·m² (for strain).
-    fn flexural_rigidity(&self) -> f64;
+    /// Flexural rigidity of member rank `m`, N·m² (for strain).
+    fn flexural_rigidity(&self, m: usize) -> f64;
     /// Share of the wheel loads the model's coordinates carry (η of the
     /// single-girder model; 1 for a model of the whole deck).
     fn load_share(&self) -> f64;
@@ -121,22 +126,22 @@ impl Bridge for SineGirder {
     fn shape_at(&self, x: f64, _y: f64) -> Vec<f64> {
         self.shape(x)
     }
-    fn section_shape(&self) -> &[f64] {
+    fn section_shape(&self, _m: usize) -> &[f64] {
         &self.phi_out
     }
-    fn curvature(&self) -> &[f64] {
+    fn curvature(&self, _m: usize) -> &[f64] {
         &self.curvature
     }
-    fn static_moment_influence(&self, x: f64, _y: f64) -> f64 {
+    fn static_moment_influence(&self, _m: usize, x: f64, _y: f64) -> f64 {
         self.eta * static_moment_influence(self.span, self.x_out, x)
     }
-    fn static_moment(&self, loads: &[(f64, f64, f64)]) -> f64 {
+    fn static_moment(&self, _m: usize, loads: &[(f64, f64, f64)]) -> f64 {
         loads.iter().map(|&(x, _, t)| self.eta * t * static_moment_influence(self.span, self.x_out, x)).sum()
     }
     fn span(&self) -> f64 {
         self.span
     }
-    fn flexural_rigidity(&self) -> f64 {
+    fn flexural_rigidity(&self, _m: usize) -> f64 {
         self.ei
     }
     fn load_share(&self) -> f64 {

@@ -26,7 +26,9 @@ use vehicle::{HalfCar, Tire, Vehicle};
 /// rigid ground). 64 bits: a 3-D truck of 16 axles has 32 tires.
 pub type ContactSet = u64;
 
-/// Index of each recovered output in [`Outputs`].
+/// Index of the studied member's outputs in [`Outputs`]; member rank `m`'s
+/// are at `3 m +` these ([`Model::probe_index`]), the tires' after all
+/// members ([`Model::tire_index`]).
 pub mod out {
     /// Deflection at the studied section, m.
     pub const DEFLECTION: usize = 0;
@@ -34,8 +36,8 @@ pub mod out {
     pub const MOMENT: usize = 1;
     /// Band-limited acceleration at the studied section, m/s².
     pub const ACCEL: usize = 2;
-    /// First tire force, N (then one per axle).
-    pub const TIRE0: usize = 3;
+    /// Outputs per member.
+    pub const PER_MEMBER: usize = 3;
 }
 
 /// An affine functional `row · [u; v] + constant` of the state.
@@ -59,9 +61,10 @@ impl Affine {
     }
 }
 
-/// The outputs of one contact configuration: deflection, moment,
-/// acceleration, then K tire forces, K tire penetrations (m) and K tire
-/// force laws `kt δ + ct δ'` (N, whether the tire is in contact or not).
+/// The outputs of one contact configuration: deflection, moment and
+/// acceleration of every probed member (the studied one first), then the
+/// tire forces, penetrations (m) and force laws `kt δ + ct δ'` (N, whether
+/// the tire is in contact or not).
 #[derive(Debug, Clone)]
 pub struct Outputs {
     /// All functionals, indexed by [`out`] constants and [`Model::pen_index`].
@@ -189,16 +192,31 @@ impl Model {
         }
     }
 
+    /// Number of members probed at the studied section (rank 0: `deck.girder`).
+    pub fn n_members(&self) -> usize {
+        self.bridge.members()
+    }
+
+    /// Index of output `q` (an [`out`] constant) of member rank `m` in [`Outputs::rows`].
+    pub fn probe_index(&self, m: usize, q: usize) -> usize {
+        out::PER_MEMBER * m + q
+    }
+
+    /// Index of the force output of tire `k` in [`Outputs::rows`].
+    pub fn tire_index(&self, k: usize) -> usize {
+        out::PER_MEMBER * self.n_members() + k
+    }
+
     /// Index of the penetration output of tire `k` in [`Outputs::rows`].
     pub fn pen_index(&self, k: usize) -> usize {
-        out::TIRE0 + self.n_tires + k
+        self.tire_index(0) + self.n_tires + k
     }
 
     /// Index of the force-law output `kt δ + ct δ'` of tire `k` in
     /// [`Outputs::rows`]: the tire force while in contact, and what decides
     /// when a free, still compressed tire carries load again (MODEL.md section 5).
     pub fn law_index(&self, k: usize) -> usize {
-        out::TIRE0 + 2 * self.n_tires + k
+        self.tire_index(0) + 2 * self.n_tires + k
     }
 
     /// The tire vector `b_k = [−φ(x_k, y_k); coupling_k]`: penetration = b_k · u + r_k.
@@ -289,7 +307,7 @@ impl Model {
 
     /// Converts a moment to bottom-fibre strain (None without `y_bottom`).
     pub fn strain(&self, moment: f64) -> Option<f64> {
-        self.y_bottom.map(|y| moment * y / self.bridge.flexural_rigidity())
+        self.y_bottom.map(|y| moment * y / self.bridge.flexural_rigidity(0))
     }
 
     /// The output functionals of configuration `mask` (obstacle gone, r = 0).
@@ -310,13 +328,7 @@ impl Model {
             a.constant = f[j] / self.mass[j];
             a
         };
-        let phi_out = self.bridge.section_shape();
-        let mut rows = Vec::with_capacity(3 + 3 * self.n_tires);
-
-        let mut defl = zero();
-        defl.row[..nm].copy_from_slice(phi_out);
-        rows.push(defl);
-
+        let mut rows = Vec::with_capacity(out::PER_MEMBER * self.n_members() + 3 * self.n_tires);
         let tires: Vec<Affine> = (0..self.n_tires)
             .map(|k| {
                 let mut t = zero();
@@ -330,45 +342,51 @@ impl Model {
                 t
             })
             .collect();
+        for m in 0..self.n_members() {
+            let phi_out = self.bridge.section_shape(m);
+            let mut defl = zero();
+            defl.row[..nm].copy_from_slice(phi_out);
+            rows.push(defl);
 
-        let curv = self.bridge.curvature();
-        let mut moment = zero();
-        match self.moment_method {
-            MomentMethod::Modal => moment.row[..nm].copy_from_slice(curv),
-            MomentMethod::ModeAcceleration => {
-                for (k, t) in tires.iter().enumerate() {
-                    let s = self.bridge.static_moment_influence(self.tires[k].x, self.tires[k].y);
-                    if s != 0.0 {
-                        for c in 0..2 * n {
-                            moment.row[c] += s * t.row[c];
+            let curv = self.bridge.curvature(m);
+            let mut moment = zero();
+            match self.moment_method {
+                MomentMethod::Modal => moment.row[..nm].copy_from_slice(curv),
+                MomentMethod::ModeAcceleration => {
+                    for (k, t) in tires.iter().enumerate() {
+                        let s = self.bridge.static_moment_influence(m, self.tires[k].x, self.tires[k].y);
+                        if s != 0.0 {
+                            for c in 0..2 * n {
+                                moment.row[c] += s * t.row[c];
+                            }
                         }
                     }
-                }
-                for j in 0..nm {
-                    let w2 = self.omega[j] * self.omega[j];
-                    let a = accel_row(j);
-                    let g = curv[j] / w2;
-                    for c in 0..2 * n {
-                        moment.row[c] -= g * a.row[c];
+                    for j in 0..nm {
+                        let w2 = self.omega[j] * self.omega[j];
+                        let a = accel_row(j);
+                        let g = curv[j] / w2;
+                        for c in 0..2 * n {
+                            moment.row[c] -= g * a.row[c];
+                        }
+                        moment.constant -= g * a.constant;
+                        moment.row[n + j] -= g * 2.0 * self.xi[j] * self.omega[j];
                     }
-                    moment.constant -= g * a.constant;
-                    moment.row[n + j] -= g * 2.0 * self.xi[j] * self.omega[j];
                 }
             }
-        }
-        rows.push(moment);
+            rows.push(moment);
 
-        let mut acc = zero();
-        for j in 0..nm {
-            if self.omega[j] / (2.0 * PI) <= self.accel_cutoff_hz {
-                let a = accel_row(j);
-                for c in 0..2 * n {
-                    acc.row[c] += phi_out[j] * a.row[c];
+            let mut acc = zero();
+            for j in 0..nm {
+                if self.omega[j] / (2.0 * PI) <= self.accel_cutoff_hz {
+                    let a = accel_row(j);
+                    for c in 0..2 * n {
+                        acc.row[c] += phi_out[j] * a.row[c];
+                    }
+                    acc.constant += phi_out[j] * a.constant;
                 }
-                acc.constant += phi_out[j] * a.constant;
             }
+            rows.push(acc);
         }
-        rows.push(acc);
         rows.extend(tires);
         for k in 0..self.n_tires {
             let mut p = zero();
@@ -403,20 +421,20 @@ impl Model {
     pub fn static_moment(&self, u: &[f64], tire_forces: &[f64]) -> f64 {
         match self.moment_method {
             MomentMethod::Modal => {
-                let curv = self.bridge.curvature();
+                let curv = self.bridge.curvature(0);
                 (0..self.n_modes).map(|j| curv[j] * u[j]).sum()
             }
             MomentMethod::ModeAcceleration => {
                 let loads: Vec<(f64, f64, f64)> =
                     self.tires.iter().zip(tire_forces).map(|(t, f)| (t.x, t.y, *f)).collect();
-                self.bridge.static_moment(&loads)
+                self.bridge.static_moment(0, &loads)
             }
         }
     }
 
     /// Deflection at the studied section for modal displacements `u`, m.
     pub fn deflection(&self, u: &[f64]) -> f64 {
-        let phi = self.bridge.section_shape();
+        let phi = self.bridge.section_shape(0);
         (0..self.n_modes).map(|j| phi[j] * u[j]).sum()
     }
 

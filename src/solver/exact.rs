@@ -269,7 +269,7 @@ impl Run<'_> {
         t0: f64,
         horizon: f64,
     ) -> SegEnd {
-        let tracks = tracks(contact);
+        let tracks = tracks(self.model, contact);
         if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
             // A tire off the deck carries 0 N.
             self.offer(G_TIRE, 0.0, t0, usize::MAX);

@@ -72,7 +72,7 @@ impl History {
         self.moment.push(vals[out::MOMENT]);
         self.accel.push(vals[out::ACCEL]);
         for k in 0..model.n_tires {
-            self.tire[k].push(vals[out::TIRE0 + k]);
+            self.tire[k].push(vals[model.tire_index(k)]);
         }
         for (j, d) in self.dofs.iter_mut().enumerate() {
             d.push(u[model.n_modes + j]);
@@ -222,7 +222,7 @@ impl Track {
 }
 
 /// The followed functions in the current contact state (the windows of SPEC's summary).
-pub(crate) fn tracks(contact: &contact::Contact) -> Vec<Track> {
+pub(crate) fn tracks(model: &Model, contact: &contact::Contact) -> Vec<Track> {
     let mut t = vec![Track::new(out::DEFLECTION, 1.0, group::DEFL)];
     if contact.in_stage3() {
         // The free-decay window's moment extrema, inside the whole process's.
@@ -236,9 +236,9 @@ pub(crate) fn tracks(contact: &contact::Contact) -> Vec<Track> {
     }
     for (k, tire) in contact.tires.iter().enumerate() {
         if *tire == contact::Tire::Contact {
-            t.push(Track::new(out::TIRE0 + k, 1.0, group::TMAX));
+            t.push(Track::new(model.tire_index(k), 1.0, group::TMAX));
             if contact.tire_window() {
-                t.push(Track::new(out::TIRE0 + k, -1.0, group::TIRE));
+                t.push(Track::new(model.tire_index(k), -1.0, group::TIRE));
             }
         }
     }
@@ -354,17 +354,18 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
                         }
                     },
                 );
-            Extremum::from(f, 0.0, out::TIRE0 + k)
+            Extremum::from(f, 0.0, model.tire_index(k))
         },
         Extremum::new(f64::NEG_INFINITY, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
     ];
     let history = history.then(|| {
         let mut h = History::new(model.n_tires);
-        let mut vals = vec![0.0; 3 + 3 * model.n_tires];
+        let mut vals = vec![0.0; model.tire_index(0) + 3 * model.n_tires];
         vals[out::DEFLECTION] = s1.deflection;
         vals[out::MOMENT] = s1.moment;
-        vals[out::TIRE0..out::TIRE0 + model.n_tires].copy_from_slice(&s1.tire);
+        let t0 = model.tire_index(0);
+        vals[t0..t0 + model.n_tires].copy_from_slice(&s1.tire);
         h.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
         h
     });
@@ -407,7 +408,7 @@ pub(crate) fn finish(
         peak_accel: if best[group::ACC].value.is_finite() { best[group::ACC] } else { Extremum::new(0.0, touchdown) },
         min_tire_force: min_tire(model, best[group::TIRE]),
         peak_tire_force: best[group::TMAX],
-        peak_tire_axle: best[group::TMAX].source.saturating_sub(out::TIRE0),
+        peak_tire_axle: best[group::TMAX].source.saturating_sub(model.tire_index(0)),
         decay_moment_max: best[group::M3MAX],
         decay_moment_min: Extremum::new(-best[group::M3MIN].value, best[group::M3MIN].t),
         liftoffs: contact.liftoffs,

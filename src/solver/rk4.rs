@@ -255,7 +255,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
             contact.apply(e.kind, t, compressed);
             continue;
         }
-        let tracks = tracks(&contact);
+        let tracks = tracks(model, &contact);
         let mut tri = vec![Tri::default(); tracks.len()];
         if contact.tire_window() && contact.tires.iter().any(|x| *x != Tire::Contact) {
             offer(&mut best, super::group::TIRE, 0.0, t, usize::MAX);
