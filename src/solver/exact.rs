@@ -12,8 +12,9 @@
 //! stops early, with the answer unchanged.
 
 use super::contact::{Contact, EventFn, EventKind, Tire};
+use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
 use super::lti::{ModalSystem, Segment, Slack};
-use super::{coupled_first, finish, start, tracks, Extrema, Extremum, History, Response, Track};
+use super::{coupled_first, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
 use crate::model::ContactSet;
 use crate::model::Model;
@@ -37,8 +38,7 @@ impl Default for ExactOptions {
     }
 }
 
-/// Most contact switches accepted before the contact is declared chattering.
-pub const MAX_SWITCHES: usize = 10_000;
+pub use super::driver::MAX_SWITCHES;
 
 use super::group::TIRE as G_TIRE;
 
@@ -102,69 +102,85 @@ pub fn solve_with(
 ) -> Result<Response, SolveError> {
     let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
-    let (st, mut contact, best, history) = start(model, opts.history.is_some())?;
-    let (f1c, z1c) = coupled_first(cache.get(model, model.all_contact(), grid)?);
-    let mut run = Run { model, opts, best, history, pool: vec![Vec::new(); 61] };
-    let n = model.ndof;
-    let mut u = st.s1.u.clone();
-    let mut v = vec![0.0; n];
-    let mut t = 0.0;
-    let mut seg = Segment::default();
-    let mut t_followed = t_end;
-    loop {
-        if contact.switches > MAX_SWITCHES {
-            return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
-        }
-        let sys = cache.get(model, contact.mask(), grid)?;
-        sys.start(&u, &v, &mut seg);
-        let evs = contact.event_fns(model);
-        if let Some(ev) = immediate(&seg, &evs, model, (&u, &v), &st.static_tires) {
-            let compressed = leaving_compressed(model, &seg, ev.kind, 0.0);
-            contact.apply(ev.kind, t, compressed);
-            continue;
-        }
-        let horizon = t_end - t;
-        if horizon <= 0.0 {
-            break;
-        }
+    let coupled = coupled_first(cache.get(model, model.all_contact(), grid)?);
+    drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
+        cache,
+        grid,
+        run: Run { model, opts, best, history, pool: vec![Vec::new(); 61] },
+        seg: Segment::default(),
+        mask: 0,
+        u: Vec::new(),
+        v: Vec::new(),
+        tau: 0.0,
+    })
+}
+
+/// The closed-form propagator: one diagonalised system per contact set.
+struct Closed<'a, 'm> {
+    cache: &'a mut SystemCache,
+    grid: f64,
+    run: Run<'m>,
+    seg: Segment,
+    mask: ContactSet,
+    /// The entered state, then (after an advance) the state at its end.
+    u: Vec<f64>,
+    v: Vec<f64>,
+    /// Length of the last advance, s.
+    tau: f64,
+}
+
+impl Propagator for Closed<'_, '_> {
+    fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
+        self.mask = mask;
+        self.cache.get(model, mask, self.grid)?.start(u, v, &mut self.seg);
+        self.u = u.to_vec();
+        self.v = v.to_vec();
+        Ok(())
+    }
+
+    fn immediate(&mut self, model: &Model, evs: &[EventFn], ref_force: &[f64]) -> Option<EventFn> {
+        immediate(&self.seg, evs, model, (&self.u, &self.v), ref_force)
+    }
+
+    fn advance(
+        &mut self,
+        model: &Model,
+        contact: &Contact,
+        evs: &[EventFn],
+        ref_force: &[f64],
+        t0: f64,
+        t_end: f64,
+    ) -> Result<SegEnd, SolveError> {
+        let seg = &self.seg;
         // An event function starting within rounding below zero and rising
         // (the tire has just switched the other way) is not a crossing.
         let ev_tol: Vec<f64> = evs
             .iter()
             .map(|e| {
-                IMMEDIATE_BAND * 1e-10 * scale_of(&seg, e.q, e.d).max(state_scale(model, e, &u, &v, &st.static_tires))
+                IMMEDIATE_BAND * 1e-10 * scale_of(seg, e.q, e.d).max(state_scale(model, e, &self.u, &self.v, ref_force))
             })
             .collect();
-        let end = run.segment(sys, &seg, &contact, (&evs, &ev_tol), t, horizon);
+        let sys = self.cache.get(model, self.mask, self.grid)?;
+        let end = self.run.segment(sys, seg, contact, (evs, &ev_tol), t0, t_end - t0);
         let mut z = Vec::new();
         seg.exps(end.tau, &mut z);
-        let event = end.event.map(|e| (e, leaving_compressed(model, &seg, e.kind, end.tau)));
-        sys.state(&seg, end.tau, &z, &mut u, &mut v);
-        t += end.tau;
-        st.sanity.check(model, &u, t)?;
-        match event {
-            Some((e, compressed)) => contact.apply(e.kind, t, compressed),
-            None => {
-                if end.stopped {
-                    t_followed = t;
-                }
-                break;
-            }
-        }
+        sys.state(seg, end.tau, &z, &mut self.u, &mut self.v);
+        self.tau = end.tau;
+        Ok(SegEnd { t: t0 + end.tau, event: end.event, stopped: end.stopped })
     }
-    finish(model, st, &contact, run.best, (f1c, z1c), t_end, t_followed, run.history)
-}
 
-/// Whether a tire leaving at `tau` still has a positive penetration (never
-/// so without tire damping, where the force and penetration vanish together).
-fn leaving_compressed(model: &Model, seg: &Segment, kind: EventKind, tau: f64) -> bool {
-    let EventKind::Leave(k) = kind else {
-        return false;
-    };
-    if model.tires[k].damping == 0.0 {
-        return false;
+    fn penetration(&self, model: &Model, k: usize, at_end: bool) -> f64 {
+        let tau = if at_end { self.tau } else { 0.0 };
+        self.seg.eval(model.pen_index(k), 0, tau, &exps_of(&self.seg, tau))
     }
-    seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau)) > 0.0
+
+    fn state(&self) -> (Vec<f64>, Vec<f64>) {
+        (self.u.clone(), self.v.clone())
+    }
+
+    fn results(self) -> (Extrema, Option<History>) {
+        (self.run.best, self.run.history)
+    }
 }
 
 fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
@@ -200,10 +216,6 @@ fn state_scale(model: &Model, e: &EventFn, u: &[f64], v: &[f64], ref_force: &[f6
     }
 }
 
-/// How far past its surface (in units of the rounding tolerance) an event
-/// function must be to be due at once whatever its direction.
-pub(crate) const IMMEDIATE_BAND: f64 = 100.0;
-
 /// An event already due at the start of a segment in state `(u, v)`: past
 /// its switching surface beyond rounding, or on it and moving the wrong way.
 fn immediate(
@@ -238,7 +250,8 @@ fn immediate(
     None
 }
 
-struct SegEnd {
+/// How a closed-form segment ended: its length, and the event or early stop.
+struct ClosedEnd {
     tau: f64,
     event: Option<EventFn>,
     stopped: bool,
@@ -268,7 +281,7 @@ impl Run<'_> {
         (evs, ev_tol): (&[EventFn], &[f64]),
         t0: f64,
         horizon: f64,
-    ) -> SegEnd {
+    ) -> ClosedEnd {
         let tracks = tracks(self.model, contact);
         if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
             // A tire off the deck carries 0 N.
@@ -363,10 +376,10 @@ impl Run<'_> {
                 }
             }
             if let Some((te, i)) = first {
-                break SegEnd { tau: te, event: Some(evs[i]), stopped: false };
+                break ClosedEnd { tau: te, event: Some(evs[i]), stopped: false };
             }
             if !full {
-                break SegEnd { tau: b, event: None, stopped: false };
+                break ClosedEnd { tau: b, event: None, stopped: false };
             }
             for j in 0..h {
                 za[j] *= step_abs[j];
@@ -394,7 +407,7 @@ impl Run<'_> {
                     }
                 }
                 if stoppable && !live_tr.iter().chain(&live_ev).any(|l| *l) {
-                    break SegEnd { tau: b, event: None, stopped: true };
+                    break ClosedEnd { tau: b, event: None, stopped: true };
                 }
             }
             a = b;

@@ -7,6 +7,7 @@
 //! share the contact state machine ([`contact`]) and produce a [`Response`].
 
 pub mod contact;
+pub mod driver;
 pub mod exact;
 pub mod lti;
 pub mod rk4;

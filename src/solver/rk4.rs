@@ -4,8 +4,9 @@
 //! (a root of the event function along a partial RK4 step), peaks are
 //! refined by a parabola through the three samples around a discrete maximum.
 
-use super::contact::{EventFn, EventKind, Tire};
-use super::{coupled_first, finish, start, tracks, Extrema, Extremum, Response};
+use super::contact::{Contact, EventFn, Tire};
+use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
+use super::{coupled_first, tracks, Extrema, Extremum, Response};
 use crate::error::SolveError;
 use crate::model::{Affine, ContactSet, Model};
 use faer::Mat;
@@ -187,93 +188,131 @@ impl Tri {
 
 /// Solves the whole process of `model` to `t_end` with fixed step `dt` (s).
 pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result<Response, crate::error::Error> {
-    let (st, mut contact, mut best, mut hist) = start(model, history.is_some())?;
-    let s1 = &st.s1;
-    let (f1c, z1c) = coupled_first(&super::lti::ModalSystem::new(model, model.all_contact())?);
+    let coupled = coupled_first(&super::lti::ModalSystem::new(model, model.all_contact())?);
     let n = model.ndof;
-    let mut systems: Vec<Dense> = Vec::new();
-    let mut work = Work {
+    let work = || Work {
         k1: vec![0.0; 2 * n],
         k2: vec![0.0; 2 * n],
         k3: vec![0.0; 2 * n],
         k4: vec![0.0; 2 * n],
         tmp: vec![0.0; 2 * n],
     };
-    let mut y = vec![0.0; 2 * n];
-    y[..n].copy_from_slice(&s1.u);
-    let mut y1 = y.clone();
-    let mut dy = vec![0.0; 2 * n];
-    let mut dy1 = vec![0.0; 2 * n];
-    let mut ytry = y.clone();
+    Ok(drive(model, t_end, history.is_some(), coupled, |best, hist| Stepper {
+        dt,
+        history,
+        best,
+        hist,
+        systems: Vec::new(),
+        current: 0,
+        work: work(),
+        y: vec![0.0; 2 * n],
+        dy: vec![0.0; 2 * n],
+        next_sample: 1,
+    })?)
+}
 
-    let offer = |best: &mut Extrema, g: usize, v: f64, t: f64, q: usize| {
-        if v > best[g].value {
-            best[g] = Extremum::from(v, t, q);
-        }
-    };
-    let mut next_sample = 1i64;
-    let mut t = 0.0;
-    'outer: while t < t_end {
-        if contact.switches > super::exact::MAX_SWITCHES {
-            return Err(SolveError::TooManyEvents { limit: super::exact::MAX_SWITCHES, time: t }.into());
-        }
-        let mask = contact.mask();
-        let si = match systems.iter().position(|s| s.mask == mask) {
+/// The fixed-step propagator: RK4 on the dense first-order form of each contact set.
+struct Stepper {
+    dt: f64,
+    history: Option<f64>,
+    best: Extrema,
+    hist: Option<super::History>,
+    systems: Vec<Dense>,
+    current: usize,
+    work: Work,
+    /// The entered state `[u; v]`, then (after an advance) the state at its end.
+    y: Vec<f64>,
+    dy: Vec<f64>,
+    next_sample: i64,
+}
+
+fn offer(best: &mut Extrema, g: usize, v: f64, t: f64, q: usize) {
+    if v > best[g].value {
+        best[g] = Extremum::from(v, t, q);
+    }
+}
+
+impl Propagator for Stepper {
+    fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
+        self.current = match self.systems.iter().position(|s| s.mask == mask) {
             Some(i) => i,
             None => {
-                systems.push(Dense::new(model, mask));
-                systems.len() - 1
+                self.systems.push(Dense::new(model, mask));
+                self.systems.len() - 1
             }
         };
-        let sys = &systems[si];
-        let evs = contact.event_fns(model);
-        sys.deriv(&y, &mut dy);
+        let n = model.ndof;
+        self.y[..n].copy_from_slice(u);
+        self.y[n..].copy_from_slice(v);
+        self.systems[self.current].deriv(&self.y, &mut self.dy);
+        Ok(())
+    }
+
+    fn immediate(&mut self, _model: &Model, evs: &[EventFn], _ref_force: &[f64]) -> Option<EventFn> {
         // Events due at once (the state sits on a switching surface moving the wrong way).
-        let mut due = None;
-        for e in &evs {
-            let f0 = e.sign * sys.eval(e.q, e.d, &y, &dy);
-            let scale = sys.rows[e.q].row.iter().zip(&y).map(|(a, b)| (a * b).abs()).sum::<f64>()
-                + sys.rows[e.q].constant.abs();
+        let sys = &self.systems[self.current];
+        let (y, dy, dt) = (&self.y, &self.dy, self.dt);
+        let mut ytry = y.clone();
+        let mut dy1 = dy.clone();
+        for e in evs {
+            let f0 = e.sign * sys.eval(e.q, e.d, y, dy);
+            let scale =
+                sys.rows[e.q].row.iter().zip(y).map(|(a, b)| (a * b).abs()).sum::<f64>() + sys.rows[e.q].constant.abs();
             let tol = 1e-10 * if e.d == 0 { scale } else { scale / dt };
-            let due_now = if f0 < -super::exact::IMMEDIATE_BAND * tol {
+            let due_now = if f0 < -IMMEDIATE_BAND * tol {
                 true
             } else if f0 <= tol {
                 // Direction from one tiny step.
-                sys.step(&y, dt * 1e-3, &mut work, &mut ytry);
+                sys.step(y, dt * 1e-3, &mut self.work, &mut ytry);
                 sys.deriv(&ytry, &mut dy1);
                 e.sign * sys.eval(e.q, e.d, &ytry, &dy1) <= f0
             } else {
                 false
             };
             if due_now {
-                due = Some(*e);
-                break;
+                return Some(*e);
             }
         }
-        if let Some(e) = due {
-            let compressed = compressed_after(model, sys, e.kind, &y);
-            contact.apply(e.kind, t, compressed);
-            continue;
-        }
-        let tracks = tracks(model, &contact);
+        None
+    }
+
+    fn advance(
+        &mut self,
+        model: &Model,
+        contact: &Contact,
+        evs: &[EventFn],
+        _ref_force: &[f64],
+        t0: f64,
+        t_end: f64,
+    ) -> Result<SegEnd, SolveError> {
+        let sys = &self.systems[self.current];
+        let (dt, history, n) = (self.dt, self.history, model.ndof);
+        let (best, work) = (&mut self.best, &mut self.work);
+        let mut y = std::mem::take(&mut self.y);
+        let mut dy = std::mem::take(&mut self.dy);
+        let mut y1 = y.clone();
+        let mut dy1 = dy.clone();
+        let mut ytry = y.clone();
+        let mut t = t0;
+        let tracks = tracks(model, contact);
         let mut tri = vec![Tri::default(); tracks.len()];
         if contact.tire_window() && contact.tires.iter().any(|x| *x != Tire::Contact) {
-            offer(&mut best, super::group::TIRE, 0.0, t, usize::MAX);
+            offer(best, super::group::TIRE, 0.0, t, usize::MAX);
         }
         for (i, tr) in tracks.iter().enumerate() {
             let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
             for g in tr.groups() {
-                offer(&mut best, g, f, t, tr.q);
+                offer(best, g, f, t, tr.q);
             }
             tri[i].push(t, f);
         }
-        loop {
+        let end = loop {
             let h = dt.min(t_end - t);
-            sys.step(&y, h, &mut work, &mut y1);
+            sys.step(&y, h, work, &mut y1);
             sys.deriv(&y1, &mut dy1);
             // Earliest event inside the step.
             let mut first: Option<(f64, EventFn)> = None;
-            for e in &evs {
+            for e in evs {
                 let fb = e.sign * sys.eval(e.q, e.d, &y1, &dy1);
                 if fb > 0.0 {
                     continue;
@@ -284,22 +323,22 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
                     sys.deriv(yt, dyt);
                     e.sign * sys.eval(e.q, e.d, yt, dyt)
                 };
-                let tau = illinois(|x| g(x, &mut work, &mut ytry, &mut dy1.clone()), 0.0, fa, h, fb);
+                let tau = illinois(|x| g(x, work, &mut ytry, &mut dy1.clone()), 0.0, fa, h, fb);
                 if first.is_none_or(|f| tau < f.0) {
                     first = Some((tau, *e));
                 }
             }
             let h_used = first.map_or(h, |f| f.0);
             if first.is_some() {
-                sys.step(&y, h_used, &mut work, &mut y1);
+                sys.step(&y, h_used, work, &mut y1);
                 sys.deriv(&y1, &mut dy1);
             }
             // History samples inside (t, t + h_used], by cubic Hermite interpolation.
-            if let (Some(dto), Some(hh)) = (history, hist.as_mut()) {
-                while (next_sample as f64) * dto <= t + h_used + 1e-12 * dto
-                    && (next_sample as f64) * dto <= t_end + 1e-12 * dto
+            if let (Some(dto), Some(hh)) = (history, self.hist.as_mut()) {
+                while (self.next_sample as f64) * dto <= t + h_used + 1e-12 * dto
+                    && (self.next_sample as f64) * dto <= t_end + 1e-12 * dto
                 {
-                    let ts = next_sample as f64 * dto;
+                    let ts = self.next_sample as f64 * dto;
                     let s = ((ts - t) / h_used).clamp(0.0, 1.0);
                     let (h00, h10, h01, h11) = (
                         2.0 * s.powi(3) - 3.0 * s * s + 1.0,
@@ -312,7 +351,7 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
                         .collect();
                     let vals: Vec<f64> = (0..sys.rows.len()).map(|q| sys.eval(q, 0, &yi, &dy)).collect();
                     hh.push(model, ts, if contact.in_stage3() { 3 } else { 2 }, &vals, &yi);
-                    next_sample += 1;
+                    self.next_sample += 1;
                 }
             }
             t += h_used;
@@ -322,34 +361,36 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
                 let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
                 tri[i].push(t, f);
                 for g in tr.groups() {
-                    offer(&mut best, g, f, t, tr.q);
+                    offer(best, g, f, t, tr.q);
                     if let Some((tv, fv)) = tri[i].vertex() {
-                        offer(&mut best, g, fv, tv, tr.q);
+                        offer(best, g, fv, tv, tr.q);
                     }
                 }
             }
-            if first.is_some() || t >= t_end - 1e-12 * dt {
-                st.sanity.check(model, &y[..n], t)?;
-            }
             if let Some((_, e)) = first {
-                let compressed = compressed_after(model, sys, e.kind, &y);
-                contact.apply(e.kind, t, compressed);
-                continue 'outer;
+                break SegEnd { t, event: Some(e), stopped: false };
             }
             if t >= t_end - 1e-12 * dt {
-                break 'outer;
+                break SegEnd { t: t_end.max(t), event: None, stopped: false };
             }
-        }
+        };
+        self.y = y;
+        self.dy = dy;
+        Ok(end)
     }
-    Ok(finish(model, st, &contact, best, (f1c, z1c), t_end, t_end, hist)?)
-}
 
-/// Whether a tire that has just left still has a positive penetration.
-fn compressed_after(model: &Model, sys: &Dense, kind: EventKind, y: &[f64]) -> bool {
-    let EventKind::Leave(k) = kind else {
-        return false;
-    };
-    model.tires[k].damping != 0.0 && sys.eval(model.pen_index(k), 0, y, y) > 0.0
+    fn penetration(&self, model: &Model, k: usize, _at_end: bool) -> f64 {
+        self.systems[self.current].eval(model.pen_index(k), 0, &self.y, &self.y)
+    }
+
+    fn state(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.y.len() / 2;
+        (self.y[..n].to_vec(), self.y[n..].to_vec())
+    }
+
+    fn results(self) -> (Extrema, Option<super::History>) {
+        (self.best, self.hist)
+    }
 }
 
 /// Root of `g` in `(a, b]` with g(a) > 0 ≥ g(b), by the Illinois variant of regula falsi.

@@ -1,0 +1,116 @@
+//! The event driver both integrators share: Stage I, the contact state at
+//! t = 0+, then segment after segment — one linear contact configuration
+//! each — switching where the contact law says, checking the state is
+//! physical, and the response at the end. An integrator only propagates a
+//! configuration ([`Propagator`]): the closed form of [`super::exact`], or
+//! the fixed-step Runge–Kutta of [`super::rk4`]. A third integrator is one
+//! more `impl Propagator`.
+
+use super::contact::{Contact, EventFn, EventKind};
+use super::{finish, start, Extrema, History, Response};
+use crate::error::SolveError;
+use crate::model::{ContactSet, Model};
+
+/// Most contact switches accepted before the contact is declared chattering.
+pub const MAX_SWITCHES: usize = 10_000;
+
+/// How far past its surface (in units of the rounding tolerance) an event
+/// function must be to be due at once whatever its direction: a tire that
+/// has just left (or landed) sits a rounding error on the far side of the
+/// opposite event's surface, and firing that event would switch it back and
+/// forth for ever.
+pub const IMMEDIATE_BAND: f64 = 100.0;
+
+/// How a segment ended.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SegEnd {
+    /// Time reached, s.
+    pub t: f64,
+    /// The event that ended it, if any (else the horizon or an early stop).
+    pub event: Option<EventFn>,
+    /// Stopped early: nothing later can change the summary.
+    pub stopped: bool,
+}
+
+/// One integrator's side of the solve: propagate a linear contact
+/// configuration, follow the extrema and sample the history on the way.
+pub(crate) trait Propagator {
+    /// Enters configuration `mask` at state `(u, v)`.
+    fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError>;
+    /// The first event of `evs` due at once in the entered state.
+    fn immediate(&mut self, model: &Model, evs: &[EventFn], ref_force: &[f64]) -> Option<EventFn>;
+    /// Advances from time `t0` until the first event of `evs` or `t_end`.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        &mut self,
+        model: &Model,
+        contact: &Contact,
+        evs: &[EventFn],
+        ref_force: &[f64],
+        t0: f64,
+        t_end: f64,
+    ) -> Result<SegEnd, SolveError>;
+    /// Penetration of tire `k` (m) at the entered state, or at the end of the last advance.
+    fn penetration(&self, model: &Model, k: usize, at_end: bool) -> f64;
+    /// Displacements and velocities at the end of the last advance.
+    fn state(&self) -> (Vec<f64>, Vec<f64>);
+    /// The followed extrema and the history, when the solve is over.
+    fn results(self) -> (Extrema, Option<History>);
+}
+
+/// Whether event `ev` is a lift-off that leaves the tire still compressed
+/// (never without tire damping, where force and penetration vanish together).
+fn leaves_compressed(model: &Model, ev: EventKind, pen: impl Fn(usize) -> f64) -> bool {
+    match ev {
+        EventKind::Leave(k) => model.tires[k].damping != 0.0 && pen(k) > 0.0,
+        _ => false,
+    }
+}
+
+/// Solves the whole process of `model` to `t_end` (s): `make` builds the
+/// propagator from the Stage I extrema and history.
+pub(crate) fn drive<P: Propagator>(
+    model: &Model,
+    t_end: f64,
+    history: bool,
+    coupled: (f64, f64),
+    make: impl FnOnce(Extrema, Option<History>) -> P,
+) -> Result<Response, SolveError> {
+    let (st, mut contact, best, hist) = start(model, history)?;
+    let mut prop = make(best, hist);
+    let mut u = st.s1.u.clone();
+    let mut v = vec![0.0; model.ndof];
+    let mut t = 0.0;
+    let mut t_followed = t_end;
+    loop {
+        if contact.switches > MAX_SWITCHES {
+            return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
+        }
+        prop.enter(model, contact.mask(), &u, &v)?;
+        let evs = contact.event_fns(model);
+        if let Some(ev) = prop.immediate(model, &evs, &st.static_tires) {
+            let compressed = leaves_compressed(model, ev.kind, |k| prop.penetration(model, k, false));
+            contact.apply(ev.kind, t, compressed);
+            continue;
+        }
+        if t_end - t <= 0.0 {
+            break;
+        }
+        let end = prop.advance(model, &contact, &evs, &st.static_tires, t, t_end)?;
+        let event = end.event.map(|e| (e, leaves_compressed(model, e.kind, |k| prop.penetration(model, k, true))));
+        (u, v) = prop.state();
+        t = end.t;
+        st.sanity.check(model, &u, t)?;
+        match event {
+            Some((e, compressed)) => contact.apply(e.kind, t, compressed),
+            None => {
+                if end.stopped {
+                    t_followed = t;
+                }
+                break;
+            }
+        }
+    }
+    let (best, hist) = prop.results();
+    finish(model, st, &contact, best, coupled, t_end, t_followed, hist)
+}
