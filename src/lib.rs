@@ -35,6 +35,7 @@
 pub mod checks;
 pub mod error;
 pub mod io;
+pub mod linalg;
 pub mod model;
 pub mod scenario;
 pub mod solver;

@@ -549,8 +549,9 @@ fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>,
     let secs = t.elapsed().as_secs_f64();
     std::fs::create_dir_all(out).map_err(|e| Error::Io { path: out.to_path_buf(), source: e })?;
     let file = out.join("limits.parquet");
-    io::limits::write(&file, &sweep, &spec, &results)?;
-    io::limits::print_table(&sweep, &spec, &results);
+    let table = limit::table(&sweep, &spec, &results);
+    io::limits::write(&file, &table)?;
+    io::limits::print_table(&table);
     let solves: u32 = results.iter().map(|r| r.iterations).sum();
     println!(
         "\n{} configuration(s) in {:.2} s ({:.1} ms of one thread each, {} solves); written to {}",

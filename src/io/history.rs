@@ -91,3 +91,50 @@ fn write_parquet(tmp: &Path, model: &Model, h: &History) -> Result<()> {
     let f = w.into_inner().map_err(|e| out_err(&e))?;
     f.sync_all().map_err(io_err(tmp))
 }
+
+/// Writes the long-format histories of one sweep part: scenario_id, t_s, stage, section outputs, tire forces.
+pub fn write_long(
+    path: &Path,
+    hists: &[(u64, (Model, History))],
+    kv: &[parquet::file::metadata::KeyValue],
+) -> Result<()> {
+    use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt64Array, UInt8Array};
+    use arrow_schema::{DataType, Field, Schema};
+    let k_ax = hists.first().map_or(0, |(_, (m, _))| m.n_tires);
+    let mut id = Vec::new();
+    let mut t = Vec::new();
+    let mut stage = Vec::new();
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 3 + k_ax];
+    for (sid, (_, h)) in hists {
+        id.extend(std::iter::repeat_n(*sid, h.t.len()));
+        t.extend_from_slice(&h.t);
+        stage.extend_from_slice(&h.stage);
+        cols[0].extend_from_slice(&h.deflection);
+        cols[1].extend_from_slice(&h.moment);
+        cols[2].extend_from_slice(&h.accel);
+        for k in 0..k_ax {
+            cols[3 + k].extend_from_slice(&h.tire[k]);
+        }
+    }
+    let mut fields = vec![
+        Field::new("scenario_id", DataType::UInt64, false),
+        Field::new("t_s", DataType::Float64, false),
+        Field::new("stage", DataType::UInt8, false),
+    ];
+    let mut names: Vec<String> = vec!["deflection_m".into(), "moment_Nm".into(), "accel_m_s2".into()];
+    names.extend((0..k_ax).map(|k| format!("tire_force_{}_N", k + 1)));
+    for n in &names {
+        fields.push(Field::new(n, DataType::Float64, false));
+    }
+    let schema = Arc::new(Schema::new(fields));
+    let mut arrays: Vec<ArrayRef> =
+        vec![Arc::new(UInt64Array::from(id)), Arc::new(Float64Array::from(t)), Arc::new(UInt8Array::from(stage))];
+    for c in cols {
+        arrays.push(Arc::new(Float64Array::from(c)));
+    }
+    let batch = RecordBatch::try_new(schema.clone(), arrays)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
+    // Row groups of about 8 scenarios: statistics on scenario_id let a reader skip the rest.
+    let per = hists.first().map_or(1, |(_, (_, h))| h.t.len()).max(1);
+    super::summary::write_atomic(path, &batch, super::summary::properties(&schema, 8 * per, kv.to_vec()))
+}

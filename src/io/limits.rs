@@ -1,9 +1,8 @@
 //! The limit-height sink: `DIR/limits.parquet` (one row per configuration)
-//! and the height-selection table printed for a test plan.
+//! and the height-selection table printed for a test plan. It knows rows and
+//! columns, not sweeps: [`crate::sweep::limit::table`] builds its input.
 
 use crate::error::{Error, Result};
-use crate::sweep::limit::LimitResult;
-use crate::sweep::{LimitSpec, Sweep, HEIGHT};
 use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
@@ -11,13 +10,67 @@ use parquet::file::metadata::KeyValue;
 use std::path::Path;
 use std::sync::Arc;
 
-fn config_columns(sweep: &Sweep) -> Vec<(String, bool)> {
-    sweep.swept_columns().into_iter().filter(|(k, _)| k != HEIGHT).collect()
+/// The outcome for one configuration.
+#[derive(Debug, Clone)]
+pub struct LimitResult {
+    /// Group index (configuration of the non-height axes).
+    pub group: u64,
+    /// The configuration's swept values (non-height axes, column order).
+    pub params: Vec<toml::Value>,
+    /// The target used, in the criterion's unit.
+    pub target: f64,
+    /// Limit height, m (None: not reached in the bracket).
+    pub limit_height: Option<f64>,
+    /// Minimum useful height, m (None: not asked or not reached).
+    pub min_useful_height: Option<f64>,
+    /// Solves performed.
+    pub iterations: u32,
+    /// "ok", "not reached", "non-monotone: ...", or the error.
+    pub status: String,
+    /// Recommended height range, m: [minimum useful, limit less its margin].
+    pub recommended: Option<(f64, f64)>,
+    /// The one recommended height, m.
+    pub recommended_height: Option<f64>,
+    /// What decided it: "signal", "limit", "liftoff", "max_height", or why none exists.
+    pub recommended_by: String,
+    /// Least height with a lift-off after touchdown, m (None: none in the bracket, or not searched).
+    pub liftoff_onset: Option<f64>,
+    /// Least height whose free-decay signal reaches `signal_margin` × the threshold, m.
+    pub signal_height: Option<f64>,
+    /// Dead-load moment at the section, N·m.
+    pub dead_load_moment: f64,
+    /// Vehicle peak moment at the recommended height, N·m.
+    pub peak_moment_at_recommended: Option<f64>,
+    /// Vehicle peak strain at the recommended height.
+    pub peak_strain_at_recommended: Option<f64>,
+    /// Free-decay signal at the recommended height (strain, or m/s² for an accel threshold).
+    pub signal_at_recommended: Option<f64>,
+}
+
+/// A height-selection table: what the sink writes and prints.
+#[derive(Debug, Clone)]
+pub struct LimitTable<'a> {
+    /// Configuration columns (swept parameters other than the height): name, whether text.
+    pub config: Vec<(String, bool)>,
+    /// Criterion name ("moment", "strain", ...).
+    pub criterion: &'static str,
+    /// Unit the target is printed in.
+    pub target_unit: &'static str,
+    /// Factor from SI to that unit.
+    pub target_scale: f64,
+    /// "vehicle" or "total".
+    pub moment_basis: &'static str,
+    /// Lines explaining the table, printed above it.
+    pub explain: Vec<String>,
+    /// Key-value provenance for the file.
+    pub provenance: Vec<(String, String)>,
+    /// One row per configuration.
+    pub rows: &'a [LimitResult],
 }
 
 /// Writes `DIR/limits.parquet` atomically.
-pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) -> Result<()> {
-    let cfg = config_columns(sweep);
+pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
+    let (cfg, rows) = (&table.config, table.rows);
     let mut fields: Vec<Field> = Vec::new();
     let mut arrays: Vec<ArrayRef> = Vec::new();
     for (j, (k, text)) in cfg.iter().enumerate() {
@@ -47,7 +100,7 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
     let mut status = StringBuilder::new();
     let mut iters = UInt32Builder::new();
     for r in rows {
-        crit.append_value(spec.criterion.name());
+        crit.append_value(table.criterion);
         status.append_value(&r.status);
         iters.append_value(r.iterations);
     }
@@ -92,7 +145,7 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
     let mut basis = StringBuilder::new();
     for r in rows {
         by.append_value(&r.recommended_by);
-        basis.append_value(spec.moment_basis.name());
+        basis.append_value(table.moment_basis);
     }
     fields.push(Field::new("recommended_by", DataType::Utf8, false));
     arrays.push(Arc::new(by.finish()));
@@ -101,24 +154,8 @@ pub fn write(path: &Path, sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult])
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
-    let kv = vec![
-        KeyValue::new("bumpsweep_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
-        KeyValue::new("sweep_file".to_string(), sweep.file.clone()),
-        KeyValue::new("sweep_hash".to_string(), crate::sweep::run::sweep_hash(sweep)),
-        KeyValue::new("limit".to_string(), format!("{spec:?}")),
-    ];
+    let kv: Vec<KeyValue> = table.provenance.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
     super::summary::write_atomic(path, &batch, super::summary::properties(&schema, 65_536, kv))
-}
-
-/// The criterion and its basis in words.
-pub fn describe(spec: &LimitSpec) -> String {
-    use crate::sweep::Criterion;
-    let first = "limit = least height where";
-    match spec.criterion {
-        Criterion::Moment | Criterion::Strain => format!("{first} {} reaches the target", spec.moment_basis.words()),
-        Criterion::Deflection => format!("{first} the vehicle-induced peak deflection reaches the target"),
-        Criterion::Liftoff => format!("{first} a tire first leaves the deck after touchdown"),
-    }
 }
 
 fn cm(x: Option<f64>) -> String {
@@ -126,39 +163,10 @@ fn cm(x: Option<f64>) -> String {
 }
 
 /// Prints the height-selection table (heights in cm, moments in kN·m, strain in µε).
-pub fn print_table(sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) {
-    let cfg = config_columns(sweep);
-    let unit = match spec.criterion {
-        crate::sweep::Criterion::Moment => "kN·m",
-        crate::sweep::Criterion::Strain => "µε",
-        crate::sweep::Criterion::Deflection => "mm",
-        crate::sweep::Criterion::Liftoff => "",
-    };
-    println!("Height selection ({}: {})", spec.criterion.name(), describe(spec));
-    if let Some(sig) = spec.min_signal {
-        let (what, thr) = match sig {
-            crate::sweep::Signal::Strain(x) => ("strain", format!("{:.1} µε", x * 1e6)),
-            crate::sweep::Signal::Accel(x) => ("acceleration", format!("{x} m/s²")),
-        };
-        println!(
-            "  useful = least height whose free-decay signal — the largest {what} excursion from the final static \
-             value after touchdown (not the peak, which includes the static part) — reaches {thr}"
-        );
-        println!(
-            "  recommended = least height whose signal reaches {}× that, capped by the limit less {:.0} %{}, and {:.1} cm; \
-             `by` names the constraint that decided it; range = [useful, limit less its margin]",
-            spec.signal_margin,
-            100.0 * spec.margin,
-            if spec.avoid_liftoff { ", the lift-off onset" } else { "" },
-            100.0 * spec.max_height
-        );
-    } else {
-        println!(
-            "  recommended = the largest height within the limit less {:.0} %{} and {:.1} cm (no sensor threshold given)",
-            100.0 * spec.margin,
-            if spec.avoid_liftoff { ", the lift-off onset" } else { "" },
-            100.0 * spec.max_height
-        );
+pub fn print_table(table: &LimitTable) {
+    let (cfg, rows, unit) = (&table.config, table.rows, table.target_unit);
+    for line in &table.explain {
+        println!("{line}");
     }
     let head: Vec<String> = cfg.iter().map(|(k, _)| k.clone()).collect();
     let w = head.iter().map(|h| h.len().max(10)).collect::<Vec<_>>();
@@ -187,12 +195,7 @@ pub fn print_table(sweep: &Sweep, spec: &LimitSpec, rows: &[LimitResult]) {
             };
             line.push_str(&format!("{v:>w$}  "));
         }
-        let target = match spec.criterion {
-            crate::sweep::Criterion::Moment => r.target / 1e3,
-            crate::sweep::Criterion::Strain => r.target * 1e6,
-            crate::sweep::Criterion::Deflection => r.target * 1e3,
-            crate::sweep::Criterion::Liftoff => 1.0,
-        };
+        let target = if table.criterion == "liftoff" { 1.0 } else { r.target * table.target_scale };
         let rec = r.recommended.map_or("—".into(), |(a, b)| format!("{:.1}–{:.1}", 100.0 * a, 100.0 * b));
         let by = r.recommended_by.split(':').next().unwrap_or("");
         println!(

@@ -293,7 +293,7 @@ impl Model {
         let llt = km.llt(faer::Side::Lower).map_err(|_| SolveError::Singular { what: "static stiffness" })?;
         let x = faer::linalg::solvers::Solve::solve(&llt, &fm);
         let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
-        crate::solver::lti::clear_avx_state();
+        crate::linalg::clear_avx_state();
         if out.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::Singular { what: "static stiffness" });
         }

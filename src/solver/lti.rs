@@ -537,28 +537,7 @@ fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: Conta
     Ok((lam, fac, v_half, vinv_half))
 }
 
-/// Clears the upper halves of the AVX registers after faer's vectorised code.
-///
-/// faer returns with them dirty; the SSE-encoded libm entry points (`exp`,
-/// `sin`, `cos`) then pay a state-transition penalty on every call: measured
-/// here, a complex `exp` went from 12.6 ns to 293 ns after one eigensolve.
-pub fn clear_avx_state() {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU supports AVX (checked above); vzeroupper only
-            // zeroes the upper register halves, which no live value occupies
-            // between Rust statements.
-            unsafe { zeroupper() }
-        }
-    }
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-unsafe fn zeroupper() {
-    std::arch::x86_64::_mm256_zeroupper();
-}
+pub use crate::linalg::clear_avx_state;
 
 fn fac_is_real(l: c64) -> bool {
     l.im.abs() <= 1e-12 * l.norm()

@@ -7,6 +7,7 @@
 
 use super::{num, Criterion, LimitSpec, MomentBasis, Signal, Sweep};
 use crate::error::InputError;
+use crate::io::limits::LimitTable;
 use crate::model::Model;
 use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
 use crate::solver::Response;
@@ -163,41 +164,69 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     })
 }
 
-/// The outcome for one configuration.
-#[derive(Debug, Clone)]
-pub struct LimitResult {
-    /// Group index (configuration of the non-height axes).
-    pub group: u64,
-    /// The configuration's swept values (non-height axes, column order).
-    pub params: Vec<Value>,
-    /// The target used, in the criterion's unit.
-    pub target: f64,
-    /// Limit height, m (None: not reached in the bracket).
-    pub limit_height: Option<f64>,
-    /// Minimum useful height, m (None: not asked or not reached).
-    pub min_useful_height: Option<f64>,
-    /// Solves performed.
-    pub iterations: u32,
-    /// "ok", "not reached", "non-monotone: ...", or the error.
-    pub status: String,
-    /// Recommended height range, m: [minimum useful, limit less its margin].
-    pub recommended: Option<(f64, f64)>,
-    /// The one recommended height, m.
-    pub recommended_height: Option<f64>,
-    /// What decided it: "signal", "limit", "liftoff", "max_height", or why none exists.
-    pub recommended_by: String,
-    /// Least height with a lift-off after touchdown, m (None: none in the bracket, or not searched).
-    pub liftoff_onset: Option<f64>,
-    /// Least height whose free-decay signal reaches `signal_margin` × the threshold, m.
-    pub signal_height: Option<f64>,
-    /// Dead-load moment at the section, N·m.
-    pub dead_load_moment: f64,
-    /// Vehicle peak moment at the recommended height, N·m.
-    pub peak_moment_at_recommended: Option<f64>,
-    /// Vehicle peak strain at the recommended height.
-    pub peak_strain_at_recommended: Option<f64>,
-    /// Free-decay signal at the recommended height (strain, or m/s² for an accel threshold).
-    pub signal_at_recommended: Option<f64>,
+pub use crate::io::limits::LimitResult;
+
+/// The height-selection table of `rows` for the sink ([`crate::io::limits`]):
+/// the configuration columns, the criterion in words, provenance.
+pub fn table<'a>(sweep: &Sweep, spec: &LimitSpec, rows: &'a [LimitResult]) -> LimitTable<'a> {
+    let (unit, scale) = match spec.criterion {
+        Criterion::Moment => ("kN·m", 1e-3),
+        Criterion::Strain => ("µε", 1e6),
+        Criterion::Deflection => ("mm", 1e3),
+        Criterion::Liftoff => ("", 1.0),
+    };
+    let mut explain = vec![format!("Height selection ({}: {})", spec.criterion.name(), describe(spec))];
+    let caps = format!(
+        "the limit less {:.0} %{}",
+        100.0 * spec.margin,
+        if spec.avoid_liftoff { ", the lift-off onset" } else { "" }
+    );
+    if let Some(sig) = spec.min_signal {
+        let (what, thr) = match sig {
+            Signal::Strain(x) => ("strain", format!("{:.1} µε", x * 1e6)),
+            Signal::Accel(x) => ("acceleration", format!("{x} m/s²")),
+        };
+        explain.push(format!(
+            "  useful = least height whose free-decay signal — the largest {what} excursion from the final static \
+             value after touchdown (not the peak, which includes the static part) — reaches {thr}"
+        ));
+        explain.push(format!(
+            "  recommended = least height whose signal reaches {}× that, capped by {caps}, and {:.1} cm; \
+             `by` names the constraint that decided it; range = [useful, limit less its margin]",
+            spec.signal_margin,
+            100.0 * spec.max_height
+        ));
+    } else {
+        explain.push(format!(
+            "  recommended = the largest height within {caps} and {:.1} cm (no sensor threshold given)",
+            100.0 * spec.max_height
+        ));
+    }
+    LimitTable {
+        config: sweep.swept_columns().into_iter().filter(|(k, _)| k != super::HEIGHT).collect(),
+        criterion: spec.criterion.name(),
+        target_unit: unit,
+        target_scale: scale,
+        moment_basis: spec.moment_basis.name(),
+        explain,
+        provenance: vec![
+            ("bumpsweep_version".into(), env!("CARGO_PKG_VERSION").into()),
+            ("sweep_file".into(), sweep.file.clone()),
+            ("sweep_hash".into(), super::run::sweep_hash(sweep)),
+            ("limit".into(), format!("{spec:?}")),
+        ],
+        rows,
+    }
+}
+
+/// The criterion and its basis in words.
+pub fn describe(spec: &LimitSpec) -> String {
+    let first = "limit = least height where";
+    match spec.criterion {
+        Criterion::Moment | Criterion::Strain => format!("{first} {} reaches the target", spec.moment_basis.words()),
+        Criterion::Deflection => format!("{first} the vehicle-induced peak deflection reaches the target"),
+        Criterion::Liftoff => format!("{first} a tire first leaves the deck after touchdown"),
+    }
 }
 
 /// One configuration's model, its diagonalisation cache and its solves.
