@@ -132,3 +132,38 @@ fn early_stop_changes_nothing() {
         assert_eq!(stop.liftoffs, full.liftoffs);
     }
 }
+
+#[test]
+fn float_columns_declare_an_order_every_reader_knows() {
+    use parquet::basic::{ColumnOrder, SortOrder};
+    use parquet::file::reader::FileReader;
+    use parquet::file::statistics::Statistics;
+    let dir = tempfile::tempdir().unwrap();
+    let s = bumpsweep::sweep::Sweep::from_toml_str(
+        &format!("{}\n[sweep]\n\"bump.height\" = {{ from = 0.0, to = 0.2, count = 5 }}\n", common::TBEAM),
+        "s.toml",
+    )
+    .unwrap();
+    bumpsweep::sweep::run::run(
+        &s,
+        &bumpsweep::sweep::run::RunOptions { out: dir.path().to_path_buf(), quiet: true, ..Default::default() },
+    )
+    .unwrap();
+    let part = std::fs::read_dir(dir.path().join("summary")).unwrap().flatten().next().unwrap().path();
+    let r = parquet::file::serialized_reader::SerializedFileReader::new(std::fs::File::open(&part).unwrap()).unwrap();
+    let md = r.metadata();
+    let orders = md.file_metadata().column_orders().unwrap();
+    let schema = md.file_metadata().schema_descr();
+    let mut doubles = 0;
+    for (i, col) in schema.columns().iter().enumerate() {
+        if col.physical_type() == parquet::basic::Type::DOUBLE {
+            doubles += 1;
+            assert_eq!(orders[i], ColumnOrder::TYPE_DEFINED_ORDER(SortOrder::SIGNED), "{}", col.name());
+        }
+        if col.name() == "bump_height_m" {
+            let Some(Statistics::Double(st)) = md.row_group(0).column(i).statistics() else { panic!("no statistics") };
+            assert_eq!((st.min_opt(), st.max_opt()), (Some(&0.0), Some(&0.2)));
+        }
+    }
+    assert!(doubles > 20, "{doubles} double columns");
+}

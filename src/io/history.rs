@@ -88,8 +88,9 @@ fn write_parquet(tmp: &Path, model: &Model, h: &History) -> Result<()> {
     let f = std::fs::File::create(tmp).map_err(io_err(tmp))?;
     let mut w = ArrowWriter::try_new(f, schema, Some(props)).map_err(|e| out_err(&e))?;
     w.write(&batch).map_err(|e| out_err(&e))?;
-    let f = w.into_inner().map_err(|e| out_err(&e))?;
-    f.sync_all().map_err(io_err(tmp))
+    w.into_inner().map_err(|e| out_err(&e))?;
+    super::footer::type_defined_float_order(tmp).map_err(io_err(tmp))?;
+    Ok(())
 }
 
 /// Writes the long-format histories of one sweep part: scenario_id, t_s, stage, section outputs, tire forces.

@@ -1,6 +1,7 @@
 //! Output sinks: what leaves the engine, kept apart from the physics.
 
 pub mod atomic;
+pub mod footer;
 pub mod history;
 pub mod limits;
 pub mod plot;

@@ -205,6 +205,8 @@ pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -
         let mut w = ArrowWriter::try_new(f, batch.schema(), Some(props)).map_err(|e| out_err(&e))?;
         w.write(batch).map_err(|e| out_err(&e))?;
         w.into_inner().map_err(|e| out_err(&e))?;
+        // Float statistics every reader uses (see io::footer).
+        super::footer::type_defined_float_order(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
         Ok(())
     })
 }
