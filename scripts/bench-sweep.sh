@@ -11,10 +11,13 @@ bin=target/release/bumpsweep
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 echo "== exact, reuse across heights"
-$bin run sweeps/bench-tbeam-heights.toml --out "$tmp/reuse" --threads "$threads" -q | head -1
+# The first line of each run's report is the throughput; read it from the
+# whole output (`| head -1` under pipefail killed the run and the script).
+first() { "$@" | sed -n 1p; }
+first $bin run sweeps/bench-tbeam-heights.toml --out "$tmp/reuse" --threads "$threads" -q
 echo "== exact, no reuse"
-$bin run sweeps/bench-tbeam-heights.toml --out "$tmp/noreuse" --threads "$threads" --no-reuse -q | head -1
+first $bin run sweeps/bench-tbeam-heights.toml --out "$tmp/noreuse" --threads "$threads" --no-reuse -q
 echo "== rk4, dt = 1e-4 s (100 scenarios)"
 sed -e 's/^count = 2000/count = 20/' -e 's/"bump.height" = { from = 0.0, to = 0.25, count = 2000 }/"bump.height" = { from = 0.0, to = 0.25, count = 20 }/' \
     -e 's/^method = "exact"/method = "rk4"\ndt = 1.0e-4/' sweeps/bench-tbeam-heights.toml > "$tmp/rk4.toml"
-$bin run "$tmp/rk4.toml" --out "$tmp/rk4" --threads "$threads" -q | head -1
+first $bin run "$tmp/rk4.toml" --out "$tmp/rk4" --threads "$threads" -q
