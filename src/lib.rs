@@ -25,7 +25,8 @@
 //!    parallel runner with shards and resume ([`sweep::run`]), and the
 //!    limit-height search ([`sweep::limit`]).
 //!
-//! The physics is written out in `../shared/MODEL.md`; each function's doc
+//! The physics, inputs and outputs are documented for users in `docs/`
+//! (model.md, input.md, limits.md, output.md); each function's doc
 //! says which equation it implements.
 
 // Numeric kernels index several parallel arrays with one loop variable; the

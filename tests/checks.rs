@@ -125,7 +125,7 @@ fn recommended_height_names_its_constraint() {
     assert!(hu < hs && r.recommended_height == Some(hs));
     let sig = r.signal_at_recommended.unwrap();
     assert!(sig >= 2.0 * 5.0e-6 * (1.0 - 1e-3), "signal {sig} at the recommended height");
-    // The lift-off onset of this truck (MODEL 9.3: the front axle leaves at 23 cm) caps a high threshold.
+    // The lift-off onset of this truck (the front axle leaves the deck at 23 cm: docs/examples.md) caps a high threshold.
     let r = run("signal_margin = 100.0\n");
     let onset = r.liftoff_onset.expect("the front axle lifts off in the bracket");
     assert!(r.recommended_by == "liftoff" || r.recommended_by == "max_height", "{r:?}");

@@ -1,4 +1,4 @@
-//! The corrected contact law of MODEL.md section 5: a damped tire that
+//! The corrected contact law of docs/model.md: a damped tire that
 //! leaves the deck while still compressed lands again when its force law
 //! `kt δ + ct δ'` turns positive, without its penetration going negative.
 //!

@@ -1,5 +1,5 @@
 //! Transverse distribution against the published textbook numbers of
-//! MODEL.md 9.2 (《桥梁工程》, examples 2-4-2 to 2-4-6).
+//! docs/model.md (《桥梁工程》, examples 2-4-2 to 2-4-6).
 
 use bumpsweep::model::distribution::{coefficient, hinged_plate_shares, ordinate, torsion_beta};
 use bumpsweep::scenario::{Deck, DistributionMethod};

@@ -145,7 +145,7 @@ fn rigid_deck_limit_is_the_vehicle_alone() {
     for (x, y) in f.iter().take(4).zip(&alone) {
         assert!(rel(*x, *y) < 2e-5, "coupled {f:?} vs alone {alone:?}");
     }
-    // MODEL.md 9.3 prints them rounded: 1.64, 2.57, 13.7, 13.8 Hz.
+    // docs/model.md prints them rounded: 1.64, 2.57, 13.7, 13.8 Hz.
     for (x, y) in alone.iter().zip([1.64, 2.57, 13.7, 13.8]) {
         assert!(rel(*x, y) < 0.006, "{alone:?}");
     }

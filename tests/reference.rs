@@ -1,4 +1,4 @@
-//! The project's independent tight-tolerance reference of MODEL.md 9.3: the
+//! The project's independent tight-tolerance reference of docs/model.md: the
 //! `tbeam-36t` truck on girder 1 of the 20 m T-beam (η = 0.4376, ξ = 0.02,
 //! 10 modes, unilateral contact, mode-acceleration moment), h = 23 cm.
 //! The reference prints 1572.866 kN·m, 679.82 kN·m and 0.143069 s: each is

@@ -72,7 +72,7 @@ fn empty_girder_frequencies_follow_the_beam_formula() {
         let exact = (n * PI / 10.0).powi(2) * (2.0e9f64 / 2000.0).sqrt();
         assert!(rel(*w, exact) < 1e-14);
     }
-    // The 20 m T-beam of MODEL.md 9.1: f1 ≈ 6.14 Hz.
+    // The 20 m T-beam of docs/model.md: f1 ≈ 6.14 Hz.
     let t = bumpsweep::Model::new(&scenario(TBEAM, &[]));
     assert!((t.f1_bridge_hz() - 6.14).abs() < 0.005, "{}", t.f1_bridge_hz());
 }

@@ -1,5 +1,5 @@
 //! Bridge models: what the coupled assembly needs of a bridge, as modal
-//! coordinates with a diagonal mass (MODEL.md sections 4 and 10.2).
+//! coordinates with a diagonal mass (docs/model.md, "The bridge").
 //!
 //! A bridge model gives its modes (generalised mass, circular frequency,
 //! damping ratio), its mode shapes at any wheel contact point (one vector
@@ -9,8 +9,8 @@
 //! wheel load (for the mode-acceleration moment). The coupled assembly in
 //! [`super::Model`] does the rest, whatever the bridge.
 //!
-//! To add a bridge model (a continuous two-span girder, the harmonic deck of
-//! MODEL.md 10), implement [`Bridge`] and build it in [`super::Model::new`].
+//! To add a bridge model (a continuous two-span girder, a harmonic model of
+//! the whole deck), implement [`Bridge`] and build it in [`super::Model::new`].
 
 use crate::scenario::Scenario;
 use std::f64::consts::PI;
@@ -50,7 +50,7 @@ pub trait Bridge: std::fmt::Debug + Send + Sync {
     fn load_share(&self) -> f64;
 }
 
-/// The single girder of MODEL.md section 4: a simply supported
+/// The single girder of docs/model.md: a simply supported
 /// Euler–Bernoulli beam in N sine modes carrying the share η of every wheel
 /// load, written as the equivalent beam of mass m̄/η and stiffness EI/η
 /// whose deflection equals the girder's.

@@ -1,6 +1,6 @@
 //! Model assembly: a bridge model ([`bridge`]) and a vehicle model
 //! ([`vehicle`]) joined by the vehicle's tires into the coupled system of
-//! MODEL.md sections 3–5, with the affine output functionals of section 7.
+//! docs/model.md, with the affine output functionals of section 7.
 //!
 //! Unknowns `u = [q_1..q_N; vehicle DOFs]` (the bridge's modal coordinates,
 //! then e.g. `z_b, θ, z_1..z_K` of the half-car; displacements positive
@@ -123,7 +123,7 @@ pub use bridge::static_moment_influence;
 
 impl Model {
     /// Assembles the model of a validated scenario: the single girder of
-    /// MODEL.md 4 with its η, and the half-car of section 3.
+    /// docs/model.md with its η, and the half-car of section 3.
     pub fn new(sc: &Scenario) -> Self {
         let eta = distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
         let bridge = Arc::new(SineGirder::new(sc, eta));
@@ -131,7 +131,7 @@ impl Model {
         Self::assemble(sc, bridge, vehicle)
     }
 
-    /// Joins `bridge` and `vehicle` through the vehicle's tires (MODEL.md 5):
+    /// Joins `bridge` and `vehicle` through the vehicle's tires (docs/model.md):
     /// `M = diag(bridge, vehicle)`, the suspension block, and per tire in
     /// contact `kt b bᵀ`, `ct b bᵀ` with `b = [−φ(x, y); coupling]`.
     pub fn assemble(sc: &Scenario, bridge: Arc<dyn Bridge>, vehicle: Arc<dyn Vehicle>) -> Self {
@@ -214,7 +214,7 @@ impl Model {
 
     /// Index of the force-law output `kt δ + ct δ'` of tire `k` in
     /// [`Outputs::rows`]: the tire force while in contact, and what decides
-    /// when a free, still compressed tire carries load again (MODEL.md section 5).
+    /// when a free, still compressed tire carries load again (docs/model.md).
     pub fn law_index(&self, k: usize) -> usize {
         self.tire_index(0) + 2 * self.n_tires + k
     }

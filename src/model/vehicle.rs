@@ -1,4 +1,4 @@
-//! Vehicle models: a rigid body on suspensions and tires (MODEL.md section
+//! Vehicle models: a rigid body on suspensions and tires (docs/model.md section
 //! 3; the 3-D truck of section 10.4 goes here too).
 //!
 //! A vehicle model gives its own degrees of freedom (mass diagonal, the
@@ -50,7 +50,7 @@ pub trait Vehicle: std::fmt::Debug + Send + Sync {
     fn rigid_basis(&self, contact: ContactSet) -> Vec<Vec<f64>>;
 }
 
-/// The rigid body on K axles of MODEL.md section 3: DOFs
+/// The rigid body on K axles of docs/model.md: DOFs
 /// `[z_b, θ, z_1..z_K]`, one tire per axle (K = 2 is the paper's half-car).
 #[derive(Debug, Clone)]
 pub struct HalfCar {

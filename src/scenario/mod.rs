@@ -1,10 +1,11 @@
 //! The scenario: one girder, one vehicle, one bump, fully resolved and validated.
 //!
-//! [`Scenario::from_toml_str`] reads the SPEC scenario format (see `../shared/SPEC.md`
+//! [`Scenario::from_toml_str`] reads the scenario format (every key in `docs/input.md`
 //! and the README); every field here is in SI units, with presets applied and
 //! defaults filled in, so the model assembly never sees an optional value.
 
 mod parse;
+pub use parse::accepted_keys;
 pub mod preset;
 
 use crate::error::InputError;
@@ -101,7 +102,7 @@ pub struct Deck {
     pub girder: usize,
 }
 
-/// How the influence ordinate of a girder is computed (MODEL.md section 6).
+/// How the influence ordinate of a girder is computed (docs/model.md).
 #[derive(Debug, Clone, PartialEq)]
 pub enum DistributionMethod {
     /// The coefficient is stated directly.

@@ -201,6 +201,26 @@ const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing"];
 const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
 const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
 
+/// Every key a scenario file accepts, as dotted paths (`bridge.span`,
+/// `bridge.rayleigh.f1`, `vehicle.axles.load` for the entries of
+/// `[[vehicle.axles]]`): what the user documentation must cover.
+pub fn accepted_keys() -> Vec<String> {
+    let mut out = Vec::new();
+    for (table, keys) in [
+        ("bridge", BRIDGE),
+        ("deck", DECK),
+        ("vehicle", VEHICLE),
+        ("bump", BUMP),
+        ("solver", SOLVER),
+        ("output", OUTPUT),
+    ] {
+        out.extend(keys.iter().map(|k| format!("{table}.{k}")));
+    }
+    out.extend(["f1", "f2", "xi1", "xi2"].iter().map(|k| format!("bridge.rayleigh.{k}")));
+    out.extend(AXLE.iter().map(|k| format!("vehicle.axles.{k}")));
+    out
+}
+
 /// Largest magnitude of any number in a scenario file.
 pub const MAX_MAGNITUDE: f64 = 1e20;
 

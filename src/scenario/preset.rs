@@ -1,7 +1,7 @@
 //! Named vehicle parameter sets.
 //!
 //! The paper's vehicle table (after Mulcahy, 1983) is not available; the
-//! presets here are **assumed stand-ins**, documented in `../shared/MODEL.md`
+//! presets here are **assumed stand-ins**, documented in `docs/model.md`
 //! section 9.3, chosen to match the paper's vehicle class: a 36 t body on two
 //! axles with body bounce near 2 Hz, axle hop 10–14 Hz, about 3 cm static tire
 //! deflection and about 10 % suspension damping.
@@ -19,7 +19,7 @@ pub fn vehicle(name: &str) -> Option<Vehicle> {
     }
 }
 
-/// `tbeam-36t`: the two-axle reference truck of MODEL.md 9.3 (assumed values).
+/// `tbeam-36t`: the two-axle reference truck of docs/model.md (assumed values).
 ///
 /// Body 36,000 kg, pitch inertia 65,600 kg·m² (radius of gyration
 /// 0.3 × wheelbase = 1.35 m); wheelbase 4.5 m with the CG 3.0 m behind the

@@ -14,7 +14,7 @@ pub enum Tire {
     /// `kt δ + ct δ'` reaches zero, with its penetration δ still positive
     /// (`compressed`): it carries load again as soon as the force law turns
     /// positive while δ > 0, or, once δ has dropped to zero, when δ crosses
-    /// zero upward (MODEL.md section 5, the clipped Kelvin–Voigt law).
+    /// zero upward (docs/model.md, the clipped Kelvin–Voigt law).
     Off {
         /// Penetration still positive since the tire left.
         compressed: bool,

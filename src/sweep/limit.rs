@@ -16,7 +16,8 @@ use toml::Value;
 /// Points of the initial scan of the bracket.
 pub const SCAN_POINTS: usize = 9;
 
-const KEYS: &[&str] = &[
+/// Every key `[limit]` accepts.
+pub const KEYS: &[&str] = &[
     "criterion",
     "target",
     "bracket",
