@@ -77,12 +77,12 @@ enum Command {
         #[arg(long)]
         strict: bool,
     },
-    /// Plot as SVG: a history file (moment against time, stages shaded) or a sweep's results
+    /// Plot as SVG or PNG: a history file (moment against time, stages shaded) or a sweep's results
     /// (peak moment against obstacle height, one line per configuration).
     Plot {
         /// A history (.parquet or .csv from `simulate --history`) or a `run` output directory.
         source: PathBuf,
-        /// The SVG file to write.
+        /// The file to write: PNG when it ends in .png, else SVG.
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
         /// Column on the x axis (default t_s for a history, bump_height_m for a sweep).
@@ -572,7 +572,7 @@ fn plot(
     by: Option<&str>,
 ) -> Result<(), Failure> {
     let p = bumpsweep::io::plot::render(source, x, y, by)?;
-    std::fs::write(out, &p.svg).map_err(|e| Error::Io { path: out.to_path_buf(), source: e })?;
+    p.write(out)?;
     println!("plot        {} ({} line(s), {} points)", out.display(), p.lines, p.points);
     Ok(())
 }

@@ -6,8 +6,9 @@ fn bs(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(args).output().unwrap()
 }
 
+/// Point counts of the data lines (grid lines and legend samples have two points).
 fn polylines(svg: &str) -> Vec<usize> {
-    svg.lines().filter(|l| l.starts_with("<polyline")).map(|l| l.matches(',').count()).collect()
+    svg.lines().filter(|l| l.starts_with("<polyline")).map(|l| l.matches(',').count()).filter(|n| *n > 2).collect()
 }
 
 #[test]
@@ -28,11 +29,24 @@ fn history_and_sweep_plots() {
     let svg = std::fs::read_to_string(d("s.svg")).unwrap();
     assert_eq!(polylines(&svg), vec![16, 16], "two girders, 16 heights each, lateral held at its least value");
     assert!(svg.contains("with bump.lateral = 0.9"));
-    let o = bs(&["plot", &d("s"), "--out", &d("s2.svg")]);
+    let o2 = bs(&["plot", &d("s"), "--out", &d("s2.svg")]);
+    assert!(o2.status.success());
     assert_eq!(polylines(&std::fs::read_to_string(d("s2.svg")).unwrap()).len(), 6, "every configuration");
+
+    // PNG by the file name: a real PNG of the plot's size, with ink on it.
+    let o = bs(&["plot", &d("s"), "--out", &d("s.png"), "--by", "deck.girder"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let png = std::fs::read(d("s.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(u32::from_be_bytes(png[16..20].try_into().unwrap()), 900, "width");
+    assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), 560, "height");
+    let img = image::open(d("s.png")).unwrap().to_rgb8();
+    let ink = img.pixels().filter(|p| p.0 != [255, 255, 255]).count() as f64 / (900.0 * 560.0);
+    let coloured = img.pixels().filter(|p| p.0[0].abs_diff(p.0[2]) > 60).count();
+    assert!(ink > 0.02, "a blank image: {:.1} % ink", 100.0 * ink);
+    assert!(coloured > 500, "the coloured lines are drawn: {coloured} pixels");
 
     let bad = bs(&["plot", &d("s"), "--out", &d("x.svg"), "--y", "peak_momnet_Nm"]);
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no numeric column `peak_momnet_Nm`"));
-    let _ = o;
 }

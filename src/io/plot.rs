@@ -2,14 +2,13 @@
 //! a time history (moment against time, stages shaded) or a sweep result
 //! (peak moment against obstacle height, one line per configuration).
 //!
-//! Dependency-free: the SVG is written by hand (axes, "nice" ticks, labels,
-//! legend), so it renders in any browser and embeds in reports.
+//! Drawn with plotters: SVG (renders in any browser, embeds in reports) or
+//! PNG (with a shipped font, so no system font packages are needed).
 
 use crate::error::{Error, Result};
 use arrow_array::{Array, Float64Array, RecordBatch, UInt32Array, UInt64Array, UInt8Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
-use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
 /// A table of numeric columns read from Parquet or CSV.
@@ -144,20 +143,38 @@ fn fmt_tick(v: f64) -> String {
     }
 }
 
-const COLOURS: [&str; 10] =
-    ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"];
+const COLOURS: [(u8, u8, u8); 10] = [
+    (0x1f, 0x77, 0xb4),
+    (0xd6, 0x27, 0x28),
+    (0x2c, 0xa0, 0x2c),
+    (0x94, 0x67, 0xbd),
+    (0xff, 0x7f, 0x0e),
+    (0x17, 0xbe, 0xcf),
+    (0x8c, 0x56, 0x4b),
+    (0xe3, 0x77, 0xc2),
+    (0x7f, 0x7f, 0x7f),
+    (0xbc, 0xbd, 0x22),
+];
 
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+/// Plot size, px.
+const SIZE: (u32, u32) = (900, 560);
+
+/// DejaVu Sans (free licence, assets/fonts/DejaVuSans-LICENSE.txt), so that
+/// PNGs need no system font packages.
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TTF shipped with the crate; failure would be a build defect.
+        let _ = plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, FONT);
+    });
 }
 
-/// An SVG line plot of `series`; `bands` are shaded x intervals with a label (e.g. stages).
-pub fn svg(title: &str, xlabel: &str, ylabel: &str, series: &[Series], bands: &[(f64, f64, &str)]) -> String {
-    let (w, h) = (900.0, 560.0);
-    let (l, r, t, b) = (90.0, 30.0, 50.0, 70.0);
-    let pts = series.iter().flat_map(|s| s.points.iter());
+/// The data range of `series`, padded, never empty.
+fn ranges(series: &[Series]) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for &(x, y) in pts {
+    for &(x, y) in series.iter().flat_map(|s| s.points.iter()) {
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
@@ -173,149 +190,173 @@ pub fn svg(title: &str, xlabel: &str, ylabel: &str, series: &[Series], bands: &[
         y1 = y0 + 1.0;
     }
     let pad = 0.05 * (y1 - y0);
-    let (y0, y1) = (y0 - pad, y1 + pad);
-    let sx = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
-    let sy = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
-    let mut o = String::new();
-    let _ = writeln!(
-        o,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="13">"#
-    );
-    let _ = writeln!(o, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    for (i, (a, bb, label)) in bands.iter().enumerate() {
-        let (a, bb) = (a.max(x0), bb.min(x1));
-        if bb > a {
-            let fill = if i % 2 == 0 { "#e6eef7" } else { "#f4f4f4" };
-            let _ = writeln!(
-                o,
-                r#"<rect x="{:.1}" y="{t}" width="{:.1}" height="{:.1}" fill="{fill}"/>"#,
-                sx(a),
-                sx(bb) - sx(a),
-                h - t - b
-            );
-            // Labels of narrow bands would overlap: they go to a caption line instead.
-            if sx(bb) - sx(a) > 160.0 {
-                let _ = writeln!(
-                    o,
-                    r##"<text x="{:.1}" y="{:.1}" fill="#666" font-size="11">{}</text>"##,
-                    sx(a) + 4.0,
-                    t + 14.0,
-                    esc(label)
-                );
-            } else {
-                let _ = writeln!(
-                    o,
-                    r##"<text x="{l}" y="{:.1}" fill="#666" font-size="11">shaded: {} ({}–{} s)</text>"##,
-                    h - 4.0,
-                    esc(label),
-                    fmt_tick(a),
-                    fmt_tick(bb)
-                );
-            }
-        }
+    ((x0, x1), (y0 - pad, y1 + pad))
+}
+
+fn clip(s: &str, n: usize) -> String {
+    if s.chars().count() > n {
+        format!("{}…", s.chars().take(n).collect::<String>())
+    } else {
+        s.to_string()
     }
-    for v in ticks(x0, x1, 8) {
-        let _ = writeln!(
-            o,
-            r##"<line x1="{0:.1}" y1="{t}" x2="{0:.1}" y2="{1:.1}" stroke="#ddd"/><text x="{0:.1}" y="{2:.1}" text-anchor="middle">{3}</text>"##,
-            sx(v),
-            h - b,
-            h - b + 18.0,
-            fmt_tick(v)
-        );
-    }
-    for v in ticks(y0, y1, 7) {
-        let _ = writeln!(
-            o,
-            r##"<line x1="{l}" y1="{0:.1}" x2="{1:.1}" y2="{0:.1}" stroke="#ddd"/><text x="{2:.1}" y="{3:.1}" text-anchor="end">{4}</text>"##,
-            sy(v),
-            w - r,
-            l - 6.0,
-            sy(v) + 4.0,
-            fmt_tick(v)
-        );
-    }
-    let _ = writeln!(
-        o,
-        r##"<rect x="{l}" y="{t}" width="{:.1}" height="{:.1}" fill="none" stroke="#333"/>"##,
-        w - l - r,
-        h - t - b
-    );
-    for (i, s) in series.iter().enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
-        let p: Vec<String> = s.points.iter().map(|&(x, y)| format!("{:.2},{:.2}", sx(x), sy(y))).collect();
-        let _ = writeln!(o, r#"<polyline fill="none" stroke="{c}" stroke-width="1.6" points="{}"/>"#, p.join(" "));
-    }
-    // The legend goes over the lines, on a translucent box.
-    if series.len() > 1 {
-        let rows = series.len().min(16) as f64;
-        let _ = writeln!(
-            o,
-            r##"<rect x="{:.1}" y="{:.1}" width="214" height="{:.1}" fill="white" fill-opacity="0.85" stroke="#ccc"/>"##,
-            w - r - 218.0,
-            t + 6.0,
-            17.0 * rows + 8.0
-        );
-        for (i, s) in series.iter().enumerate().take(16) {
-            let c = COLOURS[i % COLOURS.len()];
-            let (lx, ly) = (w - r - 210.0, t + 18.0 + 17.0 * i as f64);
-            let _ = writeln!(
-                o,
-                r#"<line x1="{lx}" y1="{ly}" x2="{}" y2="{ly}" stroke="{c}" stroke-width="2"/><text x="{}" y="{}">{}</text>"#,
-                lx + 22.0,
-                lx + 28.0,
-                ly + 4.0,
-                esc(&s.label)
-            );
-        }
-    }
-    // A long title (the held parameters of a slice) wraps at ", with ", and is clipped to the width.
-    let clip = |s: &str, n: usize| {
-        if s.chars().count() > n {
-            format!("{}…", s.chars().take(n).collect::<String>())
-        } else {
-            s.to_string()
-        }
+}
+
+/// Draws a line plot of `series` on `root` with plotters; `bands` are shaded
+/// x intervals with a label (e.g. the stages).
+fn draw<DB: plotters::prelude::DrawingBackend>(
+    root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+    bands: &[(f64, f64, &str)],
+) -> std::result::Result<(), String> {
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let e = |x: &dyn std::fmt::Display| x.to_string();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    // A long title (the held parameters of a slice) goes on two lines, at ", with ".
+    let (head, tail) = match title.split_once(", with ") {
+        Some((h, t)) => (clip(h, 95), Some(format!("with {}", clip(t, 130)))),
+        None => (clip(title, 95), None),
     };
-    match title.split_once(", with ") {
-        Some((head, tail)) => {
-            let _ = writeln!(
-                o,
-                r#"<text x="{:.1}" y="22" text-anchor="middle" font-size="15">{}</text>"#,
-                w / 2.0,
-                esc(&clip(head, 95))
-            );
-            let _ = writeln!(
-                o,
-                r##"<text x="{:.1}" y="40" text-anchor="middle" font-size="12" fill="#444">with {}</text>"##,
-                w / 2.0,
-                esc(&clip(tail, 130))
-            );
+    let (w, _) = root.dim_in_pixel();
+    root.draw(&Text::new(
+        head,
+        ((w as i32) / 2, 8),
+        TextStyle::from(("sans-serif", 17).into_font()).pos(Pos::new(HPos::Center, VPos::Top)),
+    ))
+    .map_err(|x| e(&x))?;
+    if let Some(t) = &tail {
+        root.draw(&Text::new(
+            t.clone(),
+            ((w as i32) / 2, 30),
+            ("sans-serif", 13).into_font().color(&RGBColor(0x44, 0x44, 0x44)).pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(|x| e(&x))?;
+    }
+    let ((x0, x1), (y0, y1)) = ranges(series);
+    let mut chart = ChartBuilder::on(&root)
+        .margin_top(if tail.is_some() { 52 } else { 36 })
+        .margin_right(24)
+        .margin_bottom(10)
+        .margin_left(10)
+        .x_label_area_size(44)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|x| e(&x))?;
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE.mix(0.0))
+        .bold_line_style(RGBColor(0xdd, 0xdd, 0xdd))
+        .x_desc(xlabel)
+        .y_desc(ylabel)
+        .x_label_formatter(&|v| fmt_tick(*v))
+        .y_label_formatter(&|v| fmt_tick(*v))
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 14))
+        .draw()
+        .map_err(|x| e(&x))?;
+    let mut caption = Vec::new();
+    for (i, (a, b, label)) in bands.iter().enumerate() {
+        let (a, b) = (a.max(x0), b.min(x1));
+        if b <= a {
+            continue;
         }
-        None => {
-            let _ = writeln!(
-                o,
-                r#"<text x="{:.1}" y="28" text-anchor="middle" font-size="16">{}</text>"#,
-                w / 2.0,
-                esc(&clip(title, 95))
-            );
+        let fill = if i % 2 == 0 { RGBColor(0xe6, 0xee, 0xf7) } else { RGBColor(0xf4, 0xf4, 0xf4) };
+        chart
+            .draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], fill.mix(0.6).filled())))
+            .map_err(|x| e(&x))?;
+        // Labels of narrow bands would overlap: they go to a caption instead.
+        if (b - a) / (x1 - x0) > 0.2 {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    label.to_string(),
+                    (a + 0.005 * (x1 - x0), y1 - 0.02 * (y1 - y0)),
+                    ("sans-serif", 12).into_font().color(&RGBColor(0x66, 0x66, 0x66)),
+                )))
+                .map_err(|x| e(&x))?;
+        } else {
+            caption.push(format!("shaded: {label} ({}–{} s)", fmt_tick(a), fmt_tick(b)));
         }
     }
-    let _ = writeln!(
-        o,
-        r#"<text x="{:.1}" y="{:.1}" text-anchor="middle">{}</text>"#,
-        (l + w - r) / 2.0,
-        h - 22.0,
-        esc(xlabel)
-    );
-    let _ = writeln!(
-        o,
-        r#"<text transform="translate(22,{:.1}) rotate(-90)" text-anchor="middle">{}</text>"#,
-        (t + h - b) / 2.0,
-        esc(ylabel)
-    );
-    o.push_str("</svg>\n");
-    o
+    for (i, s) in series.iter().enumerate() {
+        let (r, g, b) = COLOURS[i % COLOURS.len()];
+        let colour = RGBColor(r, g, b);
+        let drawn =
+            chart.draw_series(LineSeries::new(s.points.iter().copied(), colour.stroke_width(2))).map_err(|x| e(&x))?;
+        if series.len() > 1 && i < 16 {
+            drawn
+                .label(s.label.clone())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        }
+    }
+    if series.len() > 1 {
+        // The legend goes over the lines, on a translucent box.
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(0xcc, 0xcc, 0xcc))
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    if !caption.is_empty() {
+        let (_, h) = root.dim_in_pixel();
+        root.draw(&Text::new(
+            caption.join("; "),
+            (92, h as i32 - 14),
+            ("sans-serif", 11).into_font().color(&RGBColor(0x66, 0x66, 0x66)),
+        ))
+        .map_err(|x| e(&x))?;
+    }
+    root.present().map_err(|x| e(&x))
+}
+
+/// An SVG line plot of `series`; `bands` are shaded x intervals with a label (e.g. stages).
+pub fn svg(
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+    bands: &[(f64, f64, &str)],
+) -> std::result::Result<String, String> {
+    use plotters::prelude::*;
+    // The layout measures text (legend boxes) even for SVG.
+    register_font();
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
+        draw(root, title, xlabel, ylabel, series, bands)?;
+    }
+    Ok(out)
+}
+
+/// The same plot as a PNG file at `path`.
+pub fn png(
+    path: &Path,
+    title: &str,
+    xlabel: &str,
+    ylabel: &str,
+    series: &[Series],
+    bands: &[(f64, f64, &str)],
+) -> Result<()> {
+    use plotters::prelude::*;
+    register_font();
+    let (w, h) = SIZE;
+    let mut buf = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
+        draw(root, title, xlabel, ylabel, series, bands)
+            .map_err(|m| Error::Output { path: path.to_path_buf(), message: m })?;
+    }
+    super::atomic::replace_with(path, |tmp| {
+        let img = image::RgbImage::from_raw(w, h, buf)
+            .ok_or_else(|| Error::Output { path: path.to_path_buf(), message: "bitmap size".into() })?;
+        img.save_with_format(tmp, image::ImageFormat::Png)
+            .map_err(|e| Error::Output { path: tmp.to_path_buf(), message: e.to_string() })
+    })
 }
 
 /// Stage intervals of a history (from its `stage` column), for shading.
@@ -351,6 +392,47 @@ pub struct Plot {
     pub lines: usize,
     /// Number of points drawn.
     pub points: usize,
+    /// What was drawn, to draw it again in another format.
+    figure: Figure,
+}
+
+#[derive(Debug, Clone)]
+struct Figure {
+    title: String,
+    xlabel: String,
+    ylabel: String,
+    series: Vec<Series>,
+    bands: Vec<(f64, f64, &'static str)>,
+}
+
+impl Plot {
+    fn new(
+        source: &Path,
+        title: String,
+        xlabel: String,
+        ylabel: String,
+        series: Vec<Series>,
+        bands: Vec<(f64, f64, &'static str)>,
+    ) -> Result<Self> {
+        let svg = svg(&title, &xlabel, &ylabel, &series, &bands)
+            .map_err(|m| Error::Output { path: source.to_path_buf(), message: format!("plot: {m}") })?;
+        Ok(Plot {
+            lines: series.len(),
+            points: series.iter().map(|s| s.points.len()).sum(),
+            svg,
+            figure: Figure { title, xlabel, ylabel, series, bands },
+        })
+    }
+
+    /// Writes the plot to `path`: PNG when the name ends in `.png`, else SVG.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+            let f = &self.figure;
+            png(path, &f.title, &f.xlabel, &f.ylabel, &f.series, &f.bands)
+        } else {
+            super::atomic::write_bytes(path, self.svg.as_bytes())
+        }
+    }
 }
 
 /// A series label and its points.
@@ -469,6 +551,5 @@ pub fn render(source: &Path, x: Option<&str>, y: Option<&str>, by: Option<&str>)
         format!("{total} configuration(s)")
     };
     let title = format!("{} — {what}", source.display());
-    let svg = svg(&title, &xl, &yl, &series, &bands);
-    Ok(Plot { lines: series.len(), points: series.iter().map(|s| s.points.len()).sum(), svg })
+    Plot::new(source, title, xl, yl, series, bands)
 }
