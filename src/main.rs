@@ -95,6 +95,18 @@ enum Command {
         #[arg(long)]
         by: Option<String>,
     },
+    /// One self-contained HTML report of a run and/or limit directory: what was run, the
+    /// height-selection table, peak moment against height, the limit map, histories.
+    Report {
+        /// A `run` and/or `limit` output directory.
+        dir: PathBuf,
+        /// The HTML file to write (default DIR/report.html).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// One panel per value of this swept parameter (default: the first swept one).
+        #[arg(long)]
+        by: Option<String>,
+    },
     /// Find the limit (and minimum useful) obstacle height of every configuration; writes DIR/limits.parquet.
     Limit {
         /// Sweep file (TOML) with a [limit] table.
@@ -174,6 +186,7 @@ fn main() -> ExitCode {
             )
         }
         Command::Limit { sweep, out, threads, strict } => limits(&sweep, &out, threads, strict),
+        Command::Report { dir, out, by } => report(&dir, out, by.as_deref()),
         Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
     match res {
@@ -561,6 +574,14 @@ fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>,
         solves,
         file.display()
     );
+    Ok(())
+}
+
+fn report(dir: &std::path::Path, out: Option<PathBuf>, by: Option<&str>) -> Result<(), Failure> {
+    let html = io::report::build(dir, by)?;
+    let out = out.unwrap_or_else(|| dir.join("report.html"));
+    io::atomic::write_bytes(&out, html.as_bytes())?;
+    println!("report      {} ({} KiB)", out.display(), html.len() / 1024);
     Ok(())
 }
 

@@ -50,3 +50,25 @@ fn history_and_sweep_plots() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no numeric column `peak_momnet_Nm`"));
 }
+
+#[test]
+fn report_is_one_self_contained_page() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    assert!(bs(&["run", "sweeps/limit-study.toml", "--out", &d("s"), "-q"]).status.success());
+    assert!(bs(&["limit", "sweeps/limit-study.toml", "--out", &d("s")]).status.success());
+    let o = bs(&["report", &d("s")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(dir.path().join("s/report.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>") && html.trim_end().ends_with("</html>"));
+    // Self-contained: no script, stylesheet or image fetched from anywhere.
+    for fetch in ["<script src", "<link", "url(http", "<img src=\"http"] {
+        assert!(!html.contains(fetch), "{fetch}");
+    }
+    let rows = html.matches("<tr class=\"config\"").count();
+    assert_eq!(rows, 48, "one row per configuration of the limit study");
+    assert!(html.matches("<figure class=\"fig\">").count() >= 3, "panels, map or histories");
+    // No results: a clear error.
+    let empty = bs(&["report", &d("nothing")]);
+    assert!(!empty.status.success());
+}

@@ -5,4 +5,5 @@ pub mod footer;
 pub mod history;
 pub mod limits;
 pub mod plot;
+pub mod report;
 pub mod summary;

@@ -1,0 +1,80 @@
+"""Checks a rendered `bumpsweep report` (run by scripts/ci-report.sh).
+
+    python3 check_report.py SCREENSHOT.png DOM.html EXPECTED_ROWS
+
+The screenshot must not be blank (several colours, a few per cent of ink,
+coloured lines), the DOM (dumped by headless Chromium after rendering) must
+hold the height-selection table with one row per configuration, and every
+figure must hold drawn SVG content.
+"""
+import re
+import struct
+import sys
+import zlib
+
+
+def png_pixels(path):
+    data = open(path, "rb").read()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    pos, idat, w = 8, b"", 0
+    while pos < len(data):
+        n, kind = struct.unpack(">I4s", data[pos : pos + 8])
+        body = data[pos + 8 : pos + 8 + n]
+        if kind == b"IHDR":
+            w, h, depth, ctype = struct.unpack(">IIBB", body[:10])
+            assert depth == 8 and ctype in (2, 6), f"colour type {ctype}, depth {depth}"
+            bpp = 3 if ctype == 2 else 4
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    raw = zlib.decompress(idat)
+    stride = w * bpp
+    prev = bytearray(stride)
+    rows = []
+    for r in range(h):
+        f = raw[r * (stride + 1)]
+        line = bytearray(raw[r * (stride + 1) + 1 : (r + 1) * (stride + 1)])
+        for i in range(stride):
+            a = line[i - bpp] if i >= bpp else 0
+            b = prev[i]
+            c = prev[i - bpp] if i >= bpp else 0
+            if f == 1:
+                line[i] = (line[i] + a) & 255
+            elif f == 2:
+                line[i] = (line[i] + b) & 255
+            elif f == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif f == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        rows.append(bytes(line))
+        prev = line
+    return w, h, bpp, rows
+
+
+shot, dom_path, expected = sys.argv[1], sys.argv[2], int(sys.argv[3])
+w, h, bpp, rows = png_pixels(shot)
+colours, ink, coloured = set(), 0, 0
+for row in rows[::2]:
+    for x in range(0, w * bpp, 2 * bpp):
+        px = row[x : x + 3]
+        colours.add(px)
+        if px != b"\xff\xff\xff":
+            ink += 1
+        if abs(px[0] - px[2]) > 60 or abs(px[1] - px[2]) > 60:
+            coloured += 1
+sampled = (len(rows[::2])) * len(range(0, w * bpp, 2 * bpp))
+print(f"screenshot {w}x{h}: {len(colours)} colours, {100 * ink / sampled:.1f} % ink, {coloured} coloured samples")
+assert len(colours) >= 8 and ink / sampled > 0.02 and coloured > 200, "the screenshot looks blank"
+
+dom = open(dom_path, encoding="utf-8").read()
+rows_found = len(re.findall(r'<tr class="config"', dom))
+print(f"height-selection table: {rows_found} rows (expected {expected})")
+assert rows_found == expected, f"{rows_found} table rows, expected {expected}"
+figures = re.findall(r'<figure class="fig">(.*?)</figure>', dom, re.S)
+declared = int(re.search(r'data-figures="(\d+)"', dom).group(1))
+assert figures and len(figures) == declared, f"{len(figures)} figures in the DOM, {declared} declared"
+for i, f in enumerate(figures):
+    assert "<svg" in f and ("<polyline" in f or 'class="cell"' in f), f"figure {i + 1} has nothing drawn"
+print(f"{len(figures)} figures, each with drawn content")
