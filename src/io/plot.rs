@@ -276,8 +276,11 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
                     ("sans-serif", 12).into_font().color(&RGBColor(0x66, 0x66, 0x66)),
                 )))
                 .map_err(|x| e(&x))?;
-        } else {
+        } else if label.starts_with("Stage") {
             caption.push(format!("shaded: {label} ({}–{} s)", fmt_tick(a), fmt_tick(b)));
+        } else if !caption.iter().any(|c| c.ends_with(&format!("bars: {label}"))) {
+            // Markers (a limit height, a useful height): named once.
+            caption.push(format!("thin bars: {label}"));
         }
     }
     for (i, s) in series.iter().enumerate() {
