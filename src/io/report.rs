@@ -21,6 +21,8 @@ use std::path::{Path, PathBuf};
 
 /// Most configurations drawn as their own line in one panel.
 const MAX_LINES: usize = 10;
+/// Most rows of the height-selection table on the page.
+const MAX_TABLE_ROWS: usize = 500;
 /// Most recomputed histories.
 const MAX_HISTORIES: usize = 6;
 
@@ -300,6 +302,16 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
         );
         let g = |k: &str, i: usize| lim.num.get(k).map_or(f64::NAN, |v| v[i]);
         for i in 0..lim.rows {
+            if i >= MAX_TABLE_ROWS {
+                // Still collected for the figures; the page stays readable.
+                rec.push((
+                    BTreeMap::new(),
+                    g("recommended_height_m", i),
+                    g("limit_height_m", i),
+                    g("min_useful_height_m", i),
+                ));
+                continue;
+            }
             let _ = write!(h, "<tr class=\"config\">");
             let mut key = BTreeMap::new();
             for a in &axes {
@@ -324,6 +336,14 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
             rec.push((key, g("recommended_height_m", i), g("limit_height_m", i), g("min_useful_height_m", i)));
         }
         let _ = write!(h, "</tbody></table>");
+        if lim.rows > MAX_TABLE_ROWS {
+            let _ = write!(
+                h,
+                "<p class=\"note\">The first {MAX_TABLE_ROWS} of {} configurations; all of them are in limits.parquet \
+                 (scripts/recipes/height_selection.sql).</p>",
+                lim.rows
+            );
+        }
     }
 
     // 3. Peak moment against height, one panel per value of `by`.
