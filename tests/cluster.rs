@@ -88,52 +88,10 @@ fn shards_share_the_work_within_one_group() {
     }
 }
 
+/// The run's rows by id, every value bit for bit (and no duplicates).
 fn table(dir: &Path) -> BTreeMap<u64, Vec<String>> {
-    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                stack.push(p);
-                continue;
-            }
-            if !p.file_name().unwrap().to_string_lossy().starts_with("part-") {
-                continue;
-            }
-            let r =
-                ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&p).unwrap()).unwrap().build().unwrap();
-            for b in r {
-                let b = b.unwrap();
-                let ids = b.column(0).as_any().downcast_ref::<arrow_array::UInt64Array>().unwrap();
-                for i in 0..b.num_rows() {
-                    // Every column as text: bit-identical values compare equal.
-                    let row: Vec<String> =
-                        (1..b.num_columns()).map(|c| arrow_cast_display(b.column(c).as_ref(), i)).collect();
-                    assert!(out.insert(ids.value(i), row).is_none(), "duplicate scenario {}", ids.value(i));
-                }
-            }
-        }
-    }
-    out
-}
-
-fn arrow_cast_display(a: &dyn arrow_array::Array, i: usize) -> String {
-    use arrow_array::{Float64Array, StringArray, UInt32Array};
-    if a.is_null(i) {
-        return "null".into();
-    }
-    if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
-        return format!("{:016x}", x.value(i).to_bits());
-    }
-    if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
-        return x.value(i).to_string();
-    }
-    if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
-        return x.value(i).to_string();
-    }
-    "?".into()
+    let out = dir.parent().filter(|_| dir.ends_with("summary")).unwrap_or(dir);
+    bumpsweep::io::summary::rows_bitwise(out).unwrap()
 }
 
 const MEDIUM: &str = "\"bump.lateral\" = { from = 0.5, to = 3.0, count = 20 }\n\"vehicle.body_mass\" = [20000.0, 28000.0, 36000.0]\n\"bump.height\" = { from = 0.0, to = 0.25, count = 200 }";

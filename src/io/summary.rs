@@ -14,6 +14,7 @@ use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 use parquet::schema::types::ColumnPath;
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -209,4 +210,52 @@ pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -
         super::footer::type_defined_float_order(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
         Ok(())
     })
+}
+
+/// Every summary row of a `run` directory (`DIR/summary/**/part-*.parquet`)
+/// by scenario id, each value as text — floats as their bit patterns — so
+/// that two runs compare bit for bit. A scenario found twice is an error.
+pub fn rows_bitwise(dir: &Path) -> std::result::Result<BTreeMap<u64, Vec<String>>, String> {
+    use arrow_array::{Array, Float64Array, StringArray, UInt32Array, UInt64Array};
+    let cell = |a: &dyn Array, i: usize| -> String {
+        if a.is_null(i) {
+            return "null".into();
+        }
+        if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
+            return format!("{:016x}", x.value(i).to_bits());
+        }
+        if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
+            return x.value(i).to_string();
+        }
+        if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
+            return x.value(i).to_string();
+        }
+        format!("{:?}", a.data_type())
+    };
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.join("summary")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).map_err(|e| format!("{}: {e}", d.display()))?.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.file_name().is_some_and(|n| n.to_string_lossy().starts_with("part-")) {
+                let f = std::fs::File::open(&p).map_err(|e| format!("{}: {e}", p.display()))?;
+                let r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f)
+                    .and_then(|b| b.build())
+                    .map_err(|e| format!("{}: {e}", p.display()))?;
+                for b in r {
+                    let b = b.map_err(|e| format!("{}: {e}", p.display()))?;
+                    let ids = b.column(0).as_any().downcast_ref::<UInt64Array>().ok_or("scenario_id is not u64")?;
+                    for i in 0..b.num_rows() {
+                        let row = (1..b.num_columns()).map(|c| cell(b.column(c).as_ref(), i)).collect();
+                        if out.insert(ids.value(i), row).is_some() {
+                            return Err(format!("{}: scenario {} appears twice", dir.display(), ids.value(i)));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(out)
 }

@@ -1,7 +1,7 @@
 //! Limit heights: for every configuration of the non-height axes, the
 //! obstacle height at which the `[limit]` criterion is first reached, and
 //! optionally the least height whose free-decay signal reaches a sensor
-//! threshold. A coarse scan of the bracket finds the first crossing and
+//! threshold. A scan of the bracket (steps ≤ 1 cm) finds the first crossing and
 //! reports non-monotone or unreached cases; bisection then narrows the
 //! crossing to the tolerance.
 
@@ -13,7 +13,16 @@ use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
 use crate::solver::Response;
 use toml::Value;
 
-/// Points of the initial scan of the bracket.
+/// Largest step of the scan that precedes the bisection, m. The peak
+/// response is not monotone in the height (a tire lifting off changes the
+/// impact: the limit study has dips of several per cent over 2 cm), and a
+/// crossing that goes up and back down between two scan points would be
+/// missed — the limit reported too high, on the unsafe side. 1 cm resolves
+/// the dips seen; each point is one solve reusing the group's
+/// diagonalisations (~0.1 ms).
+pub const SCAN_STEP: f64 = 0.01;
+
+/// Least number of scan points.
 pub const SCAN_POINTS: usize = 9;
 
 /// Every key `[limit]` accepts.
@@ -280,8 +289,9 @@ fn first_crossing(
     target: f64,
     tol: f64,
 ) -> Result<(Option<f64>, Option<String>), String> {
-    let hs: Vec<f64> = (0..SCAN_POINTS).map(|i| lo + (hi - lo) * i as f64 / (SCAN_POINTS - 1) as f64).collect();
-    let mut vals = Vec::with_capacity(SCAN_POINTS);
+    let n = (((hi - lo) / SCAN_STEP).ceil() as usize + 1).clamp(SCAN_POINTS, 10_001);
+    let hs: Vec<f64> = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect();
+    let mut vals = Vec::with_capacity(n);
     for &h in &hs {
         vals.push(f(h)?);
     }
