@@ -184,9 +184,8 @@ impl Propagator for Closed<'_, '_> {
 }
 
 fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
-    let ones = vec![1.0; seg.h];
     let base = if d == 0 { seg.konst[q].abs() + seg.poly[q][0].abs() } else { seg.poly[q][1].abs() };
-    base + seg.envelope(q, d, &ones)
+    base + seg.envelope_unit(q, d)
 }
 
 /// The size of the terms that make up a tire's penetration or force law in

@@ -640,11 +640,51 @@ impl Segment {
         s
     }
 
+    /// [`Self::envelope`] at `|z_j| = 1` (τ = 0), without a buffer of ones.
+    pub fn envelope_unit(&self, q: usize, d: u32) -> f64 {
+        let w = &self.wabs[q * self.h..(q + 1) * self.h];
+        let mut s = 0.0;
+        for j in 0..self.h {
+            s += w[j] * self.labs[j].powi(d as i32) * 1.0;
+        }
+        s
+    }
+
     /// How far the `d`-th derivative of output `q` can stray, on an interval
     /// of width `width` starting at a τ where `|z_j| = za[j]`, from the chord
     /// through its end values (see [`Slack`]).
     pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64) -> f64 {
-        self.slack_table(q, d, za).at(width)
+        // The same sums, in the same order, as `slack_table(q, d, za).at(width)`,
+        // in a scratch buffer: this runs for every grid step and event, and
+        // allocating three vectors each time cost a fifth of the solve.
+        thread_local! {
+            static FAST: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
+        }
+        let w = &self.wabs[q * self.h..(q + 1) * self.h];
+        let amp = |k: usize| {
+            let j = self.order[k];
+            w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }
+        };
+        let h = self.order.len();
+        FAST.with(|f| {
+            let mut fast = f.borrow_mut();
+            fast.clear();
+            fast.resize(h + 1, 0.0);
+            for k in (0..h).rev() {
+                fast[k] = fast[k + 1] + amp(k);
+            }
+            let c2 = width * width / 8.0;
+            let mut slow = 0.0;
+            let mut best = f64::INFINITY;
+            for k in 0..=h {
+                best = best.min(2.0 * fast[k] + c2 * slow);
+                if k < h {
+                    let l = self.labs[self.order[k]];
+                    slow += amp(k) * l * l;
+                }
+            }
+            best + c2 * if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 }
+        })
     }
 
     /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ where `|z_j| = za[j]`.
