@@ -88,9 +88,8 @@ fn shards_share_the_work_within_one_group() {
     }
 }
 
-/// The run's rows by id, every value bit for bit (and no duplicates).
-fn table(dir: &Path) -> BTreeMap<u64, Vec<String>> {
-    let out = dir.parent().filter(|_| dir.ends_with("summary")).unwrap_or(dir);
+/// The rows of run directory `out` by id, every value bit for bit (and no duplicates).
+fn table(out: &Path) -> BTreeMap<u64, Vec<String>> {
     bumpsweep::io::summary::rows_bitwise(out).unwrap()
 }
 
@@ -143,7 +142,7 @@ fn one_writer_per_shard() {
     assert_eq!(mixed.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&mixed.stderr).contains("repeat scenarios"));
     let s = Sweep::from_file(&file).unwrap();
-    assert_eq!(table(&out.join("summary")).len() as u64, s.len());
+    assert_eq!(table(&out).len() as u64, s.len());
 }
 
 #[test]
@@ -153,7 +152,7 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
     let s = Sweep::from_file(&file).unwrap();
     let whole = dir.path().join("whole");
     run(&s, &RunOptions { out: whole.clone(), quiet: true, threads: Some(2), ..Default::default() }).unwrap();
-    let expect = table(&whole.join("summary"));
+    let expect = table(&whole);
     for delay_ms in [50u64, 150, 400] {
         let out = dir.path().join(format!("out{delay_ms}"));
         let args = ["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1", "-q"];
@@ -175,7 +174,7 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
             serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
         assert_eq!(m["state"], "interrupted");
         let solved: u64 = err.split("interrupted: ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-        let kept = table(&out.join("summary"));
+        let kept = table(&out);
         assert_eq!(kept.len() as u64, solved, "every scenario solved before the signal is on disk");
         for (id, row) in &kept {
             assert_eq!(row, &expect[id], "scenario {id} as in the uninterrupted run");
@@ -183,7 +182,7 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
         eprintln!("SIGTERM after {delay_ms} ms: {solved} scenarios kept, exit after {exit_s:.3} s");
         let ok = bin().args(args).arg("--resume").output().unwrap();
         assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
-        assert_eq!(table(&out.join("summary")), expect, "resumed = uninterrupted, bit for bit");
+        assert_eq!(table(&out), expect, "resumed = uninterrupted, bit for bit");
     }
 }
 
@@ -207,14 +206,14 @@ fn a_file_size_limit_is_an_error_and_resume_completes() {
         let n = e.file_name().to_string_lossy().to_string();
         assert!(!n.ends_with(".tmp"), "temporary file left: {n}");
     }
-    let partial = table(&out.join("summary"));
+    let partial = table(&out);
     let ok = bin()
         .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--part-rows", "400", "-q", "--resume"])
         .output()
         .unwrap();
     assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
     let s = Sweep::from_file(&file).unwrap();
-    let done = table(&out.join("summary"));
+    let done = table(&out);
     assert_eq!(done.len() as u64, s.len());
     for (id, row) in &partial {
         assert_eq!(row, &done[id]);
@@ -233,7 +232,7 @@ fn one_or_two_threads_sharded_or_not_give_identical_rows() {
             run(&s, &RunOptions { out: out.clone(), quiet: true, threads: Some(threads), shard, ..Default::default() })
                 .unwrap();
         }
-        table(&out.join("summary"))
+        table(&out)
     };
     let a = go("t1", 1, 1);
     assert_eq!(a.len() as u64, s.len());

@@ -18,7 +18,8 @@ pub struct Table {
     pub cols: BTreeMap<String, Vec<f64>>,
 }
 
-fn num_column(a: &dyn Array) -> Option<Vec<f64>> {
+/// A numeric Arrow column as f64 (nulls as NaN); None for other types.
+pub(crate) fn num_column(a: &dyn Array) -> Option<Vec<f64>> {
     let any = a.as_any();
     let get = |valid: &dyn Fn(usize) -> bool, v: &dyn Fn(usize) -> f64| -> Vec<f64> {
         (0..a.len()).map(|i| if valid(i) { v(i) } else { f64::NAN }).collect()

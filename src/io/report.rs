@@ -12,7 +12,7 @@
 
 use super::plot::{self, Series};
 use crate::error::{Error, Result};
-use arrow_array::{Array, Float64Array, StringArray};
+use arrow_array::{Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
 use std::collections::BTreeMap;
@@ -74,28 +74,14 @@ fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
                 if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
                     let v = c.text.entry(field.name().clone()).or_default();
                     v.extend((0..x.len()).map(|j| if x.is_valid(j) { x.value(j).to_string() } else { String::new() }));
-                } else if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
-                    let v = c.num.entry(field.name().clone()).or_default();
-                    v.extend((0..x.len()).map(|j| if x.is_valid(j) { x.value(j) } else { f64::NAN }));
                 } else {
-                    let cast = arrow_cast_f64(a.as_ref());
-                    c.num.entry(field.name().clone()).or_default().extend(cast);
+                    let v = plot::num_column(a.as_ref()).unwrap_or_else(|| vec![f64::NAN; a.len()]);
+                    c.num.entry(field.name().clone()).or_default().extend(v);
                 }
             }
         }
     }
     Ok(c)
-}
-
-fn arrow_cast_f64(a: &dyn Array) -> Vec<f64> {
-    use arrow_array::{UInt32Array, UInt64Array};
-    if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
-        return (0..x.len()).map(|j| if x.is_valid(j) { x.value(j) as f64 } else { f64::NAN }).collect();
-    }
-    if let Some(x) = a.as_any().downcast_ref::<UInt64Array>() {
-        return (0..x.len()).map(|j| if x.is_valid(j) { x.value(j) as f64 } else { f64::NAN }).collect();
-    }
-    vec![f64::NAN; a.len()]
 }
 
 fn fmt(v: f64) -> String {

@@ -101,8 +101,8 @@ pub struct Model {
     pub axle_x: Vec<f64>,
     /// The tires.
     pub tires: Vec<Tire>,
-    /// Mode shapes under each tire (zero off the bridge).
-    phi_tire: Vec<Vec<f64>>,
+    /// Tire vectors `b_k = [−φ(x_k, y_k); coupling_k]`, built once.
+    b_tire: Vec<Vec<f64>>,
     /// Tires under the obstacle in Stage I, 0-based.
     pub bumped: Vec<usize>,
     /// Obstacle height, m.
@@ -143,7 +143,19 @@ impl Model {
         let mut mass = bridge.modal_mass().to_vec();
         mass.extend_from_slice(vehicle.mass());
         let tires = vehicle.tires().to_vec();
-        let phi_tire: Vec<Vec<f64>> = tires.iter().map(|t| bridge.shape_at(t.x, t.y)).collect();
+        let b_tire: Vec<Vec<f64>> = tires
+            .iter()
+            .map(|t| {
+                let mut b = vec![0.0; n];
+                for (j, phi) in bridge.shape_at(t.x, t.y).into_iter().enumerate() {
+                    b[j] = -phi;
+                }
+                for &(i, c) in &t.coupling {
+                    b[nm + i] = c;
+                }
+                b
+            })
+            .collect();
         let mut k0 = vec![0.0; n * n];
         let mut c0 = vec![0.0; n * n];
         for j in 0..nm {
@@ -170,7 +182,7 @@ impl Model {
             axle_x: tires.iter().map(|t| t.x).collect(),
             bumped: (0..tires.len()).filter(|&k| tires[k].bumped).collect(),
             tires,
-            phi_tire,
+            b_tire,
             height: sc.bump.height,
             moment_method: sc.solver.moment,
             contact: sc.solver.contact,
@@ -220,16 +232,8 @@ impl Model {
     }
 
     /// The tire vector `b_k = [−φ(x_k, y_k); coupling_k]`: penetration = b_k · u + r_k.
-    pub fn tire_vector(&self, k: usize) -> Vec<f64> {
-        let n = self.ndof;
-        let mut b = vec![0.0; n];
-        for j in 0..self.n_modes {
-            b[j] = -self.phi_tire[k][j];
-        }
-        for &(i, c) in &self.tires[k].coupling {
-            b[self.n_modes + i] = c;
-        }
-        b
+    pub fn tire_vector(&self, k: usize) -> &[f64] {
+        &self.b_tire[k]
     }
 
     fn add_tires(&self, base: &[f64], mask: ContactSet, coef: impl Fn(&Tire) -> f64) -> Vec<f64> {
@@ -390,7 +394,7 @@ impl Model {
         rows.extend(tires);
         for k in 0..self.n_tires {
             let mut p = zero();
-            p.row[..n].copy_from_slice(&self.tire_vector(k));
+            p.row[..n].copy_from_slice(self.tire_vector(k));
             rows.push(p);
         }
         for k in 0..self.n_tires {
