@@ -47,10 +47,10 @@ pub enum SolveError {
         why: String,
     },
     /// A bumped tire never landed before `solver.t_end`.
-    #[error("bumped tire of axle {axle} did not land before t_end = {t_end} s; increase solver.t_end")]
+    #[error("bumped tire of {tire} did not land before t_end = {t_end} s; increase solver.t_end")]
     NoTouchdown {
-        /// 1-based axle number.
-        axle: usize,
+        /// The tire, e.g. "axle 2" or "axle 2 left".
+        tire: String,
         /// The simulated duration, s.
         t_end: f64,
     },

@@ -23,3 +23,58 @@ pub fn clear_avx_state() {
 unsafe fn zeroupper() {
     std::arch::x86_64::_mm256_zeroupper();
 }
+
+/// Eigen-decomposition of a small symmetric matrix `a` (row-major n × n):
+/// eigenvalues ascending and the orthonormal eigenvectors (column `c` at
+/// `vecs[c * n..(c + 1) * n]`); `None` if faer fails.
+pub fn sym_eigen(a: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
+    let m = faer::Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (a[i * n + j] + a[j * n + i]));
+    let evd = m.self_adjoint_eigen(faer::Side::Lower).ok()?;
+    let s = evd.S().column_vector();
+    let u = evd.U();
+    let vals: Vec<f64> = (0..n).map(|i| s[i]).collect();
+    let vecs: Vec<f64> = (0..n).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| u[(i, c)]).collect();
+    clear_avx_state();
+    Some((vals, vecs))
+}
+
+/// Cholesky factor (lower, row-major) of a small symmetric positive-definite
+/// matrix; `None` when a pivot is not positive.
+pub fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    let mut l = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= l[i * n + k] * l[j * n + k];
+            }
+            if i == j {
+                if !(s > 0.0) {
+                    return None;
+                }
+                l[i * n + i] = s.sqrt();
+            } else {
+                l[i * n + j] = s / l[j * n + j];
+            }
+        }
+    }
+    Some(l)
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor of [`cholesky`].
+pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}

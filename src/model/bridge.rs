@@ -33,6 +33,10 @@ pub trait Bridge: std::fmt::Debug + Send + Sync {
     fn members(&self) -> usize {
         1
     }
+    /// Deck member (0-based, girder 1 = 0) that probe rank `m` reports.
+    fn member(&self, m: usize) -> usize {
+        m
+    }
     /// Mode shapes at the studied section of member rank `m` (deflection per modal coordinate).
     fn section_shape(&self, m: usize) -> &[f64];
     /// Moment at the studied section of member rank `m` per modal coordinate, N·m.
@@ -59,6 +63,7 @@ pub struct SineGirder {
     span: f64,
     ei: f64,
     eta: f64,
+    girder: usize,
     x_out: f64,
     mass: Vec<f64>,
     omega: Vec<f64>,
@@ -92,6 +97,7 @@ impl SineGirder {
             span: l,
             ei,
             eta,
+            girder: sc.deck.girder,
             x_out: sc.output.x,
             mass: vec![gen_mass; nm],
             omega,
@@ -125,6 +131,9 @@ impl Bridge for SineGirder {
     }
     fn shape_at(&self, x: f64, _y: f64) -> Vec<f64> {
         self.shape(x)
+    }
+    fn member(&self, _m: usize) -> usize {
+        self.girder
     }
     fn section_shape(&self, _m: usize) -> &[f64] {
         &self.phi_out

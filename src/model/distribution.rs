@@ -36,6 +36,9 @@ pub fn ordinate(deck: &Deck, i: usize, e: f64) -> f64 {
             let shares = hinged_plate_shares(p.len(), *gamma, i);
             interpolate(p, &shares, e)
         }
+        // The space model has no coefficient: the deck carries the wheels
+        // where they stand (its static share is `eta_static`, recovered).
+        DistributionMethod::Harmonic(_) => f64::NAN,
     }
 }
 

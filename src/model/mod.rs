@@ -12,6 +12,7 @@
 //! changes.
 
 pub mod bridge;
+pub mod deck;
 pub mod distribution;
 pub mod vehicle;
 
@@ -123,8 +124,16 @@ pub use bridge::static_moment_influence;
 
 impl Model {
     /// Assembles the model of a validated scenario: the single girder of
-    /// docs/model.md with its η, and the half-car of section 3.
+    /// docs/model.md with its η and the half-car of section 3, or (with
+    /// `deck.method = "harmonic"`) the harmonic deck and the 3-D truck.
     pub fn new(sc: &Scenario) -> Self {
+        if let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method {
+            let bridge = Arc::new(deck::HarmonicDeck::new(sc));
+            let vehicle = Arc::new(vehicle::FullCar::new(sc));
+            let mut m = Self::assemble(sc, bridge, vehicle);
+            m.y_bottom = d.y_bottom[sc.deck.girder];
+            return m;
+        }
         let eta = distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
         let bridge = Arc::new(SineGirder::new(sc, eta));
         let vehicle = Arc::new(HalfCar::new(sc));
@@ -229,6 +238,16 @@ impl Model {
     /// when a free, still compressed tire carries load again (docs/model.md).
     pub fn law_index(&self, k: usize) -> usize {
         self.tire_index(0) + 2 * self.n_tires + k
+    }
+
+    /// Index of the body-roll output (rad) in [`Outputs::rows`], for a vehicle that rolls.
+    pub fn roll_index(&self) -> Option<usize> {
+        self.vehicle.roll_dof().map(|_| self.tire_index(0) + 3 * self.n_tires)
+    }
+
+    /// Number of output functionals.
+    pub fn n_outputs(&self) -> usize {
+        self.tire_index(0) + 3 * self.n_tires + usize::from(self.vehicle.roll_dof().is_some())
     }
 
     /// The tire vector `b_k = [−φ(x_k, y_k); coupling_k]`: penetration = b_k · u + r_k.
@@ -406,6 +425,11 @@ impl Model {
             }
             rows.push(law);
         }
+        if let Some(r) = self.vehicle.roll_dof() {
+            let mut roll = zero();
+            roll.row[nm + r] = 1.0;
+            rows.push(roll);
+        }
         Outputs { rows }
     }
 
@@ -423,22 +447,32 @@ impl Model {
 
     /// Moment at the studied section in a static state under tire forces `t` and modal displacements `u`.
     pub fn static_moment(&self, u: &[f64], tire_forces: &[f64]) -> f64 {
+        self.member_static_moment(0, u, tire_forces)
+    }
+
+    /// As [`Self::static_moment`], for probed member rank `m`, N·m.
+    pub fn member_static_moment(&self, m: usize, u: &[f64], tire_forces: &[f64]) -> f64 {
         match self.moment_method {
             MomentMethod::Modal => {
-                let curv = self.bridge.curvature(0);
+                let curv = self.bridge.curvature(m);
                 (0..self.n_modes).map(|j| curv[j] * u[j]).sum()
             }
             MomentMethod::ModeAcceleration => {
                 let loads: Vec<(f64, f64, f64)> =
                     self.tires.iter().zip(tire_forces).map(|(t, f)| (t.x, t.y, *f)).collect();
-                self.bridge.static_moment(0, &loads)
+                self.bridge.static_moment(m, &loads)
             }
         }
     }
 
     /// Deflection at the studied section for modal displacements `u`, m.
     pub fn deflection(&self, u: &[f64]) -> f64 {
-        let phi = self.bridge.section_shape(0);
+        self.member_deflection(0, u)
+    }
+
+    /// Deflection of probed member rank `m` at the section for modal displacements `u`, m.
+    pub fn member_deflection(&self, m: usize, u: &[f64]) -> f64 {
+        let phi = self.bridge.section_shape(m);
         (0..self.n_modes).map(|j| phi[j] * u[j]).sum()
     }
 

@@ -29,6 +29,20 @@ pub struct Tire {
     pub y: f64,
     /// Whether the obstacle is under this tire in Stage I.
     pub bumped: bool,
+    /// Wheel line: 0 for the half-car's one tire per axle, −1 left (toward
+    /// member 1) or +1 right for the 3-D truck.
+    pub side: i8,
+}
+
+impl Tire {
+    /// "axle 2", or "axle 2 left" / "axle 2 right" (1-based axles).
+    pub fn name(&self) -> String {
+        match self.side {
+            0 => format!("axle {}", self.axle + 1),
+            s if s < 0 => format!("axle {} left", self.axle + 1),
+            _ => format!("axle {} right", self.axle + 1),
+        }
+    }
 }
 
 /// A vehicle: its DOFs, suspension, gravity and tires.
@@ -48,6 +62,10 @@ pub trait Vehicle: std::fmt::Debug + Send + Sync {
     /// The rigid-body motions left free by contact set `contact` (vectors
     /// over the vehicle DOFs: every suspension and contact tire unstressed).
     fn rigid_basis(&self, contact: ContactSet) -> Vec<Vec<f64>>;
+    /// Index of the body roll among the DOFs, rad (None: the vehicle cannot roll).
+    fn roll_dof(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// The rigid body on K axles of docs/model.md: DOFs
@@ -94,6 +112,7 @@ impl HalfCar {
                 x: xs[j],
                 y: sc.bump.lateral,
                 bumped: sc.bump.axles.contains(&j),
+                side: 0,
             })
             .collect();
         HalfCar { mass, k, c, offsets: v.axles.iter().map(|a| a.offset).collect(), tires }
@@ -144,6 +163,173 @@ impl Vehicle for HalfCar {
                 vec![body_mode(-self.offsets[s], 1.0)]
             }
             _ => vec![],
+        }
+    }
+}
+
+/// The 3-D truck of docs/model.md ("The space model"): a rigid body that
+/// bounces, pitches and rolls on K solid axles that bounce and roll, with a
+/// left (σ = −1, toward member 1) and a right tire per axle. DOFs
+/// `[z_b, θ, ρ, z_1, ρ_1, .., z_K, ρ_K]`; tires `2k` (left) and `2k + 1`
+/// (right) of axle k, each with half the axle's tire stiffness and damping.
+#[derive(Debug, Clone)]
+pub struct FullCar {
+    mass: Vec<f64>,
+    k: Vec<f64>,
+    c: Vec<f64>,
+    offsets: Vec<f64>,
+    half_track: f64,
+    tires: Vec<Tire>,
+}
+
+/// Index of the body roll ρ among [`FullCar`]'s DOFs.
+pub const ROLL_DOF: usize = 2;
+
+impl FullCar {
+    /// The vehicle of scenario `sc`, standing at its axle positions with its
+    /// centreline at `bump.lateral`.
+    pub fn new(sc: &Scenario) -> Self {
+        let v = &sc.vehicle;
+        let k_ax = v.axles.len();
+        let n = 3 + 2 * k_ax;
+        let s2 = 0.5 * v.track;
+        let d2 = 0.5 * v.suspension_track.unwrap_or(v.track);
+        let mut mass = vec![v.body_mass, v.pitch_inertia, v.roll_inertia.expect("roll inertia validated")];
+        for a in &v.axles {
+            mass.push(a.mass);
+            mass.push(a.roll_inertia.unwrap_or(a.mass * s2 * s2));
+        }
+        let mut k = vec![0.0; n * n];
+        let mut c = vec![0.0; n * n];
+        for (j, a) in v.axles.iter().enumerate() {
+            for sigma in [-1.0, 1.0] {
+                // Spring stretch z_b + a θ + σ(d/2)ρ − z_k − σ(d/2)ρ_k, half the axle's suspension.
+                let e = [(0, 1.0), (1, a.offset), (2, sigma * d2), (3 + 2 * j, -1.0), (4 + 2 * j, -sigma * d2)];
+                for &(r, dr) in &e {
+                    for &(cc, dc) in &e {
+                        k[r * n + cc] += 0.5 * a.suspension_stiffness * dr * dc;
+                        c[r * n + cc] += 0.5 * a.suspension_damping * dr * dc;
+                    }
+                }
+            }
+        }
+        let xs = sc.axle_positions();
+        let mut tires = Vec::with_capacity(2 * k_ax);
+        for (j, a) in v.axles.iter().enumerate() {
+            for sigma in [-1.0, 1.0] {
+                let on_side = match sc.bump.sides {
+                    crate::scenario::Sides::Both => true,
+                    crate::scenario::Sides::Left => sigma < 0.0,
+                    crate::scenario::Sides::Right => sigma > 0.0,
+                };
+                tires.push(Tire {
+                    axle: j,
+                    coupling: vec![(3 + 2 * j, 1.0), (4 + 2 * j, sigma * s2)],
+                    stiffness: 0.5 * a.tire_stiffness,
+                    damping: 0.5 * a.tire_damping,
+                    x: xs[j],
+                    y: sc.bump.lateral + sigma * s2,
+                    bumped: on_side && sc.bump.axles.contains(&j),
+                    side: sigma as i8,
+                });
+            }
+        }
+        FullCar { mass, k, c, offsets: v.axles.iter().map(|a| a.offset).collect(), half_track: s2, tires }
+    }
+}
+
+impl Vehicle for FullCar {
+    fn n_dofs(&self) -> usize {
+        self.mass.len()
+    }
+    fn mass(&self) -> &[f64] {
+        &self.mass
+    }
+    fn stiffness(&self) -> &[f64] {
+        &self.k
+    }
+    fn damping(&self) -> &[f64] {
+        &self.c
+    }
+    fn gravity(&self, g: f64) -> Vec<f64> {
+        let mut f = vec![0.0; self.mass.len()];
+        f[0] = self.mass[0] * g;
+        for j in 0..self.offsets.len() {
+            f[3 + 2 * j] = self.mass[3 + 2 * j] * g;
+        }
+        f
+    }
+    fn tires(&self) -> &[Tire] {
+        &self.tires
+    }
+    fn roll_dof(&self) -> Option<usize> {
+        Some(ROLL_DOF)
+    }
+    fn rigid_basis(&self, contact: ContactSet) -> Vec<Vec<f64>> {
+        // With every spring unstressed the truck moves as one rigid body
+        // (z_b, θ, ρ) with z_k = z_b + a_k θ, ρ_k = ρ; a tire in contact
+        // holds z_b + a_k θ + σ (s/2) ρ = 0. The free motions are the null
+        // space of those rows in R³.
+        let rows: Vec<[f64; 3]> = (0..self.tires.len())
+            .filter(|&t| contact & (1 << t) != 0)
+            .map(|t| {
+                let sigma = if t % 2 == 0 { -1.0 } else { 1.0 };
+                [1.0, self.offsets[t / 2], sigma * self.half_track]
+            })
+            .collect();
+        let body = |m: [f64; 3]| -> Vec<f64> {
+            let mut v = vec![0.0; self.mass.len()];
+            v[..3].copy_from_slice(&m);
+            for (j, a) in self.offsets.iter().enumerate() {
+                v[3 + 2 * j] = m[0] + a * m[1];
+                v[4 + 2 * j] = m[2];
+            }
+            v
+        };
+        null_space3(&rows).into_iter().map(body).collect()
+    }
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+
+fn norm(a: [f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// An orthonormal basis of the vectors orthogonal to every row (rows of
+/// the form `[1, a, ±s/2]`: rank decided relative to their size).
+fn null_space3(rows: &[[f64; 3]]) -> Vec<[f64; 3]> {
+    let unit = |a: [f64; 3]| {
+        let n = norm(a);
+        [a[0] / n, a[1] / n, a[2] / n]
+    };
+    let Some(&r1) = rows.first() else {
+        return vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    };
+    let tol = 1e-9;
+    let second = rows.iter().copied().find(|r| norm(cross(*r, r1)) > tol * norm(*r) * norm(r1));
+    match second {
+        None => {
+            // Rank 1: two directions orthogonal to r1.
+            let e = unit(r1);
+            let pick = if e[0].abs() < 0.9 { [1.0, 0.0, 0.0] } else { [0.0, 1.0, 0.0] };
+            let b1 = unit(cross(e, pick));
+            let b2 = unit(cross(e, b1));
+            vec![b1, b2]
+        }
+        Some(r2) => {
+            let nrm = cross(r1, r2);
+            let full = rows.iter().any(|r| {
+                let d = r[0] * nrm[0] + r[1] * nrm[1] + r[2] * nrm[2];
+                d.abs() > tol * norm(*r) * norm(nrm)
+            });
+            if full {
+                vec![]
+            } else {
+                vec![unit(nrm)]
+            }
         }
     }
 }

@@ -55,6 +55,10 @@ pub struct Bridge {
     pub dead_load_moment: Option<f64>,
     /// Superimposed dead load (surfacing, kerbs...) carried by the girder, N/m.
     pub superimposed_dead_load: f64,
+    /// Space model: deck modes above this frequency leave the dynamics, Hz.
+    pub max_frequency_hz: Option<f64>,
+    /// Space model: the dropped harmonics' static flexibility at the wheels (MODEL 10.5).
+    pub residual_flexibility: bool,
 }
 
 /// Girder damping model.
@@ -132,6 +136,54 @@ pub enum DistributionMethod {
         /// γ = (π² E I / (4 G IT)) (b / L)².
         gamma: f64,
     },
+    /// The space model: every member of the deck in harmonics (docs/model.md, "The space model").
+    Harmonic(Box<SpaceDeck>),
+}
+
+/// The members and connection of the space model (MODEL.md section 10.1), per member.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpaceDeck {
+    /// How neighbouring members are joined.
+    pub connection: Connection,
+    /// Flexural rigidity per member, N·m².
+    pub ei: Vec<f64>,
+    /// Torsional rigidity G·IT per member, N·m².
+    pub gj: Vec<f64>,
+    /// Mass per length per member, kg/m.
+    pub mass: Vec<f64>,
+    /// Polar mass moment per length per member, kg·m²/m.
+    pub polar: Vec<f64>,
+    /// Neutral axis to bottom fibre per member, m.
+    pub y_bottom: Vec<Option<f64>>,
+    /// Design moment per member, N·m.
+    pub design_moment: Vec<Option<f64>>,
+    /// Deck beyond each edge member's centreline, m.
+    pub overhang: f64,
+}
+
+/// Transverse connection of the space model's members.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Connection {
+    /// A continuous transverse slab of plate rigidity `d` (N·m) between centrelines.
+    Slab {
+        /// Plate rigidity D = E t³ / 12 per unit length of bridge, N·m.
+        d: f64,
+    },
+    /// Shear-only joints half-way between centrelines.
+    Hinge,
+    /// The cross-section moves as one rigid body.
+    Rigid,
+}
+
+/// Which wheel lines of a bumped axle stand on the obstacle (space model).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Sides {
+    /// Both wheels.
+    Both,
+    /// The wheel line toward member 1 (σ = −1).
+    Left,
+    /// The wheel line toward member G (σ = +1).
+    Right,
 }
 
 /// The vehicle: rigid body on K axles, front axle first.
@@ -150,6 +202,10 @@ pub struct Vehicle {
     /// Static axle loads on rigid ground as given (weighbridge), N, front
     /// first, when the vehicle was described by them.
     pub given_axle_loads: Option<Vec<f64>>,
+    /// Body roll inertia about the longitudinal axis through the CG, kg·m² (space model).
+    pub roll_inertia: Option<f64>,
+    /// Lateral distance of the left and right suspension springs, m (space model; default `track`).
+    pub suspension_track: Option<f64>,
 }
 
 impl Vehicle {
@@ -197,6 +253,8 @@ pub struct Axle {
     pub tire_stiffness: f64,
     /// Tire damping, N·s/m.
     pub tire_damping: f64,
+    /// Axle roll inertia, kg·m² (space model; default `mass (track/2)²`).
+    pub roll_inertia: Option<f64>,
 }
 
 /// Which way the vehicle faces along the span.
@@ -221,6 +279,8 @@ pub struct Bump {
     pub lateral: f64,
     /// Facing of the vehicle.
     pub facing: Facing,
+    /// Which wheel lines of the bumped axles are on the obstacle (space model).
+    pub sides: Sides,
 }
 
 /// Integrator choice.
@@ -326,6 +386,9 @@ impl Scenario {
     /// girder spacing beyond the outer girders (their tributary strips).
     pub fn deck_extent(&self) -> Option<(f64, f64)> {
         let p = &self.deck.positions;
+        if let DistributionMethod::Harmonic(d) = &self.deck.method {
+            return Some((p[0] - d.overhang, p[p.len() - 1] + d.overhang));
+        }
         if p.len() < 2 {
             return None;
         }

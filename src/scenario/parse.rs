@@ -170,6 +170,8 @@ const BRIDGE: &[&str] = &[
     "density",
     "dead_load_moment",
     "superimposed_dead_load",
+    "max_frequency_hz",
+    "residual_flexibility",
 ];
 const DECK: &[&str] = &[
     "method",
@@ -185,8 +187,28 @@ const DECK: &[&str] = &[
     "E",
     "slab_width",
     "gamma",
+    "connection",
+    "slab_thickness",
+    "transverse_D",
+    "polar_mass",
+    "overhang",
+    "mass_per_length",
+    "y_bottom",
+    "design_moment",
 ];
-const VEHICLE: &[&str] = &["preset", "body_mass", "pitch_inertia", "track", "axles"];
+/// Keys of `[deck]` only the space model reads.
+const DECK_HARMONIC_ONLY: &[&str] = &[
+    "connection",
+    "slab_thickness",
+    "transverse_D",
+    "polar_mass",
+    "overhang",
+    "mass_per_length",
+    "y_bottom",
+    "design_moment",
+];
+const VEHICLE: &[&str] =
+    &["preset", "body_mass", "pitch_inertia", "track", "axles", "roll_inertia", "suspension_track"];
 const AXLE: &[&str] = &[
     "offset",
     "load",
@@ -196,8 +218,9 @@ const AXLE: &[&str] = &[
     "suspension_damping",
     "tire_stiffness",
     "tire_damping",
+    "roll_inertia",
 ];
-const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing"];
+const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing", "sides"];
 const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
 const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
 
@@ -254,8 +277,32 @@ pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Sce
     let output_node = opt("output", OUTPUT)?;
 
     let deck = deck(&deck_node, &bridge)?;
+    let space = matches!(deck.method, DistributionMethod::Harmonic(_));
+    if !space {
+        // A key only the space model reads would be silently ignored.
+        let bridge_node = req("bridge", BRIDGE)?;
+        for (node, keys) in [
+            (&bridge_node, &["max_frequency_hz", "residual_flexibility"][..]),
+            (&vehicle_node, &["roll_inertia", "suspension_track"][..]),
+            (&bump_node, &["sides"][..]),
+        ] {
+            for k in keys {
+                if node.has(k) {
+                    return Err(node.err(k, "only used with deck.method = \"harmonic\" (the space model)"));
+                }
+            }
+        }
+        if let Some(Value::Array(list)) = vehicle_node.table.get("axles") {
+            for (j, v) in list.iter().enumerate() {
+                if v.as_table().is_some_and(|t| t.contains_key("roll_inertia")) {
+                    let key = format!("axles[{}].roll_inertia", j + 1);
+                    return Err(vehicle_node.err(&key, "only used with deck.method = \"harmonic\" (the space model)"));
+                }
+            }
+        }
+    }
     let needs_track = !matches!(deck.method, DistributionMethod::Given(_));
-    let vehicle = vehicle(&vehicle_node, needs_track)?;
+    let vehicle = vehicle(&vehicle_node, needs_track, space)?;
     let bump = bump(&bump_node, &bridge, &vehicle)?;
     let output = output(&output_node, &bridge)?;
 
@@ -337,6 +384,21 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
             "superimposed_dead_load",
             n.f64("superimposed_dead_load")?.unwrap_or(0.0),
         )?,
+        max_frequency_hz: n.pos_opt("max_frequency_hz")?,
+        residual_flexibility: match n.table.get("residual_flexibility") {
+            None => false,
+            Some(Value::Boolean(false)) => false,
+            Some(Value::Boolean(true)) => {
+                return Err(n.err(
+                    "residual_flexibility",
+                    "true is not available in this version (the plain modal model is the reference; \
+                     docs/model.md, \"What N harmonics leave out\")",
+                ))
+            }
+            Some(other) => {
+                return Err(n.err("residual_flexibility", format!("expected true or false, got {}", type_name(other))))
+            }
+        },
     })
 }
 
@@ -367,6 +429,11 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
                 return Err(n.err(k, "not used with method = \"given\""));
             }
         }
+        for k in DECK_HARMONIC_ONLY {
+            if n.has(k) {
+                return Err(n.err(k, "only used with method = \"harmonic\" (the space model)"));
+            }
+        }
         let girder = match n.uint("girder")? {
             None => 0,
             Some(0) => return Err(n.err("girder", "girders are numbered from 1, got 0")),
@@ -377,9 +444,17 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
     if n.has("eta") {
         return Err(n.err("eta", format!("only used with method = \"given\" (method is \"{method}\")")));
     }
+    if method != "harmonic" {
+        for k in DECK_HARMONIC_ONLY {
+            if n.has(k) {
+                return Err(n.err(k, format!("only used with method = \"harmonic\" (method is \"{method}\")")));
+            }
+        }
+    }
     let girders = n.uint("girders")?.ok_or_else(|| n.err("girders", "required key is missing"))?;
-    if !(2..=MAX_GIRDERS).contains(&girders) {
-        return Err(n.err("girders", format!("must be between 2 and {MAX_GIRDERS}, got {girders}")));
+    let least = if method == "harmonic" { 1 } else { 2 };
+    if !(least..=MAX_GIRDERS).contains(&girders) {
+        return Err(n.err("girders", format!("must be between {least} and {MAX_GIRDERS}, got {girders}")));
     }
     let positions = match (n.f64_list("positions")?, n.f64("spacing")?) {
         (Some(_), Some(_)) => return Err(n.err("positions", "give either spacing or positions, not both")),
@@ -396,6 +471,7 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             let s = n.positive("spacing", s)?;
             (0..girders).map(|j| j as f64 * s).collect()
         }
+        (None, None) if girders == 1 => vec![0.0],
         (None, None) => return Err(n.err("spacing", "required key is missing (or give positions)")),
     };
     let girder = n.uint("girder")?.ok_or_else(|| n.err("girder", "required key is missing"))?;
@@ -452,6 +528,10 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             unused(&["I", "IT", "G", "poisson", "E", "slab_width", "gamma"])?;
             DistributionMethod::Lever
         }
+        "harmonic" => {
+            unused(&["slab_width", "gamma"])?;
+            DistributionMethod::Harmonic(Box::new(space_deck(n, bridge, &positions, shear)?))
+        }
         "hinged-plate" => {
             if positions.windows(3).any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0])) {
                 return Err(n.err("positions", "hinged-plate needs slabs of equal width (uniform spacing)"));
@@ -486,12 +566,104 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
                 "method",
                 format!(
                     "unknown method \"{other}\" (expected given, eccentric-compression, \
-                     eccentric-compression-torsion, lever, hinged-plate)"
+                     eccentric-compression-torsion, lever, hinged-plate, harmonic)"
                 ),
             ))
         }
     };
     Ok(Deck { method, positions, girder: girder - 1 })
+}
+
+/// The members and connection of `deck.method = "harmonic"`, per member
+/// (each per-member key a scalar or one value per member; `bridge.*` the default).
+fn space_deck(
+    n: &Node,
+    bridge: &Bridge,
+    positions: &[f64],
+    shear: impl Fn(f64) -> Result<f64, InputError>,
+) -> Result<SpaceDeck, InputError> {
+    let g = positions.len();
+    let list = |k: &str, default: Option<f64>| -> Result<Option<Vec<f64>>, InputError> {
+        match n.f64_list(k)? {
+            Some(v) => Ok(Some(per_girder(n, k, v, g)?)),
+            None => Ok(default.map(|d| vec![d; g])),
+        }
+    };
+    let e_mod = n.pos_opt("E")?.or(bridge.e);
+    let ei = match n.f64_list("I")? {
+        Some(v) => {
+            let e = e_mod.ok_or_else(|| n.err("E", "required with deck.I (or give bridge.E)"))?;
+            per_girder(n, "I", v, g)?.into_iter().map(|i| e * i).collect()
+        }
+        None => vec![bridge.ei; g],
+    };
+    let mass = list("mass_per_length", Some(bridge.mass_per_length))?.expect("default given");
+    let it =
+        list("IT", None)?.ok_or_else(|| n.err("IT", "required for method = \"harmonic\" (the members' torsion)"))?;
+    let shear_mod = match (n.has("G"), e_mod) {
+        (true, _) => shear(0.0)?,
+        (false, Some(e)) => shear(e)?,
+        (false, None) => return Err(n.err("G", "required for method = \"harmonic\" (or give poisson with E)")),
+    };
+    let gj: Vec<f64> = it.iter().map(|t| shear_mod * t).collect();
+    let overhang = match n.f64("overhang")? {
+        Some(o) => n.non_negative("overhang", o)?,
+        None if g >= 2 => 0.5 * (positions[1] - positions[0]),
+        None => return Err(n.err("overhang", "required with one member (the deck's half width)")),
+    };
+    let width = |j: usize| -> f64 {
+        let lo = if j == 0 { overhang } else { 0.5 * (positions[j] - positions[j - 1]) };
+        let hi = if j + 1 == g { overhang } else { 0.5 * (positions[j + 1] - positions[j]) };
+        lo + hi
+    };
+    let polar = match list("polar_mass", None)? {
+        Some(p) => p,
+        None => (0..g).map(|j| mass[j] * width(j).powi(2) / 12.0).collect(),
+    };
+    if polar.iter().any(|p| *p <= 0.0) {
+        return Err(n.err("polar_mass", "must be > 0 (give it, or a deck of non-zero width)"));
+    }
+    let connection = match n.str("connection")? {
+        None => {
+            return Err(n.err("connection", "required for method = \"harmonic\" (\"slab\", \"hinge\" or \"rigid\")"))
+        }
+        Some("slab") => {
+            let d = match (n.pos_opt("slab_thickness")?, n.pos_opt("transverse_D")?) {
+                (Some(_), Some(_)) => {
+                    return Err(n.err("transverse_D", "give either slab_thickness or transverse_D, not both"))
+                }
+                (Some(t), None) => {
+                    let e = e_mod.ok_or_else(|| n.err("E", "required with slab_thickness (or give bridge.E)"))?;
+                    e * t.powi(3) / 12.0
+                }
+                (None, Some(d)) => d,
+                (None, None) => {
+                    return Err(n.err("slab_thickness", "required for connection = \"slab\" (or give transverse_D)"))
+                }
+            };
+            Connection::Slab { d }
+        }
+        Some(other) => {
+            for k in ["slab_thickness", "transverse_D"] {
+                if n.has(k) {
+                    return Err(n.err(k, format!("only used with connection = \"slab\" (connection is \"{other}\")")));
+                }
+            }
+            match other {
+                "hinge" => Connection::Hinge,
+                "rigid" => Connection::Rigid,
+                _ => {
+                    return Err(
+                        n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"))
+                    )
+                }
+            }
+        }
+    };
+    let y_bottom = list("y_bottom", bridge.y_bottom)?.map_or(vec![None; g], |v| v.into_iter().map(Some).collect());
+    let design_moment =
+        list("design_moment", bridge.design_moment)?.map_or(vec![None; g], |v| v.into_iter().map(Some).collect());
+    Ok(SpaceDeck { connection, ei, gj, mass, polar, y_bottom, design_moment, overhang })
 }
 
 fn axle(n: &Node, base: Option<&Axle>) -> Result<Axle, InputError> {
@@ -511,11 +683,12 @@ fn axle(n: &Node, base: Option<&Axle>) -> Result<Axle, InputError> {
         tire_stiffness: n.positive("tire_stiffness", get("tire_stiffness", base.map(|b| b.tire_stiffness))?)?,
         tire_damping: n
             .non_negative("tire_damping", get("tire_damping", Some(base.map_or(0.0, |b| b.tire_damping)))?)?,
+        roll_inertia: n.pos_opt("roll_inertia")?.or(base.and_then(|b| b.roll_inertia)),
     };
     Ok(a)
 }
 
-fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
+fn vehicle(n: &Node, needs_track: bool, space: bool) -> Result<Vehicle, InputError> {
     let base = match n.str("preset")? {
         None => None,
         Some(name) => Some(preset::vehicle(name).ok_or_else(|| {
@@ -614,7 +787,30 @@ fn vehicle(n: &Node, needs_track: bool) -> Result<Vehicle, InputError> {
             return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
         }
     }
-    Ok(Vehicle { preset: n.str("preset")?.map(String::from), body_mass, pitch_inertia, track, axles, given_axle_loads })
+    let roll_inertia =
+        match (n.f64("roll_inertia")?, base.as_ref().and_then(|b| b.roll_inertia.map(|r| (r, b.body_mass)))) {
+            (Some(r), _) => Some(n.positive("roll_inertia", r)?),
+            // A preset's body made heavier keeps its radius of gyration in roll too.
+            (None, Some((r, m))) => Some(r * body_mass / m),
+            (None, None) if space => {
+                return Err(n.err("roll_inertia", "required for deck.method = \"harmonic\" (the body rolls)"))
+            }
+            (None, None) => None,
+        };
+    let suspension_track = n.pos_opt("suspension_track")?;
+    if space && track <= 0.0 {
+        return Err(n.err("track", "must be > 0 for deck.method = \"harmonic\" (two wheel lines)"));
+    }
+    Ok(Vehicle {
+        preset: n.str("preset")?.map(String::from),
+        body_mass,
+        pitch_inertia,
+        track,
+        axles,
+        given_axle_loads,
+        roll_inertia,
+        suspension_track,
+    })
 }
 
 /// Static axle loads (N) and positions behind the first axle (m), as given.
@@ -707,7 +903,13 @@ fn bump(n: &Node, bridge: &Bridge, vehicle: &Vehicle) -> Result<Bump, InputError
         "-x" => Facing::MinusX,
         other => return Err(n.err("facing", format!("expected \"+x\" or \"-x\", got \"{other}\""))),
     };
-    Ok(Bump { height, axles, x, lateral, facing })
+    let sides = match n.str("sides")?.unwrap_or("both") {
+        "both" => Sides::Both,
+        "left" => Sides::Left,
+        "right" => Sides::Right,
+        other => return Err(n.err("sides", format!("expected \"both\", \"left\" or \"right\", got \"{other}\""))),
+    };
+    Ok(Bump { height, axles, x, lateral, facing, sides })
 }
 
 fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {
@@ -740,6 +942,9 @@ fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
                 ),
             ));
         }
+    }
+    if matches!(sc.deck.method, DistributionMethod::Harmonic(_)) {
+        return Ok(());
     }
     let eta = crate::model::distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
     if eta.is_nan() || eta <= 0.0 {

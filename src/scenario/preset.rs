@@ -26,7 +26,10 @@ pub fn vehicle(name: &str) -> Option<Vehicle> {
 /// front axle; axles 800 / 1,600 kg; suspension 1.9e6 / 3.8e6 N/m and
 /// 3.0e4 / 6.0e4 N·s/m; tires 4.0e6 / 8.0e6 N/m, undamped; track 1.8 m.
 /// Static axle loads ≈ 125.6 / 251.1 kN; rigid-ground frequencies ≈ 1.64,
-/// 2.57, 13.7, 13.8 Hz.
+/// 2.57, 13.7, 13.8 Hz. Roll inertia (space model only) 2.4e4 kg·m², also
+/// assumed: a radius of gyration of √(2.4e4 / 36,000) ≈ 0.82 m about the
+/// longitudinal axis, a loaded box body 2.5 m wide and about 2 m high
+/// ((2.5² + 2²)/12 ≈ 0.85 m²); springs at the wheel lines.
 pub fn tbeam_36t() -> Vehicle {
     Vehicle {
         preset: Some("tbeam-36t".to_string()),
@@ -41,6 +44,7 @@ pub fn tbeam_36t() -> Vehicle {
                 suspension_damping: 3.0e4,
                 tire_stiffness: 4.0e6,
                 tire_damping: 0.0,
+                roll_inertia: None,
             },
             Axle {
                 offset: -1.5,
@@ -49,8 +53,11 @@ pub fn tbeam_36t() -> Vehicle {
                 suspension_damping: 6.0e4,
                 tire_stiffness: 8.0e6,
                 tire_damping: 0.0,
+                roll_inertia: None,
             },
         ],
         given_axle_loads: None,
+        roll_inertia: Some(2.4e4),
+        suspension_track: None,
     }
 }

@@ -105,6 +105,10 @@ pub struct Response {
     pub decay_moment_max: Extremum,
     /// Least moment of the free decay, N·m.
     pub decay_moment_min: Extremum,
+    /// Every probed member, rank 0 (`deck.girder`, the fields above) first.
+    pub members: Vec<MemberPeaks>,
+    /// Largest |body roll| over the whole process, rad (0 for a vehicle that cannot roll).
+    pub peak_roll: Extremum,
     /// Contact losses after the first landing.
     pub liftoffs: u32,
     /// Contact switches of any kind.
@@ -142,12 +146,17 @@ pub(crate) struct Stage1 {
     pub tire: Vec<f64>,
     pub deflection: f64,
     pub moment: f64,
+    /// Per probed member rank: deflection, moment.
+    pub members: Vec<(f64, f64)>,
 }
 
 pub(crate) fn stage1(model: &Model) -> Result<Stage1, SolveError> {
     let u = model.static_solution(model.all_contact(), true)?;
     let tire = model.stage1_tire_forces(&u);
-    Ok(Stage1 { deflection: model.deflection(&u), moment: model.static_moment(&u, &tire), tire, u })
+    let members: Vec<(f64, f64)> = (0..model.n_members())
+        .map(|m| (model.member_deflection(m, &u), model.member_static_moment(m, &u, &tire)))
+        .collect();
+    Ok(Stage1 { deflection: members[0].0, moment: members[0].1, members, tire, u })
 }
 
 /// First coupled girder-dominated frequency (Hz) and damping ratio of the Stage III system.
@@ -193,12 +202,23 @@ pub(crate) mod group {
     pub const M3MAX: usize = 6;
     /// Moment minimum in Stage III (stored negated).
     pub const M3MIN: usize = 7;
-    /// Number of followed extrema.
-    pub const COUNT: usize = 8;
+    /// |Body roll| maximum (a vehicle that rolls).
+    pub const ROLL: usize = 8;
+    /// Number of followed extrema of the studied member and the vehicle;
+    /// every further probed member `m ≥ 1` adds [`PER_MEMBER`] from
+    /// [`member`]`(m)`: deflection, moment maximum, minimum, |acceleration|.
+    pub const COUNT: usize = 9;
+    /// Extrema per further member.
+    pub const PER_MEMBER: usize = 4;
+
+    /// First extremum of probed member rank `m ≥ 1`.
+    pub fn member(m: usize) -> usize {
+        COUNT + PER_MEMBER * (m - 1)
+    }
 }
 
 /// The followed extrema, indexed by [`group`] constants.
-pub(crate) type Extrema = [Extremum; group::COUNT];
+pub(crate) type Extrema = Vec<Extremum>;
 
 /// A followed function: `sign × output q`, feeding extremum `group` and,
 /// when set, `also` (whose best is never below `group`'s: a window inside
@@ -243,7 +263,42 @@ pub(crate) fn tracks(model: &Model, contact: &contact::Contact) -> Vec<Track> {
             }
         }
     }
+    if let Some(r) = model.roll_index() {
+        t.push(Track::new(r, 1.0, group::ROLL));
+        t.push(Track::new(r, -1.0, group::ROLL));
+    }
+    for m in 1..model.n_members() {
+        let g = group::member(m);
+        t.push(Track::new(model.probe_index(m, out::DEFLECTION), 1.0, g));
+        t.push(Track::new(model.probe_index(m, out::MOMENT), 1.0, g + 1));
+        t.push(Track::new(model.probe_index(m, out::MOMENT), -1.0, g + 2));
+        if contact.in_stage3() {
+            t.push(Track::new(model.probe_index(m, out::ACCEL), 1.0, g + 3));
+            t.push(Track::new(model.probe_index(m, out::ACCEL), -1.0, g + 3));
+        }
+    }
     t
+}
+
+/// Extremes of one probed member (girder or slab strip) at the studied section.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MemberPeaks {
+    /// Deck member, 0-based (girder 1 = 0).
+    pub member: usize,
+    /// Largest deflection (Stage I included), m.
+    pub peak_deflection: Extremum,
+    /// Largest sagging moment (Stage I included), N·m.
+    pub peak_moment: Extremum,
+    /// Least moment, N·m.
+    pub min_moment: Extremum,
+    /// Largest |band-limited acceleration| from touchdown on, m/s².
+    pub peak_accel: Extremum,
+    /// Stage I moment, N·m.
+    pub stage1_moment: f64,
+    /// Final static moment, N·m.
+    pub static_moment: f64,
+    /// Final static deflection, m.
+    pub static_deflection: f64,
 }
 
 /// What both integrators compute before the first step: Stage I, the final
@@ -292,8 +347,8 @@ impl Sanity {
             let pen: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum();
             if pen.is_nan() || pen > self.penetration[k] {
                 return fail(format!(
-                    "tire of axle {} is {pen:.4} m into the deck (bound {:.3} m, 10 × its static compression)",
-                    k + 1,
+                    "tire of {} is {pen:.4} m into the deck (bound {:.3} m, 10 × its static compression)",
+                    model.tires[k].name(),
                     self.penetration[k]
                 ));
             }
@@ -332,12 +387,19 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
     let contact = contact::Contact::at_release(model, &s1.tire);
     let mut warnings = Vec::new();
     if !contact.released_in_tension.is_empty() {
-        warnings.push(format!(
-            "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
-            contact.released_in_tension
-        ));
+        if model.tires.iter().all(|t| t.side == 0) {
+            warnings.push(format!(
+                "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
+                contact.released_in_tension
+            ));
+        } else {
+            let names: Vec<String> = contact.released_in_tension.iter().map(|k| model.tires[k - 1].name()).collect();
+            warnings
+                .push(format!("tire(s) of {} are in tension in Stage I and were released at t = 0+", names.join(", ")));
+        }
     }
-    let best = [
+    let roll0 = model.vehicle.roll_dof().map_or(0.0, |r| s1.u[model.n_modes + r].abs());
+    let mut best = vec![
         Extremum::new(s1.deflection, 0.0),
         Extremum::new(s1.moment, 0.0),
         Extremum::new(-s1.moment, 0.0),
@@ -359,7 +421,16 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
         },
         Extremum::new(f64::NEG_INFINITY, 0.0),
         Extremum::new(f64::NEG_INFINITY, 0.0),
+        Extremum::new(roll0, 0.0),
     ];
+    for &(w, m) in &s1.members[1..] {
+        best.extend([
+            Extremum::new(w, 0.0),
+            Extremum::new(m, 0.0),
+            Extremum::new(-m, 0.0),
+            Extremum::new(f64::NEG_INFINITY, 0.0),
+        ]);
+    }
     let history = history.then(|| {
         let mut h = History::new(model.n_tires);
         let mut vals = vec![0.0; model.tire_index(0) + 3 * model.n_tires];
@@ -398,10 +469,33 @@ pub(crate) fn finish(
         });
     }
     if let Some(k) = contact.waiting.iter().position(|w| *w) {
-        return Err(SolveError::NoTouchdown { axle: k + 1, t_end });
+        return Err(SolveError::NoTouchdown { tire: model.tires[k].name(), t_end });
     }
     let touchdown = contact.touchdown.unwrap_or(0.0);
+    let accel = |e: Extremum| if e.value.is_finite() { e } else { Extremum::new(0.0, touchdown) };
+    let members: Vec<MemberPeaks> = (0..model.n_members())
+        .map(|m| {
+            let (d, mx, mn, ac) = if m == 0 {
+                (group::DEFL, group::MMAX, group::MMIN, group::ACC)
+            } else {
+                let g = group::member(m);
+                (g, g + 1, g + 2, g + 3)
+            };
+            MemberPeaks {
+                member: model.bridge.member(m),
+                peak_deflection: best[d],
+                peak_moment: best[mx],
+                min_moment: Extremum::new(-best[mn].value, best[mn].t),
+                peak_accel: accel(best[ac]),
+                stage1_moment: st.s1.members[m].1,
+                static_moment: model.member_static_moment(m, &st.u_static, &st.static_tires),
+                static_deflection: model.member_deflection(m, &st.u_static),
+            }
+        })
+        .collect();
     Ok(Response {
+        members,
+        peak_roll: best[group::ROLL],
         t_touchdown: touchdown,
         peak_deflection: best[group::DEFL],
         peak_moment: best[group::MMAX],

@@ -1,0 +1,592 @@
+//! The space model's bridge: every member of a simply supported deck, in
+//! harmonics along the span (docs/model.md, "The space model").
+//!
+//! Member j (centreline `y_j`) deflects `w_j` and twists `φ_j`; the
+//! connection couples neighbours (a transverse slab, shear hinges, or a
+//! rigid cross-section). Per harmonic `sin(k_n x)`, `k_n = nπ/L`, the deck
+//! DOFs `d_n = [w_1, φ_1, .., w_G, φ_G]` are written `d_n = T c` (T: a basis
+//! of the constraints' null space, the identity for a slab), and
+//! `(k⁴ B + k² S + K₀) c = ω² M c` per unit length gives the deck modes
+//! `(n, r)`, sorted by frequency for the coupled assembly.
+//!
+//! The static moment of a wheel load (for the mode-acceleration moment) is
+//! the series `G_j(x, y) = Σ_n (2/L) EI_j k_n² sin(k_n x_o) sin(k_n x) w_j(n)`,
+//! whose terms are the single-beam terms `s_n` times a share
+//! `c_n = EI_j k_n⁴ w_j(n)`. For large `k`, `c_n = c_∞ + c_2 / k² + O(k⁻⁴)`
+//! with `c_∞`, `c_2` from a singular-perturbation expansion of
+//! `(k⁴ B + k² S + K₀)⁻¹` (derived in docs/model.md): both are subtracted
+//! with the closed-form sums `Σ s_n` (the moment triangle) and `Σ s_n / k_n²`
+//! (the beam's deflection), so that the rest falls like `n⁻⁶` and is summed
+//! until its tail is below 1e-15 of the span.
+
+use super::bridge::{static_moment_influence, Bridge};
+use crate::linalg::{cholesky, cholesky_solve, sym_eigen};
+use crate::scenario::{Connection, DistributionMethod, Scenario, SpaceDeck};
+use std::f64::consts::PI;
+use std::sync::Mutex;
+
+/// Most harmonics summed beyond the asymptotic switch for one static
+/// influence (never reached in the bundled decks: the tail is checked).
+const MAX_STATIC_HARMONICS: usize = 400_000;
+
+/// The harmonic deck of `deck.method = "harmonic"` (MODEL.md section 10).
+#[derive(Debug)]
+pub struct HarmonicDeck {
+    span: f64,
+    x_out: f64,
+    y: Vec<f64>,
+    connection: Connection,
+    ei: Vec<f64>,
+    /// Reduced coordinates per harmonic.
+    nc: usize,
+    /// Constraint basis, 2G × nc, row-major.
+    t: Vec<f64>,
+    /// Reduced matrices per unit length (nc × nc): bending (× k⁴), torsion (× k²), slab, mass.
+    br: Vec<f64>,
+    sr: Vec<f64>,
+    k0r: Vec<f64>,
+    /// Deck modes, sorted by frequency: harmonic number, physical shape `T ψ` (2G).
+    harmonic: Vec<usize>,
+    shapes: Vec<Vec<f64>>,
+    mass: Vec<f64>,
+    omega: Vec<f64>,
+    xi: Vec<f64>,
+    /// Member index (0-based) of each probe rank: rank 0 is `deck.girder`.
+    order: Vec<usize>,
+    section: Vec<Vec<f64>>,
+    curvature: Vec<Vec<f64>>,
+    asym: Asymptote,
+    /// Static influences already summed, per wheel point (x, y) bits: one value per member.
+    memo: Mutex<Vec<((u64, u64), Vec<f64>)>>,
+}
+
+/// What the large-k expansion needs: the null space Z of B (columns,
+/// nc × p), (Zᵀ S Z)⁻¹ factor, and the pseudo-inverse of B.
+#[derive(Debug)]
+struct Asymptote {
+    p: usize,
+    z: Vec<f64>,
+    sz_chol: Vec<f64>,
+    bplus: Vec<f64>,
+}
+
+fn mat_vec(a: &[f64], rows: usize, cols: usize, x: &[f64]) -> Vec<f64> {
+    (0..rows).map(|i| (0..cols).map(|j| a[i * cols + j] * x[j]).sum()).collect()
+}
+
+/// `Tᵀ X T` for a 2G × 2G matrix X (row-major) and T (2G × nc).
+fn reduce(t: &[f64], x: &[f64], n2: usize, nc: usize) -> Vec<f64> {
+    let mut xt = vec![0.0; n2 * nc];
+    for i in 0..n2 {
+        for k in 0..n2 {
+            let a = x[i * n2 + k];
+            if a != 0.0 {
+                for c in 0..nc {
+                    xt[i * nc + c] += a * t[k * nc + c];
+                }
+            }
+        }
+    }
+    let mut r = vec![0.0; nc * nc];
+    for i in 0..n2 {
+        for a in 0..nc {
+            let tia = t[i * nc + a];
+            if tia != 0.0 {
+                for b in 0..nc {
+                    r[a * nc + b] += tia * xt[i * nc + b];
+                }
+            }
+        }
+    }
+    // Exactly symmetric, whatever the summation order.
+    for a in 0..nc {
+        for b in 0..a {
+            let m = 0.5 * (r[a * nc + b] + r[b * nc + a]);
+            r[a * nc + b] = m;
+            r[b * nc + a] = m;
+        }
+    }
+    r
+}
+
+/// Deflection at `x` of a simply supported beam of span `l` and EI = 1 under
+/// a unit load at `a` (m/N·m²): `Σ (2/L) sin(k x) sin(k a) / k⁴`.
+pub fn unit_beam_deflection(l: f64, x: f64, a: f64) -> f64 {
+    if a <= 0.0 || a >= l || x <= 0.0 || x >= l {
+        return 0.0;
+    }
+    let (x, a) = if x <= a { (x, a) } else { (l - x, l - a) };
+    let b = l - a;
+    b * x * (l * l - b * b - x * x) / (6.0 * l)
+}
+
+impl HarmonicDeck {
+    /// The deck of scenario `sc` (`deck.method = "harmonic"`).
+    ///
+    /// # Panics
+    /// If the scenario's deck is not harmonic (the caller dispatches on it).
+    pub fn new(sc: &Scenario) -> Self {
+        let DistributionMethod::Harmonic(d) = &sc.deck.method else {
+            panic!("HarmonicDeck::new on a deck that is not harmonic");
+        };
+        Self::build(
+            d,
+            &sc.deck.positions,
+            sc.deck.girder,
+            sc.bridge.span,
+            sc.output.x,
+            sc.bridge.modes,
+            |w| sc.bridge.damping.ratio(w),
+            sc.bridge.max_frequency_hz,
+        )
+    }
+
+    /// The deck of members `d` at centrelines `y` (m), studied member
+    /// `girder` (0-based), span `l`, section `x_out`, `harmonics` harmonics,
+    /// modal damping `xi(ω)`, modes above `max_hz` dropped (the lowest kept).
+    #[allow(clippy::too_many_arguments)]
+    pub fn build(
+        d: &SpaceDeck,
+        y: &[f64],
+        girder: usize,
+        l: f64,
+        x_out: f64,
+        harmonics: usize,
+        xi: impl Fn(f64) -> f64,
+        max_hz: Option<f64>,
+    ) -> Self {
+        let g = y.len();
+        let n2 = 2 * g;
+        let (nc, t) = constraint_basis(d.connection, y);
+        let mut bd = vec![0.0; n2 * n2];
+        let mut sd = vec![0.0; n2 * n2];
+        let mut md = vec![0.0; n2 * n2];
+        for j in 0..g {
+            bd[2 * j * n2 + 2 * j] = d.ei[j];
+            sd[(2 * j + 1) * n2 + 2 * j + 1] = d.gj[j];
+            md[2 * j * n2 + 2 * j] = d.mass[j];
+            md[(2 * j + 1) * n2 + 2 * j + 1] = d.polar[j];
+        }
+        let mut kslab = vec![0.0; n2 * n2];
+        if let Connection::Slab { d: dd } = d.connection {
+            for j in 0..g.saturating_sub(1) {
+                let s = y[j + 1] - y[j];
+                let c = dd / s.powi(3);
+                let e = [
+                    [12.0, 6.0 * s, -12.0, 6.0 * s],
+                    [6.0 * s, 4.0 * s * s, -6.0 * s, 2.0 * s * s],
+                    [-12.0, -6.0 * s, 12.0, -6.0 * s],
+                    [6.0 * s, 2.0 * s * s, -6.0 * s, 4.0 * s * s],
+                ];
+                let dofs = [2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
+                for (a, &ra) in dofs.iter().enumerate() {
+                    for (b, &rb) in dofs.iter().enumerate() {
+                        kslab[ra * n2 + rb] += c * e[a][b];
+                    }
+                }
+            }
+        }
+        let br = reduce(&t, &bd, n2, nc);
+        let sr = reduce(&t, &sd, n2, nc);
+        let k0r = reduce(&t, &kslab, n2, nc);
+        let mr = reduce(&t, &md, n2, nc);
+        let total_mass: f64 = d.mass.iter().sum();
+
+        // Deck modes per harmonic: K ψ = ω² M ψ through M = L Lᵀ.
+        let lm = cholesky(&mr, nc).expect("deck mass matrix is positive definite (masses > 0)");
+        let mut modes: Vec<(f64, usize, usize, Vec<f64>)> = Vec::new();
+        for n in 1..=harmonics {
+            let k = n as f64 * PI / l;
+            let kn: Vec<f64> = (0..nc * nc).map(|i| k.powi(4) * br[i] + k * k * sr[i] + k0r[i]).collect();
+            // C = L⁻¹ K L⁻ᵀ, column by column.
+            let mut linv_k = kn.clone();
+            for c in 0..nc {
+                let mut col: Vec<f64> = (0..nc).map(|i| linv_k[i * nc + c]).collect();
+                forward(&lm, nc, &mut col);
+                for i in 0..nc {
+                    linv_k[i * nc + c] = col[i];
+                }
+            }
+            let mut cm = vec![0.0; nc * nc];
+            for r in 0..nc {
+                let mut row: Vec<f64> = (0..nc).map(|j| linv_k[r * nc + j]).collect();
+                forward(&lm, nc, &mut row);
+                for j in 0..nc {
+                    cm[r * nc + j] = row[j];
+                }
+            }
+            let (vals, vecs) = sym_eigen(&cm, nc).expect("symmetric eigen-decomposition of a deck harmonic");
+            for r in 0..nc {
+                let mut psi: Vec<f64> = vecs[r * nc..(r + 1) * nc].to_vec();
+                backward(&lm, nc, &mut psi);
+                let scale = total_mass.sqrt();
+                let mut shape = mat_vec(&t, n2, nc, &psi);
+                // A sign fixed by the shape, not by the eigen-solver: the largest entry positive.
+                let big = shape.iter().copied().fold(0.0f64, |b, v| if v.abs() > b.abs() { v } else { b });
+                let sign = if big < 0.0 { -1.0 } else { 1.0 };
+                for v in &mut shape {
+                    *v *= sign * scale;
+                }
+                modes.push((vals[r].max(0.0).sqrt(), n, r, shape));
+            }
+        }
+        modes.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        if let Some(f) = max_hz {
+            let keep = modes.iter().filter(|m| m.0 / (2.0 * PI) <= f).count().max(1);
+            modes.truncate(keep);
+        }
+        let mut order = vec![girder];
+        order.extend((0..g).filter(|&j| j != girder));
+        let mut deck = HarmonicDeck {
+            span: l,
+            x_out,
+            y: y.to_vec(),
+            connection: d.connection,
+            ei: d.ei.clone(),
+            nc,
+            harmonic: modes.iter().map(|m| m.1).collect(),
+            mass: vec![0.5 * l * total_mass; modes.len()],
+            omega: modes.iter().map(|m| m.0).collect(),
+            xi: modes.iter().map(|m| xi(m.0)).collect(),
+            shapes: modes.into_iter().map(|m| m.3).collect(),
+            asym: Asymptote::new(&br, &sr, nc),
+            t,
+            br,
+            sr,
+            k0r,
+            order,
+            section: Vec::new(),
+            curvature: Vec::new(),
+            memo: Mutex::new(Vec::new()),
+        };
+        for &j in &deck.order {
+            let sec: Vec<f64> = (0..deck.omega.len())
+                .map(|m| (deck.harmonic[m] as f64 * PI * x_out / l).sin() * deck.shapes[m][2 * j])
+                .collect();
+            let curv: Vec<f64> = sec
+                .iter()
+                .enumerate()
+                .map(|(m, s)| deck.ei[j] * (deck.harmonic[m] as f64 * PI / l).powi(2) * s)
+                .collect();
+            deck.section.push(sec);
+            deck.curvature.push(curv);
+        }
+        deck
+    }
+
+    /// Number of members G.
+    pub fn n_members(&self) -> usize {
+        self.y.len()
+    }
+
+    /// The wheel influence vector `N(y)` on `[w_1, φ_1, .., w_G, φ_G]` (MODEL 10.3).
+    pub fn wheel_vector(&self, y: f64) -> Vec<f64> {
+        let g = self.y.len();
+        let mut v = vec![0.0; 2 * g];
+        let slab = matches!(self.connection, Connection::Slab { .. });
+        if slab && g >= 2 && y > self.y[0] && y < self.y[g - 1] {
+            let j = self.y.windows(2).position(|w| y <= w[1]).expect("inside the outer centrelines");
+            let s = self.y[j + 1] - self.y[j];
+            let u = (y - self.y[j]) / s;
+            v[2 * j] = 1.0 - 3.0 * u * u + 2.0 * u.powi(3);
+            v[2 * j + 1] = s * (u - 2.0 * u * u + u.powi(3));
+            v[2 * j + 2] = 3.0 * u * u - 2.0 * u.powi(3);
+            v[2 * j + 3] = s * (u.powi(3) - u * u);
+            return v;
+        }
+        // The rigid strip of the member that owns y (joint lines half-way).
+        let j = (0..g.saturating_sub(1)).filter(|&j| y > 0.5 * (self.y[j] + self.y[j + 1])).count();
+        v[2 * j] = 1.0;
+        v[2 * j + 1] = y - self.y[j];
+        v
+    }
+
+    /// Reduced load `Tᵀ N(y)`.
+    fn reduced_load(&self, y: f64) -> Vec<f64> {
+        let n = self.wheel_vector(y);
+        (0..self.nc).map(|c| n.iter().enumerate().map(|(i, v)| v * self.t[i * self.nc + c]).sum()).collect()
+    }
+
+    /// Deflection `w_j` of every member under a unit load `sin(k x) N(y)` per unit
+    /// length with `k = n π / L` (harmonic `n` alone, statics), m per N/m.
+    fn harmonic_deflections(&self, k: f64, f: &[f64]) -> Vec<f64> {
+        let nc = self.nc;
+        let a: Vec<f64> = (0..nc * nc).map(|i| k.powi(4) * self.br[i] + k * k * self.sr[i] + self.k0r[i]).collect();
+        let l = cholesky(&a, nc).expect("deck harmonic stiffness is positive definite");
+        let mut u = f.to_vec();
+        cholesky_solve(&l, nc, &mut u);
+        (0..self.y.len()).map(|j| (0..nc).map(|c| self.t[2 * j * nc + c] * u[c]).sum()).collect()
+    }
+
+    /// Member j's share `c_n = EI_j k_n⁴ w_j(n)` of harmonic `n` (1-based) under a
+    /// wheel line at `y`: the static transverse distribution of that harmonic
+    /// (for n = 1 and a slab deck, the influence ordinate of section 6's methods).
+    pub fn harmonic_share(&self, n: usize, y: f64) -> Vec<f64> {
+        let k = n as f64 * PI / self.span;
+        let w = self.harmonic_deflections(k, &self.reduced_load(y));
+        w.iter().zip(&self.ei).map(|(w, ei)| ei * k.powi(4) * w).collect()
+    }
+
+    /// The limits `c_∞` and the `1/k²` coefficients `c_2` of every member's
+    /// share for a wheel line at `y` (see the module doc).
+    pub fn share_asymptote(&self, y: f64) -> (Vec<f64>, Vec<f64>) {
+        self.asym.expand(self, &self.reduced_load(y))
+    }
+
+    /// Static moment at the section of every member (by member index) under
+    /// a unit load at `(x, y)`: the converged series `G_j(x, y)`, m.
+    pub fn influences(&self, x: f64, y: f64) -> Vec<f64> {
+        let key = (x.to_bits(), y.to_bits());
+        if let Some((_, v)) = self.memo.lock().expect("memo lock").iter().find(|(k, _)| *k == key) {
+            return v.clone();
+        }
+        let v = self.sum_influences(x, y);
+        self.memo.lock().expect("memo lock").push((key, v.clone()));
+        v
+    }
+
+    fn sum_influences(&self, x: f64, y: f64) -> Vec<f64> {
+        let g = self.y.len();
+        let l = self.span;
+        if x <= 0.0 || x >= l {
+            return vec![0.0; g];
+        }
+        let f = self.reduced_load(y);
+        let (cinf, c2) = self.asym.expand(self, &f);
+        let cs = cinf.iter().fold(0.0f64, |m, c| m.max(c.abs())).max(1e-300);
+        // Below n1 the expansion is not yet accurate (c₂/k² above 1 % of the
+        // share): sum the plain terms there, the expanded remainder beyond.
+        let n1 = c2
+            .iter()
+            .map(|c| ((c.abs() / (0.01 * cs)).sqrt() * l / PI).ceil())
+            .fold(1.0f64, f64::max)
+            .min(MAX_STATIC_HARMONICS as f64) as usize;
+        let mut sum = vec![0.0; g];
+        let (mut p0, mut p2) = (0.0, 0.0);
+        let mut quiet = 0;
+        for n in 1..=n1 + MAX_STATIC_HARMONICS {
+            let k = n as f64 * PI / l;
+            let s = 2.0 / l * (k * self.x_out).sin() * (k * x).sin() / (k * k);
+            let w = self.harmonic_deflections(k, &f);
+            if n < n1 {
+                for j in 0..g {
+                    sum[j] += self.ei[j] * k.powi(4) * w[j] * s;
+                }
+                p0 += s;
+                p2 += s / (k * k);
+                continue;
+            }
+            let mut env = 0.0f64;
+            for j in 0..g {
+                let rem = self.ei[j] * k.powi(4) * w[j] - cinf[j] - c2[j] / (k * k);
+                sum[j] += rem * s;
+                env = env.max(rem.abs());
+            }
+            // Terms fall like n⁻⁶: the tail beyond n is about n/5 times the last term's bound.
+            let tail = env * 2.0 / (l * k * k) * n as f64 / 5.0;
+            quiet = if tail < 1e-15 * l * cs { quiet + 1 } else { 0 };
+            if quiet >= 4 {
+                break;
+            }
+        }
+        let tri = static_moment_influence(l, self.x_out, x) - p0;
+        let quad = unit_beam_deflection(l, self.x_out, x) - p2;
+        (0..g).map(|j| sum[j] + cinf[j] * tri + c2[j] * quad).collect()
+    }
+
+    /// Member index (0-based) of probe rank `m`.
+    pub fn member_of_rank(&self, m: usize) -> usize {
+        self.order[m]
+    }
+}
+
+impl Asymptote {
+    fn new(br: &[f64], sr: &[f64], nc: usize) -> Self {
+        let (vals, vecs) = sym_eigen(br, nc).expect("symmetric eigen-decomposition of the bending matrix");
+        let top = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let null: Vec<usize> = (0..nc).filter(|&i| vals[i] <= 1e-10 * top).collect();
+        let p = null.len();
+        let mut z = vec![0.0; nc * p];
+        for (c, &i) in null.iter().enumerate() {
+            for r in 0..nc {
+                z[r * p + c] = vecs[i * nc + r];
+            }
+        }
+        let mut bplus = vec![0.0; nc * nc];
+        for i in (0..nc).filter(|i| !null.contains(i)) {
+            let v = &vecs[i * nc..(i + 1) * nc];
+            for a in 0..nc {
+                for b in 0..nc {
+                    bplus[a * nc + b] += v[a] * v[b] / vals[i];
+                }
+            }
+        }
+        // Zᵀ S Z: torsion alone holds the motions that do not bend any member.
+        let mut sz = vec![0.0; p * p];
+        for a in 0..p {
+            for b in 0..p {
+                let mut s = 0.0;
+                for r in 0..nc {
+                    for c in 0..nc {
+                        s += z[r * p + a] * sr[r * nc + c] * z[c * p + b];
+                    }
+                }
+                sz[a * p + b] = s;
+            }
+        }
+        let sz_chol =
+            if p == 0 { Vec::new() } else { cholesky(&sz, p).expect("torsion holds the unbent motions (IT > 0)") };
+        Asymptote { p, z, sz_chol, bplus }
+    }
+
+    /// `(c_∞, c_2)` per member for the reduced load `f`: the `k⁻⁴` and `k⁻⁶`
+    /// terms of `u = (k⁴ B + k² S + K₀)⁻¹ f = k⁻² u₀ + k⁻⁴ u₁ + k⁻⁶ u₂ + …`
+    /// (`B u₀ = 0`, `B u₁ + S u₀ = f`, `B u₂ + S u₁ + K₀ u₀ = 0`, each solvable
+    /// on Z's complement), read on the members' deflections.
+    fn expand(&self, deck: &HarmonicDeck, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let nc = deck.nc;
+        let p = self.p;
+        let zt = |v: &[f64]| -> Vec<f64> { (0..p).map(|a| (0..nc).map(|r| self.z[r * p + a] * v[r]).sum()).collect() };
+        let zmul =
+            |a: &[f64]| -> Vec<f64> { (0..nc).map(|r| (0..p).map(|c| self.z[r * p + c] * a[c]).sum()).collect() };
+        let solve_sz = |mut b: Vec<f64>| -> Vec<f64> {
+            if p > 0 {
+                cholesky_solve(&self.sz_chol, p, &mut b);
+            }
+            b
+        };
+        let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> { a.iter().zip(b).map(|(x, y)| x + s * y).collect() };
+        let u0 = zmul(&solve_sz(zt(f)));
+        let s_u0 = mat_vec(&deck.sr, nc, nc, &u0);
+        let k0_u0 = mat_vec(&deck.k0r, nc, nc, &u0);
+        let u1p = mat_vec(&self.bplus, nc, nc, &add(f, &s_u0, -1.0));
+        let s_u1p = mat_vec(&deck.sr, nc, nc, &u1p);
+        let a1: Vec<f64> = solve_sz(zt(&add(&s_u1p, &k0_u0, 1.0))).into_iter().map(|v| -v).collect();
+        let u1 = add(&u1p, &zmul(&a1), 1.0);
+        let s_u1 = mat_vec(&deck.sr, nc, nc, &u1);
+        let r2: Vec<f64> = add(&s_u1, &k0_u0, 1.0).into_iter().map(|v| -v).collect();
+        let u2 = mat_vec(&self.bplus, nc, nc, &r2);
+        let w = |u: &[f64], j: usize| -> f64 { (0..nc).map(|c| deck.t[2 * j * nc + c] * u[c]).sum() };
+        let g = deck.y.len();
+        ((0..g).map(|j| deck.ei[j] * w(&u1, j)).collect(), (0..g).map(|j| deck.ei[j] * w(&u2, j)).collect())
+    }
+}
+
+fn forward(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+fn backward(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// The basis T (2G × nc, row-major) of the connection's constraints (MODEL 10.1).
+fn constraint_basis(conn: Connection, y: &[f64]) -> (usize, Vec<f64>) {
+    let g = y.len();
+    let n2 = 2 * g;
+    match conn {
+        Connection::Slab { .. } => {
+            let mut t = vec![0.0; n2 * n2];
+            for i in 0..n2 {
+                t[i * n2 + i] = 1.0;
+            }
+            (n2, t)
+        }
+        Connection::Rigid => {
+            // w_j = W + (y_j − ȳ) Φ, φ_j = Φ (about the mean centreline: better conditioned).
+            let ybar = y.iter().sum::<f64>() / g as f64;
+            let mut t = vec![0.0; n2 * 2];
+            for j in 0..g {
+                t[2 * j * 2] = 1.0;
+                t[2 * j * 2 + 1] = y[j] - ybar;
+                t[(2 * j + 1) * 2 + 1] = 1.0;
+            }
+            (2, t)
+        }
+        Connection::Hinge => {
+            // c = [w_1, φ_1..φ_G]; across the joint half-way between j and j+1,
+            // w_{j+1} = w_j + (s/2)(φ_j + φ_{j+1}).
+            let nc = g + 1;
+            let mut t = vec![0.0; n2 * nc];
+            t[0] = 1.0;
+            for j in 0..g {
+                t[(2 * j + 1) * nc + 1 + j] = 1.0;
+            }
+            for j in 0..g.saturating_sub(1) {
+                let h = 0.5 * (y[j + 1] - y[j]);
+                for c in 0..nc {
+                    t[2 * (j + 1) * nc + c] = t[2 * j * nc + c];
+                }
+                t[2 * (j + 1) * nc + 1 + j] += h;
+                t[2 * (j + 1) * nc + 2 + j] += h;
+            }
+            (nc, t)
+        }
+    }
+}
+
+impl Bridge for HarmonicDeck {
+    fn n_modes(&self) -> usize {
+        self.omega.len()
+    }
+    fn modal_mass(&self) -> &[f64] {
+        &self.mass
+    }
+    fn omega(&self) -> &[f64] {
+        &self.omega
+    }
+    fn xi(&self) -> &[f64] {
+        &self.xi
+    }
+    fn shape_at(&self, x: f64, y: f64) -> Vec<f64> {
+        if x <= 0.0 || x >= self.span {
+            return vec![0.0; self.omega.len()];
+        }
+        let nv = self.wheel_vector(y);
+        (0..self.omega.len())
+            .map(|m| {
+                let s = (self.harmonic[m] as f64 * PI * x / self.span).sin();
+                s * nv.iter().zip(&self.shapes[m]).map(|(a, b)| a * b).sum::<f64>()
+            })
+            .collect()
+    }
+    fn members(&self) -> usize {
+        self.y.len()
+    }
+    fn member(&self, m: usize) -> usize {
+        self.order[m]
+    }
+    fn section_shape(&self, m: usize) -> &[f64] {
+        &self.section[m]
+    }
+    fn curvature(&self, m: usize) -> &[f64] {
+        &self.curvature[m]
+    }
+    fn static_moment_influence(&self, m: usize, x: f64, y: f64) -> f64 {
+        self.influences(x, y)[self.order[m]]
+    }
+    fn static_moment(&self, m: usize, loads: &[(f64, f64, f64)]) -> f64 {
+        loads.iter().map(|&(x, y, t)| t * self.influences(x, y)[self.order[m]]).sum()
+    }
+    fn span(&self) -> f64 {
+        self.span
+    }
+    fn flexural_rigidity(&self, m: usize) -> f64 {
+        self.ei[self.order[m]]
+    }
+    fn load_share(&self) -> f64 {
+        1.0
+    }
+}
