@@ -233,7 +233,10 @@ fn simulate(
     if json {
         println!("{}", serde_json::to_string(&summary).expect("summary serialises"));
     } else {
-        print_human(&name, &sc, &summary, &resp);
+        print_human(&name, &sc, &model, &summary, &resp);
+        if sc.is_space() {
+            print_space(&sc, &summary);
+        }
         if let Some(p) = history {
             println!("history     {} ({} samples)", p.display(), resp.history.as_ref().map_or(0, |h| h.t.len()));
         }
@@ -299,7 +302,7 @@ fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) {
+fn print_human(name: &str, sc: &Scenario, model: &bumpsweep::Model, s: &Summary, r: &bumpsweep::Response) {
     let axles: Vec<String> = sc.bump.axles.iter().map(|k| (k + 1).to_string()).collect();
     println!("bumpsweep simulate  {name}");
     println!(
@@ -312,7 +315,19 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         s.f1_bridge_hz,
         s.f1_coupled_hz.unwrap_or(f64::NAN)
     );
-    println!("girder      {} (eta = {:.4}), section x = {:.3} m", s.girder, s.eta, sc.output.x);
+    if sc.is_space() {
+        println!(
+            "deck        {} members in {} harmonics ({} deck modes), girder {} reported below (eta_static = {:.4}), section x = {:.3} m",
+            sc.deck.positions.len(),
+            sc.bridge.modes,
+            model.n_modes,
+            s.girder,
+            s.eta,
+            sc.output.x
+        );
+    } else {
+        println!("girder      {} (eta = {:.4}), section x = {:.3} m", s.girder, s.eta, sc.output.x);
+    }
     println!(
         "bump        h = {:.4} m under axle(s) {}, vehicle {:.0} kg at lateral {:.3} m",
         s.bump_height_m,
@@ -320,7 +335,7 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         s.body_mass_kg,
         s.lateral_m
     );
-    print_truck(sc, s, r);
+    print_truck(sc, model, s, r);
     println!();
     println!("Stage I     static moment {:>12.3} kN·m  (obstacle in place)", s.stage1_moment_nm / 1e3);
     if s.t_touchdown_s > 0.0 {
@@ -333,7 +348,9 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
             .contact_log
             .iter()
             .take(8)
-            .map(|e| format!("axle {} {} at {:.5} s", e.axle + 1, if e.landing { "lands" } else { "leaves" }, e.t))
+            .map(|e| {
+                format!("{} {} at {:.5} s", model.tires[e.axle].name(), if e.landing { "lands" } else { "leaves" }, e.t)
+            })
             .collect();
         let more = r.contact_log.len().saturating_sub(8);
         println!(
@@ -358,7 +375,7 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         },
         s.total_peak_moment_nm / 1e3
     );
-    if let Some(d) = sc.bridge.design_moment {
+    if let Some(d) = sc.design_moment() {
         println!(
             "design moment   {:>12.3} kN·m  (vehicle moment alone uses {:.1} % of it; dead + vehicle uses {:.1} %)",
             d / 1e3,
@@ -380,12 +397,16 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
         "peak accel      {:>12.4} m/s²  at t = {:.5} s (modes ≤ {} Hz)",
         s.peak_accel_m_s2, s.t_peak_accel_s, sc.output.accel_cutoff_hz
     );
+    let peak_tire = r.peak_tire_force.source.checked_sub(model.tire_index(0)).and_then(|k| model.tires.get(k));
     println!(
-        "peak tire force {:>12.3} kN    axle {} at t = {:.5} s",
+        "peak tire force {:>12.3} kN    {} at t = {:.5} s",
         s.peak_tire_force_n / 1e3,
-        s.peak_tire_force_axle,
+        peak_tire.map_or(format!("axle {}", s.peak_tire_force_axle), |t| t.name()),
         s.t_peak_tire_force_s
     );
+    if let Some(roll) = s.peak_roll_rad {
+        println!("peak body roll  {:>12.5} rad   ({:.3}°)", roll, roll.to_degrees());
+    }
     match s.min_tire_force_n {
         Some(f) => println!("min tire force  {:>12.3} kN    ({} lift-off(s))", f / 1e3, s.liftoffs),
         None => println!("min tire force  (no landing maximum before t_end)"),
@@ -394,7 +415,7 @@ fn print_human(name: &str, sc: &Scenario, s: &Summary, r: &bumpsweep::Response) 
 
 /// The truck as an engineer knows it: gross mass, static axle loads (given
 /// beside achieved), and which axles stand off the span.
-fn print_truck(sc: &Scenario, s: &Summary, r: &bumpsweep::Response) {
+fn print_truck(sc: &Scenario, model: &bumpsweep::Model, s: &Summary, r: &bumpsweep::Response) {
     let loads: Vec<String> = s.static_axle_loads_n.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
     println!(
         "truck       gross {:.0} kg ({:.1} kN), {} axles; static axle loads on rigid ground {} kN",
@@ -421,7 +442,11 @@ fn print_truck(sc: &Scenario, s: &Summary, r: &bumpsweep::Response) {
         }
     }
     let deck: Vec<String> = r.static_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
-    println!("            tire forces at rest on the deck {} kN", deck.join(" / "));
+    if model.tires.iter().any(|t| t.side != 0) {
+        println!("            tire forces at rest on the deck (left / right per axle) {} kN", deck.join(" / "));
+    } else {
+        println!("            tire forces at rest on the deck {} kN", deck.join(" / "));
+    }
     let xs = sc.axle_positions();
     let off: Vec<String> = xs
         .iter()
@@ -431,6 +456,116 @@ fn print_truck(sc: &Scenario, s: &Summary, r: &bumpsweep::Response) {
         .collect();
     if !off.is_empty() {
         println!("            off the span, on rigid ground: {}", off.join(", "));
+    }
+}
+
+/// What the space model changes: every girder's peaks, the governing
+/// girder, and the static share against the section-6 methods (with the
+/// single-girder answer of the one an engineer would pick for this deck).
+fn print_space(sc: &Scenario, s: &Summary) {
+    use bumpsweep::scenario::{Connection, DistributionMethod};
+    let DistributionMethod::Harmonic(d) = &sc.deck.method else { return };
+    println!();
+    println!("every girder at x = {:.3} m (the space model)", sc.output.x);
+    println!(
+        "  girder  peak kN·m   at s      min kN·m  static kN·m    DAF   eta_static  utilisation  peak defl mm  peak accel m/s²"
+    );
+    for g in &s.girders {
+        println!(
+            "  {:>6}  {:>9.1}  {:>7.4}  {:>9.1}  {:>11.1}  {:>6.3}  {:>10.4}  {:>11}  {:>12.3}  {:>15.3}{}",
+            g.girder,
+            g.peak_moment_nm / 1e3,
+            g.t_peak_moment_s,
+            g.min_moment_nm / 1e3,
+            g.static_moment_nm / 1e3,
+            g.daf,
+            g.eta_static,
+            g.moment_utilisation.map_or("—".into(), |u| format!("{:.1} %", 100.0 * u)),
+            g.peak_deflection_m * 1e3,
+            g.peak_accel_m_s2,
+            if Some(g.girder) == s.governing_girder { "  ← governing" } else { "" }
+        );
+    }
+    // Section 6's coefficients for the same deck and wheel lines.
+    let (e, half) = (sc.bump.lateral, 0.5 * sc.vehicle.track);
+    let with = |method: DistributionMethod| bumpsweep::scenario::Deck {
+        method,
+        positions: sc.deck.positions.clone(),
+        girder: sc.deck.girder,
+    };
+    let mut methods: Vec<(&str, DistributionMethod)> = Vec::new();
+    if d.ei.len() >= 2 {
+        methods.push(("eccentric-compression", DistributionMethod::EccentricCompression { inertia: d.ei.clone() }));
+        methods.push((
+            "eccentric-compression-torsion",
+            DistributionMethod::EccentricCompressionTorsion {
+                inertia: d.ei.clone(),
+                torsion: d.gj.clone(),
+                e: 1.0,
+                g: 1.0,
+                span: sc.bridge.span,
+            },
+        ));
+        methods.push(("lever", DistributionMethod::Lever));
+        let p = &sc.deck.positions;
+        let uniform = p.windows(3).all(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() <= 1e-9 * (w[2] - w[0]))
+            && d.ei.iter().all(|x| *x == d.ei[0])
+            && d.gj.iter().all(|x| *x == d.gj[0]);
+        if uniform {
+            let b = p[1] - p[0];
+            let gamma = std::f64::consts::PI.powi(2) * d.ei[0] / (4.0 * d.gj[0]) * (b / sc.bridge.span).powi(2);
+            methods.push(("hinged-plate", DistributionMethod::HingedPlate { gamma }));
+        }
+    }
+    let pick = match d.connection {
+        Connection::Hinge => "hinged-plate",
+        Connection::Slab { .. } | Connection::Rigid => "eccentric-compression-torsion",
+    };
+    println!();
+    println!(
+        "governing   girder {} ({}){}",
+        s.governing_girder.unwrap_or(0),
+        s.governing_peak_moment_nm.map_or(String::new(), |m| format!("peak {:.1} kN·m", m / 1e3)),
+        s.governing_utilisation.map_or(String::new(), |u| format!(", {:.1} % of its design moment", 100.0 * u))
+    );
+    println!(
+        "eta_static  {:.4} for girder {} (its final static moment over the sum of all girders'); section 6 gives:",
+        s.eta_static.unwrap_or(f64::NAN),
+        s.girder
+    );
+    for (name, m) in &methods {
+        let eta = bumpsweep::model::distribution::ordinate(&with(m.clone()), sc.deck.girder, e - half) * 0.5
+            + bumpsweep::model::distribution::ordinate(&with(m.clone()), sc.deck.girder, e + half) * 0.5;
+        println!(
+            "            {name:<30} η = {eta:.4}{}",
+            if *name == pick { "  (the usual choice for this deck)" } else { "" }
+        );
+    }
+    // The single-girder model with the usual method, beside the deck's answer.
+    if let Some((_, m)) = methods.iter().find(|(n, _)| *n == pick) {
+        let mut one = sc.clone();
+        let j = sc.deck.girder;
+        one.deck.method = m.clone();
+        one.bridge.ei = d.ei[j];
+        one.bridge.mass_per_length = d.mass[j];
+        one.bridge.y_bottom = d.y_bottom[j];
+        one.bridge.design_moment = d.design_moment[j];
+        one.bridge.max_frequency_hz = None;
+        match bumpsweep::run_scenario(&one, "<single girder>", false) {
+            Ok((_, r)) => println!(
+                "single girder ({pick}, half-car, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
+                 — the deck gives {:.1} kN·m, {:.1} kN·m, {:.6} s for girder {}{}",
+                r.peak_moment.value / 1e3,
+                r.static_moment / 1e3,
+                r.t_touchdown,
+                s.peak_moment_nm / 1e3,
+                s.static_moment_nm / 1e3,
+                s.t_touchdown_s,
+                s.girder,
+                if sc.bump.sides != bumpsweep::scenario::Sides::Both { " (one-sided drop here: no η equivalent)" } else { "" }
+            ),
+            Err(e) => println!("single girder ({pick}): {e}"),
+        }
     }
 }
 

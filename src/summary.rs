@@ -114,6 +114,93 @@ pub struct Summary {
     /// Warnings, "; "-separated (empty when none): solver notes and the
     /// plausibility checks of [`crate::checks`].
     pub warnings: String,
+    // ---- the space model (`deck.method = "harmonic"`; null otherwise) ----
+    /// The member with the largest peak moment over its design moment (or
+    /// the largest peak moment when none is given), 1-based.
+    pub governing_girder: Option<u32>,
+    /// Its peak moment, N·m.
+    #[serde(rename = "governing_peak_moment_Nm")]
+    pub governing_peak_moment_nm: Option<f64>,
+    /// Its peak moment over its design moment.
+    pub governing_utilisation: Option<f64>,
+    /// Equivalent distribution factor of `deck.girder`: its final static
+    /// moment over the sum of every member's.
+    pub eta_static: Option<f64>,
+    /// Largest |body roll| over the whole process, rad.
+    pub peak_roll_rad: Option<f64>,
+    /// Every member's results (`DIR/girders/`, and the `girders` array of `simulate --json`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub girders: Vec<GirderRow>,
+}
+
+/// One member's results in one scenario: a row of `DIR/girders/*.parquet`.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct GirderRow {
+    /// Stable id of the scenario within its sweep.
+    pub scenario_id: u64,
+    /// Member, 1-based.
+    pub girder: u32,
+    /// Peak sagging moment at the section (Stage I included), N·m.
+    #[serde(rename = "peak_moment_Nm")]
+    pub peak_moment_nm: f64,
+    /// Its time, s.
+    pub t_peak_moment_s: f64,
+    /// Least moment, N·m.
+    #[serde(rename = "min_moment_Nm")]
+    pub min_moment_nm: f64,
+    /// Final static moment, N·m.
+    #[serde(rename = "static_moment_Nm")]
+    pub static_moment_nm: f64,
+    /// Peak over final static moment.
+    pub daf: f64,
+    /// Peak deflection at the section, m.
+    pub peak_deflection_m: f64,
+    /// Bottom-fibre strain at the peak moment (null without the member's `y_bottom`).
+    pub peak_strain: Option<f64>,
+    /// Largest |band-limited acceleration| from touchdown on, m/s².
+    pub peak_accel_m_s2: f64,
+    /// Final static moment over the sum of every member's.
+    pub eta_static: f64,
+    /// Peak moment over the member's design moment (null without one).
+    pub moment_utilisation: Option<f64>,
+}
+
+/// The member rows of a space-model response and the index of the
+/// governing one (MODEL 10.5: largest utilisation, or largest peak moment
+/// without design moments; within 1e-9 relative the lowest number wins).
+pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow>, Option<usize>) {
+    let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method else {
+        return (Vec::new(), None);
+    };
+    let total: f64 = r.members.iter().map(|m| m.static_moment).sum();
+    let mut rows: Vec<GirderRow> = r
+        .members
+        .iter()
+        .enumerate()
+        .map(|(rank, m)| {
+            let j = m.member;
+            GirderRow {
+                scenario_id: 0,
+                girder: j as u32 + 1,
+                peak_moment_nm: m.peak_moment.value,
+                t_peak_moment_s: m.peak_moment.t,
+                min_moment_nm: m.min_moment.value,
+                static_moment_nm: m.static_moment,
+                daf: m.peak_moment.value / m.static_moment,
+                peak_deflection_m: m.peak_deflection.value,
+                peak_strain: d.y_bottom[j].map(|y| m.peak_moment.value * y / model.bridge.flexural_rigidity(rank)),
+                peak_accel_m_s2: m.peak_accel.value,
+                eta_static: m.static_moment / total,
+                moment_utilisation: d.design_moment[j].map(|dm| m.peak_moment.value / dm),
+            }
+        })
+        .collect();
+    rows.sort_by_key(|g| g.girder);
+    let by_design = rows.iter().all(|g| g.moment_utilisation.is_some());
+    let measure = |g: &GirderRow| if by_design { g.moment_utilisation.unwrap_or(f64::NAN) } else { g.peak_moment_nm };
+    let top = rows.iter().map(measure).fold(f64::NEG_INFINITY, f64::max);
+    let gov = rows.iter().position(|g| measure(g) >= top - 1e-9 * top.abs());
+    (rows, gov)
 }
 
 fn finite(x: f64) -> Option<f64> {
@@ -124,6 +211,11 @@ impl Summary {
     /// Builds the row of scenario `sc` from its model and response.
     pub fn new(sc: &Scenario, model: &Model, r: &Response) -> Self {
         let daf = r.peak_moment.value / r.static_moment;
+        let (girders, gov) = girder_rows(sc, model, r);
+        let space = !girders.is_empty();
+        let studied = girders.iter().find(|g| g.girder as usize == sc.deck.girder + 1);
+        let eta_static = studied.map(|g| g.eta_static);
+        let design = sc.design_moment();
         let dead = sc.dead_load_moment();
         let checks = crate::checks::plausibility(
             sc,
@@ -142,7 +234,7 @@ impl Summary {
             body_mass_kg: sc.vehicle.body_mass,
             span_m: sc.bridge.span,
             girder: sc.deck.girder as u32 + 1,
-            eta: model.eta,
+            eta: eta_static.unwrap_or(model.eta),
             t_touchdown_s: r.t_touchdown,
             peak_deflection_m: r.peak_deflection.value,
             t_peak_deflection_s: r.peak_deflection.t,
@@ -176,7 +268,7 @@ impl Summary {
             impact_coefficient: daf - 1.0,
             t_min_moment_s: r.min_moment.t,
             t_peak_accel_s: r.peak_accel.t,
-            moment_utilisation: sc.bridge.design_moment.map(|d| r.peak_moment.value / d),
+            moment_utilisation: design.map(|d| r.peak_moment.value / d),
             peak_tire_force_n: r.peak_tire_force.value,
             t_peak_tire_force_s: r.peak_tire_force.t,
             contact_switches: r.switches as u32,
@@ -185,7 +277,7 @@ impl Summary {
             decay_strain_amplitude: model.strain(r.decay_amplitude()),
             dead_load_moment_nm: dead,
             total_peak_moment_nm: dead + r.peak_moment.value,
-            total_moment_utilisation: sc.bridge.design_moment.map(|d| (dead + r.peak_moment.value) / d),
+            total_moment_utilisation: design.map(|d| (dead + r.peak_moment.value) / d),
             peak_tire_force_axle: r.peak_tire_axle as u32 + 1,
             gross_mass_kg: sc.vehicle.gross_mass(),
             static_axle_loads_n: sc.vehicle.rigid_ground_axle_loads(crate::scenario::STANDARD_GRAVITY),
@@ -196,6 +288,12 @@ impl Summary {
                 .chain(checks.iter().map(|w| w.to_string()))
                 .collect::<Vec<_>>()
                 .join("; "),
+            governing_girder: gov.map(|i| girders[i].girder),
+            governing_peak_moment_nm: gov.map(|i| girders[i].peak_moment_nm),
+            governing_utilisation: gov.and_then(|i| girders[i].moment_utilisation),
+            eta_static,
+            peak_roll_rad: space.then_some(r.peak_roll.value),
+            girders,
         }
     }
 }

@@ -39,6 +39,8 @@ pub struct LimitResult {
     pub signal_height: Option<f64>,
     /// Dead-load moment at the section, N·m.
     pub dead_load_moment: f64,
+    /// Space model: the member whose criterion is reached first (or the followed one), 1-based.
+    pub governing_girder: Option<u32>,
     /// Vehicle peak moment at the recommended height, N·m.
     pub peak_moment_at_recommended: Option<f64>,
     /// Vehicle peak strain at the recommended height.
@@ -151,6 +153,12 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     arrays.push(Arc::new(by.finish()));
     fields.push(Field::new("moment_basis", DataType::Utf8, false));
     arrays.push(Arc::new(basis.finish()));
+    let mut gov = UInt32Builder::new();
+    for r in rows {
+        gov.append_option(r.governing_girder);
+    }
+    fields.push(Field::new("governing_girder", DataType::UInt32, true));
+    arrays.push(Arc::new(gov.finish()));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
@@ -168,7 +176,11 @@ pub fn print_table(table: &LimitTable) {
     for line in &table.explain {
         println!("{line}");
     }
-    let head: Vec<String> = cfg.iter().map(|(k, _)| k.clone()).collect();
+    let mut head: Vec<String> = cfg.iter().map(|(k, _)| k.clone()).collect();
+    let space = rows.iter().any(|r| r.governing_girder.is_some());
+    if space {
+        head.push("governing".into());
+    }
     let w = head.iter().map(|h| h.len().max(10)).collect::<Vec<_>>();
     let mut line = String::new();
     for (h, w) in head.iter().zip(&w) {
@@ -189,9 +201,10 @@ pub fn print_table(table: &LimitTable) {
     for r in rows {
         let mut line = String::new();
         for (j, w) in w.iter().enumerate() {
-            let v = match &r.params[j] {
-                toml::Value::String(s) => s.clone(),
-                v => v.to_string(),
+            let v = match r.params.get(j) {
+                Some(toml::Value::String(s)) => s.clone(),
+                Some(v) => v.to_string(),
+                None => r.governing_girder.map_or("—".into(), |g| format!("girder {g}")),
             };
             line.push_str(&format!("{v:>w$}  "));
         }

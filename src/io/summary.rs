@@ -36,6 +36,7 @@ pub struct Row {
 enum Col {
     F64(fn(&Summary) -> Option<f64>),
     U32(fn(&Summary) -> u32),
+    U32N(fn(&Summary) -> Option<u32>),
     Str(fn(&Summary) -> String),
 }
 
@@ -86,6 +87,11 @@ fn result_columns() -> Vec<(&'static str, Col)> {
         ("peak_tire_force_axle", U32(|s| s.peak_tire_force_axle)),
         ("gross_mass_kg", F64(|s| Some(s.gross_mass_kg))),
         ("warnings", Str(|s| s.warnings.clone())),
+        ("governing_girder", U32N(|s| s.governing_girder)),
+        ("governing_peak_moment_Nm", F64(|s| s.governing_peak_moment_nm)),
+        ("governing_utilisation", F64(|s| s.governing_utilisation)),
+        ("eta_static", F64(|s| s.eta_static)),
+        ("peak_roll_rad", F64(|s| s.peak_roll_rad)),
     ]
 }
 
@@ -102,7 +108,7 @@ pub fn schema(swept: &[(String, bool)]) -> Schema {
     for (name, c) in result_columns() {
         let t = match c {
             Col::F64(_) => DataType::Float64,
-            Col::U32(_) => DataType::UInt32,
+            Col::U32(_) | Col::U32N(_) => DataType::UInt32,
             Col::Str(_) => DataType::Utf8,
         };
         f.push(Field::new(name, t, true));
@@ -168,6 +174,13 @@ pub fn batch(swept: &[(String, bool)], rows: &[Row]) -> Result<RecordBatch, arro
                 let mut b = UInt32Builder::with_capacity(rows.len());
                 for r in rows {
                     b.append_option(r.summary.as_ref().map(f));
+                }
+                cols.push(Arc::new(b.finish()));
+            }
+            Col::U32N(f) => {
+                let mut b = UInt32Builder::with_capacity(rows.len());
+                for r in rows {
+                    b.append_option(r.summary.as_ref().and_then(f));
                 }
                 cols.push(Arc::new(b.finish()));
             }
@@ -258,4 +271,60 @@ pub fn rows_bitwise(dir: &Path) -> std::result::Result<BTreeMap<u64, Vec<String>
         }
     }
     Ok(out)
+}
+
+/// Arrow schema of a `DIR/girders/` part: one row per (scenario, member).
+pub fn girders_schema() -> Schema {
+    let f64c = |n: &str| Field::new(n, DataType::Float64, true);
+    Schema::new(vec![
+        Field::new("scenario_id", DataType::UInt64, false),
+        Field::new("girder", DataType::UInt32, false),
+        f64c("peak_moment_Nm"),
+        f64c("t_peak_moment_s"),
+        f64c("min_moment_Nm"),
+        f64c("static_moment_Nm"),
+        f64c("daf"),
+        f64c("peak_deflection_m"),
+        f64c("peak_strain"),
+        f64c("peak_accel_m_s2"),
+        f64c("eta_static"),
+        f64c("moment_utilisation"),
+    ])
+}
+
+/// The member rows of `rows` (scenarios that failed have none) as one Arrow batch.
+pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowError> {
+    use crate::summary::GirderRow;
+    let all: Vec<(u64, &GirderRow)> = rows
+        .iter()
+        .filter_map(|r| r.summary.as_ref().map(|s| (r.id, s)))
+        .flat_map(|(id, s)| s.girders.iter().map(move |g| (id, g)))
+        .collect();
+    let mut ids = UInt64Builder::with_capacity(all.len());
+    let mut girder = UInt32Builder::with_capacity(all.len());
+    for (id, g) in &all {
+        ids.append_value(*id);
+        girder.append_value(g.girder);
+    }
+    let mut cols: Vec<ArrayRef> = vec![Arc::new(ids.finish()), Arc::new(girder.finish())];
+    let getters: [fn(&GirderRow) -> Option<f64>; 10] = [
+        |g| Some(g.peak_moment_nm),
+        |g| Some(g.t_peak_moment_s),
+        |g| Some(g.min_moment_nm),
+        |g| Some(g.static_moment_nm),
+        |g| Some(g.daf),
+        |g| Some(g.peak_deflection_m),
+        |g| g.peak_strain,
+        |g| Some(g.peak_accel_m_s2),
+        |g| Some(g.eta_static),
+        |g| g.moment_utilisation,
+    ];
+    for f in getters {
+        let mut b = Float64Builder::with_capacity(all.len());
+        for (_, g) in &all {
+            b.append_option(f(g).filter(|x| x.is_finite()));
+        }
+        cols.push(Arc::new(b.finish()));
+    }
+    RecordBatch::try_new(Arc::new(girders_schema()), cols)
 }

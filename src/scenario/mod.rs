@@ -377,9 +377,27 @@ impl Scenario {
     /// dead load on the simply supported span, `q x (L − x) / 2`.
     pub fn dead_load_moment(&self) -> f64 {
         self.bridge.dead_load_moment.unwrap_or_else(|| {
-            let q = self.bridge.mass_per_length * self.solver.gravity + self.bridge.superimposed_dead_load;
+            let mass = match &self.deck.method {
+                DistributionMethod::Harmonic(d) => d.mass[self.deck.girder],
+                _ => self.bridge.mass_per_length,
+            };
+            let q = mass * self.solver.gravity + self.bridge.superimposed_dead_load;
             q * self.output.x * (self.bridge.span - self.output.x) / 2.0
         })
+    }
+
+    /// Design moment of the studied member, N·m (the space model's
+    /// per-member value, else `bridge.design_moment`).
+    pub fn design_moment(&self) -> Option<f64> {
+        match &self.deck.method {
+            DistributionMethod::Harmonic(d) => d.design_moment[self.deck.girder],
+            _ => self.bridge.design_moment,
+        }
+    }
+
+    /// Whether this is the space model (`deck.method = "harmonic"`).
+    pub fn is_space(&self) -> bool {
+        matches!(self.deck.method, DistributionMethod::Harmonic(_))
     }
 
     /// Lateral extent of the deck, m on the `bump.lateral` axis: half a

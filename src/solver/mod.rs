@@ -503,7 +503,11 @@ pub(crate) fn finish(
         peak_accel: if best[group::ACC].value.is_finite() { best[group::ACC] } else { Extremum::new(0.0, touchdown) },
         min_tire_force: min_tire(model, best[group::TIRE]),
         peak_tire_force: best[group::TMAX],
-        peak_tire_axle: best[group::TMAX].source.saturating_sub(model.tire_index(0)),
+        peak_tire_axle: best[group::TMAX]
+            .source
+            .checked_sub(model.tire_index(0))
+            .and_then(|k| model.tires.get(k))
+            .map_or(0, |t| t.axle),
         decay_moment_max: best[group::M3MAX],
         decay_moment_min: Extremum::new(-best[group::M3MIN].value, best[group::M3MIN].t),
         liftoffs: contact.liftoffs,

@@ -5,7 +5,7 @@
 //! reports non-monotone or unreached cases; bisection then narrows the
 //! crossing to the tolerance.
 
-use super::{num, Criterion, LimitSpec, MomentBasis, Signal, Sweep};
+use super::{num, Criterion, LimitGirder, LimitSpec, MomentBasis, Signal, Sweep};
 use crate::error::InputError;
 use crate::io::limits::LimitTable;
 use crate::model::Model;
@@ -37,6 +37,7 @@ pub const KEYS: &[&str] = &[
     "signal_margin",
     "avoid_liftoff",
     "max_height",
+    "girder",
 ];
 
 pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSpec, InputError> {
@@ -83,7 +84,8 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     };
     if criterion == Criterion::Moment && target.is_none() {
         let swept = sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "bridge.design_moment"));
-        if sweep.base_scenario.bridge.design_moment.is_none() && !swept {
+        let swept = swept || sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "deck.design_moment"));
+        if sweep.base_scenario.design_moment().is_none() && !swept {
             return Err(e("target", "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into()));
         }
     }
@@ -160,7 +162,25 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         Some(Some(x)) if x > 0.0 && x.is_finite() => x,
         Some(_) => return Err(e("max_height", "must be a positive height in m".into())),
     };
+    let space = sweep.base_scenario.is_space();
+    let girder = match (t.get("girder"), space) {
+        (None, false) => None,
+        (Some(_), false) => {
+            return Err(e("girder", "only used with deck.method = \"harmonic\" (the space model)".into()));
+        }
+        (None, true) => Some(LimitGirder::Governing),
+        (Some(Value::String(s)), true) if s == "governing" => Some(LimitGirder::Governing),
+        (Some(Value::Integer(i)), true) => {
+            let g = sweep.base_scenario.deck.positions.len() as i64;
+            if *i < 1 || *i > g {
+                return Err(e("girder", format!("must be between 1 and {g} (the deck's members), got {i}")));
+            }
+            Some(LimitGirder::Member(*i as usize - 1))
+        }
+        (Some(_), true) => return Err(e("girder", "expected \"governing\" or a member number".into())),
+    };
     Ok(LimitSpec {
+        girder,
         criterion,
         target,
         bracket,
@@ -247,6 +267,44 @@ struct Probe {
     y_bottom: Option<f64>,
     ei: f64,
     solves: u32,
+    /// Space model: the followed members and their vehicle targets (the
+    /// criterion is then the largest value / target, reached at 1).
+    members: Option<Members>,
+}
+
+/// The members a space-model limit search follows.
+struct Members {
+    follow: LimitGirder,
+    /// Per member (0-based): vehicle target in the criterion's unit, and the
+    /// factor from moment to strain (y_b / EI).
+    target: Vec<f64>,
+    strain: Vec<f64>,
+}
+
+impl Members {
+    /// Largest criterion / target over the followed members, and that member (0-based).
+    fn ratio(&self, c: Criterion, r: &Response) -> (f64, usize) {
+        let mut best = (f64::NEG_INFINITY, usize::MAX);
+        for m in &r.members {
+            if let LimitGirder::Member(j) = self.follow {
+                if m.member != j {
+                    continue;
+                }
+            }
+            let v = match c {
+                Criterion::Moment => m.peak_moment.value,
+                Criterion::Strain => m.peak_moment.value * self.strain[m.member],
+                Criterion::Deflection => m.peak_deflection.value,
+                Criterion::Liftoff => unreachable!("lift-off is not a member criterion"),
+            } / self.target[m.member];
+            // Ties within 1e-9 go to the lowest member number.
+            let tie = (v - best.0).abs() <= 1e-9 * v.abs();
+            if (v > best.0 && !tie) || (tie && m.member < best.1) {
+                best = (v, m.member);
+            }
+        }
+        best
+    }
 }
 
 impl Probe {
@@ -258,6 +316,9 @@ impl Probe {
 
     fn criterion(&mut self, c: Criterion, h: f64) -> Result<f64, String> {
         let r = self.at(h)?;
+        if let (Some(m), false) = (&self.members, c == Criterion::Liftoff) {
+            return Ok(m.ratio(c, &r).0);
+        }
         Ok(match c {
             Criterion::Moment => r.peak_moment.value,
             Criterion::Strain => r.peak_moment.value * self.y_bottom.unwrap_or(0.0) / self.ei,
@@ -344,6 +405,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         liftoff_onset: None,
         signal_height: None,
         dead_load_moment: f64::NAN,
+        governing_girder: None,
         peak_moment_at_recommended: None,
         peak_strain_at_recommended: None,
         signal_at_recommended: None,
@@ -361,7 +423,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     let target = match (spec.criterion, spec.target) {
         (Criterion::Liftoff, _) => 0.5,
         (_, Some(t)) => t,
-        (Criterion::Moment, None) => match sc.bridge.design_moment {
+        (Criterion::Moment, None) => match sc.design_moment() {
             Some(d) => d,
             None => {
                 res.status = "no bridge.design_moment for this configuration".into();
@@ -384,18 +446,71 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         res.recommended_by = "none: no capacity left for the vehicle".into();
         return res;
     }
+    let model = Model::new(&sc);
+    let members = match (&sc.deck.method, spec.girder) {
+        (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) if spec.criterion != Criterion::Liftoff => {
+            let (l, x) = (sc.bridge.span, sc.output.x);
+            let strain: Vec<f64> = (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect();
+            let mut target_j = Vec::with_capacity(d.ei.len());
+            for j in 0..d.ei.len() {
+                let t = match (spec.criterion, spec.target) {
+                    (_, Some(t)) => t,
+                    (_, None) => match d.design_moment[j] {
+                        Some(dm) => dm,
+                        None => {
+                            res.status = format!("no design moment for girder {} (deck.design_moment)", j + 1);
+                            res.recommended_by = "none: no design moment".into();
+                            return res;
+                        }
+                    },
+                };
+                let dead_j = sc.bridge.dead_load_moment.unwrap_or_else(|| {
+                    (d.mass[j] * sc.solver.gravity + sc.bridge.superimposed_dead_load) * x * (l - x) / 2.0
+                });
+                target_j.push(match (spec.moment_basis, spec.criterion) {
+                    (MomentBasis::Total, Criterion::Moment) => t - dead_j,
+                    (MomentBasis::Total, Criterion::Strain) => t - dead_j * strain[j],
+                    _ => t,
+                });
+            }
+            if target_j.iter().any(|t| !(*t > 0.0)) {
+                res.status = "the dead load alone reaches a girder's target".into();
+                res.recommended_by = "none: no capacity left for the vehicle".into();
+                return res;
+            }
+            Some(Members { follow, target: target_j, strain })
+        }
+        _ => None,
+    };
+    let space_target = members.as_ref().map(|_| 1.0);
     let mut probe = Probe {
-        model: Model::new(&sc),
+        y_bottom: model.y_bottom,
+        ei: model.bridge.flexural_rigidity(0),
+        model,
         cache: SystemCache::default(),
         t_end: sc.solver.t_end,
-        y_bottom: sc.bridge.y_bottom,
-        ei: sc.bridge.ei,
         solves: 0,
+        members,
     };
     let outcome = (|| -> Result<(), String> {
-        let (limit, note) =
-            first_crossing(|h| probe.criterion(spec.criterion, h), spec.bracket, vehicle_target, spec.tolerance)?;
+        let (limit, note) = first_crossing(
+            |h| probe.criterion(spec.criterion, h),
+            spec.bracket,
+            space_target.unwrap_or(vehicle_target),
+            spec.tolerance,
+        )?;
         res.limit_height = limit;
+        if probe.members.is_some() {
+            // The member whose criterion decides: at the limit, or at the bracket's top when not reached.
+            let at = limit.unwrap_or(spec.bracket.1);
+            let r = probe.at(at)?;
+            let m = probe.members.as_ref().expect("space model");
+            let j = m.ratio(spec.criterion, &r).1;
+            res.governing_girder = Some(j as u32 + 1);
+            if let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method {
+                res.target = spec.target.or(d.design_moment[j]).unwrap_or(f64::NAN);
+            }
+        }
         if let Some(n) = note {
             res.status = n;
         }
@@ -453,10 +568,19 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         res.recommended_by = by;
         if let Some(h) = h {
             let r = probe.at(h)?;
-            res.peak_moment_at_recommended = Some(r.peak_moment.value);
-            res.peak_strain_at_recommended = sc.bridge.y_bottom.map(|y| r.peak_moment.value * y / sc.bridge.ei);
+            // The governing (or followed) member's peak in the space model, the girder's otherwise.
+            let (peak, y_b, ei) = match (&probe.members, res.governing_girder, &sc.deck.method) {
+                (Some(_), Some(g), crate::scenario::DistributionMethod::Harmonic(d)) => {
+                    let j = g as usize - 1;
+                    let m = r.members.iter().find(|m| m.member == j).expect("every member probed");
+                    (m.peak_moment.value, d.y_bottom[j], d.ei[j])
+                }
+                _ => (r.peak_moment.value, probe.y_bottom, probe.ei),
+            };
+            res.peak_moment_at_recommended = Some(peak);
+            res.peak_strain_at_recommended = y_b.map(|y| peak * y / ei);
             if let Some(sig) = spec.min_signal {
-                let v = signal_of(sig, &r, sc.bridge.y_bottom, sc.bridge.ei);
+                let v = signal_of(sig, &r, probe.y_bottom, probe.ei);
                 res.signal_at_recommended = Some(v);
                 if res.recommended_by != "signal" && res.status == "ok" {
                     res.status = format!(

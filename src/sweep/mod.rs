@@ -61,6 +61,17 @@ pub struct LimitSpec {
     pub avoid_liftoff: bool,
     /// Practical largest obstacle, m.
     pub max_height: f64,
+    /// Space model: whose criterion the search follows (None for the η model).
+    pub girder: Option<LimitGirder>,
+}
+
+/// Whose criterion a space-model limit search follows (`[limit] girder`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitGirder {
+    /// The member that reaches its target first.
+    Governing,
+    /// Member (0-based) named by its 1-based number.
+    Member(usize),
 }
 
 /// What the moment criterion compares with the design moment.

@@ -418,6 +418,9 @@ fn solve_group(
             Ok(mut r) => {
                 let mut s = Summary::new(&sc, &model, &r);
                 s.scenario_id = id;
+                for g in &mut s.girders {
+                    g.scenario_id = id;
+                }
                 let hist = r.history.take().map(|h| (model.clone(), h));
                 (
                     Row {
@@ -606,12 +609,19 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     let sd = shard_dir(opts.shard);
     let sum_dir = opts.out.join("summary").join(&sd);
     let hist_dir = opts.out.join("histories").join(&sd);
+    let gird_dir = opts.out.join("girders").join(&sd);
+    // The space model writes every member's results beside the summary.
+    let space = sweep.scenario(0).map(|s| s.is_space()).unwrap_or(false)
+        || sweep.swept_columns().iter().any(|(k, _)| k == "deck.method");
     std::fs::create_dir_all(&sum_dir).map_err(io(&sum_dir))?;
+    if space {
+        std::fs::create_dir_all(&gird_dir).map_err(io(&gird_dir))?;
+    }
     if opts.histories {
         std::fs::create_dir_all(&hist_dir).map_err(io(&hist_dir))?;
     }
     if opts.force {
-        for dir in [&sum_dir, &hist_dir] {
+        for dir in [&sum_dir, &hist_dir, &gird_dir] {
             if let Ok(rd) = std::fs::read_dir(dir) {
                 for e in rd.flatten() {
                     if e.path().is_file() {
@@ -623,7 +633,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     }
     // Leftover temporary files of a killed run are never read; remove them
     // (under the shard's lock, so they cannot be another writer's).
-    for dir in [&sum_dir, &hist_dir] {
+    for dir in [&sum_dir, &hist_dir, &gird_dir] {
         if let Ok(rd) = std::fs::read_dir(dir) {
             for e in rd.flatten() {
                 let n = e.file_name().to_string_lossy().to_string();
@@ -653,7 +663,8 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
                 };
                 let complete = part_rows(&e.path()) == Some(r.end - r.start);
                 let hist_ok = !opts.histories || hist_dir.join(&n).exists();
-                if complete && hist_ok {
+                let gird_ok = !space || gird_dir.join(&n).exists();
+                if complete && hist_ok && gird_ok {
                     done.push(r);
                 }
             }
@@ -739,6 +750,16 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             let name = part_name(&range);
             if opts.histories {
                 crate::io::history::write_long(&hist_dir.join(&name), &hists, &kv)?;
+            }
+            // Written before the summary part: a summary part on disk means its members are too.
+            if space {
+                let gb = summary::girders_batch(&rows)
+                    .map_err(|e| Error::Output { path: gird_dir.clone(), message: e.to_string() })?;
+                summary::write_atomic(
+                    &gird_dir.join(&name),
+                    &gb,
+                    summary::properties(&summary::girders_schema(), PART_ROWS as usize, kv.clone()),
+                )?;
             }
             summary::write_atomic(
                 &sum_dir.join(&name),
