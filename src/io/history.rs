@@ -27,12 +27,48 @@ pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
     }
     cols.push(("accel_m_s2".into(), h.accel.clone()));
     for (k, t) in h.tire.iter().enumerate() {
-        cols.push((format!("tire_force_{}_N", k + 1), t.clone()));
+        cols.push((tire_column(model, k), t.clone()));
     }
     cols.push(("body_bounce_m".into(), h.dofs[0].clone()));
     cols.push(("body_pitch_rad".into(), h.dofs[1].clone()));
-    for k in 0..model.n_tires {
-        cols.push((format!("axle_{}_m", k + 1), h.dofs[2 + k].clone()));
+    if model.vehicle.roll_dof().is_some() {
+        // The 3-D truck: [z_b, θ, ρ, z_1, ρ_1, ..].
+        cols.push(("body_roll_rad".into(), h.dofs[2].clone()));
+        for k in 0..(h.dofs.len() - 3) / 2 {
+            cols.push((format!("axle_{}_m", k + 1), h.dofs[3 + 2 * k].clone()));
+            cols.push((format!("axle_{}_roll_rad", k + 1), h.dofs[4 + 2 * k].clone()));
+        }
+    } else {
+        for k in 0..model.n_tires {
+            cols.push((format!("axle_{}_m", k + 1), h.dofs[2 + k].clone()));
+        }
+    }
+    cols.extend(member_columns(model, h));
+    cols
+}
+
+/// History column of tire `k`: `tire_force_K_N` (axle K), or
+/// `tire_force_K_left_N` / `_right_N` for the 3-D truck's wheels.
+pub fn tire_column(model: &Model, k: usize) -> String {
+    let t = &model.tires[k];
+    match t.side {
+        0 => format!("tire_force_{}_N", t.axle + 1),
+        s if s < 0 => format!("tire_force_{}_left_N", t.axle + 1),
+        _ => format!("tire_force_{}_right_N", t.axle + 1),
+    }
+}
+
+/// `moment_G_Nm` and `deflection_G_m` of every member G (1-based, in deck
+/// order) when the bridge model has more than one.
+fn member_columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
+    let mut ranks: Vec<(usize, usize)> = (0..h.member_moment.len()).map(|m| (model.bridge.member(m), m)).collect();
+    ranks.sort();
+    let mut cols = Vec::new();
+    for &(j, m) in &ranks {
+        cols.push((format!("moment_{}_Nm", j + 1), h.member_moment[m].clone()));
+    }
+    for &(j, m) in &ranks {
+        cols.push((format!("deflection_{}_m", j + 1), h.member_deflection[m].clone()));
     }
     cols
 }
@@ -105,8 +141,9 @@ pub fn write_long(
     let mut id = Vec::new();
     let mut t = Vec::new();
     let mut stage = Vec::new();
-    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 3 + k_ax];
-    for (sid, (_, h)) in hists {
+    let n_member_cols = hists.first().map_or(0, |(_, (m, h))| member_columns(m, h).len());
+    let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 3 + k_ax + n_member_cols];
+    for (sid, (m, h)) in hists {
         id.extend(std::iter::repeat_n(*sid, h.t.len()));
         t.extend_from_slice(&h.t);
         stage.extend_from_slice(&h.stage);
@@ -116,6 +153,9 @@ pub fn write_long(
         for k in 0..k_ax {
             cols[3 + k].extend_from_slice(&h.tire[k]);
         }
+        for (i, (_, v)) in member_columns(m, h).into_iter().enumerate() {
+            cols[3 + k_ax + i].extend_from_slice(&v);
+        }
     }
     let mut fields = vec![
         Field::new("scenario_id", DataType::UInt64, false),
@@ -123,7 +163,10 @@ pub fn write_long(
         Field::new("stage", DataType::UInt8, false),
     ];
     let mut names: Vec<String> = vec!["deflection_m".into(), "moment_Nm".into(), "accel_m_s2".into()];
-    names.extend((0..k_ax).map(|k| format!("tire_force_{}_N", k + 1)));
+    if let Some((_, (m, h))) = hists.first() {
+        names.extend((0..k_ax).map(|k| tire_column(m, k)));
+        names.extend(member_columns(m, h).into_iter().map(|(n, _)| n));
+    }
     for n in &names {
         fields.push(Field::new(n, DataType::Float64, false));
     }

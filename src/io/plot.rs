@@ -16,6 +16,8 @@ use std::path::{Path, PathBuf};
 pub struct Table {
     /// Columns by name (numeric columns only; nulls as NaN).
     pub cols: BTreeMap<String, Vec<f64>>,
+    /// Text columns of swept parameters (dotted names, e.g. `bump.sides`).
+    pub text: BTreeMap<String, Vec<String>>,
 }
 
 /// A numeric Arrow column as f64 (nulls as NaN); None for other types.
@@ -92,6 +94,17 @@ impl Table {
                 for (i, field) in b.schema().fields().iter().enumerate() {
                     if let Some(v) = num_column(b.column(i).as_ref()) {
                         t.cols.entry(field.name().clone()).or_default().extend(v);
+                    } else if field.name().contains('.') {
+                        if let Some(a) = b.column(i).as_any().downcast_ref::<arrow_array::StringArray>() {
+                            let e = t.text.entry(field.name().clone()).or_default();
+                            e.extend((0..a.len()).map(|r| {
+                                if a.is_valid(r) {
+                                    a.value(r).to_string()
+                                } else {
+                                    String::new()
+                                }
+                            }));
+                        }
                     }
                 }
             }
@@ -472,6 +485,9 @@ fn unit_of(name: &str) -> (f64, String) {
 /// Renders the plot of `source` (a history file or a `run` directory): columns `x`
 /// and `y` (defaults by source kind), one line per configuration or per value of `by`.
 pub fn render(source: &Path, x: Option<&str>, y: Option<&str>, by: Option<&str>) -> Result<Plot> {
+    if by == Some("girder") {
+        return render_girders(source, x, y);
+    }
     let table = Table::read(source)?;
     let history = table.cols.contains_key("t_s") && table.cols.contains_key("stage");
     let xn = x.unwrap_or(if history { "t_s" } else { "bump_height_m" });
@@ -556,4 +572,118 @@ pub fn render(source: &Path, x: Option<&str>, y: Option<&str>, by: Option<&str>)
     };
     let title = format!("{} — {what}", source.display());
     Plot::new(source, title, xl, yl, series, bands)
+}
+
+/// One line per girder (the space model): from a history (`moment_G_Nm`,
+/// or `deflection_G_m` with `--y deflection_m`), or from a run directory's
+/// `girders/` dataset against a summary column (other swept parameters
+/// held at their least value).
+fn render_girders(source: &Path, x: Option<&str>, y: Option<&str>) -> Result<Plot> {
+    let bad = |m: String| Error::Output { path: source.to_path_buf(), message: m };
+    let girders_dir = source.join("girders");
+    if source.is_dir() && girders_dir.is_dir() {
+        let summary = Table::read(&source.join("summary"))?;
+        let girders = Table::read(&girders_dir)?;
+        let xn = x.unwrap_or("bump_height_m");
+        let yn = y.unwrap_or("peak_moment_Nm");
+        let (fx, xl) = unit_of(xn);
+        let (fy, yl) = unit_of(yn);
+        let ids = summary.col("scenario_id", source)?;
+        let xs = summary.col(xn, source)?;
+        // Hold every other varying swept parameter at its least value.
+        let held: Vec<(&Vec<f64>, f64)> = summary
+            .cols
+            .iter()
+            .filter(|(k, _)| k.contains('.') && k.as_str() != xn && k.as_str() != "bump.height")
+            .filter_map(|(k, v)| {
+                let least = v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min);
+                v.iter().any(|x| x.is_finite() && *x != least).then(|| (&summary.cols[k.as_str()], least))
+            })
+            .collect();
+        let held_text: Vec<(&Vec<String>, String)> = summary
+            .text
+            .values()
+            .filter_map(|v| {
+                let least = v.iter().min()?.clone();
+                v.iter().any(|x| *x != least).then_some((v, least))
+            })
+            .collect();
+        let mut x_of: BTreeMap<u64, f64> = BTreeMap::new();
+        for i in 0..ids.len() {
+            if held.iter().all(|(c, v)| c[i] == *v) && held_text.iter().all(|(c, v)| c[i] == *v) {
+                x_of.insert(ids[i] as u64, xs[i] * fx);
+            }
+        }
+        let (gid, gg, gy) =
+            (girders.col("scenario_id", source)?, girders.col("girder", source)?, girders.col(yn, source)?);
+        let mut lines: BTreeMap<u64, Vec<(f64, f64)>> = BTreeMap::new();
+        for i in 0..gid.len() {
+            if let (Some(xv), true) = (x_of.get(&(gid[i] as u64)), gy[i].is_finite()) {
+                lines.entry(gg[i] as u64).or_default().push((*xv, gy[i] * fy));
+            }
+        }
+        let series: Vec<Series> = lines
+            .into_iter()
+            .take(16)
+            .map(|(g, mut points)| {
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series { label: format!("girder {g}"), points }
+            })
+            .collect();
+        if series.is_empty() {
+            return Err(bad("no girder rows to draw".into()));
+        }
+        let mut at: Vec<String> = summary
+            .cols
+            .iter()
+            .filter(|(_, v)| held.iter().any(|(c, _)| std::ptr::eq(*c, *v)))
+            .map(|(k, v)| {
+                format!("{k} = {}", v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min))
+            })
+            .collect();
+        at.extend(
+            summary
+                .text
+                .iter()
+                .filter(|(_, v)| held_text.iter().any(|(c, _)| std::ptr::eq(*c, *v)))
+                .map(|(k, v)| format!("{k} = {}", v.iter().min().cloned().unwrap_or_default())),
+        );
+        let title = if at.is_empty() {
+            format!("{} — every girder", source.display())
+        } else {
+            format!("{} — every girder, with {}", source.display(), at.join(", "))
+        };
+        return Plot::new(source, title, xl, yl, series, Vec::new());
+    }
+    let table = Table::read(source)?;
+    if !table.cols.contains_key("t_s") {
+        return Err(bad("--by girder needs a space-model history or a run directory with girders/".into()));
+    }
+    let quantity = match y.unwrap_or("moment_Nm") {
+        "moment_Nm" => ("moment_", "_Nm"),
+        "deflection_m" => ("deflection_", "_m"),
+        other => return Err(bad(format!("--by girder draws moment_Nm or deflection_m, not {other}"))),
+    };
+    let mut cols: Vec<(u64, &Vec<f64>)> = table
+        .cols
+        .iter()
+        .filter_map(|(k, v)| k.strip_prefix(quantity.0)?.strip_suffix(quantity.1)?.parse::<u64>().ok().map(|g| (g, v)))
+        .collect();
+    cols.sort_by_key(|c| c.0);
+    if cols.is_empty() {
+        return Err(bad("no per-girder columns: write the history of a space-model scenario".into()));
+    }
+    let t = table.col("t_s", source)?;
+    let (fy, yl) = unit_of(y.unwrap_or("moment_Nm"));
+    let series: Vec<Series> = cols
+        .iter()
+        .take(16)
+        .map(|(g, v)| Series {
+            label: format!("girder {g}"),
+            points: t.iter().zip(v.iter()).map(|(a, b)| (*a, b * fy)).collect(),
+        })
+        .collect();
+    let bands = stage_bands(t, table.col("stage", source)?);
+    let title = format!("{} — every girder", source.display());
+    Plot::new(source, title, "t (s)".into(), yl, series, bands)
 }

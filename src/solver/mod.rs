@@ -57,11 +57,22 @@ pub struct History {
     pub dofs: Vec<Vec<f64>>,
     /// Full state `[u; v]` per sample (modal girder coordinates included).
     pub state: Vec<Vec<f64>>,
+    /// Deflection of every probed member rank at the section, m (rank 0 is `deflection`).
+    pub member_deflection: Vec<Vec<f64>>,
+    /// Moment of every probed member rank at the section, N·m (rank 0 is `moment`).
+    pub member_moment: Vec<Vec<f64>>,
 }
 
 impl History {
-    fn new(k_ax: usize) -> Self {
-        History { tire: vec![Vec::new(); k_ax], dofs: vec![Vec::new(); 2 + k_ax], ..Default::default() }
+    fn new(model: &Model) -> Self {
+        let members = if model.n_members() > 1 { model.n_members() } else { 0 };
+        History {
+            tire: vec![Vec::new(); model.n_tires],
+            dofs: vec![Vec::new(); model.vehicle.n_dofs()],
+            member_deflection: vec![Vec::new(); members],
+            member_moment: vec![Vec::new(); members],
+            ..Default::default()
+        }
     }
 
     /// Appends one sample; `vals` are the model outputs, `y` the state `[u; v]`.
@@ -77,6 +88,10 @@ impl History {
         }
         for (j, d) in self.dofs.iter_mut().enumerate() {
             d.push(u[model.n_modes + j]);
+        }
+        for m in 0..self.member_moment.len() {
+            self.member_deflection[m].push(vals[model.probe_index(m, out::DEFLECTION)]);
+            self.member_moment[m].push(vals[model.probe_index(m, out::MOMENT)]);
         }
         self.state.push(y.to_vec());
     }
@@ -432,10 +447,12 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
         ]);
     }
     let history = history.then(|| {
-        let mut h = History::new(model.n_tires);
-        let mut vals = vec![0.0; model.tire_index(0) + 3 * model.n_tires];
-        vals[out::DEFLECTION] = s1.deflection;
-        vals[out::MOMENT] = s1.moment;
+        let mut h = History::new(model);
+        let mut vals = vec![0.0; model.n_outputs()];
+        for (m, &(w, mo)) in s1.members.iter().enumerate() {
+            vals[model.probe_index(m, out::DEFLECTION)] = w;
+            vals[model.probe_index(m, out::MOMENT)] = mo;
+        }
         let t0 = model.tire_index(0);
         vals[t0..t0 + model.n_tires].copy_from_slice(&s1.tire);
         h.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
