@@ -159,3 +159,76 @@ fn counts_and_magnitudes_are_bounded() {
     let e = fails(&variant("bump.lateral", Some("-3.0")), "bump.lateral");
     assert!(e.contains("beyond the deck"), "{e}");
 }
+
+/// The T-beam deck of the space model with one key set or removed.
+fn deck_variant(key: &str, value: Option<&str>) -> String {
+    let mut t: toml::Table = include_str!("../sweeps/tbeam-deck-20m.toml").parse().unwrap();
+    match value {
+        Some(v) => {
+            let val: toml::Table = format!("x = {v}").parse().unwrap();
+            bumpsweep::scenario::set_dotted(&mut t, key, val["x"].clone()).unwrap();
+        }
+        None => {
+            let (table, k) = key.split_once('.').unwrap();
+            t[table].as_table_mut().unwrap().remove(k);
+        }
+    }
+    toml::to_string(&t).unwrap()
+}
+
+#[test]
+fn space_model_keys_are_validated() {
+    // The base deck is valid.
+    let dir = tempfile::tempdir().unwrap();
+    let file = write(dir.path(), "deck.toml", &deck_variant("bump.height", Some("0.05")));
+    let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+        .args(["simulate", file.to_str().unwrap(), "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["girders"].as_array().map(|a| a.len()), Some(5), "one object per girder");
+    assert!(json["governing_girder"].as_u64().is_some());
+
+    fails(&deck_variant("vehicle.roll_inertia", Some("-2.4e4")), "vehicle.roll_inertia");
+    fails(&deck_variant("vehicle.axles", Some("[{roll_inertia = 0.0}, {}]")), "vehicle.axles[1].roll_inertia");
+    fails(&deck_variant("deck.slab_thickness", None), "deck.slab_thickness");
+    fails(&deck_variant("deck.connection", Some("\"glued\"")), "deck.connection");
+    fails(&deck_variant("deck.connection", Some("\"hinge\"")), "deck.slab_thickness");
+    fails(&deck_variant("deck.IT", None), "deck.IT");
+    fails(&deck_variant("deck.polar_mass", Some("[208.0, 208.0]")), "deck.polar_mass");
+    fails(&deck_variant("deck.eta", Some("0.5")), "deck.eta");
+    fails(&deck_variant("deck.gamma", Some("0.02")), "deck.gamma");
+    fails(&deck_variant("bump.sides", Some("\"up\"")), "bump.sides");
+    fails(&deck_variant("bump.lateral", Some("-0.5")), "bump.lateral");
+    fails(&deck_variant("bump.lateral", Some("6.5")), "bump.lateral");
+    fails(&deck_variant("bridge.residual_flexibility", Some("true")), "bridge.residual_flexibility");
+    fails(&deck_variant("bridge.max_frequency_hz", Some("-5.0")), "bridge.max_frequency_hz");
+    // A harmonic-only key with an η method.
+    fails(&variant("deck.connection", Some("\"slab\"")), "deck.connection");
+    fails(&variant("deck.polar_mass", Some("208.0")), "deck.polar_mass");
+    fails(&variant("vehicle.roll_inertia", Some("2.4e4")), "vehicle.roll_inertia");
+    fails(&variant("bump.sides", Some("\"left\"")), "bump.sides");
+    fails(&variant("bridge.max_frequency_hz", Some("100.0")), "bridge.max_frequency_hz");
+}
+
+#[test]
+fn limit_girder_is_validated() {
+    let run = |text: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let file = write(dir.path(), "s.toml", text);
+        let out_dir = dir.path().join("out");
+        let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+            .args(["limit", file.to_str().unwrap(), "--out", out_dir.to_str().unwrap()])
+            .output()
+            .unwrap();
+        assert!(!out.status.success());
+        assert!(!out_dir.join("limits.parquet").exists(), "nothing written");
+        String::from_utf8_lossy(&out.stderr).to_string()
+    };
+    let sweep = "\n[sweep]\n\"bump.height\" = [0.0, 0.1]\n[limit]\nbracket = [0.0, 0.3]\n";
+    let e = run(&format!("{}{sweep}girder = 7\n", deck_variant("bump.height", Some("0.1"))));
+    assert!(e.contains("`limit.girder`") && e.contains("between 1 and 5"), "{e}");
+    let e = run(&format!("{}{sweep}girder = 2\n", variant("bump.height", Some("0.1"))));
+    assert!(e.contains("`limit.girder`") && e.contains("harmonic"), "{e}");
+}

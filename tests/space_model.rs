@@ -357,3 +357,92 @@ fn rk4_agrees_with_the_closed_form_on_the_deck() {
         assert!((a.t_touchdown - b.t_touchdown).abs() < 1e-6, "touchdown {} vs {}", a.t_touchdown, b.t_touchdown);
     }
 }
+
+#[test]
+fn the_girders_dataset_has_one_row_per_scenario_and_member_across_shards() {
+    use bumpsweep::io::plot::Table;
+    let dir = tempfile::tempdir().unwrap();
+    let sweep = format!(
+        "{DECK}\n[sweep]\n\"bump.height\" = [0.0, 0.05, 0.1]\n\"bump.lateral\" = [1.1, 3.2]\n\"bump.sides\" = [\"both\", \"left\"]\n"
+    )
+    .replace("t_end = 5.0", "t_end = 1.0");
+    let file = dir.path().join("s.toml");
+    std::fs::write(&file, sweep).unwrap();
+    let run = |out: &std::path::Path, extra: &[&str]| {
+        let mut args = vec!["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"];
+        args.extend_from_slice(extra);
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(&args).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let whole = dir.path().join("whole");
+    run(&whole, &[]);
+    let sharded = dir.path().join("sharded");
+    run(&sharded, &["--shard", "1/2"]);
+    run(&sharded, &["--shard", "2/2"]);
+    let rows = |d: &std::path::Path| {
+        let g = Table::read(&d.join("girders")).unwrap();
+        let mut r: Vec<(u64, u64, u64)> = (0..g.cols["scenario_id"].len())
+            .map(|i| {
+                (g.cols["scenario_id"][i] as u64, g.cols["girder"][i] as u64, g.cols["peak_moment_Nm"][i].to_bits())
+            })
+            .collect();
+        r.sort();
+        r
+    };
+    let (a, b) = (rows(&whole), rows(&sharded));
+    assert_eq!(a.len(), 12 * 5, "one row per scenario and member");
+    assert_eq!(a, b, "the shards' union is the whole run, bit for bit");
+    // The summary's single-girder names are member deck.girder's row; the governing girder is the largest.
+    let s = Table::read(&whole).unwrap();
+    for i in 0..s.cols["scenario_id"].len() {
+        let id = s.cols["scenario_id"][i] as u64;
+        let mine: Vec<&(u64, u64, u64)> = a.iter().filter(|r| r.0 == id).collect();
+        assert_eq!(f64::from_bits(mine[0].2), s.cols["peak_moment_Nm"][i], "girder 1 is deck.girder");
+        let top = mine.iter().map(|r| f64::from_bits(r.2)).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(s.cols["governing_peak_moment_Nm"][i], top);
+        assert!(s.cols["eta_static"][i] > 0.0 && s.cols["eta_static"][i] < 1.0);
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 6, ..proptest::prelude::ProptestConfig::default() })]
+    /// Any deck position, height, side and connection: the two integrators agree.
+    #[test]
+    fn rk4_agrees_with_exact_on_random_deck_scenarios(
+        lateral in 0.9f64..5.5,
+        height in 0.0f64..0.15,
+        side in 0usize..3,
+        conn in 0usize..3,
+        xi in 0.0f64..0.05,
+    ) {
+        let sides = ["both", "left", "right"][side];
+        let (c, rm) = [("slab", false), ("hinge", true), ("rigid", true)][conn];
+        let mut keys: Vec<(&str, String)> = vec![
+            ("bump.sides", format!("\"{sides}\"")),
+            ("bump.lateral", format!("{lateral}")),
+            ("bump.height", format!("{height}")),
+            ("deck.connection", format!("\"{c}\"")),
+            ("bridge.damping_ratio", format!("{xi}")),
+            ("bridge.modes", "4".into()),
+            ("solver.t_end", "0.5".into()),
+            ("solver.contact", "\"bilateral\"".into()),
+        ];
+        if rm {
+            keys.push(("deck.slab_thickness", "!remove".into()));
+        }
+        let kv: Vec<(&str, &str)> = keys.iter().map(|(k, v)| (*k, v.as_str())).collect();
+        let (_, a) = solve(&scenario(DECK, &kv));
+        let mut kr = kv.clone();
+        kr.push(("solver.method", "\"rk4\""));
+        kr.push(("solver.dt", "1.0e-5"));
+        let (_, b) = solve(&scenario(DECK, &kr));
+        let scale = a.members.iter().map(|m| m.peak_moment.value.abs()).fold(0.0, f64::max);
+        for (pa, pb) in a.members.iter().zip(&b.members) {
+            proptest::prop_assert!((pa.peak_moment.value - pb.peak_moment.value).abs() < 1e-6 * scale,
+                "girder {}: {} vs {}", pa.member + 1, pa.peak_moment.value, pb.peak_moment.value);
+            proptest::prop_assert!((pa.min_moment.value - pb.min_moment.value).abs() < 1e-6 * scale);
+            proptest::prop_assert!((pa.peak_deflection.value - pb.peak_deflection.value).abs() < 1e-6 * pa.peak_deflection.value.abs().max(1e-6));
+        }
+        proptest::prop_assert!((a.peak_roll.value - b.peak_roll.value).abs() < 1e-6 * a.peak_roll.value.max(1e-6));
+    }
+}

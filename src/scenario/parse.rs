@@ -644,6 +644,11 @@ fn space_deck(
             Connection::Slab { d }
         }
         Some(other) => {
+            if !matches!(other, "hinge" | "rigid") {
+                return Err(
+                    n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"))
+                );
+            }
             for k in ["slab_thickness", "transverse_D"] {
                 if n.has(k) {
                     return Err(n.err(k, format!("only used with connection = \"slab\" (connection is \"{other}\")")));
@@ -935,10 +940,14 @@ fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
             return Err(n.err(
                 "lateral",
                 format!(
-                    "{e} m puts the wheel lines at {:.3} and {:.3} m, beyond the deck [{lo:.3}, {hi:.3}] m \
-                     (half a girder spacing outside the outer girders)",
+                    "{e} m puts the wheel lines at {:.3} and {:.3} m, beyond the deck [{lo:.3}, {hi:.3}] m ({})",
                     e - half,
-                    e + half
+                    e + half,
+                    if sc.is_space() {
+                        "deck.overhang outside the outer members"
+                    } else {
+                        "half a girder spacing outside the outer girders"
+                    }
                 ),
             ));
         }
