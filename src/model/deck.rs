@@ -60,6 +60,19 @@ pub struct HarmonicDeck {
     memo: Mutex<Vec<((u64, u64), Vec<f64>)>>,
 }
 
+/// The large-k expansion of one wheel load: `c_∞`, `c_2` per member, and
+/// the residual of the truncated expansion `k⁻² u₀ + k⁻⁴ u₁ + k⁻⁶ u₂`,
+/// `A(k) u_asym − f = k⁻⁴ r₄ + k⁻⁶ r₆` (exact), from which the remainder
+/// `δ = u − u_asym` is solved directly: computing `c_n − c_∞ − c_2/k²` by
+/// subtraction would leave only rounding once it is below `ε k²`.
+#[derive(Debug)]
+struct Expansion {
+    cinf: Vec<f64>,
+    c2: Vec<f64>,
+    r4: Vec<f64>,
+    r6: Vec<f64>,
+}
+
 /// What the large-k expansion needs: the null space Z of B (columns,
 /// nc × p), (Zᵀ S Z)⁻¹ factor, and the pseudo-inverse of B.
 #[derive(Debug)]
@@ -352,7 +365,8 @@ impl HarmonicDeck {
             return vec![0.0; g];
         }
         let f = self.reduced_load(y);
-        let (cinf, c2) = self.asym.expand(self, &f);
+        let ex = self.asym.expansion(self, &f);
+        let (cinf, c2) = (&ex.cinf, &ex.c2);
         let cs = cinf.iter().fold(0.0f64, |m, c| m.max(c.abs())).max(1e-300);
         // Below n1 the expansion is not yet accurate (c₂/k² above 1 % of the
         // share): sum the plain terms there, the expanded remainder beyond.
@@ -361,34 +375,51 @@ impl HarmonicDeck {
             .map(|c| ((c.abs() / (0.01 * cs)).sqrt() * l / PI).ceil())
             .fold(1.0f64, f64::max)
             .min(MAX_STATIC_HARMONICS as f64) as usize;
+        let nc = self.nc;
+        let mut a = vec![0.0; nc * nc];
+        let mut u = vec![0.0; nc];
         let mut sum = vec![0.0; g];
         let (mut p0, mut p2) = (0.0, 0.0);
         let mut quiet = 0;
         for n in 1..=n1 + MAX_STATIC_HARMONICS {
             let k = n as f64 * PI / l;
-            let s = 2.0 / l * (k * self.x_out).sin() * (k * x).sin() / (k * k);
-            let w = self.harmonic_deflections(k, &f);
+            let (k2, k4) = (k * k, k.powi(4));
+            for i in 0..nc * nc {
+                a[i] = k4 * self.br[i] + k2 * self.sr[i] + self.k0r[i];
+            }
+            cholesky_in_place(&mut a, nc);
+            let s = 2.0 / l * (k * self.x_out).sin() * (k * x).sin() / k2;
             if n < n1 {
+                u.copy_from_slice(&f);
+                cholesky_solve(&a, nc, &mut u);
                 for j in 0..g {
-                    sum[j] += self.ei[j] * k.powi(4) * w[j] * s;
+                    let w: f64 = (0..nc).map(|c| self.t[2 * j * nc + c] * u[c]).sum();
+                    sum[j] += self.ei[j] * k4 * w * s;
                 }
                 p0 += s;
-                p2 += s / (k * k);
+                p2 += s / k2;
                 continue;
             }
+            // δ = −A⁻¹ (k⁻⁴ r₄ + k⁻⁶ r₆): the remainder itself, to full relative accuracy.
+            for c in 0..nc {
+                u[c] = -(ex.r4[c] / k4 + ex.r6[c] / (k4 * k2));
+            }
+            cholesky_solve(&a, nc, &mut u);
             let mut env = 0.0f64;
             for j in 0..g {
-                let rem = self.ei[j] * k.powi(4) * w[j] - cinf[j] - c2[j] / (k * k);
+                let w: f64 = (0..nc).map(|c| self.t[2 * j * nc + c] * u[c]).sum();
+                let rem = self.ei[j] * k4 * w;
                 sum[j] += rem * s;
                 env = env.max(rem.abs());
             }
             // Terms fall like n⁻⁶: the tail beyond n is about n/5 times the last term's bound.
-            let tail = env * 2.0 / (l * k * k) * n as f64 / 5.0;
-            quiet = if tail < 1e-15 * l * cs { quiet + 1 } else { 0 };
+            let tail = env * 2.0 / (l * k2) * n as f64 / 5.0;
+            quiet = if tail < 1e-14 * l * cs { quiet + 1 } else { 0 };
             if quiet >= 4 {
                 break;
             }
         }
+        let (cinf, c2) = (&ex.cinf, &ex.c2);
         let tri = static_moment_influence(l, self.x_out, x) - p0;
         let quad = unit_beam_deflection(l, self.x_out, x) - p2;
         (0..g).map(|j| sum[j] + cinf[j] * tri + c2[j] * quad).collect()
@@ -444,6 +475,12 @@ impl Asymptote {
     /// (`B u₀ = 0`, `B u₁ + S u₀ = f`, `B u₂ + S u₁ + K₀ u₀ = 0`, each solvable
     /// on Z's complement), read on the members' deflections.
     fn expand(&self, deck: &HarmonicDeck, f: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let e = self.expansion(deck, f);
+        (e.cinf, e.c2)
+    }
+
+    /// The expansion's terms for the reduced load `f`; see [`Expansion`].
+    fn expansion(&self, deck: &HarmonicDeck, f: &[f64]) -> Expansion {
         let nc = deck.nc;
         let p = self.p;
         let zt = |v: &[f64]| -> Vec<f64> { (0..p).map(|a| (0..nc).map(|r| self.z[r * p + a] * v[r]).sum()).collect() };
@@ -468,7 +505,36 @@ impl Asymptote {
         let u2 = mat_vec(&self.bplus, nc, nc, &r2);
         let w = |u: &[f64], j: usize| -> f64 { (0..nc).map(|c| deck.t[2 * j * nc + c] * u[c]).sum() };
         let g = deck.y.len();
-        ((0..g).map(|j| deck.ei[j] * w(&u1, j)).collect(), (0..g).map(|j| deck.ei[j] * w(&u2, j)).collect())
+        let s_u2 = mat_vec(&deck.sr, nc, nc, &u2);
+        let k0_u1 = mat_vec(&deck.k0r, nc, nc, &u1);
+        Expansion {
+            cinf: (0..g).map(|j| deck.ei[j] * w(&u1, j)).collect(),
+            c2: (0..g).map(|j| deck.ei[j] * w(&u2, j)).collect(),
+            r4: add(&s_u2, &k0_u1, 1.0),
+            r6: mat_vec(&deck.k0r, nc, nc, &u2),
+        }
+    }
+}
+
+/// Cholesky factor of `a` (row-major, symmetric positive definite) in place
+/// (lower triangle; the upper is left as it was and never read).
+///
+/// # Panics
+/// If a pivot is not positive (the deck stiffness always is).
+fn cholesky_in_place(a: &mut [f64], n: usize) {
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            if i == j {
+                assert!(s > 0.0, "deck harmonic stiffness is positive definite");
+                a[i * n + i] = s.sqrt();
+            } else {
+                a[i * n + j] = s / a[j * n + j];
+            }
+        }
     }
 }
 
