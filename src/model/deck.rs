@@ -57,7 +57,7 @@ pub struct HarmonicDeck {
     curvature: Vec<Vec<f64>>,
     asym: Asymptote,
     /// Static influences already summed, per wheel point (x, y) bits: one value per member.
-    memo: Mutex<Vec<((u64, u64), Vec<f64>)>>,
+    memo: Mutex<Vec<Memo>>,
 }
 
 /// The large-k expansion of one wheel load: `c_∞`, `c_2` per member, and
@@ -72,6 +72,9 @@ struct Expansion {
     r4: Vec<f64>,
     r6: Vec<f64>,
 }
+
+/// A summed static influence: the wheel point's (x, y) bits and one value per member.
+type Memo = ((u64, u64), Vec<f64>);
 
 /// What the large-k expansion needs: the null space Z of B (columns,
 /// nc × p), (Zᵀ S Z)⁻¹ factor, and the pseudo-inverse of B.

@@ -473,7 +473,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
                     _ => t,
                 });
             }
-            if target_j.iter().any(|t| !(*t > 0.0)) {
+            if target_j.iter().any(|t| t.is_nan() || *t <= 0.0) {
                 res.status = "the dead load alone reaches a girder's target".into();
                 res.recommended_by = "none: no capacity left for the vehicle".into();
                 return res;
