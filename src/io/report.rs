@@ -281,6 +281,11 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
         for a in &axes {
             let _ = write!(h, "<th>{}</th>", esc(a));
         }
+        // The space model names the girder whose criterion decides.
+        let governing = lim.num.get("governing_girder").filter(|v| v.iter().any(|x| x.is_finite()));
+        if governing.is_some() {
+            let _ = write!(h, "<th>governing girder</th>");
+        }
         let _ = write!(
             h,
             "<th>limit cm</th><th>useful cm</th><th>lift-off cm</th><th>recommended cm</th><th>by</th>\
@@ -304,6 +309,9 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
                 let v = value(&lim, a, i);
                 let _ = write!(h, "<td>{}</td>", esc(&v));
                 key.insert(a.clone(), v);
+            }
+            if let Some(gv) = governing {
+                let _ = write!(h, "<td>{}</td>", if gv[i].is_finite() { format!("{}", gv[i]) } else { "—".into() });
             }
             let by = lim.text.get("recommended_by").map_or(String::new(), |v| v[i].clone());
             let status = lim.text.get("status").map_or(String::new(), |v| v[i].clone());
