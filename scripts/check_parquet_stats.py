@@ -4,7 +4,10 @@ Run by .ci/run on a `bumpsweep run` output directory:
 
     python3 scripts/check_parquet_stats.py DIR
 
-Every DOUBLE column of every summary part must report has_min_max = True with
+Every DOUBLE column of every summary part that holds a value must report
+has_min_max = True (a column that is null in the whole row group, like the
+space model's columns in a single-girder run, has no min/max to report: its
+null count must then equal the row count, which lets a reader skip it too), with
 the true minimum and maximum, and a filter on `peak_moment_Nm` or
 `bump_height_m` must skip the row groups that cannot match (parquet-rs 60
 declares a column order pyarrow 26 does not know; src/io/footer.rs fixes it).
@@ -19,6 +22,16 @@ import pyarrow.parquet as pq
 out = sys.argv[1]
 files = sorted(glob.glob(f"{out}/summary/**/*.parquet", recursive=True))
 assert files, f"no parts under {out}/summary"
+girders = sorted(glob.glob(f"{out}/girders/**/*.parquet", recursive=True))
+for f in girders:
+    # The space model's per-girder dataset: every float column has min/max.
+    pf = pq.ParquetFile(f)
+    for rg in range(pf.metadata.num_row_groups):
+        meta = pf.metadata.row_group(rg)
+        for i in range(meta.num_columns):
+            col = meta.column(i)
+            if col.physical_type == "DOUBLE" and col.statistics.null_count != meta.num_rows:
+                assert col.statistics.has_min_max, f"{f}: {col.path_in_schema} has no min/max"
 for f in files:
     pf = pq.ParquetFile(f)
     table = pf.read()
@@ -29,7 +42,10 @@ for f in files:
             if col.physical_type != "DOUBLE":
                 continue
             st = col.statistics
-            assert st is not None and st.has_min_max, f"{f}: {col.path_in_schema} has no min/max"
+            assert st is not None, f"{f}: {col.path_in_schema} has no statistics"
+            if st.has_null_count and st.null_count == meta.num_rows:
+                continue
+            assert st.has_min_max, f"{f}: {col.path_in_schema} has no min/max"
     for name in ("bump_height_m", "peak_moment_Nm"):
         st = pf.metadata.row_group(0).column(pf.schema_arrow.get_field_index(name)).statistics
         values = table.column(name)
@@ -48,4 +64,4 @@ for expr, what in (
     rows = dataset.to_table(filter=expr).num_rows
     print(f"{what}: {kept} of {total} row groups read, {rows} rows match")
     assert kept < total, f"{what}: no row group skipped"
-print(f"float statistics usable in {len(files)} part(s)")
+print(f"float statistics usable in {len(files)} summary part(s) and {len(girders)} girders part(s)")

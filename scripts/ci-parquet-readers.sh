@@ -18,3 +18,14 @@ TOML
 target/release/bumpsweep run "$tmp/s.toml" --out "$tmp/out" --part-rows 26 --quiet >/dev/null
 python3 -c 'import pyarrow; print("pyarrow", pyarrow.__version__)'
 python3 scripts/check_parquet_stats.py "$tmp/out"
+# The space model: the summary and the per-girder dataset.
+cp sweeps/tbeam-deck-20m.toml "$tmp/d.toml"
+cat >>"$tmp/d.toml" <<'TOML'
+
+[sweep]
+"bump.lateral" = [1.1, 2.7]
+"bump.height" = { from = 0.0, to = 0.25, count = 26 }
+TOML
+sed -i 's/^t_end = 5.0/t_end = 1.0/' "$tmp/d.toml"
+target/release/bumpsweep run "$tmp/d.toml" --out "$tmp/deck" --part-rows 26 --quiet >/dev/null
+python3 scripts/check_parquet_stats.py "$tmp/deck"

@@ -58,6 +58,10 @@ pub struct ModalSystem {
 /// 14 unknowns, 10 % at 24), slower beyond (its per-eigenvalue LU is O(m³)).
 pub const QUADRATIC_MAX: usize = 40;
 
+/// Number of eigen terms from which [`Segment::eval`] sums in four lanes
+/// (the space model's systems; the single girder's stay below it).
+pub const WIDE: usize = 32;
+
 /// Depth of the table of halved grid steps (Δ / 2^40 ≈ 2e-15 s at Δ = 2 ms).
 pub const HALVINGS: usize = 40;
 
@@ -612,6 +616,23 @@ impl Segment {
             _ => 2.0 * p2,
         };
         match d {
+            0 if self.h >= WIDE => {
+                // Four partial sums (vectorised): a large system's sums
+                // dominate its solve. Below WIDE terms the one running sum
+                // is kept, so the single-girder results stay bit for bit.
+                let mut acc = [0.0f64; 4];
+                let (wc, zc) = (w.chunks_exact(4), z[..self.h].chunks_exact(4));
+                let (wr, zr) = (wc.remainder(), zc.remainder());
+                for (wq, zq) in wc.zip(zc) {
+                    for i in 0..4 {
+                        acc[i] += wq[i].re * zq[i].re - wq[i].im * zq[i].im;
+                    }
+                }
+                for (a, b) in wr.iter().zip(zr) {
+                    acc[0] += a.re * b.re - a.im * b.im;
+                }
+                s += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+            }
             0 => {
                 for j in 0..self.h {
                     s += w[j].re * z[j].re - w[j].im * z[j].im;

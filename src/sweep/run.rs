@@ -284,11 +284,20 @@ fn check_directory(sweep: &Sweep, opts: &RunOptions) -> Result<()> {
         if m["sweep_hash"].as_str() != Some(hash.as_str()) {
             let old: BTreeMap<String, String> = serde_json::from_value(m["sweep"].clone()).unwrap_or_default();
             let new = sweep.describe();
+            // A swept list can hold thousands of values: show its ends.
+            let short = |v: &str| -> String {
+                if v.chars().count() <= 120 {
+                    return v.to_string();
+                }
+                let head: String = v.chars().take(56).collect();
+                let tail: String = v.chars().rev().take(56).collect::<Vec<_>>().into_iter().rev().collect();
+                format!("{head} … {tail}")
+            };
             let mut changes = Vec::new();
             for (k, v) in &new {
                 match old.get(k) {
-                    None => changes.push(format!("{k} added ({v})")),
-                    Some(o) if o != v => changes.push(format!("{k}: {o} -> {v}")),
+                    None => changes.push(format!("{k} added ({})", short(v))),
+                    Some(o) if o != v => changes.push(format!("{k}: {} -> {}", short(o), short(v))),
                     _ => {}
                 }
             }
