@@ -194,7 +194,7 @@ fn space_model_keys_are_validated() {
     fails(&deck_variant("vehicle.axles", Some("[{roll_inertia = 0.0}, {}]")), "vehicle.axles[1].roll_inertia");
     fails(&deck_variant("deck.slab_thickness", None), "deck.slab_thickness");
     fails(&deck_variant("deck.connection", Some("\"glued\"")), "deck.connection");
-    fails(&deck_variant("deck.connection", Some("\"hinge\"")), "deck.slab_thickness");
+    fails(&deck_variant("deck.slab_thickness", Some("-0.12")), "deck.slab_thickness");
     fails(&deck_variant("deck.IT", None), "deck.IT");
     fails(&deck_variant("deck.polar_mass", Some("[208.0, 208.0]")), "deck.polar_mass");
     fails(&deck_variant("deck.eta", Some("0.5")), "deck.eta");

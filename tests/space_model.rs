@@ -363,7 +363,7 @@ fn the_girders_dataset_has_one_row_per_scenario_and_member_across_shards() {
     use bumpsweep::io::plot::Table;
     let dir = tempfile::tempdir().unwrap();
     let sweep = format!(
-        "{DECK}\n[sweep]\n\"bump.height\" = [0.0, 0.05, 0.1]\n\"bump.lateral\" = [1.1, 3.2]\n\"bump.sides\" = [\"both\", \"left\"]\n"
+        "{DECK}\n[sweep]\n\"bump.height\" = [0.0, 0.05, 0.1]\n\"bump.lateral\" = [1.1, 3.2]\n\"bump.sides\" = [\"both\", \"left\"]\n\"deck.connection\" = [\"slab\", \"hinge\"]\n"
     )
     .replace("t_end = 5.0", "t_end = 1.0");
     let file = dir.path().join("s.toml");
@@ -390,7 +390,7 @@ fn the_girders_dataset_has_one_row_per_scenario_and_member_across_shards() {
         r
     };
     let (a, b) = (rows(&whole), rows(&sharded));
-    assert_eq!(a.len(), 12 * 5, "one row per scenario and member");
+    assert_eq!(a.len(), 24 * 5, "one row per scenario and member");
     assert_eq!(a, b, "the shards' union is the whole run, bit for bit");
     // The summary's single-girder names are member deck.girder's row; the governing girder is the largest.
     let s = Table::read(&whole).unwrap();
@@ -444,5 +444,23 @@ proptest::proptest! {
             proptest::prop_assert!((pa.peak_deflection.value - pb.peak_deflection.value).abs() < 1e-6 * pa.peak_deflection.value.abs().max(1e-6));
         }
         proptest::prop_assert!((a.peak_roll.value - b.peak_roll.value).abs() < 1e-6 * a.peak_roll.value.max(1e-6));
+    }
+}
+
+#[test]
+fn a_centred_truck_on_a_symmetric_deck_never_rolls() {
+    // Wheel lines symmetric about the middle girder (3.2 m), both wheels bumped.
+    for conn in ["slab", "hinge", "rigid"] {
+        let (_, r) = solve(&scenario(
+            DECK,
+            &[("bump.lateral", "3.2"), ("deck.connection", &format!("\"{conn}\"")), ("solver.t_end", "1.0")],
+        ));
+        assert!(r.peak_roll.value < 1e-12, "{conn}: roll {}", r.peak_roll.value);
+        let m: Vec<f64> = {
+            let mut v = r.members.clone();
+            v.sort_by_key(|p| p.member);
+            v.iter().map(|p| p.peak_moment.value).collect()
+        };
+        assert!(rel(m[0], m[4]) < 1e-9 && rel(m[1], m[3]) < 1e-9, "{conn}: symmetric girders alike: {m:?}");
     }
 }

@@ -649,9 +649,12 @@ fn space_deck(
                     n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"))
                 );
             }
+            // slab_thickness / transverse_D are read only by "slab"; they are
+            // accepted beside "hinge" and "rigid" so that `deck.connection`
+            // can be a sweep axis over one base file.
             for k in ["slab_thickness", "transverse_D"] {
                 if n.has(k) {
-                    return Err(n.err(k, format!("only used with connection = \"slab\" (connection is \"{other}\")")));
+                    n.positive(k, n.f64(k)?.unwrap_or(1.0))?;
                 }
             }
             match other {
