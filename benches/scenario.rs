@@ -1,6 +1,8 @@
 //! One scenario end to end (assembly, diagonalisation, three stages, summary)
 //! for both integrators: the T-beam case of sweeps/tbeam-20m.toml, 10 and 20
-//! modes, t_end = 5 s.
+//! modes, t_end = 5 s; and the space model (sweeps/tbeam-deck-20m.toml: five
+//! girders, 8 harmonics, the 3-D truck) fresh and with cached systems, with
+//! its parts (deck modes and static series, diagonalisation).
 
 use bumpsweep::scenario::{set_dotted, Scenario};
 use bumpsweep::{run_scenario, Model};
@@ -51,5 +53,29 @@ fn scenario(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, scenario);
+fn space(c: &mut Criterion) {
+    let sc = Scenario::from_toml_str(include_str!("../sweeps/tbeam-deck-20m.toml"), "bench").unwrap();
+    let mut g = c.benchmark_group("space_model");
+    g.sample_size(20);
+    g.bench_function("fresh_scenario", |b| b.iter(|| run_scenario(black_box(&sc), "bench", false).unwrap()));
+    g.bench_function("assemble_model", |b| {
+        b.iter(|| {
+            let m = Model::new(black_box(&sc));
+            // The static influences are summed on first use (memoised per model).
+            m.outputs(m.all_contact())
+        })
+    });
+    let m = Model::new(&sc);
+    g.bench_function("diagonalise_stage3", |b| {
+        b.iter(|| bumpsweep::solver::lti::ModalSystem::new(black_box(&m), m.all_contact()).unwrap())
+    });
+    let mut cache = bumpsweep::solver::exact::SystemCache::default();
+    let opts = bumpsweep::solver::exact::ExactOptions::default();
+    g.bench_function("solve_cached_systems", |b| {
+        b.iter(|| bumpsweep::solver::exact::solve_with(black_box(&m), 5.0, &opts, &mut cache).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, scenario, space);
 criterion_main!(benches);

@@ -35,7 +35,7 @@ pub struct Statics<'a> {
     pub deflection: f64,
     /// Vehicle-induced moment at the section, N·m.
     pub moment: f64,
-    /// Tire forces, N, per axle.
+    /// Tire forces, N, per tire of the model (one per axle, or left and right).
     pub tire_forces: &'a [f64],
 }
 
@@ -100,7 +100,9 @@ pub fn plausibility(sc: &Scenario, model: &Model, st: &Statics) -> Vec<Warning> 
         });
     }
     for (k, a) in sc.vehicle.axles.iter().enumerate() {
-        let c = st.tire_forces[k] / a.tire_stiffness;
+        // The axle's force over its stiffness, whatever the number of wheels.
+        let force: f64 = model.tires.iter().zip(st.tire_forces).filter(|(t, _)| t.axle == k).map(|(_, f)| f).sum();
+        let c = force / a.tire_stiffness;
         if c > TIRE_COMPRESSION.1 || (c > 0.0 && c < TIRE_COMPRESSION.0) {
             w.push(Warning {
                 key: "vehicle.axles.tire_stiffness",
