@@ -118,6 +118,10 @@ pub struct Model {
     pub y_bottom: Option<f64>,
     k0: Vec<f64>,
     c0: Vec<f64>,
+    /// Cholesky factor of the all-contact stiffness (Stage I and the final
+    /// static state share it; independent of the obstacle height, so a
+    /// height group factors it once).
+    static_llt: std::sync::Arc<std::sync::OnceLock<Option<faer::linalg::solvers::Llt<f64>>>>,
 }
 
 pub use bridge::static_moment_influence;
@@ -201,6 +205,7 @@ impl Model {
             vehicle,
             k0,
             c0,
+            static_llt: Default::default(),
         }
     }
 
@@ -309,12 +314,24 @@ impl Model {
     /// Static displacements of configuration `mask` (all its stiffness must be positive definite).
     pub fn static_solution(&self, mask: ContactSet, obstacle: bool) -> Result<Vec<f64>, SolveError> {
         let n = self.ndof;
-        let k = self.stiffness(mask);
+        let factor = || {
+            let k = self.stiffness(mask);
+            let km = faer::Mat::<f64>::from_fn(n, n, |i, j| k[i * n + j]);
+            let llt = km.llt(faer::Side::Lower).ok();
+            crate::linalg::clear_avx_state();
+            llt
+        };
+        let fresh;
+        let llt = if mask == self.all_contact() {
+            self.static_llt.get_or_init(factor).as_ref()
+        } else {
+            fresh = factor();
+            fresh.as_ref()
+        };
+        let llt = llt.ok_or(SolveError::Singular { what: "static stiffness" })?;
         let f = self.force(obstacle);
-        let km = faer::Mat::<f64>::from_fn(n, n, |i, j| k[i * n + j]);
         let fm = faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]);
-        let llt = km.llt(faer::Side::Lower).map_err(|_| SolveError::Singular { what: "static stiffness" })?;
-        let x = faer::linalg::solvers::Solve::solve(&llt, &fm);
+        let x = faer::linalg::solvers::Solve::solve(llt, &fm);
         let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
         crate::linalg::clear_avx_state();
         if out.iter().any(|v| !v.is_finite()) {
