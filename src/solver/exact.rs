@@ -313,6 +313,11 @@ impl Run<'_> {
             && contact.tire_window()
             && !evs.iter().any(|e| e.d != 0);
         let mut live_tr = vec![true; tracks.len()];
+        // Tracks of one output (a maximum and a minimum, or two windows)
+        // share one evaluation per grid point: `slot[i]` is the first track
+        // with track i's output, whose raw value `raw` holds for this point.
+        let slot: Vec<usize> = tracks.iter().map(|tr| tracks.iter().position(|o| o.q == tr.q).unwrap_or(0)).collect();
+        let mut raw = vec![f64::NAN; tracks.len()];
         let mut live_ev = vec![true; evs.len()];
         let mut a = 0.0;
         let mut steps = 0usize;
@@ -352,11 +357,15 @@ impl Run<'_> {
                 b = te;
                 seg.exps(b, &mut zb);
             }
+            raw.iter_mut().for_each(|r| *r = f64::NAN);
             for (i, tr) in tracks.iter().enumerate() {
                 if !live_tr[i] {
                     continue;
                 }
-                fb_tr[i] = tr.sign * seg.eval(tr.q, 0, b, &zb);
+                if raw[slot[i]].is_nan() {
+                    raw[slot[i]] = seg.eval(tr.q, 0, b, &zb);
+                }
+                fb_tr[i] = tr.sign * raw[slot[i]];
                 for g in tr.groups() {
                     self.offer(g, fb_tr[i], t0 + b, tr.q);
                 }
