@@ -204,6 +204,7 @@ fn space_model_keys_are_validated() {
     fails(&deck_variant("bump.lateral", Some("6.5")), "bump.lateral");
     fails(&deck_variant("bridge.residual_flexibility", Some("true")), "bridge.residual_flexibility");
     fails(&deck_variant("bridge.max_frequency_hz", Some("-5.0")), "bridge.max_frequency_hz");
+    fails(&deck_variant("bridge.modes", Some("41")), "bridge.modes");
     // A harmonic-only key with an η method.
     fails(&variant("deck.connection", Some("\"slab\"")), "deck.connection");
     fails(&variant("deck.polar_mass", Some("208.0")), "deck.polar_mass");

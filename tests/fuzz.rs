@@ -103,6 +103,8 @@ fn bases() -> Vec<(&'static str, String)> {
         ("simple", common::SIMPLE.to_string()),
         ("slab13m", include_str!("../sweeps/slab13m-3axle-damped.toml").to_string()),
         ("sweep", sweep),
+        // The space model (index 5): its keys and the 3-D truck's.
+        ("deck", include_str!("../sweeps/tbeam-deck-20m.toml").replace("t_end = 5.0", "t_end = 1.0")),
     ]
 }
 
@@ -142,7 +144,8 @@ fn binary_gives_exit_0_2_or_3_and_finite_output() {
     let bin = env!("CARGO_BIN_EXE_bumpsweep");
     let mut counts = std::collections::BTreeMap::new();
     for case in 0..1000 {
-        let (name, base) = &bases()[case % 4]; // scenario files
+        // Scenario files: the four single-girder ones, and every seventh case the deck.
+        let (name, base) = &bases()[if case % 7 == 6 { 5 } else { case % 4 }];
         let bytes = mutate(base, &mut rng);
         let file = dir.path().join(format!("case{case}.toml"));
         std::fs::write(&file, &bytes).unwrap();

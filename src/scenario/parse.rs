@@ -257,6 +257,10 @@ pub const MAX_GIRDERS: usize = 200;
 /// Largest mode count accepted (beyond it the modal sums say nothing more).
 pub const MAX_MODES: usize = 400;
 
+/// Most deck modes of the space model (harmonics × modes per harmonic): a
+/// coupled system beyond it takes minutes to diagonalise.
+pub const MAX_DECK_MODES: usize = 400;
+
 pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Scenario, InputError> {
     let mut allowed: Vec<&str> = TOP.to_vec();
     allowed.extend_from_slice(ignore);
@@ -530,7 +534,25 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
         }
         "harmonic" => {
             unused(&["slab_width", "gamma"])?;
-            DistributionMethod::Harmonic(Box::new(space_deck(n, bridge, &positions, shear)?))
+            let d = space_deck(n, bridge, &positions, shear)?;
+            let per = match d.connection {
+                Connection::Slab { .. } => 2 * positions.len(),
+                Connection::Hinge => positions.len() + 1,
+                Connection::Rigid => 2,
+            };
+            if bridge.modes * per > MAX_DECK_MODES {
+                return Err(InputError::new(
+                    n.file,
+                    "bridge.modes",
+                    format!(
+                        "{} harmonics × {per} deck modes each = {} deck modes, more than {MAX_DECK_MODES} \
+                         (the coupled eigenproblem grows with their square): use fewer harmonics",
+                        bridge.modes,
+                        bridge.modes * per
+                    ),
+                ));
+            }
+            DistributionMethod::Harmonic(Box::new(d))
         }
         "hinged-plate" => {
             if positions.windows(3).any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0])) {
