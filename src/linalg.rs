@@ -38,31 +38,37 @@ pub fn sym_eigen(a: &[f64], n: usize) -> Option<(Vec<f64>, Vec<f64>)> {
     Some((vals, vecs))
 }
 
-/// Cholesky factor (lower, row-major) of a small symmetric positive-definite
-/// matrix; `None` when a pivot is not positive.
+/// Cholesky factor (lower triangle, row-major) of a small symmetric
+/// positive-definite matrix; `None` when a pivot is not positive. The upper
+/// triangle holds the input's and is never read by the solves below.
 pub fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
-    let mut l = vec![0.0; n * n];
+    let mut l = a.to_vec();
+    cholesky_in_place(&mut l, n).then_some(l)
+}
+
+/// [`cholesky`] in place; false when a pivot is not positive.
+pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     for i in 0..n {
         for j in 0..=i {
             let mut s = a[i * n + j];
             for k in 0..j {
-                s -= l[i * n + k] * l[j * n + k];
+                s -= a[i * n + k] * a[j * n + k];
             }
             if i == j {
                 if s.is_nan() || s <= 0.0 {
-                    return None;
+                    return false;
                 }
-                l[i * n + i] = s.sqrt();
+                a[i * n + i] = s.sqrt();
             } else {
-                l[i * n + j] = s / l[j * n + j];
+                a[i * n + j] = s / a[j * n + j];
             }
         }
     }
-    Some(l)
+    true
 }
 
-/// Solves `L Lᵀ x = b` in place with the factor of [`cholesky`].
-pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+/// Solves `L y = b` in place with the factor of [`cholesky`].
+pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let mut s = b[i];
         for k in 0..i {
@@ -70,6 +76,10 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
         }
         b[i] = s / l[i * n + i];
     }
+}
+
+/// Solves `Lᵀ x = y` in place with the factor of [`cholesky`].
+pub fn backward_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in (0..n).rev() {
         let mut s = b[i];
         for k in i + 1..n {
@@ -77,4 +87,10 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
         }
         b[i] = s / l[i * n + i];
     }
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor of [`cholesky`].
+pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    forward_solve(l, n, b);
+    backward_solve(l, n, b);
 }

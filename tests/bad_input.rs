@@ -13,7 +13,12 @@ fn write(dir: &Path, name: &str, text: &str) -> std::path::PathBuf {
 
 /// TBEAM with one key set (TOML value text) or removed (`None`).
 fn variant(key: &str, value: Option<&str>) -> String {
-    let mut t: toml::Table = common::TBEAM.parse().unwrap();
+    variant_of(common::TBEAM, key, value)
+}
+
+/// `base` with one key set (TOML value text) or removed (`None`).
+fn variant_of(base: &str, key: &str, value: Option<&str>) -> String {
+    let mut t: toml::Table = base.parse().unwrap();
     match value {
         Some(v) => {
             let val: toml::Table = format!("x = {v}").parse().unwrap();
@@ -162,18 +167,7 @@ fn counts_and_magnitudes_are_bounded() {
 
 /// The T-beam deck of the space model with one key set or removed.
 fn deck_variant(key: &str, value: Option<&str>) -> String {
-    let mut t: toml::Table = include_str!("../sweeps/tbeam-deck-20m.toml").parse().unwrap();
-    match value {
-        Some(v) => {
-            let val: toml::Table = format!("x = {v}").parse().unwrap();
-            bumpsweep::scenario::set_dotted(&mut t, key, val["x"].clone()).unwrap();
-        }
-        None => {
-            let (table, k) = key.split_once('.').unwrap();
-            t[table].as_table_mut().unwrap().remove(k);
-        }
-    }
-    toml::to_string(&t).unwrap()
+    variant_of(include_str!("../sweeps/tbeam-deck-20m.toml"), key, value)
 }
 
 #[test]

@@ -20,7 +20,9 @@
 //! until its tail is below 1e-15 of the span.
 
 use super::bridge::{static_moment_influence, Bridge};
-use crate::linalg::{cholesky, cholesky_solve, sym_eigen};
+use crate::linalg::{
+    backward_solve as backward, cholesky, cholesky_in_place, cholesky_solve, forward_solve as forward, sym_eigen,
+};
 use crate::scenario::{Connection, DistributionMethod, Scenario, SpaceDeck};
 use std::f64::consts::PI;
 use std::sync::Mutex;
@@ -390,7 +392,7 @@ impl HarmonicDeck {
             for i in 0..nc * nc {
                 a[i] = k4 * self.br[i] + k2 * self.sr[i] + self.k0r[i];
             }
-            cholesky_in_place(&mut a, nc);
+            assert!(cholesky_in_place(&mut a, nc), "deck harmonic stiffness is positive definite");
             let s = 2.0 / l * (k * self.x_out).sin() * (k * x).sin() / k2;
             if n < n1 {
                 u.copy_from_slice(&f);
@@ -516,48 +518,6 @@ impl Asymptote {
             r4: add(&s_u2, &k0_u1, 1.0),
             r6: mat_vec(&deck.k0r, nc, nc, &u2),
         }
-    }
-}
-
-/// Cholesky factor of `a` (row-major, symmetric positive definite) in place
-/// (lower triangle; the upper is left as it was and never read).
-///
-/// # Panics
-/// If a pivot is not positive (the deck stiffness always is).
-fn cholesky_in_place(a: &mut [f64], n: usize) {
-    for i in 0..n {
-        for j in 0..=i {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            if i == j {
-                assert!(s > 0.0, "deck harmonic stiffness is positive definite");
-                a[i * n + i] = s.sqrt();
-            } else {
-                a[i * n + j] = s / a[j * n + j];
-            }
-        }
-    }
-}
-
-fn forward(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
-        b[i] = s / l[i * n + i];
-    }
-}
-
-fn backward(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= l[k * n + i] * b[k];
-        }
-        b[i] = s / l[i * n + i];
     }
 }
 
