@@ -392,6 +392,14 @@ fn the_girders_dataset_has_one_row_per_scenario_and_member_across_shards() {
     let (a, b) = (rows(&whole), rows(&sharded));
     assert_eq!(a.len(), 24 * 5, "one row per scenario and member");
     assert_eq!(a, b, "the shards' union is the whole run, bit for bit");
+    // A part whose girders file is missing (killed between the two writes) is redone on resume.
+    let parted = dir.path().join("parted");
+    run(&parted, &["--part-rows", "6"]);
+    let gparts: Vec<_> = std::fs::read_dir(parted.join("girders")).unwrap().map(|e| e.unwrap().path()).collect();
+    assert!(gparts.len() >= 3, "several parts");
+    std::fs::remove_file(&gparts[1]).unwrap();
+    run(&parted, &["--part-rows", "6", "--resume"]);
+    assert_eq!(rows(&parted), a, "resumed: every member row back, bit for bit");
     // The summary's single-girder names are member deck.girder's row; the governing girder is the largest.
     let s = Table::read(&whole).unwrap();
     for i in 0..s.cols["scenario_id"].len() {
