@@ -487,7 +487,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
         );
     }
     // Section 6's coefficients for the same deck and wheel lines.
-    let (e, half) = (sc.bump.lateral, 0.5 * sc.vehicle.track);
+    let e = sc.bump.lateral;
     let with = |method: DistributionMethod| bumpsweep::scenario::Deck {
         method,
         positions: sc.deck.positions.clone(),
@@ -534,8 +534,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
         s.girder
     );
     for (name, m) in &methods {
-        let eta = bumpsweep::model::distribution::ordinate(&with(m.clone()), sc.deck.girder, e - half) * 0.5
-            + bumpsweep::model::distribution::ordinate(&with(m.clone()), sc.deck.girder, e + half) * 0.5;
+        let eta = bumpsweep::model::distribution::coefficient(&with(m.clone()), e, sc.vehicle.track);
         println!(
             "            {name:<30} η = {eta:.4}{}",
             if *name == pick { "  (the usual choice for this deck)" } else { "" }

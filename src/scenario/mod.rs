@@ -376,9 +376,15 @@ impl Scenario {
     /// when given, else the girder's self-weight `m̄ g` plus the superimposed
     /// dead load on the simply supported span, `q x (L − x) / 2`.
     pub fn dead_load_moment(&self) -> f64 {
+        self.member_dead_load_moment(self.deck.girder)
+    }
+
+    /// [`Self::dead_load_moment`] of deck member `j` (0-based): its own mass
+    /// per length in the space model, the girder's otherwise, N·m.
+    pub fn member_dead_load_moment(&self, j: usize) -> f64 {
         self.bridge.dead_load_moment.unwrap_or_else(|| {
             let mass = match &self.deck.method {
-                DistributionMethod::Harmonic(d) => d.mass[self.deck.girder],
+                DistributionMethod::Harmonic(d) => d.mass[j],
                 _ => self.bridge.mass_per_length,
             };
             let q = mass * self.solver.gravity + self.bridge.superimposed_dead_load;

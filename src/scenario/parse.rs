@@ -196,17 +196,8 @@ const DECK: &[&str] = &[
     "y_bottom",
     "design_moment",
 ];
-/// Keys of `[deck]` only the space model reads.
-const DECK_HARMONIC_ONLY: &[&str] = &[
-    "connection",
-    "slab_thickness",
-    "transverse_D",
-    "polar_mass",
-    "overhang",
-    "mass_per_length",
-    "y_bottom",
-    "design_moment",
-];
+/// Keys of `[deck]` only the space model reads: the last eight of [`DECK`].
+const DECK_HARMONIC_ONLY: &[&str] = DECK.split_at(DECK.len() - 8).1;
 const VEHICLE: &[&str] =
     &["preset", "body_mass", "pitch_inertia", "track", "axles", "roll_inertia", "suspension_track"];
 const AXLE: &[&str] = &[

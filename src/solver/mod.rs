@@ -510,6 +510,7 @@ pub(crate) fn finish(
             }
         })
         .collect();
+    let (static_moment, static_deflection) = (members[0].static_moment, members[0].static_deflection);
     Ok(Response {
         members,
         peak_roll: best[group::ROLL],
@@ -533,8 +534,8 @@ pub(crate) fn finish(
         stage1_deflection: st.s1.deflection,
         stage1_moment: st.s1.moment,
         stage1_tire_forces: st.s1.tire,
-        static_deflection: model.deflection(&st.u_static),
-        static_moment: model.static_moment(&st.u_static, &st.static_tires),
+        static_deflection,
+        static_moment,
         static_tire_forces: st.static_tires,
         f1_coupled_hz,
         zeta1_coupled,

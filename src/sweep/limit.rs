@@ -83,8 +83,8 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         },
     };
     if criterion == Criterion::Moment && target.is_none() {
-        let swept = sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "bridge.design_moment"));
-        let swept = swept || sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "deck.design_moment"));
+        let swept =
+            sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "bridge.design_moment" || k == "deck.design_moment"));
         if sweep.base_scenario.design_moment().is_none() && !swept {
             return Err(e("target", "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into()));
         }
@@ -449,7 +449,6 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     let model = Model::new(&sc);
     let members = match (&sc.deck.method, spec.girder) {
         (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) if spec.criterion != Criterion::Liftoff => {
-            let (l, x) = (sc.bridge.span, sc.output.x);
             let strain: Vec<f64> = (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect();
             let mut target_j = Vec::with_capacity(d.ei.len());
             for j in 0..d.ei.len() {
@@ -464,9 +463,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
                         }
                     },
                 };
-                let dead_j = sc.bridge.dead_load_moment.unwrap_or_else(|| {
-                    (d.mass[j] * sc.solver.gravity + sc.bridge.superimposed_dead_load) * x * (l - x) / 2.0
-                });
+                let dead_j = sc.member_dead_load_moment(j);
                 target_j.push(match (spec.moment_basis, spec.criterion) {
                     (MomentBasis::Total, Criterion::Moment) => t - dead_j,
                     (MomentBasis::Total, Criterion::Strain) => t - dead_j * strain[j],
