@@ -48,10 +48,13 @@ struct Cand {
     fa: f64,
     b: f64,
     fb: f64,
-    /// `e^{λ a}`.
-    za: Vec<c64>,
-    /// `|e^{λ a}|`.
-    zabs: Vec<f64>,
+    /// Offset of `e^{λ a}` and `|e^{λ a}|` in the segment's arenas
+    /// (one copy per grid point, shared by its candidates).
+    at: usize,
+    /// The track's slack for a whole grid step when it was pushed: an upper
+    /// bound on the candidate's own, so a candidate that cannot beat the best
+    /// with it is dropped without tabulating its slack.
+    slack: f64,
     /// Whether `[a, a + Δ]` is a grid step of the segment (the halving table
     /// applies); `b` may then lie before `a + Δ` (the segment ended there).
     full: bool,
@@ -106,7 +109,7 @@ pub fn solve_with(
     drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
-        run: Run { model, opts, best, history, pool: vec![Vec::new(); 61] },
+        run: Run { model, opts, best, history, pool: vec![Vec::new(); 61], scratch: Scratch::default() },
         seg: Segment::default(),
         mask: 0,
         u: Vec::new(),
@@ -263,6 +266,24 @@ struct Run<'a> {
     history: Option<History>,
     /// One `e^{λ τ}` buffer per bisection depth.
     pool: Vec<Vec<c64>>,
+    /// Scratch storage reused across segments (allocating it per grid
+    /// step or candidate cost a sixth of a sweep).
+    scratch: Scratch,
+}
+
+/// Buffers of [`Run::segment`], kept between segments.
+#[derive(Default)]
+struct Scratch {
+    /// For [`Segment::slack`].
+    slack: Vec<f64>,
+    /// `e^{λ a}` of the grid points that have candidates, `h` per point.
+    zs: Vec<c64>,
+    /// `|e^{λ a}|` of the same points.
+    zas: Vec<f64>,
+    /// The slack table of the candidate being refined.
+    table: Slack,
+    /// `e^{λ τ}` for the peak polish.
+    z: Vec<c64>,
 }
 
 impl Run<'_> {
@@ -294,8 +315,11 @@ impl Run<'_> {
         let mut za = vec![1.0; h];
         let mut zb = vec![c64::new(0.0, 0.0); h];
         let tr_tol: Vec<f64> = tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)).collect();
-        let mut tr_slack: Vec<f64> = tracks.iter().map(|tr| seg.slack(tr.q, 0, &za, dt)).collect();
-        let mut ev_slack: Vec<f64> = evs.iter().map(|e| seg.slack(e.q, e.d, &za, dt)).collect();
+        let mut sc = std::mem::take(&mut self.scratch);
+        sc.zs.clear();
+        sc.zas.clear();
+        let mut tr_slack: Vec<f64> = tracks.iter().map(|tr| seg.slack(tr.q, 0, &za, dt, &mut sc.slack)).collect();
+        let mut ev_slack: Vec<f64> = evs.iter().map(|e| seg.slack(e.q, e.d, &za, dt, &mut sc.slack)).collect();
         let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();
         let mut fa_ev: Vec<f64> = evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z)).collect();
         for (i, tr) in tracks.iter().enumerate() {
@@ -344,9 +368,17 @@ impl Run<'_> {
                     continue;
                 }
                 let table = full.then_some(sys.halving.as_slice());
-                if let Some((lo, hi)) =
-                    first_bracket(seg, e, table, (a, fa_ev[i], &z), (b, fb_ev[i], &zb), &za, ev_tol[i], 0)
-                {
+                if let Some((lo, hi)) = first_bracket(
+                    seg,
+                    e,
+                    table,
+                    (a, fa_ev[i], &z),
+                    (b, fb_ev[i], &zb),
+                    &za,
+                    ev_tol[i],
+                    0,
+                    &mut sc.slack,
+                ) {
                     let root = refine_root(seg, e, lo, hi);
                     if first.is_none_or(|f| root < f.0) {
                         first = Some((root, i));
@@ -358,6 +390,7 @@ impl Run<'_> {
                 seg.exps(b, &mut zb);
             }
             raw.iter_mut().for_each(|r| *r = f64::NAN);
+            let mut saved: Option<usize> = None;
             for (i, tr) in tracks.iter().enumerate() {
                 if !live_tr[i] {
                     continue;
@@ -371,14 +404,19 @@ impl Run<'_> {
                 }
                 let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
                 if ub > self.best[tr.group].value + tr_tol[i] {
+                    let at = *saved.get_or_insert_with(|| {
+                        sc.zs.extend_from_slice(&z);
+                        sc.zas.extend_from_slice(&za);
+                        sc.zs.len() - h
+                    });
                     cands.push(Cand {
                         track: i,
                         a,
                         fa: fa_tr[i],
                         b,
                         fb: fb_tr[i],
-                        za: z.clone(),
-                        zabs: za.clone(),
+                        at,
+                        slack: tr_slack[i],
                         full: a + dt < horizon,
                     });
                 }
@@ -398,7 +436,7 @@ impl Run<'_> {
                 // segment; when all are, the summary is final.
                 for (i, tr) in tracks.iter().enumerate() {
                     if live_tr[i] {
-                        tr_slack[i] = seg.slack(tr.q, 0, &za, dt);
+                        tr_slack[i] = seg.slack(tr.q, 0, &za, dt, &mut sc.slack);
                         let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, &za);
                         if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
                             live_tr[i] = false;
@@ -407,7 +445,7 @@ impl Run<'_> {
                 }
                 for (i, e) in evs.iter().enumerate() {
                     if live_ev[i] {
-                        ev_slack[i] = seg.slack(e.q, e.d, &za, dt);
+                        ev_slack[i] = seg.slack(e.q, e.d, &za, dt, &mut sc.slack);
                         let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, &za);
                         if e.d == 0 && !seg.has_poly(e.q) && low > 0.0 {
                             live_ev[i] = false;
@@ -428,9 +466,15 @@ impl Run<'_> {
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         for c in &cands {
             let tr = tracks[c.track];
-            let slack = seg.slack_table(tr.q, 0, &c.zabs);
+            // `refine` would return at once: its slack is at most this one
+            // (widened for |e^{λ Δ}| a rounding above 1 in an undamped mode).
+            if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tr_tol[c.track] {
+                continue;
+            }
+            seg.slack_table_into(tr.q, 0, &sc.zas[c.at..c.at + h], &mut sc.table);
             let (table, e) = if c.full { (Some(sys.halving.as_slice()), c.a + dt) } else { (None, c.b) };
-            self.refine(seg, tr, t0, (c.a, c.fa, &c.za), (e, c.fb), c.b, table, &slack, tr_tol[c.track], 0);
+            let zc = &sc.zs[c.at..c.at + h];
+            self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &sc.table, tr_tol[c.track], 0);
         }
         // Polish the peak times found in this segment (Newton on Q' = 0).
         for (tr, g) in tracks.iter().flat_map(|tr| tr.groups().map(move |g| (tr, g))) {
@@ -440,21 +484,24 @@ impl Run<'_> {
                 continue;
             }
             let mut x = tau;
+            let zz = &mut sc.z;
             for _ in 0..4 {
-                let zz = exps_of(seg, x);
-                let d1 = seg.eval(tr.q, 1, x, &zz);
-                let d2 = seg.eval(tr.q, 2, x, &zz);
+                seg.exps(x, zz);
+                let d1 = seg.eval(tr.q, 1, x, zz);
+                let d2 = seg.eval(tr.q, 2, x, zz);
                 let nx = x - d1 / d2;
                 if tr.sign * d2 >= 0.0 || !(nx > 0.0 && nx < end.tau) || (nx - x).abs() > dt {
                     break;
                 }
                 x = nx;
             }
-            let val = tr.sign * seg.eval(tr.q, 0, x, &exps_of(seg, x));
+            seg.exps(x, zz);
+            let val = tr.sign * seg.eval(tr.q, 0, x, zz);
             if val >= best.value - 1e-13 * best.value.abs() {
                 self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
             }
         }
+        self.scratch = sc;
         if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
             self.sample(sys, seg, contact, t0, end.tau, dt_out);
         }
@@ -551,12 +598,13 @@ fn first_bracket(
     zabs: &[f64],
     tol: f64,
     depth: u32,
+    buf: &mut Vec<f64>,
 ) -> Option<(f64, f64)> {
     if fb <= 0.0 {
         return Some((a, b));
     }
     let w = b - a;
-    if fa.min(fb) - seg.slack(e.q, e.d, zabs, w) > 0.0 || depth > 50 || w <= 1e-14 * (1.0 + b) {
+    if fa.min(fb) - seg.slack(e.q, e.d, zabs, w, buf) > 0.0 || depth > 50 || w <= 1e-14 * (1.0 + b) {
         return None;
     }
     // Derivative tests at the ends, with the curvature bound of the whole interval.
@@ -576,8 +624,8 @@ fn first_bracket(
     if fm <= 0.0 {
         return Some((a, m));
     }
-    first_bracket(seg, e, table, (a, fa, za), (m, fm, &zm), zabs, tol, depth + 1)
-        .or_else(|| first_bracket(seg, e, table, (m, fm, &zm), (b, fb, zb), zabs, tol, depth + 1))
+    first_bracket(seg, e, table, (a, fa, za), (m, fm, &zm), zabs, tol, depth + 1, buf)
+        .or_else(|| first_bracket(seg, e, table, (m, fm, &zm), (b, fb, zb), zabs, tol, depth + 1, buf))
 }
 
 /// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:

@@ -551,7 +551,7 @@ fn fac_is_real(l: c64) -> bool {
 /// of width `w`: split the modes (by |λ|) into slow ones, bounded through
 /// their curvature (`w²/8 Σ |w_j| |λ_j|² |z_j|`), and fast ones, bounded by
 /// their amplitude (twice `Σ |w_j| |z_j|`), at the split that gives the least.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Slack {
     fast: Vec<f64>,
     slow: Vec<f64>,
@@ -673,59 +673,64 @@ impl Segment {
 
     /// How far the `d`-th derivative of output `q` can stray, on an interval
     /// of width `width` starting at a τ where `|z_j| = za[j]`, from the chord
-    /// through its end values (see [`Slack`]).
-    pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64) -> f64 {
+    /// through its end values (see [`Slack`]); `buf` is scratch space.
+    pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64, buf: &mut Vec<f64>) -> f64 {
         // The same sums, in the same order, as `slack_table(q, d, za).at(width)`,
-        // in a scratch buffer: this runs for every grid step and event, and
-        // allocating three vectors each time cost a fifth of the solve.
-        thread_local! {
-            static FAST: std::cell::RefCell<Vec<f64>> = const { std::cell::RefCell::new(Vec::new()) };
-        }
+        // in a caller's buffer: this runs for every grid step and event.
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let amp = |k: usize| {
             let j = self.order[k];
             w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }
         };
         let h = self.order.len();
-        FAST.with(|f| {
-            let mut fast = f.borrow_mut();
-            fast.clear();
-            fast.resize(h + 1, 0.0);
-            for k in (0..h).rev() {
-                fast[k] = fast[k + 1] + amp(k);
+        let fast = buf;
+        fast.clear();
+        fast.resize(h + 1, 0.0);
+        for k in (0..h).rev() {
+            fast[k] = fast[k + 1] + amp(k);
+        }
+        let c2 = width * width / 8.0;
+        let mut slow = 0.0;
+        let mut best = f64::INFINITY;
+        for k in 0..=h {
+            best = best.min(2.0 * fast[k] + c2 * slow);
+            if k < h {
+                let l = self.labs[self.order[k]];
+                slow += amp(k) * l * l;
             }
-            let c2 = width * width / 8.0;
-            let mut slow = 0.0;
-            let mut best = f64::INFINITY;
-            for k in 0..=h {
-                best = best.min(2.0 * fast[k] + c2 * slow);
-                if k < h {
-                    let l = self.labs[self.order[k]];
-                    slow += amp(k) * l * l;
-                }
-            }
-            best + c2 * if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 }
-        })
+        }
+        best + c2 * if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 }
     }
 
     /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ where `|z_j| = za[j]`.
     pub fn slack_table(&self, q: usize, d: u32, za: &[f64]) -> Slack {
+        let mut out = Slack { fast: Vec::new(), slow: Vec::new(), poly: 0.0 };
+        self.slack_table_into(q, d, za, &mut out);
+        out
+    }
+
+    /// [`Self::slack_table`] into `out`, reusing its storage.
+    pub fn slack_table_into(&self, q: usize, d: u32, za: &[f64], out: &mut Slack) {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
-        let mut amp: Vec<f64> =
-            self.order.iter().map(|&j| w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }).collect();
+        let amp = |k: usize| {
+            let j = self.order[k];
+            w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }
+        };
         // fast[k] = Σ_{i ≥ k} amp_i, slow[k] = Σ_{i < k} amp_i |λ_i|², in |λ| order.
-        let h = amp.len();
-        let mut fast = vec![0.0; h + 1];
-        let mut slow = vec![0.0; h + 1];
+        let h = self.order.len();
+        let (fast, slow) = (&mut out.fast, &mut out.slow);
+        fast.clear();
+        fast.resize(h + 1, 0.0);
+        slow.clear();
+        slow.resize(h + 1, 0.0);
         for k in (0..h).rev() {
-            fast[k] = fast[k + 1] + amp[k];
+            fast[k] = fast[k + 1] + amp(k);
         }
         for k in 0..h {
             let l = self.labs[self.order[k]];
-            slow[k + 1] = slow[k] + amp[k] * l * l;
+            slow[k + 1] = slow[k] + amp(k) * l * l;
         }
-        amp.clear();
-        Slack { fast, slow, poly: if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 } }
+        out.poly = if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 };
     }
 
     /// Whether the response has a rigid-body (polynomial) part for output `q`.

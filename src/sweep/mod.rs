@@ -142,8 +142,9 @@ pub struct Sweep {
     pub file: String,
     /// FNV-1a hash of the file's text.
     pub file_hash: u64,
-    /// The scenario tables (without `sweep` and `limit`).
-    pub base: Table,
+    /// The scenario tables (without `sweep` and `limit`); private, because
+    /// `base_hash` caches its serialisation.
+    base: Table,
     /// The base scenario, validated.
     pub base_scenario: Scenario,
     /// Axes, outermost first; the height axis, if any, is last.
@@ -152,11 +153,18 @@ pub struct Sweep {
     pub limit: Option<LimitSpec>,
     /// Whether an axis sets `vehicle.body_mass` while none sets `vehicle.pitch_inertia`.
     scale_inertia: bool,
+    /// FNV-1a state after the serialised `base` (the prefix of every
+    /// [`Self::scenario_hash`]): serialising the tables for every row cost 3 % of a sweep.
+    base_hash: u64,
 }
 
 /// FNV-1a, 64 bit: a stable content hash (std's hasher may change between releases).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf29ce484222325;
+    fnv1a_from(0xcbf29ce484222325, bytes)
+}
+
+/// FNV-1a continued from state `h` (the hash of a prefix) over `bytes`.
+fn fnv1a_from(mut h: u64, bytes: &[u8]) -> u64 {
     for b in bytes {
         h ^= *b as u64;
         h = h.wrapping_mul(0x100000001b3);
@@ -381,6 +389,7 @@ impl Sweep {
         let mut sw = Sweep {
             file: file.to_string(),
             file_hash: fnv1a(text.as_bytes()),
+            base_hash: fnv1a(toml::to_string(&table).unwrap_or_default().as_bytes()),
             base: table,
             base_scenario,
             axes,
@@ -505,11 +514,12 @@ impl Sweep {
 
     /// Content hash of scenario `id`: the base file's tables and its swept values.
     pub fn scenario_hash(&self, id: u64) -> u64 {
-        let mut s = toml::to_string(&self.base).unwrap_or_default();
+        // The hash of `toml(base)` followed by "\n{k}={v}" per swept key.
+        let mut h = self.base_hash;
         for (k, v) in self.overrides(id) {
-            s.push_str(&format!("\n{k}={v}"));
+            h = fnv1a_from(h, format!("\n{k}={v}").as_bytes());
         }
-        fnv1a(s.as_bytes())
+        h
     }
 
     /// The swept keys in column order, and whether each holds text.
