@@ -477,26 +477,23 @@ impl Run<'_> {
             self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &sc.table, tr_tol[c.track], 0);
         }
         // Polish the peak times found in this segment (Newton on Q' = 0).
+        // A polish is a function of (output, sign, start): repeated for a
+        // track feeding two groups, or two tracks of one output, its result is reused.
+        let mut done: Vec<(usize, f64, f64, f64, f64)> = Vec::new();
         for (tr, g) in tracks.iter().flat_map(|tr| tr.groups().map(move |g| (tr, g))) {
             let best = self.best[g];
             let tau = best.t - t0;
             if !(tau > 0.0 && tau < end.tau) {
                 continue;
             }
-            let mut x = tau;
-            let zz = &mut sc.z;
-            for _ in 0..4 {
-                seg.exps(x, zz);
-                let d1 = seg.eval(tr.q, 1, x, zz);
-                let d2 = seg.eval(tr.q, 2, x, zz);
-                let nx = x - d1 / d2;
-                if tr.sign * d2 >= 0.0 || !(nx > 0.0 && nx < end.tau) || (nx - x).abs() > dt {
-                    break;
+            let (x, val) = match done.iter().find(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == tau) {
+                Some(d) => (d.3, d.4),
+                None => {
+                    let r = polish(seg, *tr, tau, end.tau, dt, &mut sc.z);
+                    done.push((tr.q, tr.sign, tau, r.0, r.1));
+                    r
                 }
-                x = nx;
-            }
-            seg.exps(x, zz);
-            let val = tr.sign * seg.eval(tr.q, 0, x, zz);
+            };
             if val >= best.value - 1e-13 * best.value.abs() {
                 self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
             }
@@ -578,6 +575,28 @@ impl Run<'_> {
             k += 1;
         }
     }
+}
+
+/// Newton on `Q' = 0` from `tau` (at most four steps, each shorter than
+/// `dt` and inside `(0, end)`): the polished time and the track's value there.
+fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64>) -> (f64, f64) {
+    let mut x = tau;
+    // `z` holds `e^{λ x}` for the current x after every step.
+    seg.exps(x, z);
+    for _ in 0..4 {
+        let d1 = seg.eval(tr.q, 1, x, z);
+        let d2 = seg.eval(tr.q, 2, x, z);
+        let nx = x - d1 / d2;
+        if tr.sign * d2 >= 0.0 || !(nx > 0.0 && nx < end) || (nx - x).abs() > dt {
+            break;
+        }
+        if nx == x {
+            break; // a fixed point: further steps repeat it
+        }
+        x = nx;
+        seg.exps(x, z);
+    }
+    (x, tr.sign * seg.eval(tr.q, 0, x, z))
 }
 
 fn exps_of(seg: &Segment, tau: f64) -> Vec<c64> {

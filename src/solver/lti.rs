@@ -634,15 +634,16 @@ impl Segment {
                 s += (acc[0] + acc[1]) + (acc[2] + acc[3]);
             }
             0 => {
-                for j in 0..self.h {
-                    s += w[j].re * z[j].re - w[j].im * z[j].im;
+                // Zipped slices: no bounds check per term (the sum's order is unchanged).
+                for (a, b) in w.iter().zip(&z[..self.h]) {
+                    s += a.re * b.re - a.im * b.im;
                 }
             }
             _ => {
-                for j in 0..self.h {
-                    let mut t = w[j] * z[j];
+                for ((a, b), l) in w.iter().zip(&z[..self.h]).zip(&self.lam) {
+                    let mut t = a * b;
                     for _ in 0..d {
-                        t *= self.lam[j];
+                        t *= l;
                     }
                     s += t.re;
                 }
