@@ -556,6 +556,11 @@ pub struct Slack {
     fast: Vec<f64>,
     slow: Vec<f64>,
     poly: f64,
+    /// Below this `w²/8` every mode is best bounded by its curvature (the
+    /// last split wins), so [`Self::at`] skips the search: the deep nodes of
+    /// a branch and bound, most of its calls. Set with a margin of 1e-9 below
+    /// the crossing, so the shortcut returns the very value the search would.
+    all_slow: f64,
 }
 
 impl Slack {
@@ -563,6 +568,10 @@ impl Slack {
     #[inline]
     pub fn at(&self, w: f64) -> f64 {
         let c2 = w * w / 8.0;
+        if c2 <= self.all_slow {
+            let h = self.fast.len() - 1;
+            return (2.0 * self.fast[h] + c2 * self.slow[h]) + c2 * self.poly;
+        }
         let mut best = f64::INFINITY;
         for k in 0..self.fast.len() {
             best = best.min(2.0 * self.fast[k] + c2 * self.slow[k]);
@@ -705,7 +714,7 @@ impl Segment {
 
     /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ where `|z_j| = za[j]`.
     pub fn slack_table(&self, q: usize, d: u32, za: &[f64]) -> Slack {
-        let mut out = Slack { fast: Vec::new(), slow: Vec::new(), poly: 0.0 };
+        let mut out = Slack::default();
         self.slack_table_into(q, d, za, &mut out);
         out
     }
@@ -732,6 +741,15 @@ impl Segment {
             slow[k + 1] = slow[k] + amp(k) * l * l;
         }
         out.poly = if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 };
+        // Split k beats the last one while 2 fast[k] + c2 slow[k] < c2 slow[h].
+        out.all_slow = (0..h)
+            .filter(|&k| slow[h] > slow[k])
+            .map(|k| 2.0 * fast[k] / (slow[h] - slow[k]))
+            .fold(f64::INFINITY, f64::min)
+            * (1.0 - 1e-9);
+        if !(out.all_slow >= 0.0) {
+            out.all_slow = 0.0;
+        }
     }
 
     /// Whether the response has a rigid-body (polynomial) part for output `q`.
