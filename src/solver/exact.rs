@@ -579,6 +579,7 @@ impl Run<'_> {
 
 /// Newton on `Q' = 0` from `tau` (at most four steps, each shorter than
 /// `dt` and inside `(0, end)`): the polished time and the track's value there.
+#[inline(never)]
 fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64>) -> (f64, f64) {
     let mut x = tau;
     // `z` holds `e^{λ x}` for the current x after every step.
@@ -648,7 +649,11 @@ fn first_bracket(
 }
 
 /// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:
-/// safeguarded Newton from the secant point, falling back on bisection.
+/// safeguarded Newton from the secant point; where a Newton step leaves the
+/// bracket, Newton from the bracket end of smaller |f|, and bisection only
+/// where that too falls outside. (With bisection as the only fallback, a root
+/// lying a rounding error inside one end — Newton from the far side of a
+/// curved function then aims just past it — took 40 more evaluations.)
 fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
     let eps = 4.0 * f64::EPSILON;
     let mut z = Vec::with_capacity(seg.h);
@@ -656,8 +661,8 @@ fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
         seg.exps(x, z);
         (e.sign * seg.eval(e.q, e.d, x, z), e.sign * seg.eval(e.q, e.d + 1, x, z))
     };
-    let (flo, _) = f(lo, &mut z);
-    let (fhi, _) = f(hi, &mut z);
+    let (mut flo, mut dlo) = f(lo, &mut z);
+    let (mut fhi, mut dhi) = f(hi, &mut z);
     let mut x = if flo > fhi { lo + (hi - lo) * flo / (flo - fhi) } else { 0.5 * (lo + hi) };
     if !(x > lo && x < hi) {
         x = 0.5 * (lo + hi);
@@ -665,22 +670,28 @@ fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
     for _ in 0..100 {
         let (fx, dx) = f(x, &mut z);
         if fx > 0.0 {
-            lo = x;
+            (lo, flo, dlo) = (x, fx, dx);
         } else {
-            hi = x;
+            (hi, fhi, dhi) = (x, fx, dx);
         }
         if fx == 0.0 || hi - lo <= eps * hi.abs().max(1.0) {
             return x;
         }
+        let inside = |n: f64| n > lo && n < hi;
         let nx = x - fx / dx;
-        if dx != 0.0 && nx > lo && nx < hi {
+        if dx != 0.0 && inside(nx) {
             if (nx - x).abs() <= eps * x.abs().max(1.0) {
                 return nx;
             }
             x = nx;
-        } else {
-            x = lo + 0.5 * (hi - lo);
+            continue;
         }
+        let (fe, de, xe) = if flo.abs() <= fhi.abs() { (flo, dlo, lo) } else { (fhi, dhi, hi) };
+        let ne = xe - fe / de;
+        if de != 0.0 && (ne - xe).abs() <= eps * xe.abs().max(1.0) {
+            return xe; // the root is at that end, to rounding
+        }
+        x = if de != 0.0 && inside(ne) { ne } else { lo + 0.5 * (hi - lo) };
     }
     x
 }
