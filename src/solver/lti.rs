@@ -747,7 +747,7 @@ impl Segment {
             .map(|k| 2.0 * fast[k] / (slow[h] - slow[k]))
             .fold(f64::INFINITY, f64::min)
             * (1.0 - 1e-9);
-        if !(out.all_slow >= 0.0) {
+        if out.all_slow.is_nan() || out.all_slow < 0.0 {
             out.all_slow = 0.0;
         }
     }
