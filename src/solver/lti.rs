@@ -318,7 +318,10 @@ impl ModalSystem {
             for j in 0..h {
                 let w = self.p[q * h + j] * seg.c[j];
                 seg.w.push(w);
-                seg.wabs.push(w.norm());
+                // |w| for the bounds: sqrt(re² + im²) is within an ulp of
+                // `norm` (hypot, which guards an overflow these weights never
+                // reach) at a fifth of its cost, and this runs n_out × h times per segment.
+                seg.wabs.push((w.re * w.re + w.im * w.im).sqrt());
             }
             let (mut p0, mut p1, mut p2) = (0.0, 0.0, 0.0);
             for c in 0..r {
