@@ -1,27 +1,67 @@
 #!/usr/bin/env bash
-# Sweep throughput on this machine: scenarios/s of `bumpsweep run` on the
-# 10,000-scenario T-beam height benchmark (10 modes, t_end = 5 s, summary
-# only, Parquet written), with and without the per-group reuse of the
-# eigendecompositions, and with rk4 at dt = 1e-4 s on a 100-scenario subset;
-# then the space model: sweeps/bench-deck-heights.toml (five girders, 8
-# harmonics, the 3-D truck, two 1,000-height groups).
+# Sweep throughput on this machine, scenarios/s of `bumpsweep run` (summary
+# only, Parquet written), each benchmark run ROUNDS times (default 3), the
+# median and the best printed:
+#   tbeam    sweeps/bench-tbeam-heights.toml: 5 laterals x 2,000 heights, 10 modes, t_end 5 s
+#   mixed    sweeps/bench-mixed.toml: lateral x body mass x span x contact law x 400 heights
+#   fresh    the tbeam benchmark's first 1,000 scenarios with --no-reuse (every
+#            scenario assembles and diagonalises its model: the fresh-scenario cost)
+#   rk4      100 scenarios with rk4 at dt = 1e-4 s
+#   deck     sweeps/bench-deck-heights.toml: the space model, 2 x 1,000 heights
+#
+#   scripts/bench-sweep.sh                      this checkout, 2 threads
+#   BASE=/path/to/old/bumpsweep scripts/bench-sweep.sh
+#                                               before/after in one run: the two
+#                                               binaries alternate, round by round
+#   THREADS=1 ROUNDS=5 ONLY="tbeam mixed" scripts/bench-sweep.sh
+#
+# The machines are shared VMs whose speed drifts by 15-30 % within minutes:
+# compare only numbers from one run of this script, and prefer instruction
+# counts (valgrind --tool=callgrind, see docs/performance.md) for small changes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}
+rounds=${ROUNDS:-3}
+only=${ONLY:-"tbeam mixed fresh rk4 deck"}
 cargo build --release -q
-bin=target/release/bumpsweep
+bins=(target/release/bumpsweep)
+if [ -n "${BASE:-}" ]; then
+    bins=("$BASE" target/release/bumpsweep)
+fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "== exact, reuse across heights"
-# The first line of each run's report is the throughput; read it from the
-# whole output (`| head -1` under pipefail killed the run and the script).
-first() { "$@" | sed -n 1p; }
-first $bin run sweeps/bench-tbeam-heights.toml --out "$tmp/reuse" --threads "$threads" -q
-echo "== exact, no reuse"
-first $bin run sweeps/bench-tbeam-heights.toml --out "$tmp/noreuse" --threads "$threads" --no-reuse -q
-echo "== rk4, dt = 1e-4 s (100 scenarios)"
-sed -e 's/^count = 2000/count = 20/' -e 's/"bump.height" = { from = 0.0, to = 0.25, count = 2000 }/"bump.height" = { from = 0.0, to = 0.25, count = 20 }/' \
+sed -e 's/count = 2000 }/count = 200 }/' sweeps/bench-tbeam-heights.toml > "$tmp/fresh.toml"
+sed -e 's/"bump.height" = { from = 0.0, to = 0.25, count = 2000 }/"bump.height" = { from = 0.0, to = 0.25, count = 20 }/' \
     -e 's/^method = "exact"/method = "rk4"\ndt = 1.0e-4/' sweeps/bench-tbeam-heights.toml > "$tmp/rk4.toml"
-first $bin run "$tmp/rk4.toml" --out "$tmp/rk4" --threads "$threads" -q
-echo "== space model, exact, reuse across heights (2,000 scenarios)"
-first $bin run sweeps/bench-deck-heights.toml --out "$tmp/deck" --threads "$threads" -q
+
+# One run's throughput, read from the first line of its report (the whole
+# output is read: `| head -1` under pipefail killed the run and the script).
+rate() {
+    rm -rf "$tmp/out"
+    "$@" --out "$tmp/out" --threads "$threads" -q | sed -n 1p | sed -E 's/.*\(([0-9]+)\/s.*/\1/'
+}
+bench() {
+    local name=$1
+    shift
+    declare -A all=()
+    for _ in $(seq "$rounds"); do
+        for b in "${bins[@]}"; do
+            all[$b]="${all[$b]:-} $(rate "$b" run "$@")"
+        done
+    done
+    for b in "${bins[@]}"; do
+        echo "$name  $b: $(echo ${all[$b]} | tr ' ' '\n' | sort -n |
+            awk '{a[NR]=$1} END {printf "median %d/s, best %d/s (%d runs)", a[int((NR+1)/2)], a[NR], NR}')"
+    done
+}
+for b in $only; do
+    case $b in
+        tbeam) bench "tbeam " sweeps/bench-tbeam-heights.toml ;;
+        mixed) bench "mixed " sweeps/bench-mixed.toml ;;
+        fresh) bench "fresh " "$tmp/fresh.toml" --no-reuse ;;
+        rk4) bench "rk4   " "$tmp/rk4.toml" ;;
+        deck) bench "deck  " sweeps/bench-deck-heights.toml ;;
+        *) echo "unknown benchmark $b" >&2; exit 2 ;;
+    esac
+done
+echo "($threads threads; $(nproc) CPUs; $(date -u +%FT%TZ))"
