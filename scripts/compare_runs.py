@@ -1,15 +1,20 @@
 #!/usr/bin/env python3
 """Compares two `bumpsweep run` directories column by column, on every
 dataset they both have (summary, girders, limits.parquet): per float column
-the largest relative difference |a - b| / max(|a|, |b|) (0 = bit for bit),
-per other column the number of rows that differ. How a faster version is
+the largest relative difference |a - b| / max(|a|, |b|) (0 = bit for bit)
+and, in brackets, the largest difference relative to the column's scale
+(its largest |value|: a least moment of -101 N·m beside peaks of 1.5 MN·m is
+compared at the scale of the moments); per other column the number of rows
+that differ. How a faster version is
 checked against the one before it (issue 8: peaks within 1e-12 relative).
 
     python3 scripts/compare_runs.py OLD_DIR NEW_DIR [--tol 1e-12] [--peaks-only]
 
 Exit status 1 when a peak column (`peak_*`, `min_*`, `*_moment_Nm`,
 `*_deflection_m`, `*_accel_m_s2`, `*_force_N`, `daf`, `*strain*`) differs by
-more than --tol, or any integer/text column differs. Needs pyarrow.
+more than --tol at its scale, or an integer/text column differs (a tire that
+just touches 0 N may count one lift-off more in one version: such rows are
+listed). Needs pyarrow.
 """
 import math, os, sys, struct
 import pyarrow.dataset as ds
@@ -53,25 +58,31 @@ for name in sorted(set(A) & set(B)):
         x, y = a[c].to_pylist(), b[c].to_pylist()
         if all(isinstance(v, float) or v is None for v in x + y) and any(isinstance(v, float) for v in x):
             r = 0.0
+            d = 0.0
+            scale = max([abs(u) for u in x + y if u is not None and math.isfinite(u)] or [0.0])
             for u, v in zip(x, y):
                 if u is None or v is None or (math.isnan(u) and math.isnan(v)):
                     if (u is None) != (v is None):
-                        r = math.inf
+                        r = d = math.inf
                     continue
                 if struct.pack("<d", u) != struct.pack("<d", v):
                     r = max(r, abs(u - v) / max(abs(u), abs(v), 1e-300))
+                    d = max(d, abs(u - v) / max(scale, 1e-300))
             if r == 0.0:
                 same += 1
             else:
-                worst.append((r, c))
-                if is_peak(c) and r > tol:
+                worst.append((r, f"{c} [{d:.1e}]"))
+                if is_peak(c) and d > tol:
                     bad = True
         else:
             n = sum(u != v for u, v in zip(x, y))
             if n == 0:
                 same += 1
             else:
-                worst.append((math.inf, f"{c} ({n} rows)"))
+                ids = [i for i, (u, v) in enumerate(zip(x, y)) if u != v][:5]
+                key = "scenario_id" if "scenario_id" in a.column_names else None
+                rows = [a[key][i].as_py() for i in ids] if key else ids
+                worst.append((math.inf, f"{c} ({n} rows, e.g. {rows})"))
                 if c not in ("warnings",):
                     bad = True
     worst.sort(reverse=True)

@@ -94,3 +94,62 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     forward_solve(l, n, b);
     backward_solve(l, n, b);
 }
+
+/// LU factorisation with partial pivoting of a small dense complex matrix
+/// (row-major n × n) in place, the row exchanges in `piv`; false if a pivot
+/// is exactly zero or not finite. Written out because faer's general LU costs
+/// more in set-up than in arithmetic at the sizes of one contact set (n ≤ 40).
+pub fn clu_in_place(a: &mut [faer::c64], n: usize, piv: &mut [usize]) -> bool {
+    for k in 0..n {
+        let (mut p, mut best) = (k, -1.0);
+        for i in k..n {
+            let v = a[i * n + k].norm_sqr();
+            if v > best {
+                (p, best) = (i, v);
+            }
+        }
+        piv[k] = p;
+        if !(best > 0.0 && best.is_finite()) {
+            return false;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let inv = faer::c64::new(1.0, 0.0) / a[k * n + k];
+        for i in k + 1..n {
+            let f = a[i * n + k] * inv;
+            a[i * n + k] = f;
+            if f != faer::c64::new(0.0, 0.0) {
+                let (top, rest) = a.split_at_mut(i * n);
+                let (rk, ri) = (&top[k * n + k + 1..k * n + n], &mut rest[k + 1..n]);
+                for (x, y) in ri.iter_mut().zip(rk) {
+                    *x -= f * y;
+                }
+            }
+        }
+    }
+    true
+}
+
+/// Solves `A x = b` in place with the factor of [`clu_in_place`].
+pub fn clu_solve(lu: &[faer::c64], n: usize, piv: &[usize], b: &mut [faer::c64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= lu[i * n + k] * b[k];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= lu[i * n + k] * b[k];
+        }
+        b[i] = s / lu[i * n + i];
+    }
+}

@@ -689,7 +689,19 @@ fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
         let (fe, de, xe) = if flo.abs() <= fhi.abs() { (flo, dlo, lo) } else { (fhi, dhi, hi) };
         let ne = xe - fe / de;
         if de != 0.0 && (ne - xe).abs() <= eps * xe.abs().max(1.0) {
-            return xe; // the root is at that end, to rounding
+            // The root is at that end, to rounding. The time returned must
+            // be on the crossed side (f ≤ 0): a switch applied where its
+            // function has not yet changed sign is undone at once, and the
+            // tire chatters. So from lo, step to the next point the bracket
+            // test accepts.
+            if xe == hi {
+                return hi;
+            }
+            x = lo + eps * lo.abs().max(1.0);
+            if x >= hi {
+                return hi;
+            }
+            continue;
         }
         x = if de != 0.0 && inside(ne) { ne } else { lo + 0.5 * (hi - lo) };
     }

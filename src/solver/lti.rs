@@ -152,7 +152,15 @@ impl ModalSystem {
         });
         // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
-        let fast = if quadratic && m <= QUADRATIC_MAX { quadratic_eigen(&a, &kf, &ctil, m) } else { None };
+        let fast = if quadratic && m <= QUADRATIC_MAX {
+            let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
+            let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
+            let all = a.eigenvalues();
+            clear_avx_state();
+            all.ok().and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
+        } else {
+            None
+        };
         let (lam, fac, v_half, vinv_half) = match fast {
             Some(sp) => sp,
             None => full_eigen(&a, m, &dscale, mask)?,
@@ -393,26 +401,17 @@ fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
     (2 * pairs + reals == all.len()).then_some((keep, fac))
 }
 
-fn frobenius(a: &Mat<f64>) -> f64 {
-    let mut s = 0.0;
-    for j in 0..a.ncols() {
-        for i in 0..a.nrows() {
-            s += a[(i, j)] * a[(i, j)];
-        }
-    }
-    s.sqrt()
-}
-
-/// The fast path: eigenvalues of the balanced first-order matrix `a`, then
-/// each eigenvector from the quadratic problem `(λ² + λ C + K) v = 0` (inverse
-/// iteration at the computed λ) and, since C and K are symmetric, its left
-/// eigenvector in closed form, `l = [(λ + C) v; v]`, so that `V⁻¹` needs no
-/// inversion. None — and the caller falls back on the full eigendecomposition
-/// — when eigenvalues nearly coincide or any check on accuracy fails.
-fn quadratic_eigen(a: &Mat<f64>, kf: &Mat<f64>, cf: &Mat<f64>, m: usize) -> Option<Spectral> {
-    let all = a.eigenvalues().ok()?;
-    clear_avx_state();
-    let (keep, fac) = classify(&all)?;
+/// The fast path: the eigenvalues `all` (all 2m, of the balanced
+/// first-order matrix), then each eigenvector from the
+/// quadratic problem `(λ² + λ C + K) v = 0` (inverse iteration at the
+/// computed λ) and, since C and K are symmetric, its left eigenvector in
+/// closed form, `l = [(λ + C) v; v]`, so that `V⁻¹` needs no inversion. None
+/// — and the caller falls back on the full eigendecomposition — when
+/// eigenvalues nearly coincide or any check on accuracy fails. The m × m
+/// complex LUs are written out ([`crate::linalg::clu_in_place`]): faer's
+/// general LU and matrix set-up cost ~5× the arithmetic at these sizes.
+fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spectral> {
+    let (keep, fac) = classify(all)?;
     let h = keep.len();
     for x in 0..h {
         for y in 0..x {
@@ -422,52 +421,66 @@ fn quadratic_eigen(a: &Mat<f64>, kf: &Mat<f64>, cf: &Mat<f64>, m: usize) -> Opti
             }
         }
     }
-    let (knorm, cnorm) = (frobenius(kf), frobenius(cf));
+    let norm = |a: &[f64]| a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let (knorm, cnorm) = (norm(kf), norm(cf));
     let lam: Vec<c64> =
         keep.iter().map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] }).collect();
-    let mut v_half = vec![c64::new(0.0, 0.0); 2 * m * h];
-    let mut vinv_half = vec![c64::new(0.0, 0.0); h * 2 * m];
+    let zero = c64::new(0.0, 0.0);
+    let mut v_half = vec![zero; 2 * m * h];
+    let mut vinv_half = vec![zero; h * 2 * m];
+    let mut q = vec![zero; m * m];
+    let mut lu = vec![zero; m * m];
+    let mut piv = vec![0usize; m];
+    let mut v = vec![zero; m];
+    let mut cv = vec![zero; m];
     for (c, &l) in lam.iter().enumerate() {
-        let q = Mat::<c64>::from_fn(m, m, |i, k| {
-            let d = if i == k { l * l } else { c64::new(0.0, 0.0) };
-            d + l * cf[(i, k)] + kf[(i, k)]
-        });
-        let lu = q.partial_piv_lu();
-        let mut v = Mat::<c64>::from_fn(m, 1, |i, _| c64::new(1.0 + 0.37 * i as f64, 0.1 * (i % 3) as f64));
+        for r in 0..m {
+            for k in 0..m {
+                q[r * m + k] = c64::new(kf[r * m + k], 0.0) + l * cf[r * m + k];
+            }
+            q[r * m + r] += l * l;
+        }
+        lu.copy_from_slice(&q);
+        if !crate::linalg::clu_in_place(&mut lu, m, &mut piv) {
+            return None;
+        }
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = c64::new(1.0 + 0.37 * i as f64, 0.1 * (i % 3) as f64);
+        }
         for _ in 0..2 {
-            v = faer::linalg::solvers::Solve::solve(&lu, &v);
-            let n = (0..m).map(|i| v[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+            crate::linalg::clu_solve(&lu, m, &piv, &mut v);
+            let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
             if !(n.is_finite() && n > 0.0) {
-                clear_avx_state();
                 return None;
             }
-            for i in 0..m {
-                v[(i, 0)] /= n;
-            }
+            v.iter_mut().for_each(|x| *x /= n);
         }
-        let qv = &q * &v;
-        let cv = Mat::<c64>::from_fn(m, 1, |i, _| (0..m).map(|k| v[(k, 0)] * cf[(i, k)]).sum());
-        clear_avx_state();
-        let res = (0..m).map(|i| qv[(i, 0)].norm_sqr()).sum::<f64>().sqrt();
+        let mut res = 0.0;
+        for r in 0..m {
+            let qv: c64 = (0..m).map(|k| q[r * m + k] * v[k]).sum();
+            res += qv.norm_sqr();
+            cv[r] = (0..m).map(|k| v[k] * cf[r * m + k]).sum();
+        }
+        let res = f64::sqrt(res);
         if res.is_nan() || res > 1e-10 * (l.norm_sqr() + l.norm() * cnorm + knorm) {
             return None;
         }
         // lᵀ r = vᵀ(λ + C)v + λ vᵀv (transposes, not conjugates).
-        let mut vtv = c64::new(0.0, 0.0);
-        let mut vcv = c64::new(0.0, 0.0);
+        let mut vtv = zero;
+        let mut vcv = zero;
         for i in 0..m {
-            vtv += v[(i, 0)] * v[(i, 0)];
-            vcv += v[(i, 0)] * cv[(i, 0)];
+            vtv += v[i] * v[i];
+            vcv += v[i] * cv[i];
         }
         let denom = l * vtv * 2.0 + vcv;
         if denom.norm().is_nan() || denom.norm() <= 1e-8 * (2.0 * l.norm() + cnorm) {
             return None;
         }
         for i in 0..m {
-            v_half[c * 2 * m + i] = v[(i, 0)];
-            v_half[c * 2 * m + m + i] = l * v[(i, 0)];
-            vinv_half[c * 2 * m + i] = (l * v[(i, 0)] + cv[(i, 0)]) / denom;
-            vinv_half[c * 2 * m + m + i] = v[(i, 0)] / denom;
+            v_half[c * 2 * m + i] = v[i];
+            v_half[c * 2 * m + m + i] = l * v[i];
+            vinv_half[c * 2 * m + i] = (l * v[i] + cv[i]) / denom;
+            vinv_half[c * 2 * m + m + i] = v[i] / denom;
         }
     }
     // The expansion must reproduce an arbitrary state: Σ fac Re(r (l·y)) = y.
