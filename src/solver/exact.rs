@@ -284,6 +284,34 @@ struct Scratch {
     table: Slack,
     /// `e^{λ τ}` for the peak polish.
     z: Vec<c64>,
+    /// `e^{λ e}` at the far end of a branch-and-bound interval.
+    ze: Vec<c64>,
+}
+
+/// A polished point of a track: (τ in s, the track's value, the size of its
+/// slope there; infinite when the polish stopped short).
+type Polished = (f64, f64, f64);
+
+/// Polishes made in a segment: (output, sign, start time in s, result).
+type PolishMemo = Vec<(usize, f64, f64, Polished)>;
+
+/// What [`Run::refine`] knows of a candidate's track on its grid step.
+struct Shape<'a> {
+    /// Chord bound by width.
+    slack: &'a Slack,
+    /// Bound on the third derivative's size over the step.
+    m3: f64,
+    /// Per track, its polished point in this segment: (τ in s, NaN if none;
+    /// the track's value there; the size of its slope there), filled by
+    /// `refine` when it first needs it.
+    peak: &'a std::cell::RefCell<Vec<Polished>>,
+    /// This candidate's track.
+    track: usize,
+    /// End of the segment and scan grid, s (for the polish).
+    end: f64,
+    dt: f64,
+    /// Tolerance on beating the best.
+    tol: f64,
 }
 
 impl Run<'_> {
@@ -462,6 +490,17 @@ impl Run<'_> {
             std::mem::swap(&mut fa_ev, &mut fb_ev);
         };
 
+        // Polish the best point of every track first (Newton on Q' = 0), so
+        // that the branch and bound below prunes against values exact to
+        // rounding, and knows each track's polished peak: an interval that
+        // holds it, or on which the track is concave and monotone, cannot
+        // hold anything higher (see `refine`). Before, every peak was
+        // bisected some sixteen levels deep, two or three nodes wide.
+        // A polish is a function of (output, sign, start): repeated for a
+        // track feeding two groups, or two tracks of one output, its result
+        // is reused; a polished point is its own result.
+        let mut done: PolishMemo = Vec::new();
+        let peak = std::cell::RefCell::new(vec![(f64::NAN, 0.0, 0.0) as Polished; tracks.len()]);
         // Resolve the candidate intervals, most promising first.
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         for c in &cands {
@@ -471,33 +510,20 @@ impl Run<'_> {
             if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tr_tol[c.track] {
                 continue;
             }
-            seg.slack_table_into(tr.q, 0, &sc.zas[c.at..c.at + h], &mut sc.table);
+            let za = &sc.zas[c.at..c.at + h];
+            seg.slack_table_into(tr.q, 0, za, &mut sc.table);
+            // Bound on the third derivative over the grid step (|z| only decays from a).
+            let m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9);
             let (table, e) = if c.full { (Some(sys.halving.as_slice()), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
-            self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &sc.table, tr_tol[c.track], 0);
+            let shape =
+                Shape { slack: &sc.table, m3, peak: &peak, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
+            self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, (&mut sc.ze, &mut sc.z));
         }
-        // Polish the peak times found in this segment (Newton on Q' = 0).
-        // A polish is a function of (output, sign, start): repeated for a
-        // track feeding two groups, or two tracks of one output, its result is reused.
-        let mut done: Vec<(usize, f64, f64, f64, f64)> = Vec::new();
-        for (tr, g) in tracks.iter().flat_map(|tr| tr.groups().map(move |g| (tr, g))) {
-            let best = self.best[g];
-            let tau = best.t - t0;
-            if !(tau > 0.0 && tau < end.tau) {
-                continue;
-            }
-            let (x, val) = match done.iter().find(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == tau) {
-                Some(d) => (d.3, d.4),
-                None => {
-                    let r = polish(seg, *tr, tau, end.tau, dt, &mut sc.z);
-                    done.push((tr.q, tr.sign, tau, r.0, r.1));
-                    r
-                }
-            };
-            if val >= best.value - 1e-13 * best.value.abs() {
-                self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
-            }
-        }
+        // Polish what the branch and bound raised (a point already polished
+        // is looked up, not solved again).
+        let mut peak = peak.into_inner();
+        self.polish_all(seg, &tracks, t0, end.tau, dt, &mut done, &mut peak, &mut sc.z);
         self.scratch = sc;
         if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
             self.sample(sys, seg, contact, t0, end.tau, dt_out);
@@ -505,11 +531,71 @@ impl Run<'_> {
         end
     }
 
+    /// Polishes the best point of every group found in this segment by
+    /// its track (see [`polish`]), recording in `peak[i]` the stationary
+    /// point of track i it reached, and in `done` the polishes made.
+    #[allow(clippy::too_many_arguments)]
+    fn polish_all(
+        &mut self,
+        seg: &Segment,
+        tracks: &[Track],
+        t0: f64,
+        end: f64,
+        dt: f64,
+        done: &mut PolishMemo,
+        peak: &mut [Polished],
+        z: &mut Vec<c64>,
+    ) {
+        for (i, tr) in tracks.iter().enumerate() {
+            for g in tr.groups() {
+                let best = self.best[g];
+                let tau = best.t - t0;
+                if !(tau > 0.0 && tau < end) {
+                    continue;
+                }
+                // A bisection point a rounding error above this track's
+                // polished peak, next to it, is that peak: keep its time.
+                let (px, pv, ps) = peak[i];
+                if ps.is_finite() && (tau - px).abs() <= 1e-3 * dt && best.value - pv <= 1e-13 * best.value.abs() {
+                    self.best[g] = Extremum::from(best.value.max(pv), t0 + px, tr.q);
+                    continue;
+                }
+                let r = match done.iter().find(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == best.t) {
+                    Some(d) => d.3,
+                    None => {
+                        let r = polish(seg, *tr, tau, end, dt, z);
+                        done.push((tr.q, tr.sign, best.t, r));
+                        r
+                    }
+                };
+                let (x, val, _) = r;
+                if val >= best.value - 1e-13 * best.value.abs() {
+                    self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
+                    if r.2.is_finite() {
+                        peak[i] = r;
+                    }
+                    let t = self.best[g].t;
+                    if !done.iter().any(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == t) {
+                        done.push((tr.q, tr.sign, t, r));
+                    }
+                }
+            }
+        }
+    }
+
     /// Branch and bound for the maximum of track `tr` on `[c, min(e, end)]`:
     /// an interval whose end values plus its slack cannot beat the best is
     /// dropped. Past `end` (where the segment stopped inside a grid step)
     /// nothing is evaluated; `fe` is then the value at `end`, and the chord
     /// bound of the wider interval still holds for the clipped one.
+    ///
+    /// Below the top level an interval on which the track is provably
+    /// concave, `Q'' ≤ -k < 0` (`k = -(Q''(c) + w M3)`, [`Shape::m3`]
+    /// bounding the third derivative), is bounded by the parabola of
+    /// curvature -k through an end value and slope, or through the track's
+    /// polished point: `Q(x) + Q'(x)²/(2k)`. That bound shrinks as w²·w
+    /// near a maximum instead of the chord's w², so a peak is resolved a
+    /// few levels down instead of some sixteen.
     #[allow(clippy::too_many_arguments)]
     fn refine(
         &mut self,
@@ -520,16 +606,61 @@ impl Run<'_> {
         (e, fe): (f64, f64),
         end: f64,
         table: Option<&[Vec<c64>]>,
-        slack: &Slack,
-        tol: f64,
+        shape: &Shape,
         depth: u32,
+        (ze, zp): (&mut Vec<c64>, &mut Vec<c64>),
     ) {
-        if depth >= 60 || fc.max(fe) + slack.at(e - c) <= self.best[tr.group].value + tol {
+        if depth >= 60 || fc.max(fe) + shape.slack.at(e - c) <= self.best[tr.group].value + shape.tol {
             return;
+        }
+        if depth >= 1 {
+            // Concave with margin k: Q(y) ≤ Q(x) + Q'(x)(y - x) - k (y - x)²/2
+            // from either end x, whose largest value is Q(x) + Q'(x)²/(2k)
+            // where the slope points inward (Q(x) where it points out).
+            let w = e - c;
+            let k = -(tr.sign * seg.eval(tr.q, 2, c, zc) + w * shape.m3);
+            if k > 0.0 {
+                let top = self.best[tr.group].value + shape.tol;
+                let (px, pv, ps) = shape.peak.borrow()[shape.track];
+                if c <= px && px <= e && pv + ps * ps / (2.0 * k) <= top {
+                    return;
+                }
+                let d1c = tr.sign * seg.eval(tr.q, 1, c, zc);
+                if fc + d1c.max(0.0).powi(2) / (2.0 * k) <= top {
+                    return;
+                }
+                // The far end only when the interval is not clipped at the
+                // segment's end (then `fe` is the value at `end`, not at e).
+                if let Some(t) = table.filter(|t| (depth as usize) < t.len() && e <= end) {
+                    ze.clear();
+                    ze.extend(zc.iter().zip(&t[depth as usize]).map(|(a, b)| a * b));
+                    let d1e = tr.sign * seg.eval(tr.q, 1, e, ze);
+                    if fe + d1e.min(0.0).powi(2) / (2.0 * k) <= top {
+                        return;
+                    }
+                    if d1c > 0.0 && d1e < 0.0 && !(c <= px && px <= e) {
+                        // The track's maximum on [c, e] is its one stationary
+                        // point: Newton from the higher end finds it (and
+                        // the final polish then only looks it up).
+                        let start = if fc >= fe { c } else { e };
+                        let r = polish(seg, tr, start, shape.end, shape.dt, zp);
+                        if r.0 >= c && r.0 <= e && r.2.is_finite() {
+                            for g in tr.groups() {
+                                self.offer(g, r.1, t0 + r.0, tr.q);
+                            }
+                            shape.peak.borrow_mut()[shape.track] = r;
+                            let top = self.best[tr.group].value + shape.tol;
+                            if r.1 + r.2 * r.2 / (2.0 * k) <= top {
+                                return;
+                            }
+                        }
+                    }
+                }
+            }
         }
         let m = 0.5 * (c + e);
         if m >= end {
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fe), end, table, slack, tol, depth + 1);
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fe), end, table, shape, depth + 1, (ze, zp));
             return;
         }
         let mut zm = std::mem::take(&mut self.pool[depth as usize]);
@@ -538,15 +669,12 @@ impl Run<'_> {
         for g in tr.groups() {
             self.offer(g, fm, t0 + m, tr.q);
         }
-        let left = |s: &mut Self| s.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, slack, tol, depth + 1);
-        let right =
-            |s: &mut Self, zm: &[c64]| s.refine(seg, tr, t0, (m, fm, zm), (e, fe), end, table, slack, tol, depth + 1);
         if fc >= fe {
-            left(self);
-            right(self, &zm);
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp));
+            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp));
         } else {
-            right(self, &zm);
-            left(self);
+            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp));
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp));
         }
         self.pool[depth as usize] = zm;
     }
@@ -577,27 +705,37 @@ impl Run<'_> {
     }
 }
 
-/// Newton on `Q' = 0` from `tau` (at most four steps, each shorter than
-/// `dt` and inside `(0, end)`): the polished time and the track's value there.
-#[inline(never)]
-fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64>) -> (f64, f64) {
+/// Newton on `Q' = 0` from `tau` (at most eight steps, each shorter than
+/// `dt` and inside `(0, end)`): the polished time, the track's value there
+/// and the size of its slope there (signed track, so that a branch and
+/// bound can bound what a concave interval around it holds), or a slope of
+/// infinity when the iteration stopped short of a stationary point.
+fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64>) -> Polished {
     let mut x = tau;
     // `z` holds `e^{λ x}` for the current x after every step.
     seg.exps(x, z);
-    for _ in 0..4 {
-        let d1 = seg.eval(tr.q, 1, x, z);
+    let mut d1 = seg.eval(tr.q, 1, x, z);
+    let mut settled = false;
+    for _ in 0..8 {
         let d2 = seg.eval(tr.q, 2, x, z);
         let nx = x - d1 / d2;
         if tr.sign * d2 >= 0.0 || !(nx > 0.0 && nx < end) || (nx - x).abs() > dt {
             break;
         }
-        if nx == x {
+        let step = (nx - x).abs();
+        if step == 0.0 {
+            settled = true;
             break; // a fixed point: further steps repeat it
         }
         x = nx;
         seg.exps(x, z);
+        d1 = seg.eval(tr.q, 1, x, z);
+        if step <= 4.0 * f64::EPSILON * x.abs().max(1e-3) {
+            settled = true;
+            break;
+        }
     }
-    (x, tr.sign * seg.eval(tr.q, 0, x, z))
+    (x, tr.sign * seg.eval(tr.q, 0, x, z), if settled { d1.abs() } else { f64::INFINITY })
 }
 
 fn exps_of(seg: &Segment, tau: f64) -> Vec<c64> {
