@@ -640,9 +640,9 @@ impl Run<'_> {
                     }
                     if d1c > 0.0 && d1e < 0.0 && !(c <= px && px <= e) {
                         // The track's maximum on [c, e] is its one stationary
-                        // point: Newton from the higher end finds it (and
-                        // the final polish then only looks it up).
-                        let start = if fc >= fe { c } else { e };
+                        // point: Newton from the secant root of Q' finds it
+                        // (and the final polish then only looks it up).
+                        let start = (c + (e - c) * d1c / (d1c - d1e)).clamp(c, e);
                         let r = polish(seg, tr, start, shape.end, shape.dt, zp);
                         if r.0 >= c && r.0 <= e && r.2.is_finite() {
                             for g in tr.groups() {
