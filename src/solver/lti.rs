@@ -314,6 +314,8 @@ impl ModalSystem {
         seg.lam.clear();
         seg.lam.extend_from_slice(&self.lam);
         seg.w.clear();
+        seg.w1.clear();
+        seg.w2.clear();
         seg.wabs.clear();
         seg.poly.clear();
         seg.konst.clear();
@@ -326,6 +328,9 @@ impl ModalSystem {
             for j in 0..h {
                 let w = self.p[q * h + j] * seg.c[j];
                 seg.w.push(w);
+                let w1 = w * self.lam[j];
+                seg.w1.push(w1);
+                seg.w2.push(w1 * self.lam[j]);
                 // |w| for the bounds: sqrt(re² + im²) is within an ulp of
                 // `norm` (hypot, which guards an overflow these weights never
                 // reach) at a fifth of its cost, and this runs n_out × h times per segment.
@@ -611,6 +616,11 @@ pub struct Segment {
     pub n_out: usize,
     /// Weights `w_{q,j}` (n_out × h).
     pub w: Vec<c64>,
+    /// `w λ` and `w λ²`: the weights of the first and second derivatives
+    /// (the branch and bound's concavity tests and the polish evaluate them
+    /// at every node; multiplying by λ there cost a fifth of a sweep).
+    w1: Vec<c64>,
+    w2: Vec<c64>,
     /// Their moduli.
     pub wabs: Vec<f64>,
     /// Moduli of the eigenvalues.
@@ -630,7 +640,7 @@ impl Segment {
         z.extend(self.lam.iter().map(|l| (l * tau).exp()));
     }
 
-    /// The `d`-th time derivative (d ≤ 2) of output `q` at `tau`, with `z = e^{λ τ}`.
+    /// The `d`-th time derivative of output `q` at `tau`, with `z = e^{λ τ}`.
     #[inline]
     pub fn eval(&self, q: usize, d: u32, tau: f64, z: &[c64]) -> f64 {
         let w = &self.w[q * self.h..(q + 1) * self.h];
@@ -638,7 +648,8 @@ impl Segment {
         let mut s = match d {
             0 => self.konst[q] + p0 + tau * (p1 + tau * p2),
             1 => p1 + 2.0 * p2 * tau,
-            _ => 2.0 * p2,
+            2 => 2.0 * p2,
+            _ => 0.0, // the rigid-body part is quadratic in τ
         };
         match d {
             0 if self.h >= WIDE => {
@@ -661,6 +672,12 @@ impl Segment {
             0 => {
                 // Zipped slices: no bounds check per term (the sum's order is unchanged).
                 for (a, b) in w.iter().zip(&z[..self.h]) {
+                    s += a.re * b.re - a.im * b.im;
+                }
+            }
+            1 | 2 => {
+                let wd = if d == 1 { &self.w1 } else { &self.w2 };
+                for (a, b) in wd[q * self.h..(q + 1) * self.h].iter().zip(&z[..self.h]) {
                     s += a.re * b.re - a.im * b.im;
                 }
             }
