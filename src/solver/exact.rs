@@ -337,7 +337,11 @@ impl Run<'_> {
         }
         let h = seg.h;
         let dt = self.opts.grid.expect("grid set in solve_with");
-        let step: Vec<c64> = seg.lam.iter().map(|l| (l * dt).exp()).collect();
+        // e^{λ Δ}: the halving table's first row when it is this grid's (the same values).
+        let step: Vec<c64> = match sys.halving.first() {
+            Some(t) if sys.grid == dt && t.len() == h => t.clone(),
+            _ => seg.lam.iter().map(|l| (l * dt).exp()).collect(),
+        };
         let step_abs: Vec<f64> = step.iter().map(|s| s.norm()).collect();
         let mut z = vec![c64::new(1.0, 0.0); h];
         let mut za = vec![1.0; h];
