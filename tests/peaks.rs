@@ -1,0 +1,92 @@
+//! The exact integrator's peaks against dense sampling of the same process:
+//! an oracle for the branch and bound, its concavity pruning and the Newton
+//! polish (issue 8 changed all three). The history (every 20 µs) is sampled
+//! from the closed form without any peak search, so
+//!
+//! - no sample may exceed a reported maximum (or undercut a minimum) beyond
+//!   rounding, 1e-12 of the quantity's scale: a missed peak fails here;
+//! - the parabola through the best sample and its two neighbours, whose
+//!   vertex is within O(Δt³ Q''') of the true extremum, must agree with the
+//!   reported value to 1e-7 of the scale: a value found where the process
+//!   never goes fails here.
+//!
+//! The cases include the two rows of the height benchmark where a first
+//! version of the concavity pruning evaluated past a segment's end (1e-4 of
+//! the scale, caught by `scripts/compare_runs.py`); that version's exact
+//! path to the error was not reproduced through `run_scenario`, so this test
+//! is not claimed to catch it.
+
+mod common;
+use common::*;
+
+/// (largest sample, the parabola's vertex value at it), for `sign` = 1 (max) or -1 (min).
+fn sampled_extreme(v: &[f64], sign: f64) -> (f64, f64) {
+    let (i, best) =
+        v.iter().enumerate().map(|(i, x)| (i, sign * x)).fold((0, f64::MIN), |a, b| if b.1 > a.1 { b } else { a });
+    if i == 0 || i + 1 >= v.len() {
+        return (best, best);
+    }
+    let (a, b, c) = (sign * v[i - 1], best, sign * v[i + 1]);
+    let curv = a - 2.0 * b + c;
+    let vertex = if curv < 0.0 { b - (c - a) * (c - a) / (8.0 * curv) } else { b };
+    (best, vertex)
+}
+
+fn check(name: &str, what: &str, reported: f64, samples: &[f64], sign: f64) {
+    let scale = samples.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (best, vertex) = sampled_extreme(samples, sign);
+    let rep = sign * reported;
+    assert!(best <= rep + 1e-12 * scale, "{name}: {what}: a sample {best} beyond the reported {rep} (scale {scale})");
+    assert!(
+        (rep - vertex).abs() <= 1e-7 * scale,
+        "{name}: {what}: reported {rep} vs the sampled parabola's {vertex} (scale {scale})"
+    );
+}
+
+#[test]
+fn peaks_are_the_extremes_of_the_densely_sampled_process() {
+    // sweeps/bench-tbeam-heights.toml without its [sweep] table.
+    let bench = include_str!("../sweeps/bench-tbeam-heights.toml").split("[sweep]").next().unwrap_or("").to_string();
+    let mut cases = Vec::new();
+    for h in ["0.02", "0.08", "0.15", "0.23"] {
+        for contact in ["\"unilateral\"", "\"bilateral\""] {
+            cases.push((format!("tbeam h={h} {contact}"), TBEAM, h, contact));
+        }
+    }
+    for h in ["0.05", "0.2"] {
+        cases.push((format!("3-axle slab h={h}"), TRUCK3, h, "\"unilateral\""));
+    }
+    // The two rows of sweeps/bench-tbeam-heights.toml where the first try
+    // found a least moment beyond the segment's end (lateral 1.5 and 2.3 m).
+    for (lat, h) in [("1.5", "0.157328664332"), ("2.3", "0.154202101051")] {
+        cases.push((format!("bench lateral {lat} h={h}"), bench.as_str(), h, "\"unilateral\""));
+    }
+    for (name, base, h, contact) in cases {
+        let lateral = name.strip_prefix("bench lateral ").and_then(|r| r.split(' ').next()).unwrap_or("");
+        let mut over = vec![
+            ("bump.height", h),
+            ("solver.method", "\"exact\""),
+            ("solver.contact", contact),
+            ("solver.t_end", "1.5"),
+            ("solver.output_dt", "2.0e-5"),
+        ];
+        if !lateral.is_empty() {
+            over.push(("bump.lateral", lateral));
+        }
+        let sc = scenario(base, &over);
+        let (_, r) = solve(&sc);
+        let (_, rh) = solve_history(&sc);
+        let hist = rh.history.as_ref().expect("history");
+        // The history run follows the whole horizon (no early stop): the
+        // same summary, to rounding.
+        assert!(rel(rh.peak_moment.value, r.peak_moment.value) < 1e-12, "{name}: early stop changed the peak");
+        check(&name, "peak moment", r.peak_moment.value, &hist.moment, 1.0);
+        check(&name, "least moment", r.min_moment.value, &hist.moment, -1.0);
+        check(&name, "peak deflection", r.peak_deflection.value, &hist.deflection, 1.0);
+        let all_tires: Vec<f64> = hist.tire.iter().flatten().copied().collect();
+        let scale = all_tires.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let top = all_tires.iter().fold(f64::MIN, |m, x| m.max(*x));
+        assert!(top <= r.peak_tire_force.value + 1e-12 * scale, "{name}: a tire sample above the peak tire force");
+        assert!(r.peak_tire_force.value - top <= 1e-3 * scale, "{name}: peak tire force not reached by the samples");
+    }
+}
