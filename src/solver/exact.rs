@@ -109,7 +109,15 @@ pub fn solve_with(
     drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
-        run: Run { model, opts, best, history, pool: vec![Vec::new(); 61], scratch: Scratch::default() },
+        run: Run {
+            model,
+            opts,
+            best,
+            history,
+            pool: vec![Vec::new(); 61],
+            scratch: Scratch::default(),
+            peaks: Vec::new(),
+        },
         seg: Segment::default(),
         mask: 0,
         u: Vec::new(),
@@ -269,6 +277,9 @@ struct Run<'a> {
     /// Scratch storage reused across segments (allocating it per grid
     /// step or candidate cost a sixth of a sweep).
     scratch: Scratch,
+    /// Per track of the current segment, its polished stationary point
+    /// (NaN time if none yet).
+    peaks: Vec<Polished>,
 }
 
 /// Buffers of [`Run::segment`], kept between segments.
@@ -301,11 +312,7 @@ struct Shape<'a> {
     slack: &'a Slack,
     /// Bound on the third derivative's size over the step.
     m3: f64,
-    /// Per track, its polished point in this segment: (τ in s, NaN if none;
-    /// the track's value there; the size of its slope there), filled by
-    /// `refine` when it first needs it.
-    peak: &'a std::cell::RefCell<Vec<Polished>>,
-    /// This candidate's track.
+    /// This candidate's track (its index into [`Run::peaks`]).
     track: usize,
     /// End of the segment and scan grid, s (for the polish).
     end: f64,
@@ -338,9 +345,13 @@ impl Run<'_> {
         let h = seg.h;
         let dt = self.opts.grid.expect("grid set in solve_with");
         // e^{λ Δ}: the halving table's first row when it is this grid's (the same values).
-        let step: Vec<c64> = match sys.halving.first() {
-            Some(t) if sys.grid == dt && t.len() == h => t.clone(),
-            _ => seg.lam.iter().map(|l| (l * dt).exp()).collect(),
+        let own: Vec<c64>;
+        let step: &[c64] = match sys.halving.first() {
+            Some(t) if sys.grid == dt && t.len() == h => t,
+            _ => {
+                own = seg.lam.iter().map(|l| (l * dt).exp()).collect();
+                &own
+            }
         };
         let step_abs: Vec<f64> = step.iter().map(|s| s.norm()).collect();
         let mut z = vec![c64::new(1.0, 0.0); h];
@@ -494,17 +505,11 @@ impl Run<'_> {
             std::mem::swap(&mut fa_ev, &mut fb_ev);
         };
 
-        // Polish the best point of every track first (Newton on Q' = 0), so
-        // that the branch and bound below prunes against values exact to
-        // rounding, and knows each track's polished peak: an interval that
-        // holds it, or on which the track is concave and monotone, cannot
-        // hold anything higher (see `refine`). Before, every peak was
-        // bisected some sixteen levels deep, two or three nodes wide.
-        // A polish is a function of (output, sign, start): repeated for a
-        // track feeding two groups, or two tracks of one output, its result
-        // is reused; a polished point is its own result.
-        let mut done: PolishMemo = Vec::new();
-        let peak = std::cell::RefCell::new(vec![(f64::NAN, 0.0, 0.0) as Polished; tracks.len()]);
+        // Each track's polished stationary point in this segment, found by
+        // `refine` on the first concave interval that holds one and used by
+        // the final polish (see `polish_all`).
+        self.peaks.clear();
+        self.peaks.resize(tracks.len(), (f64::NAN, 0.0, 0.0));
         // Resolve the candidate intervals, most promising first.
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         for c in &cands {
@@ -520,14 +525,12 @@ impl Run<'_> {
             let m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9);
             let (table, e) = if c.full { (Some(sys.halving.as_slice()), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
-            let shape =
-                Shape { slack: &sc.table, m3, peak: &peak, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
+            let shape = Shape { slack: &sc.table, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
             self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, (&mut sc.ze, &mut sc.z));
         }
-        // Polish what the branch and bound raised (a point already polished
-        // is looked up, not solved again).
-        let mut peak = peak.into_inner();
-        self.polish_all(seg, &tracks, t0, end.tau, dt, &mut done, &mut peak, &mut sc.z);
+        // Polish the peak times found in this segment (Newton on Q' = 0); a
+        // point the branch and bound already polished is kept, not solved again.
+        self.polish_all(seg, &tracks, t0, end.tau, dt, &mut sc.z);
         self.scratch = sc;
         if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
             self.sample(sys, seg, contact, t0, end.tau, dt_out);
@@ -536,20 +539,11 @@ impl Run<'_> {
     }
 
     /// Polishes the best point of every group found in this segment by
-    /// its track (see [`polish`]), recording in `peak[i]` the stationary
-    /// point of track i it reached, and in `done` the polishes made.
-    #[allow(clippy::too_many_arguments)]
-    fn polish_all(
-        &mut self,
-        seg: &Segment,
-        tracks: &[Track],
-        t0: f64,
-        end: f64,
-        dt: f64,
-        done: &mut PolishMemo,
-        peak: &mut [Polished],
-        z: &mut Vec<c64>,
-    ) {
+    /// its track (see [`polish`]). A polish is a function of (output, sign,
+    /// start): repeated for a track feeding two groups, or two tracks of
+    /// one output, its result is reused, and a polished point is its own result.
+    fn polish_all(&mut self, seg: &Segment, tracks: &[Track], t0: f64, end: f64, dt: f64, z: &mut Vec<c64>) {
+        let mut done: PolishMemo = Vec::new();
         for (i, tr) in tracks.iter().enumerate() {
             for g in tr.groups() {
                 let best = self.best[g];
@@ -559,7 +553,7 @@ impl Run<'_> {
                 }
                 // A bisection point a rounding error above this track's
                 // polished peak, next to it, is that peak: keep its time.
-                let (px, pv, ps) = peak[i];
+                let (px, pv, ps) = self.peaks[i];
                 if ps.is_finite() && (tau - px).abs() <= 1e-3 * dt && best.value - pv <= 1e-13 * best.value.abs() {
                     self.best[g] = Extremum::from(best.value.max(pv), t0 + px, tr.q);
                     continue;
@@ -576,7 +570,7 @@ impl Run<'_> {
                 if val >= best.value - 1e-13 * best.value.abs() {
                     self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
                     if r.2.is_finite() {
-                        peak[i] = r;
+                        self.peaks[i] = r;
                     }
                     let t = self.best[g].t;
                     if !done.iter().any(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == t) {
@@ -625,7 +619,7 @@ impl Run<'_> {
             let k = -(tr.sign * seg.eval(tr.q, 2, c, zc) + w * shape.m3);
             if k > 0.0 {
                 let top = self.best[tr.group].value + shape.tol;
-                let (px, pv, ps) = shape.peak.borrow()[shape.track];
+                let (px, pv, ps) = self.peaks[shape.track];
                 if c <= px && px <= e && pv + ps * ps / (2.0 * k) <= top {
                     return;
                 }
@@ -652,7 +646,7 @@ impl Run<'_> {
                             for g in tr.groups() {
                                 self.offer(g, r.1, t0 + r.0, tr.q);
                             }
-                            shape.peak.borrow_mut()[shape.track] = r;
+                            self.peaks[shape.track] = r;
                             let top = self.best[tr.group].value + shape.tol;
                             if r.1 + r.2 * r.2 / (2.0 * k) <= top {
                                 return;

@@ -718,7 +718,7 @@ impl Segment {
     /// of width `width` starting at a τ where `|z_j| = za[j]`, from the chord
     /// through its end values (see [`Slack`]); `buf` is scratch space.
     pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64, buf: &mut Vec<f64>) -> f64 {
-        // The same sums, in the same order, as `slack_table(q, d, za).at(width)`,
+        // The same sums, in the same order, as `slack_table_into(q, d, za, ..)` then `at(width)`,
         // in a caller's buffer: this runs for every grid step and event.
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let amp = |k: usize| {
@@ -745,14 +745,8 @@ impl Segment {
         best + c2 * if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 }
     }
 
-    /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ where `|z_j| = za[j]`.
-    pub fn slack_table(&self, q: usize, d: u32, za: &[f64]) -> Slack {
-        let mut out = Slack::default();
-        self.slack_table_into(q, d, za, &mut out);
-        out
-    }
-
-    /// [`Self::slack_table`] into `out`, reusing its storage.
+    /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ
+    /// where `|z_j| = za[j]`, into `out` (its storage reused).
     pub fn slack_table_into(&self, q: usize, d: u32, za: &[f64], out: &mut Slack) {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let amp = |k: usize| {
