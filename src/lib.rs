@@ -33,6 +33,7 @@
 // iterator form clippy suggests obscures the equations they transcribe.
 #![allow(clippy::needless_range_loop)]
 
+pub mod cexp;
 pub mod checks;
 pub mod error;
 pub mod io;

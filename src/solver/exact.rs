@@ -71,10 +71,24 @@ fn midpoint_exps(seg: &Segment, table: Option<&[Vec<c64>]>, za: &[c64], depth: u
     }
 }
 
-/// Cache of diagonalised contact configurations of one model (and scan grid).
+/// Cache of diagonalised contact configurations of one model (and scan
+/// grid), and the solver's buffers, which keep their allocations from one
+/// scenario to the next (a height group's ~200 allocations per scenario were
+/// ~5 % of a sweep).
 #[derive(Default)]
 pub struct SystemCache {
     systems: Vec<ModalSystem>,
+    spare: Spare,
+}
+
+/// The buffers a solve leaves for the next one.
+#[derive(Default)]
+struct Spare {
+    scratch: Scratch,
+    pool: Vec<Vec<c64>>,
+    seg: Segment,
+    u: Vec<f64>,
+    v: Vec<f64>,
 }
 
 impl SystemCache {
@@ -106,22 +120,16 @@ pub fn solve_with(
     let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
     let coupled = coupled_first(cache.get(model, model.all_contact(), grid)?);
+    let Spare { scratch, mut pool, seg, u, v } = std::mem::take(&mut cache.spare);
+    pool.resize_with(61, Vec::new);
     drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
-        run: Run {
-            model,
-            opts,
-            best,
-            history,
-            pool: vec![Vec::new(); 61],
-            scratch: Scratch::default(),
-            peaks: Vec::new(),
-        },
-        seg: Segment::default(),
+        run: Run { model, opts, best, history, pool, scratch, peaks: Vec::new() },
+        seg,
         mask: 0,
-        u: Vec::new(),
-        v: Vec::new(),
+        u,
+        v,
         tau: 0.0,
     })
 }
@@ -144,8 +152,10 @@ impl Propagator for Closed<'_, '_> {
     fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
         self.mask = mask;
         self.cache.get(model, mask, self.grid)?.start(u, v, &mut self.seg);
-        self.u = u.to_vec();
-        self.v = v.to_vec();
+        self.u.clear();
+        self.u.extend_from_slice(u);
+        self.v.clear();
+        self.v.extend_from_slice(v);
         Ok(())
     }
 
@@ -173,9 +183,9 @@ impl Propagator for Closed<'_, '_> {
             .collect();
         let sys = self.cache.get(model, self.mask, self.grid)?;
         let end = self.run.segment(sys, seg, contact, (evs, &ev_tol), t0, t_end - t0);
-        let mut z = Vec::new();
-        seg.exps(end.tau, &mut z);
-        sys.state(seg, end.tau, &z, &mut self.u, &mut self.v);
+        let z = &mut self.run.scratch.z;
+        seg.exps(end.tau, z);
+        sys.state(seg, end.tau, z, &mut self.u, &mut self.v);
         self.tau = end.tau;
         Ok(SegEnd { t: t0 + end.tau, event: end.event, stopped: end.stopped })
     }
@@ -190,7 +200,9 @@ impl Propagator for Closed<'_, '_> {
     }
 
     fn results(self) -> (Extrema, Option<History>) {
-        (self.run.best, self.run.history)
+        let Run { best, history, pool, scratch, .. } = self.run;
+        self.cache.spare = Spare { scratch, pool, seg: self.seg, u: self.u, v: self.v };
+        (best, history)
     }
 }
 
@@ -297,6 +309,37 @@ struct Scratch {
     z: Vec<c64>,
     /// `e^{λ e}` at the far end of a branch-and-bound interval.
     ze: Vec<c64>,
+    /// The scan's per-segment vectors.
+    scan: ScanBufs,
+}
+
+/// The per-segment vectors of the scan in [`Run::segment`] (one allocation
+/// each per run instead of per segment: ~20 allocations a segment were ~4 %
+/// of a sweep).
+#[derive(Default)]
+struct ScanBufs {
+    step_abs: Vec<f64>,
+    z: Vec<c64>,
+    za: Vec<f64>,
+    zb: Vec<c64>,
+    tr_tol: Vec<f64>,
+    tr_slack: Vec<f64>,
+    ev_slack: Vec<f64>,
+    fa_tr: Vec<f64>,
+    fa_ev: Vec<f64>,
+    fb_tr: Vec<f64>,
+    fb_ev: Vec<f64>,
+    cands: Vec<Cand>,
+    live_tr: Vec<bool>,
+    live_ev: Vec<bool>,
+    slot: Vec<usize>,
+    raw: Vec<f64>,
+}
+
+/// Refills `v` from `it`, keeping its allocation.
+fn refill<T>(v: &mut Vec<T>, it: impl IntoIterator<Item = T>) {
+    v.clear();
+    v.extend(it);
 }
 
 /// A polished point of a track: (τ in s, the track's value, the size of its
@@ -349,43 +392,68 @@ impl Run<'_> {
         let step: &[c64] = match sys.halving.first() {
             Some(t) if sys.grid == dt && t.len() == h => t,
             _ => {
-                own = seg.lam.iter().map(|l| (l * dt).exp()).collect();
+                own = seg.lam.iter().map(|l| crate::cexp::cexp(l * dt)).collect();
                 &own
             }
         };
-        let step_abs: Vec<f64> = step.iter().map(|s| s.norm()).collect();
-        let mut z = vec![c64::new(1.0, 0.0); h];
-        let mut za = vec![1.0; h];
-        let mut zb = vec![c64::new(0.0, 0.0); h];
-        let tr_tol: Vec<f64> = tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)).collect();
         let mut sc = std::mem::take(&mut self.scratch);
         sc.zs.clear();
         sc.zas.clear();
-        let mut tr_slack: Vec<f64> = tracks.iter().map(|tr| seg.slack(tr.q, 0, &za, dt, &mut sc.slack)).collect();
-        let mut ev_slack: Vec<f64> = evs.iter().map(|e| seg.slack(e.q, e.d, &za, dt, &mut sc.slack)).collect();
-        let mut fa_tr: Vec<f64> = tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, &z)).collect();
-        let mut fa_ev: Vec<f64> = evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, &z)).collect();
+        let mut bufs = std::mem::take(&mut sc.scan);
+        let ScanBufs {
+            step_abs,
+            z,
+            za,
+            zb,
+            tr_tol,
+            tr_slack,
+            ev_slack,
+            fa_tr,
+            fa_ev,
+            fb_tr,
+            fb_ev,
+            cands,
+            live_tr,
+            live_ev,
+            slot,
+            raw,
+        } = &mut bufs;
+        refill(step_abs, step.iter().map(|s| s.norm()));
+        refill(z, std::iter::repeat_n(c64::new(1.0, 0.0), h));
+        refill(za, std::iter::repeat_n(1.0, h));
+        refill(zb, std::iter::repeat_n(c64::new(0.0, 0.0), h));
+        refill(tr_tol, tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)));
+        refill(tr_slack, tracks.iter().map(|tr| seg.slack(tr.q, 0, za, dt, &mut sc.slack)));
+        refill(ev_slack, evs.iter().map(|e| seg.slack(e.q, e.d, za, dt, &mut sc.slack)));
+        refill(fa_tr, tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, z)));
+        refill(fa_ev, evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, z)));
         for (i, tr) in tracks.iter().enumerate() {
             for g in tr.groups() {
                 self.offer(g, fa_tr[i], t0, tr.q);
             }
         }
-        let mut fb_tr = fa_tr.clone();
-        let mut fb_ev = fa_ev.clone();
-        let mut cands: Vec<Cand> = Vec::new();
+        refill(fb_tr, fa_tr.iter().copied());
+        refill(fb_ev, fa_ev.iter().copied());
+        cands.clear();
         let stoppable = self.opts.early_stop
             && self.history.is_none()
             && sys.rigid() == 0
             && contact.in_stage3()
             && contact.tire_window()
             && !evs.iter().any(|e| e.d != 0);
-        let mut live_tr = vec![true; tracks.len()];
+        refill(live_tr, std::iter::repeat_n(true, tracks.len()));
         // Tracks of one output (a maximum and a minimum, or two windows)
         // share one evaluation per grid point: `slot[i]` is the first track
         // with track i's output, whose raw value `raw` holds for this point.
-        let slot: Vec<usize> = tracks.iter().map(|tr| tracks.iter().position(|o| o.q == tr.q).unwrap_or(0)).collect();
-        let mut raw = vec![f64::NAN; tracks.len()];
-        let mut live_ev = vec![true; evs.len()];
+        refill(slot, tracks.iter().map(|tr| tracks.iter().position(|o| o.q == tr.q).unwrap_or(0)));
+        refill(raw, std::iter::repeat_n(f64::NAN, tracks.len()));
+        refill(live_ev, std::iter::repeat_n(true, evs.len()));
+        // Plain slices in the loop (the swaps below exchange the references).
+        let (mut z, mut zb, za, step_abs) = (&mut z[..], &mut zb[..], &mut za[..], &step_abs[..]);
+        let (mut fa_tr, mut fb_tr, mut fa_ev, mut fb_ev) =
+            (&mut fa_tr[..], &mut fb_tr[..], &mut fa_ev[..], &mut fb_ev[..]);
+        let (tr_tol, tr_slack, ev_slack) = (&tr_tol[..], &mut tr_slack[..], &mut ev_slack[..]);
+        let (live_tr, live_ev, slot, raw) = (&mut live_tr[..], &mut live_ev[..], &slot[..], &mut raw[..]);
         let mut a = 0.0;
         let mut steps = 0usize;
         let end = loop {
@@ -397,11 +465,11 @@ impl Run<'_> {
                     zb[j] = z[j] * step[j];
                 }
             } else {
-                seg.exps(b, &mut zb);
+                seg.exps_into(b, zb);
             }
             for (i, e) in evs.iter().enumerate() {
                 if live_ev[i] {
-                    fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, &zb);
+                    fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, zb);
                 }
             }
             // Earliest event in (a, b].
@@ -411,17 +479,9 @@ impl Run<'_> {
                     continue;
                 }
                 let table = full.then_some(sys.halving.as_slice());
-                if let Some((lo, hi)) = first_bracket(
-                    seg,
-                    e,
-                    table,
-                    (a, fa_ev[i], &z),
-                    (b, fb_ev[i], &zb),
-                    &za,
-                    ev_tol[i],
-                    0,
-                    &mut sc.slack,
-                ) {
+                if let Some((lo, hi)) =
+                    first_bracket(seg, e, table, (a, fa_ev[i], z), (b, fb_ev[i], zb), za, ev_tol[i], 0, &mut sc.slack)
+                {
                     let root = refine_root(seg, e, lo, hi);
                     if first.is_none_or(|f| root < f.0) {
                         first = Some((root, i));
@@ -430,7 +490,7 @@ impl Run<'_> {
             }
             if let Some((te, _)) = first {
                 b = te;
-                seg.exps(b, &mut zb);
+                seg.exps_into(b, zb);
             }
             raw.iter_mut().for_each(|r| *r = f64::NAN);
             let mut saved: Option<usize> = None;
@@ -439,7 +499,7 @@ impl Run<'_> {
                     continue;
                 }
                 if raw[slot[i]].is_nan() {
-                    raw[slot[i]] = seg.eval(tr.q, 0, b, &zb);
+                    raw[slot[i]] = seg.eval(tr.q, 0, b, zb);
                 }
                 fb_tr[i] = tr.sign * raw[slot[i]];
                 for g in tr.groups() {
@@ -448,8 +508,8 @@ impl Run<'_> {
                 let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
                 if ub > self.best[tr.group].value + tr_tol[i] {
                     let at = *saved.get_or_insert_with(|| {
-                        sc.zs.extend_from_slice(&z);
-                        sc.zas.extend_from_slice(&za);
+                        sc.zs.extend_from_slice(z);
+                        sc.zas.extend_from_slice(za);
                         sc.zs.len() - h
                     });
                     cands.push(Cand {
@@ -479,8 +539,8 @@ impl Run<'_> {
                 // segment; when all are, the summary is final.
                 for (i, tr) in tracks.iter().enumerate() {
                     if live_tr[i] {
-                        tr_slack[i] = seg.slack(tr.q, 0, &za, dt, &mut sc.slack);
-                        let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, &za);
+                        tr_slack[i] = seg.slack(tr.q, 0, za, dt, &mut sc.slack);
+                        let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, za);
                         if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
                             live_tr[i] = false;
                         }
@@ -488,14 +548,14 @@ impl Run<'_> {
                 }
                 for (i, e) in evs.iter().enumerate() {
                     if live_ev[i] {
-                        ev_slack[i] = seg.slack(e.q, e.d, &za, dt, &mut sc.slack);
-                        let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, &za);
+                        ev_slack[i] = seg.slack(e.q, e.d, za, dt, &mut sc.slack);
+                        let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, za);
                         if e.d == 0 && !seg.has_poly(e.q) && low > 0.0 {
                             live_ev[i] = false;
                         }
                     }
                 }
-                if stoppable && !live_tr.iter().chain(&live_ev).any(|l| *l) {
+                if stoppable && !live_tr.iter().chain(live_ev.iter()).any(|l| *l) {
                     break ClosedEnd { tau: b, event: None, stopped: true };
                 }
             }
@@ -512,7 +572,7 @@ impl Run<'_> {
         self.peaks.resize(tracks.len(), (f64::NAN, 0.0, 0.0));
         // Resolve the candidate intervals, most promising first.
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
-        for c in &cands {
+        for c in cands.iter() {
             let tr = tracks[c.track];
             // `refine` would return at once: its slack is at most this one
             // (widened for |e^{λ Δ}| a rounding above 1 in an undamped mode).
@@ -531,6 +591,7 @@ impl Run<'_> {
         // Polish the peak times found in this segment (Newton on Q' = 0); a
         // point the branch and bound already polished is kept, not solved again.
         self.polish_all(seg, &tracks, t0, end.tau, dt, &mut sc.z);
+        sc.scan = bufs;
         self.scratch = sc;
         if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
             self.sample(sys, seg, contact, t0, end.tau, dt_out);

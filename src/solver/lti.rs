@@ -137,7 +137,7 @@ impl ModalSystem {
         // (the eigenvalues are unchanged; their accuracy no longer suffers from
         // the spread of the girder's ω_n²).
         let om: Vec<f64> = (0..m).map(|i| kf[(i, i)].sqrt()).collect();
-        let a = Mat::<f64>::from_fn(2 * m, 2 * m, |i, j| {
+        let a = |i: usize, j: usize| {
             if i < m {
                 if j == m + i {
                     om[i]
@@ -149,21 +149,20 @@ impl ModalSystem {
             } else {
                 -ctil[(i - m, j - m)] * om[j - m] / om[i - m]
             }
-        });
+        };
         // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
         let fast = if quadratic && m <= QUADRATIC_MAX {
             let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
             let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
-            let all = a.eigenvalues();
-            clear_avx_state();
-            all.ok().and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
+            let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
+            crate::linalg::real_eigenvalues(&mut ar, 2 * m).and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
         } else {
             None
         };
         let (lam, fac, v_half, vinv_half) = match fast {
             Some(sp) => sp,
-            None => full_eigen(&a, m, &dscale, mask)?,
+            None => full_eigen(&Mat::<f64>::from_fn(2 * m, 2 * m, a), m, &dscale, mask)?,
         };
         let h = lam.len();
         let mut xp = vec![0.0; 2 * m];
@@ -262,7 +261,7 @@ impl ModalSystem {
         self.halving = (0..=HALVINGS)
             .map(|d| {
                 let w = dt / (1u64 << d) as f64;
-                self.lam.iter().map(|l| (l * w).exp()).collect()
+                self.lam.iter().map(|l| crate::cexp::cexp(l * w)).collect()
             })
             .collect();
     }
@@ -637,7 +636,14 @@ impl Segment {
     /// Fills `z` with `e^{λ_j τ}`.
     pub fn exps(&self, tau: f64, z: &mut Vec<c64>) {
         z.clear();
-        z.extend(self.lam.iter().map(|l| (l * tau).exp()));
+        z.extend(self.lam.iter().map(|l| crate::cexp::cexp(l * tau)));
+    }
+
+    /// Writes `e^{λ_j τ}` into `z` (of length at least h).
+    pub fn exps_into(&self, tau: f64, z: &mut [c64]) {
+        for (x, l) in z.iter_mut().zip(&self.lam) {
+            *x = crate::cexp::cexp(l * tau);
+        }
     }
 
     /// The `d`-th time derivative of output `q` at `tau`, with `z = e^{λ τ}`.
