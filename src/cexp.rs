@@ -59,10 +59,25 @@ const INV_FACT: [f64; 19] = [
 /// `e^x`.
 #[inline]
 pub fn exp(x: f64) -> f64 {
-    if !(-708.0..=709.0).contains(&x) {
+    if !exp_in_range(x) {
         return x.exp();
     }
-    let kf = (x * std::f64::consts::LOG2_E + SHIFTER) - SHIFTER;
+    exp_core(x)
+}
+
+/// Whether [`exp_core`] applies (false for NaN).
+#[inline]
+fn exp_in_range(x: f64) -> bool {
+    (-708.0..=709.0).contains(&x)
+}
+
+/// `e^x` for x in −708..=709, branch-free (so that a loop of it vectorises).
+#[inline]
+fn exp_core(x: f64) -> f64 {
+    let t = x * std::f64::consts::LOG2_E + SHIFTER;
+    let kf = t - SHIFTER;
+    // t = SHIFTER + k exactly, so its bits are SHIFTER's plus k.
+    let k = t.to_bits().wrapping_sub(SHIFTER.to_bits());
     let r = (x - kf * LN2_HI) - kf * LN2_LO;
     // Taylor through r¹³: the next term is < 5e-18 at |r| = 0.347.
     let f = &INV_FACT;
@@ -70,16 +85,30 @@ pub fn exp(x: f64) -> f64 {
     let p = f[5] + r * (f[6] + r * (f[7] + r * (f[8] + r * p)));
     let p = f[0] + r * (f[1] + r * (f[2] + r * (f[3] + r * (f[4] + r * p))));
     // 2^k for k in −1021..=1023 (the range above keeps it normal).
-    p * f64::from_bits(((kf as i64 + 1023) as u64) << 52)
+    p * f64::from_bits(k.wrapping_add(1023) << 52)
 }
 
 /// `(sin y, cos y)`.
 #[inline]
 pub fn sin_cos(y: f64) -> (f64, f64) {
-    if y.is_nan() || y.abs() > 1e6 {
+    if !sin_cos_in_range(y) {
         return y.sin_cos();
     }
-    let kf = (y * std::f64::consts::FRAC_2_PI + SHIFTER) - SHIFTER;
+    sin_cos_core(y)
+}
+
+/// Whether [`sin_cos_core`] applies (false for NaN).
+#[inline]
+fn sin_cos_in_range(y: f64) -> bool {
+    y.abs() <= 1e6
+}
+
+/// `(sin y, cos y)` for |y| ≤ 10⁶, branch-free.
+#[inline]
+fn sin_cos_core(y: f64) -> (f64, f64) {
+    let t = y * std::f64::consts::FRAC_2_PI + SHIFTER;
+    let kf = t - SHIFTER;
+    let k = t.to_bits().wrapping_sub(SHIFTER.to_bits());
     let r = ((y - kf * PIO2_1) - kf * PIO2_2) - kf * PIO2_3;
     let s = r * r;
     let f = &INV_FACT;
@@ -91,12 +120,14 @@ pub fn sin_cos(y: f64) -> (f64, f64) {
     let pc = f[10] - s * (f[12] - s * (f[14] - s * (f[16] - s * f[18])));
     let pc = f[2] - s * (f[4] - s * (f[6] - s * (f[8] - s * pc)));
     let cos = 1.0 - s * pc;
-    match (kf as i64) & 3 {
-        0 => (sin, cos),
-        1 => (cos, -sin),
-        2 => (-sin, -cos),
-        _ => (-cos, sin),
-    }
+    // Quadrant k mod 4: (sin, cos), (cos, −sin), (−sin, −cos), (−cos, sin),
+    // by bit masks rather than a branch.
+    let odd = 0u64.wrapping_sub(k & 1);
+    let (sb, cb) = (sin.to_bits(), cos.to_bits());
+    let (s0, c0) = ((sb & !odd) | (cb & odd), (cb & !odd) | (sb & odd));
+    let sign_s = (k & 2) << 62;
+    let sign_c = (k.wrapping_add(1) & 2) << 62;
+    (f64::from_bits(s0 ^ sign_s), f64::from_bits(c0 ^ sign_c))
 }
 
 /// `e^z` for complex `z`.
@@ -105,6 +136,25 @@ pub fn cexp(z: c64) -> c64 {
     let m = exp(z.re);
     let (s, c) = sin_cos(z.im);
     c64::new(m * c, m * s)
+}
+
+/// `out_j = e^{λ_j τ}` for all j (`out` at least as long as `lam`): one
+/// branch-free loop when every argument is in range, which the compiler
+/// vectorises.
+pub fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
+    let ok = lam.iter().all(|l| exp_in_range(l.re * tau) & sin_cos_in_range(l.im * tau));
+    if ok {
+        for (o, l) in out.iter_mut().zip(lam) {
+            let z = l * tau;
+            let m = exp_core(z.re);
+            let (s, c) = sin_cos_core(z.im);
+            *o = c64::new(m * c, m * s);
+        }
+    } else {
+        for (o, l) in out.iter_mut().zip(lam) {
+            *o = cexp(l * tau);
+        }
+    }
 }
 
 #[cfg(test)]
@@ -154,6 +204,19 @@ mod tests {
         assert_eq!(sin_cos(0.0), (0.0, 1.0));
         assert_eq!(sin_cos(2e6), 2e6f64.sin_cos());
         assert!(sin_cos(f64::NAN).0.is_nan());
+    }
+
+    #[test]
+    fn all_exponentials_at_once_are_the_single_ones() {
+        let mut rng = Lcg(9);
+        let lam: Vec<c64> = (0..37).map(|_| c64::new(-50.0 * rng.unit(), 5000.0 * (rng.unit() - 0.5))).collect();
+        for tau in [0.0, 1e-3, 0.37, 5.0, 30.0, 1e3] {
+            let mut out = vec![c64::new(0.0, 0.0); lam.len()];
+            cexp_all(&lam, tau, &mut out);
+            for (o, l) in out.iter().zip(&lam) {
+                assert_eq!(*o, cexp(l * tau), "τ = {tau}, λ = {l}");
+            }
+        }
     }
 
     #[test]

@@ -563,6 +563,23 @@ fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: Conta
 
 pub use crate::linalg::clear_avx_state;
 
+/// `x^d` by repeated squaring, the same products in the same order as
+/// `f64::powi` (compiler-builtins' `__powidf2`), but inlined: the call was 1 % of a sweep.
+#[inline]
+fn ipow(mut x: f64, mut d: u32) -> f64 {
+    let mut r = 1.0;
+    loop {
+        if d & 1 != 0 {
+            r *= x;
+        }
+        d >>= 1;
+        if d == 0 {
+            return r;
+        }
+        x *= x;
+    }
+}
+
 fn fac_is_real(l: c64) -> bool {
     l.im.abs() <= 1e-12 * l.norm()
 }
@@ -636,14 +653,13 @@ impl Segment {
     /// Fills `z` with `e^{λ_j τ}`.
     pub fn exps(&self, tau: f64, z: &mut Vec<c64>) {
         z.clear();
-        z.extend(self.lam.iter().map(|l| crate::cexp::cexp(l * tau)));
+        z.resize(self.lam.len(), c64::new(0.0, 0.0));
+        crate::cexp::cexp_all(&self.lam, tau, z);
     }
 
     /// Writes `e^{λ_j τ}` into `z` (of length at least h).
     pub fn exps_into(&self, tau: f64, z: &mut [c64]) {
-        for (x, l) in z.iter_mut().zip(&self.lam) {
-            *x = crate::cexp::cexp(l * tau);
-        }
+        crate::cexp::cexp_all(&self.lam, tau, z);
     }
 
     /// The `d`-th time derivative of output `q` at `tau`, with `z = e^{λ τ}`.
@@ -705,7 +721,7 @@ impl Segment {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let mut s = 0.0;
         for j in 0..self.h {
-            s += w[j] * self.labs[j].powi(d as i32) * za[j];
+            s += w[j] * ipow(self.labs[j], d) * za[j];
         }
         s
     }
@@ -715,7 +731,7 @@ impl Segment {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let mut s = 0.0;
         for j in 0..self.h {
-            s += w[j] * self.labs[j].powi(d as i32) * 1.0;
+            s += w[j] * ipow(self.labs[j], d) * 1.0;
         }
         s
     }
@@ -729,7 +745,7 @@ impl Segment {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let amp = |k: usize| {
             let j = self.order[k];
-            w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }
+            w[j] * za[j] * if d == 0 { 1.0 } else { ipow(self.labs[j], d) }
         };
         let h = self.order.len();
         let fast = buf;
@@ -757,7 +773,7 @@ impl Segment {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let amp = |k: usize| {
             let j = self.order[k];
-            w[j] * za[j] * if d == 0 { 1.0 } else { self.labs[j].powi(d as i32) }
+            w[j] * za[j] * if d == 0 { 1.0 } else { ipow(self.labs[j], d) }
         };
         // fast[k] = Σ_{i ≥ k} amp_i, slow[k] = Σ_{i < k} amp_i |λ_i|², in |λ| order.
         let h = self.order.len();
