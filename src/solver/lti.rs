@@ -406,7 +406,7 @@ fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
 }
 
 /// The fast path: the eigenvalues `all` (all 2m, of the balanced
-/// first-order matrix), then each eigenvector from the
+/// first-order matrix, by [`crate::linalg::real_eigenvalues`]), then each eigenvector from the
 /// quadratic problem `(λ² + λ C + K) v = 0` (inverse iteration at the
 /// computed λ) and, since C and K are symmetric, its left eigenvector in
 /// closed form, `l = [(λ + C) v; v]`, so that `V⁻¹` needs no inversion. None
