@@ -1,8 +1,9 @@
 //! The complex exponential `e^{λτ}` of the closed-form solution, written
-//! out: a scenario evaluates it ~700 times per eigenvalue (polishing peaks,
-//! event roots, segment ends), and glibc's `sincos` takes ~137 instructions
-//! per call at the arguments we meet (|ωτ| of 10 to 10⁵ rad go through its
-//! slow reduction path), its `exp` ~51; together they were 12 % of a sweep.
+//! out: a scenario evaluates it for every eigenvalue at ~700 times τ
+//! (polishing peaks, event roots, segment ends), and glibc's `sincos` takes
+//! ~137 instructions per call at the arguments we meet (|ωτ| of 10 to 10⁵ rad
+//! go through its slow reduction path), its `exp` ~51; together they were
+//! 12 % of a sweep's instructions.
 //!
 //! Both use the textbook reduction (Muller, *Elementary Functions*, 3rd ed.,
 //! ch. 11): `exp` by `x = k ln 2 + r`, `|r| ≤ ln 2 / 2`, and `sin`/`cos` by
@@ -71,7 +72,7 @@ fn exp_in_range(x: f64) -> bool {
     (-708.0..=709.0).contains(&x)
 }
 
-/// `e^x` for x in −708..=709, branch-free (so that a loop of it vectorises).
+/// `e^x` for x in −708..=709, without a branch (so that a loop of it has none).
 #[inline]
 fn exp_core(x: f64) -> f64 {
     let t = x * std::f64::consts::LOG2_E + SHIFTER;
@@ -139,8 +140,9 @@ pub fn cexp(z: c64) -> c64 {
 }
 
 /// `out_j = e^{λ_j τ}` for all j (`out` at least as long as `lam`): one
-/// branch-free loop when every argument is in range, which the compiler
-/// vectorises.
+/// loop without branches when every argument is in range, so that the
+/// terms' independent chains overlap (3 % fewer instructions of a sweep than
+/// a loop of [`cexp`], with the same results to the bit).
 pub fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
     let ok = lam.iter().all(|l| exp_in_range(l.re * tau) & sin_cos_in_range(l.im * tau));
     if ok {
