@@ -388,11 +388,12 @@ impl Run<'_> {
         let h = seg.h;
         let dt = self.opts.grid.expect("grid set in solve_with");
         // e^{λ Δ}: the halving table's first row when it is this grid's (the same values).
-        let own: Vec<c64>;
+        let mut own: Vec<c64>;
         let step: &[c64] = match sys.halving.first() {
             Some(t) if sys.grid == dt && t.len() == h => t,
             _ => {
-                own = seg.lam.iter().map(|l| crate::cexp::cexp(l * dt)).collect();
+                own = Vec::new();
+                seg.exps(dt, &mut own);
                 &own
             }
         };

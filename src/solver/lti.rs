@@ -261,7 +261,9 @@ impl ModalSystem {
         self.halving = (0..=HALVINGS)
             .map(|d| {
                 let w = dt / (1u64 << d) as f64;
-                self.lam.iter().map(|l| crate::cexp::cexp(l * w)).collect()
+                let mut z = vec![c64::new(0.0, 0.0); self.lam.len()];
+                crate::cexp::cexp_all(&self.lam, w, &mut z);
+                z
             })
             .collect();
     }
@@ -654,7 +656,7 @@ impl Segment {
     pub fn exps(&self, tau: f64, z: &mut Vec<c64>) {
         z.clear();
         z.resize(self.lam.len(), c64::new(0.0, 0.0));
-        crate::cexp::cexp_all(&self.lam, tau, z);
+        self.exps_into(tau, z);
     }
 
     /// Writes `e^{λ_j τ}` into `z` (of length at least h).
