@@ -271,3 +271,35 @@ fn summary_is_continuous_in_height_across_the_liftoff_onset() {
         }
     }
 }
+
+#[test]
+fn a_tire_that_has_just_left_does_not_land_at_the_same_instant() {
+    // bench-mixed, scenario 1018: the front tire leaves at 0.15352 s with its
+    // gap opening at 1.6 cm/s, and lands again 2.6 ms later. Right after
+    // the lift-off the gap is rounding noise (±1e-16 m): a root search
+    // started there once found a "landing" one ulp later and a lift-off
+    // again, a lift-off too many and two spurious switches.
+    let mut t: toml::Table = include_str!("../sweeps/bench-mixed.toml").parse().unwrap();
+    t.remove("sweep");
+    let sc = scenario(
+        &t.to_string(),
+        &[
+            ("bridge.span", "24.5"),
+            ("bridge.EI", "3.4004e9"),
+            ("bridge.mass_per_length", "1093.4"),
+            ("bridge.design_moment", "2.362e6"),
+            ("bump.height", "0.136591478697"),
+            ("vehicle.body_mass", "20000.0"),
+        ],
+    );
+    let (_, r) = solve(&sc);
+    let log: Vec<(f64, usize, bool)> = r.contact_log.iter().map(|e| (e.t, e.axle, e.landing)).collect();
+    for w in r.contact_log.windows(2) {
+        assert!(w[1].t - w[0].t > 1e-6, "two switches {:.1e} s apart: {log:?}", w[1].t - w[0].t);
+    }
+    assert_eq!(r.liftoffs, 2, "{log:?}");
+    // The landing after the first lift-off, 2.6 ms later.
+    let leave = r.contact_log.iter().position(|e| e.axle == 0 && !e.landing).expect("front tire leaves");
+    let land = &r.contact_log[leave + 1];
+    assert!(land.landing && land.axle == 0 && (land.t - r.contact_log[leave].t - 2.607e-3).abs() < 1e-5, "{log:?}");
+}

@@ -97,7 +97,14 @@ impl SystemCache {
         if let Some(i) = self.systems.iter().position(|s| s.mask == mask && s.grid == grid) {
             return Ok(&self.systems[i]);
         }
-        let mut sys = ModalSystem::new(model, mask)?;
+        // Every configuration with one tire up is a rank-one update of the
+        // all-tires-down one, which every solve diagonalises first.
+        let all = model.all_contact();
+        let base = self.systems.iter().find(|s| s.mask == all && s.grid == grid && s.rigid() == 0);
+        let mut sys = match base {
+            Some(b) if mask != all => ModalSystem::derived(model, mask, b)?,
+            _ => ModalSystem::new(model, mask)?,
+        };
         sys.set_grid(grid);
         self.systems.push(sys);
         Ok(self.systems.last().expect("just pushed"))
@@ -483,6 +490,8 @@ impl Run<'_> {
                 if let Some((lo, hi)) =
                     first_bracket(seg, e, table, (a, fa_ev[i], z), (b, fb_ev[i], zb), za, ev_tol[i], 0, &mut sc.slack)
                 {
+                    let (lo, hi) =
+                        if lo == 0.0 { clear_start(seg, e, (lo, fa_ev[i]), hi, ev_tol[i]) } else { (lo, hi) };
                     let root = refine_root(seg, e, lo, hi);
                     if first.is_none_or(|f| root < f.0) {
                         first = Some((root, i));
@@ -844,6 +853,40 @@ fn first_bracket(
     }
     first_bracket(seg, e, table, (a, fa, za), (m, fm, &zm), zabs, tol, depth + 1, buf)
         .or_else(|| first_bracket(seg, e, table, (m, fm, &zm), (b, fb, zb), zabs, tol, depth + 1, buf))
+}
+
+/// A bracket `(lo, hi]` at the start of a segment whose event function
+/// starts within rounding above zero and rising (its tire has just switched
+/// the other way), with its low end moved to where the function is clearly
+/// positive (above `tol`): next to the start its value is rounding noise,
+/// and the root search settled there on a crossing that is not one (a tire
+/// landing one ulp after it left, then leaving again). The first point is
+/// `4 tol / f'` past the start, then doubling; a point at or below zero
+/// before one above `tol` brackets an early crossing there instead.
+fn clear_start(seg: &Segment, e: &EventFn, (lo, flo): (f64, f64), hi: f64, tol: f64) -> (f64, f64) {
+    if flo > tol {
+        return (lo, hi);
+    }
+    let mut z = Vec::with_capacity(seg.h);
+    seg.exps(lo, &mut z);
+    let d = e.sign * seg.eval(e.q, e.d + 1, lo, &z);
+    if d.is_nan() || d <= 0.0 {
+        return (lo, hi);
+    }
+    let (mut last, mut x) = (lo, lo + 4.0 * tol / d);
+    while x < hi {
+        seg.exps(x, &mut z);
+        let f = e.sign * seg.eval(e.q, e.d, x, &z);
+        if f > tol {
+            return (x, hi);
+        }
+        if f <= 0.0 {
+            return (last, x);
+        }
+        last = x;
+        x = lo + 2.0 * (x - lo);
+    }
+    (lo, hi)
 }
 
 /// The crossing time inside `(lo, hi]` (f(lo) > 0 ≥ f(hi)), to rounding:

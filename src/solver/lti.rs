@@ -51,6 +51,19 @@ pub struct ModalSystem {
     pub halving: Vec<Vec<c64>>,
     /// The grid Δ of `halving`, s.
     pub grid: f64,
+    /// Which eigensolver produced the eigenpairs.
+    pub eigensolver: Eigensolver,
+}
+
+/// The eigensolver behind a [`ModalSystem`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Eigensolver {
+    /// Francis QR eigenvalues, eigenvectors by inverse iteration on the quadratic problem.
+    Quadratic,
+    /// Rank-one update of the configuration with one more tire down ([`ModalSystem::derived`]).
+    Derived,
+    /// faer's full eigendecomposition (large systems, and the fallback).
+    Full,
 }
 
 /// Largest flexible block (unknowns) for the quadratic-problem eigenvectors:
@@ -74,6 +87,21 @@ impl ModalSystem {
     /// As [`Self::new`]; `quadratic = false` forces faer's full
     /// eigendecomposition instead of the quadratic-problem path (for tests).
     pub fn new_with(model: &Model, mask: ContactSet, quadratic: bool) -> Result<Self, SolveError> {
+        Self::build(model, mask, quadratic, None)
+    }
+
+    /// As [`Self::new`], the eigenpairs updated from `base`, a diagonalised
+    /// configuration of the same model with exactly one more tire down and
+    /// no rigid-body mode (the Stage III system, for Stage II and every
+    /// single lift-off): a rank-one update instead of an eigensolve
+    /// (see `derived_eigen`). Falls back on [`Self::new`]'s eigensolve
+    /// when `base` does not qualify or any check on the update fails;
+    /// [`Self::eigensolver`] says which ran.
+    pub fn derived(model: &Model, mask: ContactSet, base: &ModalSystem) -> Result<Self, SolveError> {
+        Self::build(model, mask, true, Some(base))
+    }
+
+    fn build(model: &Model, mask: ContactSet, quadratic: bool, base: Option<&ModalSystem>) -> Result<Self, SolveError> {
         let n = model.ndof;
         let kmat = model.stiffness(mask);
         let cmat = model.damping(mask);
@@ -155,14 +183,28 @@ impl ModalSystem {
         let fast = if quadratic && m <= QUADRATIC_MAX {
             let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
             let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
-            let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
-            crate::linalg::real_eigenvalues(&mut ar, 2 * m).and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
+            // A base with the same tires down and one more.
+            let derived =
+                base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
+                    let k = (b.mask & !mask).trailing_zeros() as usize;
+                    let t = &model.tires[k];
+                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), &s, &phi_f, &kr, &cr, m, r)
+                });
+            match derived {
+                Some(sp) => Some((sp, Eigensolver::Derived)),
+                None => {
+                    let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
+                    crate::linalg::real_eigenvalues(&mut ar, 2 * m)
+                        .and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
+                        .map(|sp| (sp, Eigensolver::Quadratic))
+                }
+            }
         } else {
             None
         };
-        let (lam, fac, v_half, vinv_half) = match fast {
+        let ((lam, fac, v_half, vinv_half), eigensolver) = match fast {
             Some(sp) => sp,
-            None => full_eigen(&Mat::<f64>::from_fn(2 * m, 2 * m, a), m, &dscale, mask)?,
+            None => (full_eigen(&Mat::<f64>::from_fn(2 * m, 2 * m, a), m, &dscale, mask)?, Eigensolver::Full),
         };
         let h = lam.len();
         let mut xp = vec![0.0; 2 * m];
@@ -251,6 +293,7 @@ impl ModalSystem {
             girder_share,
             halving: Vec::new(),
             grid: 0.0,
+            eigensolver,
         })
     }
 
@@ -410,13 +453,159 @@ fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
 /// The fast path: the eigenvalues `all` (all 2m, of the balanced
 /// first-order matrix, by [`crate::linalg::real_eigenvalues`]), then each eigenvector from the
 /// quadratic problem `(λ² + λ C + K) v = 0` (inverse iteration at the
-/// computed λ) and, since C and K are symmetric, its left eigenvector in
-/// closed form, `l = [(λ + C) v; v]`, so that `V⁻¹` needs no inversion. None
-/// — and the caller falls back on the full eigendecomposition — when
-/// eigenvalues nearly coincide or any check on accuracy fails. The m × m
-/// complex LUs are written out ([`crate::linalg::clu_in_place`]): faer's
-/// general LU and matrix set-up cost ~5× the arithmetic at these sizes.
+/// computed λ). The m × m complex LUs are written out
+/// ([`crate::linalg::clu_in_place`]): faer's general LU and matrix set-up
+/// cost ~5× the arithmetic at these sizes.
 fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spectral> {
+    let zero = c64::new(0.0, 0.0);
+    let mut lu = vec![zero; m * m];
+    let mut piv = vec![0usize; m];
+    assemble(all, kf, cf, m, |_, l, v| {
+        for r in 0..m {
+            for k in 0..m {
+                lu[r * m + k] = c64::new(kf[r * m + k], 0.0) + l * cf[r * m + k];
+            }
+            lu[r * m + r] += l * l;
+        }
+        if !crate::linalg::clu_in_place(&mut lu, m, &mut piv) {
+            return false;
+        }
+        for (i, x) in v.iter_mut().enumerate() {
+            *x = c64::new(1.0 + 0.37 * i as f64, 0.1 * (i % 3) as f64);
+        }
+        for _ in 0..2 {
+            crate::linalg::clu_solve(&lu, m, &piv, v);
+            let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+            if !(n.is_finite() && n > 0.0) {
+                return false;
+            }
+            v.iter_mut().for_each(|x| *x /= n);
+        }
+        true
+    })
+}
+
+/// The eigenpairs of a configuration from those of `base`, which has one
+/// more tire down (tire `k`), without an eigensolve: removing the tire
+/// changes the first-order matrix by a rank-one term, `A = A_base + e wᵀ`
+/// with `e = [0; b̃]`, `w = [k_t b̃; c_t b̃]` and `b̃ = M^-1/2 b` (b the tire's
+/// penetration vector), so the new eigenvalues are the roots of
+/// `1 + Σ_j (wᵀ r_j)(l_jᵀ e) / (λ_j − μ)` over the base's eigenpairs
+/// ([`crate::linalg::secular_roots`]), `r` of them at zero when the vehicle
+/// gains rigid-body modes, and each eigenvector is `Σ_j r_j (l_jᵀ e) / (λ_j − μ)`,
+/// taken into this configuration's flexible coordinates (`phi_f`). A base
+/// mode the tire does not touch (`b̃ᵀ ξ_j` below rounding) is kept as it is.
+/// Every pair then passes the same checks against this configuration's own
+/// `K_F`, `C_F` as the inverse-iteration path ([`assemble`]); None — and the
+/// caller diagonalises from scratch — if any fails.
+#[allow(clippy::too_many_arguments)]
+fn derived_eigen(
+    base: &ModalSystem,
+    tire: (&[f64], f64, f64),
+    s: &[f64],
+    phi_f: &[f64],
+    kf: &[f64],
+    cf: &[f64],
+    m: usize,
+    r: usize,
+) -> Option<Spectral> {
+    let n = base.n;
+    if base.r != 0 || base.m != n || m + r != n {
+        return None;
+    }
+    let (b, kt, ct) = tire;
+    let bt: Vec<f64> = b.iter().zip(s).map(|(b, s)| b / s).collect();
+    let bnorm = bt.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let fro = |a: &[f64]| a.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let (knorm, cnorm) = (fro(kf), fro(cf));
+    // Every eigenvalue of the base, conjugates included: poles, residues,
+    // and the displacement part of r_j (l_jᵀ e), or the kept modes.
+    let mut poles = Vec::with_capacity(2 * n);
+    let mut res = Vec::with_capacity(2 * n);
+    let mut ys: Vec<c64> = Vec::with_capacity(2 * n * n);
+    let mut kept: Vec<(c64, usize, bool)> = Vec::new();
+    for j in 0..base.lam.len() {
+        let col = &base.v_half[j * 2 * n..(j + 1) * 2 * n];
+        let row = &base.vinv_half[j * 2 * n..(j + 1) * 2 * n];
+        let (mut bx, mut bv, mut beta, mut nx) = (c64::new(0.0, 0.0), c64::new(0.0, 0.0), c64::new(0.0, 0.0), 0.0);
+        for i in 0..n {
+            bx += col[i] * bt[i];
+            bv += col[n + i] * bt[i];
+            beta += row[n + i] * bt[i];
+            nx += col[i].norm_sqr();
+        }
+        let l = base.lam[j];
+        let a = (bx * kt + bv * ct) * beta;
+        // The base pair's residual in this configuration's quadratic
+        // problem, (k_t + λ c_t) b̃ (b̃ᵀ ξ_j), below rounding: kept.
+        let resid = (c64::new(kt, 0.0) + l * ct).norm() * bnorm * bx.norm();
+        let scale = nx.sqrt() * (l.norm_sqr() + l.norm() * cnorm + knorm);
+        let conj = base.fac[j] == 2.0;
+        if a == c64::new(0.0, 0.0) || resid <= 1e-16 * scale {
+            kept.push((l, j, false));
+            if conj {
+                kept.push((l.conj(), j, true));
+            }
+            continue;
+        }
+        poles.push(l);
+        res.push(a);
+        ys.extend(col[..n].iter().map(|x| x * beta));
+        if conj {
+            poles.push(l.conj());
+            res.push(a.conj());
+            ys.extend(col[..n].iter().map(|x| (x * beta).conj()));
+        }
+    }
+    let roots = crate::linalg::secular_roots(&poles, &res, 2 * r)?;
+    let mut all: Vec<c64> = roots.iter().map(|&(p, d)| poles[p] + d).collect();
+    all.extend(kept.iter().map(|k| k.0));
+    let nroots = roots.len();
+    let mut xi = vec![c64::new(0.0, 0.0); n];
+    assemble(&all, kf, cf, m, |j, _, v| {
+        xi.fill(c64::new(0.0, 0.0));
+        if j < nroots {
+            let (p, d) = roots[j];
+            for (q, y) in ys.chunks_exact(n).enumerate() {
+                let t = c64::new(1.0, 0.0) / ((poles[q] - poles[p]) - d);
+                for (x, y) in xi.iter_mut().zip(y) {
+                    *x += y * t;
+                }
+            }
+        } else {
+            let (_, jb, conj) = kept[j - nroots];
+            for (x, y) in xi.iter_mut().zip(&base.v_half[jb * 2 * n..jb * 2 * n + n]) {
+                *x = if conj { y.conj() } else { *y };
+            }
+        }
+        // Base coordinates are M^1/2 u; this configuration's are Φ_Fᵀ M u.
+        for (c, x) in v.iter_mut().enumerate() {
+            let ph = &phi_f[c * n..(c + 1) * n];
+            *x = (0..n).map(|i| xi[i] * (ph[i] * s[i])).sum();
+        }
+        let nv = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        if !(nv.is_finite() && nv > 0.0) {
+            return false;
+        }
+        v.iter_mut().for_each(|x| *x /= nv);
+        true
+    })
+}
+
+/// The eigenpairs kept from `all` (the 2m eigenvalues) with their
+/// eigenvectors `v` of the quadratic problem, from `vector(index in all, λ,
+/// v)`; since C and K are symmetric, each left eigenvector follows in closed
+/// form, `l = [(λ + C) v; v]`, so that `V⁻¹` needs no inversion. None when
+/// eigenvalues nearly coincide or any check on accuracy fails: the residual
+/// `|(λ² + λ C + K) v|`, the normalisation `lᵀ r`, and the expansion of an
+/// arbitrary state.
+fn assemble(
+    all: &[c64],
+    kf: &[f64],
+    cf: &[f64],
+    m: usize,
+    mut vector: impl FnMut(usize, c64, &mut [c64]) -> bool,
+) -> Option<Spectral> {
     let (keep, fac) = classify(all)?;
     let h = keep.len();
     for x in 0..h {
@@ -434,38 +623,22 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
     let zero = c64::new(0.0, 0.0);
     let mut v_half = vec![zero; 2 * m * h];
     let mut vinv_half = vec![zero; h * 2 * m];
-    let mut q = vec![zero; m * m];
-    let mut lu = vec![zero; m * m];
-    let mut piv = vec![0usize; m];
     let mut v = vec![zero; m];
     let mut cv = vec![zero; m];
     for (c, &l) in lam.iter().enumerate() {
-        for r in 0..m {
-            for k in 0..m {
-                q[r * m + k] = c64::new(kf[r * m + k], 0.0) + l * cf[r * m + k];
-            }
-            q[r * m + r] += l * l;
-        }
-        lu.copy_from_slice(&q);
-        if !crate::linalg::clu_in_place(&mut lu, m, &mut piv) {
+        if !vector(keep[c], l, &mut v) {
             return None;
-        }
-        for (i, x) in v.iter_mut().enumerate() {
-            *x = c64::new(1.0 + 0.37 * i as f64, 0.1 * (i % 3) as f64);
-        }
-        for _ in 0..2 {
-            crate::linalg::clu_solve(&lu, m, &piv, &mut v);
-            let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
-            if !(n.is_finite() && n > 0.0) {
-                return None;
-            }
-            v.iter_mut().for_each(|x| *x /= n);
         }
         let mut res = 0.0;
         for r in 0..m {
-            let qv: c64 = (0..m).map(|k| q[r * m + k] * v[k]).sum();
-            res += qv.norm_sqr();
-            cv[r] = (0..m).map(|k| v[k] * cf[r * m + k]).sum();
+            let mut kv = zero;
+            let mut cr = zero;
+            for k in 0..m {
+                kv += v[k] * kf[r * m + k];
+                cr += v[k] * cf[r * m + k];
+            }
+            cv[r] = cr;
+            res += (kv + l * cr + l * l * v[r]).norm_sqr();
         }
         let res = f64::sqrt(res);
         if res.is_nan() || res > 1e-10 * (l.norm_sqr() + l.norm() * cnorm + knorm) {

@@ -1,0 +1,96 @@
+//! Contact configurations derived from the all-tires-down system by a
+//! rank-one update (`ModalSystem::derived`) against the same configurations
+//! diagonalised from scratch (Francis QR and inverse iteration): the same
+//! eigenvalues and the same closed-form response, on every configuration
+//! with one tire up, for two-axle trucks (one rigid-body mode appears: the
+//! body pivots about its grounded axle), a three-axle one (none), damped
+//! tires (the update's `w` has a damping part) and a tire at mid-span (the
+//! girder's even modes barely see it: their roots lie ~1e-20 of |λ| from
+//! their poles, and the offsets must keep their relative accuracy).
+
+mod common;
+use bumpsweep::solver::lti::{Eigensolver, ModalSystem};
+use bumpsweep::Model;
+use common::*;
+
+const DAMPED: &str = include_str!("../sweeps/slab13m-3axle-damped.toml");
+
+fn check(model: &Model, label: &str) {
+    let base = ModalSystem::new(model, model.all_contact()).unwrap();
+    assert_eq!(base.rigid(), 0, "{label}");
+    for k in 0..model.n_tires {
+        let mask = model.all_contact() & !(1 << k);
+        let from = ModalSystem::derived(model, mask, &base).unwrap();
+        let direct = ModalSystem::new(model, mask).unwrap();
+        assert_eq!(from.eigensolver, Eigensolver::Derived, "{label}, tire {k} up: the update fell back");
+        assert_eq!(direct.eigensolver, Eigensolver::Quadratic, "{label}");
+        assert_eq!(from.rigid(), direct.rigid());
+        assert_eq!(from.half(), direct.half(), "{label}, tire {k} up");
+        let scale = direct.lam.iter().fold(0.0f64, |a, l| a.max(l.norm()));
+        let mut worst = 0.0f64;
+        for l in &direct.lam {
+            let d = from.lam.iter().map(|x| (x - l).norm()).fold(f64::INFINITY, f64::min);
+            worst = worst.max(d / scale);
+        }
+        assert!(worst <= 1e-13, "{label}, tire {k} up: eigenvalues differ by {worst:.1e} of the largest");
+        // The response from the Stage I state with an arbitrary velocity.
+        let u0 = model.static_solution(model.all_contact(), true).unwrap();
+        let v0: Vec<f64> = (0..model.ndof).map(|i| 0.05 * ((i * 7 % 5) as f64 - 2.0)).collect();
+        let (mut s1, mut s2) = (Default::default(), Default::default());
+        from.start(&u0, &v0, &mut s1);
+        direct.start(&u0, &v0, &mut s2);
+        for tau in [0.0, 0.0137, 0.21, 0.77, 2.5] {
+            let (mut z1, mut z2) = (Vec::new(), Vec::new());
+            s1.exps(tau, &mut z1);
+            s2.exps(tau, &mut z2);
+            for q in 0..s1.n_out {
+                for d in 0..3 {
+                    let (a, b) = (s1.eval(q, d, tau, &z1), s2.eval(q, d, tau, &z2));
+                    // The output's own scale: its terms' sizes at τ.
+                    let sc = s2.envelope_unit(q, d).max(b.abs()).max(1e-300);
+                    assert!(
+                        (a - b).abs() <= 1e-11 * sc,
+                        "{label}, tire {k} up, output {q} d{d} at τ = {tau}: {a} vs {b} ({:.1e})",
+                        (a - b).abs() / sc
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn two_axle_truck_on_the_t_beam() {
+    let sc = scenario(TBEAM, &[]);
+    check(&Model::new(&sc), "tbeam-20m");
+}
+
+#[test]
+fn two_axle_truck_with_damped_tires_off_centre() {
+    let sc = scenario(
+        TBEAM,
+        &[
+            ("bump.x", "6.1"),
+            ("bump.lateral", "2.3"),
+            ("vehicle.axles", "[{tire_damping = 3.0e3}, {tire_damping = 5.0e3}]"),
+        ],
+    );
+    check(&Model::new(&sc), "tbeam-20m, damped tires at x = 6.1 m");
+}
+
+#[test]
+fn three_axle_truck_on_the_slab() {
+    check(&Model::new(&scenario(TRUCK3, &[])), "truck-3axle-slab16m");
+    // A sweep file: its scenario is the file without the [sweep] and [limit] tables.
+    let mut t: toml::Table = DAMPED.parse().unwrap();
+    t.remove("sweep");
+    t.remove("limit");
+    check(&Model::new(&scenario(&t.to_string(), &[])), "slab13m-3axle-damped");
+}
+
+#[test]
+fn a_tire_at_mid_span_barely_moves_the_even_modes() {
+    // The rear axle at x = L/2: sin(2kπx/L) vanishes there to rounding.
+    let sc = scenario(TBEAM, &[("bump.x", "9.75"), ("bridge.modes", "12")]);
+    check(&Model::new(&sc), "tbeam-20m, rear axle at mid-span");
+}
