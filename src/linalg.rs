@@ -449,7 +449,7 @@ fn aberth(
     let one = c64::new(1.0, 0.0);
     let mirror = |p: usize| if paired { p ^ 1 } else { p };
     let mut order: Vec<usize> = (0..np).filter(|p| !paired || p % 2 == 0).collect();
-    order.sort_by(|&x, &y| poles[x].norm().total_cmp(&poles[y].norm()));
+    order.sort_by(|&x, &y| poles[x].norm_sqr().total_cmp(&poles[y].norm_sqr()));
     let drop = if paired { zeros / 2 } else { zeros };
     let mut roots: Vec<(usize, c64)> = order[drop..].iter().map(|&p| start[p]).collect();
     roots.sort_by_key(|r| r.0);

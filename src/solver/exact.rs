@@ -13,7 +13,7 @@
 
 use super::contact::{Contact, EventFn, EventKind, Tire};
 use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
-use super::lti::{ModalSystem, Segment, Slack};
+use super::lti::{Halving, ModalSystem, Segment, Slack};
 use super::{coupled_first, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
 use crate::model::ContactSet;
@@ -61,11 +61,11 @@ struct Cand {
 }
 
 /// `e^{λ m}` at the midpoint `m` of an interval at bisection depth `depth` starting at `a`, into `out`.
-fn midpoint_exps(seg: &Segment, table: Option<&[Vec<c64>]>, za: &[c64], depth: u32, m: f64, out: &mut Vec<c64>) {
+fn midpoint_exps(seg: &Segment, table: Option<&Halving>, za: &[c64], depth: u32, m: f64, out: &mut Vec<c64>) {
     match table {
         Some(t) if (depth as usize + 1) < t.len() => {
             out.clear();
-            out.extend(za.iter().zip(&t[depth as usize + 1]).map(|(a, e)| a * e));
+            out.extend(za.iter().zip(t.level(depth as usize + 1)).map(|(a, e)| a * e));
         }
         _ => seg.exps(m, out),
     }
@@ -396,8 +396,8 @@ impl Run<'_> {
         let dt = self.opts.grid.expect("grid set in solve_with");
         // e^{λ Δ}: the halving table's first row when it is this grid's (the same values).
         let mut own: Vec<c64>;
-        let step: &[c64] = match sys.halving.first() {
-            Some(t) if sys.grid == dt && t.len() == h => t,
+        let step: &[c64] = match (sys.halving.is_empty(), sys.grid == dt) {
+            (false, true) if sys.halving.level(0).len() == h => sys.halving.level(0),
             _ => {
                 own = Vec::new();
                 seg.exps(dt, &mut own);
@@ -486,7 +486,7 @@ impl Run<'_> {
                 if !live_ev[i] || fa_ev[i].min(fb_ev[i]) - ev_slack[i] > 0.0 {
                     continue;
                 }
-                let table = full.then_some(sys.halving.as_slice());
+                let table = full.then_some(&sys.halving);
                 if let Some((lo, hi)) =
                     first_bracket(seg, e, table, (a, fa_ev[i], z), (b, fb_ev[i], zb), za, ev_tol[i], 0, &mut sc.slack)
                 {
@@ -593,7 +593,7 @@ impl Run<'_> {
             seg.slack_table_into(tr.q, 0, za, &mut sc.table);
             // Bound on the third derivative over the grid step (|z| only decays from a).
             let m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9);
-            let (table, e) = if c.full { (Some(sys.halving.as_slice()), c.a + dt) } else { (None, c.b) };
+            let (table, e) = if c.full { (Some(&sys.halving), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
             let shape = Shape { slack: &sc.table, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
             self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, (&mut sc.ze, &mut sc.z));
@@ -674,7 +674,7 @@ impl Run<'_> {
         (c, fc, zc): (f64, f64, &[c64]),
         (e, fe): (f64, f64),
         end: f64,
-        table: Option<&[Vec<c64>]>,
+        table: Option<&Halving>,
         shape: &Shape,
         depth: u32,
         (ze, zp): (&mut Vec<c64>, &mut Vec<c64>),
@@ -702,7 +702,7 @@ impl Run<'_> {
                 // segment's end (then `fe` is the value at `end`, not at e).
                 if let Some(t) = table.filter(|t| (depth as usize) < t.len() && e <= end) {
                     ze.clear();
-                    ze.extend(zc.iter().zip(&t[depth as usize]).map(|(a, b)| a * b));
+                    ze.extend(zc.iter().zip(t.level(depth as usize)).map(|(a, b)| a * b));
                     let d1e = tr.sign * seg.eval(tr.q, 1, e, ze);
                     if fe + d1e.min(0.0).powi(2) / (2.0 * k) <= top {
                         return;
@@ -819,7 +819,7 @@ fn exps_of(seg: &Segment, tau: f64) -> Vec<c64> {
 fn first_bracket(
     seg: &Segment,
     e: &EventFn,
-    table: Option<&[Vec<c64>]>,
+    table: Option<&Halving>,
     (a, fa, za): (f64, f64, &[c64]),
     (b, fb, zb): (f64, f64, &[c64]),
     zabs: &[f64],

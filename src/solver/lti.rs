@@ -48,7 +48,7 @@ pub struct ModalSystem {
     /// Girder share of kinetic energy of each kept eigenpair.
     pub girder_share: Vec<f64>,
     /// `e^{λ_j Δ / 2^d}` for d = 0..=[`HALVINGS`], for the scan grid Δ of [`Self::set_grid`].
-    pub halving: Vec<Vec<c64>>,
+    pub halving: Halving,
     /// The grid Δ of `halving`, s.
     pub grid: f64,
     /// Which eigensolver produced the eigenpairs.
@@ -64,6 +64,42 @@ pub enum Eigensolver {
     Derived,
     /// faer's full eigendecomposition (large systems, and the fallback).
     Full,
+}
+
+/// `e^{λ_j Δ / 2^d}` for d = 0..=[`HALVINGS`], each level computed on first
+/// use: a fresh scenario's bisections reach a few levels of its three
+/// systems, and tabulating all 41 was 4 % of its cost.
+#[derive(Debug, Clone, Default)]
+pub struct Halving {
+    lam: Vec<c64>,
+    dt: f64,
+    levels: Vec<std::sync::OnceLock<Vec<c64>>>,
+}
+
+impl Halving {
+    fn new(lam: &[c64], dt: f64) -> Self {
+        Halving { lam: lam.to_vec(), dt, levels: (0..=HALVINGS).map(|_| std::sync::OnceLock::new()).collect() }
+    }
+
+    /// Number of levels (0 before [`ModalSystem::set_grid`]).
+    pub fn len(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// Whether the table is empty (no grid set).
+    pub fn is_empty(&self) -> bool {
+        self.levels.is_empty()
+    }
+
+    /// Level `d`: `e^{λ_j Δ / 2^d}` for every kept eigenvalue.
+    pub fn level(&self, d: usize) -> &[c64] {
+        self.levels[d].get_or_init(|| {
+            let w = self.dt / (1u64 << d) as f64;
+            let mut z = vec![c64::new(0.0, 0.0); self.lam.len()];
+            crate::cexp::cexp_all(&self.lam, w, &mut z);
+            z
+        })
+    }
 }
 
 /// Largest flexible block (unknowns) for the quadratic-problem eigenvectors:
@@ -291,24 +327,17 @@ impl ModalSystem {
             ru,
             rv,
             girder_share,
-            halving: Vec::new(),
+            halving: Halving::default(),
             grid: 0.0,
             eigensolver,
         })
     }
 
-    /// Tabulates the exponentials of the scan grid `dt` and its halvings, so
-    /// that bisection inside a grid interval costs one multiply per mode.
+    /// Sets the scan grid `dt` (s) of the table of its halvings, so that
+    /// bisection inside a grid interval costs one multiply per mode.
     pub fn set_grid(&mut self, dt: f64) {
         self.grid = dt;
-        self.halving = (0..=HALVINGS)
-            .map(|d| {
-                let w = dt / (1u64 << d) as f64;
-                let mut z = vec![c64::new(0.0, 0.0); self.lam.len()];
-                crate::cexp::cexp_all(&self.lam, w, &mut z);
-                z
-            })
-            .collect();
+        self.halving = Halving::new(&self.lam, dt);
     }
 
     /// Number of rigid-body modes (the response has a quadratic part when > 0).
@@ -456,6 +485,7 @@ fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
 /// computed λ). The m × m complex LUs are written out
 /// ([`crate::linalg::clu_in_place`]): faer's general LU and matrix set-up
 /// cost ~5× the arithmetic at these sizes.
+#[inline(never)]
 fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spectral> {
     let zero = c64::new(0.0, 0.0);
     let mut lu = vec![zero; m * m];
@@ -498,6 +528,7 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
 /// Every pair then passes the same checks against this configuration's own
 /// `K_F`, `C_F` as the inverse-iteration path ([`assemble`]); None — and the
 /// caller diagonalises from scratch — if any fails.
+#[inline(never)]
 #[allow(clippy::too_many_arguments)]
 fn derived_eigen(
     base: &ModalSystem,
@@ -599,6 +630,7 @@ fn derived_eigen(
 /// eigenvalues nearly coincide or any check on accuracy fails: the residual
 /// `|(λ² + λ C + K) v|`, the normalisation `lᵀ r`, and the expansion of an
 /// arbitrary state.
+#[inline(never)]
 fn assemble(
     all: &[c64],
     kf: &[f64],
@@ -611,7 +643,7 @@ fn assemble(
     for x in 0..h {
         for y in 0..x {
             let (p, q) = (all[keep[x]], all[keep[y]]);
-            if (p - q).norm() <= 1e-6 * p.norm().max(q.norm()) {
+            if (p - q).norm_sqr() <= 1e-12 * p.norm_sqr().max(q.norm_sqr()) {
                 return None;
             }
         }
@@ -630,12 +662,12 @@ fn assemble(
             return None;
         }
         let mut res = 0.0;
-        for r in 0..m {
+        for (r, (kr, cr_row)) in kf.chunks_exact(m).zip(cf.chunks_exact(m)).enumerate() {
             let mut kv = zero;
             let mut cr = zero;
-            for k in 0..m {
-                kv += v[k] * kf[r * m + k];
-                cr += v[k] * cf[r * m + k];
+            for ((x, &a), &b) in v.iter().zip(kr).zip(cr_row) {
+                kv += x * a;
+                cr += x * b;
             }
             cv[r] = cr;
             res += (kv + l * cr + l * l * v[r]).norm_sqr();
@@ -665,10 +697,10 @@ fn assemble(
     // The expansion must reproduce an arbitrary state: Σ fac Re(r (l·y)) = y.
     let y: Vec<f64> = (0..2 * m).map(|i| 1.0 + ((i * 7) % 5) as f64 * 0.3).collect();
     let mut back = vec![0.0; 2 * m];
-    for c in 0..h {
-        let coef: c64 = (0..2 * m).map(|i| vinv_half[c * 2 * m + i] * y[i]).sum();
-        for i in 0..2 * m {
-            back[i] += fac[c] * (v_half[c * 2 * m + i] * coef).re;
+    for ((row, col), f) in vinv_half.chunks_exact(2 * m).zip(v_half.chunks_exact(2 * m)).zip(&fac) {
+        let coef: c64 = row.iter().zip(&y).map(|(a, b)| a * b).sum();
+        for (b, x) in back.iter_mut().zip(col) {
+            *b += f * (x * coef).re;
         }
     }
     let err = back.iter().zip(&y).map(|(b, y)| (b - y).abs()).fold(0.0, f64::max);
@@ -676,6 +708,7 @@ fn assemble(
 }
 
 /// The robust path: faer's full eigendecomposition and an explicit inverse.
+#[inline(never)]
 fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: ContactSet) -> Result<Spectral, SolveError> {
     let eig_err = |why: String| SolveError::Eigen { mask, why };
     let eig = a.eigen().map_err(|e| eig_err(format!("{e:?}")))?;
