@@ -33,13 +33,23 @@ fn scenario(c: &mut Criterion) {
         g.sample_size(100);
     }
     g.finish();
-    // Where the time of `exact` goes: diagonalising the two contact sets versus the rest.
+    // Where the time of `exact` goes: diagonalising the contact sets versus the rest.
     let mut g = c.benchmark_group("exact_parts");
     for modes in [10, 20] {
         let sc = tbeam(modes, "exact");
         let m = Model::new(&sc);
         g.bench_with_input(BenchmarkId::new("diagonalise_stage3", modes), &m, |b, m| {
             b.iter(|| bumpsweep::solver::lti::ModalSystem::new(black_box(m), m.all_contact()).unwrap())
+        });
+        // Stage II (the bumped axle up): diagonalised from scratch, and
+        // derived from Stage III by the rank-one update the solver uses.
+        let released = m.bumped.iter().fold(m.all_contact(), |k, b| k & !(1 << b));
+        g.bench_with_input(BenchmarkId::new("diagonalise_stage2", modes), &m, |b, m| {
+            b.iter(|| bumpsweep::solver::lti::ModalSystem::new(black_box(m), released).unwrap())
+        });
+        let base = bumpsweep::solver::lti::ModalSystem::new(&m, m.all_contact()).unwrap();
+        g.bench_with_input(BenchmarkId::new("derive_stage2", modes), &m, |b, m| {
+            b.iter(|| bumpsweep::solver::lti::ModalSystem::derived(black_box(m), released, &base).unwrap())
         });
         g.bench_with_input(BenchmarkId::new("assemble_model", modes), &sc, |b, sc| {
             b.iter(|| Model::new(black_box(sc)))

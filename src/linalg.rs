@@ -454,9 +454,14 @@ fn aberth(
     let mut roots: Vec<(usize, c64)> = order[drop..].iter().map(|&p| start[p]).collect();
     roots.sort_by_key(|r| r.0);
     let na = roots.len();
+    // A root whose step came within tolerance is at rounding (the iteration
+    // is cubic) and stays where it is; the others go on around it.
+    let mut done = vec![false; na];
     for _it in 0..200 {
-        let mut worst = 0.0f64;
         for i in 0..na {
+            if done[i] {
+                continue;
+            }
             // Re-origin at the nearest pole: the offset keeps its relative accuracy.
             let (mut p, mut d) = roots[i];
             let z = poles[p] + d;
@@ -501,11 +506,9 @@ fn aberth(
             // or, for a root next to its pole, 1e-12 of its offset.
             let (dn, zn) = (dn.sqrt(), (lp + d).norm_sqr().sqrt());
             let tol = 1e-14 * dn + (1e-15 * zn).min(1e-12 * dn);
-            worst = worst.max(w.norm_sqr().sqrt() / tol.max(f64::MIN_POSITIVE));
+            done[i] = w.norm_sqr().sqrt() <= tol;
         }
-        // Every step within tolerance: the iteration is cubic, so the roots
-        // it has just moved are at rounding.
-        if worst <= 1.0 {
+        if done.iter().all(|&d| d) {
             if paired {
                 return Some(roots.iter().flat_map(|&(p, d)| [(p, d), (mirror(p), d.conj())]).collect());
             }
