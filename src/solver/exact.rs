@@ -100,10 +100,9 @@ impl SystemCache {
         // Every configuration with one tire up is a rank-one update of the
         // all-tires-down one, which every solve diagonalises first.
         let all = model.all_contact();
-        let base = self.systems.iter().find(|s| s.mask == all && s.grid == grid && s.rigid() == 0);
-        let mut sys = match base {
-            Some(b) if mask != all => ModalSystem::derived(model, mask, b)?,
-            _ => ModalSystem::new(model, mask)?,
+        let mut sys = match self.systems.iter().find(|s| s.mask == all && s.grid == grid) {
+            Some(base) => ModalSystem::derived(model, mask, base)?,
+            None => ModalSystem::new(model, mask)?,
         };
         sys.set_grid(grid);
         self.systems.push(sys);
@@ -396,13 +395,12 @@ impl Run<'_> {
         let dt = self.opts.grid.expect("grid set in solve_with");
         // e^{λ Δ}: the halving table's first row when it is this grid's (the same values).
         let mut own: Vec<c64>;
-        let step: &[c64] = match (sys.halving.is_empty(), sys.grid == dt) {
-            (false, true) if sys.halving.level(0).len() == h => sys.halving.level(0),
-            _ => {
-                own = Vec::new();
-                seg.exps(dt, &mut own);
-                &own
-            }
+        let step: &[c64] = if !sys.halving.is_empty() && sys.grid == dt && sys.halving.level(0).len() == h {
+            sys.halving.level(0)
+        } else {
+            own = Vec::new();
+            seg.exps(dt, &mut own);
+            &own
         };
         let mut sc = std::mem::take(&mut self.scratch);
         sc.zs.clear();

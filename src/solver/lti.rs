@@ -485,6 +485,9 @@ fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
 /// computed λ). The m × m complex LUs are written out
 /// ([`crate::linalg::clu_in_place`]): faer's general LU and matrix set-up
 /// cost ~5× the arithmetic at these sizes.
+// This, `derived_eigen`, `assemble` and `full_eigen` stay out of line so
+// that profiles show the stages of a diagonalisation apart (called once per
+// system, the calls cost nothing).
 #[inline(never)]
 fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spectral> {
     let zero = c64::new(0.0, 0.0);
@@ -505,11 +508,9 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
         }
         for _ in 0..2 {
             crate::linalg::clu_solve(&lu, m, &piv, v);
-            let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
-            if !(n.is_finite() && n > 0.0) {
+            if !normalise(v) {
                 return false;
             }
-            v.iter_mut().for_each(|x| *x /= n);
         }
         true
     })
@@ -592,6 +593,8 @@ fn derived_eigen(
     let mut all: Vec<c64> = roots.iter().map(|&(p, d)| poles[p] + d).collect();
     all.extend(kept.iter().map(|k| k.0));
     let nroots = roots.len();
+    // Base coordinates are M^1/2 u; this configuration's are Φ_Fᵀ M u = Q_Fᵀ M^1/2 u.
+    let qf: Vec<f64> = phi_f.chunks_exact(n).flat_map(|ph| ph.iter().zip(s).map(|(p, s)| p * s)).collect();
     let mut xi = vec![c64::new(0.0, 0.0); n];
     assemble(&all, kf, cf, m, |j, _, v| {
         xi.fill(c64::new(0.0, 0.0));
@@ -609,18 +612,21 @@ fn derived_eigen(
                 *x = if conj { y.conj() } else { *y };
             }
         }
-        // Base coordinates are M^1/2 u; this configuration's are Φ_Fᵀ M u.
-        for (c, x) in v.iter_mut().enumerate() {
-            let ph = &phi_f[c * n..(c + 1) * n];
-            *x = (0..n).map(|i| xi[i] * (ph[i] * s[i])).sum();
+        for (x, q) in v.iter_mut().zip(qf.chunks_exact(n)) {
+            *x = (0..n).map(|i| xi[i] * q[i]).sum();
         }
-        let nv = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
-        if !(nv.is_finite() && nv > 0.0) {
-            return false;
-        }
-        v.iter_mut().for_each(|x| *x /= nv);
-        true
+        normalise(v)
     })
+}
+
+/// `v / |v|` in place; false (v left as it was) when `|v|` is zero or not finite.
+fn normalise(v: &mut [c64]) -> bool {
+    let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+    if !(n.is_finite() && n > 0.0) {
+        return false;
+    }
+    v.iter_mut().for_each(|x| *x /= n);
+    true
 }
 
 /// The eigenpairs kept from `all` (the 2m eigenvalues) with their
