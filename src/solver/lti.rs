@@ -29,9 +29,14 @@ pub struct ModalSystem {
     n: usize,
     m: usize,
     r: usize,
-    mass: Vec<f64>,
     phi_f: Vec<f64>, // n × m, column-major
     phi_r: Vec<f64>, // n × r, column-major
+    /// `Φ_Fᵀ M` and `Φ_Rᵀ M` (m × n and r × n, row-major): a state's modal coordinates.
+    phim_f: Vec<f64>,
+    phim_r: Vec<f64>,
+    /// Moduli of the kept eigenvalues, and their indices by increasing modulus.
+    labs: Vec<f64>,
+    order: Vec<usize>,
     /// Eigenvalues kept (Im ≥ 0), rad/s.
     pub lam: Vec<c64>,
     fac: Vec<f64>,
@@ -307,14 +312,22 @@ impl ModalSystem {
             }
         }
         clear_avx_state();
+        let phim_f: Vec<f64> = (0..m * n).map(|x| phi_f[x] * mass[x % n]).collect();
+        let phim_r: Vec<f64> = (0..r * n).map(|x| phi_r[x] * mass[x % n]).collect();
+        let labs: Vec<f64> = lam.iter().map(|l| l.norm()).collect();
+        let mut order: Vec<usize> = (0..h).collect();
+        order.sort_by(|&a, &b| labs[a].total_cmp(&labs[b]));
         Ok(ModalSystem {
             mask,
             n,
             m,
             r,
-            mass,
             phi_f,
             phi_r,
+            phim_f,
+            phim_r,
+            labs,
+            order,
             lam,
             fac,
             v_half,
@@ -356,59 +369,71 @@ impl ModalSystem {
         seg.x0.clear();
         seg.x0.resize(2 * m, 0.0);
         for c in 0..m {
-            let ph = &self.phi_f[c * n..(c + 1) * n];
+            let ph = &self.phim_f[c * n..(c + 1) * n];
             let mut a = 0.0;
             let mut b = 0.0;
-            for i in 0..n {
-                a += ph[i] * self.mass[i] * u0[i];
-                b += ph[i] * self.mass[i] * v0[i];
+            for ((p, u), v) in ph.iter().zip(&u0[..n]).zip(&v0[..n]) {
+                a += p * u;
+                b += p * v;
             }
             seg.x0[c] = a - self.xp[c];
             seg.x0[m + c] = b - self.xp[m + c];
         }
         seg.c.clear();
+        let wide = h >= WIDE;
         for j in 0..h {
             let row = &self.vinv_half[j * 2 * m..(j + 1) * 2 * m];
-            let mut acc = c64::new(0.0, 0.0);
-            for i in 0..2 * m {
-                acc += row[i] * seg.x0[i];
-            }
+            let acc = if wide {
+                dot_cr4(row, &seg.x0)
+            } else {
+                let mut acc = c64::new(0.0, 0.0);
+                for (a, x) in row.iter().zip(&seg.x0) {
+                    acc += a * x;
+                }
+                acc
+            };
             seg.c.push(acc * self.fac[j]);
         }
         seg.er0.clear();
         seg.er1.clear();
         for c in 0..r {
-            let ph = &self.phi_r[c * n..(c + 1) * n];
-            seg.er0.push((0..n).map(|i| ph[i] * self.mass[i] * u0[i]).sum());
-            seg.er1.push((0..n).map(|i| ph[i] * self.mass[i] * v0[i]).sum());
+            let ph = &self.phim_r[c * n..(c + 1) * n];
+            seg.er0.push((0..n).map(|i| ph[i] * u0[i]).sum());
+            seg.er1.push((0..n).map(|i| ph[i] * v0[i]).sum());
         }
         seg.h = h;
         seg.n_out = self.n_out;
         seg.lam.clear();
         seg.lam.extend_from_slice(&self.lam);
-        seg.w.clear();
-        seg.w1.clear();
-        seg.w2.clear();
-        seg.wabs.clear();
+        seg.labs.clear();
+        seg.labs.extend_from_slice(&self.labs);
+        seg.order.clear();
+        seg.order.extend_from_slice(&self.order);
+        seg.lsort.clear();
+        seg.lsort.extend(self.order.iter().map(|&j| self.labs[j]));
         seg.poly.clear();
         seg.konst.clear();
-        seg.labs.clear();
-        seg.labs.extend(self.lam.iter().map(|l| l.norm()));
-        seg.order.clear();
-        seg.order.extend(0..h);
-        seg.order.sort_by(|&a, &b| seg.labs[a].total_cmp(&seg.labs[b]));
-        for q in 0..self.n_out {
+        // The weights by output, each a plain map over the modes (vectorised).
+        let len = self.n_out * h;
+        for v in [&mut seg.w, &mut seg.w1, &mut seg.w2] {
+            v.clear();
+            v.resize(len, c64::new(0.0, 0.0));
+        }
+        seg.wabs.clear();
+        seg.wabs.resize(len, 0.0);
+        let rows = seg.w.chunks_exact_mut(h).zip(seg.w1.chunks_exact_mut(h)).zip(seg.w2.chunks_exact_mut(h));
+        for (((w, w1), w2), (p, wa)) in rows.zip(self.p.chunks_exact(h).zip(seg.wabs.chunks_exact_mut(h))) {
             for j in 0..h {
-                let w = self.p[q * h + j] * seg.c[j];
-                seg.w.push(w);
-                let w1 = w * self.lam[j];
-                seg.w1.push(w1);
-                seg.w2.push(w1 * self.lam[j]);
+                w[j] = p[j] * seg.c[j];
+                w1[j] = w[j] * self.lam[j];
+                w2[j] = w1[j] * self.lam[j];
                 // |w| for the bounds: sqrt(re² + im²) is within an ulp of
-                // `norm` (hypot, which guards an overflow these weights never
-                // reach) at a fifth of its cost, and this runs n_out × h times per segment.
-                seg.wabs.push((w.re * w.re + w.im * w.im).sqrt());
+                // `norm` (hypot, which guards an overflow these weights
+                // never reach) at a fifth of its cost.
+                wa[j] = (w[j].re * w[j].re + w[j].im * w[j].im).sqrt();
             }
+        }
+        for q in 0..self.n_out {
             let (mut p0, mut p1, mut p2) = (0.0, 0.0, 0.0);
             for c in 0..r {
                 let (gu, gv) = (self.ru[q * r + c], self.rv[q * r + c]);
@@ -424,22 +449,22 @@ impl ModalSystem {
     /// Displacements and velocities at time `tau` of segment `seg`, with `z_j = e^{λ_j τ}`.
     pub fn state(&self, seg: &Segment, tau: f64, z: &[c64], u: &mut [f64], v: &mut [f64]) {
         let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
-        let mut y = vec![0.0; 2 * m];
-        y.copy_from_slice(&self.xp);
-        for j in 0..h {
-            let cz = seg.c[j] * z[j];
-            let col = &self.v_half[j * 2 * m..(j + 1) * 2 * m];
-            for i in 0..2 * m {
-                y[i] += (col[i] * cz).re;
+        let mut y = self.xp.clone();
+        // Zipped slices, no bounds checks: the loops vectorise (same sums, same order).
+        for ((c, zj), col) in seg.c.iter().zip(&z[..h]).zip(self.v_half.chunks_exact(2 * m)) {
+            let cz = c * zj;
+            for (yi, vi) in y.iter_mut().zip(col) {
+                *yi += vi.re * cz.re - vi.im * cz.im;
             }
         }
         u.fill(0.0);
         v.fill(0.0);
-        for c in 0..m {
-            let ph = &self.phi_f[c * n..(c + 1) * n];
-            for i in 0..n {
-                u[i] += ph[i] * y[c];
-                v[i] += ph[i] * y[m + c];
+        let (u, v) = (&mut u[..n], &mut v[..n]);
+        for (c, ph) in self.phi_f.chunks_exact(n).enumerate() {
+            let (yu, yv) = (y[c], y[m + c]);
+            for ((ui, vi), p) in u.iter_mut().zip(v.iter_mut()).zip(ph) {
+                *ui += p * yu;
+                *vi += p * yv;
             }
         }
         for c in 0..r {
@@ -452,6 +477,43 @@ impl ModalSystem {
             }
         }
     }
+}
+
+/// `Re Σ w_j z_j` in four partial sums, so that the compiler vectorises it.
+#[inline]
+fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let (wc, zc) = (w.chunks_exact(4), z.chunks_exact(4));
+    let (wr, zr) = (wc.remainder(), zc.remainder());
+    for (wq, zq) in wc.zip(zc) {
+        for i in 0..4 {
+            acc[i] += wq[i].re * zq[i].re - wq[i].im * zq[i].im;
+        }
+    }
+    for (a, b) in wr.iter().zip(zr) {
+        acc[0] += a.re * b.re - a.im * b.im;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3])
+}
+
+/// `Σ a_i x_i` (complex by real) in four partial sums, so that the compiler vectorises it.
+#[inline]
+fn dot_cr4(a: &[c64], x: &[f64]) -> c64 {
+    let mut re = [0.0f64; 4];
+    let mut im = [0.0f64; 4];
+    let (ac, xc) = (a.chunks_exact(4), x.chunks_exact(4));
+    let (ar, xr) = (ac.remainder(), xc.remainder());
+    for (aq, xq) in ac.zip(xc) {
+        for i in 0..4 {
+            re[i] += aq[i].re * xq[i];
+            im[i] += aq[i].im * xq[i];
+        }
+    }
+    for (a, x) in ar.iter().zip(xr) {
+        re[0] += a.re * x;
+        im[0] += a.im * x;
+    }
+    c64::new((re[0] + re[1]) + (re[2] + re[3]), (im[0] + im[1]) + (im[2] + im[3]))
 }
 
 /// Eigenvalues kept (Im ≥ 0), their weights, right eigenvectors (2m × h,
@@ -857,6 +919,8 @@ pub struct Segment {
     pub labs: Vec<f64>,
     /// Eigenvalue indices by increasing modulus.
     pub order: Vec<usize>,
+    /// The moduli in that order (`labs[order[k]]`).
+    lsort: Vec<f64>,
     /// Rigid-body polynomial `[p0, p1, p2]` per output.
     pub poly: Vec<[f64; 3]>,
     /// Constant (static) part per output.
@@ -888,22 +952,16 @@ impl Segment {
             _ => 0.0, // the rigid-body part is quadratic in τ
         };
         match d {
-            0 if self.h >= WIDE => {
+            0..=2 if self.h >= WIDE => {
                 // Four partial sums (vectorised): a large system's sums
                 // dominate its solve. Below WIDE terms the one running sum
                 // is kept, so the single-girder results stay bit for bit.
-                let mut acc = [0.0f64; 4];
-                let (wc, zc) = (w.chunks_exact(4), z[..self.h].chunks_exact(4));
-                let (wr, zr) = (wc.remainder(), zc.remainder());
-                for (wq, zq) in wc.zip(zc) {
-                    for i in 0..4 {
-                        acc[i] += wq[i].re * zq[i].re - wq[i].im * zq[i].im;
-                    }
-                }
-                for (a, b) in wr.iter().zip(zr) {
-                    acc[0] += a.re * b.re - a.im * b.im;
-                }
-                s += (acc[0] + acc[1]) + (acc[2] + acc[3]);
+                let wd = match d {
+                    0 => w,
+                    1 => &self.w1[q * self.h..(q + 1) * self.h],
+                    _ => &self.w2[q * self.h..(q + 1) * self.h],
+                };
+                s += dot_re4(wd, &z[..self.h]);
             }
             0 => {
                 // Zipped slices: no bounds check per term (the sum's order is unchanged).
@@ -956,52 +1014,56 @@ impl Segment {
     pub fn slack(&self, q: usize, d: u32, za: &[f64], width: f64, buf: &mut Vec<f64>) -> f64 {
         // The same sums, in the same order, as `slack_table_into(q, d, za, ..)` then `at(width)`,
         // in a caller's buffer: this runs for every grid step and event.
-        let w = &self.wabs[q * self.h..(q + 1) * self.h];
-        let amp = |k: usize| {
-            let j = self.order[k];
-            w[j] * za[j] * if d == 0 { 1.0 } else { ipow(self.labs[j], d) }
-        };
+        // buf = [fast (h + 1) | amp_k |λ_k|² (h)], each amplitude formed once.
         let h = self.order.len();
-        let fast = buf;
-        fast.clear();
-        fast.resize(h + 1, 0.0);
+        self.sorted_amps(q, d, za, buf);
+        let (fast, curv) = buf.split_at_mut(h + 1);
         for k in (0..h).rev() {
-            fast[k] = fast[k + 1] + amp(k);
+            fast[k] += fast[k + 1];
         }
         let c2 = width * width / 8.0;
         let mut slow = 0.0;
         let mut best = f64::INFINITY;
-        for k in 0..=h {
+        for k in 0..h {
             best = best.min(2.0 * fast[k] + c2 * slow);
-            if k < h {
-                let l = self.labs[self.order[k]];
-                slow += amp(k) * l * l;
-            }
+            slow += curv[k];
         }
+        best = best.min(2.0 * fast[h] + c2 * slow);
         best + c2 * if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 }
+    }
+
+    /// `buf = [amp_0 .. amp_{h-1}, 0, amp_0 |λ_0|², ..]` in |λ| order, with
+    /// `amp_k = |w_{q,j}| |z_j| |λ_j|^d` for `j = order[k]`: the terms of
+    /// [`Self::slack`] and [`Self::slack_table_into`].
+    #[inline]
+    fn sorted_amps(&self, q: usize, d: u32, za: &[f64], buf: &mut Vec<f64>) {
+        let w = &self.wabs[q * self.h..(q + 1) * self.h];
+        let h = self.order.len();
+        buf.clear();
+        buf.resize(2 * h + 1, 0.0);
+        let (amp, curv) = buf.split_at_mut(h + 1);
+        for (k, (&j, &l)) in self.order.iter().zip(&self.lsort).enumerate() {
+            let a = if d == 0 { w[j] * za[j] } else { w[j] * za[j] * ipow(l, d) };
+            amp[k] = a;
+            curv[k] = a * l * l;
+        }
     }
 
     /// The [`Slack`] bound of the `d`-th derivative of output `q` from a τ
     /// where `|z_j| = za[j]`, into `out` (its storage reused).
     pub fn slack_table_into(&self, q: usize, d: u32, za: &[f64], out: &mut Slack) {
-        let w = &self.wabs[q * self.h..(q + 1) * self.h];
-        let amp = |k: usize| {
-            let j = self.order[k];
-            w[j] * za[j] * if d == 0 { 1.0 } else { ipow(self.labs[j], d) }
-        };
         // fast[k] = Σ_{i ≥ k} amp_i, slow[k] = Σ_{i < k} amp_i |λ_i|², in |λ| order.
         let h = self.order.len();
+        self.sorted_amps(q, d, za, &mut out.fast);
         let (fast, slow) = (&mut out.fast, &mut out.slow);
-        fast.clear();
-        fast.resize(h + 1, 0.0);
         slow.clear();
         slow.resize(h + 1, 0.0);
-        for k in (0..h).rev() {
-            fast[k] = fast[k + 1] + amp(k);
-        }
         for k in 0..h {
-            let l = self.labs[self.order[k]];
-            slow[k + 1] = slow[k] + amp(k) * l * l;
+            slow[k + 1] = slow[k] + fast[h + 1 + k];
+        }
+        fast.truncate(h + 1);
+        for k in (0..h).rev() {
+            fast[k] += fast[k + 1];
         }
         out.poly = if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 };
         // Split k beats the last one while 2 fast[k] + c2 slow[k] < c2 slow[h].
