@@ -9,6 +9,10 @@ use bumpsweep::{run_scenario, Model};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::hint::black_box;
 
+/// The binary's allocator (src/main.rs), so that these times are the command's.
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn tbeam(modes: i64, method: &str) -> Scenario {
     let mut t: toml::Table = include_str!("../sweeps/tbeam-20m.toml").parse().unwrap();
     set_dotted(&mut t, "bridge.modes", toml::Value::Integer(modes)).unwrap();
