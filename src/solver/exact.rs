@@ -355,6 +355,16 @@ type Polished = (f64, f64, f64);
 /// Polishes made in a segment: (output, sign, start time in s, result).
 type PolishMemo = Vec<(usize, f64, f64, Polished)>;
 
+/// The signed track's second and first derivatives at the left end of a
+/// [`Run::refine`] interval, once evaluated: the left half of an interval
+/// starts at the same point with the same `e^{λ c}`, so it inherits them
+/// (the same values to the bit) instead of evaluating them again.
+#[derive(Clone, Copy, Default)]
+struct AtC {
+    d2: Option<f64>,
+    d1: Option<f64>,
+}
+
 /// What [`Run::refine`] knows of a candidate's track on its grid step.
 struct Shape<'a> {
     /// Chord bound by width.
@@ -594,7 +604,8 @@ impl Run<'_> {
             let (table, e) = if c.full { (Some(&sys.halving), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
             let shape = Shape { slack: &sc.table, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
-            self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, (&mut sc.ze, &mut sc.z));
+            let bufs = (&mut sc.ze, &mut sc.z);
+            self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, bufs, AtC::default());
         }
         // Polish the peak times found in this segment (Newton on Q' = 0); a
         // point the branch and bound already polished is kept, not solved again.
@@ -676,6 +687,7 @@ impl Run<'_> {
         shape: &Shape,
         depth: u32,
         (ze, zp): (&mut Vec<c64>, &mut Vec<c64>),
+        mut at_c: AtC,
     ) {
         if depth >= 60 || fc.max(fe) + shape.slack.at(e - c) <= self.best[tr.group].value + shape.tol {
             return;
@@ -685,14 +697,15 @@ impl Run<'_> {
             // from either end x, whose largest value is Q(x) + Q'(x)²/(2k)
             // where the slope points inward (Q(x) where it points out).
             let w = e - c;
-            let k = -(tr.sign * seg.eval(tr.q, 2, c, zc) + w * shape.m3);
+            let d2c = *at_c.d2.get_or_insert_with(|| tr.sign * seg.eval(tr.q, 2, c, zc));
+            let k = -(d2c + w * shape.m3);
             if k > 0.0 {
                 let top = self.best[tr.group].value + shape.tol;
                 let (px, pv, ps) = self.peaks[shape.track];
                 if c <= px && px <= e && pv + ps * ps / (2.0 * k) <= top {
                     return;
                 }
-                let d1c = tr.sign * seg.eval(tr.q, 1, c, zc);
+                let d1c = *at_c.d1.get_or_insert_with(|| tr.sign * seg.eval(tr.q, 1, c, zc));
                 if fc + d1c.max(0.0).powi(2) / (2.0 * k) <= top {
                     return;
                 }
@@ -727,7 +740,7 @@ impl Run<'_> {
         }
         let m = 0.5 * (c + e);
         if m >= end {
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fe), end, table, shape, depth + 1, (ze, zp));
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fe), end, table, shape, depth + 1, (ze, zp), at_c);
             return;
         }
         let mut zm = std::mem::take(&mut self.pool[depth as usize]);
@@ -737,11 +750,11 @@ impl Run<'_> {
             self.offer(g, fm, t0 + m, tr.q);
         }
         if fc >= fe {
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp));
-            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp));
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp), at_c);
+            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp), AtC::default());
         } else {
-            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp));
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp));
+            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp), AtC::default());
+            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp), at_c);
         }
         self.pool[depth as usize] = zm;
     }
