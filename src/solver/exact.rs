@@ -477,8 +477,9 @@ impl Run<'_> {
             let full = a + dt < horizon;
             let mut b = if full { a + dt } else { horizon };
             if full {
-                for j in 0..h {
-                    zb[j] = z[j] * step[j];
+                // Zipped: no bounds checks in the scan's one per-mode product.
+                for ((o, a), s) in zb.iter_mut().zip(z.iter()).zip(step) {
+                    *o = a * s;
                 }
             } else {
                 seg.exps_into(b, zb);
@@ -548,8 +549,8 @@ impl Run<'_> {
             if !full {
                 break ClosedEnd { tau: b, event: None, stopped: false };
             }
-            for j in 0..h {
-                za[j] *= step_abs[j];
+            for (a, s) in za.iter_mut().zip(step_abs) {
+                *a *= s;
             }
             if steps % 16 == 0 {
                 // A channel whose envelope can no longer reach its best (a

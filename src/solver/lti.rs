@@ -992,8 +992,8 @@ impl Segment {
     pub fn envelope(&self, q: usize, d: u32, za: &[f64]) -> f64 {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let mut s = 0.0;
-        for j in 0..self.h {
-            s += w[j] * ipow(self.labs[j], d) * za[j];
+        for ((w, l), a) in w.iter().zip(&self.labs).zip(&za[..self.h]) {
+            s += w * ipow(*l, d) * a;
         }
         s
     }
