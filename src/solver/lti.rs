@@ -34,9 +34,11 @@ pub struct ModalSystem {
     /// `Φ_Fᵀ M` and `Φ_Rᵀ M` (m × n and r × n, row-major): a state's modal coordinates.
     phim_f: Vec<f64>,
     phim_r: Vec<f64>,
-    /// Moduli of the kept eigenvalues, and their indices by increasing modulus.
+    /// Moduli of the kept eigenvalues, their indices by increasing modulus,
+    /// and the moduli in that order.
     labs: Vec<f64>,
     order: Vec<usize>,
+    lsort: Vec<f64>,
     /// Eigenvalues kept (Im ≥ 0), rad/s.
     pub lam: Vec<c64>,
     fac: Vec<f64>,
@@ -317,6 +319,7 @@ impl ModalSystem {
         let labs: Vec<f64> = lam.iter().map(|l| l.norm()).collect();
         let mut order: Vec<usize> = (0..h).collect();
         order.sort_by(|&a, &b| labs[a].total_cmp(&labs[b]));
+        let lsort: Vec<f64> = order.iter().map(|&j| labs[j]).collect();
         Ok(ModalSystem {
             mask,
             n,
@@ -328,6 +331,7 @@ impl ModalSystem {
             phim_r,
             labs,
             order,
+            lsort,
             lam,
             fac,
             v_half,
@@ -410,16 +414,16 @@ impl ModalSystem {
         seg.order.clear();
         seg.order.extend_from_slice(&self.order);
         seg.lsort.clear();
-        seg.lsort.extend(self.order.iter().map(|&j| self.labs[j]));
+        seg.lsort.extend_from_slice(&self.lsort);
         seg.poly.clear();
         seg.konst.clear();
         // The weights by output, each a plain map over the modes (vectorised).
+        // Every element is written below: the buffers are only resized (a
+        // group's segments keep their lengths, so nothing is zeroed first).
         let len = self.n_out * h;
         for v in [&mut seg.w, &mut seg.w1, &mut seg.w2] {
-            v.clear();
             v.resize(len, c64::new(0.0, 0.0));
         }
-        seg.wabs.clear();
         seg.wabs.resize(len, 0.0);
         let rows = seg.w.chunks_exact_mut(h).zip(seg.w1.chunks_exact_mut(h)).zip(seg.w2.chunks_exact_mut(h));
         for (((w, w1), w2), (p, wa)) in rows.zip(self.p.chunks_exact(h).zip(seg.wabs.chunks_exact_mut(h))) {
@@ -1039,8 +1043,9 @@ impl Segment {
     fn sorted_amps(&self, q: usize, d: u32, za: &[f64], buf: &mut Vec<f64>) {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
         let h = self.order.len();
-        buf.clear();
+        // Every element but amp[h] is written below.
         buf.resize(2 * h + 1, 0.0);
+        buf[h] = 0.0;
         let (amp, curv) = buf.split_at_mut(h + 1);
         for (k, (&j, &l)) in self.order.iter().zip(&self.lsort).enumerate() {
             let a = if d == 0 { w[j] * za[j] } else { w[j] * za[j] * ipow(l, d) };
