@@ -144,6 +144,16 @@ pub fn cexp(z: c64) -> c64 {
 /// terms' independent chains overlap (3 % fewer instructions of a sweep than
 /// a loop of [`cexp`], with the same results to the bit).
 pub fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::use_avx2() {
+        // SAFETY: AVX2 is present (checked once by `use_avx2`).
+        return unsafe { avx2::cexp_all(lam, tau, out) };
+    }
+    cexp_all_portable(lam, tau, out)
+}
+
+/// [`cexp_all`]'s reference form.
+fn cexp_all_portable(lam: &[c64], tau: f64, out: &mut [c64]) {
     let ok = lam.iter().all(|l| exp_in_range(l.re * tau) & sin_cos_in_range(l.im * tau));
     if ok {
         for (o, l) in out.iter_mut().zip(lam) {
@@ -155,6 +165,104 @@ pub fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
     } else {
         for (o, l) in out.iter_mut().zip(lam) {
             *o = cexp(l * tau);
+        }
+    }
+}
+
+/// [`cexp_all`] four terms at a time: [`exp_core`] and [`sin_cos_core`]
+/// lane by lane, operation for operation (the integer steps on the same
+/// bits), so every term is the scalar one to the bit. A group of four with
+/// an argument out of range takes [`cexp`] (which is `exp_core` and
+/// `sin_cos_core` for the terms in range), so the result does not depend on
+/// which terms share a group.
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::*;
+    use std::arch::x86_64::*;
+
+    /// # Safety
+    /// The CPU must support AVX2.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
+        let n = lam.len().min(out.len());
+        let q = n / 4 * 4;
+        let f = |i: usize| _mm256_set1_pd(INV_FACT[i]);
+        let (add, sub, mul) = (|a, b| _mm256_add_pd(a, b), |a, b| _mm256_sub_pd(a, b), |a, b| _mm256_mul_pd(a, b));
+        let tv = _mm256_set1_pd(tau);
+        let shifter = _mm256_set1_pd(SHIFTER);
+        let shifter_bits = _mm256_set1_epi64x(SHIFTER.to_bits() as i64);
+        let one_i = _mm256_set1_epi64x(1);
+        let two_i = _mm256_set1_epi64x(2);
+        let mut j = 0;
+        while j < q {
+            let p = lam.as_ptr().add(j) as *const f64;
+            let (a, b) = (_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(4)));
+            // Terms in lane order 0, 2, 1, 3.
+            let x = mul(_mm256_unpacklo_pd(a, b), tv);
+            let y = mul(_mm256_unpackhi_pd(a, b), tv);
+            let in_x = _mm256_and_pd(
+                _mm256_cmp_pd::<_CMP_GE_OQ>(x, _mm256_set1_pd(-708.0)),
+                _mm256_cmp_pd::<_CMP_LE_OQ>(x, _mm256_set1_pd(709.0)),
+            );
+            let ay = _mm256_andnot_pd(_mm256_set1_pd(-0.0), y);
+            let in_y = _mm256_cmp_pd::<_CMP_LE_OQ>(ay, _mm256_set1_pd(1e6));
+            if _mm256_movemask_pd(_mm256_and_pd(in_x, in_y)) != 0b1111 {
+                for k in j..j + 4 {
+                    out[k] = cexp(lam[k] * tau);
+                }
+                j += 4;
+                continue;
+            }
+            // exp_core.
+            let t = add(mul(x, _mm256_set1_pd(std::f64::consts::LOG2_E)), shifter);
+            let kf = sub(t, shifter);
+            let k = _mm256_sub_epi64(_mm256_castpd_si256(t), shifter_bits);
+            let r = sub(sub(x, mul(kf, _mm256_set1_pd(LN2_HI))), mul(kf, _mm256_set1_pd(LN2_LO)));
+            let pe = add(f(9), mul(r, add(f(10), mul(r, add(f(11), mul(r, add(f(12), mul(r, f(13)))))))));
+            let pe = add(f(5), mul(r, add(f(6), mul(r, add(f(7), mul(r, add(f(8), mul(r, pe))))))));
+            let pe = add(f(0), mul(r, add(f(1), mul(r, add(f(2), mul(r, add(f(3), mul(r, add(f(4), mul(r, pe))))))))));
+            let scale = _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_add_epi64(k, _mm256_set1_epi64x(1023))));
+            let m = mul(pe, scale);
+            // sin_cos_core.
+            let t = add(mul(y, _mm256_set1_pd(std::f64::consts::FRAC_2_PI)), shifter);
+            let kf = sub(t, shifter);
+            let k = _mm256_sub_epi64(_mm256_castpd_si256(t), shifter_bits);
+            let r = sub(
+                sub(sub(y, mul(kf, _mm256_set1_pd(PIO2_1))), mul(kf, _mm256_set1_pd(PIO2_2))),
+                mul(kf, _mm256_set1_pd(PIO2_3)),
+            );
+            let s = mul(r, r);
+            let ps = sub(f(11), mul(s, sub(f(13), mul(s, sub(f(15), mul(s, f(17)))))));
+            let ps = sub(f(3), mul(s, sub(f(5), mul(s, sub(f(7), mul(s, sub(f(9), mul(s, ps))))))));
+            let sin = sub(r, mul(mul(r, s), ps));
+            let pc = sub(f(10), mul(s, sub(f(12), mul(s, sub(f(14), mul(s, sub(f(16), mul(s, f(18)))))))));
+            let pc = sub(f(2), mul(s, sub(f(4), mul(s, sub(f(6), mul(s, sub(f(8), mul(s, pc))))))));
+            let cos = sub(_mm256_set1_pd(1.0), mul(s, pc));
+            let odd = _mm256_sub_epi64(_mm256_setzero_si256(), _mm256_and_si256(k, one_i));
+            let (sb, cb) = (_mm256_castpd_si256(sin), _mm256_castpd_si256(cos));
+            let s0 = _mm256_or_si256(_mm256_andnot_si256(odd, sb), _mm256_and_si256(cb, odd));
+            let c0 = _mm256_or_si256(_mm256_andnot_si256(odd, cb), _mm256_and_si256(sb, odd));
+            let sign_s = _mm256_slli_epi64::<62>(_mm256_and_si256(k, two_i));
+            let sign_c = _mm256_slli_epi64::<62>(_mm256_and_si256(_mm256_add_epi64(k, one_i), two_i));
+            let sv = _mm256_castsi256_pd(_mm256_xor_si256(s0, sign_s));
+            let cv = _mm256_castsi256_pd(_mm256_xor_si256(c0, sign_c));
+            let (re, im) = (mul(m, cv), mul(m, sv));
+            let o = out.as_mut_ptr().add(j) as *mut f64;
+            _mm256_storeu_pd(o, _mm256_unpacklo_pd(re, im));
+            _mm256_storeu_pd(o.add(4), _mm256_unpackhi_pd(re, im));
+            j += 4;
+        }
+        // The last terms as the portable form would: in range, the cores; else `cexp`.
+        let rest_ok = lam[q..n].iter().all(|l| exp_in_range(l.re * tau) & sin_cos_in_range(l.im * tau));
+        for k in q..n {
+            let z = lam[k] * tau;
+            out[k] = if rest_ok {
+                let m = exp_core(z.re);
+                let (s, c) = sin_cos_core(z.im);
+                c64::new(m * c, m * s)
+            } else {
+                cexp(z)
+            };
         }
     }
 }
@@ -217,6 +325,39 @@ mod tests {
             cexp_all(&lam, tau, &mut out);
             for (o, l) in out.iter().zip(&lam) {
                 assert_eq!(*o, cexp(l * tau), "τ = {tau}, λ = {l}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_vector_form_is_the_portable_one_to_the_bit() {
+        // Every length to 41 (all remainders), with terms out of the cores'
+        // ranges (huge growth, huge phase, NaN) mixed in at some lengths.
+        let mut rng = Lcg(11);
+        for n in 0..=41usize {
+            let mut lam: Vec<c64> =
+                (0..n).map(|_| c64::new(-80.0 * rng.unit(), 40000.0 * (rng.unit() - 0.5))).collect();
+            if n % 5 == 3 {
+                lam[n / 2] = c64::new(900.0, 1.0);
+            }
+            if n % 7 == 4 {
+                lam[n - 1] = c64::new(-1.0, 3e6);
+            }
+            if n == 9 {
+                lam[2] = c64::new(f64::NAN, 1.0);
+            }
+            for tau in [0.0, 1e-3, 0.37, 5.0, 30.0] {
+                let (mut a, mut b) = (vec![c64::new(0.0, 0.0); n], vec![c64::new(0.0, 0.0); n]);
+                cexp_all(&lam, tau, &mut a);
+                cexp_all_portable(&lam, tau, &mut b);
+                for k in 0..n {
+                    let (x, y) = (a[k], b[k]);
+                    assert!(
+                        x.re.to_bits() == y.re.to_bits() && x.im.to_bits() == y.im.to_bits()
+                            || (x.re.is_nan() && y.re.is_nan()),
+                        "n = {n}, τ = {tau}, term {k}: {x} vs {y}"
+                    );
+                }
             }
         }
     }

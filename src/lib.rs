@@ -40,6 +40,7 @@ pub mod io;
 pub mod linalg;
 pub mod model;
 pub mod scenario;
+pub mod simd;
 pub mod solver;
 pub mod summary;
 pub mod sweep;

@@ -64,8 +64,8 @@ struct Cand {
 fn midpoint_exps(seg: &Segment, table: Option<&Halving>, za: &[c64], depth: u32, m: f64, out: &mut Vec<c64>) {
     match table {
         Some(t) if (depth as usize + 1) < t.len() => {
-            out.clear();
-            out.extend(za.iter().zip(t.level(depth as usize + 1)).map(|(a, e)| a * e));
+            out.resize(za.len(), c64::new(0.0, 0.0));
+            crate::simd::cmul(out, za, t.level(depth as usize + 1));
         }
         _ => seg.exps(m, out),
     }
@@ -477,10 +477,7 @@ impl Run<'_> {
             let full = a + dt < horizon;
             let mut b = if full { a + dt } else { horizon };
             if full {
-                // Zipped: no bounds checks in the scan's one per-mode product.
-                for ((o, a), s) in zb.iter_mut().zip(z.iter()).zip(step) {
-                    *o = a * s;
-                }
+                crate::simd::cmul(zb, z, step);
             } else {
                 seg.exps_into(b, zb);
             }
@@ -713,8 +710,8 @@ impl Run<'_> {
                 // The far end only when the interval is not clipped at the
                 // segment's end (then `fe` is the value at `end`, not at e).
                 if let Some(t) = table.filter(|t| (depth as usize) < t.len() && e <= end) {
-                    ze.clear();
-                    ze.extend(zc.iter().zip(t.level(depth as usize)).map(|(a, b)| a * b));
+                    ze.resize(zc.len(), c64::new(0.0, 0.0));
+                    crate::simd::cmul(ze, zc, t.level(depth as usize));
                     let d1e = tr.sign * seg.eval(tr.q, 1, e, ze);
                     if fe + d1e.min(0.0).powi(2) / (2.0 * k) <= top {
                         return;

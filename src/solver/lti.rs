@@ -18,6 +18,7 @@
 use crate::error::SolveError;
 use crate::model::ContactSet;
 use crate::model::Model;
+use crate::simd;
 use faer::linalg::solvers::DenseSolveCore;
 use faer::{c64, Mat, Side};
 
@@ -31,8 +32,10 @@ pub struct ModalSystem {
     r: usize,
     phi_f: Vec<f64>, // n × m, column-major
     phi_r: Vec<f64>, // n × r, column-major
-    /// `Φ_Fᵀ M` and `Φ_Rᵀ M` (m × n and r × n, row-major): a state's modal coordinates.
-    phim_f: Vec<f64>,
+    /// `(Φ_Fᵀ M)ᵀ = M Φ_F` (n × m, row-major) and `Φ_Rᵀ M` (r × n, row-major):
+    /// a state's modal coordinates (the first transposed, so that its m
+    /// sums run side by side, [`simd::gemv2_t`]).
+    phim_ft: Vec<f64>,
     phim_r: Vec<f64>,
     /// Moduli of the kept eigenvalues, their indices by increasing modulus,
     /// and the moduli in that order.
@@ -314,7 +317,7 @@ impl ModalSystem {
             }
         }
         clear_avx_state();
-        let phim_f: Vec<f64> = (0..m * n).map(|x| phi_f[x] * mass[x % n]).collect();
+        let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
         let phim_r: Vec<f64> = (0..r * n).map(|x| phi_r[x] * mass[x % n]).collect();
         let labs: Vec<f64> = lam.iter().map(|l| l.norm()).collect();
         let mut order: Vec<usize> = (0..h).collect();
@@ -327,7 +330,7 @@ impl ModalSystem {
             r,
             phi_f,
             phi_r,
-            phim_f,
+            phim_ft,
             phim_r,
             labs,
             order,
@@ -372,23 +375,19 @@ impl ModalSystem {
         let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
         seg.x0.clear();
         seg.x0.resize(2 * m, 0.0);
-        for c in 0..m {
-            let ph = &self.phim_f[c * n..(c + 1) * n];
-            let mut a = 0.0;
-            let mut b = 0.0;
-            for ((p, u), v) in ph.iter().zip(&u0[..n]).zip(&v0[..n]) {
-                a += p * u;
-                b += p * v;
-            }
-            seg.x0[c] = a - self.xp[c];
-            seg.x0[m + c] = b - self.xp[m + c];
+        {
+            let (a, b) = seg.x0.split_at_mut(m);
+            simd::gemv2_t(&self.phim_ft, &u0[..n], &v0[..n], a, b);
+        }
+        for (x, p) in seg.x0.iter_mut().zip(&self.xp) {
+            *x -= p;
         }
         seg.c.clear();
         let wide = h >= WIDE;
         for j in 0..h {
             let row = &self.vinv_half[j * 2 * m..(j + 1) * 2 * m];
             let acc = if wide {
-                dot_cr4(row, &seg.x0)
+                simd::dot_cr4(row, &seg.x0)
             } else {
                 let mut acc = c64::new(0.0, 0.0);
                 for (a, x) in row.iter().zip(&seg.x0) {
@@ -427,15 +426,7 @@ impl ModalSystem {
         seg.wabs.resize(len, 0.0);
         let rows = seg.w.chunks_exact_mut(h).zip(seg.w1.chunks_exact_mut(h)).zip(seg.w2.chunks_exact_mut(h));
         for (((w, w1), w2), (p, wa)) in rows.zip(self.p.chunks_exact(h).zip(seg.wabs.chunks_exact_mut(h))) {
-            for j in 0..h {
-                w[j] = p[j] * seg.c[j];
-                w1[j] = w[j] * self.lam[j];
-                w2[j] = w1[j] * self.lam[j];
-                // |w| for the bounds: sqrt(re² + im²) is within an ulp of
-                // `norm` (hypot, which guards an overflow these weights
-                // never reach) at a fifth of its cost.
-                wa[j] = (w[j].re * w[j].re + w[j].im * w[j].im).sqrt();
-            }
+            simd::weights(p, &seg.c, &self.lam, w, w1, w2, wa);
         }
         for q in 0..self.n_out {
             let (mut p0, mut p1, mut p2) = (0.0, 0.0, 0.0);
@@ -456,20 +447,13 @@ impl ModalSystem {
         let mut y = self.xp.clone();
         // Zipped slices, no bounds checks: the loops vectorise (same sums, same order).
         for ((c, zj), col) in seg.c.iter().zip(&z[..h]).zip(self.v_half.chunks_exact(2 * m)) {
-            let cz = c * zj;
-            for (yi, vi) in y.iter_mut().zip(col) {
-                *yi += vi.re * cz.re - vi.im * cz.im;
-            }
+            simd::axpy_re(&mut y, col, c * zj);
         }
         u.fill(0.0);
         v.fill(0.0);
         let (u, v) = (&mut u[..n], &mut v[..n]);
         for (c, ph) in self.phi_f.chunks_exact(n).enumerate() {
-            let (yu, yv) = (y[c], y[m + c]);
-            for ((ui, vi), p) in u.iter_mut().zip(v.iter_mut()).zip(ph) {
-                *ui += p * yu;
-                *vi += p * yv;
-            }
+            simd::axpy2(u, v, ph, y[c], y[m + c]);
         }
         for c in 0..r {
             let ph = &self.phi_r[c * n..(c + 1) * n];
@@ -481,43 +465,6 @@ impl ModalSystem {
             }
         }
     }
-}
-
-/// `Re Σ w_j z_j` in four partial sums, so that the compiler vectorises it.
-#[inline]
-fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
-    let mut acc = [0.0f64; 4];
-    let (wc, zc) = (w.chunks_exact(4), z.chunks_exact(4));
-    let (wr, zr) = (wc.remainder(), zc.remainder());
-    for (wq, zq) in wc.zip(zc) {
-        for i in 0..4 {
-            acc[i] += wq[i].re * zq[i].re - wq[i].im * zq[i].im;
-        }
-    }
-    for (a, b) in wr.iter().zip(zr) {
-        acc[0] += a.re * b.re - a.im * b.im;
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3])
-}
-
-/// `Σ a_i x_i` (complex by real) in four partial sums, so that the compiler vectorises it.
-#[inline]
-fn dot_cr4(a: &[c64], x: &[f64]) -> c64 {
-    let mut re = [0.0f64; 4];
-    let mut im = [0.0f64; 4];
-    let (ac, xc) = (a.chunks_exact(4), x.chunks_exact(4));
-    let (ar, xr) = (ac.remainder(), xc.remainder());
-    for (aq, xq) in ac.zip(xc) {
-        for i in 0..4 {
-            re[i] += aq[i].re * xq[i];
-            im[i] += aq[i].im * xq[i];
-        }
-    }
-    for (a, x) in ar.iter().zip(xr) {
-        re[0] += a.re * x;
-        im[0] += a.im * x;
-    }
-    c64::new((re[0] + re[1]) + (re[2] + re[3]), (im[0] + im[1]) + (im[2] + im[3]))
 }
 
 /// Eigenvalues kept (Im ≥ 0), their weights, right eigenvectors (2m × h,
@@ -965,19 +912,12 @@ impl Segment {
                     1 => &self.w1[q * self.h..(q + 1) * self.h],
                     _ => &self.w2[q * self.h..(q + 1) * self.h],
                 };
-                s += dot_re4(wd, &z[..self.h]);
+                s += simd::dot_re4(wd, &z[..self.h]);
             }
-            0 => {
-                // Zipped slices: no bounds check per term (the sum's order is unchanged).
-                for (a, b) in w.iter().zip(&z[..self.h]) {
-                    s += a.re * b.re - a.im * b.im;
-                }
-            }
+            0 => s = simd::dot_re_seq(s, w, z),
             1 | 2 => {
                 let wd = if d == 1 { &self.w1 } else { &self.w2 };
-                for (a, b) in wd[q * self.h..(q + 1) * self.h].iter().zip(&z[..self.h]) {
-                    s += a.re * b.re - a.im * b.im;
-                }
+                s = simd::dot_re_seq(s, &wd[q * self.h..(q + 1) * self.h], z);
             }
             _ => {
                 for ((a, b), l) in w.iter().zip(&z[..self.h]).zip(&self.lam) {
