@@ -253,6 +253,23 @@ impl ModalSystem {
             None => (full_eigen(&Mat::<f64>::from_fn(2 * m, 2 * m, a), m, &dscale, mask)?, Eigensolver::Full),
         };
         let h = lam.len();
+        // A wide system's modes in |λ| order: the bounds walk the modes in
+        // that order (see `Slack`), and in it they read contiguous memory
+        // instead of gathering. Below WIDE the eigensolver's order is kept
+        // (the single girder's sums, and so its results, stay bit for bit).
+        let (lam, fac, v_half, vinv_half) = if h >= WIDE {
+            let mut by: Vec<usize> = (0..h).collect();
+            by.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
+            let col = |v: &[c64], j: usize| v[j * 2 * m..(j + 1) * 2 * m].to_vec();
+            (
+                by.iter().map(|&j| lam[j]).collect::<Vec<_>>(),
+                by.iter().map(|&j| fac[j]).collect::<Vec<_>>(),
+                by.iter().flat_map(|&j| col(&v_half, j)).collect::<Vec<_>>(),
+                by.iter().flat_map(|&j| col(&vinv_half, j)).collect::<Vec<_>>(),
+            )
+        } else {
+            (lam, fac, v_half, vinv_half)
+        };
         let mut xp = vec![0.0; 2 * m];
         for c in 0..m {
             xp[c] = xi_p[(c, 0)];
@@ -414,6 +431,7 @@ impl ModalSystem {
         seg.order.extend_from_slice(&self.order);
         seg.lsort.clear();
         seg.lsort.extend_from_slice(&self.lsort);
+        seg.ordered = self.order.iter().enumerate().all(|(k, &j)| k == j);
         seg.poly.clear();
         seg.konst.clear();
         // The weights by output, each a plain map over the modes (vectorised).
@@ -872,6 +890,8 @@ pub struct Segment {
     pub order: Vec<usize>,
     /// The moduli in that order (`labs[order[k]]`).
     lsort: Vec<f64>,
+    /// Whether `order` is the identity (the modes are in |λ| order).
+    ordered: bool,
     /// Rigid-body polynomial `[p0, p1, p2]` per output.
     pub poly: Vec<[f64; 3]>,
     /// Constant (static) part per output.
@@ -987,6 +1007,26 @@ impl Segment {
         buf.resize(2 * h + 1, 0.0);
         buf[h] = 0.0;
         let (amp, curv) = buf.split_at_mut(h + 1);
+        if self.ordered {
+            // The modes are in |λ| order (a wide system): plain loops.
+            let (amp, curv) = (&mut amp[..h], &mut curv[..h]);
+            if d == 0 {
+                for (((a, c), (&w, &z)), &l) in
+                    amp.iter_mut().zip(curv.iter_mut()).zip(w.iter().zip(za)).zip(&self.lsort)
+                {
+                    *a = w * z;
+                    *c = *a * l * l;
+                }
+            } else {
+                for (((a, c), (&w, &z)), &l) in
+                    amp.iter_mut().zip(curv.iter_mut()).zip(w.iter().zip(za)).zip(&self.lsort)
+                {
+                    *a = w * z * ipow(l, d);
+                    *c = *a * l * l;
+                }
+            }
+            return;
+        }
         for (k, (&j, &l)) in self.order.iter().zip(&self.lsort).enumerate() {
             let a = if d == 0 { w[j] * za[j] } else { w[j] * za[j] * ipow(l, d) };
             amp[k] = a;
