@@ -37,6 +37,10 @@ pub struct ModalSystem {
     /// sums run side by side, [`simd::gemv2_t`]).
     phim_ft: Vec<f64>,
     phim_r: Vec<f64>,
+    /// Without rigid modes Φ_F is diagonal (`M^-1/2`): its diagonal and
+    /// that of `M Φ_F`, so that a state's change of coordinates is n
+    /// products instead of n² (the same values: the other terms are zeros).
+    diag: Option<(Vec<f64>, Vec<f64>)>,
     /// Moduli of the kept eigenvalues, their indices by increasing modulus,
     /// and the moduli in that order.
     labs: Vec<f64>,
@@ -335,6 +339,7 @@ impl ModalSystem {
         }
         clear_avx_state();
         let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
+        let diag = (r == 0).then(|| ((0..n).map(|i| phi_f[i * n + i]).collect(), (0..n).map(|i| phim_ft[i * n + i]).collect()));
         let phim_r: Vec<f64> = (0..r * n).map(|x| phi_r[x] * mass[x % n]).collect();
         let labs: Vec<f64> = lam.iter().map(|l| l.norm()).collect();
         let mut order: Vec<usize> = (0..h).collect();
@@ -348,6 +353,7 @@ impl ModalSystem {
             phi_f,
             phi_r,
             phim_ft,
+            diag,
             phim_r,
             labs,
             order,
@@ -392,7 +398,13 @@ impl ModalSystem {
         let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
         seg.x0.clear();
         seg.x0.resize(2 * m, 0.0);
-        {
+        if let Some((_, pm)) = &self.diag {
+            // `0.0 +`: the sum over the zeros of the full product starts at +0.
+            for c in 0..m {
+                seg.x0[c] = 0.0 + pm[c] * u0[c];
+                seg.x0[m + c] = 0.0 + pm[c] * v0[c];
+            }
+        } else {
             let (a, b) = seg.x0.split_at_mut(m);
             simd::gemv2_t(&self.phim_ft, &u0[..n], &v0[..n], a, b);
         }
@@ -470,8 +482,15 @@ impl ModalSystem {
         u.fill(0.0);
         v.fill(0.0);
         let (u, v) = (&mut u[..n], &mut v[..n]);
-        for (c, ph) in self.phi_f.chunks_exact(n).enumerate() {
-            simd::axpy2(u, v, ph, y[c], y[m + c]);
+        if let Some((d, _)) = &self.diag {
+            for i in 0..n {
+                u[i] = 0.0 + d[i] * y[i];
+                v[i] = 0.0 + d[i] * y[m + i];
+            }
+        } else {
+            for (c, ph) in self.phi_f.chunks_exact(n).enumerate() {
+                simd::axpy2(u, v, ph, y[c], y[m + c]);
+            }
         }
         for c in 0..r {
             let ph = &self.phi_r[c * n..(c + 1) * n];
