@@ -139,6 +139,22 @@ pub fn gemv2_t(pt: &[f64], u: &[f64], v: &[f64], a: &mut [f64], b: &mut [f64]) {
     portable::gemv2_t(pt, u, v, a, b)
 }
 
+/// `min 2 fast_k / (slow_h − slow_k)` over the `k < h` with `slow_h > slow_k`
+/// (`h = fast.len()`, `slow` of length h + 1), or +∞ if there is none:
+/// the width below which a [`crate::solver::lti::Slack`] needs no search.
+/// A minimum of the same quotients in any order is the same number, so
+/// the AVX2 form takes four at a time.
+#[inline]
+pub fn min_ratio(fast: &[f64], slow: &[f64]) -> f64 {
+    let slow = &slow[..fast.len() + 1];
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: as in `dot_re4`.
+        return unsafe { avx2::min_ratio(fast, slow) };
+    }
+    portable::min_ratio(fast, slow)
+}
+
 /// The reference forms: plain loops whose every operation the AVX2 forms repeat.
 mod portable {
     use faer::c64;
@@ -182,6 +198,11 @@ mod portable {
             im[0] += a.im * x;
         }
         c64::new((re[0] + re[1]) + (re[2] + re[3]), (im[0] + im[1]) + (im[2] + im[3]))
+    }
+
+    pub fn min_ratio(fast: &[f64], slow: &[f64]) -> f64 {
+        let h = fast.len();
+        (0..h).filter(|&k| slow[h] > slow[k]).map(|k| 2.0 * fast[k] / (slow[h] - slow[k])).fold(f64::INFINITY, f64::min)
     }
 
     pub fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
@@ -330,6 +351,37 @@ mod avx2 {
             im[0] += a[k].im * x[k];
         }
         c64::new((re[0] + re[1]) + (re[2] + re[3]), (im[0] + im[1]) + (im[2] + im[3]))
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2; `slow.len() == fast.len() + 1`.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn min_ratio(fast: &[f64], slow: &[f64]) -> f64 {
+        let h = fast.len();
+        let q = h / 4 * 4;
+        let top = _mm256_set1_pd(slow[h]);
+        let inf = _mm256_set1_pd(f64::INFINITY);
+        let mut best = inf;
+        let mut k = 0;
+        while k < q {
+            let s = _mm256_loadu_pd(slow.as_ptr().add(k));
+            let f = _mm256_loadu_pd(fast.as_ptr().add(k));
+            let r = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(2.0), f), _mm256_sub_pd(top, s));
+            // Kept where slow_h > slow_k (false for NaN), as the filter.
+            let r = _mm256_blendv_pd(inf, r, _mm256_cmp_pd::<_CMP_GT_OQ>(top, s));
+            // `min_pd(r, best)` keeps `best` where r is NaN, as f64::min.
+            best = _mm256_min_pd(r, best);
+            k += 4;
+        }
+        let mut l = [0.0f64; 4];
+        _mm256_storeu_pd(l.as_mut_ptr(), best);
+        let mut m = l.iter().fold(f64::INFINITY, |a, &b| a.min(b));
+        for k in q..h {
+            if slow[h] > slow[k] {
+                m = m.min(2.0 * fast[k] / (slow[h] - slow[k]));
+            }
+        }
+        m
     }
 
     /// # Safety
@@ -520,6 +572,15 @@ mod tests {
                 assert_eq!(a.to_bits(), b.to_bits(), "dot_re_seq, n = {n}");
                 let (a, b) = (avx2::dot_cr4(&w, &x), portable::dot_cr4(&w, &x));
                 assert_eq!(bits(&[a]), bits(&[b]), "dot_cr4, n = {n}");
+
+                // Some slow_k equal to slow_h (filtered out), some fast_k zero.
+                let fast: Vec<f64> = (0..n).map(|k| if k % 5 == 2 { 0.0 } else { g.f().abs() }).collect();
+                let mut slow = vec![0.0; n + 1];
+                for k in 0..n {
+                    slow[k + 1] = slow[k] + if k % 7 == 6 { 0.0 } else { g.f().abs() };
+                }
+                let (a, b) = (avx2::min_ratio(&fast, &slow), portable::min_ratio(&fast, &slow));
+                assert_eq!(a.to_bits(), b.to_bits(), "min_ratio, n = {n}");
 
                 let (mut o1, mut o2) = (vec![c64::new(0.0, 0.0); n], vec![c64::new(0.0, 0.0); n]);
                 avx2::cmul(&mut o1, &w, &z);

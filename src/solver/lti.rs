@@ -339,7 +339,8 @@ impl ModalSystem {
         }
         clear_avx_state();
         let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
-        let diag = (r == 0).then(|| ((0..n).map(|i| phi_f[i * n + i]).collect(), (0..n).map(|i| phim_ft[i * n + i]).collect()));
+        let diag = (r == 0)
+            .then(|| ((0..n).map(|i| phi_f[i * n + i]).collect(), (0..n).map(|i| phim_ft[i * n + i]).collect()));
         let phim_r: Vec<f64> = (0..r * n).map(|x| phi_r[x] * mass[x % n]).collect();
         let labs: Vec<f64> = lam.iter().map(|l| l.norm()).collect();
         let mut order: Vec<usize> = (0..h).collect();
@@ -1071,11 +1072,7 @@ impl Segment {
         }
         out.poly = if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 };
         // Split k beats the last one while 2 fast[k] + c2 slow[k] < c2 slow[h].
-        out.all_slow = (0..h)
-            .filter(|&k| slow[h] > slow[k])
-            .map(|k| 2.0 * fast[k] / (slow[h] - slow[k]))
-            .fold(f64::INFINITY, f64::min)
-            * (1.0 - 1e-9);
+        out.all_slow = simd::min_ratio(&fast[..h], slow) * (1.0 - 1e-9);
         if out.all_slow.is_nan() || out.all_slow < 0.0 {
             out.all_slow = 0.0;
         }
