@@ -19,6 +19,7 @@ use std::sync::OnceLock;
 
 /// Whether the AVX2 forms run (detected once).
 #[inline]
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
 pub(crate) fn use_avx2() -> bool {
     static USE: OnceLock<bool> = OnceLock::new();
     *USE.get_or_init(|| {
