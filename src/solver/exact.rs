@@ -309,8 +309,11 @@ struct Scratch {
     zs: Vec<c64>,
     /// `|e^{λ a}|` of the same points.
     zas: Vec<f64>,
-    /// The slack table of the candidate being refined.
-    table: Slack,
+    /// The slack tables of this segment's refined candidates, with their
+    /// output, grid point (offset in `zs`) and third-derivative bound: the
+    /// two tracks of an output (its maximum and minimum) at one grid point
+    /// share one (22 % of a deck scenario's tables were such repeats).
+    tables: Vec<(usize, usize, f64, Slack)>,
     /// `e^{λ τ}` for the peak polish.
     z: Vec<c64>,
     /// `e^{λ e}` at the far end of a branch-and-bound interval.
@@ -588,6 +591,7 @@ impl Run<'_> {
         self.peaks.resize(tracks.len(), (f64::NAN, 0.0, 0.0));
         // Resolve the candidate intervals, most promising first.
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
+        let mut n_tables = 0;
         for c in cands.iter() {
             let tr = tracks[c.track];
             // `refine` would return at once: its slack is at most this one
@@ -595,13 +599,25 @@ impl Run<'_> {
             if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tr_tol[c.track] {
                 continue;
             }
-            let za = &sc.zas[c.at..c.at + h];
-            seg.slack_table_into(tr.q, 0, za, &mut sc.table);
-            // Bound on the third derivative over the grid step (|z| only decays from a).
-            let m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9);
+            let k = match sc.tables[..n_tables].iter().position(|t| t.0 == tr.q && t.1 == c.at) {
+                Some(k) => k,
+                None => {
+                    if n_tables == sc.tables.len() {
+                        sc.tables.push((0, 0, 0.0, Slack::default()));
+                    }
+                    let za = &sc.zas[c.at..c.at + h];
+                    let t = &mut sc.tables[n_tables];
+                    seg.slack_table_into(tr.q, 0, za, &mut t.3);
+                    // Bound on the third derivative over the grid step (|z| only decays from a).
+                    (t.0, t.1, t.2) = (tr.q, c.at, seg.envelope(tr.q, 3, za) * (1.0 + 1e-9));
+                    n_tables += 1;
+                    n_tables - 1
+                }
+            };
             let (table, e) = if c.full { (Some(&sys.halving), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
-            let shape = Shape { slack: &sc.table, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
+            let (m3, slack) = (sc.tables[k].2, &sc.tables[k].3);
+            let shape = Shape { slack, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
             let bufs = (&mut sc.ze, &mut sc.z);
             self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, bufs, AtC::default());
         }
