@@ -300,6 +300,18 @@ struct Run<'a> {
     peaks: Vec<Polished>,
 }
 
+/// A refined candidate's bounds, shared by the tracks of its output at its grid point.
+#[derive(Default)]
+struct SharedTable {
+    /// Output.
+    q: usize,
+    /// Grid point: offset of its `e^{λ a}` in [`Scratch::zs`].
+    at: usize,
+    /// Bound on the third derivative's size over the step.
+    m3: f64,
+    slack: Slack,
+}
+
 /// Buffers of [`Run::segment`], kept between segments.
 #[derive(Default)]
 struct Scratch {
@@ -313,7 +325,7 @@ struct Scratch {
     /// output, grid point (offset in `zs`) and third-derivative bound: the
     /// two tracks of an output (its maximum and minimum) at one grid point
     /// share one (22 % of a deck scenario's tables were such repeats).
-    tables: Vec<(usize, usize, f64, Slack)>,
+    tables: Vec<SharedTable>,
     /// `e^{λ τ}` for the peak polish.
     z: Vec<c64>,
     /// `e^{λ e}` at the far end of a branch-and-bound interval.
@@ -599,24 +611,24 @@ impl Run<'_> {
             if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tr_tol[c.track] {
                 continue;
             }
-            let k = match sc.tables[..n_tables].iter().position(|t| t.0 == tr.q && t.1 == c.at) {
+            let k = match sc.tables[..n_tables].iter().position(|t| t.q == tr.q && t.at == c.at) {
                 Some(k) => k,
                 None => {
                     if n_tables == sc.tables.len() {
-                        sc.tables.push((0, 0, 0.0, Slack::default()));
+                        sc.tables.push(SharedTable::default());
                     }
                     let za = &sc.zas[c.at..c.at + h];
                     let t = &mut sc.tables[n_tables];
-                    seg.slack_table_into(tr.q, 0, za, &mut t.3);
+                    seg.slack_table_into(tr.q, 0, za, &mut t.slack);
                     // Bound on the third derivative over the grid step (|z| only decays from a).
-                    (t.0, t.1, t.2) = (tr.q, c.at, seg.envelope(tr.q, 3, za) * (1.0 + 1e-9));
+                    (t.q, t.at, t.m3) = (tr.q, c.at, seg.envelope(tr.q, 3, za) * (1.0 + 1e-9));
                     n_tables += 1;
                     n_tables - 1
                 }
             };
             let (table, e) = if c.full { (Some(&sys.halving), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
-            let (m3, slack) = (sc.tables[k].2, &sc.tables[k].3);
+            let SharedTable { m3, ref slack, .. } = sc.tables[k];
             let shape = Shape { slack, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
             let bufs = (&mut sc.ze, &mut sc.z);
             self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, bufs, AtC::default());

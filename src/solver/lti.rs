@@ -46,6 +46,8 @@ pub struct ModalSystem {
     labs: Vec<f64>,
     order: Vec<usize>,
     lsort: Vec<f64>,
+    /// Whether `order` is the identity (a wide system, put in |λ| order at build).
+    ordered: bool,
     /// Eigenvalues kept (Im ≥ 0), rad/s.
     pub lam: Vec<c64>,
     fac: Vec<f64>,
@@ -264,12 +266,13 @@ impl ModalSystem {
         let (lam, fac, v_half, vinv_half) = if h >= WIDE {
             let mut by: Vec<usize> = (0..h).collect();
             by.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
-            let col = |v: &[c64], j: usize| v[j * 2 * m..(j + 1) * 2 * m].to_vec();
+            // Mode j's column of V and row of V⁻¹ are both its j-th block of 2m.
+            let block = |v: &[c64], j: usize| v[j * 2 * m..(j + 1) * 2 * m].to_vec();
             (
                 by.iter().map(|&j| lam[j]).collect::<Vec<_>>(),
                 by.iter().map(|&j| fac[j]).collect::<Vec<_>>(),
-                by.iter().flat_map(|&j| col(&v_half, j)).collect::<Vec<_>>(),
-                by.iter().flat_map(|&j| col(&vinv_half, j)).collect::<Vec<_>>(),
+                by.iter().flat_map(|&j| block(&v_half, j)).collect::<Vec<_>>(),
+                by.iter().flat_map(|&j| block(&vinv_half, j)).collect::<Vec<_>>(),
             )
         } else {
             (lam, fac, v_half, vinv_half)
@@ -346,6 +349,7 @@ impl ModalSystem {
         let mut order: Vec<usize> = (0..h).collect();
         order.sort_by(|&a, &b| labs[a].total_cmp(&labs[b]));
         let lsort: Vec<f64> = order.iter().map(|&j| labs[j]).collect();
+        let ordered = order.iter().enumerate().all(|(k, &j)| k == j);
         Ok(ModalSystem {
             mask,
             n,
@@ -359,6 +363,7 @@ impl ModalSystem {
             labs,
             order,
             lsort,
+            ordered,
             lam,
             fac,
             v_half,
@@ -444,7 +449,7 @@ impl ModalSystem {
         seg.order.extend_from_slice(&self.order);
         seg.lsort.clear();
         seg.lsort.extend_from_slice(&self.lsort);
-        seg.ordered = self.order.iter().enumerate().all(|(k, &j)| k == j);
+        seg.ordered = self.ordered;
         seg.poly.clear();
         seg.konst.clear();
         // The weights by output, each a plain map over the modes (vectorised).
