@@ -90,3 +90,31 @@ fn peaks_are_the_extremes_of_the_densely_sampled_process() {
         assert!(r.peak_tire_force.value - top <= 1e-3 * scale, "{name}: peak tire force not reached by the samples");
     }
 }
+
+/// The space model against dense sampling: the deck's 87 eigen terms,
+/// where the third-order Taylor bounds prune most (the body roll's flat
+/// start at rest, member moments rising into a touchdown), every member's
+/// peaks and the body roll, over the drop and the first bounces.
+#[test]
+fn deck_peaks_are_the_extremes_of_the_densely_sampled_process() {
+    let deck = include_str!("../sweeps/bench-deck-heights.toml").split("[sweep]").next().unwrap_or("").to_string();
+    for (lat, h) in [("1.1", "0.23"), ("1.1", "0.05"), ("0.3", "0.15")] {
+        let name = format!("deck lateral {lat} h={h}");
+        let over = [("bump.height", h), ("bump.lateral", lat), ("solver.t_end", "0.8"), ("solver.output_dt", "2.0e-5")];
+        let sc = scenario(&deck, &over);
+        let (_, r) = solve(&sc);
+        let (_, rh) = solve_history(&sc);
+        let hist = rh.history.as_ref().expect("history");
+        assert!(rel(rh.peak_roll.value, r.peak_roll.value) < 1e-12, "{name}: early stop changed the peak roll");
+        // Stage I's static roll is in the summary, not in the sampled stages.
+        let roll: Vec<f64> = hist.dofs[2].iter().map(|x| x.abs()).collect();
+        check(&name, "peak roll", r.peak_roll.value, &roll, 1.0);
+        assert!(!r.members.is_empty(), "{name}: a deck reports its members");
+        for m in &r.members {
+            let what = |q: &str| format!("member {} {q}", m.member + 1);
+            check(&name, &what("peak moment"), m.peak_moment.value, &hist.member_moment[m.member], 1.0);
+            check(&name, &what("least moment"), m.min_moment.value, &hist.member_moment[m.member], -1.0);
+            check(&name, &what("peak deflection"), m.peak_deflection.value, &hist.member_deflection[m.member], 1.0);
+        }
+    }
+}

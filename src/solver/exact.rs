@@ -19,6 +19,7 @@ use crate::error::SolveError;
 use crate::model::ContactSet;
 use crate::model::Model;
 use faer::c64;
+use std::cell::Cell;
 
 /// Options of the exact integrator.
 #[derive(Debug, Clone)]
@@ -39,6 +40,9 @@ impl Default for ExactOptions {
 }
 
 pub use super::driver::MAX_SWITCHES;
+
+/// Deepest bisection of a branch-and-bound interval (Δ / 2^60 is far below any time resolution).
+const POOL_DEPTH: usize = 60;
 
 use super::group::TIRE as G_TIRE;
 
@@ -127,7 +131,7 @@ pub fn solve_with(
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
     let coupled = coupled_first(cache.get(model, model.all_contact(), grid)?);
     let Spare { scratch, mut pool, seg, u, v } = std::mem::take(&mut cache.spare);
-    pool.resize_with(61, Vec::new);
+    pool.resize_with(2 * POOL_DEPTH, Vec::new);
     drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
@@ -290,7 +294,7 @@ struct Run<'a> {
     opts: &'a ExactOptions,
     best: Extrema,
     history: Option<History>,
-    /// One `e^{λ τ}` buffer per bisection depth.
+    /// Two `e^{λ τ}` buffers per bisection depth (its midpoint's, and its far end's when the parent did not pass it).
     pool: Vec<Vec<c64>>,
     /// Scratch storage reused across segments (allocating it per grid
     /// step or candidate cost a sixth of a sweep).
@@ -328,8 +332,6 @@ struct Scratch {
     tables: Vec<SharedTable>,
     /// `e^{λ τ}` for the peak polish.
     z: Vec<c64>,
-    /// `e^{λ e}` at the far end of a branch-and-bound interval.
-    ze: Vec<c64>,
     /// The scan's per-segment vectors.
     scan: ScanBufs,
 }
@@ -370,14 +372,37 @@ type Polished = (f64, f64, f64);
 /// Polishes made in a segment: (output, sign, start time in s, result).
 type PolishMemo = Vec<(usize, f64, f64, Polished)>;
 
-/// The signed track's second and first derivatives at the left end of a
-/// [`Run::refine`] interval, once evaluated: the left half of an interval
-/// starts at the same point with the same `e^{λ c}`, so it inherits them
-/// (the same values to the bit) instead of evaluating them again.
-#[derive(Clone, Copy, Default)]
-struct AtC {
-    d2: Option<f64>,
-    d1: Option<f64>,
+/// The signed track's first and second derivatives at an end of a
+/// [`Run::refine`] interval, once evaluated: both halves of an interval
+/// share its ends and its midpoint, with the same `e^{λ τ}`, so they
+/// inherit them (the same values to the bit) instead of evaluating them again.
+#[derive(Default)]
+struct Derivs {
+    d1: Cell<Option<f64>>,
+    d2: Cell<Option<f64>>,
+}
+
+impl Derivs {
+    /// The `d`-th derivative (1 or 2), from `eval` on first use.
+    fn get(&self, d: u32, eval: impl FnOnce() -> f64) -> f64 {
+        let cell = if d == 1 { &self.d1 } else { &self.d2 };
+        if let Some(v) = cell.get() {
+            return v;
+        }
+        let v = eval();
+        cell.set(Some(v));
+        v
+    }
+}
+
+/// An end of a branch-and-bound interval: its time (s, in the segment), the
+/// track's value there, `e^{λ τ}` there when known, and its derivatives.
+#[derive(Clone, Copy)]
+struct Point<'z> {
+    t: f64,
+    f: f64,
+    z: Option<&'z [c64]>,
+    d: &'z Derivs,
 }
 
 /// What [`Run::refine`] knows of a candidate's track on its grid step.
@@ -454,7 +479,6 @@ impl Run<'_> {
         refill(za, std::iter::repeat_n(1.0, h));
         refill(zb, std::iter::repeat_n(c64::new(0.0, 0.0), h));
         refill(tr_tol, tracks.iter().map(|tr| 1e-12 * scale_of(seg, tr.q, 0)));
-        refill(tr_slack, tracks.iter().map(|tr| seg.slack(tr.q, 0, za, dt, &mut sc.slack)));
         refill(ev_slack, evs.iter().map(|e| seg.slack(e.q, e.d, za, dt, &mut sc.slack)));
         refill(fa_tr, tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, z)));
         refill(fa_ev, evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, z)));
@@ -478,6 +502,12 @@ impl Run<'_> {
         // with track i's output, whose raw value `raw` holds for this point.
         refill(slot, tracks.iter().map(|tr| tracks.iter().position(|o| o.q == tr.q).unwrap_or(0)));
         refill(raw, std::iter::repeat_n(f64::NAN, tracks.len()));
+        // One slack per output: its tracks share it.
+        refill(tr_slack, std::iter::repeat_n(0.0, tracks.len()));
+        for (i, tr) in tracks.iter().enumerate() {
+            let j = slot[i];
+            tr_slack[i] = if j < i { tr_slack[j] } else { seg.slack(tr.q, 0, za, dt, &mut sc.slack) };
+        }
         refill(live_ev, std::iter::repeat_n(true, evs.len()));
         // Plain slices in the loop (the swaps below exchange the references).
         let (mut z, mut zb, za, step_abs) = (&mut z[..], &mut zb[..], &mut za[..], &step_abs[..]);
@@ -570,7 +600,11 @@ impl Run<'_> {
                 // segment; when all are, the summary is final.
                 for (i, tr) in tracks.iter().enumerate() {
                     if live_tr[i] {
-                        tr_slack[i] = seg.slack(tr.q, 0, za, dt, &mut sc.slack);
+                        // The tracks of one output share its slack: the first
+                        // one's, when it was refreshed in this pass.
+                        let j = slot[i];
+                        tr_slack[i] =
+                            if j < i && live_tr[j] { tr_slack[j] } else { seg.slack(tr.q, 0, za, dt, &mut sc.slack) };
                         let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, za);
                         if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
                             live_tr[i] = false;
@@ -630,8 +664,9 @@ impl Run<'_> {
             let zc = &sc.zs[c.at..c.at + h];
             let SharedTable { m3, ref slack, .. } = sc.tables[k];
             let shape = Shape { slack, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
-            let bufs = (&mut sc.ze, &mut sc.z);
-            self.refine(seg, tr, t0, (c.a, c.fa, zc), (e, c.fb), c.b, table, &shape, 0, bufs, AtC::default());
+            let (dc, de) = (Derivs::default(), Derivs::default());
+            let (lo, hi) = (Point { t: c.a, f: c.fa, z: Some(zc), d: &dc }, Point { t: e, f: c.fb, z: None, d: &de });
+            self.refine(seg, tr, t0, lo, hi, c.b, table, &shape, 0, &mut sc.z);
         }
         // Polish the peak times found in this segment (Newton on Q' = 0); a
         // point the branch and bound already polished is kept, not solved again.
@@ -700,74 +735,118 @@ impl Run<'_> {
     /// polished point: `Q(x) + Q'(x)²/(2k)`. That bound shrinks as w²·w
     /// near a maximum instead of the chord's w², so a peak is resolved a
     /// few levels down instead of some sixteen.
+    /// Branch and bound for the maximum of track `tr` on `[c, min(e, end)]`:
+    /// an interval whose end values plus its slack cannot beat the best is
+    /// dropped. Past `end` (where the segment stopped inside a grid step)
+    /// nothing is evaluated; `fe` is then the value at `end`, and the chord
+    /// bound of the wider interval still holds for the clipped one.
+    ///
+    /// Below the top level two more bounds use the derivatives at the ends,
+    /// with [`Shape::m3`] bounding the third derivative over the step:
+    ///
+    /// - Taylor to third order from either end. Next to a state at rest (a
+    ///   flat start) or where the track rises into the far end, it shrinks
+    ///   as w³ where the chord shrinks as w².
+    /// - On an interval where the track is provably concave, `Q'' ≤ -k < 0`
+    ///   (`k = -(Q''(c) + w M3)`), the parabola of curvature -k through an
+    ///   end value and slope, or through the track's polished point:
+    ///   `Q(x) + Q'(x)²/(2k)`. That bound shrinks as w²·w near a maximum, so
+    ///   a peak is resolved a few levels down instead of some sixteen.
+    ///
+    /// A child interval inherits the ends it shares with its parent, their
+    /// exponentials and derivatives included, so each node evaluates at
+    /// most its midpoint.
     #[allow(clippy::too_many_arguments)]
     fn refine(
         &mut self,
         seg: &Segment,
         tr: Track,
         t0: f64,
-        (c, fc, zc): (f64, f64, &[c64]),
-        (e, fe): (f64, f64),
+        lo: Point,
+        hi: Point,
         end: f64,
         table: Option<&Halving>,
         shape: &Shape,
         depth: u32,
-        (ze, zp): (&mut Vec<c64>, &mut Vec<c64>),
-        mut at_c: AtC,
+        zp: &mut Vec<c64>,
     ) {
-        if depth >= 60 || fc.max(fe) + shape.slack.at(e - c) <= self.best[tr.group].value + shape.tol {
+        let (c, fc, e, fe) = (lo.t, lo.f, hi.t, hi.f);
+        if depth as usize >= POOL_DEPTH || fc.max(fe) + shape.slack.at(e - c) <= self.best[tr.group].value + shape.tol {
             return;
         }
+        let zc = lo.z.expect("an interval's start has its exponentials");
+        let mut own_e = Vec::new();
+        let mut hz = hi.z;
         if depth >= 1 {
+            let w = e - c;
+            let top = self.best[tr.group].value + shape.tol;
+            let cubic = |d1: f64, d2: f64| taylor3_rise(d1, d2, shape.m3, w);
+            let d2c = lo.d.get(2, || tr.sign * seg.eval(tr.q, 2, c, zc));
+            let d1c = lo.d.get(1, || tr.sign * seg.eval(tr.q, 1, c, zc));
+            if fc + cubic(d1c, d2c) <= top {
+                return;
+            }
             // Concave with margin k: Q(y) ≤ Q(x) + Q'(x)(y - x) - k (y - x)²/2
             // from either end x, whose largest value is Q(x) + Q'(x)²/(2k)
             // where the slope points inward (Q(x) where it points out).
-            let w = e - c;
-            let d2c = *at_c.d2.get_or_insert_with(|| tr.sign * seg.eval(tr.q, 2, c, zc));
             let k = -(d2c + w * shape.m3);
+            let (px, pv, ps) = self.peaks[shape.track];
             if k > 0.0 {
-                let top = self.best[tr.group].value + shape.tol;
-                let (px, pv, ps) = self.peaks[shape.track];
                 if c <= px && px <= e && pv + ps * ps / (2.0 * k) <= top {
                     return;
                 }
-                let d1c = *at_c.d1.get_or_insert_with(|| tr.sign * seg.eval(tr.q, 1, c, zc));
                 if fc + d1c.max(0.0).powi(2) / (2.0 * k) <= top {
                     return;
                 }
-                // The far end only when the interval is not clipped at the
-                // segment's end (then `fe` is the value at `end`, not at e).
-                if let Some(t) = table.filter(|t| (depth as usize) < t.len() && e <= end) {
-                    ze.resize(zc.len(), c64::new(0.0, 0.0));
-                    crate::simd::cmul(ze, zc, t.level(depth as usize));
-                    let d1e = tr.sign * seg.eval(tr.q, 1, e, ze);
-                    if fe + d1e.min(0.0).powi(2) / (2.0 * k) <= top {
-                        return;
+            }
+            // The far end only when the interval is not clipped at the
+            // segment's end (then `fe` is the value at `end`, not at e).
+            if let Some(t) = table.filter(|t| (depth as usize) < t.len() && e <= end) {
+                let ze = match hz {
+                    Some(z) => z,
+                    None => {
+                        own_e = std::mem::take(&mut self.pool[POOL_DEPTH + depth as usize]);
+                        own_e.resize(zc.len(), c64::new(0.0, 0.0));
+                        crate::simd::cmul(&mut own_e, zc, t.level(depth as usize));
+                        &own_e
                     }
-                    if d1c > 0.0 && d1e < 0.0 && !(c <= px && px <= e) {
-                        // The track's maximum on [c, e] is its one stationary
-                        // point: Newton from the secant root of Q' finds it
-                        // (and the final polish then only looks it up).
-                        let start = (c + (e - c) * d1c / (d1c - d1e)).clamp(c, e);
-                        let r = polish(seg, tr, start, shape.end, shape.dt, zp);
-                        if r.0 >= c && r.0 <= e && r.2.is_finite() {
-                            for g in tr.groups() {
-                                self.offer(g, r.1, t0 + r.0, tr.q);
-                            }
-                            self.peaks[shape.track] = r;
-                            let top = self.best[tr.group].value + shape.tol;
-                            if r.1 + r.2 * r.2 / (2.0 * k) <= top {
-                                return;
-                            }
+                };
+                let d1e = hi.d.get(1, || tr.sign * seg.eval(tr.q, 1, e, ze));
+                if k > 0.0 && fe + d1e.min(0.0).powi(2) / (2.0 * k) <= top {
+                    return self.give_back(depth, own_e);
+                }
+                // The Taylor bound from e (x = e - y): rising into e, it
+                // proves the step's maximum is its end value.
+                let d2e = hi.d.get(2, || tr.sign * seg.eval(tr.q, 2, e, ze));
+                if fe + cubic(-d1e, d2e) <= top {
+                    return self.give_back(depth, own_e);
+                }
+                if k > 0.0 && d1c > 0.0 && d1e < 0.0 && !(c <= px && px <= e) {
+                    // The track's maximum on [c, e] is its one stationary
+                    // point: Newton from the secant root of Q' finds it
+                    // (and the final polish then only looks it up).
+                    let start = (c + (e - c) * d1c / (d1c - d1e)).clamp(c, e);
+                    let r = polish(seg, tr, start, shape.end, shape.dt, zp);
+                    if r.0 >= c && r.0 <= e && r.2.is_finite() {
+                        for g in tr.groups() {
+                            self.offer(g, r.1, t0 + r.0, tr.q);
+                        }
+                        self.peaks[shape.track] = r;
+                        let top = self.best[tr.group].value + shape.tol;
+                        if r.1 + r.2 * r.2 / (2.0 * k) <= top {
+                            return self.give_back(depth, own_e);
                         }
                     }
                 }
+                hz = Some(ze);
             }
         }
         let m = 0.5 * (c + e);
         if m >= end {
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fe), end, table, shape, depth + 1, (ze, zp), at_c);
-            return;
+            let dm = Derivs::default();
+            let hi = Point { t: m, f: fe, z: None, d: &dm };
+            self.refine(seg, tr, t0, lo, hi, end, table, shape, depth + 1, zp);
+            return self.give_back(depth, own_e);
         }
         let mut zm = std::mem::take(&mut self.pool[depth as usize]);
         midpoint_exps(seg, table, zc, depth, m, &mut zm);
@@ -775,14 +854,25 @@ impl Run<'_> {
         for g in tr.groups() {
             self.offer(g, fm, t0 + m, tr.q);
         }
+        let dm = Derivs::default();
+        let mid = Point { t: m, f: fm, z: Some(&zm), d: &dm };
+        let hi = Point { z: hz, ..hi };
         if fc >= fe {
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp), at_c);
-            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp), AtC::default());
+            self.refine(seg, tr, t0, lo, mid, end, table, shape, depth + 1, zp);
+            self.refine(seg, tr, t0, mid, hi, end, table, shape, depth + 1, zp);
         } else {
-            self.refine(seg, tr, t0, (m, fm, &zm), (e, fe), end, table, shape, depth + 1, (ze, zp), AtC::default());
-            self.refine(seg, tr, t0, (c, fc, zc), (m, fm), end, table, shape, depth + 1, (ze, zp), at_c);
+            self.refine(seg, tr, t0, mid, hi, end, table, shape, depth + 1, zp);
+            self.refine(seg, tr, t0, lo, mid, end, table, shape, depth + 1, zp);
         }
         self.pool[depth as usize] = zm;
+        self.give_back(depth, own_e);
+    }
+
+    /// Returns a far end's exponentials buffer to its depth's pool slot.
+    fn give_back(&mut self, depth: u32, buf: Vec<c64>) {
+        if buf.capacity() > 0 {
+            self.pool[POOL_DEPTH + depth as usize] = buf;
+        }
     }
 
     fn sample(&mut self, sys: &ModalSystem, seg: &Segment, contact: &Contact, t0: f64, tau_end: f64, dt_out: f64) {
@@ -842,6 +932,16 @@ fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64
         }
     }
     (x, tr.sign * seg.eval(tr.q, 0, x, z), if settled { d1.abs() } else { f64::INFINITY })
+}
+
+/// How far above `Q(x)` a function can rise on `[x, x + w]` (s) given its
+/// first and second derivatives `d1`, `d2` at x and `|Q'''| ≤ m3` there:
+/// Taylor's theorem gives `Q(x + s) ≤ Q(x) + g(s)` with
+/// `g(s) = d1 s + d2⁺ s²/2 + m3 s³/6`, and as `g'` is increasing on s ≥ 0
+/// the largest g on `[0, w]` is at an end: `max(0, g(w))`. From the right
+/// end of an interval, pass `-Q'(x)` (s then runs backwards in time).
+fn taylor3_rise(d1: f64, d2: f64, m3: f64, w: f64) -> f64 {
+    (d1 * w + 0.5 * d2.max(0.0) * w * w + m3 * w * w * w / 6.0).max(0.0)
 }
 
 fn exps_of(seg: &Segment, tau: f64) -> Vec<c64> {
@@ -984,4 +1084,67 @@ fn refine_root(seg: &Segment, e: &EventFn, mut lo: f64, mut hi: f64) -> f64 {
         x = if de != 0.0 && inside(ne) { ne } else { lo + 0.5 * (hi - lo) };
     }
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::taylor3_rise;
+    use proptest::prelude::*;
+
+    /// `Σ a_j e^{-σ_j t} cos(ω_j t + φ_j)` and its derivatives up to the
+    /// third, with `Σ |a_j| |λ_j|³ e^{-σ_j t}` (the bound the solver's `m3` is).
+    fn sines(p: &[(f64, f64, f64, f64)], t: f64) -> ([f64; 4], f64) {
+        let mut d = [0.0; 4];
+        let mut m3 = 0.0;
+        for &(a, s, w, ph) in p {
+            let z = faer::c64::new(-s, w);
+            let e = (z * t).exp() * faer::c64::new(ph.cos(), ph.sin()) * a;
+            let mut zk = faer::c64::new(1.0, 0.0);
+            for dk in d.iter_mut() {
+                *dk += (e * zk).re;
+                zk *= z;
+            }
+            m3 += a.abs() * z.norm().powi(3) * (-s * t).exp();
+        }
+        (d, m3)
+    }
+
+    proptest! {
+        /// The rise bound holds from either end of an interval against
+        /// dense samples of a sum of damped modes.
+        #[test]
+        fn taylor3_rise_bounds_sums_of_damped_modes(
+            modes in prop::collection::vec((0.1f64..1.0, 0.0f64..3.0, 1.0f64..300.0, 0.0f64..6.3), 1..6),
+            x in 0.0f64..0.5, w in 1e-4f64..5e-2,
+        ) {
+            let ([f, d1, d2, _], m3) = sines(&modes, x);
+            let ([fe, d1e, d2e, _], _) = sines(&modes, x + w);
+            let scale: f64 = modes.iter().map(|m| m.0).sum();
+            let left = f + taylor3_rise(d1, d2, m3, w);
+            let right = fe + taylor3_rise(-d1e, d2e, m3, w);
+            for i in 0..=200 {
+                let ([q, ..], _) = sines(&modes, x + w * i as f64 / 200.0);
+                prop_assert!(q <= left + 1e-12 * scale, "left bound {left} < sample {q}");
+                prop_assert!(q <= right + 1e-12 * scale, "right bound {right} < sample {q}");
+            }
+        }
+    }
+
+    /// The third-order term is needed: one mode rising out of its trough
+    /// (Q'' > 0 growing, Q''' > 0) rises above the second-order part alone.
+    #[test]
+    fn taylor3_rise_needs_its_third_order_term() {
+        let (om, ph, w) = (10.0f64, -0.3f64, 0.1);
+        // Q = -cos(ω t + φ): Q' = ω sin, Q'' = ω² cos, Q''' = -ω³ sin.
+        let q = |t: f64| -(om * t + ph).cos();
+        let (d1, d2, m3) = (om * ph.sin(), om * om * ph.cos(), om.powi(3));
+        let best = (0..=100).map(|i| q(w * i as f64 / 100.0)).fold(f64::MIN, f64::max);
+        assert!(best <= q(0.0) + taylor3_rise(d1, d2, m3, w));
+        let second = (d1 * w + 0.5 * d2.max(0.0) * w * w).max(0.0);
+        assert!(
+            best > q(0.0) + second,
+            "the case does not exercise the third-order term: {best} vs {}",
+            q(0.0) + second
+        );
+    }
 }
