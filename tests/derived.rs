@@ -6,7 +6,9 @@
 //! body pivots about its grounded axle), a three-axle one (none), damped
 //! tires (the update's `w` has a damping part) and a tire at mid-span (the
 //! girder's even modes barely see it: their roots lie ~1e-20 of |λ| from
-//! their poles, and the offsets must keep their relative accuracy).
+//! their poles, and the offsets must keep their relative accuracy), and
+//! axles standing on nodes of two harmonics (the update carries those
+//! modes over from the base instead of solving for them).
 
 mod common;
 use bumpsweep::solver::lti::{Eigensolver, ModalSystem};
@@ -93,4 +95,27 @@ fn a_tire_at_mid_span_barely_moves_the_even_modes() {
     // The rear axle at x = L/2: sin(2kπx/L) vanishes there to rounding.
     let sc = scenario(TBEAM, &[("bump.x", "9.75"), ("bridge.modes", "12")]);
     check(&Model::new(&sc), "tbeam-20m, rear axle at mid-span");
+}
+
+#[test]
+fn modes_with_a_node_under_both_axles_are_carried_over() {
+    // Span 18 m, rear axle at L/2 and front axle 4.5 m = L/4 ahead: both
+    // stand on nodes of the 4th and 8th harmonics, which the truck then
+    // does not move (to rounding), so lifting either tire leaves those two
+    // modes (four eigenvalues with their conjugates) as they were: the
+    // update takes them over instead of solving for them.
+    let sc = scenario(TBEAM, &[("bridge.span", "18.0"), ("bump.x", "9.0"), ("output.x", "9.0")]);
+    let model = Model::new(&sc);
+    check(&model, "18 m, axles on nodes of the 4th and 8th harmonics");
+    let base = ModalSystem::new(&model, model.all_contact()).unwrap();
+    for k in 0..model.n_tires {
+        let from = ModalSystem::derived(&model, model.all_contact() & !(1 << k), &base).unwrap();
+        assert_eq!(from.carried, 4, "tire {k} up: the 4th and 8th harmonics are not carried over");
+    }
+    // And off the nodes nothing is.
+    let model = Model::new(&scenario(TBEAM, &[]));
+    let base = ModalSystem::new(&model, model.all_contact()).unwrap();
+    for k in 0..model.n_tires {
+        assert_eq!(ModalSystem::derived(&model, model.all_contact() & !(1 << k), &base).unwrap().carried, 0);
+    }
 }

@@ -69,6 +69,10 @@ pub struct ModalSystem {
     pub grid: f64,
     /// Which eigensolver produced the eigenpairs.
     pub eigensolver: Eigensolver,
+    /// Of a [`Eigensolver::Derived`] system, the eigenpairs (conjugates
+    /// counted) taken over unchanged from the base: modes the lifted tire
+    /// does not move, to rounding.
+    pub carried: usize,
 }
 
 /// The eigensolver behind a [`ModalSystem`].
@@ -232,6 +236,7 @@ impl ModalSystem {
         };
         // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
+        let mut carried = 0;
         let fast = if quadratic && m <= QUADRATIC_MAX {
             let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
             let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
@@ -243,7 +248,10 @@ impl ModalSystem {
                     derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), &s, &phi_f, &kr, &cr, m, r)
                 });
             match derived {
-                Some(sp) => Some((sp, Eigensolver::Derived)),
+                Some((sp, kept)) => {
+                    carried = kept;
+                    Some((sp, Eigensolver::Derived))
+                }
                 None => {
                     let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
                     crate::linalg::real_eigenvalues(&mut ar, 2 * m)
@@ -379,6 +387,7 @@ impl ModalSystem {
             halving: Halving::default(),
             grid: 0.0,
             eigensolver,
+            carried,
         })
     }
 
@@ -596,7 +605,7 @@ fn derived_eigen(
     cf: &[f64],
     m: usize,
     r: usize,
-) -> Option<Spectral> {
+) -> Option<(Spectral, usize)> {
     let n = base.n;
     if base.r != 0 || base.m != n || m + r != n {
         return None;
@@ -673,6 +682,7 @@ fn derived_eigen(
         }
         normalise(v)
     })
+    .map(|sp| (sp, kept.len()))
 }
 
 /// `v / |v|` in place; false (v left as it was) when `|v|` is zero or not finite.
