@@ -728,19 +728,6 @@ impl Run<'_> {
     /// nothing is evaluated; `fe` is then the value at `end`, and the chord
     /// bound of the wider interval still holds for the clipped one.
     ///
-    /// Below the top level an interval on which the track is provably
-    /// concave, `Q'' ≤ -k < 0` (`k = -(Q''(c) + w M3)`, [`Shape::m3`]
-    /// bounding the third derivative), is bounded by the parabola of
-    /// curvature -k through an end value and slope, or through the track's
-    /// polished point: `Q(x) + Q'(x)²/(2k)`. That bound shrinks as w²·w
-    /// near a maximum instead of the chord's w², so a peak is resolved a
-    /// few levels down instead of some sixteen.
-    /// Branch and bound for the maximum of track `tr` on `[c, min(e, end)]`:
-    /// an interval whose end values plus its slack cannot beat the best is
-    /// dropped. Past `end` (where the segment stopped inside a grid step)
-    /// nothing is evaluated; `fe` is then the value at `end`, and the chord
-    /// bound of the wider interval still holds for the clipped one.
-    ///
     /// Below the top level two more bounds use the derivatives at the ends,
     /// with [`Shape::m3`] bounding the third derivative over the step:
     ///
