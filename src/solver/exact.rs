@@ -44,6 +44,11 @@ pub use super::driver::MAX_SWITCHES;
 /// Deepest bisection of a branch-and-bound interval (Δ / 2^60 is far below any time resolution).
 const POOL_DEPTH: usize = 60;
 
+/// How far back (in scan steps, with room for rounding) a candidate may
+/// borrow its output's slack table: three steps back cut the deck's
+/// instructions by 4 %, one step back by 3 % (docs/performance.md).
+const REUSE_STEPS: f64 = 3.5;
+
 use super::group::TIRE as G_TIRE;
 
 struct Cand {
@@ -311,6 +316,8 @@ struct SharedTable {
     q: usize,
     /// Grid point: offset of its `e^{λ a}` in [`Scratch::zs`].
     at: usize,
+    /// Time of that grid point in the segment, s.
+    a: f64,
     /// Bound on the third derivative's size over the step.
     m3: f64,
     slack: Slack,
@@ -645,7 +652,13 @@ impl Run<'_> {
             if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tr_tol[c.track] {
                 continue;
             }
-            let k = match sc.tables[..n_tables].iter().position(|t| t.q == tr.q && t.at == c.at) {
+            // A table of the same output from this grid point or up to
+            // `REUSE_STEPS` steps earlier bounds this step too, more loosely:
+            // every |e^{λ τ}| only decays, so the earlier amplitudes are the
+            // larger (building a table is dearer than the looser bound costs).
+            let reusable =
+                |t: &SharedTable| t.q == tr.q && (t.at == c.at || (t.a <= c.a && c.a - t.a <= REUSE_STEPS * dt));
+            let k = match sc.tables[..n_tables].iter().position(reusable) {
                 Some(k) => k,
                 None => {
                     if n_tables == sc.tables.len() {
@@ -655,7 +668,7 @@ impl Run<'_> {
                     let t = &mut sc.tables[n_tables];
                     seg.slack_table_into(tr.q, 0, za, &mut t.slack);
                     // Bound on the third derivative over the grid step (|z| only decays from a).
-                    (t.q, t.at, t.m3) = (tr.q, c.at, seg.envelope(tr.q, 3, za) * (1.0 + 1e-9));
+                    (t.q, t.at, t.a, t.m3) = (tr.q, c.at, c.a, seg.envelope(tr.q, 3, za) * (1.0 + 1e-9));
                     n_tables += 1;
                     n_tables - 1
                 }
