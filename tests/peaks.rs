@@ -118,3 +118,61 @@ fn deck_peaks_are_the_extremes_of_the_densely_sampled_process() {
         }
     }
 }
+
+/// Deferred resolution (the candidates of up to `batch` segments resolved
+/// together, after all their grid values are in) against resolving each
+/// segment before the next is entered (`batch = 1`, the order before the
+/// deferral): the same peaks to rounding, the same early stop to the bit.
+/// The cases bounce (several lift-offs, so many segments are pending at
+/// once) on the single girder, the 3-axle truck and the space model;
+/// `batch = 2` flushes in the middle of the process.
+#[test]
+fn deferred_peak_resolution_changes_nothing_but_speed() {
+    use bumpsweep::solver::exact::{solve, ExactOptions};
+    let deck = include_str!("../sweeps/bench-deck-heights.toml").split("[sweep]").next().unwrap_or("").to_string();
+    type Case<'a> = (&'a str, &'a str, Vec<(&'a str, &'a str)>);
+    let cases: [Case; 4] = [
+        ("tbeam 0.15 m", TBEAM, vec![("bump.height", "0.15")]),
+        ("tbeam 0.08 m", TBEAM, vec![("bump.height", "0.08")]),
+        ("3-axle truck", TRUCK3, vec![]),
+        ("deck 0.25 m", &deck, vec![("bump.height", "0.25")]),
+    ];
+    for (name, base, over) in cases {
+        let m = bumpsweep::Model::new(&scenario(base, &over));
+        let one = solve(&m, 5.0, &ExactOptions { batch: 1, ..Default::default() }).unwrap();
+        assert!(one.switches >= 1, "{name}: one segment only, nothing to defer");
+        for batch in [2, ExactOptions::default().batch] {
+            let r = solve(&m, 5.0, &ExactOptions { batch, ..Default::default() }).unwrap();
+            assert_eq!(r.t_followed, one.t_followed, "{name}, batch {batch}: early stop moved");
+            assert_eq!(r.switches, one.switches, "{name}, batch {batch}");
+            let mut pairs = vec![
+                ("peak moment", r.peak_moment, one.peak_moment),
+                ("min moment", r.min_moment, one.min_moment),
+                ("peak deflection", r.peak_deflection, one.peak_deflection),
+                ("peak accel", r.peak_accel, one.peak_accel),
+                ("min tire force", r.min_tire_force, one.min_tire_force),
+                ("peak tire force", r.peak_tire_force, one.peak_tire_force),
+                ("decay max", r.decay_moment_max, one.decay_moment_max),
+                ("decay min", r.decay_moment_min, one.decay_moment_min),
+                ("roll", r.peak_roll, one.peak_roll),
+            ];
+            for (a, b) in r.members.iter().zip(&one.members) {
+                pairs.push(("member peak moment", a.peak_moment, b.peak_moment));
+                pairs.push(("member min moment", a.min_moment, b.min_moment));
+                pairs.push(("member deflection", a.peak_deflection, b.peak_deflection));
+                pairs.push(("member accel", a.peak_accel, b.peak_accel));
+            }
+            // Scale: the largest size among the quantity's peak and least.
+            let scale = r.peak_moment.value.abs().max(r.min_moment.value.abs());
+            for (what, a, b) in pairs {
+                let s = if what.contains("moment") || what.starts_with("decay") { scale } else { b.value.abs() };
+                assert!(
+                    (a.value - b.value).abs() <= 1e-12 * s.max(f64::MIN_POSITIVE),
+                    "{name}, batch {batch}: {what} {} vs {}",
+                    a.value,
+                    b.value
+                );
+            }
+        }
+    }
+}

@@ -31,11 +31,15 @@ pub struct ExactOptions {
     pub early_stop: bool,
     /// Sample a history at this interval, s.
     pub history: Option<f64>,
+    /// Most segments whose candidate peaks are resolved together (at least
+    /// 1, which resolves each segment before the next is entered): it bounds
+    /// the closed forms kept, and affects the speed only, never the answer.
+    pub batch: usize,
 }
 
 impl Default for ExactOptions {
     fn default() -> Self {
-        ExactOptions { grid: None, early_stop: true, history: None }
+        ExactOptions { grid: None, early_stop: true, history: None, batch: MAX_PENDING }
     }
 }
 
@@ -52,13 +56,15 @@ const REUSE_STEPS: f64 = 3.5;
 use super::group::TIRE as G_TIRE;
 
 struct Cand {
+    /// Its segment (index into [`Run::pending`]) and track there.
+    seg: usize,
     track: usize,
     a: f64,
     fa: f64,
     b: f64,
     fb: f64,
-    /// Offset of `e^{λ a}` and `|e^{λ a}|` in the segment's arenas
-    /// (one copy per grid point, shared by its candidates).
+    /// Offset of `e^{λ a}` and `|e^{λ a}|` in the arenas of the pending
+    /// segments (one copy per grid point, shared by its candidates).
     at: usize,
     /// The track's slack for a whole grid step when it was pushed: an upper
     /// bound on the candidate's own, so a candidate that cannot beat the best
@@ -95,7 +101,7 @@ pub struct SystemCache {
 struct Spare {
     scratch: Scratch,
     pool: Vec<Vec<c64>>,
-    seg: Segment,
+    segs: Vec<Segment>,
     u: Vec<f64>,
     v: Vec<f64>,
 }
@@ -103,8 +109,14 @@ struct Spare {
 impl SystemCache {
     /// The system of `mask`, diagonalised (with its grid table for `grid`) on first use.
     pub fn get(&mut self, model: &Model, mask: ContactSet, grid: f64) -> Result<&ModalSystem, SolveError> {
+        let i = self.index(model, mask, grid)?;
+        Ok(&self.systems[i])
+    }
+
+    /// Index in the cache of [`SystemCache::get`]'s system.
+    fn index(&mut self, model: &Model, mask: ContactSet, grid: f64) -> Result<usize, SolveError> {
         if let Some(i) = self.systems.iter().position(|s| s.mask == mask && s.grid == grid) {
-            return Ok(&self.systems[i]);
+            return Ok(i);
         }
         // Every configuration with one tire up is a rank-one update of the
         // all-tires-down one, which every solve diagonalises first.
@@ -115,7 +127,7 @@ impl SystemCache {
         };
         sys.set_grid(grid);
         self.systems.push(sys);
-        Ok(self.systems.last().expect("just pushed"))
+        Ok(self.systems.len() - 1)
     }
 }
 
@@ -135,13 +147,25 @@ pub fn solve_with(
     let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
     let coupled = coupled_first(cache.get(model, model.all_contact(), grid)?);
-    let Spare { scratch, mut pool, seg, u, v } = std::mem::take(&mut cache.spare);
+    let Spare { scratch, mut pool, segs, u, v } = std::mem::take(&mut cache.spare);
     pool.resize_with(2 * POOL_DEPTH, Vec::new);
     drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
-        run: Run { model, opts, best, history, pool, scratch, peaks: Vec::new() },
-        seg,
+        run: Run {
+            model,
+            opts,
+            best,
+            history,
+            pool,
+            scratch,
+            peaks: Vec::new(),
+            pending: Vec::new(),
+            cands: Vec::new(),
+            tols: Vec::new(),
+        },
+        segs,
+        cur: 0,
         mask: 0,
         u,
         v,
@@ -154,7 +178,10 @@ struct Closed<'a, 'm> {
     cache: &'a mut SystemCache,
     grid: f64,
     run: Run<'m>,
-    seg: Segment,
+    /// The closed forms of the pending segments (`run.pending`), then the
+    /// entered one at `cur` (spare ones kept for their allocations).
+    segs: Vec<Segment>,
+    cur: usize,
     mask: ContactSet,
     /// The entered state, then (after an advance) the state at its end.
     u: Vec<f64>,
@@ -166,7 +193,14 @@ struct Closed<'a, 'm> {
 impl Propagator for Closed<'_, '_> {
     fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
         self.mask = mask;
-        self.cache.get(model, mask, self.grid)?.start(u, v, &mut self.seg);
+        if self.run.pending.len() >= self.run.opts.batch.max(1) {
+            self.run.resolve(&self.segs, &self.cache.systems);
+        }
+        self.cur = self.run.pending.len();
+        if self.cur == self.segs.len() {
+            self.segs.push(Segment::default());
+        }
+        self.cache.get(model, mask, self.grid)?.start(u, v, &mut self.segs[self.cur]);
         self.u.clear();
         self.u.extend_from_slice(u);
         self.v.clear();
@@ -175,7 +209,7 @@ impl Propagator for Closed<'_, '_> {
     }
 
     fn immediate(&mut self, model: &Model, evs: &[EventFn], ref_force: &[f64]) -> Option<EventFn> {
-        immediate(&self.seg, evs, model, (&self.u, &self.v), ref_force)
+        immediate(&self.segs[self.cur], evs, model, (&self.u, &self.v), ref_force)
     }
 
     fn advance(
@@ -187,7 +221,8 @@ impl Propagator for Closed<'_, '_> {
         t0: f64,
         t_end: f64,
     ) -> Result<SegEnd, SolveError> {
-        let seg = &self.seg;
+        let k = self.cache.index(model, self.mask, self.grid)?;
+        let seg = &self.segs[self.cur];
         // An event function starting within rounding below zero and rising
         // (the tire has just switched the other way) is not a crossing.
         let ev_tol: Vec<f64> = evs
@@ -196,27 +231,35 @@ impl Propagator for Closed<'_, '_> {
                 IMMEDIATE_BAND * 1e-10 * scale_of(seg, e.q, e.d).max(state_scale(model, e, &self.u, &self.v, ref_force))
             })
             .collect();
-        let sys = self.cache.get(model, self.mask, self.grid)?;
-        let end = self.run.segment(sys, seg, contact, (evs, &ev_tol), t0, t_end - t0);
+        let sys = &self.cache.systems[k];
+        let done = (&self.segs[..self.cur], &self.cache.systems[..]);
+        let end = self.run.segment(sys, k, seg, done, contact, (evs, &ev_tol), t0, t_end - t0);
         let z = &mut self.run.scratch.z;
         seg.exps(end.tau, z);
         sys.state(seg, end.tau, z, &mut self.u, &mut self.v);
         self.tau = end.tau;
+        if self.run.pending.len() == 1 && self.cur != 0 {
+            // Resolved while scanning: the entered segment is now the first pending one.
+            self.segs.swap(0, self.cur);
+            self.cur = 0;
+        }
         Ok(SegEnd { t: t0 + end.tau, event: end.event, stopped: end.stopped })
     }
 
     fn penetration(&self, model: &Model, k: usize, at_end: bool) -> f64 {
         let tau = if at_end { self.tau } else { 0.0 };
-        self.seg.eval(model.pen_index(k), 0, tau, &exps_of(&self.seg, tau))
+        let seg = &self.segs[self.cur];
+        seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau))
     }
 
     fn state(&self) -> (Vec<f64>, Vec<f64>) {
         (self.u.clone(), self.v.clone())
     }
 
-    fn results(self) -> (Extrema, Option<History>) {
+    fn results(mut self) -> (Extrema, Option<History>) {
+        self.run.resolve(&self.segs, &self.cache.systems);
         let Run { best, history, pool, scratch, .. } = self.run;
-        self.cache.spare = Spare { scratch, pool, seg: self.seg, u: self.u, v: self.v };
+        self.cache.spare = Spare { scratch, pool, segs: self.segs, u: self.u, v: self.v };
         (best, history)
     }
 }
@@ -304,15 +347,44 @@ struct Run<'a> {
     /// Scratch storage reused across segments (allocating it per grid
     /// step or candidate cost a sixth of a sweep).
     scratch: Scratch,
-    /// Per track of the current segment, its polished stationary point
-    /// (NaN time if none yet).
+    /// Per track of the pending segments (at [`Pending::off`]), its
+    /// polished stationary point (NaN time if none yet).
     peaks: Vec<Polished>,
+    /// Segments scanned whose candidates are not yet resolved.
+    pending: Vec<Pending>,
+    /// Their candidate intervals.
+    cands: Vec<Cand>,
+    /// Per track of the pending segments, the tolerance on beating the best.
+    tols: Vec<f64>,
 }
+
+/// A scanned segment whose candidates wait for [`Run::resolve`]: they are
+/// resolved together, most promising first, once every segment's grid values
+/// are in the best (the whole process's, or [`ExactOptions::batch`] segments'), so a
+/// segment's local peaks below a later segment's grid values are dropped
+/// without a branch and bound (19 % of a deck scenario's instructions went
+/// to refining peaks a later segment beats).
+struct Pending {
+    /// Its system (index into [`SystemCache::systems`]).
+    sys: usize,
+    /// Start time in the process, s; end in the segment, s.
+    t0: f64,
+    end: f64,
+    tracks: Vec<Track>,
+    /// Offset of its tracks in [`Run::peaks`] and [`Run::tols`].
+    off: usize,
+}
+
+/// Default [`ExactOptions::batch`]: most segments kept for one
+/// [`Run::resolve`] (their closed forms are kept until then, and a
+/// chattering contact could make thousands).
+pub const MAX_PENDING: usize = 64;
 
 /// A refined candidate's bounds, shared by the tracks of its output at its grid point.
 #[derive(Default)]
 struct SharedTable {
-    /// Output.
+    /// Segment (index into [`Run::pending`]) and output.
+    seg: usize,
     q: usize,
     /// Grid point: offset of its `e^{λ a}` in [`Scratch::zs`].
     at: usize,
@@ -359,7 +431,6 @@ struct ScanBufs {
     fa_ev: Vec<f64>,
     fb_tr: Vec<f64>,
     fb_ev: Vec<f64>,
-    cands: Vec<Cand>,
     live_tr: Vec<bool>,
     live_ev: Vec<bool>,
     slot: Vec<usize>,
@@ -434,10 +505,59 @@ impl Run<'_> {
         }
     }
 
+    /// Whether a segment may stop early, once no channel can reach its best
+    /// or zero.
+    fn stoppable(&self, sys: &ModalSystem, contact: &Contact, evs: &[EventFn]) -> bool {
+        self.opts.early_stop
+            && self.history.is_none()
+            && sys.rigid() == 0
+            && contact.in_stage3()
+            && contact.tire_window()
+            && !evs.iter().any(|e| e.d != 0)
+    }
+
+    /// Whether some live track's envelope `reach` lies where the pending
+    /// candidates decide its drop: above its best (plus tolerance), but not
+    /// above what resolving them could raise that best to (the largest
+    /// candidate bound of its group).
+    fn undecided(&self, seg: &Segment, tracks: &[Track], live: &[bool], tol: &[f64], za: &[f64]) -> bool {
+        let mut top: Option<Extrema> = None;
+        for (i, tr) in tracks.iter().enumerate() {
+            if !live[i] || seg.has_poly(tr.q) {
+                continue;
+            }
+            let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, za);
+            if reach <= self.best[tr.group].value + tol[i] {
+                continue;
+            }
+            let top = top.get_or_insert_with(|| {
+                let mut u = self.best.clone();
+                let n = self.pending.len();
+                for c in self.cands.iter().filter(|c| c.seg < n) {
+                    let p = &self.pending[c.seg];
+                    let ub = c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) + self.tols[p.off + c.track];
+                    for g in p.tracks[c.track].groups() {
+                        u[g].value = u[g].value.max(ub);
+                    }
+                }
+                u
+            });
+            // A margin for the rounding of the bounds.
+            let u = top[tr.group].value;
+            if reach <= u + tol[i] + 1e-9 * u.abs() {
+                return true;
+            }
+        }
+        false
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn segment(
         &mut self,
         sys: &ModalSystem,
+        sys_index: usize,
         seg: &Segment,
+        (done, systems): (&[Segment], &[ModalSystem]),
         contact: &Contact,
         (evs, ev_tol): (&[EventFn], &[f64]),
         t0: f64,
@@ -460,8 +580,6 @@ impl Run<'_> {
             &own
         };
         let mut sc = std::mem::take(&mut self.scratch);
-        sc.zs.clear();
-        sc.zas.clear();
         let mut bufs = std::mem::take(&mut sc.scan);
         let ScanBufs {
             step_abs,
@@ -475,7 +593,6 @@ impl Run<'_> {
             fa_ev,
             fb_tr,
             fb_ev,
-            cands,
             live_tr,
             live_ev,
             slot,
@@ -496,13 +613,7 @@ impl Run<'_> {
         }
         refill(fb_tr, fa_tr.iter().copied());
         refill(fb_ev, fa_ev.iter().copied());
-        cands.clear();
-        let stoppable = self.opts.early_stop
-            && self.history.is_none()
-            && sys.rigid() == 0
-            && contact.in_stage3()
-            && contact.tire_window()
-            && !evs.iter().any(|e| e.d != 0);
+        let stoppable = self.stoppable(sys, contact, evs);
         refill(live_tr, std::iter::repeat_n(true, tracks.len()));
         // Tracks of one output (a maximum and a minimum, or two windows)
         // share one evaluation per grid point: `slot[i]` is the first track
@@ -580,7 +691,8 @@ impl Run<'_> {
                         sc.zas.extend_from_slice(za);
                         sc.zs.len() - h
                     });
-                    cands.push(Cand {
+                    self.cands.push(Cand {
+                        seg: self.pending.len(),
                         track: i,
                         a,
                         fa: fa_tr[i],
@@ -602,6 +714,12 @@ impl Run<'_> {
                 *a *= s;
             }
             if steps % 16 == 0 {
+                if stoppable && !self.pending.is_empty() && self.undecided(seg, &tracks, live_tr, tr_tol, za) {
+                    // Whether a channel is dropped here now depends on
+                    // peaks still pending: resolve them, so the stop comes
+                    // where it would with every earlier segment resolved.
+                    self.resolve_in(&mut sc, done, systems);
+                }
                 // A channel whose envelope can no longer reach its best (a
                 // track) or zero (an event) is dropped for the rest of the
                 // segment; when all are, the summary is final.
@@ -637,27 +755,64 @@ impl Run<'_> {
             std::mem::swap(&mut fa_ev, &mut fb_ev);
         };
 
-        // Each track's polished stationary point in this segment, found by
-        // `refine` on the first concave interval that holds one and used by
-        // the final polish (see `polish_all`).
-        self.peaks.clear();
-        self.peaks.resize(tracks.len(), (f64::NAN, 0.0, 0.0));
-        // Resolve the candidate intervals, most promising first.
+        // The candidates wait for `resolve`; each track's polished
+        // stationary point (found by `refine` on the first concave interval
+        // that holds one, used by the final polish) starts unknown.
+        let off = self.peaks.len();
+        self.peaks.resize(off + tracks.len(), (f64::NAN, 0.0, 0.0));
+        self.tols.extend_from_slice(tr_tol);
+        self.pending.push(Pending { sys: sys_index, t0, end: end.tau, tracks, off });
+        sc.scan = bufs;
+        self.scratch = sc;
+        if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
+            self.sample(sys, seg, contact, t0, end.tau, dt_out);
+        }
+        end
+    }
+
+    /// Resolves the pending segments' candidate intervals, most promising
+    /// first, by branch and bound, then polishes the peaks found in each
+    /// (Newton on Q' = 0; a point the branch and bound already polished is
+    /// kept, not solved again). `segs[k]` is pending segment k's closed form.
+    fn resolve(&mut self, segs: &[Segment], systems: &[ModalSystem]) {
+        let mut sc = std::mem::take(&mut self.scratch);
+        self.resolve_in(&mut sc, segs, systems);
+        self.scratch = sc;
+    }
+
+    /// As [`Run::resolve`], with the scratch taken out of `self` (by a
+    /// segment being scanned, whose candidates so far are kept, renumbered
+    /// as the first pending segment's).
+    fn resolve_in(&mut self, sc: &mut Scratch, segs: &[Segment], systems: &[ModalSystem]) {
+        let dt = self.opts.grid.expect("grid set in solve_with");
+        let mut cands = std::mem::take(&mut self.cands);
+        let pending = std::mem::take(&mut self.pending);
+        let n = pending.len();
+        // The scanned segment's candidates (pushed after all pending ones)
+        // and their arena, which follows the pending segments' arenas.
+        let split = cands.iter().position(|c| c.seg == n).unwrap_or(cands.len());
+        let mut kept: Vec<Cand> = cands.drain(split..).collect();
+        let cut = kept.iter().map(|c| c.at).min().unwrap_or(sc.zs.len());
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         let mut n_tables = 0;
         for c in cands.iter() {
-            let tr = tracks[c.track];
+            let p = &pending[c.seg];
+            let (seg, sys) = (&segs[c.seg], &systems[p.sys]);
+            let h = seg.h;
+            let tr = p.tracks[c.track];
+            let tol = self.tols[p.off + c.track];
             // `refine` would return at once: its slack is at most this one
             // (widened for |e^{λ Δ}| a rounding above 1 in an undamped mode).
-            if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tr_tol[c.track] {
+            if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tol {
                 continue;
             }
             // A table of the same output from this grid point or up to
             // `REUSE_STEPS` steps earlier bounds this step too, more loosely:
             // every |e^{λ τ}| only decays, so the earlier amplitudes are the
             // larger (building a table is dearer than the looser bound costs).
-            let reusable =
-                |t: &SharedTable| t.q == tr.q && (t.at == c.at || (t.a <= c.a && c.a - t.a <= REUSE_STEPS * dt));
+            let reusable = |t: &SharedTable| {
+                t.seg == c.seg && t.q == tr.q && (t.at == c.at || (t.a <= c.a && c.a - t.a <= REUSE_STEPS * dt))
+            };
             let k = match sc.tables[..n_tables].iter().position(reusable) {
                 Some(k) => k,
                 None => {
@@ -668,7 +823,8 @@ impl Run<'_> {
                     let t = &mut sc.tables[n_tables];
                     seg.slack_table_into(tr.q, 0, za, &mut t.slack);
                     // Bound on the third derivative over the grid step (|z| only decays from a).
-                    (t.q, t.at, t.a, t.m3) = (tr.q, c.at, c.a, seg.envelope(tr.q, 3, za) * (1.0 + 1e-9));
+                    (t.seg, t.q, t.at, t.a) = (c.seg, tr.q, c.at, c.a);
+                    t.m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9);
                     n_tables += 1;
                     n_tables - 1
                 }
@@ -676,29 +832,38 @@ impl Run<'_> {
             let (table, e) = if c.full { (Some(&sys.halving), c.a + dt) } else { (None, c.b) };
             let zc = &sc.zs[c.at..c.at + h];
             let SharedTable { m3, ref slack, .. } = sc.tables[k];
-            let shape = Shape { slack, m3, track: c.track, tol: tr_tol[c.track], end: end.tau, dt };
+            let shape = Shape { slack, m3, track: p.off + c.track, tol, end: p.end, dt };
             let (dc, de) = (Derivs::default(), Derivs::default());
             let (lo, hi) = (Point { t: c.a, f: c.fa, z: Some(zc), d: &dc }, Point { t: e, f: c.fb, z: None, d: &de });
-            self.refine(seg, tr, t0, lo, hi, c.b, table, &shape, 0, &mut sc.z);
+            self.refine(seg, tr, p.t0, lo, hi, c.b, table, &shape, 0, &mut sc.z);
         }
-        // Polish the peak times found in this segment (Newton on Q' = 0); a
-        // point the branch and bound already polished is kept, not solved again.
-        self.polish_all(seg, &tracks, t0, end.tau, dt, &mut sc.z);
-        sc.scan = bufs;
-        self.scratch = sc;
-        if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
-            self.sample(sys, seg, contact, t0, end.tau, dt_out);
+        for (p, seg) in pending.iter().zip(segs) {
+            self.polish_all(seg, p, dt, &mut sc.z);
         }
-        end
+        for c in kept.iter_mut() {
+            c.seg = 0;
+            c.at -= cut;
+        }
+        cands.clear();
+        cands.append(&mut kept);
+        self.cands = cands;
+        self.pending = pending;
+        self.pending.clear();
+        self.peaks.clear();
+        self.tols.clear();
+        sc.zs.drain(..cut);
+        sc.zas.drain(..cut);
     }
 
     /// Polishes the best point of every group found in this segment by
     /// its track (see [`polish`]). A polish is a function of (output, sign,
     /// start): repeated for a track feeding two groups, or two tracks of
     /// one output, its result is reused, and a polished point is its own result.
-    fn polish_all(&mut self, seg: &Segment, tracks: &[Track], t0: f64, end: f64, dt: f64, z: &mut Vec<c64>) {
+    fn polish_all(&mut self, seg: &Segment, p: &Pending, dt: f64, z: &mut Vec<c64>) {
+        let (t0, end) = (p.t0, p.end);
         let mut done: PolishMemo = Vec::new();
-        for (i, tr) in tracks.iter().enumerate() {
+        for (k, tr) in p.tracks.iter().enumerate() {
+            let i = p.off + k;
             for g in tr.groups() {
                 let best = self.best[g];
                 let tau = best.t - t0;
