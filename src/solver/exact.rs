@@ -10,6 +10,11 @@
 //! The same envelope `Σ |w_j| e^{Re λ_j τ}` proves, once it has decayed far
 //! enough, that no later event or peak can change the summary: the solve then
 //! stops early, with the answer unchanged.
+//!
+//! The order of the work is for speed only: every segment is scanned first
+//! (events, grid values, candidate intervals), and the candidates of all of
+//! them are then resolved together, most promising first (`Run::resolve`),
+//! so that a local peak a later segment beats costs no bisection.
 
 use super::contact::{Contact, EventFn, EventKind, Tire};
 use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
@@ -793,6 +798,14 @@ impl Run<'_> {
         let split = cands.iter().position(|c| c.seg == n).unwrap_or(cands.len());
         let mut kept: Vec<Cand> = cands.drain(split..).collect();
         let cut = kept.iter().map(|c| c.at).min().unwrap_or(sc.zs.len());
+        // Every grid value is in the best now: most candidates are beaten
+        // already (the same test as in the loop below, where the best can
+        // only have risen), so drop them before sorting.
+        cands.retain(|c| {
+            let p = &pending[c.seg];
+            let tr = p.tracks[c.track];
+            c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) > self.best[tr.group].value + self.tols[p.off + c.track]
+        });
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         let mut n_tables = 0;
         for c in cands.iter() {
