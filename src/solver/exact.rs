@@ -53,6 +53,15 @@ pub use super::driver::MAX_SWITCHES;
 /// Deepest bisection of a branch-and-bound interval (Δ / 2^60 is far below any time resolution).
 const POOL_DEPTH: usize = 60;
 
+/// Scan steps between checks for channels that can no longer reach their
+/// best (or zero) and the early stop.
+const DROP_CHECK: usize = 16;
+
+/// Scan steps between refreshes of the channels' step slack (a multiple of
+/// [`DROP_CHECK`]: the slack is refreshed at a check). Every 16 steps cost
+/// the deck 1.6 % more instructions than every 32, every 64 0.4 % more.
+const SLACK_REFRESH: usize = 32;
+
 /// How far back (in scan steps, with room for rounding) a candidate may
 /// borrow its output's slack table: three steps back cut the deck's
 /// instructions by 4 %, one step back by 3 % (docs/performance.md).
@@ -718,7 +727,8 @@ impl Run<'_> {
             for (a, s) in za.iter_mut().zip(step_abs) {
                 *a *= s;
             }
-            if steps % 16 == 0 {
+            let refresh = steps % SLACK_REFRESH == 0;
+            if steps % DROP_CHECK == 0 {
                 if stoppable && !self.pending.is_empty() && self.undecided(seg, &tracks, live_tr, tr_tol, za) {
                     // Whether a channel is dropped here now depends on
                     // peaks still pending: resolve them, so the stop comes
@@ -733,8 +743,13 @@ impl Run<'_> {
                         // The tracks of one output share its slack: the first
                         // one's, when it was refreshed in this pass.
                         let j = slot[i];
-                        tr_slack[i] =
-                            if j < i && live_tr[j] { tr_slack[j] } else { seg.slack(tr.q, 0, za, dt, &mut sc.slack) };
+                        if refresh {
+                            tr_slack[i] = if j < i && live_tr[j] {
+                                tr_slack[j]
+                            } else {
+                                seg.slack(tr.q, 0, za, dt, &mut sc.slack)
+                            };
+                        }
                         let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, za);
                         if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
                             live_tr[i] = false;
@@ -743,7 +758,9 @@ impl Run<'_> {
                 }
                 for (i, e) in evs.iter().enumerate() {
                     if live_ev[i] {
-                        ev_slack[i] = seg.slack(e.q, e.d, za, dt, &mut sc.slack);
+                        if refresh {
+                            ev_slack[i] = seg.slack(e.q, e.d, za, dt, &mut sc.slack);
+                        }
                         let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, za);
                         if e.d == 0 && !seg.has_poly(e.q) && low > 0.0 {
                             live_ev[i] = false;
