@@ -449,6 +449,8 @@ struct ScanBufs {
     live_ev: Vec<bool>,
     slot: Vec<usize>,
     raw: Vec<f64>,
+    /// Per track, its output's envelope at the last drop check.
+    env: Vec<f64>,
 }
 
 /// Refills `v` from `it`, keeping its allocation.
@@ -530,17 +532,17 @@ impl Run<'_> {
             && !evs.iter().any(|e| e.d != 0)
     }
 
-    /// Whether some live track's envelope `reach` lies where the pending
+    /// Whether some live track's reach (its constant plus `env`) lies where the pending
     /// candidates decide its drop: above its best (plus tolerance), but not
     /// above what resolving them could raise that best to (the largest
     /// candidate bound of its group).
-    fn undecided(&self, seg: &Segment, tracks: &[Track], live: &[bool], tol: &[f64], za: &[f64]) -> bool {
+    fn undecided(&self, seg: &Segment, tracks: &[Track], live: &[bool], tol: &[f64], env: &[f64]) -> bool {
         let mut top: Option<Extrema> = None;
         for (i, tr) in tracks.iter().enumerate() {
             if !live[i] || seg.has_poly(tr.q) {
                 continue;
             }
-            let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, za);
+            let reach = tr.sign * seg.konst[tr.q] + env[i];
             if reach <= self.best[tr.group].value + tol[i] {
                 continue;
             }
@@ -611,6 +613,7 @@ impl Run<'_> {
             live_ev,
             slot,
             raw,
+            env,
         } = &mut bufs;
         refill(step_abs, step.iter().map(|s| s.norm()));
         refill(z, std::iter::repeat_n(c64::new(1.0, 0.0), h));
@@ -634,6 +637,7 @@ impl Run<'_> {
         // with track i's output, whose raw value `raw` holds for this point.
         refill(slot, tracks.iter().map(|tr| tracks.iter().position(|o| o.q == tr.q).unwrap_or(0)));
         refill(raw, std::iter::repeat_n(f64::NAN, tracks.len()));
+        refill(env, std::iter::repeat_n(0.0, tracks.len()));
         // One slack per output: its tracks share it.
         refill(tr_slack, std::iter::repeat_n(0.0, tracks.len()));
         for (i, tr) in tracks.iter().enumerate() {
@@ -646,7 +650,8 @@ impl Run<'_> {
         let (mut fa_tr, mut fb_tr, mut fa_ev, mut fb_ev) =
             (&mut fa_tr[..], &mut fb_tr[..], &mut fa_ev[..], &mut fb_ev[..]);
         let (tr_tol, tr_slack, ev_slack) = (&tr_tol[..], &mut tr_slack[..], &mut ev_slack[..]);
-        let (live_tr, live_ev, slot, raw) = (&mut live_tr[..], &mut live_ev[..], &slot[..], &mut raw[..]);
+        let (live_tr, live_ev, slot, raw, env) =
+            (&mut live_tr[..], &mut live_ev[..], &slot[..], &mut raw[..], &mut env[..]);
         let mut a = 0.0;
         let mut steps = 0usize;
         let end = loop {
@@ -729,7 +734,14 @@ impl Run<'_> {
             }
             let refresh = steps % SLACK_REFRESH == 0;
             if steps % DROP_CHECK == 0 {
-                if stoppable && !self.pending.is_empty() && self.undecided(seg, &tracks, live_tr, tr_tol, za) {
+                // Each output's envelope once (its tracks share it).
+                for (i, tr) in tracks.iter().enumerate() {
+                    if live_tr[i] {
+                        let j = slot[i];
+                        env[i] = if j < i && live_tr[j] { env[j] } else { seg.envelope(tr.q, 0, za) };
+                    }
+                }
+                if stoppable && !self.pending.is_empty() && self.undecided(seg, &tracks, live_tr, tr_tol, env) {
                     // Whether a channel is dropped here now depends on
                     // peaks still pending: resolve them, so the stop comes
                     // where it would with every earlier segment resolved.
@@ -750,7 +762,7 @@ impl Run<'_> {
                                 seg.slack(tr.q, 0, za, dt, &mut sc.slack)
                             };
                         }
-                        let reach = tr.sign * seg.konst[tr.q] + seg.envelope(tr.q, 0, za);
+                        let reach = tr.sign * seg.konst[tr.q] + env[i];
                         if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
                             live_tr[i] = false;
                         }
