@@ -118,6 +118,17 @@ struct Spare {
     segs: Vec<Segment>,
     u: Vec<f64>,
     v: Vec<f64>,
+    /// [`Run`]'s per-solve lists (emptied), for their allocations.
+    lists: Lists,
+}
+
+/// [`Run`]'s lists of pending work, kept between solves for their allocations.
+#[derive(Default)]
+struct Lists {
+    peaks: Vec<Polished>,
+    pending: Vec<Pending>,
+    cands: Vec<Cand>,
+    tols: Vec<f64>,
 }
 
 impl SystemCache {
@@ -161,23 +172,13 @@ pub fn solve_with(
     let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
     let coupled = coupled_first(cache.get(model, model.all_contact(), grid)?);
-    let Spare { scratch, mut pool, segs, u, v } = std::mem::take(&mut cache.spare);
+    let Spare { scratch, mut pool, segs, u, v, lists } = std::mem::take(&mut cache.spare);
+    let Lists { peaks, pending, cands, tols } = lists;
     pool.resize_with(2 * POOL_DEPTH, Vec::new);
     drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
-        run: Run {
-            model,
-            opts,
-            best,
-            history,
-            pool,
-            scratch,
-            peaks: Vec::new(),
-            pending: Vec::new(),
-            cands: Vec::new(),
-            tols: Vec::new(),
-        },
+        run: Run { model, opts, best, history, pool, scratch, peaks, pending, cands, tols },
         segs,
         cur: 0,
         mask: 0,
@@ -272,8 +273,9 @@ impl Propagator for Closed<'_, '_> {
 
     fn results(mut self) -> (Extrema, Option<History>) {
         self.run.resolve(&self.segs, &self.cache.systems);
-        let Run { best, history, pool, scratch, .. } = self.run;
-        self.cache.spare = Spare { scratch, pool, segs: self.segs, u: self.u, v: self.v };
+        let Run { best, history, pool, scratch, peaks, pending, cands, tols, .. } = self.run;
+        let lists = Lists { peaks, pending, cands, tols };
+        self.cache.spare = Spare { scratch, pool, segs: self.segs, u: self.u, v: self.v, lists };
         (best, history)
     }
 }
@@ -376,8 +378,8 @@ struct Run<'a> {
 /// resolved together, most promising first, once every segment's grid values
 /// are in the best (the whole process's, or [`ExactOptions::batch`] segments'), so a
 /// segment's local peaks below a later segment's grid values are dropped
-/// without a branch and bound (19 % of a deck scenario's instructions went
-/// to refining peaks a later segment beats).
+/// without a branch and bound (a deck scenario then needs 9 % fewer
+/// instructions; one seeded with its own final best would need 19 % fewer).
 struct Pending {
     /// Its system (index into [`SystemCache::systems`]).
     sys: usize,
