@@ -123,10 +123,7 @@ pub fn clu_in_place(a: &mut [faer::c64], n: usize, piv: &mut [usize]) -> bool {
             a[i * n + k] = f;
             if f != faer::c64::new(0.0, 0.0) {
                 let (top, rest) = a.split_at_mut(i * n);
-                let (rk, ri) = (&top[k * n + k + 1..k * n + n], &mut rest[k + 1..n]);
-                for (x, y) in ri.iter_mut().zip(rk) {
-                    *x -= f * y;
-                }
+                crate::simd::csub_scaled(&mut rest[k + 1..n], f, &top[k * n + k + 1..k * n + n]);
             }
         }
     }

@@ -85,6 +85,34 @@ pub fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
     portable::cmul(out, a, b)
 }
 
+/// `x_j -= t y_j` (complex), for `j < x.len()`: the row operation of a
+/// complex LU ([`crate::linalg::clu_in_place`]). Each element gets the
+/// same product and subtraction as the plain loop, so the factor is the
+/// same to the bit.
+#[inline]
+pub fn csub_scaled(x: &mut [c64], t: c64, y: &[c64]) {
+    let y = &y[..x.len()];
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: as in `dot_re4`.
+        return unsafe { avx2::csub_scaled(x, t, y) };
+    }
+    portable::csub_scaled(x, t, y)
+}
+
+/// `x_j += y_j t` (complex), for `j < x.len()`: a sum of scaled vectors
+/// built one vector at a time, each element's terms in the caller's order.
+#[inline]
+pub fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
+    let y = &y[..x.len()];
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: as in `dot_re4`.
+        return unsafe { avx2::cadd_scaled(x, y, t) };
+    }
+    portable::cadd_scaled(x, y, t)
+}
+
 /// A segment's weights of one output: `w = p c`, `w1 = w λ`, `w2 = w1 λ`
 /// and `wa = |w|` (as `sqrt(re² + im²)`), all of length `w.len()`.
 #[inline]
@@ -209,6 +237,18 @@ mod portable {
     pub fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
         for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
             *o = a * b;
+        }
+    }
+
+    pub fn csub_scaled(x: &mut [c64], t: c64, y: &[c64]) {
+        for (x, y) in x.iter_mut().zip(y) {
+            *x -= t * y;
+        }
+    }
+
+    pub fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
+        for (x, y) in x.iter_mut().zip(y) {
+            *x += y * t;
         }
     }
 
@@ -402,6 +442,43 @@ mod avx2 {
     }
 
     /// # Safety
+    /// The CPU must support AVX2; `y` at least as long as `x`.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn csub_scaled(x: &mut [c64], t: c64, y: &[c64]) {
+        let n = x.len();
+        let q = n / 2 * 2;
+        // [t, t]: `mul2(tt, y)` is `t * y` lane by lane.
+        let tt = _mm256_setr_pd(t.re, t.im, t.re, t.im);
+        let mut j = 0;
+        while j < q {
+            let p = x.as_mut_ptr().add(j) as *mut f64;
+            _mm256_storeu_pd(p, _mm256_sub_pd(_mm256_loadu_pd(p), mul2(tt, ld(y, j))));
+            j += 2;
+        }
+        if q < n {
+            x[q] -= t * y[q];
+        }
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2; `y` at least as long as `x`.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
+        let n = x.len();
+        let q = n / 2 * 2;
+        let tt = _mm256_setr_pd(t.re, t.im, t.re, t.im);
+        let mut j = 0;
+        while j < q {
+            let p = x.as_mut_ptr().add(j) as *mut f64;
+            _mm256_storeu_pd(p, _mm256_add_pd(_mm256_loadu_pd(p), mul2(ld(y, j), tt)));
+            j += 2;
+        }
+        if q < n {
+            x[q] += y[q] * t;
+        }
+    }
+
+    /// # Safety
     /// The CPU must support AVX2; every slice as long as `w`.
     #[target_feature(enable = "avx2")]
     pub unsafe fn weights(
@@ -587,6 +664,15 @@ mod tests {
                 avx2::cmul(&mut o1, &w, &z);
                 portable::cmul(&mut o2, &w, &z);
                 assert_eq!(bits(&o1), bits(&o2), "cmul, n = {n}");
+
+                let t = g.c();
+                let (mut x1, mut x2) = (lam.clone(), lam.clone());
+                avx2::csub_scaled(&mut x1, t, &w);
+                portable::csub_scaled(&mut x2, t, &w);
+                assert_eq!(bits(&x1), bits(&x2), "csub_scaled, n = {n}");
+                avx2::cadd_scaled(&mut x1, &z, t);
+                portable::cadd_scaled(&mut x2, &z, t);
+                assert_eq!(bits(&x1), bits(&x2), "cadd_scaled, n = {n}");
 
                 let zero = vec![c64::new(0.0, 0.0); n];
                 let (mut a0, mut a1, mut a2, mut aa) = (zero.clone(), zero.clone(), zero.clone(), vec![0.0; n]);

@@ -667,9 +667,7 @@ fn derived_eigen(
             let (p, d) = roots[j];
             for (q, y) in ys.chunks_exact(n).enumerate() {
                 let t = c64::new(1.0, 0.0) / ((poles[q] - poles[p]) - d);
-                for (x, y) in xi.iter_mut().zip(y) {
-                    *x += y * t;
-                }
+                crate::simd::cadd_scaled(&mut xi, y, t);
             }
         } else {
             let (_, jb, conj) = kept[j - nroots];
