@@ -47,6 +47,31 @@ pub fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
     portable::dot_re4(w, z)
 }
 
+/// [`dot_re4`] of `wa` and of `wb` against one `z`, in one pass over `z`
+/// (each sum as `dot_re4` forms it, so both are the same to the bit).
+#[inline]
+pub fn dot_re4_2(wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
+    let (z, wb) = (&z[..wa.len()], &wb[..wa.len()]);
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: as in `dot_re4`.
+        return unsafe { avx2::dot_re4_2(wa, wb, z) };
+    }
+    (portable::dot_re4(wa, z), portable::dot_re4(wb, z))
+}
+
+/// [`dot_re_seq`] from `sa` over `wa` and from `sb` over `wb`, against one `z`, in one pass.
+#[inline]
+pub fn dot_re_seq2(sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
+    let (z, wb) = (&z[..wa.len()], &wb[..wa.len()]);
+    #[cfg(target_arch = "x86_64")]
+    if use_avx2() {
+        // SAFETY: as in `dot_re4`.
+        return unsafe { avx2::dot_re_seq2(sa, sb, wa, wb, z) };
+    }
+    (portable::dot_re_seq(sa, wa, z), portable::dot_re_seq(sb, wb, z))
+}
+
 /// `s0 + Re w_0 z_0 + Re w_1 z_1 + …`, one running sum in order (the
 /// single girder's sums, kept so that its results stay bit for bit).
 #[inline]
@@ -337,6 +362,65 @@ mod avx2 {
             s[0] += w[k].re * z[k].re - w[k].im * z[k].im;
         }
         (s[0] + s[1]) + (s[2] + s[3])
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2; all three of one length.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn dot_re4_2(wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
+        let n = wa.len();
+        let q = n / 4 * 4;
+        let (mut aa, mut ab) = (_mm256_setzero_pd(), _mm256_setzero_pd());
+        let mut j = 0;
+        while j < q {
+            let (z0, z2) = (ld(z, j), ld(z, j + 2));
+            let p01 = _mm256_mul_pd(ld(wa, j), z0);
+            let p23 = _mm256_mul_pd(ld(wa, j + 2), z2);
+            aa = _mm256_add_pd(aa, _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23)));
+            let p01 = _mm256_mul_pd(ld(wb, j), z0);
+            let p23 = _mm256_mul_pd(ld(wb, j + 2), z2);
+            ab = _mm256_add_pd(ab, _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23)));
+            j += 4;
+        }
+        let fin = |acc: __m256d, w: &[c64]| {
+            let mut l = [0.0f64; 4];
+            _mm256_storeu_pd(l.as_mut_ptr(), acc);
+            let mut s = [l[0], l[2], l[1], l[3]];
+            for k in q..n {
+                s[0] += w[k].re * z[k].re - w[k].im * z[k].im;
+            }
+            (s[0] + s[1]) + (s[2] + s[3])
+        };
+        (fin(aa, wa), fin(ab, wb))
+    }
+
+    /// # Safety
+    /// The CPU must support AVX2; all three of one length.
+    #[target_feature(enable = "avx2")]
+    pub unsafe fn dot_re_seq2(sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
+        let n = wa.len();
+        let q = n / 4 * 4;
+        let (mut sa, mut sb) = (sa, sb);
+        let mut j = 0;
+        while j < q {
+            let (z0, z2) = (ld(z, j), ld(z, j + 2));
+            for (s, w) in [(&mut sa, wa), (&mut sb, wb)] {
+                let p01 = _mm256_mul_pd(ld(w, j), z0);
+                let p23 = _mm256_mul_pd(ld(w, j + 2), z2);
+                let t = _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23));
+                let (lo, hi) = (_mm256_castpd256_pd128(t), _mm256_extractf128_pd::<1>(t));
+                *s += _mm_cvtsd_f64(lo);
+                *s += _mm_cvtsd_f64(hi);
+                *s += _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo));
+                *s += _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi));
+            }
+            j += 4;
+        }
+        for k in q..n {
+            sa += wa[k].re * z[k].re - wa[k].im * z[k].im;
+            sb += wb[k].re * z[k].re - wb[k].im * z[k].im;
+        }
+        (sa, sb)
     }
 
     /// # Safety
@@ -648,6 +732,13 @@ mod tests {
                 let s0 = g.f();
                 let (a, b) = (avx2::dot_re_seq(s0, &w, &z), portable::dot_re_seq(s0, &w, &z));
                 assert_eq!(a.to_bits(), b.to_bits(), "dot_re_seq, n = {n}");
+                let (a2, b2) =
+                    (avx2::dot_re4_2(&w, &lam, &z), (portable::dot_re4(&w, &z), portable::dot_re4(&lam, &z)));
+                assert_eq!((a2.0.to_bits(), a2.1.to_bits()), (b2.0.to_bits(), b2.1.to_bits()), "dot_re4_2, n = {n}");
+                let s1 = g.f();
+                let a2 = avx2::dot_re_seq2(s0, s1, &w, &lam, &z);
+                let b2 = (portable::dot_re_seq(s0, &w, &z), portable::dot_re_seq(s1, &lam, &z));
+                assert_eq!((a2.0.to_bits(), a2.1.to_bits()), (b2.0.to_bits(), b2.1.to_bits()), "dot_re_seq2, n = {n}");
                 let (a, b) = (avx2::dot_cr4(&w, &x), portable::dot_cr4(&w, &x));
                 assert_eq!(bits(&[a]), bits(&[b]), "dot_cr4, n = {n}");
 

@@ -489,6 +489,19 @@ impl Derivs {
         cell.set(Some(v));
         v
     }
+
+    /// Both derivatives, from `eval` (one pass for the two) unless both
+    /// are known (one known alone is evaluated again: the same z, the same
+    /// value).
+    fn pair(&self, eval: impl FnOnce() -> (f64, f64)) -> (f64, f64) {
+        if let (Some(d1), Some(d2)) = (self.d1.get(), self.d2.get()) {
+            return (d1, d2);
+        }
+        let (d1, d2) = eval();
+        self.d1.set(Some(d1));
+        self.d2.set(Some(d2));
+        (d1, d2)
+    }
 }
 
 /// An end of a branch-and-bound interval: its time (s, in the segment), the
@@ -990,8 +1003,10 @@ impl Run<'_> {
             let w = e - c;
             let top = self.best[tr.group].value + shape.tol;
             let cubic = |d1: f64, d2: f64| taylor3_rise(d1, d2, shape.m3, w);
-            let d2c = lo.d.get(2, || tr.sign * seg.eval(tr.q, 2, c, zc));
-            let d1c = lo.d.get(1, || tr.sign * seg.eval(tr.q, 1, c, zc));
+            let (d1c, d2c) = lo.d.pair(|| {
+                let (d1, d2) = seg.eval12(tr.q, c, zc);
+                (tr.sign * d1, tr.sign * d2)
+            });
             if fc + cubic(d1c, d2c) <= top {
                 return;
             }
@@ -1119,10 +1134,11 @@ fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64
     let mut x = tau;
     // `z` holds `e^{λ x}` for the current x after every step.
     seg.exps(x, z);
-    let mut d1 = seg.eval(tr.q, 1, x, z);
+    // Both derivatives in one pass at each point (the second is unused
+    // only where the iteration then stops).
+    let (mut d1, mut d2) = seg.eval12(tr.q, x, z);
     let mut settled = false;
     for _ in 0..8 {
-        let d2 = seg.eval(tr.q, 2, x, z);
         let nx = x - d1 / d2;
         if tr.sign * d2 >= 0.0 || !(nx > 0.0 && nx < end) || (nx - x).abs() > dt {
             break;
@@ -1134,7 +1150,7 @@ fn polish(seg: &Segment, tr: Track, tau: f64, end: f64, dt: f64, z: &mut Vec<c64
         }
         x = nx;
         seg.exps(x, z);
-        d1 = seg.eval(tr.q, 1, x, z);
+        (d1, d2) = seg.eval12(tr.q, x, z);
         if step <= 4.0 * f64::EPSILON * x.abs().max(1e-3) {
             settled = true;
             break;

@@ -985,6 +985,22 @@ impl Segment {
         s
     }
 
+    /// The first and second time derivatives of output `q` at `tau`, with
+    /// `z = e^{λ τ}`: [`Self::eval`] with d = 1 and 2 (the same sums, so the
+    /// same values to the bit) in one pass over `z`.
+    #[inline]
+    pub fn eval12(&self, q: usize, tau: f64, z: &[c64]) -> (f64, f64) {
+        let [_, p1, p2] = self.poly[q];
+        let (s1, s2) = (p1 + 2.0 * p2 * tau, 2.0 * p2);
+        let (w1, w2) = (&self.w1[q * self.h..(q + 1) * self.h], &self.w2[q * self.h..(q + 1) * self.h]);
+        if self.h >= WIDE {
+            let (a, b) = simd::dot_re4_2(w1, w2, &z[..self.h]);
+            (s1 + a, s2 + b)
+        } else {
+            simd::dot_re_seq2(s1, s2, w1, w2, z)
+        }
+    }
+
     /// Bound on `|Q^{(d)}(τ) - (static + polynomial)|` for all τ ≥ `tau`, given `|z_j(tau)|` in `za`.
     pub fn envelope(&self, q: usize, d: u32, za: &[f64]) -> f64 {
         let w = &self.wabs[q * self.h..(q + 1) * self.h];
