@@ -339,114 +339,99 @@ mod avx2 {
         _mm256_addsub_pd(_mm256_mul_pd(ar, b), _mm256_mul_pd(ai, bs))
     }
 
+    /// `Re w_k z_k` for the four terms from `j`, with `z0`, `z2` the loads
+    /// of `z` at j and j + 2; the lanes hold terms j, j + 2, j + 1, j + 3
+    /// (the unpacks' order).
+    #[inline(always)]
+    unsafe fn re4(w: &[c64], j: usize, z0: __m256d, z2: __m256d) -> __m256d {
+        let p01 = _mm256_mul_pd(ld(w, j), z0);
+        let p23 = _mm256_mul_pd(ld(w, j + 2), z2);
+        _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23))
+    }
+
+    /// [`re4`]'s four terms added to `s` one by one, in term order.
+    #[inline(always)]
+    unsafe fn add_in_order(s: &mut f64, t: __m256d) {
+        let (lo, hi) = (_mm256_castpd256_pd128(t), _mm256_extractf128_pd::<1>(t));
+        *s += _mm_cvtsd_f64(lo);
+        *s += _mm_cvtsd_f64(hi);
+        *s += _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo));
+        *s += _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi));
+    }
+
+    /// The end of a [`dot_re4`]: the four partial sums in `acc`, the terms
+    /// from `q` on into the first, then `(s0 + s1) + (s2 + s3)`.
+    #[inline(always)]
+    unsafe fn finish4(acc: __m256d, w: &[c64], z: &[c64], q: usize) -> f64 {
+        let mut l = [0.0f64; 4];
+        _mm256_storeu_pd(l.as_mut_ptr(), acc);
+        let mut s = [l[0], l[2], l[1], l[3]];
+        for k in q..w.len() {
+            s[0] += w[k].re * z[k].re - w[k].im * z[k].im;
+        }
+        (s[0] + s[1]) + (s[2] + s[3])
+    }
+
+    /// One running sum from `s`, the terms from `q` on.
+    #[inline(always)]
+    fn tail_seq(mut s: f64, w: &[c64], z: &[c64], q: usize) -> f64 {
+        for k in q..w.len() {
+            s += w[k].re * z[k].re - w[k].im * z[k].im;
+        }
+        s
+    }
+
     /// # Safety
     /// The CPU must support AVX2; `z.len() == w.len()`.
     #[target_feature(enable = "avx2")]
     pub unsafe fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
-        let n = w.len();
-        let q = n / 4 * 4;
-        // Lanes hold the partial sums 0, 2, 1, 3 (the unpacks' order).
+        let q = w.len() / 4 * 4;
         let mut acc = _mm256_setzero_pd();
-        let mut j = 0;
-        while j < q {
-            let p01 = _mm256_mul_pd(ld(w, j), ld(z, j));
-            let p23 = _mm256_mul_pd(ld(w, j + 2), ld(z, j + 2));
-            let t = _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23));
-            acc = _mm256_add_pd(acc, t);
-            j += 4;
+        for j in (0..q).step_by(4) {
+            acc = _mm256_add_pd(acc, re4(w, j, ld(z, j), ld(z, j + 2)));
         }
-        let mut l = [0.0f64; 4];
-        _mm256_storeu_pd(l.as_mut_ptr(), acc);
-        let mut s = [l[0], l[2], l[1], l[3]];
-        for k in q..n {
-            s[0] += w[k].re * z[k].re - w[k].im * z[k].im;
-        }
-        (s[0] + s[1]) + (s[2] + s[3])
+        finish4(acc, w, z, q)
     }
 
     /// # Safety
     /// The CPU must support AVX2; all three of one length.
     #[target_feature(enable = "avx2")]
     pub unsafe fn dot_re4_2(wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
-        let n = wa.len();
-        let q = n / 4 * 4;
+        let q = wa.len() / 4 * 4;
         let (mut aa, mut ab) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-        let mut j = 0;
-        while j < q {
+        for j in (0..q).step_by(4) {
             let (z0, z2) = (ld(z, j), ld(z, j + 2));
-            let p01 = _mm256_mul_pd(ld(wa, j), z0);
-            let p23 = _mm256_mul_pd(ld(wa, j + 2), z2);
-            aa = _mm256_add_pd(aa, _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23)));
-            let p01 = _mm256_mul_pd(ld(wb, j), z0);
-            let p23 = _mm256_mul_pd(ld(wb, j + 2), z2);
-            ab = _mm256_add_pd(ab, _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23)));
-            j += 4;
+            aa = _mm256_add_pd(aa, re4(wa, j, z0, z2));
+            ab = _mm256_add_pd(ab, re4(wb, j, z0, z2));
         }
-        let fin = |acc: __m256d, w: &[c64]| {
-            let mut l = [0.0f64; 4];
-            _mm256_storeu_pd(l.as_mut_ptr(), acc);
-            let mut s = [l[0], l[2], l[1], l[3]];
-            for k in q..n {
-                s[0] += w[k].re * z[k].re - w[k].im * z[k].im;
-            }
-            (s[0] + s[1]) + (s[2] + s[3])
-        };
-        (fin(aa, wa), fin(ab, wb))
+        (finish4(aa, wa, z, q), finish4(ab, wb, z, q))
     }
 
     /// # Safety
     /// The CPU must support AVX2; all three of one length.
     #[target_feature(enable = "avx2")]
     pub unsafe fn dot_re_seq2(sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
-        let n = wa.len();
-        let q = n / 4 * 4;
+        let q = wa.len() / 4 * 4;
         let (mut sa, mut sb) = (sa, sb);
-        let mut j = 0;
-        while j < q {
+        for j in (0..q).step_by(4) {
             let (z0, z2) = (ld(z, j), ld(z, j + 2));
-            for (s, w) in [(&mut sa, wa), (&mut sb, wb)] {
-                let p01 = _mm256_mul_pd(ld(w, j), z0);
-                let p23 = _mm256_mul_pd(ld(w, j + 2), z2);
-                let t = _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23));
-                let (lo, hi) = (_mm256_castpd256_pd128(t), _mm256_extractf128_pd::<1>(t));
-                *s += _mm_cvtsd_f64(lo);
-                *s += _mm_cvtsd_f64(hi);
-                *s += _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo));
-                *s += _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi));
-            }
-            j += 4;
+            add_in_order(&mut sa, re4(wa, j, z0, z2));
+            add_in_order(&mut sb, re4(wb, j, z0, z2));
         }
-        for k in q..n {
-            sa += wa[k].re * z[k].re - wa[k].im * z[k].im;
-            sb += wb[k].re * z[k].re - wb[k].im * z[k].im;
-        }
-        (sa, sb)
+        (tail_seq(sa, wa, z, q), tail_seq(sb, wb, z, q))
     }
 
     /// # Safety
     /// The CPU must support AVX2; `z.len() == w.len()`.
     #[target_feature(enable = "avx2")]
     pub unsafe fn dot_re_seq(s0: f64, w: &[c64], z: &[c64]) -> f64 {
-        let n = w.len();
-        let q = n / 4 * 4;
+        let q = w.len() / 4 * 4;
         let mut s = s0;
-        let mut j = 0;
-        while j < q {
+        for j in (0..q).step_by(4) {
             // The four terms at once, then added one by one in order.
-            let p01 = _mm256_mul_pd(ld(w, j), ld(z, j));
-            let p23 = _mm256_mul_pd(ld(w, j + 2), ld(z, j + 2));
-            let t = _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23));
-            let (lo, hi) = (_mm256_castpd256_pd128(t), _mm256_extractf128_pd::<1>(t));
-            s += _mm_cvtsd_f64(lo);
-            s += _mm_cvtsd_f64(hi);
-            s += _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo));
-            s += _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi));
-            j += 4;
+            add_in_order(&mut s, re4(w, j, ld(z, j), ld(z, j + 2)));
         }
-        for k in q..n {
-            s += w[k].re * z[k].re - w[k].im * z[k].im;
-        }
-        s
+        tail_seq(s, w, z, q)
     }
 
     /// # Safety

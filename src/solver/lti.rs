@@ -944,17 +944,24 @@ impl Segment {
         crate::cexp::cexp_all(&self.lam, tau, z);
     }
 
-    /// The `d`-th time derivative of output `q` at `tau`, with `z = e^{λ τ}`.
+    /// The `d`-th time derivative at `tau` of output `q`'s static and
+    /// rigid-body part (the constant and the polynomial).
     #[inline]
-    pub fn eval(&self, q: usize, d: u32, tau: f64, z: &[c64]) -> f64 {
-        let w = &self.w[q * self.h..(q + 1) * self.h];
+    fn poly_part(&self, q: usize, d: u32, tau: f64) -> f64 {
         let [p0, p1, p2] = self.poly[q];
-        let mut s = match d {
+        match d {
             0 => self.konst[q] + p0 + tau * (p1 + tau * p2),
             1 => p1 + 2.0 * p2 * tau,
             2 => 2.0 * p2,
             _ => 0.0, // the rigid-body part is quadratic in τ
-        };
+        }
+    }
+
+    /// The `d`-th time derivative of output `q` at `tau`, with `z = e^{λ τ}`.
+    #[inline]
+    pub fn eval(&self, q: usize, d: u32, tau: f64, z: &[c64]) -> f64 {
+        let w = &self.w[q * self.h..(q + 1) * self.h];
+        let mut s = self.poly_part(q, d, tau);
         match d {
             0..=2 if self.h >= WIDE => {
                 // Four partial sums (vectorised): a large system's sums
@@ -990,8 +997,7 @@ impl Segment {
     /// same values to the bit) in one pass over `z`.
     #[inline]
     pub fn eval12(&self, q: usize, tau: f64, z: &[c64]) -> (f64, f64) {
-        let [_, p1, p2] = self.poly[q];
-        let (s1, s2) = (p1 + 2.0 * p2 * tau, 2.0 * p2);
+        let (s1, s2) = (self.poly_part(q, 1, tau), self.poly_part(q, 2, tau));
         let (w1, w2) = (&self.w1[q * self.h..(q + 1) * self.h], &self.w2[q * self.h..(q + 1) * self.h]);
         if self.h >= WIDE {
             let (a, b) = simd::dot_re4_2(w1, w2, &z[..self.h]);
