@@ -163,6 +163,17 @@ pub struct GirderRow {
     pub eta_static: f64,
     /// Peak moment over the member's design moment (null without one).
     pub moment_utilisation: Option<f64>,
+    /// The member's free-decay signal: largest excursion of its moment from
+    /// its final static value from touchdown on, N·m.
+    #[serde(rename = "decay_moment_amplitude_Nm")]
+    pub decay_moment_amplitude_nm: f64,
+    /// That signal as bottom-fibre strain (null without the member's `y_bottom`).
+    pub decay_strain_amplitude: Option<f64>,
+    /// The member's dead-load moment at the section, N·m.
+    #[serde(rename = "dead_load_moment_Nm")]
+    pub dead_load_moment_nm: f64,
+    /// (Dead load + peak moment) over the member's design moment (null without one).
+    pub total_moment_utilisation: Option<f64>,
 }
 
 /// The member rows of a space-model response and the index of the
@@ -192,6 +203,12 @@ pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow
                 peak_accel_m_s2: m.peak_accel.value,
                 eta_static: m.static_moment / total,
                 moment_utilisation: d.design_moment[j].map(|dm| m.peak_moment.value / dm),
+                decay_moment_amplitude_nm: m.decay_amplitude(),
+                decay_strain_amplitude: d.y_bottom[j]
+                    .map(|y| m.decay_amplitude() * y / model.bridge.flexural_rigidity(rank)),
+                dead_load_moment_nm: sc.member_dead_load_moment(j),
+                total_moment_utilisation: d.design_moment[j]
+                    .map(|dm| (sc.member_dead_load_moment(j) + m.peak_moment.value) / dm),
             }
         })
         .collect();

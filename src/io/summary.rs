@@ -289,6 +289,10 @@ pub fn girders_schema() -> Schema {
         f64c("peak_accel_m_s2"),
         f64c("eta_static"),
         f64c("moment_utilisation"),
+        f64c("decay_moment_amplitude_Nm"),
+        f64c("decay_strain_amplitude"),
+        f64c("dead_load_moment_Nm"),
+        f64c("total_moment_utilisation"),
     ])
 }
 
@@ -307,7 +311,7 @@ pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowErr
         girder.append_value(g.girder);
     }
     let mut cols: Vec<ArrayRef> = vec![Arc::new(ids.finish()), Arc::new(girder.finish())];
-    let getters: [fn(&GirderRow) -> Option<f64>; 10] = [
+    let getters: [fn(&GirderRow) -> Option<f64>; 14] = [
         |g| Some(g.peak_moment_nm),
         |g| Some(g.t_peak_moment_s),
         |g| Some(g.min_moment_nm),
@@ -318,6 +322,10 @@ pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowErr
         |g| Some(g.peak_accel_m_s2),
         |g| Some(g.eta_static),
         |g| g.moment_utilisation,
+        |g| Some(g.decay_moment_amplitude_nm),
+        |g| g.decay_strain_amplitude,
+        |g| Some(g.dead_load_moment_nm),
+        |g| g.total_moment_utilisation,
     ];
     for f in getters {
         let mut b = Float64Builder::with_capacity(all.len());

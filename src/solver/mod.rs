@@ -221,10 +221,11 @@ pub(crate) mod group {
     pub const ROLL: usize = 8;
     /// Number of followed extrema of the studied member and the vehicle;
     /// every further probed member `m ≥ 1` adds [`PER_MEMBER`] from
-    /// [`member`]`(m)`: deflection, moment maximum, minimum, |acceleration|.
+    /// [`member`]`(m)`: deflection, moment maximum, minimum, |acceleration|,
+    /// and the free decay's moment maximum and minimum (the member's signal).
     pub const COUNT: usize = 9;
     /// Extrema per further member.
-    pub const PER_MEMBER: usize = 4;
+    pub const PER_MEMBER: usize = 6;
 
     /// First extremum of probed member rank `m ≥ 1`.
     pub fn member(m: usize) -> usize {
@@ -285,11 +286,15 @@ pub(crate) fn tracks(model: &Model, contact: &contact::Contact) -> Vec<Track> {
     for m in 1..model.n_members() {
         let g = group::member(m);
         t.push(Track::new(model.probe_index(m, out::DEFLECTION), 1.0, g));
-        t.push(Track::new(model.probe_index(m, out::MOMENT), 1.0, g + 1));
-        t.push(Track::new(model.probe_index(m, out::MOMENT), -1.0, g + 2));
         if contact.in_stage3() {
+            // As for the studied member: the free decay's window inside the whole process's.
+            t.push(Track { also: Some(g + 1), ..Track::new(model.probe_index(m, out::MOMENT), 1.0, g + 4) });
+            t.push(Track { also: Some(g + 2), ..Track::new(model.probe_index(m, out::MOMENT), -1.0, g + 5) });
             t.push(Track::new(model.probe_index(m, out::ACCEL), 1.0, g + 3));
             t.push(Track::new(model.probe_index(m, out::ACCEL), -1.0, g + 3));
+        } else {
+            t.push(Track::new(model.probe_index(m, out::MOMENT), 1.0, g + 1));
+            t.push(Track::new(model.probe_index(m, out::MOMENT), -1.0, g + 2));
         }
     }
     t
@@ -308,12 +313,24 @@ pub struct MemberPeaks {
     pub min_moment: Extremum,
     /// Largest |band-limited acceleration| from touchdown on, m/s².
     pub peak_accel: Extremum,
+    /// Largest moment of the free decay (from touchdown on), N·m.
+    pub decay_moment_max: Extremum,
+    /// Least moment of the free decay, N·m.
+    pub decay_moment_min: Extremum,
     /// Stage I moment, N·m.
     pub stage1_moment: f64,
     /// Final static moment, N·m.
     pub static_moment: f64,
     /// Final static deflection, m.
     pub static_deflection: f64,
+}
+
+impl MemberPeaks {
+    /// The member's free-decay signal: the largest excursion of its moment
+    /// from its final static value from touchdown on (Stage III), N·m.
+    pub fn decay_amplitude(&self) -> f64 {
+        (self.decay_moment_max.value - self.static_moment).max(self.static_moment - self.decay_moment_min.value)
+    }
 }
 
 /// What both integrators compute before the first step: Stage I, the final
@@ -444,6 +461,8 @@ pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
             Extremum::new(m, 0.0),
             Extremum::new(-m, 0.0),
             Extremum::new(f64::NEG_INFINITY, 0.0),
+            Extremum::new(f64::NEG_INFINITY, 0.0),
+            Extremum::new(f64::NEG_INFINITY, 0.0),
         ]);
     }
     let history = history.then(|| {
@@ -492,11 +511,11 @@ pub(crate) fn finish(
     let accel = |e: Extremum| if e.value.is_finite() { e } else { Extremum::new(0.0, touchdown) };
     let members: Vec<MemberPeaks> = (0..model.n_members())
         .map(|m| {
-            let (d, mx, mn, ac) = if m == 0 {
-                (group::DEFL, group::MMAX, group::MMIN, group::ACC)
+            let (d, mx, mn, ac, dmx, dmn) = if m == 0 {
+                (group::DEFL, group::MMAX, group::MMIN, group::ACC, group::M3MAX, group::M3MIN)
             } else {
                 let g = group::member(m);
-                (g, g + 1, g + 2, g + 3)
+                (g, g + 1, g + 2, g + 3, g + 4, g + 5)
             };
             MemberPeaks {
                 member: model.bridge.member(m),
@@ -504,6 +523,8 @@ pub(crate) fn finish(
                 peak_moment: best[mx],
                 min_moment: Extremum::new(-best[mn].value, best[mn].t),
                 peak_accel: accel(best[ac]),
+                decay_moment_max: best[dmx],
+                decay_moment_min: Extremum::new(-best[dmn].value, best[dmn].t),
                 stage1_moment: st.s1.members[m].1,
                 static_moment: model.member_static_moment(m, &st.u_static, &st.static_tires),
                 static_deflection: model.member_deflection(m, &st.u_static),
