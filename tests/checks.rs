@@ -111,7 +111,7 @@ fn recommended_height_names_its_constraint() {
     let text = |extra: &str| {
         format!(
             "{TBEAM}\n[sweep]\n\"bump.height\" = [0.0, 0.1]\n[limit]\ntarget = \"design_moment\"\n\
-             bracket = [0.0, 0.4]\ntolerance = 1e-4\nmin_signal = {{ strain = 5.0e-6 }}\n{extra}"
+             moment_basis = \"vehicle\"\nbracket = [0.0, 0.4]\ntolerance = 1e-4\nmin_signal = {{ strain = 5.0e-6 }}\n{extra}"
         )
     };
     let run = |extra: &str| {

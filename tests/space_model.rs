@@ -472,3 +472,38 @@ fn a_centred_truck_on_a_symmetric_deck_never_rolls() {
         assert!(rel(m[0], m[4]) < 1e-9 && rel(m[1], m[3]) < 1e-9, "{conn}: symmetric girders alike: {m:?}");
     }
 }
+
+/// Every member's free-decay signal in `DIR/girders/` is what a run that
+/// studies that member itself reports under the summary's names: the same
+/// deck solved with another member first in the solver's outputs, and its
+/// history's moment excursion after touchdown read off the samples.
+#[test]
+fn every_members_signal_is_its_own_studied_signal() {
+    let (_, r1) = solve(&scenario(DECK, &[]));
+    let s1 = bumpsweep::Summary::new(&scenario(DECK, &[]), &bumpsweep::Model::new(&scenario(DECK, &[])), &r1);
+    for g in 1..=5u32 {
+        let sc = scenario(DECK, &[("deck.girder", &g.to_string())]);
+        let (m, r) = solve(&sc);
+        let own = bumpsweep::Summary::new(&sc, &m, &r);
+        let row = s1.girders.iter().find(|x| x.girder == g).unwrap();
+        assert!(rel(row.decay_moment_amplitude_nm, own.decay_moment_amplitude_nm) < 1e-12, "girder {g}");
+        assert!(rel(row.decay_strain_amplitude.unwrap(), own.decay_strain_amplitude.unwrap()) < 1e-12, "girder {g}");
+    }
+    // The sampled history (1 ms) of girder 3's moment bounds the certified
+    // extremum from below, and comes within the sampling's reach of it.
+    let sc = scenario(DECK, &[]);
+    let (model, h) = solve_history(&sc);
+    let cols = bumpsweep::io::history::columns(&model, h.history.as_ref().unwrap());
+    let get = |n: &str| cols.iter().find(|c| c.0 == n).map(|c| c.1.clone()).unwrap_or_else(|| panic!("{n}"));
+    let (times, col) = (get("t_s"), get("moment_3_Nm"));
+    let row = s1.girders.iter().find(|x| x.girder == 3).unwrap();
+    let td = r1.t_touchdown;
+    let sampled = times
+        .iter()
+        .zip(&col)
+        .filter(|(t, _)| **t >= td)
+        .map(|(_, m)| (m - row.static_moment_nm).abs())
+        .fold(0.0, f64::max);
+    assert!(sampled <= row.decay_moment_amplitude_nm * (1.0 + 1e-12), "{sampled} vs {}", row.decay_moment_amplitude_nm);
+    assert!(sampled >= 0.99 * row.decay_moment_amplitude_nm, "{sampled} vs {}", row.decay_moment_amplitude_nm);
+}

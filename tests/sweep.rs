@@ -293,7 +293,7 @@ fn limit_search_finds_a_height_known_by_construction() {
     let sc = common::scenario(common::TBEAM, &[("bump.height", "0.137")]);
     let (_, r) = common::solve(&sc);
     let text = sweep_text(&format!(
-        "[sweep]\n\"bump.height\" = [0.0, 0.1]\n[limit]\ncriterion = \"moment\"\ntarget = {}\nbracket = [0.0, 0.4]\ntolerance = 1e-5\n",
+        "[sweep]\n\"bump.height\" = [0.0, 0.1]\n[limit]\ncriterion = \"moment\"\ntarget = {}\nmoment_basis = \"vehicle\"\nbracket = [0.0, 0.4]\ntolerance = 1e-5\n",
         r.peak_moment.value
     ));
     let s = sweep(&text);
@@ -305,13 +305,18 @@ fn limit_search_finds_a_height_known_by_construction() {
     let s = sweep(&sweep_text("[sweep]\n\"bump.height\" = [0.0]\n[limit]\ntarget = 1e9\nbracket = [0.0, 0.3]"));
     let res = limit::search(&s, s.limit.as_ref().unwrap(), 0);
     assert!(res.limit_height.is_none() && res.status.starts_with("not reached"), "{}", res.status);
-    // The default: girder 1's design moment.
+    // The defaults: girder 1's design moment, on the total basis (the
+    // girder's self-weight moment, q x (L − x) / 2, computed here by hand).
     let s = Sweep::from_file(Path::new("sweeps/tbeam-height.toml")).unwrap();
     let res = limit::search(&s, s.limit.as_ref().unwrap(), 0);
     let h = res.limit_height.unwrap();
+    let sc = common::scenario(common::TBEAM, &[]);
+    let x = sc.output.x;
+    let dead = sc.bridge.mass_per_length * sc.solver.gravity * x * (sc.bridge.span - x) / 2.0;
+    assert!(common::rel(res.dead_load_moment, dead) < 1e-12, "{} vs {dead}", res.dead_load_moment);
     let (_, at) = common::solve(&common::scenario(common::TBEAM, &[("bump.height", &format!("{h}"))]));
     let (_, below) = common::solve(&common::scenario(common::TBEAM, &[("bump.height", &format!("{}", h - 1e-4))]));
-    assert!(at.peak_moment.value >= 1.63639e6 && below.peak_moment.value < 1.63639e6);
+    assert!(dead + at.peak_moment.value >= 1.63639e6 && dead + below.peak_moment.value < 1.63639e6);
 }
 
 #[test]

@@ -39,14 +39,24 @@ pub struct LimitResult {
     pub signal_height: Option<f64>,
     /// Dead-load moment at the section, N·m.
     pub dead_load_moment: f64,
-    /// Space model: the member whose criterion is reached first (or the followed one), 1-based.
+    /// Space model: the row's girder — the member whose criterion is reached
+    /// first (not reached: the closest to its target at the recommended
+    /// height), or the followed one; 1-based.
     pub governing_girder: Option<u32>,
+    /// The gauge whose signal decided the minimum useful or recommended
+    /// height (the weakest of the gauges there), 1-based; the studied girder in the η model.
+    pub signal_girder: Option<u32>,
+    /// The gauged members whose signal was judged, 1-based (default: the row's girder).
+    pub gauges: Vec<u32>,
     /// Vehicle peak moment at the recommended height, N·m.
     pub peak_moment_at_recommended: Option<f64>,
     /// Vehicle peak strain at the recommended height.
     pub peak_strain_at_recommended: Option<f64>,
     /// Free-decay signal at the recommended height (strain, or m/s² for an accel threshold).
     pub signal_at_recommended: Option<f64>,
+    /// The criterion at the recommended height over its target, on the
+    /// limit's basis (dead + vehicle with `moment_basis = "total"`).
+    pub utilisation_at_recommended: Option<f64>,
 }
 
 /// A height-selection table: what the sink writes and prints.
@@ -138,6 +148,7 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
         ("signal_height_m", f64col(&|r| r.signal_height)),
         ("signal_at_recommended", f64col(&|r| r.signal_at_recommended)),
         ("dead_load_moment_Nm", f64col(&|r| Some(r.dead_load_moment))),
+        ("utilisation_at_recommended", f64col(&|r| r.utilisation_at_recommended)),
     ];
     for (n, a) in ext {
         fields.push(Field::new(n, DataType::Float64, true));
@@ -159,6 +170,17 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     }
     fields.push(Field::new("governing_girder", DataType::UInt32, true));
     arrays.push(Arc::new(gov.finish()));
+    let mut sg = UInt32Builder::new();
+    let mut gauges = StringBuilder::new();
+    for r in rows {
+        sg.append_option(r.signal_girder);
+        let g: Vec<String> = r.gauges.iter().map(|g| g.to_string()).collect();
+        gauges.append_value(g.join(","));
+    }
+    fields.push(Field::new("signal_girder", DataType::UInt32, true));
+    arrays.push(Arc::new(sg.finish()));
+    fields.push(Field::new("gauges", DataType::Utf8, false));
+    arrays.push(Arc::new(gauges.finish()));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
@@ -179,7 +201,8 @@ pub fn print_table(table: &LimitTable) {
     let mut head: Vec<String> = cfg.iter().map(|(k, _)| k.clone()).collect();
     let space = rows.iter().any(|r| r.governing_girder.is_some());
     if space {
-        head.push("governing".into());
+        head.push("girder".into());
+        head.push("signal on".into());
     }
     let w = head.iter().map(|h| h.len().max(10)).collect::<Vec<_>>();
     let mut line = String::new();
@@ -187,7 +210,7 @@ pub fn print_table(table: &LimitTable) {
         line.push_str(&format!("{h:>w$}  "));
     }
     println!(
-        "{line}{:>10}  {:>9}  {:>10}  {:>9}  {:>10}  {:>11}  {:>13}  {:>12}  {:>9}  status",
+        "{line}{:>10}  {:>9}  {:>10}  {:>9}  {:>10}  {:>11}  {:>13}  {:>13}  {:>9}  {:>9}  status",
         format!("target {unit}"),
         "limit cm",
         "useful cm",
@@ -196,23 +219,34 @@ pub fn print_table(table: &LimitTable) {
         "by",
         "range cm",
         "M at rec kN·m",
-        "ε at rec µε"
+        "ε at rec µε",
+        "U at rec"
     );
     for r in rows {
         let mut line = String::new();
         for (j, w) in w.iter().enumerate() {
-            let v = match r.params.get(j) {
-                Some(toml::Value::String(s)) => s.clone(),
-                Some(v) => v.to_string(),
-                None => r.governing_girder.map_or("—".into(), |g| format!("girder {g}")),
+            let v = match (r.params.get(j), j - j.min(cfg.len())) {
+                (Some(toml::Value::String(s)), _) => s.clone(),
+                (Some(v), _) => v.to_string(),
+                (None, 0) => r.governing_girder.map_or("—".into(), |g| format!("girder {g}")),
+                (None, _) => {
+                    let g: Vec<String> = r.gauges.iter().map(|g| g.to_string()).collect();
+                    match r.signal_girder {
+                        Some(s) if r.gauges.len() > 1 => format!("{s} of {}", g.join(",")),
+                        Some(s) => format!("girder {s}"),
+                        None => "—".into(),
+                    }
+                }
             };
             line.push_str(&format!("{v:>w$}  "));
         }
         let target = if table.criterion == "liftoff" { 1.0 } else { r.target * table.target_scale };
         let rec = r.recommended.map_or("—".into(), |(a, b)| format!("{:.1}–{:.1}", 100.0 * a, 100.0 * b));
         let by = r.recommended_by.split(':').next().unwrap_or("");
+        // On the limit's basis: the dead load's moment added on the total basis.
+        let dead = if table.moment_basis == "total" { r.dead_load_moment } else { 0.0 };
         println!(
-            "{line}{:>10.1}  {:>9}  {:>10}  {:>9}  {:>10}  {:>11}  {:>13}  {:>12}  {:>9}  {}{}",
+            "{line}{:>10.1}  {:>9}  {:>10}  {:>9}  {:>10}  {:>11}  {:>13}  {:>13}  {:>9}  {:>9}  {}{}",
             target,
             cm(r.limit_height),
             cm(r.min_useful_height),
@@ -220,8 +254,12 @@ pub fn print_table(table: &LimitTable) {
             cm(r.recommended_height),
             by,
             rec,
-            r.peak_moment_at_recommended.map_or("—".into(), |m| format!("{:.1}", m / 1e3)),
-            r.peak_strain_at_recommended.map_or("—".into(), |e| format!("{:.1}", e * 1e6)),
+            r.peak_moment_at_recommended.map_or("—".into(), |m| format!("{:.1}", (m + dead) / 1e3)),
+            // Strain is linear in the moment: the same basis by the same factor.
+            r.peak_strain_at_recommended
+                .zip(r.peak_moment_at_recommended)
+                .map_or("—".into(), |(e, m)| format!("{:.1}", if m != 0.0 { e * (m + dead) / m } else { e } * 1e6)),
+            r.utilisation_at_recommended.map_or("—".into(), |u| format!("{:.0} %", 100.0 * u)),
             r.status,
             if r.recommended_by.starts_with("none") { format!(" ({})", r.recommended_by) } else { String::new() }
         );

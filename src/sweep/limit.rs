@@ -38,6 +38,7 @@ pub const KEYS: &[&str] = &[
     "avoid_liftoff",
     "max_height",
     "girder",
+    "gauges",
 ];
 
 pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSpec, InputError> {
@@ -135,7 +136,13 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         }
         Some(_) => return Err(e("min_signal", "expected { strain = ... } or { accel = ... }".into())),
     };
+    // The dead load counts unless the user says otherwise: comparing the
+    // vehicle's part alone with the design moment is the unconservative
+    // reading (the T-beam's curb limit is 17.9 cm on the vehicle basis and
+    // 7.1 cm with the girder's self-weight). The basis means nothing for
+    // deflection and lift-off, which stay on the vehicle's response.
     let moment_basis = match t.get("moment_basis") {
+        None if matches!(criterion, Criterion::Moment | Criterion::Strain) => MomentBasis::Total,
         None => MomentBasis::Vehicle,
         Some(Value::String(s)) if s == "vehicle" => MomentBasis::Vehicle,
         Some(Value::String(s)) if s == "total" => MomentBasis::Total,
@@ -179,7 +186,36 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         }
         (Some(_), true) => return Err(e("girder", "expected \"governing\" or a member number".into())),
     };
+    let gauges = match (t.get("gauges"), space) {
+        (None, _) => None,
+        (Some(_), false) => {
+            return Err(e(
+                "gauges",
+                "the η methods model one girder (deck.girder): sweep deck.girder to judge several, \
+                 or use deck.method = \"harmonic\" (the space model)"
+                    .into(),
+            ))
+        }
+        (Some(Value::Array(a)), true) if !a.is_empty() => {
+            let g = sweep.base_scenario.deck.positions.len() as i64;
+            let mut out = Vec::with_capacity(a.len());
+            for v in a {
+                match v {
+                    Value::Integer(i) if *i >= 1 && *i <= g => out.push(*i as usize - 1),
+                    _ => return Err(e("gauges", format!("expected member numbers between 1 and {g}, got {v}"))),
+                }
+            }
+            out.sort_unstable();
+            out.dedup();
+            if min_signal.is_none() {
+                return Err(e("gauges", "the gauges judge the signal: give min_signal too".into()));
+            }
+            Some(out)
+        }
+        (Some(_), true) => return Err(e("gauges", "expected a list of member numbers, e.g. [1, 3]".into())),
+    };
     Ok(LimitSpec {
+        gauges,
         girder,
         criterion,
         target,
@@ -206,6 +242,18 @@ pub fn table<'a>(sweep: &Sweep, spec: &LimitSpec, rows: &'a [LimitResult]) -> Li
         Criterion::Liftoff => ("", 1.0),
     };
     let mut explain = vec![format!("Height selection ({}: {})", spec.criterion.name(), describe(spec))];
+    if matches!(spec.criterion, Criterion::Moment | Criterion::Strain) {
+        explain.push(match spec.moment_basis {
+            MomentBasis::Total => "  basis: dead load + vehicle (the default): the target, `M at rec`, `ε at rec` and \
+                                   `U at rec` (over the target) include the dead-load moment"
+                .to_string(),
+            MomentBasis::Vehicle => {
+                "  basis: the vehicle's part alone (moment_basis = \"vehicle\", the paper's comparison; \
+                                     unconservative: the dead load is not counted)"
+                    .to_string()
+            }
+        });
+    }
     let caps = format!(
         "the limit less {:.0} %{}",
         100.0 * spec.margin,
@@ -218,17 +266,26 @@ pub fn table<'a>(sweep: &Sweep, spec: &LimitSpec, rows: &'a [LimitResult]) -> Li
         };
         explain.push(format!(
             "  useful = least height whose free-decay signal — the largest {what} excursion from the final static \
-             value after touchdown (not the peak, which includes the static part) — reaches {thr}"
+             value after touchdown (not the peak, which includes the static part) — reaches {thr}{}",
+            match &spec.gauges {
+                Some(g) => format!(
+                    " on every gauged girder ({}; `signal on` names the weakest)",
+                    g.iter().map(|g| (g + 1).to_string()).collect::<Vec<_>>().join(", ")
+                ),
+                None if spec.girder.is_some() => " on the row's girder".to_string(),
+                None => String::new(),
+            }
         ));
         explain.push(format!(
-            "  recommended = least height whose signal reaches {}× that, capped by {caps}, and {:.1} cm; \
-             `by` names the constraint that decided it; range = [useful, limit less its margin]",
+            "  recommended = least height whose signal reaches {}× that, capped by {caps}, {:.1} cm (max_height) \
+             and the bracket top; `by` names the constraint that decided it; range = [useful, the tightest cap]",
             spec.signal_margin,
             100.0 * spec.max_height
         ));
     } else {
         explain.push(format!(
-            "  recommended = the largest height within {caps} and {:.1} cm (no sensor threshold given)",
+            "  recommended = the largest height within {caps}, {:.1} cm (max_height) and the bracket top (no sensor \
+             threshold given)",
             100.0 * spec.max_height
         ));
     }
@@ -264,9 +321,12 @@ struct Probe {
     model: Model,
     cache: SystemCache,
     t_end: f64,
-    y_bottom: Option<f64>,
-    ei: f64,
     solves: u32,
+    /// The space model (the response has every member) or the η model (the studied girder only).
+    space: bool,
+    /// Per member, 0-based (the η model: one entry, the studied girder): the
+    /// factor from moment to bottom-fibre strain, y_b / EI, 1/(N·m) (NaN without y_bottom).
+    strain: Vec<f64>,
     /// Space model: the followed members and their vehicle targets (the
     /// criterion is then the largest value / target, reached at 1).
     members: Option<Members>,
@@ -275,9 +335,14 @@ struct Probe {
 /// The members a space-model limit search follows.
 struct Members {
     follow: LimitGirder,
-    /// Per member (0-based): vehicle target in the criterion's unit, and the
-    /// factor from moment to strain (y_b / EI).
+    /// Per member (0-based): the vehicle's share of the target in the
+    /// criterion's unit (the target less the dead load on the total basis).
     target: Vec<f64>,
+    /// Per member: the whole target, in the criterion's unit.
+    full: Vec<f64>,
+    /// Per member: the dead load's part on the limit's basis, in the criterion's unit (0 on the vehicle basis).
+    dead: Vec<f64>,
+    /// Per member: the factor from moment to strain (y_b / EI).
     strain: Vec<f64>,
 }
 
@@ -314,76 +379,232 @@ impl Probe {
         solve_with(&self.model, self.t_end, &ExactOptions::default(), &mut self.cache).map_err(|e| e.to_string())
     }
 
-    fn criterion(&mut self, c: Criterion, h: f64) -> Result<f64, String> {
+    /// The criterion at height `h` (the space model: the followed members'
+    /// largest value over their vehicle target, and that member).
+    fn criterion(&mut self, c: Criterion, h: f64) -> Result<(f64, Option<usize>), String> {
         let r = self.at(h)?;
         if let (Some(m), false) = (&self.members, c == Criterion::Liftoff) {
-            return Ok(m.ratio(c, &r).0);
+            let (v, j) = m.ratio(c, &r);
+            return Ok((v, Some(j)));
         }
-        Ok(match c {
-            Criterion::Moment => r.peak_moment.value,
-            Criterion::Strain => r.peak_moment.value * self.y_bottom.unwrap_or(0.0) / self.ei,
-            Criterion::Deflection => r.peak_deflection.value,
-            Criterion::Liftoff => r.liftoffs as f64,
-        })
+        Ok((
+            match c {
+                Criterion::Moment => r.peak_moment.value,
+                Criterion::Strain => r.peak_moment.value * self.strain[0],
+                Criterion::Deflection => r.peak_deflection.value,
+                Criterion::Liftoff => r.liftoffs as f64,
+            },
+            None,
+        ))
     }
 
-    /// The free-decay signal at height `h`: the moment's excursion from its
-    /// final static value after touchdown, as strain, or the peak acceleration.
-    fn signal(&mut self, s: Signal, h: f64) -> Result<f64, String> {
+    /// The free-decay signal at height `h` on the weakest of the `gauges`
+    /// (members, 0-based): the moment's largest excursion from its final
+    /// static value after touchdown, as strain, or the peak acceleration.
+    /// Returns the least signal over the gauges and its gauge.
+    fn signal(&mut self, s: Signal, gauges: &[usize], h: f64) -> Result<(f64, Option<usize>), String> {
         let r = self.at(h)?;
-        Ok(signal_of(s, &r, self.y_bottom, self.ei))
+        Ok(self.signal_of(s, gauges, &r))
+    }
+
+    fn signal_of(&self, s: Signal, gauges: &[usize], r: &Response) -> (f64, Option<usize>) {
+        if !self.space {
+            let v = match s {
+                Signal::Strain(_) => r.decay_amplitude() * self.strain[0],
+                Signal::Accel(_) => r.peak_accel.value,
+            };
+            return (v, gauges.first().copied());
+        }
+        let mut least = (f64::INFINITY, None);
+        for &j in gauges {
+            let m = r.members.iter().find(|m| m.member == j).expect("every member is probed");
+            let v = match s {
+                Signal::Strain(_) => m.decay_amplitude() * self.strain[j],
+                Signal::Accel(_) => m.peak_accel.value,
+            };
+            // NaN (a gauge without y_bottom) counts as no signal.
+            let v = if v.is_nan() { f64::NEG_INFINITY } else { v };
+            if v < least.0 {
+                least = (v, Some(j));
+            }
+        }
+        least
+    }
+
+    /// The member (0-based) whose criterion is closest to its target at `h`.
+    fn governing(&mut self, c: Criterion, h: f64) -> Result<usize, String> {
+        let r = self.at(h)?;
+        Ok(self.members.as_ref().expect("space model").ratio(c, &r).1)
     }
 }
 
-fn signal_of(s: Signal, r: &Response, y_bottom: Option<f64>, ei: f64) -> f64 {
-    match s {
-        Signal::Strain(_) => r.decay_amplitude() * y_bottom.unwrap_or(0.0) / ei,
-        Signal::Accel(_) => r.peak_accel.value,
-    }
+/// A first crossing found by [`first_crossing`].
+struct Crossing {
+    /// The least height of the bracket where the function reaches the target, m.
+    height: Option<f64>,
+    /// Where the scanned function first falls (h_a, h_b), m: it is not monotone.
+    falls: Option<(f64, f64)>,
+    /// Reached already at the bracket's lower end.
+    at_lower_end: bool,
+    /// The largest scanned value, its height (m) and its member (space model).
+    largest: (f64, f64, Option<usize>),
 }
 
 /// First height in `[lo, hi]` where `f(h) >= target`: scan, then bisection.
-/// Returns (height, note) — note says why there is none or that f is non-monotone.
 fn first_crossing(
-    mut f: impl FnMut(f64) -> Result<f64, String>,
+    mut f: impl FnMut(f64) -> Result<(f64, Option<usize>), String>,
     (lo, hi): (f64, f64),
     target: f64,
     tol: f64,
-) -> Result<(Option<f64>, Option<String>), String> {
+) -> Result<Crossing, String> {
     let n = (((hi - lo) / SCAN_STEP).ceil() as usize + 1).clamp(SCAN_POINTS, 10_001);
     let hs: Vec<f64> = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect();
     let mut vals = Vec::with_capacity(n);
     for &h in &hs {
         vals.push(f(h)?);
     }
-    let mut note = None;
-    for i in 1..vals.len() {
-        if vals[i] < vals[i - 1] - 1e-9 * vals[i - 1].abs() {
-            note = Some(format!("non-monotone: the criterion falls between h = {:.4} and {:.4} m", hs[i - 1], hs[i]));
-            break;
-        }
-    }
-    let Some(i) = vals.iter().position(|v| *v >= target) else {
-        let (imax, vmax) =
-            vals.iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (i, v)| if *v > b.1 { (i, *v) } else { b });
-        return Ok((
-            None,
-            Some(format!("not reached in [{lo}, {hi}] m (largest {vmax:.6e} at h = {:.4} m)", hs[imax])),
-        ));
+    let falls =
+        (1..vals.len()).find(|&i| vals[i].0 < vals[i - 1].0 - 1e-9 * vals[i - 1].0.abs()).map(|i| (hs[i - 1], hs[i]));
+    let largest = vals
+        .iter()
+        .zip(&hs)
+        .fold((f64::NEG_INFINITY, lo, None), |b, (v, h)| if v.0 > b.0 { (v.0, *h, v.1) } else { b });
+    let mut out = Crossing { height: None, falls, at_lower_end: false, largest };
+    let Some(i) = vals.iter().position(|v| v.0 >= target) else {
+        return Ok(out);
     };
     if i == 0 {
-        return Ok((Some(lo), Some(note.unwrap_or_else(|| "reached at the bracket's lower end".into()))));
+        out.height = Some(lo);
+        out.at_lower_end = true;
+        return Ok(out);
     }
     let (mut a, mut b) = (hs[i - 1], hs[i]);
     while b - a > tol {
         let m = 0.5 * (a + b);
-        if f(m)? >= target {
+        if f(m)?.0 >= target {
             b = m;
         } else {
             a = m;
         }
     }
-    Ok((Some(b), note))
+    out.height = Some(b);
+    Ok(out)
+}
+
+/// A height in cm, for statuses.
+fn cm(h: f64) -> String {
+    format!("{:.1} cm", 100.0 * h)
+}
+
+/// A value of the criterion (or a sensor threshold) in its unit, in words.
+fn in_unit(c: Criterion, v: f64) -> String {
+    match c {
+        Criterion::Moment => format!("{:.1} kN·m", v / 1e3),
+        Criterion::Strain => format!("{:.2} µε", v * 1e6),
+        Criterion::Deflection => format!("{:.2} mm", v * 1e3),
+        Criterion::Liftoff => format!("{v:.0}"),
+    }
+}
+
+/// A sensor signal in its unit.
+fn signal_words(s: Signal, v: f64) -> String {
+    match s {
+        Signal::Strain(_) => format!("{:.2} µε", v * 1e6),
+        Signal::Accel(_) => format!("{v:.3} m/s²"),
+    }
+}
+
+/// The compared quantity in words ("dead + vehicle moment").
+fn quantity(spec: &LimitSpec) -> &'static str {
+    match (spec.criterion, spec.moment_basis) {
+        (Criterion::Moment, MomentBasis::Total) => "dead + vehicle moment",
+        (Criterion::Moment, MomentBasis::Vehicle) => "vehicle moment",
+        (Criterion::Strain, MomentBasis::Total) => "dead + vehicle strain",
+        (Criterion::Strain, MomentBasis::Vehicle) => "vehicle strain",
+        (Criterion::Deflection, _) => "vehicle deflection",
+        (Criterion::Liftoff, _) => "lift-off count",
+    }
+}
+
+/// The minimum useful, signal and recommended heights for one set of gauges.
+struct Recommendation {
+    useful: Option<f64>,
+    signal_height: Option<f64>,
+    /// The gauge (0-based) whose signal decided.
+    decider: Option<usize>,
+    height: Option<f64>,
+    by: String,
+    range: Option<(f64, f64)>,
+    /// The least signal's largest value over the gauges in the searched range, its height, m.
+    largest_signal: Option<(f64, f64)>,
+}
+
+/// The signal part of the rule (docs/limits.md) for `gauges`, under `cap` (m, by `cap_by`).
+fn recommend(
+    probe: &mut Probe,
+    spec: &LimitSpec,
+    limit: Option<f64>,
+    (cap, cap_by): (f64, &str),
+    gauges: &[usize],
+) -> Result<Recommendation, String> {
+    let mut rec = Recommendation {
+        useful: None,
+        signal_height: None,
+        decider: None,
+        height: None,
+        by: String::new(),
+        range: None,
+        largest_signal: None,
+    };
+    let Some(sig) = spec.min_signal else {
+        rec.height = Some(cap);
+        rec.by = cap_by.to_string();
+        rec.range = Some((spec.bracket.0, cap));
+        return Ok(rec);
+    };
+    let thr = match sig {
+        Signal::Strain(x) | Signal::Accel(x) => x,
+    };
+    let hi = limit.unwrap_or(spec.bracket.1).max(spec.bracket.0 + spec.tolerance);
+    let useful = first_crossing(|h| probe.signal(sig, gauges, h), (spec.bracket.0, hi), thr, spec.tolerance)?;
+    rec.useful = useful.height;
+    rec.largest_signal = Some((useful.largest.0, useful.largest.1));
+    if rec.useful.is_some() {
+        rec.signal_height = first_crossing(
+            |h| probe.signal(sig, gauges, h),
+            (spec.bracket.0, hi),
+            spec.signal_margin * thr,
+            spec.tolerance,
+        )?
+        .height;
+    }
+    let (h, by) = match (rec.signal_height, rec.useful) {
+        (Some(hs), _) if hs <= cap => (Some(hs), "signal".to_string()),
+        (_, Some(hu)) if hu <= cap => (Some(cap), cap_by.to_string()),
+        (_, Some(hu)) => (
+            None,
+            format!(
+                "none: the minimum useful height {:.1} cm is above the {} cap {:.1} cm",
+                100.0 * hu,
+                cap_by.replace('_', " "),
+                100.0 * cap
+            ),
+        ),
+        (_, None) => (None, "none: the signal never reaches the sensor threshold in the bracket".into()),
+    };
+    rec.height = h;
+    rec.by = by;
+    if let Some(hu) = rec.useful.filter(|hu| *hu <= cap) {
+        rec.range = Some((hu, cap));
+    }
+    // The gauge that decided: the weakest at the height the signal rule stopped at.
+    let at = match (&rec.by[..], rec.signal_height, rec.useful) {
+        ("signal", Some(hs), _) => hs,
+        (_, _, Some(hu)) => hu,
+        _ => useful.largest.1,
+    };
+    rec.decider = probe.signal(sig, gauges, at)?.1;
+    Ok(rec)
 }
 
 /// Searches the limit (and minimum useful) height of configuration `group`.
@@ -406,9 +627,12 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         signal_height: None,
         dead_load_moment: f64::NAN,
         governing_girder: None,
+        signal_girder: None,
+        gauges: Vec::new(),
         peak_moment_at_recommended: None,
         peak_strain_at_recommended: None,
         signal_at_recommended: None,
+        utilisation_at_recommended: None,
     };
     let sc = match sweep.scenario(first) {
         Ok(s) => s,
@@ -434,24 +658,38 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         (_, None) => unreachable!("validated: target required"),
     };
     res.target = target;
+    let model = Model::new(&sc);
+    let space = sc.is_space();
+    let strain: Vec<f64> = match &sc.deck.method {
+        crate::scenario::DistributionMethod::Harmonic(d) => {
+            (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect()
+        }
+        _ => vec![sc.bridge.y_bottom.unwrap_or(f64::NAN) / model.bridge.flexural_rigidity(0)],
+    };
+    // The dead load's part of the criterion on the limit's basis (criterion unit).
+    let dead_part = |dead: f64, strain: f64| match (spec.moment_basis, spec.criterion) {
+        (MomentBasis::Total, Criterion::Moment) => dead,
+        (MomentBasis::Total, Criterion::Strain) => dead * strain,
+        _ => 0.0,
+    };
     // The search runs on the vehicle-induced response; with the total basis
     // the dead load's share is taken off the target.
-    let vehicle_target = match (spec.moment_basis, spec.criterion) {
-        (MomentBasis::Total, Criterion::Moment) => target - dead,
-        (MomentBasis::Total, Criterion::Strain) => target - dead * sc.bridge.y_bottom.unwrap_or(0.0) / sc.bridge.ei,
-        _ => target,
-    };
+    let vehicle_target = target - dead_part(dead, strain[0]);
     if vehicle_target.is_nan() || vehicle_target <= 0.0 {
-        res.status = format!("the dead load alone ({:.1} kN·m) reaches the target", dead / 1e3);
+        res.status = format!(
+            "the dead load alone ({:.1} kN·m) reaches the target {}",
+            dead / 1e3,
+            in_unit(spec.criterion, target)
+        );
         res.recommended_by = "none: no capacity left for the vehicle".into();
         return res;
     }
-    let model = Model::new(&sc);
     let members = match (&sc.deck.method, spec.girder) {
         (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) if spec.criterion != Criterion::Liftoff => {
-            let strain: Vec<f64> = (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect();
-            let mut target_j = Vec::with_capacity(d.ei.len());
-            for j in 0..d.ei.len() {
+            let n = d.ei.len();
+            let (mut target_j, mut full, mut dead_j) =
+                (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+            for j in 0..n {
                 let t = match (spec.criterion, spec.target) {
                     (_, Some(t)) => t,
                     (_, None) => match d.design_moment[j] {
@@ -463,140 +701,206 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
                         }
                     },
                 };
-                let dead_j = sc.member_dead_load_moment(j);
-                target_j.push(match (spec.moment_basis, spec.criterion) {
-                    (MomentBasis::Total, Criterion::Moment) => t - dead_j,
-                    (MomentBasis::Total, Criterion::Strain) => t - dead_j * strain[j],
-                    _ => t,
-                });
+                let dj = dead_part(sc.member_dead_load_moment(j), strain[j]);
+                full.push(t);
+                dead_j.push(dj);
+                target_j.push(t - dj);
             }
-            if target_j.iter().any(|t| t.is_nan() || *t <= 0.0) {
-                res.status = "the dead load alone reaches a girder's target".into();
+            if let Some(j) = target_j.iter().position(|t| t.is_nan() || *t <= 0.0) {
+                res.status = format!(
+                    "the dead load alone ({:.1} kN·m) reaches girder {}'s target {}",
+                    sc.member_dead_load_moment(j) / 1e3,
+                    j + 1,
+                    in_unit(spec.criterion, full[j])
+                );
                 res.recommended_by = "none: no capacity left for the vehicle".into();
                 return res;
             }
-            Some(Members { follow, target: target_j, strain })
+            Some(Members { follow, target: target_j, full, dead: dead_j, strain: strain.clone() })
         }
         _ => None,
     };
     let space_target = members.as_ref().map(|_| 1.0);
-    let mut probe = Probe {
-        y_bottom: model.y_bottom,
-        ei: model.bridge.flexural_rigidity(0),
-        model,
-        cache: SystemCache::default(),
-        t_end: sc.solver.t_end,
-        solves: 0,
-        members,
-    };
+    let mut probe =
+        Probe { model, cache: SystemCache::default(), t_end: sc.solver.t_end, solves: 0, space, strain, members };
+    let mut notes: Vec<String> = Vec::new();
     let outcome = (|| -> Result<(), String> {
-        let (limit, note) = first_crossing(
+        let (lo, hi) = spec.bracket;
+        let crossing = first_crossing(
             |h| probe.criterion(spec.criterion, h),
             spec.bracket,
             space_target.unwrap_or(vehicle_target),
             spec.tolerance,
         )?;
+        let limit = crossing.height;
         res.limit_height = limit;
-        if probe.members.is_some() {
-            // The member whose criterion decides: at the limit, or at the bracket's top when not reached.
-            let at = limit.unwrap_or(spec.bracket.1);
-            let r = probe.at(at)?;
-            let m = probe.members.as_ref().expect("space model");
-            let j = m.ratio(spec.criterion, &r).1;
-            res.governing_girder = Some(j as u32 + 1);
-            if let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method {
-                res.target = spec.target.or(d.design_moment[j]).unwrap_or(f64::NAN);
+        // The criterion's value in words, on the limit's basis: (value, its target), criterion unit.
+        let on_basis = |v: f64, j: Option<usize>| match (&probe.members, j) {
+            (Some(m), Some(j)) => (v * m.target[j] + m.dead[j], m.full[j]),
+            _ => (v + (target - vehicle_target), target),
+        };
+        match (limit, spec.criterion) {
+            (None, Criterion::Liftoff) => {
+                notes.push(format!("no lift-off after touchdown in [{}, {}]", cm(lo), cm(hi)))
             }
-        }
-        if let Some(n) = note {
-            res.status = n;
-        }
-        let hi = limit.unwrap_or(spec.bracket.1).max(spec.bracket.0 + spec.tolerance);
-        let mut thr = None;
-        if let Some(sig) = spec.min_signal {
-            let x = match sig {
-                Signal::Strain(x) | Signal::Accel(x) => x,
-            };
-            thr = Some(x);
-            let search = |probe: &mut Probe, level: f64| {
-                first_crossing(|h| probe.signal(sig, h), (spec.bracket.0, hi), level, spec.tolerance)
-            };
-            res.min_useful_height = search(&mut probe, x)?.0;
-            if res.min_useful_height.is_some() {
-                res.signal_height = search(&mut probe, spec.signal_margin * x)?.0;
+            (None, c) => {
+                let (v, h, j) = crossing.largest;
+                let (shown, of) = on_basis(v, j);
+                notes.push(format!(
+                    "not reached in [{}, {}]: the largest {} is {}{} at h = {}, {:.0} % of the target {}",
+                    cm(lo),
+                    cm(hi),
+                    quantity(spec),
+                    in_unit(c, shown),
+                    j.map_or(String::new(), |j| format!(" on girder {}", j + 1)),
+                    cm(h),
+                    100.0 * shown / of,
+                    in_unit(c, of)
+                ));
             }
+            (Some(_), _) if crossing.at_lower_end => {
+                notes.push(format!("reached at the bracket's lower end ({})", cm(lo)))
+            }
+            _ => {}
+        }
+        if let Some((a, b)) = crossing.falls {
+            notes.push(format!(
+                "non-monotone: the criterion falls between h = {} and {}{}",
+                cm(a),
+                cm(b),
+                if limit.is_some() { " (the first crossing is reported: plot the curve)" } else { "" }
+            ));
         }
         if spec.avoid_liftoff {
-            let (onset, _) =
-                first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance)?;
-            res.liftoff_onset = onset;
+            let onset = first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance)?;
+            res.liftoff_onset = onset.height;
+            if onset.height.is_none() {
+                notes.push(format!(
+                    "no lift-off up to the bracket top {}: the lift-off onset lies above the bracket and was not searched",
+                    cm(hi)
+                ));
+            }
         }
-        let top = limit.map_or(spec.bracket.1, |l| (1.0 - spec.margin) * l);
-        let bottom = res.min_useful_height.unwrap_or(spec.bracket.0);
-        if bottom <= top && (spec.min_signal.is_none() || res.min_useful_height.is_some()) {
-            res.recommended = Some((bottom, top));
-        }
-        // The caps, tightest first; just below the lift-off onset (by the
-        // search tolerance) so the recommended drop itself does not bounce.
-        let mut caps: Vec<(f64, &str)> = vec![(spec.max_height, "max_height")];
+        // The caps, tightest first (on a tie the earlier one names it); just
+        // below the lift-off onset (by the search tolerance) so the
+        // recommended drop itself does not bounce.
+        let mut caps: Vec<(f64, &str)> = vec![(spec.max_height, "max_height"), (hi, "bracket")];
         if let Some(l) = limit {
             caps.push(((1.0 - spec.margin) * l, "limit"));
         }
         if let Some(o) = res.liftoff_onset {
-            caps.push(((o - spec.tolerance).max(spec.bracket.0), "liftoff"));
+            caps.push(((o - spec.tolerance).max(lo), "liftoff"));
         }
-        let (cap, cap_by) = caps.iter().copied().fold((f64::INFINITY, ""), |b, c| if c.0 < b.0 { c } else { b });
-        let (h, by) = match (thr, res.signal_height, res.min_useful_height) {
-            (None, _, _) => (Some(cap), cap_by.to_string()),
-            (Some(_), Some(hs), _) if hs <= cap => (Some(hs), "signal".to_string()),
-            (Some(_), _, Some(hu)) if hu <= cap => (Some(cap), cap_by.to_string()),
-            (Some(_), _, Some(hu)) => (
-                None,
-                format!(
-                    "none: the minimum useful height {:.1} cm is above the {} cap {:.1} cm",
-                    100.0 * hu,
-                    cap_by.replace('_', " "),
-                    100.0 * cap
-                ),
-            ),
-            (Some(_), _, None) => (None, "none: the signal never reaches the sensor threshold in the bracket".into()),
+        let cap = caps.iter().copied().fold((f64::INFINITY, ""), |b, c| if c.0 < b.0 { c } else { b });
+        // The row's girder: the followed member, or the governing one at the
+        // limit height (not reached: at the recommended height, below).
+        let mut row = match (&probe.members, spec.girder) {
+            (Some(_), Some(LimitGirder::Member(j))) => Some(j),
+            (Some(_), _) => Some(probe.governing(spec.criterion, limit.unwrap_or(cap.0))?),
+            _ => None,
         };
-        res.recommended_height = h;
-        res.recommended_by = by;
-        if let Some(h) = h {
-            let r = probe.at(h)?;
-            // The governing (or followed) member's peak in the space model, the girder's otherwise.
-            let (peak, y_b, ei) = match (&probe.members, res.governing_girder, &sc.deck.method) {
-                (Some(_), Some(g), crate::scenario::DistributionMethod::Harmonic(d)) => {
-                    let j = g as usize - 1;
-                    let m = r.members.iter().find(|m| m.member == j).expect("every member probed");
-                    (m.peak_moment.value, d.y_bottom[j], d.ei[j])
-                }
-                _ => (r.peak_moment.value, probe.y_bottom, probe.ei),
-            };
-            res.peak_moment_at_recommended = Some(peak);
-            res.peak_strain_at_recommended = y_b.map(|y| peak * y / ei);
-            if let Some(sig) = spec.min_signal {
-                let v = signal_of(sig, &r, probe.y_bottom, probe.ei);
-                res.signal_at_recommended = Some(v);
-                if res.recommended_by != "signal" && res.status == "ok" {
-                    res.status = format!(
-                        "signal margin not reached: {:.2}× the threshold at the recommended height",
-                        v / thr.unwrap_or(1.0)
-                    );
+        let gauges_of = |row: Option<usize>| spec.gauges.clone().unwrap_or_else(|| vec![row.unwrap_or(sc.deck.girder)]);
+        let mut rec = recommend(&mut probe, spec, limit, cap, &gauges_of(row))?;
+        if let (Some(j), None, Some(LimitGirder::Governing)) = (row, limit, spec.girder) {
+            if probe.members.is_some() {
+                let at = rec.height.unwrap_or(cap.0);
+                let g = probe.governing(spec.criterion, at)?;
+                if g != j {
+                    row = Some(g);
+                    rec = recommend(&mut probe, spec, limit, cap, &gauges_of(row))?;
+                    let again = probe.governing(spec.criterion, rec.height.unwrap_or(cap.0))?;
+                    if again != g {
+                        notes.push(format!(
+                            "the governing girder changes with the height (girder {} at {}, {} at the recommended height): look at both",
+                            g + 1,
+                            cm(at),
+                            again + 1
+                        ));
+                    }
                 }
             }
-        } else if res.status == "ok" {
-            res.status = "no recommended height (see recommended_by)".into();
+        }
+        let gauges = gauges_of(row);
+        res.gauges = gauges.iter().map(|g| *g as u32 + 1).collect();
+        res.governing_girder = row.map(|j| j as u32 + 1);
+        if let (Some(j), Some(m)) = (row, &probe.members) {
+            res.target = m.full[j];
+            res.dead_load_moment = sc.member_dead_load_moment(j);
+        }
+        res.min_useful_height = rec.useful;
+        res.signal_height = rec.signal_height;
+        res.signal_girder = rec.decider.map(|j| j as u32 + 1);
+        res.recommended = rec.range;
+        res.recommended_height = rec.height;
+        res.recommended_by = rec.by.clone();
+        if let (Some(sig), None, Some((v, h))) = (spec.min_signal, rec.useful, rec.largest_signal) {
+            let thr = match sig {
+                Signal::Strain(x) | Signal::Accel(x) => x,
+            };
+            res.recommended_by = format!(
+                "none: the signal never reaches the sensor threshold {} in the bracket (largest {} at h = {}{})",
+                signal_words(sig, thr),
+                signal_words(sig, v),
+                cm(h),
+                rec.decider.filter(|_| space).map_or(String::new(), |j| format!(", girder {}", j + 1))
+            );
+        }
+        if let Some(h) = rec.height {
+            let r = probe.at(h)?;
+            // The row's member in the space model, the girder otherwise.
+            let (peak, defl, k, j) = match row {
+                Some(j) if space => {
+                    let m = r.members.iter().find(|m| m.member == j).expect("every member probed");
+                    (m.peak_moment.value, m.peak_deflection.value, probe.strain[j], Some(j))
+                }
+                _ => (r.peak_moment.value, r.peak_deflection.value, probe.strain[0], None),
+            };
+            res.peak_moment_at_recommended = Some(peak);
+            res.peak_strain_at_recommended = Some(peak * k).filter(|x| x.is_finite());
+            res.utilisation_at_recommended = match spec.criterion {
+                Criterion::Moment => Some(on_basis_value(peak, &probe, j, target, vehicle_target)),
+                Criterion::Strain => Some(on_basis_value(peak * k, &probe, j, target, vehicle_target)),
+                Criterion::Deflection => Some(defl / res.target),
+                Criterion::Liftoff => None,
+            };
+            if let Some(sig) = spec.min_signal {
+                let v = probe.signal_of(sig, &gauges, &r).0;
+                res.signal_at_recommended = Some(v);
+                let thr = match sig {
+                    Signal::Strain(x) | Signal::Accel(x) => x,
+                };
+                if res.recommended_by != "signal" {
+                    notes.push(format!(
+                        "signal margin not reached: {:.2}× the threshold at the recommended height (asked: {}×)",
+                        v / thr,
+                        spec.signal_margin
+                    ));
+                }
+            }
+        } else {
+            notes.push("no recommended height (see recommended_by)".into());
         }
         Ok(())
     })();
-    if let Err(e) = outcome {
-        res.status = e;
-        if res.recommended_by.is_empty() {
-            res.recommended_by = "none: a solve failed".into();
+    match outcome {
+        Ok(()) if notes.is_empty() => res.status = "ok".into(),
+        Ok(()) => res.status = notes.join("; "),
+        Err(e) => {
+            res.status = e;
+            if res.recommended_by.is_empty() {
+                res.recommended_by = "none: a solve failed".into();
+            }
         }
     }
     res.iterations = probe.solves;
     res
+}
+
+/// A vehicle value of the moment or strain criterion over its whole target,
+/// on the limit's basis (the dead load's part added on the total basis).
+fn on_basis_value(v: f64, probe: &Probe, member: Option<usize>, target: f64, vehicle_target: f64) -> f64 {
+    match (&probe.members, member) {
+        (Some(m), Some(j)) => (v + m.dead[j]) / m.full[j],
+        _ => (v + (target - vehicle_target)) / target,
+    }
 }

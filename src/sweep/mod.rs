@@ -63,6 +63,9 @@ pub struct LimitSpec {
     pub max_height: f64,
     /// Space model: whose criterion the search follows (None for the η model).
     pub girder: Option<LimitGirder>,
+    /// Space model: the gauged members (0-based, increasing) whose signal
+    /// must every one reach the threshold; `None`: the row's girder.
+    pub gauges: Option<Vec<usize>>,
 }
 
 /// Whose criterion a space-model limit search follows (`[limit] girder`).
@@ -77,9 +80,9 @@ pub enum LimitGirder {
 /// What the moment criterion compares with the design moment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MomentBasis {
-    /// The vehicle-induced moment alone (the paper's choice).
+    /// The vehicle-induced moment alone (the paper's choice; unconservative).
     Vehicle,
-    /// Dead-load moment plus the vehicle-induced moment.
+    /// Dead-load moment plus the vehicle-induced moment (the default).
     Total,
 }
 
@@ -95,8 +98,11 @@ impl MomentBasis {
     /// The comparison in words, for tables and reports.
     pub fn words(&self) -> &'static str {
         match self {
-            MomentBasis::Vehicle => "the vehicle-induced peak alone (dead load not included: the paper's choice)",
-            MomentBasis::Total => "the dead-load part + the vehicle-induced peak",
+            MomentBasis::Vehicle => {
+                "the vehicle-induced peak alone (dead load not included: the paper's choice, asked for by \
+                 moment_basis = \"vehicle\")"
+            }
+            MomentBasis::Total => "the dead-load moment + the vehicle-induced peak (the default basis)",
         }
     }
 }
