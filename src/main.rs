@@ -28,7 +28,7 @@ struct Cli {
 enum Command {
     /// Simulate one scenario: static → wheel falling → touchdown → coupled free decay.
     Simulate {
-        /// Scenario file (TOML).
+        /// Scenario file (TOML), or a sweep file: its base scenario, without [sweep] and [limit].
         scenario: PathBuf,
         /// Print the summary as one JSON object on stdout.
         #[arg(long)]
@@ -219,7 +219,7 @@ fn simulate(
     strict: bool,
 ) -> Result<(), Failure> {
     let name = path.display().to_string();
-    let sc = Scenario::from_file(path)?;
+    let sc = read_scenario(path)?;
     // The checks need only the statics: they run (and `--strict` refuses)
     // before the solve, and are printed even when the solve then fails.
     let checks = scenario_warnings(&sc);
@@ -251,6 +251,50 @@ fn simulate(
         eprintln!("warning: {w}");
     }
     Ok(())
+}
+
+/// The tables of a sweep file that `simulate` leaves out.
+const SWEEP_ONLY: [&str; 2] = ["sweep", "limit"];
+
+/// The scenario `simulate` solves: the file itself, or a sweep file's base
+/// scenario (the file less `[sweep]` and `[limit]`, validated whole, so an
+/// unknown key anywhere is still an error), saying on stderr which tables
+/// were left out.
+fn read_scenario(path: &std::path::Path) -> Result<Scenario, InputError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
+    let ignored: Vec<&str> = match text.parse::<toml::Table>() {
+        Ok(t) => SWEEP_ONLY.into_iter().filter(|k| t.contains_key(*k)).collect(),
+        Err(_) => Vec::new(), // the scenario reader says where the TOML is broken
+    };
+    if ignored.is_empty() {
+        return Scenario::from_toml_str(&text, &name);
+    }
+    let sweep = Sweep::from_toml_str(&text, &name)?;
+    let tables: Vec<String> = ignored
+        .iter()
+        .map(|t| match *t {
+            "sweep" if !sweep.axes.is_empty() => {
+                let axes: Vec<String> = sweep
+                    .axes
+                    .iter()
+                    .map(|a| match a.keys.len() {
+                        1 => a.keys[0].clone(),
+                        n => format!("{} zipped with {} more", a.keys[0], n - 1),
+                    })
+                    .collect();
+                format!("[sweep] ({} scenarios: {})", sweep.len(), axes.join(" × "))
+            }
+            other => format!("[{other}]"),
+        })
+        .collect();
+    eprintln!(
+        "note: {name} is a sweep file: simulating its base scenario (bump.height = {} m); ignored: {} \
+         (for `bumpsweep run` and `bumpsweep limit`)",
+        sweep.base_scenario.bump.height,
+        tables.join(" and ")
+    );
+    Ok(sweep.base_scenario)
 }
 
 /// The plausibility warnings of one scenario, from its final static state.
