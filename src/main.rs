@@ -1,7 +1,7 @@
 //! The `bumpsweep` command line: parses and validates, then hands over to the library.
 
 use bumpsweep::sweep::run::{self as runner, RunOptions};
-use bumpsweep::sweep::{limit, Sweep};
+use bumpsweep::sweep::{limit, limit_progress, Sweep};
 use bumpsweep::{io, run_scenario, Error, InputError, Scenario, Summary};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -120,6 +120,12 @@ enum Command {
         /// Output directory.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Keep the configurations an interrupted search finished (DIR/.limits-progress) and do the rest.
+        #[arg(long)]
+        resume: bool,
+        /// Discard an earlier search in DIR (its checkpoint and limits.parquet).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -191,7 +197,9 @@ fn main() -> ExitCode {
                 strict,
             )
         }
-        Command::Limit { sweep, out, threads, strict } => limits(&sweep, &out, threads, strict),
+        Command::Limit { sweep, out, resume, force, threads, strict } => {
+            limits(&sweep, &out, threads, strict, limit_progress::Mode { resume, force })
+        }
         Command::Report { dir, out, by } => report(&dir, out, by.as_deref()),
         Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
@@ -317,6 +325,10 @@ fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
 fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
     let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
     for g in 0..sweep.groups() {
+        // A million-scenario sweep takes seconds here: a stop request ends it (the caller then stops).
+        if runner::stop_requested() {
+            break;
+        }
         let ids = [g * sweep.group_len(), (g + 1) * sweep.group_len() - 1];
         let mut seen_here: Vec<&'static str> = Vec::new();
         for id in ids {
@@ -675,7 +687,18 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Stops before anything is written when a stop was requested during the set-up.
+fn stopped_in_setup(what: &str) -> Result<(), Failure> {
+    if runner::stop_requested() {
+        eprintln!("interrupted before the {what} started: nothing written; run the same command again");
+        return Err(Interrupted);
+    }
+    Ok(())
+}
+
 fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict: bool) -> Result<(), Failure> {
+    // From the start: a signal during the set-up (reading and checking a large sweep takes seconds) is a clean stop too.
+    install_stop_handlers();
     let sweep = Sweep::from_file(path)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
@@ -685,10 +708,17 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
             .map_err(|m| InputError::new(&name, "", format!("shard from the environment: {m}")))?,
     };
     let threads = threads_or_cores(opts.threads);
-    install_stop_handlers();
+    stopped_in_setup("run")?;
     let rep = runner::run(&sweep, &opts)?;
     let shard = opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
     let sum = opts.out.join("summary");
+    if rep.interrupted && rep.solved == 0 {
+        eprintln!(
+            "interrupted before any scenario was solved{shard}: no part written; finish with the same command and \
+             --resume"
+        );
+        return Err(Interrupted);
+    }
     if rep.solved == 0 {
         println!("nothing to do{shard}: all {} scenarios are already in {}", rep.shard_scenarios, sum.display());
     } else {
@@ -730,8 +760,28 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
     Ok(())
 }
 
-fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>, strict: bool) -> Result<(), Failure> {
+/// A path as a shell word (quoted when it holds anything but plain characters).
+fn shell_word(p: &std::path::Path) -> String {
+    let s = p.display().to_string();
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_./-+=:,@%".contains(c)) {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+fn limits(
+    path: &std::path::Path,
+    out: &std::path::Path,
+    threads: Option<usize>,
+    strict: bool,
+    mode: limit_progress::Mode,
+) -> Result<(), Failure> {
     use rayon::prelude::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Mutex;
+    // From the start, as `run`: a stop during the set-up writes nothing.
+    install_stop_handlers();
     let sweep = Sweep::from_file(path)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
@@ -740,22 +790,88 @@ fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>,
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::Output { path: out.to_path_buf(), message: e.to_string() })?;
+    stopped_in_setup("search")?;
+    let (checkpoint, mut kept) = match limit_progress::open(out, &sweep, &spec, mode)? {
+        limit_progress::Start::Complete(file) => {
+            println!(
+                "nothing to do: {} already holds the limits of all {} configuration(s) of this sweep",
+                file.display(),
+                sweep.groups()
+            );
+            return Ok(());
+        }
+        limit_progress::Start::Search { checkpoint, kept } => (checkpoint, kept),
+    };
+    let total = sweep.groups();
+    let todo: Vec<u64> = (0..total).filter(|g| !kept.contains_key(g)).collect();
+    // Each configuration goes to the checkpoint as it finishes; once a stop
+    // is asked no new one starts, and the ones in flight finish.
+    let fresh: Mutex<Vec<limit::LimitResult>> = Mutex::new(Vec::with_capacity(todo.len()));
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let failed = AtomicBool::new(false);
     let t = std::time::Instant::now();
-    let results: Vec<limit::LimitResult> =
-        pool.install(|| (0..sweep.groups()).into_par_iter().map(|g| limit::search(&sweep, &spec, g)).collect());
+    pool.install(|| {
+        todo.par_iter().for_each(|&g| {
+            if runner::stop_requested() || failed.load(Ordering::Relaxed) {
+                return;
+            }
+            let r = limit::search(&sweep, &spec, g);
+            match checkpoint.append(&r) {
+                Ok(()) => fresh.lock().unwrap_or_else(|p| p.into_inner()).push(r),
+                Err(e) => {
+                    failed.store(true, Ordering::Relaxed);
+                    failure.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
+                }
+            }
+        })
+    });
     let secs = t.elapsed().as_secs_f64();
-    std::fs::create_dir_all(out).map_err(|e| Error::Io { path: out.to_path_buf(), source: e })?;
-    let file = out.join("limits.parquet");
-    let table = limit::table(&sweep, &spec, &results);
+    let synced = checkpoint.sync();
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e.into());
+    }
+    synced?;
+    let fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
+    let (searched, solves): (usize, u32) = (fresh.len(), fresh.iter().map(|r| r.iterations).sum());
+    let earlier = kept.len();
+    for r in fresh {
+        kept.insert(r.group, r);
+    }
+    if (kept.len() as u64) < total {
+        if kept.is_empty() {
+            checkpoint.remove()?;
+            eprintln!("interrupted before any configuration was finished: nothing written; run the same command again");
+        } else {
+            let mut cmd = format!("bumpsweep limit {} --out {} --resume", shell_word(path), shell_word(out));
+            if let Some(t) = threads {
+                cmd.push_str(&format!(" --threads {t}"));
+            }
+            if strict {
+                cmd.push_str(" --strict");
+            }
+            eprintln!(
+                "interrupted: {} of {total} configurations done{}, kept in {}; finish with: {cmd}",
+                kept.len(),
+                if earlier > 0 { format!(" ({searched} now, {earlier} from an earlier run)") } else { String::new() },
+                checkpoint.path().display()
+            );
+        }
+        return Err(Interrupted);
+    }
+    // In group order, as an uninterrupted search: the same rows in the same order.
+    let results: Vec<limit::LimitResult> = kept.into_values().collect();
+    let file = out.join(limit_progress::RESULT);
+    let mut table = limit::table(&sweep, &spec, &results);
+    // What `limit --resume` checks before calling a finished table this one.
+    table.provenance.push(("limit_hash".into(), limit_progress::limit_hash(&spec)));
     io::limits::write(&file, &table)?;
+    checkpoint.remove()?;
     io::limits::print_table(&table);
-    let solves: u32 = results.iter().map(|r| r.iterations).sum();
     println!(
-        "\n{} configuration(s) in {:.2} s ({:.1} ms of one thread each, {} solves); written to {}",
-        results.len(),
+        "\n{searched} configuration(s) searched in {:.2} s ({:.1} ms of one thread each, {solves} solves){}; written to {}",
         secs,
-        1e3 * secs * threads_or_cores(threads) as f64 / results.len().max(1) as f64,
-        solves,
+        1e3 * secs * threads_or_cores(threads) as f64 / searched.max(1) as f64,
+        if earlier > 0 { format!(", {earlier} kept from an interrupted run") } else { String::new() },
         file.display()
     );
     Ok(())

@@ -32,15 +32,18 @@ fn every_bundled_sweep_simulates_its_base_scenario() {
         let o = simulate(path, true);
         let (out, err) = (text(&o.stdout), text(&o.stderr));
         assert!(o.status.success(), "{}: {err}", path.display());
-        let summary: serde_json::Value =
-            serde_json::from_str(&out).unwrap_or_else(|e| panic!("{}: stdout is not one JSON object ({e}): {out}", path.display()));
+        let summary: serde_json::Value = serde_json::from_str(&out)
+            .unwrap_or_else(|e| panic!("{}: stdout is not one JSON object ({e}): {out}", path.display()));
         if present.is_empty() {
             assert!(!err.contains("note:"), "{}: a scenario file gets no note: {err}", path.display());
             continue;
         }
         sweeps += 1;
         // The note names each table left out, and only those.
-        let note = err.lines().find(|l| l.starts_with("note:")).unwrap_or_else(|| panic!("{}: no note: {err}", path.display()));
+        let note = err
+            .lines()
+            .find(|l| l.starts_with("note:"))
+            .unwrap_or_else(|| panic!("{}: no note: {err}", path.display()));
         assert!(note.contains(&path.display().to_string()), "{note}");
         for t in ["sweep", "limit"] {
             assert_eq!(note.contains(&format!("[{t}]")), present.contains(&t), "{}: {note}", path.display());

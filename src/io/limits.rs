@@ -10,8 +10,8 @@ use parquet::file::metadata::KeyValue;
 use std::path::Path;
 use std::sync::Arc;
 
-/// The outcome for one configuration.
-#[derive(Debug, Clone)]
+/// The outcome for one configuration (serde: the `limit` checkpoint keeps it).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct LimitResult {
     /// Group index (configuration of the non-height axes).
     pub group: u64,

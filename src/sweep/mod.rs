@@ -8,6 +8,7 @@
 //! of a million scenarios is a few axis vectors.
 
 pub mod limit;
+pub mod limit_progress;
 pub mod run;
 
 use crate::error::InputError;

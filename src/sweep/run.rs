@@ -687,6 +687,11 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
         report.seconds = t0.elapsed().as_secs_f64();
         return Ok(report);
     }
+    if stop_requested() {
+        // Stopped during the set-up: no manifest, no part.
+        report.interrupted = true;
+        return Ok(report);
+    }
     let started = now();
     write_manifest(&mpath, sweep, opts, &ch, serde_json::json!({ "started": started, "state": "running" }))?;
     let pool = rayon::ThreadPoolBuilder::new()
