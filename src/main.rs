@@ -348,9 +348,21 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
     out
 }
 
+/// Stops before anything is written when a stop was requested during the
+/// set-up of `run` or `limit` (reading and checking a large sweep takes seconds).
+fn stopped_in_setup() -> Result<(), Failure> {
+    if runner::stop_requested() {
+        eprintln!("interrupted during the set-up: nothing written; run the same command again");
+        return Err(Interrupted);
+    }
+    Ok(())
+}
+
 /// Prints a sweep's plausibility warnings, or fails on the first with `strict`.
 fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     let ws = sweep_warnings(sweep);
+    // Cut short by a stop: neither print nor judge a partial list.
+    stopped_in_setup()?;
     if strict {
         if let Some((w, n)) = ws.first() {
             return Err(
@@ -687,15 +699,6 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Stops before anything is written when a stop was requested during the set-up.
-fn stopped_in_setup(what: &str) -> Result<(), Failure> {
-    if runner::stop_requested() {
-        eprintln!("interrupted before the {what} started: nothing written; run the same command again");
-        return Err(Interrupted);
-    }
-    Ok(())
-}
-
 fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict: bool) -> Result<(), Failure> {
     // From the start: a signal during the set-up (reading and checking a large sweep takes seconds) is a clean stop too.
     install_stop_handlers();
@@ -708,7 +711,7 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
             .map_err(|m| InputError::new(&name, "", format!("shard from the environment: {m}")))?,
     };
     let threads = threads_or_cores(opts.threads);
-    stopped_in_setup("run")?;
+    stopped_in_setup()?;
     let rep = runner::run(&sweep, &opts)?;
     let shard = opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
     let sum = opts.out.join("summary");
@@ -790,7 +793,7 @@ fn limits(
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::Output { path: out.to_path_buf(), message: e.to_string() })?;
-    stopped_in_setup("search")?;
+    stopped_in_setup()?;
     let (checkpoint, mut kept) = match limit_progress::open(out, &sweep, &spec, mode)? {
         limit_progress::Start::Complete(file) => {
             println!(

@@ -268,7 +268,7 @@ fn sigterm_during_the_setup_of_run_and_limit_exits_75_with_nothing_written() {
         let exit_s = t0.elapsed().as_secs_f64();
         let err = text(&o.stderr);
         assert_eq!(o.status.code(), Some(EXIT_INTERRUPTED as i32), "{cmd}: {err}");
-        assert!(err.contains("interrupted before the") && err.contains("nothing written"), "{cmd}: {err}");
+        assert!(err.contains("interrupted during the set-up: nothing written"), "{cmd}: {err}");
         assert!(!out.exists(), "{cmd}: nothing written");
         assert!(exit_s < 5.0, "{cmd}: exit {exit_s} s after SIGTERM");
         eprintln!("{cmd}: SIGTERM in the set-up, exit 75 after {exit_s:.3} s");
