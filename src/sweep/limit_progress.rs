@@ -406,26 +406,28 @@ impl Checkpoint {
 mod tests {
     use super::*;
 
+    /// A real search's result (whatever fields LimitResult has), with the
+    /// awkward values set in the fields a checkpoint must keep exactly.
     fn result(group: u64) -> LimitResult {
-        LimitResult {
-            group,
-            params: vec![toml::Value::Float(-0.0), toml::Value::Integer(3), toml::Value::String("left".into())],
-            target: f64::NAN,
-            limit_height: Some(0.1 + 0.2),
-            min_useful_height: None,
-            iterations: 7,
-            status: "non-monotone: ×".into(),
-            recommended: Some((1e-300, f64::INFINITY)),
-            recommended_height: Some(f64::MIN_POSITIVE / 3.0),
-            recommended_by: "signal".into(),
-            liftoff_onset: None,
-            signal_height: Some(1.0 / 3.0),
-            dead_load_moment: -1.5e6,
-            governing_girder: Some(3),
-            peak_moment_at_recommended: Some(f64::NAN),
-            peak_strain_at_recommended: None,
-            signal_at_recommended: Some(2.5e-5),
-        }
+        let text = format!(
+            "{}\n[sweep]\n\"bump.height\" = [0.0, 0.1]\n[limit]\ncriterion = \"liftoff\"\nbracket = [0.0, 0.05]\n",
+            include_str!("../../sweeps/tbeam-20m.toml")
+        );
+        let sweep = Sweep::from_toml_str(&text, "<test>").unwrap();
+        let mut r = super::super::limit::search(&sweep, sweep.limit.as_ref().unwrap(), 0);
+        r.group = group;
+        r.params = vec![toml::Value::Float(-0.0), toml::Value::Integer(3), toml::Value::String("left".into())];
+        r.target = f64::NAN;
+        r.limit_height = Some(0.1 + 0.2);
+        r.min_useful_height = None;
+        r.status = "non-monotone: ×".into();
+        r.recommended = Some((1e-300, f64::INFINITY));
+        r.recommended_height = Some(f64::MIN_POSITIVE / 3.0);
+        r.signal_height = Some(1.0 / 3.0);
+        r.dead_load_moment = -1.5e6;
+        r.governing_girder = Some(3);
+        r.peak_moment_at_recommended = Some(f64::NAN);
+        r
     }
 
     fn bits(r: &LimitResult) -> String {
