@@ -225,7 +225,7 @@ fn simulate(
     let checks = scenario_warnings(&sc);
     if strict {
         if let Some(w) = checks.first() {
-            return Err(InputError::new(&name, w.key, format!("{} (--strict)", w.message)).into());
+            return Err(InputError::new(&name, &w.key, format!("{} (--strict)", w.message)).into());
         }
     }
     for w in &checks {
@@ -274,14 +274,14 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
     let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
     for g in 0..sweep.groups() {
         let ids = [g * sweep.group_len(), (g + 1) * sweep.group_len() - 1];
-        let mut seen_here: Vec<&'static str> = Vec::new();
+        let mut seen_here: Vec<String> = Vec::new();
         for id in ids {
             let Ok(sc) = sweep.scenario(id) else { continue };
             for w in scenario_warnings(&sc) {
                 if seen_here.contains(&w.key) {
                     continue;
                 }
-                seen_here.push(w.key);
+                seen_here.push(w.key.clone());
                 match out.iter_mut().find(|(o, _)| o.key == w.key) {
                     Some((_, n)) => *n += 1,
                     None => out.push((w, 1)),
@@ -297,9 +297,12 @@ fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     let ws = sweep_warnings(sweep);
     if strict {
         if let Some((w, n)) = ws.first() {
-            return Err(
-                InputError::new(&sweep.file, w.key, format!("{} ({n} configuration(s); --strict)", w.message)).into()
-            );
+            return Err(InputError::new(
+                &sweep.file,
+                &w.key,
+                format!("{} ({n} configuration(s); --strict)", w.message),
+            )
+            .into());
         }
     }
     for (w, n) in &ws {

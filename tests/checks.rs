@@ -193,3 +193,110 @@ fn a_truck_beyond_the_deck_is_refused() {
     assert_eq!(e.key, "bump.lateral", "{e}");
     assert!(e.message.contains("beyond the deck"), "{e}");
 }
+
+/// The tbeam-36t truck described by its weighbridge axle loads `p1`, `p2` (N),
+/// the front axle's tire stiffness `kt1` (N/m).
+fn by_loads(p1: f64, p2: f64, kt1: f64) -> String {
+    TBEAM.replace("preset = \"tbeam-36t\"", "pitch_inertia = 65600.0\ntrack = 1.8").replace(
+        "[bump]",
+        &format!(
+            "[[vehicle.axles]]\nload = {p1:e}\nposition = 0.0\nmass = 800.0\nsuspension_stiffness = 1.9e6\n\
+             tire_stiffness = {kt1:e}\n[[vehicle.axles]]\nload = {p2:e}\nposition = 4.5\nmass = 1600.0\n\
+             suspension_stiffness = 3.8e6\ntire_stiffness = 8.0e6\n[bump]"
+        ),
+    )
+}
+
+/// The `check `KEY`` names of the warnings on stderr, in order.
+fn warned_keys(err: &str) -> Vec<String> {
+    err.lines()
+        .filter_map(|l| l.split_once("check `").and_then(|(_, r)| r.split_once('`')).map(|(k, _)| k.to_string()))
+        .collect()
+}
+
+#[test]
+fn implausible_trucks_are_blamed_on_the_load() {
+    // The user trial's truck: axle loads of 1,200 and 1,260 kN (a digit too many).
+    let (p1, p2) = (1.2e6, 1.26e6);
+    let (code, _, err) = simulate(&by_loads(p1, p2, 4.0e6), &["--json"]);
+    assert_eq!(code, Some(0), "{err}");
+    let keys = warned_keys(&err);
+    assert_eq!(keys, ["vehicle.axles.load", "vehicle.axles.1.load", "vehicle.axles.2.load"], "{err}");
+    // The numbers (gross in t from the loads, each axle in kN and t) and the source.
+    let gross_t = (p1 + p2) / G / 1e3;
+    let line = |k: &str| err.lines().find(|l| l.contains(&format!("check `{k}`"))).unwrap().to_string();
+    let g = line("vehicle.axles.load");
+    assert!(g.contains(&format!("gross mass {gross_t:.1} t on 2 axles")) && g.contains("250.9 t"), "{g}");
+    assert!(g.contains("above 54 t") && g.contains("EU Directive 96/53/EC") && g.contains("18 t"), "{g}");
+    let a = line("vehicle.axles.1.load");
+    assert!(a.contains(&format!("{:.1} kN ({:.1} t)", p1 / 1e3, p1 / G / 1e3)) && a.contains("122.4 t"), "{a}");
+    assert!(a.contains("above 34.5 t") && a.contains("11.5 t") && a.contains("96/53/EC"), "{a}");
+    // Neither the tires (300 mm compression at this load) nor the design moment are blamed.
+    assert!(!err.contains("tire_stiffness") && !err.contains("design_moment"), "{err}");
+    // --strict refuses on the first, naming the key and the file, with nothing on stdout.
+    let (code, out, err) = simulate(&by_loads(p1, p2, 4.0e6), &["--strict"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(out.is_empty(), "{out}");
+    assert!(err.contains("`vehicle.axles.load`") && err.contains("slip.toml") && err.contains("--strict"), "{err}");
+
+    // The same truck with plausible loads (the preset's, 125.6 / 251.1 kN): no warning, --strict runs.
+    let (code, _, err) = simulate(&by_loads(1.255e5, 2.511e5, 4.0e6), &["--strict", "--json"]);
+    assert_eq!(code, Some(0), "{err}");
+    assert!(warned_keys(&err).is_empty(), "{err}");
+    // A tire stiffness in kN/m with plausible loads is still the tire's.
+    let (_, _, err) = simulate(&by_loads(1.255e5, 2.511e5, 4.0e3), &["--json"]);
+    assert_eq!(warned_keys(&err), ["vehicle.axles.tire_stiffness"], "{err}");
+    // Both slips: the loads first, and the tire still (its compression is absurd at any plausible load).
+    let (_, _, err) = simulate(&by_loads(p1, p2, 4.0e3), &["--json"]);
+    let keys = warned_keys(&err);
+    assert_eq!(keys[..3], ["vehicle.axles.load", "vehicle.axles.1.load", "vehicle.axles.2.load"], "{err}");
+    assert_eq!(keys[3..], ["vehicle.axles.tire_stiffness"], "{err}");
+    assert!(line_of(&err, "tire_stiffness").contains("check the loads first"), "{err}");
+}
+
+fn line_of(err: &str, key: &str) -> String {
+    err.lines().find(|l| l.contains(&format!("check `vehicle.axles.{key}`"))).unwrap_or_default().to_string()
+}
+
+#[test]
+fn a_body_mass_slip_is_named_by_the_body_mass() {
+    // The preset's body 10 × too heavy: one warning on vehicle.body_mass, listing the axle loads.
+    let text = TBEAM.replace("preset = \"tbeam-36t\"", "preset = \"tbeam-36t\"\nbody_mass = 360000.0");
+    let (_, _, err) = simulate(&text, &["--json"]);
+    assert_eq!(warned_keys(&err), ["vehicle.body_mass"], "{err}");
+    let gross_t = (360_000.0 + 800.0 + 1_600.0) / 1e3;
+    assert!(err.contains(&format!("gross mass {gross_t:.1} t on 2 axles")) && err.contains("kg"), "{err}");
+    let (code, out, err) = simulate(&text, &["--strict"]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(out.is_empty() && err.contains("`vehicle.body_mass`") && err.contains("slip.toml"), "{err}");
+    // In tonnes instead of kg: below a light goods vehicle's 3.5 t.
+    let text = TBEAM.replace("preset = \"tbeam-36t\"", "preset = \"tbeam-36t\"\nbody_mass = 36.0");
+    let (_, _, err) = simulate(&text, &["--json"]);
+    assert_eq!(warned_keys(&err).first().map(String::as_str), Some("vehicle.body_mass"), "{err}");
+    assert!(err.contains(&format!("gross mass {:.3} t", (36.0 + 2_400.0) / 1e3)) && err.contains("3.5 t"), "{err}");
+}
+
+#[test]
+fn run_strict_refuses_an_implausible_truck_before_writing() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("heavy.toml");
+    std::fs::write(&file, format!("{}\n[sweep]\n\"bump.height\" = [0.0, 0.1]\n", by_loads(1.2e6, 1.26e6, 4.0e6)))
+        .unwrap();
+    let out = dir.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+        .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--strict", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("`vehicle.axles.load`") && err.contains("heavy.toml") && err.contains("250.9 t"), "{err}");
+    assert!(!out.exists(), "nothing written under --strict");
+    // Without --strict the run goes on and says why the truck looks wrong.
+    let o = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+        .args(["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("warning: ") && err.contains("check `vehicle.axles.1.load`"), "{err}");
+    assert!(!err.contains("tire_stiffness"), "{err}");
+}
