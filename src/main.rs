@@ -501,6 +501,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
         method,
         positions: sc.deck.positions.clone(),
         girder: sc.deck.girder,
+        overhang: sc.deck.overhang,
     };
     let mut methods: Vec<(&str, DistributionMethod)> = Vec::new();
     if d.ei.len() >= 2 {

@@ -162,7 +162,11 @@ fn counts_and_magnitudes_are_bounded() {
     fails(&variant("vehicle.axles", Some("[{offset = -1e308}]")), "vehicle.axles[1].offset");
     fails(&variant("vehicle.axles", Some("[{offset = 1000.0}, {}]")), "vehicle.axles[1].offset");
     let e = fails(&variant("bump.lateral", Some("-3.0")), "bump.lateral");
-    assert!(e.contains("beyond the deck"), "{e}");
+    assert!(e.contains("beyond the deck") && e.contains("give deck.overhang ≥ 3.900 m"), "{e}");
+    // The deck's edge is an input of every method, and validated.
+    let e = fails(&variant("deck.overhang", Some("-0.1")), "deck.overhang");
+    assert!(e.contains("must be >= 0"), "{e}");
+    fails(&variant("deck.overhang", Some("\"wide\"")), "deck.overhang");
 }
 
 /// The T-beam deck of the space model with one key set or removed.

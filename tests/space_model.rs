@@ -88,6 +88,7 @@ fn hinge_first_harmonic_is_the_hinged_plate_method() {
             method: DistributionMethod::HingedPlate { gamma },
             positions: (0..9).map(|j| j as f64).collect(),
             girder: 0,
+            overhang: None,
         };
         for p in 0..9 {
             let share = deck.harmonic_share(1, p as f64);

@@ -104,6 +104,9 @@ pub struct Deck {
     pub positions: Vec<f64>,
     /// The studied girder, 0-based.
     pub girder: usize,
+    /// `deck.overhang`: the deck's edge beyond each outer member's
+    /// centreline, m, when given (None: half the outer spacing on each side).
+    pub overhang: Option<f64>,
 }
 
 /// How the influence ordinate of a girder is computed (docs/model.md).
@@ -406,18 +409,19 @@ impl Scenario {
         matches!(self.deck.method, DistributionMethod::Harmonic(_))
     }
 
-    /// Lateral extent of the deck, m on the `bump.lateral` axis: half a
-    /// girder spacing beyond the outer girders (their tributary strips).
+    /// Lateral extent of the deck, m on the `bump.lateral` axis:
+    /// `deck.overhang` beyond the outer members' centrelines, by default half
+    /// the outer spacing (their tributary strips). None with `given`.
     pub fn deck_extent(&self) -> Option<(f64, f64)> {
         let p = &self.deck.positions;
-        if let DistributionMethod::Harmonic(d) = &self.deck.method {
-            return Some((p[0] - d.overhang, p[p.len() - 1] + d.overhang));
-        }
-        if p.len() < 2 {
-            return None;
-        }
         let n = p.len();
-        Some((p[0] - 0.5 * (p[1] - p[0]), p[n - 1] + 0.5 * (p[n - 1] - p[n - 2])))
+        let (lo, hi) = match (&self.deck.method, self.deck.overhang) {
+            (DistributionMethod::Harmonic(d), _) => (d.overhang, d.overhang),
+            (_, _) if n < 2 => return None,
+            (_, Some(o)) => (o, o),
+            (_, None) => (0.5 * (p[1] - p[0]), 0.5 * (p[n - 1] - p[n - 2])),
+        };
+        Some((p[0] - lo, p[n - 1] + hi))
     }
 
     /// Longitudinal positions of the axles on the span, m (may lie outside [0, L]).

@@ -187,17 +187,17 @@ const DECK: &[&str] = &[
     "E",
     "slab_width",
     "gamma",
+    "overhang",
     "connection",
     "slab_thickness",
     "transverse_D",
     "polar_mass",
-    "overhang",
     "mass_per_length",
     "y_bottom",
     "design_moment",
 ];
-/// Keys of `[deck]` only the space model reads: the last eight of [`DECK`].
-const DECK_HARMONIC_ONLY: &[&str] = DECK.split_at(DECK.len() - 8).1;
+/// Keys of `[deck]` only the space model reads: the last seven of [`DECK`].
+const DECK_HARMONIC_ONLY: &[&str] = DECK.split_at(DECK.len() - 7).1;
 const VEHICLE: &[&str] =
     &["preset", "body_mass", "pitch_inertia", "track", "axles", "roll_inertia", "suspension_track"];
 const AXLE: &[&str] = &[
@@ -419,9 +419,9 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
         if !(eta > 0.0 && eta <= 2.0) {
             return Err(n.err("eta", format!("must be in (0, 2], got {eta}")));
         }
-        for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma"] {
+        for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma", "overhang"] {
             if n.has(k) {
-                return Err(n.err(k, "not used with method = \"given\""));
+                return Err(n.err(k, "not used with method = \"given\" (η is stated: the deck has no geometry)"));
             }
         }
         for k in DECK_HARMONIC_ONLY {
@@ -434,7 +434,7 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             Some(0) => return Err(n.err("girder", "girders are numbered from 1, got 0")),
             Some(g) => g - 1,
         };
-        return Ok(Deck { method: DistributionMethod::Given(eta), positions: vec![0.0], girder });
+        return Ok(Deck { method: DistributionMethod::Given(eta), positions: vec![0.0], girder, overhang: None });
     }
     if n.has("eta") {
         return Err(n.err("eta", format!("only used with method = \"given\" (method is \"{method}\")")));
@@ -584,7 +584,10 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             ))
         }
     };
-    Ok(Deck { method, positions, girder: girder - 1 })
+    // Every method's deck ends `overhang` beyond the outer members (the
+    // space model resolves its default in `space_deck`).
+    let overhang = n.f64("overhang")?.map(|o| n.non_negative("overhang", o)).transpose()?;
+    Ok(Deck { method, positions, girder: girder - 1, overhang })
 }
 
 /// The members and connection of `deck.method = "harmonic"`, per member
@@ -953,17 +956,23 @@ fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
     if let Some((lo, hi)) = sc.deck_extent() {
         let (e, half) = (sc.bump.lateral, sc.vehicle.track / 2.0);
         if e - half < lo - 1e-9 || e + half > hi + 1e-9 {
+            let p = &sc.deck.positions;
+            let (first, last) = (p[0], p[p.len() - 1]);
+            // The overhang that puts both wheel lines on the deck, rounded up to the mm.
+            let need = ((first - (e - half)).max(e + half - last) * 1e3).ceil() / 1e3;
+            let edges = match sc.deck.overhang {
+                Some(o) => format!("deck.overhang = {o} m beyond the outer members' centrelines"),
+                None => "half the outer spacing beyond the outer members' centrelines, the default of deck.overhang"
+                    .to_string(),
+            };
             return Err(n.err(
                 "lateral",
                 format!(
-                    "{e} m puts the wheel lines at {:.3} and {:.3} m, beyond the deck [{lo:.3}, {hi:.3}] m ({})",
+                    "{e} m puts the wheel lines at {:.3} and {:.3} m, beyond the deck [{lo:.3}, {hi:.3}] m (its edges: \
+                     {edges}). If the deck is that wide, give deck.overhang ≥ {need:.3} m (the deck's edge beyond \
+                     the outer members' centrelines); otherwise the truck is off the deck: move it",
                     e - half,
                     e + half,
-                    if sc.is_space() {
-                        "deck.overhang outside the outer members"
-                    } else {
-                        "half a girder spacing outside the outer girders"
-                    }
                 ),
             ));
         }
