@@ -451,11 +451,30 @@ fn print_truck(sc: &Scenario, model: &bumpsweep::Model, s: &Summary, r: &bumpswe
         }
     }
     let deck: Vec<String> = r.static_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
-    if model.tires.iter().any(|t| t.side != 0) {
-        println!("            tire forces at rest on the deck (left / right per axle) {} kN", deck.join(" / "));
-    } else {
-        println!("            tire forces at rest on the deck {} kN", deck.join(" / "));
-    }
+    let per = if model.tires.iter().any(|t| t.side != 0) { " (left / right per axle)" } else { "" };
+    println!("            tire forces at rest on the deck{per} {} kN", deck.join(" / "));
+    // Stage I: the obstacle lifts the bumped axle(s) and shifts load between
+    // the axles (from three axles on, or across the wheel lines).
+    let stage1: Vec<String> = r.stage1_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
+    let shift: Vec<f64> = r.stage1_tire_forces.iter().zip(&r.static_tire_forces).map(|(a, b)| (a - b) / 1e3).collect();
+    let bumped: Vec<String> = sc.bump.axles.iter().map(|k| (k + 1).to_string()).collect();
+    let wheel = match (sc.is_space(), sc.bump.sides) {
+        (true, bumpsweep::scenario::Sides::Left) => "'s left wheel",
+        (true, bumpsweep::scenario::Sides::Right) => "'s right wheel",
+        _ => "",
+    };
+    println!(
+        "            tire forces with axle {}{wheel} on the obstacle (Stage I){per} {} kN{}",
+        bumped.join(", "),
+        stage1.join(" / "),
+        if shift.iter().all(|d| d.abs() < 0.05) {
+            ", as at rest".to_string()
+        } else {
+            let d: Vec<String> =
+                shift.iter().map(|d| if d.abs() < 0.05 { "0.0".into() } else { format!("{d:+.1}") }).collect();
+            format!(" ({} kN against at rest: the obstacle shifts load between the tires)", d.join(" / "))
+        }
+    );
     let xs = sc.axle_positions();
     let off: Vec<String> = xs
         .iter()
@@ -560,9 +579,14 @@ fn print_space(sc: &Scenario, s: &Summary) {
         one.bridge.y_bottom = d.y_bottom[j];
         one.bridge.design_moment = d.design_moment[j];
         one.bridge.max_frequency_hz = None;
+        // The η model's truck: one tire per axle (two axles: the paper's half-car).
+        let truck = match sc.vehicle.axles.len() {
+            2 => "the two-axle half-car".to_string(),
+            k => format!("the {k}-axle truck on one tire per axle"),
+        };
         match bumpsweep::run_scenario(&one, "<single girder>", false) {
             Ok((_, r)) => println!(
-                "single girder ({pick}, half-car, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
+                "single girder ({pick}, {truck}, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
                  — the deck gives {:.1} kN·m, {:.1} kN·m, {:.6} s for girder {}{}",
                 r.peak_moment.value / 1e3,
                 r.static_moment / 1e3,
