@@ -175,7 +175,7 @@ fn rows_equal_simulate_and_read_back_with_the_spec_schema() {
         ("status", Utf8),
         ("vehicle.body_mass", Float64),
         ("bump.lateral", Float64),
-        ("deck.girder", Float64),
+        ("deck.girder", UInt32),
         ("bump.height", Float64),
         ("bump_height_m", Float64),
         ("lateral_m", Float64),

@@ -76,27 +76,9 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     let mut fields: Vec<Field> = Vec::new();
     let mut arrays: Vec<ArrayRef> = Vec::new();
     for (j, (k, text)) in cfg.iter().enumerate() {
-        fields.push(Field::new(k, if *text { DataType::Utf8 } else { DataType::Float64 }, true));
-        if *text {
-            let mut b = StringBuilder::new();
-            for r in rows {
-                b.append_value(match &r.params[j] {
-                    toml::Value::String(s) => s.clone(),
-                    v => v.to_string(),
-                });
-            }
-            arrays.push(Arc::new(b.finish()));
-        } else {
-            let mut b = Float64Builder::new();
-            for r in rows {
-                b.append_option(match &r.params[j] {
-                    toml::Value::Float(x) => Some(*x),
-                    toml::Value::Integer(i) => Some(*i as f64),
-                    _ => None,
-                });
-            }
-            arrays.push(Arc::new(b.finish()));
-        }
+        // Text, whole-number (deck.girder) or float, as in the summary.
+        fields.push(Field::new(k, super::summary::swept_type(k, *text), true));
+        arrays.push(super::summary::swept_array(k, *text, rows.iter().map(|r| &r.params[j])));
     }
     let mut crit = StringBuilder::new();
     let mut status = StringBuilder::new();

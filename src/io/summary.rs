@@ -103,7 +103,7 @@ pub fn schema(swept: &[(String, bool)]) -> Schema {
         Field::new("status", DataType::Utf8, false),
     ];
     for (k, text) in swept {
-        f.push(Field::new(k, if *text { DataType::Utf8 } else { DataType::Float64 }, true));
+        f.push(Field::new(k, swept_type(k, *text), true));
     }
     for (name, c) in result_columns() {
         let t = match c {
@@ -116,18 +116,56 @@ pub fn schema(swept: &[(String, bool)]) -> Schema {
     Schema::new(f)
 }
 
-fn value_f64(v: &toml::Value) -> Option<f64> {
-    match v {
-        toml::Value::Float(x) => Some(*x),
-        toml::Value::Integer(i) => Some(*i as f64),
-        _ => None,
+/// Arrow type of the column of swept key `key`: text (`text`: a string or
+/// boolean axis), UInt32 for a whole-number key
+/// ([`crate::scenario::INTEGER_KEYS`]: `deck.girder` beside the `girder`
+/// result column), Float64 otherwise.
+pub fn swept_type(key: &str, text: bool) -> DataType {
+    if text {
+        DataType::Utf8
+    } else if crate::scenario::INTEGER_KEYS.contains(&key) {
+        DataType::UInt32
+    } else {
+        DataType::Float64
     }
 }
 
-fn value_text(v: &toml::Value) -> String {
-    match v {
-        toml::Value::String(s) => s.clone(),
-        other => other.to_string(),
+/// The values of swept key `key` as an Arrow array of [`swept_type`]; a
+/// value that does not fit the type (not possible after validation) is null.
+pub fn swept_array<'a>(key: &str, text: bool, values: impl Iterator<Item = &'a toml::Value>) -> ArrayRef {
+    match swept_type(key, text) {
+        DataType::Utf8 => {
+            let mut b = StringBuilder::new();
+            for v in values {
+                b.append_value(match v {
+                    toml::Value::String(s) => s.clone(),
+                    other => other.to_string(),
+                });
+            }
+            Arc::new(b.finish())
+        }
+        DataType::UInt32 => {
+            let mut b = UInt32Builder::new();
+            for v in values {
+                b.append_option(match v {
+                    toml::Value::Integer(i) => u32::try_from(*i).ok(),
+                    toml::Value::Float(x) if x.fract() == 0.0 && (0.0..=u32::MAX as f64).contains(x) => Some(*x as u32),
+                    _ => None,
+                });
+            }
+            Arc::new(b.finish())
+        }
+        _ => {
+            let mut b = Float64Builder::new();
+            for v in values {
+                b.append_option(match v {
+                    toml::Value::Float(x) => Some(*x),
+                    toml::Value::Integer(i) => Some(*i as f64),
+                    _ => None,
+                });
+            }
+            Arc::new(b.finish())
+        }
     }
 }
 
@@ -146,20 +184,8 @@ pub fn batch(swept: &[(String, bool)], rows: &[Row]) -> Result<RecordBatch, arro
     cols.push(Arc::new(ids.finish()));
     cols.push(Arc::new(hashes.finish()));
     cols.push(Arc::new(status.finish()));
-    for (j, (_, text)) in swept.iter().enumerate() {
-        if *text {
-            let mut b = StringBuilder::new();
-            for r in rows {
-                b.append_value(value_text(&r.params[j]));
-            }
-            cols.push(Arc::new(b.finish()));
-        } else {
-            let mut b = Float64Builder::with_capacity(rows.len());
-            for r in rows {
-                b.append_option(value_f64(&r.params[j]));
-            }
-            cols.push(Arc::new(b.finish()));
-        }
+    for (j, (k, text)) in swept.iter().enumerate() {
+        cols.push(swept_array(k, *text, rows.iter().map(|r| &r.params[j])));
     }
     for (_, c) in result_columns() {
         match c {

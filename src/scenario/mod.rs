@@ -5,7 +5,7 @@
 //! defaults filled in, so the model assembly never sees an optional value.
 
 mod parse;
-pub use parse::accepted_keys;
+pub use parse::{accepted_keys, INTEGER_KEYS};
 pub mod preset;
 
 use crate::error::InputError;

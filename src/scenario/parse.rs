@@ -87,6 +87,8 @@ impl<'a> Node<'a> {
         }
     }
 
+    /// A whole number (a count or a 1-based index): every key read here is
+    /// in [`INTEGER_KEYS`].
     fn uint(&self, k: &str) -> Result<Option<usize>, InputError> {
         match self.table.get(k) {
             None => Ok(None),
@@ -153,6 +155,11 @@ impl<'a> Node<'a> {
         }
     }
 }
+
+/// The scenario keys that are whole numbers (read by `Node::uint`): the
+/// number of modes or harmonics, the number of girders, the studied girder
+/// (1-based). Swept, they are unsigned-integer columns of the outputs.
+pub const INTEGER_KEYS: &[&str] = &["bridge.modes", "deck.girders", "deck.girder"];
 
 const TOP: &[&str] = &["bridge", "deck", "vehicle", "bump", "solver", "output"];
 const BRIDGE: &[&str] = &[
