@@ -701,13 +701,16 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
         );
         return Err(Interrupted);
     }
-    let failed: u64 = rep.failures.values().sum();
+    let failed = rep.failures.total();
     if failed > 0 {
-        eprintln!("failed      {failed} scenario(s):");
-        let mut by: Vec<_> = rep.failures.iter().collect();
-        by.sort_by(|a, b| b.1.cmp(a.1));
-        for (msg, n) in by.iter().take(10) {
+        // By kind (numbers masked, their ranges shown), the ten largest.
+        eprintln!("failed      {failed} scenario(s), {} kind(s) of failure:", rep.failures.kinds());
+        let (lines, more, in_more) = rep.failures.summary(10);
+        for (n, msg) in lines {
             eprintln!("  {n:>8} × {msg}");
+        }
+        if more > 0 {
+            eprintln!("  … and {more} more kind(s) ({in_more} scenario(s)); every row's message is in `status`");
         }
         return Err(Failed(failed));
     }
