@@ -50,6 +50,17 @@ fn run_groups_failures_by_kind_with_the_total() {
         rows.values().map(|r| &r[1]).filter(|s| s.contains("body pitch")).collect();
     assert!(distinct.len() > 10, "many numeric variants of one kind ({})", distinct.len());
     assert!(!err.contains("more kind"), "all kinds shown: {err}");
+    // The report lists the same kinds.
+    let html = dir.path().join("r.html");
+    let o = Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+        .args(["report", out.to_str().unwrap(), "--out", html.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(html).unwrap();
+    let pitch_line = pitch[0].trim();
+    assert_eq!(html.matches("body pitch").count(), 1, "one pitch line in the report");
+    assert!(html.contains(pitch_line), "{pitch_line}");
 }
 
 #[test]

@@ -255,12 +255,17 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
         let (lo, hi) = hs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(*x), b.1.max(*x)));
         row("swept: obstacle height", format!("{} … {} cm", cm(lo), cm(hi)));
     }
-    let mut fails: BTreeMap<&str, usize> = BTreeMap::new();
+    // By kind, as `run` prints them: the five largest and what is left out.
+    let mut fails = crate::sweep::run::Failures::default();
     for s in sum.text.get("status").into_iter().flatten().filter(|s| *s != "ok") {
-        *fails.entry(s.as_str()).or_default() += 1;
+        fails.add(s);
     }
-    for (m, n) in fails.iter().take(5) {
+    let (kinds, more, in_more) = fails.summary(5);
+    for (n, m) in kinds {
         row("failed", format!("{n} × {m}"));
+    }
+    if more > 0 {
+        row("failed", format!("… and {more} more kind(s) ({in_more} scenario(s)); every message is in `status`"));
     }
     let _ = write!(h, "</table>");
 
