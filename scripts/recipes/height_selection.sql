@@ -1,13 +1,15 @@
 -- The height-selection table of a `bumpsweep limit` run: one row per
--- configuration of the swept non-height parameters. Replace $DIR by the
+-- configuration, keyed by whatever the sweep varies. The swept parameters
+-- are the columns with a dot in their name (`bump.lateral`, `deck.girder`,
+-- `bump.sides` ...), in the sweep's axis order; `criterion` is always there,
+-- so a sweep of the height alone gives its one row too. Replace $DIR by the
 -- output directory (duckdb -c "$(sed "s|\$DIR|results/limit-study|" height_selection.sql)").
-SELECT "bump.lateral"            AS lateral_m,
-       "vehicle.body_mass"       AS body_mass_kg,
-       "bridge.span"             AS span_m,
+SELECT COLUMNS('[.]|^criterion$'),
+       moment_basis,
        round(100 * limit_height_m, 1)       AS limit_cm,
        round(100 * min_useful_height_m, 1)  AS useful_cm,
        round(100 * recommended_height_m, 1) AS recommended_cm,
        recommended_by,
        status
 FROM read_parquet('$DIR/limits.parquet')
-ORDER BY span_m, body_mass_kg, lateral_m;
+ORDER BY ALL;

@@ -1,11 +1,19 @@
 """The same three queries in Polars, and a check that DuckDB and Polars agree.
 
-    python scripts/recipes/recipes.py DIR [EXPECTED_CONFIGS EXPECTED_HEIGHTS EXPECTED_LATERALS]
+    python scripts/recipes/recipes.py DIR [EXPECTED_CONFIGS EXPECTED_HEIGHTS EXPECTED_LATERALS [AXIS,AXIS...]]
 
-DIR holds a `bumpsweep run` and a `bumpsweep limit` of the same sweep. With
-the expected row counts (CI passes them for sweeps/limit-study.toml) they
-are asserted.
+DIR holds a `bumpsweep run` and, for the height table and the utilisation
+by lateral position, a `bumpsweep limit` of the same sweep (without it only
+the DAF recipe runs, and says so). Any sweep works: the configurations are
+keyed by the swept parameters the run has (the columns with a dot in their
+name, in the sweep's axis order), and the utilisation is the one on the
+limit's basis (limits.parquet `moment_basis`: "total" uses
+`total_moment_utilisation`, "vehicle" `moment_utilisation`). With the
+expected row counts (CI passes them for the bundled sweeps) they are
+asserted; with the expected axes (comma-separated, "" for none) so are the
+swept parameters found.
 """
+import json
 import pathlib
 import sys
 
@@ -15,21 +23,44 @@ import polars as pl
 HERE = pathlib.Path(__file__).parent
 
 
+def swept_axes(columns):
+    """The swept parameters among a table's columns: their names are dotted paths."""
+    return [c for c in columns if "." in c]
+
+
+def manifest_axes(d):
+    """The swept parameters the manifest lists (`sweep.KEY`, the height excluded), if there is one."""
+    m = pathlib.Path(d, "manifest.json")
+    if not m.exists():
+        return None
+    sweep = json.loads(m.read_text()).get("sweep", {})
+    return sorted(k[len("sweep."):] for k in sweep if k.startswith("sweep.") and k != "sweep.bump.height")
+
+
+def limits(d):
+    return pl.read_parquet(f"{d}/limits.parquet")
+
+
+def basis(d):
+    """The limit's moment basis and the summary column of the utilisation on it."""
+    b = limits(d)["moment_basis"][0]
+    return b, ("moment_utilisation" if b == "vehicle" else "total_moment_utilisation")
+
+
 def height_selection(d):
-    return (
-        pl.read_parquet(f"{d}/limits.parquet")
-        .select(
-            pl.col("bump.lateral").alias("lateral_m"),
-            pl.col("vehicle.body_mass").alias("body_mass_kg"),
-            pl.col("bridge.span").alias("span_m"),
-            (100 * pl.col("limit_height_m")).round(1).alias("limit_cm"),
-            (100 * pl.col("min_useful_height_m")).round(1).alias("useful_cm"),
-            (100 * pl.col("recommended_height_m")).round(1).alias("recommended_cm"),
-            "recommended_by",
-            "status",
-        )
-        .sort("span_m", "body_mass_kg", "lateral_m")
+    t = limits(d)
+    cols = swept_axes(t.columns) + ["criterion"]
+    out = t.select(
+        *cols,
+        "moment_basis",
+        (100 * pl.col("limit_height_m")).round(1).alias("limit_cm"),
+        (100 * pl.col("min_useful_height_m")).round(1).alias("useful_cm"),
+        (100 * pl.col("recommended_height_m")).round(1).alias("recommended_cm"),
+        "recommended_by",
+        "status",
     )
+    # DuckDB's ORDER BY ALL: every column in order, nulls last.
+    return out.sort(out.columns, nulls_last=True)
 
 
 def summary(d):
@@ -53,6 +84,7 @@ def daf_vs_height(d):
 
 
 def peak_by_lateral(d):
+    b, util = basis(d)
     return (
         summary(d)
         .group_by("lateral_m")
@@ -60,11 +92,27 @@ def peak_by_lateral(d):
             pl.len().alias("scenarios"),
             pl.col("eta").max().alias("eta"),
             pl.col("peak_moment_Nm").max().alias("max_peak_moment_Nm"),
-            pl.col("moment_utilisation").max().alias("max_utilisation"),
+            pl.col(util).max().alias("max_utilisation"),
+            pl.lit(b).alias("moment_basis"),
         )
         .sort("lateral_m")
         .collect()
     )
+
+
+def check_basis(d, table):
+    """The utilisation is the limit's: on "total", dead + vehicle over the design moment,
+    here recomputed from other columns (design = peak / moment_utilisation)."""
+    b, _ = basis(d)
+    s = summary(d).filter(pl.col("moment_utilisation") > 0)
+    ratio = (pl.col("total_peak_moment_Nm") * pl.col("moment_utilisation") / pl.col("peak_moment_Nm"))
+    want = (ratio if b == "total" else pl.col("moment_utilisation")).max().alias("want")
+    got = table.join(s.group_by("lateral_m").agg(want).collect(), on="lateral_m", how="left")
+    # No design moment: no utilisation on either basis.
+    assert got.filter(pl.col("want").is_null())["max_utilisation"].is_null().all(), got
+    known = got.filter(pl.col("want").is_not_null())
+    worst = ((known["max_utilisation"] - known["want"]).abs() / known["want"]).max()
+    assert worst is None or worst <= 1e-12, f"utilisation not on the {b!r} basis: {worst}"
 
 
 def duck(name, d):
@@ -75,9 +123,24 @@ def duck(name, d):
 def main():
     d = sys.argv[1]
     expected = [int(x) for x in sys.argv[2:5]] if len(sys.argv) >= 5 else None
-    for i, (name, polars_fn) in enumerate(
-        [("height_selection", height_selection), ("daf_vs_height", daf_vs_height), ("peak_by_lateral", peak_by_lateral)]
-    ):
+    expected_axes = sys.argv[5] if len(sys.argv) >= 6 else None
+    have_limits = pathlib.Path(d, "limits.parquet").exists()
+    recipes = [("height_selection", height_selection, 0), ("daf_vs_height", daf_vs_height, 1), ("peak_by_lateral", peak_by_lateral, 2)]
+    if have_limits:
+        axes = swept_axes(limits(d).columns)
+        print(f"swept parameters (configuration keys): {', '.join(axes) or 'none (the height alone)'}; "
+              f"moment basis {basis(d)[0]!r}")
+        from_manifest = manifest_axes(d)
+        if from_manifest is not None:
+            assert sorted(axes) == from_manifest, f"limits.parquet axes {axes}, manifest {from_manifest}"
+        if expected_axes is not None:
+            want = [a for a in expected_axes.split(",") if a]
+            assert axes == want, f"axes {axes}, expected {want}"
+    else:
+        print(f"{d} has no limits.parquet (no `bumpsweep limit` run): height_selection and peak_by_lateral, "
+              "which need the limit's configurations and moment basis, are skipped")
+        recipes = [r for r in recipes if r[0] == "daf_vs_height"]
+    for name, polars_fn, i in recipes:
         a, b = duck(name, d), polars_fn(d)
         print(f"== {name}: {a.height} rows (DuckDB), {b.height} rows (Polars)")
         print(b.head(6))
@@ -91,6 +154,8 @@ def main():
                 assert a[col].to_list() == b[col].to_list(), (name, col)
         if expected:
             assert a.height == expected[i], f"{name}: {a.height} rows, expected {expected[i]}"
+        if name == "peak_by_lateral":
+            check_basis(d, b)
     print("recipes: DuckDB and Polars agree" + (" on the expected row counts" if expected else ""))
 
 
