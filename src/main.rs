@@ -233,7 +233,7 @@ fn simulate(
     let checks = scenario_warnings(&sc);
     if strict {
         if let Some(w) = checks.first() {
-            return Err(InputError::new(&name, w.key, format!("{} (--strict)", w.message)).into());
+            return Err(InputError::new(&name, &w.key, format!("{} (--strict)", w.message)).into());
         }
     }
     for w in &checks {
@@ -330,14 +330,14 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
             break;
         }
         let ids = [g * sweep.group_len(), (g + 1) * sweep.group_len() - 1];
-        let mut seen_here: Vec<&'static str> = Vec::new();
+        let mut seen_here: Vec<String> = Vec::new();
         for id in ids {
             let Ok(sc) = sweep.scenario(id) else { continue };
             for w in scenario_warnings(&sc) {
                 if seen_here.contains(&w.key) {
                     continue;
                 }
-                seen_here.push(w.key);
+                seen_here.push(w.key.clone());
                 match out.iter_mut().find(|(o, _)| o.key == w.key) {
                     Some((_, n)) => *n += 1,
                     None => out.push((w, 1)),
@@ -365,9 +365,12 @@ fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     stopped_in_setup()?;
     if strict {
         if let Some((w, n)) = ws.first() {
-            return Err(
-                InputError::new(&sweep.file, w.key, format!("{} ({n} configuration(s); --strict)", w.message)).into()
-            );
+            return Err(InputError::new(
+                &sweep.file,
+                &w.key,
+                format!("{} ({n} configuration(s); --strict)", w.message),
+            )
+            .into());
         }
     }
     for (w, n) in &ws {
@@ -516,11 +519,30 @@ fn print_truck(sc: &Scenario, model: &bumpsweep::Model, s: &Summary, r: &bumpswe
         }
     }
     let deck: Vec<String> = r.static_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
-    if model.tires.iter().any(|t| t.side != 0) {
-        println!("            tire forces at rest on the deck (left / right per axle) {} kN", deck.join(" / "));
-    } else {
-        println!("            tire forces at rest on the deck {} kN", deck.join(" / "));
-    }
+    let per = if model.tires.iter().any(|t| t.side != 0) { " (left / right per axle)" } else { "" };
+    println!("            tire forces at rest on the deck{per} {} kN", deck.join(" / "));
+    // Stage I: the obstacle lifts the bumped axle(s) and shifts load between
+    // the axles (from three axles on, or across the wheel lines).
+    let stage1: Vec<String> = r.stage1_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
+    let shift: Vec<f64> = r.stage1_tire_forces.iter().zip(&r.static_tire_forces).map(|(a, b)| (a - b) / 1e3).collect();
+    let bumped: Vec<String> = sc.bump.axles.iter().map(|k| (k + 1).to_string()).collect();
+    let wheel = match (sc.is_space(), sc.bump.sides) {
+        (true, bumpsweep::scenario::Sides::Left) => "'s left wheel",
+        (true, bumpsweep::scenario::Sides::Right) => "'s right wheel",
+        _ => "",
+    };
+    println!(
+        "            tire forces with axle {}{wheel} on the obstacle (Stage I){per} {} kN{}",
+        bumped.join(", "),
+        stage1.join(" / "),
+        if shift.iter().all(|d| d.abs() < 0.05) {
+            ", as at rest".to_string()
+        } else {
+            let d: Vec<String> =
+                shift.iter().map(|d| if d.abs() < 0.05 { "0.0".into() } else { format!("{d:+.1}") }).collect();
+            format!(" ({} kN against at rest: the obstacle shifts load between the tires)", d.join(" / "))
+        }
+    );
     let xs = sc.axle_positions();
     let off: Vec<String> = xs
         .iter()
@@ -566,6 +588,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
         method,
         positions: sc.deck.positions.clone(),
         girder: sc.deck.girder,
+        overhang: sc.deck.overhang,
     };
     let mut methods: Vec<(&str, DistributionMethod)> = Vec::new();
     if d.ei.len() >= 2 {
@@ -624,9 +647,14 @@ fn print_space(sc: &Scenario, s: &Summary) {
         one.bridge.y_bottom = d.y_bottom[j];
         one.bridge.design_moment = d.design_moment[j];
         one.bridge.max_frequency_hz = None;
+        // The η model's truck: one tire per axle (two axles: the paper's half-car).
+        let truck = match sc.vehicle.axles.len() {
+            2 => "the two-axle half-car".to_string(),
+            k => format!("the {k}-axle truck on one tire per axle"),
+        };
         match bumpsweep::run_scenario(&one, "<single girder>", false) {
             Ok((_, r)) => println!(
-                "single girder ({pick}, half-car, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
+                "single girder ({pick}, {truck}, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
                  — the deck gives {:.1} kN·m, {:.1} kN·m, {:.6} s for girder {}{}",
                 r.peak_moment.value / 1e3,
                 r.static_moment / 1e3,
@@ -750,13 +778,16 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
         );
         return Err(Interrupted);
     }
-    let failed: u64 = rep.failures.values().sum();
+    let failed = rep.failures.total();
     if failed > 0 {
-        eprintln!("failed      {failed} scenario(s):");
-        let mut by: Vec<_> = rep.failures.iter().collect();
-        by.sort_by(|a, b| b.1.cmp(a.1));
-        for (msg, n) in by.iter().take(10) {
+        // By kind (numbers masked, their ranges shown), the ten largest.
+        eprintln!("failed      {failed} scenario(s), {} kind(s) of failure:", rep.failures.kinds());
+        let (lines, more, in_more) = rep.failures.summary(10);
+        for (n, msg) in lines {
             eprintln!("  {n:>8} × {msg}");
+        }
+        if more > 0 {
+            eprintln!("  … and {more} more kind(s) ({in_more} scenario(s)); every row's message is in `status`");
         }
         return Err(Failed(failed));
     }
