@@ -113,6 +113,15 @@ enum Command {
         #[arg(long)]
         by: Option<String>,
     },
+    /// What a run directory holds: per shard complete / interrupted / running / missing, scenarios done
+    /// and expected, failures by kind, whether the dataset is complete, and the commands that finish it.
+    Status {
+        /// A `run` (or `limit`) output directory.
+        dir: PathBuf,
+        /// Print one JSON object (top-level boolean `complete`, per-shard details) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Find the limit (and minimum useful) obstacle height of every configuration; writes DIR/limits.parquet.
     Limit {
         /// Sweep file (TOML) with a [limit] table.
@@ -201,6 +210,7 @@ fn main() -> ExitCode {
             limits(&sweep, &out, threads, strict, limit_progress::Mode { resume, force })
         }
         Command::Report { dir, out, by } => report(&dir, out, by.as_deref()),
+        Command::Status { dir, json } => status(&dir, json),
         Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
     match res {
@@ -908,6 +918,17 @@ fn limits(
         if earlier > 0 { format!(", {earlier} kept from an interrupted run") } else { String::new() },
         file.display()
     );
+    Ok(())
+}
+
+/// Prints the status of a run directory; exit 0 whether or not it is complete.
+fn status(dir: &std::path::Path, json: bool) -> Result<(), Failure> {
+    let st = bumpsweep::sweep::status::status(dir)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&st).expect("status serialises"));
+    } else {
+        print!("{}", st.text());
+    }
     Ok(())
 }
 

@@ -10,6 +10,7 @@
 pub mod limit;
 pub mod limit_progress;
 pub mod run;
+pub mod status;
 
 use crate::error::InputError;
 use crate::scenario::{get_dotted, set_dotted, Scenario};

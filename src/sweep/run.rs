@@ -275,13 +275,17 @@ pub const EXIT_INTERRUPTED: u8 = 75;
 
 /// The scenario ids of shard `(k, n)`: whole groups `[⌊(k−1)G/n⌋, ⌊kG/n⌋)`.
 pub fn shard_range(sweep: &Sweep, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
-    let g = sweep.groups() as u128;
+    plan_shard_range(sweep.groups(), sweep.group_len(), shard)
+}
+
+/// [`shard_range`] of a plan of `groups` groups of `group_len` scenarios.
+pub(crate) fn plan_shard_range(groups: u64, group_len: u64, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
+    let g = groups as u128;
     let (a, b) = match shard {
         None => (0, g),
         Some((k, n)) => ((k as u128 - 1) * g / n as u128, k as u128 * g / n as u128),
     };
-    let gl = sweep.group_len();
-    (a as u64) * gl..(b as u64) * gl
+    (a as u64) * group_len..(b as u64) * group_len
 }
 
 /// Parses `K/N`.
@@ -325,7 +329,7 @@ fn part_name(r: &std::ops::Range<u64>) -> String {
 }
 
 /// The id range of a part's file name.
-fn parse_part_name(name: &str) -> Option<std::ops::Range<u64>> {
+pub(crate) fn parse_part_name(name: &str) -> Option<std::ops::Range<u64>> {
     let (a, b) = name.strip_prefix("part-")?.strip_suffix(".parquet")?.split_once('-')?;
     let (a, b): (u64, u64) = (a.parse().ok()?, b.parse().ok()?);
     (a < b).then_some(a..b)
@@ -374,14 +378,14 @@ fn units_of(sweep: &Sweep, r: &std::ops::Range<u64>) -> Vec<(u64, std::ops::Rang
     out
 }
 
-fn shard_dir(shard: Option<(u64, u64)>) -> String {
+pub(crate) fn shard_dir(shard: Option<(u64, u64)>) -> String {
     match shard {
         Some((k, n)) => format!("shard={k}-of-{n}"),
         None => String::new(),
     }
 }
 
-fn manifest_path(out: &Path, shard: Option<(u64, u64)>) -> PathBuf {
+pub(crate) fn manifest_path(out: &Path, shard: Option<(u64, u64)>) -> PathBuf {
     match shard {
         Some((k, n)) => out.join(format!("manifest.shard={k}-of-{n}.json")),
         None => out.join("manifest.json"),
@@ -934,10 +938,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
 /// the returned file lives: a second writer of the same shard is refused,
 /// and a crashed holder's lock dies with it, so `--resume` is never blocked.
 fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::fs::File> {
-    let path = match shard {
-        Some((k, n)) => out.join(format!(".lock.shard={k}-of-{n}")),
-        None => out.join(".lock"),
-    };
+    let path = lock_path(out, shard);
     let mut f = std::fs::OpenOptions::new()
         .create(true)
         .truncate(false)
@@ -972,4 +973,12 @@ fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::
         let _ = write!(f, "{}", std::process::id());
     }
     Ok(f)
+}
+
+/// The lock file of a shard: `DIR/.lock.shard=K-of-N`, or `DIR/.lock` unsharded.
+pub(crate) fn lock_path(out: &Path, shard: Option<(u64, u64)>) -> PathBuf {
+    match shard {
+        Some((k, n)) => out.join(format!(".lock.shard={k}-of-{n}")),
+        None => out.join(".lock"),
+    }
 }

@@ -1,0 +1,1076 @@
+//! `bumpsweep status DIR`: what a run directory holds and what is left to do.
+//!
+//! A run directory is written by `bumpsweep run` (one process, or one per
+//! shard: `--shard K/N`, a SLURM array, a Kubernetes Indexed Job). For every
+//! shard this reads its manifest (`DIR/manifest[.shard=K-of-N].json`), the
+//! footers of its parts (`DIR/summary/[shard=K-of-N/]part-*.parquet`: row
+//! count, scenario-id statistics, the sweep hash in the key-value metadata)
+//! and tries its lock (`DIR/.lock[.shard=K-of-N]`) without blocking, and
+//! says whether the shard is
+//!
+//! - **complete**: every scenario of its share is in a complete part;
+//! - **running**: a live process holds its lock right now;
+//! - **interrupted**: some scenarios are missing and nobody is writing —
+//!   stopped by a signal (the manifest says `interrupted`), or killed (the
+//!   manifest still says `running`, but no process holds the lock);
+//! - **missing**: one of the N shards with neither a manifest nor parts.
+//!
+//! Failed scenarios (`status` ≠ "ok") are counted by *kind*
+//! ([`failure_kind`]: the message with its numbers taken out); the status
+//! column is read only from the row groups whose statistics do not already
+//! say "all ok". The dataset is complete when every shard of one layout is
+//! complete and every scenario id of the plan is present exactly once; the
+//! report then names the command that finishes each unfinished shard.
+
+use super::run::{lock_path, manifest_path, parse_part_name, plan_shard_range, shard_dir, sweep_hash};
+use super::Sweep;
+use crate::error::{InputError, Result};
+use serde::Serialize;
+use std::collections::{BTreeMap, BTreeSet};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+/// What a shard is doing, as far as the directory and its lock tell.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum State {
+    /// Every scenario of the shard's share is in a complete part.
+    Complete,
+    /// Scenarios are missing and no process holds the shard's lock.
+    Interrupted,
+    /// A live process holds the shard's lock now.
+    Running,
+    /// One of the N shards with no manifest and no parts.
+    Missing,
+}
+
+impl State {
+    /// The state as the report prints it.
+    pub fn name(self) -> &'static str {
+        match self {
+            State::Complete => "complete",
+            State::Interrupted => "interrupted",
+            State::Running => "running",
+            State::Missing => "missing",
+        }
+    }
+}
+
+/// One shard of a run directory (or the whole of an unsharded run).
+#[derive(Debug, Clone, Serialize)]
+pub struct ShardStatus {
+    /// `"K/N"`, or null for an unsharded run.
+    pub shard: Option<String>,
+    /// Complete, interrupted, running or missing.
+    pub state: State,
+    /// Why, in words (e.g. "killed: …").
+    pub reason: String,
+    /// The manifest's `state` field as written (`running`, `complete`, `interrupted`), if there is a manifest.
+    pub manifest_state: Option<String>,
+    /// Process id of the lock holder (running), or of the last writer as its lock file names it (interrupted).
+    pub pid: Option<u32>,
+    /// Scenarios in this shard's share of the plan (null when the plan is unknown).
+    pub scenarios_expected: Option<u64>,
+    /// Scenarios of the share in complete parts of this sweep.
+    pub scenarios_done: u64,
+    /// Of those, scenarios whose `status` is not "ok".
+    pub scenarios_failed: u64,
+    /// Complete parts of this sweep counted.
+    pub parts: usize,
+    /// Parts written by a different sweep (another sweep hash): not counted.
+    pub foreign_parts: Vec<String>,
+    /// Parts that cannot be read, hold the wrong number of rows, or lack
+    /// their girders/histories companion (redone by `--resume`): not counted.
+    pub bad_parts: Vec<String>,
+    /// Hidden temporary parts (`.part-*.tmp`): a killed writer's leftovers
+    /// (removed by the next run of the shard), or the part being written now.
+    pub temporary_parts: Vec<String>,
+    /// The command that finishes this shard (null when complete or running).
+    pub command: Option<String>,
+}
+
+/// Failed scenarios of one kind.
+#[derive(Debug, Clone, Serialize)]
+pub struct FailureKind {
+    /// The message with its numbers replaced by `#` (see [`failure_kind`]).
+    pub kind: String,
+    /// Scenarios of this kind.
+    pub count: u64,
+    /// The first message of this kind found, verbatim.
+    pub example: String,
+}
+
+/// Failed scenarios by kind, the largest kinds first.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct Failures {
+    /// Scenarios whose `status` is not "ok".
+    pub total: u64,
+    /// The largest kinds (at most [`MAX_KINDS`]).
+    pub kinds: Vec<FailureKind>,
+    /// Kinds left out of `kinds`.
+    pub more_kinds: u64,
+    /// Scenarios of the kinds left out.
+    pub more_scenarios: u64,
+}
+
+/// Kinds kept in [`Failures::kinds`] (the text report prints fewer).
+pub const MAX_KINDS: usize = 50;
+
+/// A `limits.parquet` found in the directory (written by `bumpsweep limit`).
+#[derive(Debug, Clone, Serialize)]
+pub struct LimitsFile {
+    /// Its path.
+    pub file: String,
+    /// Rows: one per configuration.
+    pub configurations: u64,
+    /// Configurations of the plan, when the sweep is known.
+    pub configurations_expected: Option<u64>,
+    /// The sweep hash in its metadata.
+    pub sweep_hash: Option<String>,
+}
+
+/// Everything `bumpsweep status` reports about a run directory.
+#[derive(Debug, Clone, Serialize)]
+pub struct RunStatus {
+    /// Whether the dataset is complete as a whole: one layout, every shard
+    /// complete, every scenario id of the plan present exactly once, no
+    /// parts of another sweep. For a directory holding only
+    /// `limits.parquet`: one row per configuration.
+    pub complete: bool,
+    /// The directory, as given.
+    pub dir: String,
+    /// The sweep file named in the manifests.
+    pub sweep_file: Option<String>,
+    /// The sweep file as found from here (for the commands), if found.
+    pub sweep_file_found: Option<String>,
+    /// The sweep hash of the results (the manifests' majority).
+    pub sweep_hash: Option<String>,
+    /// Whether the sweep file now has another meaning than the results (`run --resume` refuses it then).
+    pub sweep_file_changed: bool,
+    /// Shard count N of the layout, or null for an unsharded run (or none).
+    pub shard_count: Option<u64>,
+    /// Scenarios in the plan (null when unknown).
+    pub scenarios_expected: Option<u64>,
+    /// Configurations (groups of heights) in the plan.
+    pub configurations: Option<u64>,
+    /// Distinct scenario ids in complete parts of this sweep.
+    pub scenarios_done: u64,
+    /// Scenarios found in more than one part.
+    pub duplicate_scenarios: u64,
+    /// Scenario ids of the plan in no complete part (null when the plan is unknown).
+    pub missing_scenarios: Option<u64>,
+    /// Per shard, in shard order.
+    pub shards: Vec<ShardStatus>,
+    /// Failed scenarios by kind.
+    pub failures: Failures,
+    /// The commands that finish the dataset, one per unfinished shard.
+    pub commands: Vec<String>,
+    /// `DIR/limits.parquet`, if present.
+    pub limits: Option<LimitsFile>,
+    /// Anything else worth knowing (mixed layouts, another version, …).
+    pub notes: Vec<String>,
+}
+
+/// The kind of a failure message: every number (`12`, `-0.5`, `1.2e-3`,
+/// `0b101`, `NaN`, `inf`) replaced by `#`, so that "non-physical state at t
+/// = 0.412 s: body pitch 21.3° over 20°" and the same at 0.57 s are one
+/// kind. Digits inside words (`f1`, `axle_2`) are kept.
+pub fn failure_kind(msg: &str) -> String {
+    let c: Vec<char> = msg.chars().collect();
+    let word = |i: usize| i < c.len() && (c[i].is_alphanumeric() || c[i] == '_');
+    let digit = |i: usize| i < c.len() && c[i].is_ascii_digit();
+    let mut out = String::with_capacity(msg.len());
+    let mut i = 0;
+    while i < c.len() {
+        let after_word = i > 0 && word(i - 1);
+        // A sign or a leading point belongs to the number when a digit follows.
+        let signed = matches!(c[i], '-' | '+' | '−') && !after_word && (digit(i + 1) || (c.get(i + 1) == Some(&'.') && digit(i + 2)));
+        let starts = !after_word && (digit(i) || signed || (c[i] == '.' && digit(i + 1)));
+        if starts {
+            let mut j = i + usize::from(signed);
+            if c.get(j) == Some(&'0') && matches!(c.get(j + 1), Some('b' | 'x' | 'o')) && c.get(j + 2).is_some_and(|x| x.is_ascii_hexdigit()) {
+                j += 2;
+                while c.get(j).is_some_and(|x| x.is_ascii_hexdigit()) {
+                    j += 1;
+                }
+            } else {
+                while digit(j) || (c.get(j) == Some(&'.') && digit(j + 1)) {
+                    j += 1;
+                }
+                if matches!(c.get(j), Some('e' | 'E')) {
+                    let k = j + 1 + usize::from(matches!(c.get(j + 1), Some('-' | '+')));
+                    if digit(k) {
+                        j = k;
+                        while digit(j) {
+                            j += 1;
+                        }
+                    }
+                }
+            }
+            if !word(j) {
+                out.push('#');
+                i = j;
+                continue;
+            }
+        }
+        // NaN and inf as whole words.
+        let special = ["NaN", "inf"]
+            .into_iter()
+            .find(|w| !after_word && c[i..].iter().take(w.len()).copied().eq(w.chars()) && !word(i + w.len()));
+        if let Some(w) = special {
+            out.push('#');
+            i += w.len();
+            continue;
+        }
+        out.push(c[i]);
+        i += 1;
+    }
+    out
+}
+
+/// `shard=K-of-N` → (K, N).
+fn parse_tag(s: &str) -> Option<(u64, u64)> {
+    let (k, n) = s.strip_prefix("shard=")?.split_once("-of-")?;
+    let (k, n): (u64, u64) = (k.parse().ok()?, n.parse().ok()?);
+    (k >= 1 && k <= n).then_some((k, n))
+}
+
+/// The plan: scenarios and groups (configurations).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Plan {
+    scenarios: u64,
+    groups: u64,
+}
+
+impl Plan {
+    fn from_strings(scenarios: Option<&str>, groups: Option<&str>) -> Option<Self> {
+        let p = Plan { scenarios: scenarios?.parse().ok()?, groups: groups?.parse().ok()? };
+        (p.groups > 0 && p.scenarios % p.groups == 0).then_some(p)
+    }
+
+    fn range(&self, shard: Option<(u64, u64)>) -> Range<u64> {
+        plan_shard_range(self.groups, self.scenarios / self.groups, shard)
+    }
+}
+
+/// What a manifest says.
+#[derive(Debug, Clone)]
+struct Manifest {
+    name: String,
+    shard: Option<(u64, u64)>,
+    state: Option<String>,
+    sweep_hash: Option<String>,
+    sweep_file: Option<String>,
+    plan: Option<Plan>,
+    histories: bool,
+    version: Option<String>,
+}
+
+/// What a part's footer says.
+#[derive(Debug, Clone)]
+struct Part {
+    name: String,
+    path: PathBuf,
+    range: Range<u64>,
+    /// Rows, if the footer could be read.
+    rows: Option<u64>,
+    /// scenario_id min and max from the statistics, when present.
+    ids: Option<(u64, u64)>,
+    sweep_hash: Option<String>,
+    sweep_file: Option<String>,
+    plan: Option<Plan>,
+    /// Row groups whose `status` statistics do not prove "all ok".
+    suspect_row_groups: Vec<usize>,
+}
+
+fn read_part(path: &Path, name: &str, range: Range<u64>) -> Part {
+    use parquet::file::reader::FileReader;
+    use parquet::file::statistics::Statistics;
+    let mut part = Part {
+        name: name.to_string(),
+        path: path.to_path_buf(),
+        range,
+        rows: None,
+        ids: None,
+        sweep_hash: None,
+        sweep_file: None,
+        plan: None,
+        suspect_row_groups: Vec::new(),
+    };
+    let Ok(f) = std::fs::File::open(path) else { return part };
+    let Ok(r) = parquet::file::serialized_reader::SerializedFileReader::new(f) else { return part };
+    let md = r.metadata();
+    let fm = md.file_metadata();
+    part.rows = u64::try_from(fm.num_rows()).ok();
+    let kv: BTreeMap<&str, &str> = fm
+        .key_value_metadata()
+        .map(|v| v.iter().filter_map(|k| Some((k.key.as_str(), k.value.as_deref()?))).collect())
+        .unwrap_or_default();
+    part.sweep_hash = kv.get("sweep_hash").map(|s| s.to_string());
+    part.sweep_file = kv.get("sweep_file").map(|s| s.to_string());
+    part.plan = Plan::from_strings(kv.get("plan_scenarios").copied(), kv.get("plan_groups").copied());
+    let schema = fm.schema_descr();
+    let col = |n: &str| (0..schema.num_columns()).find(|&i| schema.column(i).name() == n);
+    let (id_col, status_col) = (col("scenario_id"), col("status"));
+    let mut lo = u64::MAX;
+    let mut hi = 0;
+    let mut ids_known = id_col.is_some() && md.num_row_groups() > 0;
+    for (g, rg) in md.row_groups().iter().enumerate() {
+        if let Some(i) = id_col {
+            match rg.column(i).statistics() {
+                Some(Statistics::Int64(s)) if s.min_opt().is_some() && s.max_opt().is_some() => {
+                    lo = lo.min(*s.min_opt().unwrap_or(&0) as u64);
+                    hi = hi.max(*s.max_opt().unwrap_or(&0) as u64);
+                }
+                _ => ids_known = false,
+            }
+        }
+        let all_ok = status_col.is_some_and(|i| match rg.column(i).statistics() {
+            Some(s) => s.min_bytes_opt() == Some(b"ok".as_slice()) && s.max_bytes_opt() == Some(b"ok".as_slice()),
+            None => false,
+        });
+        if !all_ok {
+            part.suspect_row_groups.push(g);
+        }
+    }
+    if ids_known {
+        part.ids = Some((lo, hi));
+    }
+    part
+}
+
+/// The `status` values that are not "ok" in the given row groups of a part.
+fn failed_statuses(part: &Part) -> std::result::Result<Vec<(u64, String)>, String> {
+    use arrow_array::{Array, StringArray, UInt64Array};
+    use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+    use parquet::arrow::ProjectionMask;
+    if part.suspect_row_groups.is_empty() {
+        return Ok(Vec::new());
+    }
+    let err = |e: &dyn std::fmt::Display| format!("{}: {e}", part.path.display());
+    let f = std::fs::File::open(&part.path).map_err(|e| err(&e))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| err(&e))?;
+    let mask = ProjectionMask::columns(b.parquet_schema(), ["scenario_id", "status"]);
+    let r = b.with_projection(mask).with_row_groups(part.suspect_row_groups.clone()).build().map_err(|e| err(&e))?;
+    let mut out = Vec::new();
+    for batch in r {
+        let batch = batch.map_err(|e| err(&e))?;
+        let ids = batch.column_by_name("scenario_id").and_then(|c| c.as_any().downcast_ref::<UInt64Array>().cloned());
+        let st = batch.column_by_name("status").and_then(|c| c.as_any().downcast_ref::<StringArray>().cloned());
+        let (Some(ids), Some(st)) = (ids, st) else { return Err(err(&"no scenario_id or status column")) };
+        for i in 0..batch.num_rows() {
+            if !st.is_null(i) && st.value(i) != "ok" {
+                out.push((ids.value(i), st.value(i).to_string()));
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Whether a shard's lock is held by a live process now.
+#[derive(Debug, Clone, PartialEq, Eq)]
+enum Lock {
+    /// No lock file: no run of this shard ever started here.
+    NoFile,
+    /// Nobody holds it; the pid the last holder wrote, if any.
+    Free(Option<u32>),
+    /// A live process holds it.
+    Held(Option<u32>),
+}
+
+/// Tries the lock without blocking, as a shared lock (so that two `status`
+/// never see each other), and lets it go at once.
+fn try_lock(path: &Path) -> Lock {
+    let Ok(mut f) = std::fs::File::open(path) else { return Lock::NoFile };
+    let pid = {
+        use std::io::Read;
+        let mut s = String::new();
+        let _ = f.read_to_string(&mut s);
+        s.trim().parse::<u32>().ok()
+    };
+    #[cfg(unix)]
+    {
+        use std::os::unix::io::AsRawFd;
+        // SAFETY: flock on a descriptor this function owns; no memory is shared.
+        let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_SH | libc::LOCK_NB) };
+        if rc != 0 {
+            return Lock::Held(pid);
+        }
+        // SAFETY: as above; closing the file would release it too.
+        unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_UN) };
+    }
+    Lock::Free(pid)
+}
+
+/// Quotes a path for a POSIX shell when it needs it.
+fn shell_word(s: &str) -> String {
+    let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// The files of one shard's data directories.
+#[derive(Debug, Default)]
+struct ShardFiles {
+    parts: Vec<Part>,
+    strange: Vec<String>,
+    temporary: Vec<String>,
+}
+
+fn list_dir(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .map(|rd| rd.flatten().map(|e| e.file_name().to_string_lossy().to_string()).collect())
+        .unwrap_or_default();
+    v.sort();
+    v
+}
+
+fn shard_files(out: &Path, shard: Option<(u64, u64)>) -> ShardFiles {
+    let sd = shard_dir(shard);
+    let sum = out.join("summary").join(&sd);
+    let mut files = ShardFiles::default();
+    for n in list_dir(&sum) {
+        let p = sum.join(&n);
+        if n.starts_with(".part-") && n.ends_with(".tmp") {
+            files.temporary.push(format!("summary/{}", Path::new(&sd).join(&n).display()));
+        } else if n.starts_with("part-") && n.ends_with(".parquet") && p.is_file() {
+            match parse_part_name(&n) {
+                Some(r) => files.parts.push(read_part(&p, &n, r)),
+                None => files.strange.push(n),
+            }
+        }
+    }
+    for sub in ["girders", "histories"] {
+        for n in list_dir(&out.join(sub).join(&sd)) {
+            if n.starts_with(".part-") && n.ends_with(".tmp") {
+                files.temporary.push(format!("{sub}/{}", Path::new(&sd).join(&n).display()));
+            }
+        }
+    }
+    files
+}
+
+fn read_manifest(path: &Path, name: &str, shard: Option<(u64, u64)>) -> std::result::Result<Manifest, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
+    let m: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+    let s = |k: &str| m[k].as_str().map(str::to_string);
+    Ok(Manifest {
+        name: name.to_string(),
+        shard,
+        state: s("state"),
+        sweep_hash: s("sweep_hash"),
+        sweep_file: s("sweep_file"),
+        plan: Plan::from_strings(m["plan_scenarios"].as_str(), m["plan_groups"].as_str()),
+        histories: m["histories"].as_bool().unwrap_or(false),
+        version: s("bumpsweep_version"),
+    })
+}
+
+/// Finds the sweep file a manifest names: as written (relative to here),
+/// else relative to each parent of DIR (a run started from the directory
+/// above `--out`). Prefers a candidate with the results' sweep hash; with
+/// the loaded sweep when one is found.
+fn find_sweep(named: &str, dir: &Path, hash: Option<&str>) -> Option<(String, Sweep)> {
+    let named_path = Path::new(named);
+    let mut cands: Vec<PathBuf> = vec![named_path.to_path_buf()];
+    if named_path.is_relative() {
+        for a in dir.ancestors().skip(1) {
+            cands.push(a.join(named_path));
+        }
+        if let Ok(abs) = dir.canonicalize() {
+            for a in abs.ancestors().skip(1) {
+                cands.push(a.join(named_path));
+            }
+        }
+    }
+    let mut seen = BTreeSet::new();
+    let mut first: Option<(String, Sweep)> = None;
+    for c in cands {
+        if !c.is_file() || !seen.insert(c.canonicalize().unwrap_or(c.clone())) {
+            continue;
+        }
+        let Ok(sw) = Sweep::from_file(&c) else { continue };
+        let shown = c.display().to_string();
+        if hash.is_none_or(|h| sweep_hash(&sw) == h) {
+            return Some((shown, sw));
+        }
+        if first.is_none() {
+            first = Some((shown, sw));
+        }
+    }
+    first
+}
+
+/// The most frequent value (ties: the first seen).
+fn majority<'a>(items: impl IntoIterator<Item = &'a str>) -> Option<String> {
+    let mut counts: Vec<(&str, usize)> = Vec::new();
+    for x in items {
+        match counts.iter_mut().find(|(y, _)| *y == x) {
+            Some((_, n)) => *n += 1,
+            None => counts.push((x, 1)),
+        }
+    }
+    let best = counts.iter().map(|(_, n)| *n).max()?;
+    counts.into_iter().find(|(_, n)| *n == best).map(|(x, _)| x.to_string())
+}
+
+fn say_layout(n: Option<u64>) -> String {
+    n.map_or("an unsharded run".to_string(), |n| format!("{n} shards"))
+}
+
+/// Reads the run directory `dir` and says, per shard, what is done and
+/// what is left; an error only when `dir` is not a run directory.
+pub fn status(dir: &Path) -> Result<RunStatus> {
+    let shown = dir.display().to_string();
+    let not_run = |why: String| -> crate::error::Error {
+        InputError::new(&shown, "", format!("not a bumpsweep run directory: {why}")).into()
+    };
+    if !dir.is_dir() {
+        return Err(not_run(if dir.exists() { "not a directory".into() } else { "no such directory".into() }));
+    }
+    let mut notes = Vec::new();
+    // What the top level holds.
+    let mut manifests: Vec<Manifest> = Vec::new();
+    let mut held_layouts: BTreeSet<Option<u64>> = BTreeSet::new();
+    let mut manifest_files = 0;
+    for n in list_dir(dir) {
+        let shard = if n == "manifest.json" {
+            Some(None)
+        } else {
+            n.strip_prefix("manifest.").and_then(|r| r.strip_suffix(".json")).and_then(parse_tag).map(Some)
+        };
+        if let Some(shard) = shard {
+            manifest_files += 1;
+            match read_manifest(&dir.join(&n), &n, shard) {
+                Ok(m) => manifests.push(m),
+                Err(e) => notes.push(format!("{n} cannot be read ({e}): its shard is judged by its parts alone")),
+            }
+            continue;
+        }
+        let lock_shard = if n == ".lock" {
+            Some(None)
+        } else {
+            n.strip_prefix(".lock.").and_then(parse_tag).map(Some)
+        };
+        if let Some(s) = lock_shard {
+            if matches!(try_lock(&dir.join(&n)), Lock::Held(_)) {
+                held_layouts.insert(s.map(|(_, n)| n));
+            }
+        }
+    }
+    let summary = dir.join("summary");
+    let limits_path = dir.join("limits.parquet");
+    let has_summary = summary.is_dir();
+    if manifest_files == 0 && !has_summary && !limits_path.is_file() {
+        return Err(not_run(
+            "no manifest*.json, summary/ or limits.parquet in it (give the --out directory of `bumpsweep run` or `bumpsweep limit`)"
+                .into(),
+        ));
+    }
+    // Layouts: the shard counts the manifests, the summary's shard
+    // directories, its unsharded parts and the held locks speak of.
+    let mut layouts: BTreeSet<Option<u64>> = manifests.iter().map(|m| m.shard.map(|(_, n)| n)).collect();
+    layouts.extend(held_layouts);
+    let mut unsharded_parts = false;
+    for n in list_dir(&summary) {
+        if let Some((_, k)) = parse_tag(&n) {
+            if summary.join(&n).is_dir() && !list_dir(&summary.join(&n)).is_empty() {
+                layouts.insert(Some(k));
+            }
+        } else if n.starts_with("part-") || (n.starts_with(".part-") && n.ends_with(".tmp")) {
+            unsharded_parts = true;
+        }
+    }
+    if unsharded_parts {
+        layouts.insert(None);
+    }
+    if layouts.is_empty() && has_summary {
+        layouts.insert(None); // a run that died before its manifest
+    }
+    if layouts.len() > 1 {
+        let all: Vec<String> = layouts.iter().map(|n| say_layout(*n)).collect();
+        notes.push(format!(
+            "{shown} mixes the results of {}: their union would repeat scenarios (`run` refuses to add to it); \
+             keep one layout, or use another --out",
+            all.join(" and ")
+        ));
+    }
+    // The shards of every layout and their files.
+    let mut shard_keys: Vec<Option<(u64, u64)>> = Vec::new();
+    for l in &layouts {
+        match l {
+            None => shard_keys.push(None),
+            Some(n) => shard_keys.extend((1..=*n).map(|k| Some((k, *n)))),
+        }
+    }
+    let files: Vec<ShardFiles> = shard_keys.iter().map(|s| shard_files(dir, *s)).collect();
+    // The results' sweep: the manifests' majority hash, else the parts'.
+    let limits = limits_path.is_file().then(|| read_part(&limits_path, "limits.parquet", 0..1));
+    let sweep_hash_ref = majority(manifests.iter().filter_map(|m| m.sweep_hash.as_deref()))
+        .or_else(|| majority(files.iter().flat_map(|f| f.parts.iter()).filter_map(|p| p.sweep_hash.as_deref())))
+        .or_else(|| limits.as_ref().and_then(|l| l.sweep_hash.clone()));
+    let same = |h: Option<&str>| h.is_none() || sweep_hash_ref.is_none() || h == sweep_hash_ref.as_deref();
+    for m in manifests.iter().filter(|m| !same(m.sweep_hash.as_deref())) {
+        notes.push(format!(
+            "{} is of a different sweep (hash {}, the others' {}): its shard's results do not belong to this dataset",
+            m.name,
+            m.sweep_hash.as_deref().unwrap_or("?"),
+            sweep_hash_ref.as_deref().unwrap_or("?")
+        ));
+    }
+    let version = env!("CARGO_PKG_VERSION");
+    if let Some(v) = manifests.iter().filter_map(|m| m.version.as_deref()).find(|v| *v != version) {
+        notes.push(format!(
+            "written by bumpsweep {v}; this is {version}: `run --resume` with this version refuses to add to it"
+        ));
+    }
+    let sweep_file = manifests
+        .iter()
+        .filter(|m| same(m.sweep_hash.as_deref()))
+        .find_map(|m| m.sweep_file.clone())
+        .or_else(|| files.iter().flat_map(|f| f.parts.iter()).find_map(|p| p.sweep_file.clone()))
+        .or_else(|| limits.as_ref().and_then(|l| l.sweep_file.clone()));
+    let found = sweep_file.as_deref().and_then(|f| find_sweep(f, dir, sweep_hash_ref.as_deref()));
+    let mut sweep_file_changed = false;
+    if let Some((path, sw)) = &found {
+        if sweep_hash_ref.as_deref().is_some_and(|h| h != sweep_hash(sw)) {
+            sweep_file_changed = true;
+            notes.push(format!(
+                "{path} has changed since the run (sweep hash {} now, {} in the results): `run --resume` refuses it; \
+                 restore the file as it was, or start afresh in another --out",
+                sweep_hash(sw),
+                sweep_hash_ref.as_deref().unwrap_or("?")
+            ));
+        }
+    } else if let Some(f) = &sweep_file {
+        notes.push(format!(
+            "the sweep file {f} is not found from here (nor beside {shown}): the commands below name it as the run \
+             did; run them from the directory the run was started in"
+        ));
+    }
+    // The plan: the manifests', else the parts', else the sweep file's.
+    let plan = manifests
+        .iter()
+        .filter(|m| same(m.sweep_hash.as_deref()))
+        .find_map(|m| m.plan)
+        .or_else(|| files.iter().flat_map(|f| f.parts.iter()).filter(|p| same(p.sweep_hash.as_deref())).find_map(|p| p.plan))
+        .or_else(|| {
+            found
+                .as_ref()
+                .filter(|_| !sweep_file_changed)
+                .map(|(_, s)| Plan { scenarios: s.len(), groups: s.groups() })
+        });
+    let histories = manifests.iter().any(|m| m.histories && same(m.sweep_hash.as_deref()));
+    let sweep_word =
+        shell_word(found.as_ref().map(|(p, _)| p.as_str()).or(sweep_file.as_deref()).unwrap_or("SWEEP.toml"));
+    let command = |shard: Option<(u64, u64)>| {
+        format!(
+            "bumpsweep run {sweep_word} --out {}{}{} --resume",
+            shell_word(&shown),
+            shard.map_or(String::new(), |(k, n)| format!(" --shard {k}/{n}")),
+            if histories { " --histories" } else { "" }
+        )
+    };
+    // Per shard.
+    let mut shards = Vec::new();
+    let mut counted: Vec<Range<u64>> = Vec::new();
+    let mut failures_by_kind: BTreeMap<String, (u64, String)> = BTreeMap::new();
+    let mut total_failed = 0;
+    for (shard, f) in shard_keys.iter().zip(files) {
+        let sd = shard_dir(*shard);
+        let m = manifests.iter().find(|m| dir.join(&m.name) == manifest_path(dir, *shard));
+        let lock = try_lock(&lock_path(dir, *shard));
+        let range = plan.map(|p| p.range(*shard));
+        let space = dir.join("girders").join(&sd).is_dir();
+        let hist = m.is_some_and(|m| m.histories);
+        let mut st = ShardStatus {
+            shard: shard.map(|(k, n)| format!("{k}/{n}")),
+            state: State::Missing,
+            reason: String::new(),
+            manifest_state: m.and_then(|m| m.state.clone()),
+            pid: None,
+            scenarios_expected: range.as_ref().map(|r| r.end - r.start),
+            scenarios_done: 0,
+            scenarios_failed: 0,
+            parts: 0,
+            foreign_parts: Vec::new(),
+            bad_parts: f.strange.clone(),
+            temporary_parts: f.temporary.clone(),
+            command: None,
+        };
+        let mut mine: Vec<Range<u64>> = Vec::new();
+        for p in &f.parts {
+            let len = p.range.end - p.range.start;
+            if !same(p.sweep_hash.as_deref()) {
+                st.foreign_parts.push(format!("{} (sweep hash {})", p.name, p.sweep_hash.as_deref().unwrap_or("?")));
+                continue;
+            }
+            let ids_ok = p.ids.is_none_or(|(a, b)| a == p.range.start && b + 1 == p.range.end);
+            let companions_ok = (!space || dir.join("girders").join(&sd).join(&p.name).is_file())
+                && (!hist || dir.join("histories").join(&sd).join(&p.name).is_file());
+            if p.rows != Some(len) || !ids_ok {
+                st.bad_parts.push(format!(
+                    "{} ({})",
+                    p.name,
+                    match p.rows {
+                        None => "unreadable".to_string(),
+                        Some(r) if r != len => format!("{r} rows, its name says {len}"),
+                        Some(_) => "its scenario ids do not match its name".to_string(),
+                    }
+                ));
+                continue;
+            }
+            if !companions_ok {
+                st.bad_parts.push(format!("{} (its girders/ or histories/ part is missing)", p.name));
+                continue;
+            }
+            st.parts += 1;
+            mine.push(p.range.clone());
+            counted.push(p.range.clone());
+            match failed_statuses(p) {
+                Ok(fails) => {
+                    for (id, msg) in fails {
+                        if range.as_ref().is_none_or(|r| r.contains(&id)) {
+                            st.scenarios_failed += 1;
+                        }
+                        total_failed += 1;
+                        let e = failures_by_kind.entry(failure_kind(&msg)).or_insert((0, msg));
+                        e.0 += 1;
+                    }
+                }
+                Err(e) => notes.push(format!("status column not read: {e}")),
+            }
+        }
+        st.scenarios_done = match &range {
+            Some(r) => covered(&mine, Some(r)),
+            None => covered(&mine, None),
+        };
+        let outside = covered(&mine, None) - st.scenarios_done;
+        if outside > 0 {
+            notes.push(format!(
+                "{outside} scenario(s) in summary/{sd} lie outside shard {}'s share of the plan",
+                st.shard.as_deref().unwrap_or("1/1")
+            ));
+        }
+        let all_there = st.scenarios_expected.is_some_and(|e| st.scenarios_done == e);
+        let nothing = m.is_none() && f.parts.is_empty() && f.strange.is_empty();
+        let lock_name = lock_path(dir, *shard).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        (st.state, st.reason) = if let Lock::Held(pid) = lock {
+            (
+                State::Running,
+                format!(
+                    "a live process{} holds {lock_name} now",
+                    pid.map_or(String::new(), |p| format!(" (pid {p})"))
+                ),
+            )
+        } else if nothing {
+            (State::Missing, "no manifest and no parts".into())
+        } else if all_there {
+            let why = match m.and_then(|m| m.state.as_deref()) {
+                Some("complete") => "every scenario of its share is in a complete part".to_string(),
+                Some(s) => format!("every scenario of its share is in a complete part (its manifest still says {s:?})"),
+                None => "every scenario of its share is in a complete part (no manifest)".to_string(),
+            };
+            (State::Complete, why)
+        } else {
+            let why = match (m.and_then(|m| m.state.as_deref()), plan.is_some()) {
+                (_, false) => "the plan is unknown (no manifest or part names it)".to_string(),
+                (Some("interrupted"), _) => "stopped by a signal (SIGTERM/SIGINT); its manifest says \"interrupted\"".into(),
+                (Some("running"), _) => "killed: its manifest says \"running\" but no process holds its lock \
+                                         (kill -9, a crash or a lost node)"
+                    .into(),
+                (Some("complete"), _) => "parts are missing although its manifest says \"complete\"".into(),
+                (Some(s), _) => format!("scenarios are missing (manifest state {s:?})"),
+                (None, _) => "parts without a manifest (the run died before writing it, or it was removed)".into(),
+            };
+            (State::Interrupted, why)
+        };
+        // The holder's pid, or the last writer's where it stopped without finishing.
+        st.pid = match (st.state, &lock) {
+            (State::Running | State::Interrupted, Lock::Held(p) | Lock::Free(p)) => *p,
+            _ => None,
+        };
+        if matches!(st.state, State::Interrupted | State::Missing) {
+            st.command = Some(command(*shard));
+        }
+        shards.push(st);
+    }
+    // The dataset as a whole.
+    let scenarios_done = covered(&counted, None);
+    let total_len: u64 = counted.iter().map(|r| r.end - r.start).sum();
+    let duplicate_scenarios = total_len - scenarios_done;
+    let missing_scenarios = plan.map(|p| p.scenarios - covered(&counted, Some(&(0..p.scenarios))));
+    if duplicate_scenarios > 0 {
+        notes.push(format!(
+            "{duplicate_scenarios} scenario(s) are in more than one part: a reader of summary/**/*.parquet sees them twice"
+        ));
+    }
+    let foreign: usize = shards.iter().map(|s| s.foreign_parts.len()).sum();
+    if foreign > 0 {
+        notes.push(format!(
+            "{foreign} part(s) come from a different sweep (another sweep hash than {}): they are not counted, and a \
+             reader of summary/**/*.parquet would mix them in; move them out",
+            sweep_hash_ref.as_deref().unwrap_or("?")
+        ));
+    }
+    let temps: usize = shards.iter().map(|s| s.temporary_parts.len()).sum();
+    if temps > 0 {
+        notes.push(format!(
+            "{temps} hidden temporary part(s) (.part-*.tmp): left by a killed writer (the next run of the shard removes \
+             them; readers never see them), or being written by a running one"
+        ));
+    }
+    let bad: usize = shards.iter().map(|s| s.bad_parts.len()).sum();
+    let mut limits_file = None;
+    if let Some(l) = &limits {
+        let expected = found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| s.groups()).or(plan.map(|p| p.groups));
+        if l.rows.is_none() {
+            notes.push(format!("{} cannot be read", limits_path.display()));
+        }
+        if !same(l.sweep_hash.as_deref()) {
+            notes.push(format!(
+                "limits.parquet is of a different sweep (hash {}) than the run's results ({})",
+                l.sweep_hash.as_deref().unwrap_or("?"),
+                sweep_hash_ref.as_deref().unwrap_or("?")
+            ));
+        }
+        limits_file = Some(LimitsFile {
+            file: limits_path.display().to_string(),
+            configurations: l.rows.unwrap_or(0),
+            configurations_expected: expected,
+            sweep_hash: l.sweep_hash.clone(),
+        });
+    }
+    let complete = if shards.is_empty() {
+        // limits.parquet only: written whole at the end of `limit`.
+        limits_file
+            .as_ref()
+            .is_some_and(|l| l.configurations > 0 && l.configurations_expected.is_none_or(|e| e == l.configurations))
+    } else {
+        layouts.len() == 1
+            && shards.iter().all(|s| s.state == State::Complete)
+            && missing_scenarios == Some(0)
+            && duplicate_scenarios == 0
+            && foreign == 0
+            && bad == 0
+    };
+    if shards.is_empty() {
+        notes.push(format!("{shown} holds limits.parquet only: a `bumpsweep limit` directory, no `run` results"));
+    }
+    let commands = shards.iter().filter_map(|s| s.command.clone()).collect();
+    let mut kinds: Vec<FailureKind> = failures_by_kind
+        .into_iter()
+        .map(|(kind, (count, example))| FailureKind { kind, count, example })
+        .collect();
+    kinds.sort_by(|a, b| b.count.cmp(&a.count).then_with(|| a.kind.cmp(&b.kind)));
+    let rest = kinds.split_off(kinds.len().min(MAX_KINDS));
+    let failures = Failures {
+        total: total_failed,
+        kinds,
+        more_kinds: rest.len() as u64,
+        more_scenarios: rest.iter().map(|k| k.count).sum(),
+    };
+    Ok(RunStatus {
+        complete,
+        dir: shown,
+        sweep_file,
+        sweep_file_found: found.map(|(p, _)| p),
+        sweep_hash: sweep_hash_ref,
+        sweep_file_changed,
+        shard_count: match layouts.iter().collect::<Vec<_>>().as_slice() {
+            [one] => **one,
+            _ => None,
+        },
+        scenarios_expected: plan.map(|p| p.scenarios),
+        configurations: plan.map(|p| p.groups),
+        scenarios_done,
+        duplicate_scenarios,
+        missing_scenarios,
+        shards,
+        failures,
+        commands,
+        limits: limits_file,
+        notes,
+    })
+}
+
+/// Distinct ids in the union of `ranges` (within `within`, if given).
+fn covered(ranges: &[Range<u64>], within: Option<&Range<u64>>) -> u64 {
+    let mut v: Vec<Range<u64>> = ranges
+        .iter()
+        .map(|r| match within {
+            Some(w) => r.start.max(w.start)..r.end.min(w.end),
+            None => r.clone(),
+        })
+        .filter(|r| r.start < r.end)
+        .collect();
+    v.sort_by_key(|r| r.start);
+    let (mut n, mut end) = (0, 0);
+    for r in v {
+        let a = r.start.max(end);
+        if r.end > a {
+            n += r.end - a;
+            end = r.end;
+        }
+    }
+    n
+}
+
+/// Shard numbers as compact ranges: `1-5, 7, 9-12`.
+fn compact(ks: &[u64]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < ks.len() {
+        let mut j = i;
+        while j + 1 < ks.len() && ks[j + 1] == ks[j] + 1 {
+            j += 1;
+        }
+        out.push(if j == i { ks[i].to_string() } else { format!("{}-{}", ks[i], ks[j]) });
+        i = j + 1;
+    }
+    out.join(", ")
+}
+
+/// Kinds of failure the text report lists.
+const SHOWN_KINDS: usize = 8;
+
+impl RunStatus {
+    /// The report in words, as `bumpsweep status DIR` prints it.
+    pub fn text(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let of = |n: Option<u64>| n.map_or("?".to_string(), |n| n.to_string());
+        let _ = writeln!(
+            s,
+            "run         {}  (sweep {}{}; {}{})",
+            self.dir,
+            self.sweep_file.as_deref().unwrap_or("unknown"),
+            self.sweep_hash.as_deref().map_or(String::new(), |h| format!(", hash {h}")),
+            match (self.shards.is_empty(), self.shard_count) {
+                (true, _) => "no run results".to_string(),
+                (false, Some(n)) => format!("{n} shards"),
+                (false, None) if self.shards.len() == 1 => "unsharded".to_string(),
+                (false, None) => "mixed layouts".to_string(),
+            },
+            self.scenarios_expected.map_or(String::new(), |n| format!(
+                ", {n} scenarios in {} configuration(s)",
+                of(self.configurations)
+            )),
+        );
+        // Many complete shards (a big array) on one line; every other shard on its own.
+        let many = self.shards.len() > 12;
+        let done_ks: Vec<u64> = self
+            .shards
+            .iter()
+            .filter(|x| many && x.state == State::Complete)
+            .filter_map(|x| x.shard.as_deref()?.split('/').next()?.parse().ok())
+            .collect();
+        if !done_ks.is_empty() {
+            let n: u64 = self.shards.iter().filter(|x| x.state == State::Complete).map(|x| x.scenarios_done).sum();
+            let _ = writeln!(s, "complete    {} shard(s): {} ({n} scenarios)", done_ks.len(), compact(&done_ks));
+        }
+        for x in &self.shards {
+            if many && x.state == State::Complete {
+                continue;
+            }
+            let label = x.shard.as_ref().map_or("shard".to_string(), |k| format!("shard {k}"));
+            let _ = writeln!(
+                s,
+                "{label:<11} {:<11} {:>8} / {} scenarios{}: {}",
+                x.state.name(),
+                x.scenarios_done,
+                of(x.scenarios_expected),
+                if x.scenarios_failed > 0 { format!(" ({} failed)", x.scenarios_failed) } else { String::new() },
+                x.reason
+            );
+            for p in x.foreign_parts.iter().chain(&x.bad_parts).take(5) {
+                let _ = writeln!(s, "              not counted: {p}");
+            }
+            for t in x.temporary_parts.iter().take(5) {
+                let _ = writeln!(s, "              temporary:   {t}");
+            }
+        }
+        if let Some(l) = &self.limits {
+            let _ = writeln!(
+                s,
+                "limits      {}: {} configuration(s){}",
+                l.file,
+                l.configurations,
+                l.configurations_expected
+                    .filter(|e| *e != l.configurations)
+                    .map_or(String::new(), |e| format!(" of the plan's {e}"))
+            );
+        }
+        let f = &self.failures;
+        if f.total > 0 {
+            let kinds = f.kinds.len() as u64 + f.more_kinds;
+            let _ = writeln!(s, "failed      {} scenario(s) of {kinds} kind(s) (`status` column; numbers shown as #):", f.total);
+            for k in f.kinds.iter().take(SHOWN_KINDS) {
+                let _ = writeln!(s, "  {:>8} × {}", k.count, k.kind);
+                if k.example != k.kind {
+                    let ex: String = k.example.chars().take(160).collect();
+                    let _ = writeln!(s, "             e.g. {ex}");
+                }
+            }
+            let left: Vec<&FailureKind> = f.kinds.iter().skip(SHOWN_KINDS).collect();
+            let (more_k, more_n) =
+                (left.len() as u64 + f.more_kinds, left.iter().map(|k| k.count).sum::<u64>() + f.more_scenarios);
+            if more_k > 0 {
+                let _ = writeln!(s, "  … and {more_k} more kind(s) ({more_n} scenarios; all in `--json` up to {MAX_KINDS})");
+            }
+        }
+        for n in &self.notes {
+            let _ = writeln!(s, "note        {n}");
+        }
+        if !self.shards.is_empty() {
+            let _ = writeln!(
+                s,
+                "dataset     {}: {} of {} scenarios{}",
+                if self.complete { "complete" } else { "incomplete" },
+                self.scenarios_done,
+                of(self.scenarios_expected),
+                if self.complete { ", each exactly once".to_string() } else { String::new() }
+            );
+        } else {
+            let _ = writeln!(s, "dataset     {}", if self.complete { "complete" } else { "incomplete" });
+        }
+        let running: Vec<&ShardStatus> = self.shards.iter().filter(|x| x.state == State::Running).collect();
+        if !running.is_empty() {
+            let _ = writeln!(s, "running     {} shard(s) still being written: wait for them", running.len());
+        }
+        for (i, c) in self.commands.iter().enumerate() {
+            let _ = writeln!(s, "{:<11} {c}", if i == 0 { "finish with" } else { "" });
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kinds_strip_numbers_not_words() {
+        assert_eq!(
+            failure_kind("non-physical state at t = 0.412000 s: body pitch -21.3° over 20°"),
+            "non-physical state at t = # s: body pitch #° over #°"
+        );
+        assert_eq!(
+            failure_kind("bumped tire of axle 2 left did not land before t_end = 1e-2 s; increase solver.t_end"),
+            "bumped tire of axle # left did not land before t_end = # s; increase solver.t_end"
+        );
+        assert_eq!(failure_kind("eigendecomposition failed for contact set 0b101: NaN"), "eigendecomposition failed for contact set #: #");
+        assert_eq!(failure_kind("f1 of mode12 is inf"), "f1 of mode12 is #");
+        assert_eq!(failure_kind("x-3 and (-.5, +7)"), "x-3 and (#, #)");
+    }
+
+    #[test]
+    fn coverage_counts_each_id_once() {
+        assert_eq!(covered(&[0..10, 5..15, 20..25], None), 20);
+        assert_eq!(covered(&[0..10, 5..15, 20..25], Some(&(8..22))), 9);
+        assert_eq!(compact(&[1, 2, 3, 5, 7, 8]), "1-3, 5, 7-8");
+    }
+}
