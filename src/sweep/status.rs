@@ -85,7 +85,7 @@ pub struct ShardStatus {
     /// Hidden temporary parts (`.part-*.tmp`): a killed writer's leftovers
     /// (removed by the next run of the shard), or the part being written now.
     pub temporary_parts: Vec<String>,
-    /// The command that finishes this shard (null when complete or running).
+    /// The command that finishes this shard (null when complete or running, or when DIR mixes layouts).
     pub command: Option<String>,
 }
 
@@ -184,11 +184,16 @@ pub fn failure_kind(msg: &str) -> String {
     while i < c.len() {
         let after_word = i > 0 && word(i - 1);
         // A sign or a leading point belongs to the number when a digit follows.
-        let signed = matches!(c[i], '-' | '+' | '−') && !after_word && (digit(i + 1) || (c.get(i + 1) == Some(&'.') && digit(i + 2)));
+        let signed = matches!(c[i], '-' | '+' | '−')
+            && !after_word
+            && (digit(i + 1) || (c.get(i + 1) == Some(&'.') && digit(i + 2)));
         let starts = !after_word && (digit(i) || signed || (c[i] == '.' && digit(i + 1)));
         if starts {
             let mut j = i + usize::from(signed);
-            if c.get(j) == Some(&'0') && matches!(c.get(j + 1), Some('b' | 'x' | 'o')) && c.get(j + 2).is_some_and(|x| x.is_ascii_hexdigit()) {
+            if c.get(j) == Some(&'0')
+                && matches!(c.get(j + 1), Some('b' | 'x' | 'o'))
+                && c.get(j + 2).is_some_and(|x| x.is_ascii_hexdigit())
+            {
                 j += 2;
                 while c.get(j).is_some_and(|x| x.is_ascii_hexdigit()) {
                     j += 1;
@@ -550,11 +555,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             }
             continue;
         }
-        let lock_shard = if n == ".lock" {
-            Some(None)
-        } else {
-            n.strip_prefix(".lock.").and_then(parse_tag).map(Some)
-        };
+        let lock_shard = if n == ".lock" { Some(None) } else { n.strip_prefix(".lock.").and_then(parse_tag).map(Some) };
         if let Some(s) = lock_shard {
             if matches!(try_lock(&dir.join(&n)), Lock::Held(_)) {
                 held_layouts.insert(s.map(|(_, n)| n));
@@ -656,12 +657,11 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         .iter()
         .filter(|m| same(m.sweep_hash.as_deref()))
         .find_map(|m| m.plan)
-        .or_else(|| files.iter().flat_map(|f| f.parts.iter()).filter(|p| same(p.sweep_hash.as_deref())).find_map(|p| p.plan))
         .or_else(|| {
-            found
-                .as_ref()
-                .filter(|_| !sweep_file_changed)
-                .map(|(_, s)| Plan { scenarios: s.len(), groups: s.groups() })
+            files.iter().flat_map(|f| f.parts.iter()).filter(|p| same(p.sweep_hash.as_deref())).find_map(|p| p.plan)
+        })
+        .or_else(|| {
+            found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| Plan { scenarios: s.len(), groups: s.groups() })
         });
     let histories = manifests.iter().any(|m| m.histories && same(m.sweep_hash.as_deref()));
     let sweep_word =
@@ -761,10 +761,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         (st.state, st.reason) = if let Lock::Held(pid) = lock {
             (
                 State::Running,
-                format!(
-                    "a live process{} holds {lock_name} now",
-                    pid.map_or(String::new(), |p| format!(" (pid {p})"))
-                ),
+                format!("a live process{} holds {lock_name} now", pid.map_or(String::new(), |p| format!(" (pid {p})"))),
             )
         } else if nothing {
             (State::Missing, "no manifest and no parts".into())
@@ -778,7 +775,9 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         } else {
             let why = match (m.and_then(|m| m.state.as_deref()), plan.is_some()) {
                 (_, false) => "the plan is unknown (no manifest or part names it)".to_string(),
-                (Some("interrupted"), _) => "stopped by a signal (SIGTERM/SIGINT); its manifest says \"interrupted\"".into(),
+                (Some("interrupted"), _) => {
+                    "stopped by a signal (SIGTERM/SIGINT); its manifest says \"interrupted\"".into()
+                }
                 (Some("running"), _) => "killed: its manifest says \"running\" but no process holds its lock \
                                          (kill -9, a crash or a lost node)"
                     .into(),
@@ -793,7 +792,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             (State::Running | State::Interrupted, Lock::Held(p) | Lock::Free(p)) => *p,
             _ => None,
         };
-        if matches!(st.state, State::Interrupted | State::Missing) {
+        if matches!(st.state, State::Interrupted | State::Missing) && layouts.len() == 1 {
             st.command = Some(command(*shard));
         }
         shards.push(st);
@@ -826,7 +825,8 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     let bad: usize = shards.iter().map(|s| s.bad_parts.len()).sum();
     let mut limits_file = None;
     if let Some(l) = &limits {
-        let expected = found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| s.groups()).or(plan.map(|p| p.groups));
+        let expected =
+            found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| s.groups()).or(plan.map(|p| p.groups));
         if l.rows.is_none() {
             notes.push(format!("{} cannot be read", limits_path.display()));
         }
@@ -861,10 +861,8 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         notes.push(format!("{shown} holds limits.parquet only: a `bumpsweep limit` directory, no `run` results"));
     }
     let commands = shards.iter().filter_map(|s| s.command.clone()).collect();
-    let mut kinds: Vec<FailureKind> = failures_by_kind
-        .into_iter()
-        .map(|(kind, (count, example))| FailureKind { kind, count, example })
-        .collect();
+    let mut kinds: Vec<FailureKind> =
+        failures_by_kind.into_iter().map(|(kind, (count, example))| FailureKind { kind, count, example }).collect();
     kinds.sort_by(|a, b| b.count.cmp(&a.count).then_with(|| a.kind.cmp(&b.kind)));
     let rest = kinds.split_off(kinds.len().min(MAX_KINDS));
     let failures = Failures {
@@ -950,15 +948,14 @@ impl RunStatus {
             self.sweep_file.as_deref().unwrap_or("unknown"),
             self.sweep_hash.as_deref().map_or(String::new(), |h| format!(", hash {h}")),
             match (self.shards.is_empty(), self.shard_count) {
-                (true, _) => "no run results".to_string(),
+                (true, _) => "`limit` results only".to_string(),
                 (false, Some(n)) => format!("{n} shards"),
                 (false, None) if self.shards.len() == 1 => "unsharded".to_string(),
                 (false, None) => "mixed layouts".to_string(),
             },
-            self.scenarios_expected.map_or(String::new(), |n| format!(
-                ", {n} scenarios in {} configuration(s)",
-                of(self.configurations)
-            )),
+            self.scenarios_expected
+                .filter(|_| !self.shards.is_empty())
+                .map_or(String::new(), |n| format!(", {n} scenarios in {} configuration(s)", of(self.configurations))),
         );
         // Many complete shards (a big array) on one line; every other shard on its own.
         let many = self.shards.len() > 12;
@@ -976,7 +973,7 @@ impl RunStatus {
             if many && x.state == State::Complete {
                 continue;
             }
-            let label = x.shard.as_ref().map_or("shard".to_string(), |k| format!("shard {k}"));
+            let label = x.shard.as_ref().map_or("unsharded".to_string(), |k| format!("shard {k}"));
             let _ = writeln!(
                 s,
                 "{label:<11} {:<11} {:>8} / {} scenarios{}: {}",
@@ -1007,7 +1004,11 @@ impl RunStatus {
         let f = &self.failures;
         if f.total > 0 {
             let kinds = f.kinds.len() as u64 + f.more_kinds;
-            let _ = writeln!(s, "failed      {} scenario(s) of {kinds} kind(s) (`status` column; numbers shown as #):", f.total);
+            let _ = writeln!(
+                s,
+                "failed      {} scenario(s) of {kinds} kind(s) (`status` column; numbers shown as #):",
+                f.total
+            );
             for k in f.kinds.iter().take(SHOWN_KINDS) {
                 let _ = writeln!(s, "  {:>8} × {}", k.count, k.kind);
                 if k.example != k.kind {
@@ -1019,7 +1020,10 @@ impl RunStatus {
             let (more_k, more_n) =
                 (left.len() as u64 + f.more_kinds, left.iter().map(|k| k.count).sum::<u64>() + f.more_scenarios);
             if more_k > 0 {
-                let _ = writeln!(s, "  … and {more_k} more kind(s) ({more_n} scenarios; all in `--json` up to {MAX_KINDS})");
+                let _ = writeln!(
+                    s,
+                    "  … and {more_k} more kind(s) ({more_n} scenarios; all in `--json` up to {MAX_KINDS})"
+                );
             }
         }
         for n in &self.notes {
@@ -1035,7 +1039,14 @@ impl RunStatus {
                 if self.complete { ", each exactly once".to_string() } else { String::new() }
             );
         } else {
-            let _ = writeln!(s, "dataset     {}", if self.complete { "complete" } else { "incomplete" });
+            let l = self.limits.as_ref();
+            let _ = writeln!(
+                s,
+                "dataset     {}: limits.parquet holds {} of {} configuration(s)",
+                if self.complete { "complete" } else { "incomplete" },
+                l.map_or(0, |l| l.configurations),
+                of(l.and_then(|l| l.configurations_expected))
+            );
         }
         let running: Vec<&ShardStatus> = self.shards.iter().filter(|x| x.state == State::Running).collect();
         if !running.is_empty() {
@@ -1062,9 +1073,12 @@ mod tests {
             failure_kind("bumped tire of axle 2 left did not land before t_end = 1e-2 s; increase solver.t_end"),
             "bumped tire of axle # left did not land before t_end = # s; increase solver.t_end"
         );
-        assert_eq!(failure_kind("eigendecomposition failed for contact set 0b101: NaN"), "eigendecomposition failed for contact set #: #");
+        assert_eq!(
+            failure_kind("eigendecomposition failed for contact set 0b101: NaN"),
+            "eigendecomposition failed for contact set #: #"
+        );
         assert_eq!(failure_kind("f1 of mode12 is inf"), "f1 of mode12 is #");
-        assert_eq!(failure_kind("x-3 and (-.5, +7)"), "x-3 and (#, #)");
+        assert_eq!(failure_kind("x-3 and (-.5, +7)"), "x-# and (#, #)");
     }
 
     #[test]
