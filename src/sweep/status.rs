@@ -87,6 +87,10 @@ pub struct ShardStatus {
     pub temporary_parts: Vec<String>,
     /// The command that finishes this shard (null when complete or running, or when DIR mixes layouts).
     pub command: Option<String>,
+    /// Seconds since the shard's manifest or a part of it was last written
+    /// (null when it has neither): a shard that says "killed" but wrote a
+    /// moment ago may be running on a node whose locks this one cannot see.
+    pub seconds_since_last_write: Option<f64>,
 }
 
 /// Failed scenarios of one kind.
@@ -381,6 +385,8 @@ enum Lock {
     Free(Option<u32>),
     /// A live process holds it.
     Held(Option<u32>),
+    /// The file system refuses the lock itself (e.g. Lustre mounted `noflock`).
+    Untried(String),
 }
 
 /// Tries the lock without blocking, as a shared lock (so that two `status`
@@ -399,7 +405,12 @@ fn try_lock(path: &Path) -> Lock {
         // SAFETY: flock on a descriptor this function owns; no memory is shared.
         let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_SH | libc::LOCK_NB) };
         if rc != 0 {
-            return Lock::Held(pid);
+            let e = std::io::Error::last_os_error();
+            return if e.kind() == std::io::ErrorKind::WouldBlock {
+                Lock::Held(pid)
+            } else {
+                Lock::Untried(e.to_string())
+            };
         }
         // SAFETY: as above; closing the file would release it too.
         unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_UN) };
@@ -700,6 +711,9 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             bad_parts: f.strange.clone(),
             temporary_parts: f.temporary.clone(),
             command: None,
+            seconds_since_last_write: last_write_age(
+                m.map(|m| dir.join(&m.name)).into_iter().chain(f.parts.iter().map(|p| p.path.clone())),
+            ),
         };
         let mut mine: Vec<Range<u64>> = Vec::new();
         for p in &f.parts {
@@ -758,6 +772,9 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         let all_there = st.scenarios_expected.is_some_and(|e| st.scenarios_done == e);
         let nothing = m.is_none() && f.parts.is_empty() && f.strange.is_empty();
         let lock_name = lock_path(dir, *shard).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        if let Lock::Untried(e) = &lock {
+            notes.push(format!("{lock_name} cannot be tried ({e}): whether a process is writing the shard is unknown"));
+        }
         (st.state, st.reason) = if let Lock::Held(pid) = lock {
             (
                 State::Running,
@@ -778,9 +795,11 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
                 (Some("interrupted"), _) => {
                     "stopped by a signal (SIGTERM/SIGINT); its manifest says \"interrupted\"".into()
                 }
-                (Some("running"), _) => "killed: its manifest says \"running\" but no process holds its lock \
-                                         (kill -9, a crash or a lost node)"
-                    .into(),
+                (Some("running"), _) => format!(
+                    "killed: its manifest says \"running\" but no process holds its lock (kill -9, a crash or a \
+                     lost node){}",
+                    st.seconds_since_last_write.map_or(String::new(), |a| format!("; last write {} ago", ago(a)))
+                ),
                 (Some("complete"), _) => "parts are missing although its manifest says \"complete\"".into(),
                 (Some(s), _) => format!("scenarios are missing (manifest state {s:?})"),
                 (None, _) => "parts without a manifest (the run died before writing it, or it was removed)".into(),
@@ -893,6 +912,22 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         limits: limits_file,
         notes,
     })
+}
+
+/// A duration in s as the report prints it: `12 s`, `7 min`, `3.5 h`, `2.0 days`.
+fn ago(s: f64) -> String {
+    match s {
+        s if s < 120.0 => format!("{s:.0} s"),
+        s if s < 7200.0 => format!("{:.0} min", s / 60.0),
+        s if s < 172_800.0 => format!("{:.1} h", s / 3600.0),
+        s => format!("{:.1} days", s / 86400.0),
+    }
+}
+
+/// Seconds since the newest of `files` was modified.
+fn last_write_age(files: impl Iterator<Item = PathBuf>) -> Option<f64> {
+    let newest = files.filter_map(|p| std::fs::metadata(p).ok()?.modified().ok()).max()?;
+    Some(std::time::SystemTime::now().duration_since(newest).map_or(0.0, |d| d.as_secs_f64()))
 }
 
 /// Distinct ids in the union of `ranges` (within `within`, if given).
