@@ -627,7 +627,8 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     let same = |h: Option<&str>| h.is_none() || sweep_hash_ref.is_none() || h == sweep_hash_ref.as_deref();
     for m in manifests.iter().filter(|m| !same(m.sweep_hash.as_deref())) {
         notes.push(format!(
-            "{} is of a different sweep (hash {}, the others' {}): its shard's results do not belong to this dataset",
+            "{} is of a different sweep (hash {}, the others' {}): its shard's results do not belong to this \
+             dataset, and `run` refuses to add to the directory until it is moved out",
             m.name,
             m.sweep_hash.as_deref().unwrap_or("?"),
             sweep_hash_ref.as_deref().unwrap_or("?")
@@ -643,7 +644,13 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         .iter()
         .filter(|m| same(m.sweep_hash.as_deref()))
         .find_map(|m| m.sweep_file.clone())
-        .or_else(|| files.iter().flat_map(|f| f.parts.iter()).find_map(|p| p.sweep_file.clone()))
+        .or_else(|| {
+            files
+                .iter()
+                .flat_map(|f| f.parts.iter())
+                .filter(|p| same(p.sweep_hash.as_deref()))
+                .find_map(|p| p.sweep_file.clone())
+        })
         .or_else(|| limits.as_ref().and_then(|l| l.sweep_file.clone()));
     let found = sweep_file.as_deref().and_then(|f| find_sweep(f, dir, sweep_hash_ref.as_deref()));
     let mut sweep_file_changed = false;
@@ -790,7 +797,13 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             };
             (State::Complete, why)
         } else {
+            let foreign = m.filter(|m| !same(m.sweep_hash.as_deref()));
             let why = match (m.and_then(|m| m.state.as_deref()), plan.is_some()) {
+                _ if foreign.is_some() => format!(
+                    "its manifest is of a different sweep (hash {}): move it and the shard's parts out of {shown}, \
+                     then run the shard",
+                    foreign.and_then(|m| m.sweep_hash.as_deref()).unwrap_or("?")
+                ),
                 (_, false) => "the plan is unknown (no manifest or part names it)".to_string(),
                 (Some("interrupted"), _) => {
                     "stopped by a signal (SIGTERM/SIGINT); its manifest says \"interrupted\"".into()
@@ -984,6 +997,7 @@ impl RunStatus {
             self.sweep_hash.as_deref().map_or(String::new(), |h| format!(", hash {h}")),
             match (self.shards.is_empty(), self.shard_count) {
                 (true, _) => "`limit` results only".to_string(),
+                (false, Some(1)) => "1 shard".to_string(),
                 (false, Some(n)) => format!("{n} shards"),
                 (false, None) if self.shards.len() == 1 => "unsharded".to_string(),
                 (false, None) => "mixed layouts".to_string(),
