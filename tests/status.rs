@@ -340,10 +340,14 @@ fn a_limit_directory_and_a_changed_sweep_file() {
     ok(&run(&["limit", file.to_str().unwrap(), "--out", out.to_str().unwrap()]));
     let s = status_json(&out);
     assert_eq!(s["complete"], true, "{s:#}");
+    assert_eq!(s["run_complete"], Value::Null, "no run results");
     assert_eq!(s["shards"].as_array().unwrap().len(), 0);
-    assert_eq!(s["limits"]["configurations"], 2);
+    assert_eq!(s["limits"]["state"], "complete");
+    assert_eq!(s["limits"]["configurations_done"], 2);
     assert_eq!(s["limits"]["configurations_expected"], 2);
-    assert!(status_text(&out).contains("limits.parquet only"));
+    assert_eq!(s["limits"]["checkpoint"], Value::Null);
+    let text = status_text(&out);
+    assert!(text.contains("search only") && text.contains("limits      complete           2 / 2"), "{text}");
     // A run, then an edit of its sweep file: said, since `run --resume` would refuse it.
     ok(&run(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "-q"]));
     let text = std::fs::read_to_string(&file).unwrap().replace("[1.1, 1.9]", "[1.1, 2.0]");
@@ -355,6 +359,51 @@ fn a_limit_directory_and_a_changed_sweep_file() {
 }
 
 #[test]
+fn an_interrupted_limit_search_and_the_command_that_finishes_it() {
+    let dir = tempfile::tempdir().unwrap();
+    // sweeps/limit-study.toml with 8 lateral positions: 8 × 3 masses × 4 spans = 96 configurations.
+    let base = std::fs::read_to_string("sweeps/limit-study.toml").unwrap();
+    let from = "\"bump.lateral\" = [1.1, 1.9, 2.7, 3.5]";
+    assert!(base.contains(from));
+    let file = dir.path().join("study.toml");
+    std::fs::write(&file, base.replacen(from, "\"bump.lateral\" = [1.1, 1.3, 1.5, 1.7, 1.9, 2.1, 2.3, 2.5]", 1))
+        .unwrap();
+    let out = dir.path().join("out");
+    let (f, o) = (file.to_str().unwrap(), out.to_str().unwrap());
+    let child = bin()
+        .args(["limit", f, "--out", o, "--threads", "1"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    wait_for("the limit checkpoint", || out.join(".limits-progress").exists());
+    // SAFETY: signalling our own child process.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let stopped = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&stopped.stderr);
+    assert_eq!(stopped.status.code(), Some(75), "{err}");
+    // "interrupted: N of 96 configurations done …"
+    let kept: u64 = err.split("interrupted: ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!(kept > 0 && kept < 96, "{err}");
+    let s = status_json(&out);
+    assert_eq!(s["complete"], false, "{s:#}");
+    let l = &s["limits"];
+    assert_eq!(l["state"], "interrupted");
+    assert_eq!((l["configurations_done"].as_u64(), l["configurations_expected"].as_u64()), (Some(kept), Some(96)));
+    let cmd = format!("bumpsweep limit {f} --out {o} --resume");
+    assert_eq!(l["command"], cmd.as_str());
+    assert_eq!(s["commands"][0], cmd.as_str());
+    let text = status_text(&out);
+    assert!(text.contains(&format!("limits      interrupted {kept:>8} / 96")) && text.contains(&cmd), "{text}");
+    let words: Vec<&str> = cmd.split_whitespace().collect();
+    ok(&bin().args(&words[1..]).output().unwrap());
+    let s = status_json(&out);
+    assert_eq!(s["complete"], true, "{s:#}");
+    assert_eq!(s["limits"]["state"], "complete");
+    assert_eq!(s["limits"]["configurations_done"], 96);
+}
+
+#[test]
 fn not_a_run_directory_is_one_clear_error() {
     let dir = tempfile::tempdir().unwrap();
     let plain = dir.path().join("plain");
@@ -363,7 +412,7 @@ fn not_a_run_directory_is_one_clear_error() {
     let file = dir.path().join("file.txt");
     std::fs::write(&file, "x").unwrap();
     for (p, why) in [
-        (plain.clone(), "no manifest*.json, summary/ or limits.parquet"),
+        (plain.clone(), "no manifest*.json, summary/, limits.parquet or .limits-progress"),
         (dir.path().join("nowhere"), "no such directory"),
         (file, "not a directory"),
     ] {

@@ -154,6 +154,22 @@ fn records(bytes: &[u8]) -> (Vec<&[u8]>, usize) {
     (out, at)
 }
 
+/// What the checkpoint `path` holds, for `bumpsweep status`: its header and
+/// the number of distinct configurations finished (None when it is not a
+/// checkpoint this version can read).
+pub fn peek(path: &Path) -> Option<(Header, u64)> {
+    let bytes = std::fs::read(path).ok()?;
+    let (recs, _) = records(&bytes);
+    let header: Header = ciborium::from_reader(*recs.first()?).ok()?;
+    let done: std::collections::BTreeSet<u64> = recs[1..]
+        .iter()
+        .filter_map(|p| ciborium::from_reader::<LimitResult, _>(*p).ok())
+        .map(|r| r.group)
+        .filter(|g| *g < header.configurations)
+        .collect();
+    Some((header, done.len() as u64))
+}
+
 /// Whether the key-value metadata of a `limits.parquet` names this sweep
 /// and `[limit]` table (`sweep_hash`, `limit_hash`).
 fn holds(path: &Path, header: &Header) -> bool {

@@ -23,7 +23,7 @@
 //! report then names the command that finishes each unfinished shard.
 
 use super::run::{lock_path, manifest_path, parse_part_name, plan_shard_range, shard_dir, sweep_hash};
-use super::Sweep;
+use super::{limit_progress, Sweep};
 use crate::error::{InputError, Result};
 use serde::Serialize;
 use std::collections::{BTreeMap, BTreeSet};
@@ -120,27 +120,41 @@ pub struct Failures {
 /// Kinds kept in [`Failures::kinds`] (the text report prints fewer).
 pub const MAX_KINDS: usize = 50;
 
-/// A `limits.parquet` found in the directory (written by `bumpsweep limit`).
+/// The limit search of the directory (`bumpsweep limit`): its finished
+/// `limits.parquet`, or the checkpoint of an interrupted or running one.
 #[derive(Debug, Clone, Serialize)]
-pub struct LimitsFile {
-    /// Its path.
-    pub file: String,
-    /// Rows: one per configuration.
-    pub configurations: u64,
-    /// Configurations of the plan, when the sweep is known.
+pub struct LimitStatus {
+    /// Complete (`limits.parquet` with every configuration), interrupted
+    /// (a checkpoint and nobody writing) or running (a live process holds
+    /// `DIR/.lock.limit`).
+    pub state: State,
+    /// Why, in words.
+    pub reason: String,
+    /// `DIR/limits.parquet`, if present.
+    pub file: Option<String>,
+    /// `DIR/.limits-progress`, the checkpoint of an unfinished search, if present.
+    pub checkpoint: Option<String>,
+    /// Configurations finished: rows of `limits.parquet`, or records of the checkpoint.
+    pub configurations_done: u64,
+    /// Configurations of the plan, when known.
     pub configurations_expected: Option<u64>,
-    /// The sweep hash in its metadata.
+    /// The sweep hash of the search.
     pub sweep_hash: Option<String>,
+    /// The command that finishes the search (null when complete or running).
+    pub command: Option<String>,
 }
 
 /// Everything `bumpsweep status` reports about a run directory.
 #[derive(Debug, Clone, Serialize)]
 pub struct RunStatus {
-    /// Whether the dataset is complete as a whole: one layout, every shard
-    /// complete, every scenario id of the plan present exactly once, no
-    /// parts of another sweep. For a directory holding only
-    /// `limits.parquet`: one row per configuration.
+    /// Whether everything in the directory is finished: the run's dataset
+    /// (when there is one; see `run_complete`) and the limit search (when
+    /// there is one: `limits.parquet` with a row per configuration, no checkpoint).
     pub complete: bool,
+    /// Whether the run's dataset is complete as a whole: one layout, every
+    /// shard complete, every scenario id of the plan present exactly once,
+    /// no parts of another sweep (null when DIR holds no run results).
+    pub run_complete: Option<bool>,
     /// The directory, as given.
     pub dir: String,
     /// The sweep file named in the manifests.
@@ -169,8 +183,8 @@ pub struct RunStatus {
     pub failures: Failures,
     /// The commands that finish the dataset, one per unfinished shard.
     pub commands: Vec<String>,
-    /// `DIR/limits.parquet`, if present.
-    pub limits: Option<LimitsFile>,
+    /// The limit search, if DIR holds one.
+    pub limits: Option<LimitStatus>,
     /// Anything else worth knowing (mixed layouts, another version, …).
     pub notes: Vec<String>,
 }
@@ -575,12 +589,16 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     }
     let summary = dir.join("summary");
     let limits_path = dir.join("limits.parquet");
+    let checkpoint_path = dir.join(limit_progress::FILE);
+    let limit_lock = try_lock(&dir.join(limit_progress::LOCK));
     let has_summary = summary.is_dir();
-    if manifest_files == 0 && !has_summary && !limits_path.is_file() {
-        return Err(not_run(
-            "no manifest*.json, summary/ or limits.parquet in it (give the --out directory of `bumpsweep run` or `bumpsweep limit`)"
-                .into(),
-        ));
+    let has_limit = limits_path.is_file() || checkpoint_path.is_file() || matches!(limit_lock, Lock::Held(_));
+    if manifest_files == 0 && !has_summary && !has_limit {
+        return Err(not_run(format!(
+            "no manifest*.json, summary/, limits.parquet or {} in it (give the --out directory of `bumpsweep run` or \
+             `bumpsweep limit`)",
+            limit_progress::FILE
+        )));
     }
     // Layouts: the shard counts the manifests, the summary's shard
     // directories, its unsharded parts and the held locks speak of.
@@ -620,10 +638,12 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     }
     let files: Vec<ShardFiles> = shard_keys.iter().map(|s| shard_files(dir, *s)).collect();
     // The results' sweep: the manifests' majority hash, else the parts'.
-    let limits = limits_path.is_file().then(|| read_part(&limits_path, "limits.parquet", 0..1));
+    let limits = limits_path.is_file().then(|| read_part(&limits_path, limit_progress::RESULT, 0..1));
+    let peeked = checkpoint_path.is_file().then(|| limit_progress::peek(&checkpoint_path));
     let sweep_hash_ref = majority(manifests.iter().filter_map(|m| m.sweep_hash.as_deref()))
         .or_else(|| majority(files.iter().flat_map(|f| f.parts.iter()).filter_map(|p| p.sweep_hash.as_deref())))
-        .or_else(|| limits.as_ref().and_then(|l| l.sweep_hash.clone()));
+        .or_else(|| limits.as_ref().and_then(|l| l.sweep_hash.clone()))
+        .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_hash.clone())));
     let same = |h: Option<&str>| h.is_none() || sweep_hash_ref.is_none() || h == sweep_hash_ref.as_deref();
     for m in manifests.iter().filter(|m| !same(m.sweep_hash.as_deref())) {
         notes.push(format!(
@@ -651,7 +671,8 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
                 .filter(|p| same(p.sweep_hash.as_deref()))
                 .find_map(|p| p.sweep_file.clone())
         })
-        .or_else(|| limits.as_ref().and_then(|l| l.sweep_file.clone()));
+        .or_else(|| limits.as_ref().and_then(|l| l.sweep_file.clone()))
+        .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_file.clone())));
     let found = sweep_file.as_deref().and_then(|f| find_sweep(f, dir, sweep_hash_ref.as_deref()));
     let mut sweep_file_changed = false;
     if let Some((path, sw)) = &found {
@@ -855,44 +876,94 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         ));
     }
     let bad: usize = shards.iter().map(|s| s.bad_parts.len()).sum();
-    let mut limits_file = None;
-    if let Some(l) = &limits {
-        let expected =
-            found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| s.groups()).or(plan.map(|p| p.groups));
-        if l.rows.is_none() {
-            notes.push(format!("{} cannot be read", limits_path.display()));
-        }
-        if !same(l.sweep_hash.as_deref()) {
-            notes.push(format!(
-                "limits.parquet is of a different sweep (hash {}) than the run's results ({})",
-                l.sweep_hash.as_deref().unwrap_or("?"),
-                sweep_hash_ref.as_deref().unwrap_or("?")
-            ));
-        }
-        limits_file = Some(LimitsFile {
-            file: limits_path.display().to_string(),
-            configurations: l.rows.unwrap_or(0),
-            configurations_expected: expected,
-            sweep_hash: l.sweep_hash.clone(),
-        });
-    }
-    let complete = if shards.is_empty() {
-        // limits.parquet only: written whole at the end of `limit`.
-        limits_file
-            .as_ref()
-            .is_some_and(|l| l.configurations > 0 && l.configurations_expected.is_none_or(|e| e == l.configurations))
-    } else {
+    let run_complete = (!shards.is_empty()).then(|| {
         layouts.len() == 1
             && shards.iter().all(|s| s.state == State::Complete)
             && missing_scenarios == Some(0)
             && duplicate_scenarios == 0
             && foreign == 0
             && bad == 0
-    };
+    });
+    let limit_status = has_limit.then(|| {
+        let expected = peeked
+            .as_ref()
+            .and_then(|p| Some(p.as_ref()?.0.configurations))
+            .or(found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| s.groups()))
+            .or(plan.map(|p| p.groups));
+        let limit_hash = limits
+            .as_ref()
+            .and_then(|l| l.sweep_hash.clone())
+            .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_hash.clone())));
+        if !same(limit_hash.as_deref()) {
+            notes.push(format!(
+                "the limit search is of a different sweep (hash {}) than the run's results ({})",
+                limit_hash.as_deref().unwrap_or("?"),
+                sweep_hash_ref.as_deref().unwrap_or("?")
+            ));
+        }
+        let rows = limits.as_ref().and_then(|l| l.rows);
+        let kept = peeked.as_ref().map(|p| p.as_ref().map_or(0, |(_, n)| *n));
+        let (state, reason) = match (&limit_lock, &peeked, rows) {
+            (Lock::Held(pid), ..) => (
+                State::Running,
+                format!(
+                    "a live `bumpsweep limit`{} holds {} now",
+                    pid.map_or(String::new(), |p| format!(" (pid {p})")),
+                    limit_progress::LOCK
+                ),
+            ),
+            (_, Some(None), _) => {
+                (State::Interrupted, format!("{} is not a checkpoint this version can read", limit_progress::FILE))
+            }
+            (_, Some(Some((_, n))), _) => (
+                State::Interrupted,
+                format!(
+                    "stopped (a signal, kill -9 or a crash): {n} of {} configuration(s) kept in {}",
+                    count_or_unknown(expected),
+                    limit_progress::FILE
+                ),
+            ),
+            (_, None, None) => (State::Interrupted, format!("{} cannot be read", limit_progress::RESULT)),
+            (_, None, Some(r)) if expected.is_some_and(|e| e != r) => (
+                State::Interrupted,
+                format!(
+                    "{} holds {r} of the plan's {} configuration(s)",
+                    limit_progress::RESULT,
+                    count_or_unknown(expected)
+                ),
+            ),
+            (_, None, Some(r)) => {
+                (State::Complete, format!("{} holds all {r} configuration(s)", limit_progress::RESULT))
+            }
+        };
+        let limit_sweep = found
+            .as_ref()
+            .filter(|(_, s)| limit_hash.as_deref().is_none_or(|h| h == sweep_hash(s)))
+            .map(|(p, _)| p.clone())
+            .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_file.clone())))
+            .or(sweep_file.clone())
+            .unwrap_or("SWEEP.toml".into());
+        LimitStatus {
+            command: (state == State::Interrupted)
+                .then(|| format!("bumpsweep limit {} --out {} --resume", shell_word(&limit_sweep), shell_word(&shown))),
+            state,
+            reason,
+            file: limits.as_ref().map(|_| limits_path.display().to_string()),
+            checkpoint: peeked.as_ref().map(|_| checkpoint_path.display().to_string()),
+            configurations_done: kept.or(rows).unwrap_or(0),
+            configurations_expected: expected,
+            sweep_hash: limit_hash,
+        }
+    });
+    let complete = run_complete.unwrap_or(true) && limit_status.as_ref().is_none_or(|l| l.state == State::Complete);
     if shards.is_empty() {
-        notes.push(format!("{shown} holds limits.parquet only: a `bumpsweep limit` directory, no `run` results"));
+        notes.push(format!("{shown} holds a `bumpsweep limit` search only, no `run` results"));
     }
-    let commands = shards.iter().filter_map(|s| s.command.clone()).collect();
+    let commands = shards
+        .iter()
+        .filter_map(|s| s.command.clone())
+        .chain(limit_status.as_ref().and_then(|l| l.command.clone()))
+        .collect();
     let mut kinds: Vec<FailureKind> =
         failures_by_kind.into_iter().map(|(kind, (count, example))| FailureKind { kind, count, example }).collect();
     kinds.sort_by(|a, b| b.count.cmp(&a.count).then_with(|| a.kind.cmp(&b.kind)));
@@ -905,6 +976,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     };
     Ok(RunStatus {
         complete,
+        run_complete,
         dir: shown,
         sweep_file,
         sweep_file_found: found.map(|(p, _)| p),
@@ -922,7 +994,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         shards,
         failures,
         commands,
-        limits: limits_file,
+        limits: limit_status,
         notes,
     })
 }
@@ -941,6 +1013,11 @@ fn ago(s: f64) -> String {
 fn last_write_age(files: impl Iterator<Item = PathBuf>) -> Option<f64> {
     let newest = files.filter_map(|p| std::fs::metadata(p).ok()?.modified().ok()).max()?;
     Some(std::time::SystemTime::now().duration_since(newest).map_or(0.0, |d| d.as_secs_f64()))
+}
+
+/// A count, or `?` when unknown.
+fn count_or_unknown(n: Option<u64>) -> String {
+    n.map_or("?".to_string(), |n| n.to_string())
 }
 
 /// Distinct ids in the union of `ranges` (within `within`, if given).
@@ -988,7 +1065,6 @@ impl RunStatus {
     pub fn text(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let of = |n: Option<u64>| n.map_or("?".to_string(), |n| n.to_string());
         let _ = writeln!(
             s,
             "run         {}  (sweep {}{}; {}{})",
@@ -1002,9 +1078,10 @@ impl RunStatus {
                 (false, None) if self.shards.len() == 1 => "unsharded".to_string(),
                 (false, None) => "mixed layouts".to_string(),
             },
-            self.scenarios_expected
-                .filter(|_| !self.shards.is_empty())
-                .map_or(String::new(), |n| format!(", {n} scenarios in {} configuration(s)", of(self.configurations))),
+            self.scenarios_expected.filter(|_| !self.shards.is_empty()).map_or(String::new(), |n| format!(
+                ", {n} scenarios in {} configuration(s)",
+                count_or_unknown(self.configurations)
+            )),
         );
         // Many complete shards (a big array) on one line; every other shard on its own.
         let many = self.shards.len() > 12;
@@ -1028,7 +1105,7 @@ impl RunStatus {
                 "{label:<11} {:<11} {:>8} / {} scenarios{}: {}",
                 x.state.name(),
                 x.scenarios_done,
-                of(x.scenarios_expected),
+                count_or_unknown(x.scenarios_expected),
                 if x.scenarios_failed > 0 { format!(" ({} failed)", x.scenarios_failed) } else { String::new() },
                 x.reason
             );
@@ -1042,12 +1119,11 @@ impl RunStatus {
         if let Some(l) = &self.limits {
             let _ = writeln!(
                 s,
-                "limits      {}: {} configuration(s){}",
-                l.file,
-                l.configurations,
-                l.configurations_expected
-                    .filter(|e| *e != l.configurations)
-                    .map_or(String::new(), |e| format!(" of the plan's {e}"))
+                "limits      {:<11} {:>8} / {} configurations: {}",
+                l.state.name(),
+                l.configurations_done,
+                count_or_unknown(l.configurations_expected),
+                l.reason
             );
         }
         let f = &self.failures;
@@ -1078,28 +1154,25 @@ impl RunStatus {
         for n in &self.notes {
             let _ = writeln!(s, "note        {n}");
         }
-        if !self.shards.is_empty() {
+        if let Some(done) = self.run_complete {
             let _ = writeln!(
                 s,
                 "dataset     {}: {} of {} scenarios{}",
-                if self.complete { "complete" } else { "incomplete" },
+                if done { "complete" } else { "incomplete" },
                 self.scenarios_done,
-                of(self.scenarios_expected),
-                if self.complete { ", each exactly once".to_string() } else { String::new() }
-            );
-        } else {
-            let l = self.limits.as_ref();
-            let _ = writeln!(
-                s,
-                "dataset     {}: limits.parquet holds {} of {} configuration(s)",
-                if self.complete { "complete" } else { "incomplete" },
-                l.map_or(0, |l| l.configurations),
-                of(l.and_then(|l| l.configurations_expected))
+                count_or_unknown(self.scenarios_expected),
+                if done { ", each exactly once".to_string() } else { String::new() }
             );
         }
-        let running: Vec<&ShardStatus> = self.shards.iter().filter(|x| x.state == State::Running).collect();
-        if !running.is_empty() {
-            let _ = writeln!(s, "running     {} shard(s) still being written: wait for them", running.len());
+        if let Some(l) = &self.limits {
+            let _ = writeln!(s, "limit       {}", if l.state == State::Complete { "complete" } else { "unfinished" });
+        }
+        let running = self.shards.iter().filter(|x| x.state == State::Running).count();
+        if running > 0 {
+            let _ = writeln!(s, "running     {running} shard(s) still being written: wait for them");
+        }
+        if self.limits.as_ref().is_some_and(|l| l.state == State::Running) {
+            let _ = writeln!(s, "running     the limit search: wait for it");
         }
         for (i, c) in self.commands.iter().enumerate() {
             let _ = writeln!(s, "{:<11} {c}", if i == 0 { "finish with" } else { "" });
