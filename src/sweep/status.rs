@@ -20,7 +20,9 @@
 //! column is read only from the row groups whose statistics do not already
 //! say "all ok". The dataset is complete when every shard of one layout is
 //! complete and every scenario id of the plan is present exactly once; the
-//! report then names the command that finishes each unfinished shard.
+//! report then names the command that finishes each unfinished shard. The
+//! limit search of the directory, if any, is judged the same way: its
+//! `limits.parquet`, its checkpoint (`.limits-progress`) and its lock.
 
 use super::run::{lock_path, manifest_path, parse_part_name, plan_shard_range, shard_dir, sweep_hash};
 use super::{limit_progress, Sweep};
@@ -1163,9 +1165,6 @@ impl RunStatus {
                 count_or_unknown(self.scenarios_expected),
                 if done { ", each exactly once".to_string() } else { String::new() }
             );
-        }
-        if let Some(l) = &self.limits {
-            let _ = writeln!(s, "limit       {}", if l.state == State::Complete { "complete" } else { "unfinished" });
         }
         let running = self.shards.iter().filter(|x| x.state == State::Running).count();
         if running > 0 {
