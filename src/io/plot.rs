@@ -124,6 +124,18 @@ impl Table {
     }
 }
 
+/// How a line is stroked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Dash {
+    /// A continuous line.
+    #[default]
+    Solid,
+    /// Long dashes.
+    Dashed,
+    /// Short dots.
+    Dotted,
+}
+
 /// One line of a plot.
 #[derive(Debug, Clone)]
 pub struct Series {
@@ -131,6 +143,211 @@ pub struct Series {
     pub label: String,
     /// Points, sorted by x.
     pub points: Vec<(f64, f64)>,
+    /// Palette slot (see [`style_of`]); `None`: the series' position in the plot.
+    pub slot: Option<usize>,
+    /// Stroke width, px (0: the default, 2).
+    pub width: u32,
+    /// RGB colour overriding the palette slot's (the stroke stays the slot's).
+    pub colour: Option<(u8, u8, u8)>,
+}
+
+impl Series {
+    /// A line in the palette colour of its position.
+    pub fn new(label: impl Into<String>, points: Vec<(f64, f64)>) -> Self {
+        Series { label: label.into(), points, slot: None, width: 0, colour: None }
+    }
+
+    /// The same line in palette slot `slot` (e.g. girder number − 1, so a girder keeps its colour).
+    pub fn slot(mut self, slot: usize) -> Self {
+        self.slot = Some(slot);
+        self
+    }
+
+    /// The same line in colour `rgb`.
+    pub fn colour(mut self, rgb: (u8, u8, u8)) -> Self {
+        self.colour = Some(rgb);
+        self
+    }
+
+    /// The same line `width` px wide.
+    pub fn width(mut self, width: u32) -> Self {
+        self.width = width;
+        self
+    }
+}
+
+/// A vertical line across the plot at `x` (a height or a time), e.g. the recommended height.
+#[derive(Debug, Clone)]
+pub struct Marker {
+    /// Where, in the x axis' unit.
+    pub x: f64,
+    /// Short label drawn at the top of the line (large plots only).
+    pub label: String,
+    /// RGB colour.
+    pub colour: (u8, u8, u8),
+    /// Stroke.
+    pub dash: Dash,
+    /// Also put a dot on every series where it crosses the line.
+    pub dots: bool,
+}
+
+/// A horizontal reference line at `y`, e.g. a sensor threshold or the design moment.
+#[derive(Debug, Clone)]
+pub struct Level {
+    /// Where, in the y axis' unit.
+    pub y: f64,
+    /// Short label drawn above the line's right end.
+    pub label: String,
+    /// RGB colour.
+    pub colour: (u8, u8, u8),
+    /// Stroke.
+    pub dash: Dash,
+}
+
+/// A shaded x interval with its label (a stage of the bump test).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// Start, in the x axis' unit.
+    pub from: f64,
+    /// End, in the x axis' unit.
+    pub to: f64,
+    /// What it is, e.g. "Stage II: wheel falling, 0–0.052 s".
+    pub label: String,
+}
+
+/// Everything one plot shows.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// First line of the heading (a title with ", with " is split there when `subtitle` is empty).
+    pub title: String,
+    /// Second, smaller line of the heading.
+    pub subtitle: String,
+    /// x axis label, with its unit.
+    pub xlabel: String,
+    /// y axis label, with its unit.
+    pub ylabel: String,
+    /// The lines.
+    pub series: Vec<Series>,
+    /// Shaded intervals.
+    pub bands: Vec<Band>,
+    /// Vertical lines.
+    pub markers: Vec<Marker>,
+    /// Horizontal lines (the y range is widened to show them).
+    pub levels: Vec<Level>,
+    /// Width and height, px.
+    pub size: (u32, u32),
+    /// Draw the series' legend (upper right, over the lines).
+    pub legend: bool,
+    /// The x range; `None`: the data's.
+    pub x_range: Option<(f64, f64)>,
+    /// A logarithmic y axis (values ≤ 0 are left out; with levels, the axis
+    /// starts at a fifth of the lowest one).
+    pub log_y: bool,
+}
+
+impl Figure {
+    /// A plot of `series` at the default size (900 × 560 px) with a legend.
+    pub fn new(
+        title: impl Into<String>,
+        xlabel: impl Into<String>,
+        ylabel: impl Into<String>,
+        series: Vec<Series>,
+    ) -> Self {
+        Figure {
+            title: title.into(),
+            subtitle: String::new(),
+            xlabel: xlabel.into(),
+            ylabel: ylabel.into(),
+            series,
+            bands: Vec::new(),
+            markers: Vec::new(),
+            levels: Vec::new(),
+            size: SIZE,
+            legend: true,
+            x_range: None,
+            log_y: false,
+        }
+    }
+
+    /// The same figure with log10 of every y, each line cut where it leaves the axis' floor.
+    fn to_log(&self) -> Figure {
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        let top =
+            self.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)).filter(|v| positive(*v)).fold(0.0, f64::max);
+        let low_data = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .filter(|v| positive(*v))
+            .fold(f64::INFINITY, f64::min)
+            .max(1e-6 * top);
+        let low_level = self.levels.iter().map(|l| l.y).filter(|v| positive(*v)).fold(f64::INFINITY, f64::min);
+        let floor = if low_level.is_finite() { low_data.max(low_level / 5.0) } else { low_data };
+        let mut g = self.clone();
+        g.log_y = false;
+        g.levels =
+            self.levels.iter().filter(|l| positive(l.y)).map(|l| Level { y: l.y.log10(), ..l.clone() }).collect();
+        g.series.clear();
+        for s in &self.series {
+            let mut pieces: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            let cross = |a: (f64, f64), b: (f64, f64)| (a.0 + (floor - a.1) / (b.1 - a.1) * (b.0 - a.0), floor);
+            let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.1.is_finite()).collect();
+            for (i, &q) in pts.iter().enumerate() {
+                let above = q.1 >= floor;
+                match (i.checked_sub(1).map(|j| pts[j]), above) {
+                    (Some(p), true) if p.1 < floor => pieces.last_mut().expect("one").push(cross(p, q)),
+                    (Some(p), false) if p.1 >= floor => {
+                        pieces.last_mut().expect("one").push(cross(p, q));
+                        pieces.push(Vec::new());
+                    }
+                    _ => {}
+                }
+                if above {
+                    pieces.last_mut().expect("one").push(q);
+                }
+            }
+            for (k, piece) in pieces.into_iter().filter(|p| !p.is_empty()).enumerate() {
+                let mut t = s.clone();
+                t.points = piece.into_iter().map(|(x, y)| (x, y.log10())).collect();
+                if k > 0 {
+                    t.label.clear();
+                }
+                g.series.push(t);
+            }
+        }
+        g
+    }
+
+    /// The plot as an SVG document.
+    pub fn svg(&self) -> std::result::Result<String, String> {
+        use plotters::prelude::*;
+        // The layout measures text (legend boxes) even for SVG.
+        register_font();
+        let mut out = String::new();
+        {
+            let root = SVGBackend::with_string(&mut out, self.size).into_drawing_area();
+            draw(root, self)?;
+        }
+        Ok(out)
+    }
+
+    /// The plot as a PNG file at `path`.
+    pub fn png(&self, path: &Path) -> Result<()> {
+        use plotters::prelude::*;
+        register_font();
+        let (w, h) = self.size;
+        let mut buf = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buf, self.size).into_drawing_area();
+            draw(root, self).map_err(|m| Error::Output { path: path.to_path_buf(), message: m })?;
+        }
+        super::atomic::replace_with(path, |tmp| {
+            let img = image::RgbImage::from_raw(w, h, buf)
+                .ok_or_else(|| Error::Output { path: path.to_path_buf(), message: "bitmap size".into() })?;
+            img.save_with_format(tmp, image::ImageFormat::Png)
+                .map_err(|e| Error::Output { path: tmp.to_path_buf(), message: e.to_string() })
+        })
+    }
 }
 
 /// "Nice" tick positions (1, 2, 5 × 10^k) covering `[lo, hi]`.
@@ -142,6 +359,16 @@ pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
     let first = (lo / step).ceil() as i64;
     let last = (hi / step).floor() as i64;
     (first..=last).map(|k| k as f64 * step).collect()
+}
+
+/// Two significant digits, for a logarithmic axis' labels ("3.2", "10", "320").
+fn fmt_sig(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let mag = v.log10().floor();
+    let step = 10f64.powf(mag - 1.0);
+    fmt_tick((v / step).round() * step)
 }
 
 fn fmt_tick(v: f64) -> String {
@@ -170,6 +397,14 @@ const COLOURS: [(u8, u8, u8); 10] = [
     (0xbc, 0xbd, 0x22),
 ];
 
+/// The colour and stroke of palette slot `slot`: ten colours, solid for
+/// slots 0–9, dashed for 10–19, dotted for 20–29, and so on — so that no
+/// two of the first thirty lines look alike (girders 1 and 11 differ).
+pub fn style_of(slot: usize) -> ((u8, u8, u8), Dash) {
+    let dash = [Dash::Solid, Dash::Dashed, Dash::Dotted][(slot / COLOURS.len()) % 3];
+    (COLOURS[slot % COLOURS.len()], dash)
+}
+
 /// Plot size, px.
 const SIZE: (u32, u32) = (900, 560);
 
@@ -185,17 +420,34 @@ fn register_font() {
     });
 }
 
-/// The data range of `series`, padded, never empty.
-fn ranges(series: &[Series]) -> ((f64, f64), (f64, f64)) {
+/// The data range of `series` and `levels` (x from `x_range` when given), padded, never empty.
+fn ranges(f: &Figure) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
-    for &(x, y) in series.iter().flat_map(|s| s.points.iter()) {
+    for &(x, y) in f.series.iter().flat_map(|s| s.points.iter()) {
+        if let Some((a, b)) = f.x_range {
+            if x < a || x > b {
+                continue;
+            }
+        }
         x0 = x0.min(x);
         x1 = x1.max(x);
         y0 = y0.min(y);
         y1 = y1.max(y);
     }
-    if !x0.is_finite() {
-        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    for l in &f.levels {
+        if l.y.is_finite() {
+            y0 = y0.min(l.y);
+            y1 = y1.max(l.y);
+        }
+    }
+    if let Some((a, b)) = f.x_range {
+        (x0, x1) = (a, b);
+    }
+    if !x0.is_finite() || !x1.is_finite() {
+        (x0, x1) = (0.0, 1.0);
+    }
+    if !y0.is_finite() || !y1.is_finite() {
+        (y0, y1) = (0.0, 1.0);
     }
     if x1 <= x0 {
         x1 = x0 + 1.0;
@@ -215,169 +467,219 @@ fn clip(s: &str, n: usize) -> String {
     }
 }
 
-/// Draws a line plot of `series` on `root` with plotters; `bands` are shaded
-/// x intervals with a label (e.g. the stages).
+/// `y` of the polyline `points` (sorted by x) at `x`, if `x` is inside it.
+fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
+    let i = points.windows(2).position(|w| w[0].0 <= x && x <= w[1].0)?;
+    let ((xa, ya), (xb, yb)) = (points[i], points[i + 1]);
+    Some(if xb > xa { ya + (yb - ya) * (x - xa) / (xb - xa) } else { ya })
+}
+
+/// Draws `f` on `root` with plotters.
 fn draw<DB: plotters::prelude::DrawingBackend>(
     root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[Series],
-    bands: &[(f64, f64, &str)],
+    f: &Figure,
 ) -> std::result::Result<(), String> {
+    let log_y = f.log_y;
+    let logged;
+    let f = if log_y {
+        logged = f.to_log();
+        &logged
+    } else {
+        f
+    };
+    use plotters::element::DashedPathElement;
     use plotters::prelude::*;
     use plotters::style::text_anchor::{HPos, Pos, VPos};
     let e = |x: &dyn std::fmt::Display| x.to_string();
+    let rgb = |c: (u8, u8, u8)| RGBColor(c.0, c.1, c.2);
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    // A long title (the held parameters of a slice) goes on two lines, at ", with ".
-    let (head, tail) = match title.split_once(", with ") {
-        Some((h, t)) => (clip(h, 95), Some(format!("with {}", clip(t, 130)))),
-        None => (clip(title, 95), None),
-    };
     let (w, _) = root.dim_in_pixel();
+    let small = w < 600;
+    // Font sizes shrink with the plot, down to what stays legible.
+    let fs = |base: u32| ((base as f64 * (w as f64 / 900.0).clamp(0.7, 1.0)).round() as u32).max(10);
+    let chars = ((w as f64 / (0.55 * fs(17) as f64)) as usize).max(20);
+    // A long title (the held parameters of a slice) goes on two lines, at ", with ".
+    let (head, tail) = if !f.subtitle.is_empty() {
+        (clip(&f.title, chars), Some(clip(&f.subtitle, chars + chars / 3)))
+    } else {
+        match f.title.split_once(", with ") {
+            Some((h, t)) => (clip(h, chars), Some(format!("with {}", clip(t, chars + chars / 3)))),
+            None => (clip(&f.title, chars), None),
+        }
+    };
+    let title_px = fs(17) as i32;
     root.draw(&Text::new(
         head,
-        ((w as i32) / 2, 8),
-        TextStyle::from(("sans-serif", 17).into_font()).pos(Pos::new(HPos::Center, VPos::Top)),
+        ((w as i32) / 2, 6),
+        TextStyle::from(("sans-serif", title_px).into_font()).pos(Pos::new(HPos::Center, VPos::Top)),
     ))
     .map_err(|x| e(&x))?;
+    let sub_px = fs(13) as i32;
     if let Some(t) = &tail {
         root.draw(&Text::new(
             t.clone(),
-            ((w as i32) / 2, 30),
-            ("sans-serif", 13).into_font().color(&RGBColor(0x44, 0x44, 0x44)).pos(Pos::new(HPos::Center, VPos::Top)),
+            ((w as i32) / 2, 10 + title_px),
+            ("sans-serif", sub_px)
+                .into_font()
+                .color(&RGBColor(0x44, 0x44, 0x44))
+                .pos(Pos::new(HPos::Center, VPos::Top)),
         ))
         .map_err(|x| e(&x))?;
     }
-    let ((x0, x1), (y0, y1)) = ranges(series);
+    let top = if tail.is_some() { 16 + title_px + sub_px } else { 14 + title_px };
+    let ((x0, x1), (y0, y1)) = ranges(f);
     let mut chart = ChartBuilder::on(&root)
-        .margin_top(if tail.is_some() { 52 } else { 36 })
-        .margin_right(24)
-        .margin_bottom(10)
-        .margin_left(10)
-        .x_label_area_size(44)
-        .y_label_area_size(80)
+        .margin_top(top as u32)
+        .margin_right(if small { 12 } else { 24 })
+        .margin_bottom(if small { 4 } else { 10 })
+        .margin_left(if small { 4 } else { 10 })
+        .x_label_area_size(if small { 34 } else { 44 })
+        .y_label_area_size(if small { 52 } else { 80 })
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|x| e(&x))?;
     chart
         .configure_mesh()
         .light_line_style(WHITE.mix(0.0))
-        .bold_line_style(RGBColor(0xdd, 0xdd, 0xdd))
-        .x_desc(xlabel)
-        .y_desc(ylabel)
+        .bold_line_style(RGBColor(0xe4, 0xe4, 0xe4))
+        .x_labels(if small { 6 } else { 10 })
+        .y_labels(if small { 6 } else { 10 })
+        .x_desc(f.xlabel.as_str())
+        .y_desc(f.ylabel.as_str())
         .x_label_formatter(&|v| fmt_tick(*v))
-        .y_label_formatter(&|v| fmt_tick(*v))
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 14))
+        .y_label_formatter(&|v| if log_y { fmt_sig(10f64.powf(*v)) } else { fmt_tick(*v) })
+        .label_style(("sans-serif", fs(13)))
+        .axis_desc_style(("sans-serif", fs(14)))
         .draw()
         .map_err(|x| e(&x))?;
-    let mut caption = Vec::new();
-    for (i, (a, b, label)) in bands.iter().enumerate() {
-        let (a, b) = (a.max(x0), b.min(x1));
-        if b <= a {
+    let plot_w = chart.plotting_area().dim_in_pixel().0.max(1) as f64;
+    let px = (x1 - x0) / plot_w;
+    let row = |k: usize| y1 - (0.015 + 0.055 * k as f64 * if small { 1.3 } else { 1.0 }) * (y1 - y0);
+    for (i, b) in f.bands.iter().enumerate() {
+        let (mut a, mut z) = (b.from.max(x0), b.to.min(x1));
+        if z < a || b.to < b.from {
             continue;
         }
-        let fill = if i % 2 == 0 { RGBColor(0xe6, 0xee, 0xf7) } else { RGBColor(0xf4, 0xf4, 0xf4) };
+        // A short stage (the wheel's fall, ~0.05 s of a 5 s record) stays visible: at least 4 px wide.
+        let narrow = z - a < 40.0 * px;
+        if z - a < 4.0 * px {
+            z = a + 4.0 * px;
+        }
+        if z > x1 {
+            (a, z) = (x1 - 4.0 * px, x1);
+        }
+        let fill = if i % 2 == 0 { RGBColor(0xd4, 0xe3, 0xf3) } else { RGBColor(0xf0, 0xf0, 0xf0) };
         chart
-            .draw_series(std::iter::once(Rectangle::new([(a, y0), (b, y1)], fill.mix(0.6).filled())))
+            .draw_series(std::iter::once(Rectangle::new([(a, y0), (z, y1)], fill.mix(0.75).filled())))
             .map_err(|x| e(&x))?;
-        // Labels of narrow bands would overlap: they go to a caption instead.
-        if (b - a) / (x1 - x0) > 0.2 {
+        if narrow {
             chart
-                .draw_series(std::iter::once(Text::new(
-                    label.to_string(),
-                    (a + 0.005 * (x1 - x0), y1 - 0.02 * (y1 - y0)),
-                    ("sans-serif", 12).into_font().color(&RGBColor(0x66, 0x66, 0x66)),
+                .draw_series(std::iter::once(PathElement::new(
+                    vec![(z, y0), (z, y1)],
+                    RGBColor(0x6a, 0x8c, 0xb8).stroke_width(1),
                 )))
                 .map_err(|x| e(&x))?;
-        } else if label.starts_with("Stage") {
-            caption.push(format!("shaded: {label} ({}–{} s)", fmt_tick(a), fmt_tick(b)));
-        } else if !caption.iter().any(|c| c.ends_with(&format!("bars: {label}"))) {
-            // Markers (a limit height, a useful height): named once.
-            caption.push(format!("thin bars: {label}"));
+        }
+        // Every band is named in the plot, next to it: a narrow one to its right, with an arrow.
+        let label = if narrow { format!("← {}", b.label) } else { b.label.clone() };
+        chart
+            .draw_series(std::iter::once(Text::new(
+                label,
+                (if narrow { z + 3.0 * px } else { a + 4.0 * px }, row(i)),
+                ("sans-serif", fs(12)).into_font().color(&RGBColor(0x33, 0x4d, 0x70)),
+            )))
+            .map_err(|x| e(&x))?;
+    }
+    for l in f.levels.iter().filter(|l| l.y.is_finite()) {
+        let style = rgb(l.colour).stroke_width(if small { 1 } else { 2 });
+        let pts = vec![(x0, l.y), (x1, l.y)];
+        match l.dash {
+            Dash::Solid => chart.draw_series(std::iter::once(PathElement::new(pts, style))),
+            Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)),
+            Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
+        }
+        .map_err(|x| e(&x))?;
+        if !l.label.is_empty() {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    l.label.clone(),
+                    (x1 - 4.0 * px, l.y + 0.012 * (y1 - y0)),
+                    ("sans-serif", fs(11)).into_font().color(&rgb(l.colour)).pos(Pos::new(HPos::Right, VPos::Bottom)),
+                )))
+                .map_err(|x| e(&x))?;
         }
     }
-    for (i, s) in series.iter().enumerate() {
-        let (r, g, b) = COLOURS[i % COLOURS.len()];
-        let colour = RGBColor(r, g, b);
-        let drawn =
-            chart.draw_series(LineSeries::new(s.points.iter().copied(), colour.stroke_width(2))).map_err(|x| e(&x))?;
-        if series.len() > 1 && i < 16 {
-            drawn
-                .label(s.label.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+    for (i, s) in f.series.iter().enumerate() {
+        let (c, dash) = style_of(s.slot.unwrap_or(i));
+        let colour = rgb(s.colour.unwrap_or(c));
+        let width = if s.width > 0 { s.width } else { 2 };
+        let style = colour.stroke_width(width);
+        let pts = s.points.iter().copied().filter(|(x, _)| *x >= x0 && *x <= x1);
+        let drawn = match dash {
+            Dash::Solid => chart.draw_series(LineSeries::new(pts, style)),
+            Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, 7, 4, style)),
+            Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
+        }
+        .map_err(|x| e(&x))?;
+        if f.legend && f.series.len() > 1 && i < 16 && !s.label.is_empty() {
+            let label = drawn.label(s.label.clone());
+            match dash {
+                Dash::Solid => label.legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style)),
+                Dash::Dashed => {
+                    label.legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 20, y)], 6, 3, style))
+                }
+                Dash::Dotted => {
+                    label.legend(move |(x, y)| DashedPathElement::new(vec![(x, y), (x + 20, y)], 2, 3, style))
+                }
+            };
         }
     }
-    if series.len() > 1 {
+    let mut k = 0;
+    for m in f.markers.iter().filter(|m| m.x.is_finite() && m.x >= x0 && m.x <= x1) {
+        let style = rgb(m.colour).stroke_width(2);
+        let pts = vec![(m.x, y0), (m.x, y1)];
+        match m.dash {
+            Dash::Solid => chart.draw_series(std::iter::once(PathElement::new(pts, style))),
+            Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)),
+            Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
+        }
+        .map_err(|x| e(&x))?;
+        if m.dots {
+            let r = if small { 3 } else { 4 };
+            let dots: Vec<(f64, f64)> =
+                f.series.iter().filter_map(|s| Some((m.x, interpolate(&s.points, m.x)?))).collect();
+            chart
+                .draw_series(dots.into_iter().map(|p| Circle::new(p, r, rgb(m.colour).filled())))
+                .map_err(|x| e(&x))?;
+        }
+        if !small && !m.label.is_empty() {
+            // Staggered, so that close markers keep readable labels.
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    m.label.clone(),
+                    (m.x + 3.0 * px, row(f.bands.len() + k)),
+                    ("sans-serif", fs(12)).into_font().color(&rgb(m.colour)),
+                )))
+                .map_err(|x| e(&x))?;
+            k += 1;
+        }
+    }
+    if f.legend && f.series.len() > 1 {
         // The legend goes over the lines, on a translucent box.
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.85))
             .border_style(RGBColor(0xcc, 0xcc, 0xcc))
-            .label_font(("sans-serif", 13))
+            .label_font(("sans-serif", fs(13)))
             .draw()
             .map_err(|x| e(&x))?;
-    }
-    if !caption.is_empty() {
-        let (_, h) = root.dim_in_pixel();
-        root.draw(&Text::new(
-            caption.join("; "),
-            (92, h as i32 - 14),
-            ("sans-serif", 11).into_font().color(&RGBColor(0x66, 0x66, 0x66)),
-        ))
-        .map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))
 }
 
-/// An SVG line plot of `series`; `bands` are shaded x intervals with a label (e.g. stages).
-pub fn svg(
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[Series],
-    bands: &[(f64, f64, &str)],
-) -> std::result::Result<String, String> {
-    use plotters::prelude::*;
-    // The layout measures text (legend boxes) even for SVG.
-    register_font();
-    let mut out = String::new();
-    {
-        let root = SVGBackend::with_string(&mut out, SIZE).into_drawing_area();
-        draw(root, title, xlabel, ylabel, series, bands)?;
-    }
-    Ok(out)
-}
-
-/// The same plot as a PNG file at `path`.
-pub fn png(
-    path: &Path,
-    title: &str,
-    xlabel: &str,
-    ylabel: &str,
-    series: &[Series],
-    bands: &[(f64, f64, &str)],
-) -> Result<()> {
-    use plotters::prelude::*;
-    register_font();
-    let (w, h) = SIZE;
-    let mut buf = vec![0u8; (w * h * 3) as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area();
-        draw(root, title, xlabel, ylabel, series, bands)
-            .map_err(|m| Error::Output { path: path.to_path_buf(), message: m })?;
-    }
-    super::atomic::replace_with(path, |tmp| {
-        let img = image::RgbImage::from_raw(w, h, buf)
-            .ok_or_else(|| Error::Output { path: path.to_path_buf(), message: "bitmap size".into() })?;
-        img.save_with_format(tmp, image::ImageFormat::Png)
-            .map_err(|e| Error::Output { path: tmp.to_path_buf(), message: e.to_string() })
-    })
-}
-
-/// Stage intervals of a history (from its `stage` column), for shading.
-pub fn stage_bands(t: &[f64], stage: &[f64]) -> Vec<(f64, f64, &'static str)> {
+/// Stage intervals of a history (from its `stage` column), for shading; each
+/// label gives its time interval, so that a short Stage II stays readable.
+pub fn stage_bands(t: &[f64], stage: &[f64]) -> Vec<Band> {
     let mut out = Vec::new();
     let mut i = 0;
     while i < t.len() {
@@ -387,17 +689,23 @@ pub fn stage_bands(t: &[f64], stage: &[f64]) -> Vec<(f64, f64, &'static str)> {
             j += 1;
         }
         let end = if j + 1 < t.len() { t[j + 1] } else { t[j] };
-        let label = match s as u8 {
+        let what = match s as u8 {
             1 => "",
             2 => "Stage II: wheel falling",
             _ => "Stage III: coupled decay",
         };
-        if !label.is_empty() && end > t[i] {
-            out.push((t[i], end, label));
+        if !what.is_empty() && end > t[i] {
+            out.push(Band { from: t[i], to: end, label: format!("{what}, {}–{} s", fmt_time(t[i]), fmt_time(end)) });
         }
         i = j + 1;
     }
     out
+}
+
+/// A time in s with three significant decimals at most ("0", "0.052", "5").
+fn fmt_time(t: f64) -> String {
+    let s = format!("{t:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// A rendered plot.
@@ -413,39 +721,17 @@ pub struct Plot {
     figure: Figure,
 }
 
-#[derive(Debug, Clone)]
-struct Figure {
-    title: String,
-    xlabel: String,
-    ylabel: String,
-    series: Vec<Series>,
-    bands: Vec<(f64, f64, &'static str)>,
-}
-
 impl Plot {
-    fn new(
-        source: &Path,
-        title: String,
-        xlabel: String,
-        ylabel: String,
-        series: Vec<Series>,
-        bands: Vec<(f64, f64, &'static str)>,
-    ) -> Result<Self> {
-        let svg = svg(&title, &xlabel, &ylabel, &series, &bands)
-            .map_err(|m| Error::Output { path: source.to_path_buf(), message: format!("plot: {m}") })?;
-        Ok(Plot {
-            lines: series.len(),
-            points: series.iter().map(|s| s.points.len()).sum(),
-            svg,
-            figure: Figure { title, xlabel, ylabel, series, bands },
-        })
+    fn new(source: &Path, figure: Figure) -> Result<Self> {
+        let svg =
+            figure.svg().map_err(|m| Error::Output { path: source.to_path_buf(), message: format!("plot: {m}") })?;
+        Ok(Plot { lines: figure.series.len(), points: figure.series.iter().map(|s| s.points.len()).sum(), svg, figure })
     }
 
     /// Writes the plot to `path`: PNG when the name ends in `.png`, else SVG.
     pub fn write(&self, path: &Path) -> Result<()> {
         if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
-            let f = &self.figure;
-            png(path, &f.title, &f.xlabel, &f.ylabel, &f.series, &f.bands)
+            self.figure.png(path)
         } else {
             super::atomic::write_bytes(path, self.svg.as_bytes())
         }
@@ -482,70 +768,134 @@ fn unit_of(name: &str) -> (f64, String) {
     (1.0, name.to_string())
 }
 
+/// The swept parameters of a run's table that `--by` can name: its dotted
+/// columns (numbers and text), the obstacle height excepted.
+pub fn swept_axes(t: &Table) -> Vec<String> {
+    let mut v: Vec<String> = t
+        .cols
+        .keys()
+        .chain(t.text.keys())
+        .filter(|k| k.contains('.') && k.as_str() != "bump.height")
+        .cloned()
+        .collect();
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// The one check of a `--by` axis, for `plot` and `report`: `by` must be
+/// one of `axes` (the swept parameters of `source`, numbers or text) or of
+/// `extra` (e.g. `girder`); otherwise an error naming it, the source and the
+/// valid axes.
+pub fn check_by(by: &str, axes: &[String], extra: &[&str], source: &Path) -> Result<()> {
+    if axes.iter().any(|a| a == by) || extra.contains(&by) {
+        return Ok(());
+    }
+    let mut valid: Vec<String> = axes.iter().map(|a| format!("`{a}`")).collect();
+    valid.extend(extra.iter().map(|a| format!("`{a}`")));
+    let valid = if valid.is_empty() { "none (only the height is swept)".to_string() } else { valid.join(", ") };
+    Err(crate::error::InputError::new(
+        &source.display().to_string(),
+        "--by",
+        format!("`{by}` is not a swept parameter here; the axes are: {valid}"),
+    )
+    .into())
+}
+
+/// A configuration value that sorts numbers by value and text by letters.
+#[derive(Debug, Clone, PartialEq)]
+struct AxisValue(f64, String);
+
+impl Eq for AxisValue {}
+
+impl PartialOrd for AxisValue {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for AxisValue {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0).then_with(|| self.1.cmp(&o.1))
+    }
+}
+
+impl Table {
+    /// The value of swept column `k` at row `i`: numbers first (for ordering), text in the string.
+    fn axis_value(&self, k: &str, i: usize) -> AxisValue {
+        match (self.cols.get(k), self.text.get(k)) {
+            (Some(v), _) => AxisValue(v[i], format!("{}", v[i])),
+            (None, Some(v)) => AxisValue(0.0, v[i].clone()),
+            _ => AxisValue(0.0, String::new()),
+        }
+    }
+
+    fn rows(&self) -> usize {
+        self.cols.values().map(Vec::len).chain(self.text.values().map(Vec::len)).max().unwrap_or(0)
+    }
+}
+
 /// Renders the plot of `source` (a history file or a `run` directory): columns `x`
-/// and `y` (defaults by source kind), one line per configuration or per value of `by`.
+/// and `y` (defaults by source kind), one line per configuration or per value of
+/// `by` (a swept parameter, number or text, checked by [`check_by`]).
 pub fn render(source: &Path, x: Option<&str>, y: Option<&str>, by: Option<&str>) -> Result<Plot> {
     if by == Some("girder") {
         return render_girders(source, x, y);
     }
     let table = Table::read(source)?;
     let history = table.cols.contains_key("t_s") && table.cols.contains_key("stage");
+    if let Some(b) = by {
+        let axes = if history { Vec::new() } else { swept_axes(&table) };
+        check_by(b, &axes, &["girder"], source)?;
+    }
     let xn = x.unwrap_or(if history { "t_s" } else { "bump_height_m" });
     let yn = y.unwrap_or(if history { "moment_Nm" } else { "peak_moment_Nm" });
     let (fx, xl) = unit_of(xn);
     let (fy, yl) = unit_of(yn);
     let xs: Vec<f64> = table.col(xn, source)?.iter().map(|v| v * fx).collect();
     let ys: Vec<f64> = table.col(yn, source)?.iter().map(|v| v * fy).collect();
-    // Configurations: the swept parameters (dotted names) that vary, other than the x axis.
-    let distinct = |v: &[f64]| {
-        let mut d: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
-        d.sort_by(f64::total_cmp);
+    // Configurations: the swept parameters that vary, other than the x axis.
+    let n = table.rows();
+    let distinct = |k: &str| {
+        let mut d: Vec<AxisValue> = (0..n).map(|i| table.axis_value(k, i)).filter(|v| !v.0.is_nan()).collect();
+        d.sort();
         d.dedup();
         d
     };
-    let varying: Vec<&String> = if history {
+    let varying: Vec<String> = if history {
         Vec::new()
     } else {
-        table
-            .cols
-            .iter()
-            .filter(|(k, v)| {
-                k.contains('.') && k.as_str() != "bump.height" && k.as_str() != xn && distinct(v).len() > 1
-            })
-            .map(|(k, _)| k)
-            .collect()
+        swept_axes(&table).into_iter().filter(|k| k.as_str() != xn && distinct(k).len() > 1).collect()
     };
-    if let Some(b) = by {
-        table.col(b, source)?;
-    }
-    let keys: Vec<&String> = match by {
-        Some(b) => varying.iter().copied().filter(|k| k.as_str() == b).collect(),
+    let keys: Vec<String> = match by {
+        Some(b) => vec![b.to_string()],
         None => varying.clone(),
     };
     // With --by, the other varying parameters are held at their least value,
     // except those zipped with it (a function of its value).
-    let follows = |c: &[f64], b: &[f64]| {
-        let mut m: std::collections::HashMap<u64, u64> = Default::default();
-        c.iter().zip(b).all(|(x, y)| *m.entry(y.to_bits()).or_insert(x.to_bits()) == x.to_bits())
+    let follows = |c: &str, b: &str| {
+        let mut m: BTreeMap<AxisValue, AxisValue> = BTreeMap::new();
+        (0..n).all(|i| {
+            let (x, y) = (table.axis_value(c, i), table.axis_value(b, i));
+            *m.entry(y).or_insert_with(|| x.clone()) == x
+        })
     };
-    let held: Vec<&String> = match by {
+    let held: Vec<(String, AxisValue)> = match by {
         Some(b) => varying
             .iter()
-            .copied()
-            .filter(|k| k.as_str() != b && !follows(&table.cols[k.as_str()], &table.cols[b]))
+            .filter(|k| k.as_str() != b && !follows(k, b))
+            .map(|k| (k.clone(), distinct(k)[0].clone()))
             .collect(),
         None => Vec::new(),
     };
-    let fixed: Vec<(&Vec<f64>, f64)> =
-        held.iter().map(|k| (&table.cols[k.as_str()], distinct(&table.cols[k.as_str()])[0])).collect();
-    let mut groups: BTreeMap<Vec<u64>, Labelled> = BTreeMap::new();
+    let mut groups: BTreeMap<Vec<AxisValue>, Labelled> = BTreeMap::new();
     for i in 0..xs.len().min(ys.len()) {
-        if !(xs[i].is_finite() && ys[i].is_finite()) || fixed.iter().any(|(c, v)| c[i] != *v) {
+        if !(xs[i].is_finite() && ys[i].is_finite()) || held.iter().any(|(k, v)| table.axis_value(k, i) != *v) {
             continue;
         }
-        let key: Vec<u64> = keys.iter().map(|k| table.cols[*k][i].to_bits()).collect();
-        let e = groups.entry(key).or_insert_with(|| {
-            let label = keys.iter().map(|k| format!("{k} = {}", table.cols[*k][i])).collect::<Vec<_>>().join(", ");
+        let key: Vec<AxisValue> = keys.iter().map(|k| table.axis_value(k, i)).collect();
+        let e = groups.entry(key.clone()).or_insert_with(|| {
+            let label = keys.iter().zip(&key).map(|(k, v)| format!("{k} = {}", v.1)).collect::<Vec<_>>().join(", ");
             (label, Vec::new())
         });
         e.1.push((xs[i], ys[i]));
@@ -556,7 +906,7 @@ pub fn render(source: &Path, x: Option<&str>, y: Option<&str>, by: Option<&str>)
         .take(16)
         .map(|(label, mut points)| {
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
-            Series { label, points }
+            Series::new(label, points)
         })
         .collect();
     let bands = if history && xn == "t_s" { stage_bands(&xs, table.col("stage", source)?) } else { Vec::new() };
@@ -565,19 +915,21 @@ pub fn render(source: &Path, x: Option<&str>, y: Option<&str>, by: Option<&str>)
     } else if total > series.len() {
         format!("first {} of {total} configurations (choose one with --by)", series.len())
     } else if !held.is_empty() {
-        let at: Vec<String> = held.iter().zip(&fixed).map(|(k, (_, v))| format!("{k} = {v}")).collect();
+        let at: Vec<String> = held.iter().map(|(k, v)| format!("{k} = {}", v.1)).collect();
         format!("{total} configuration(s), with {}", at.join(", "))
     } else {
         format!("{total} configuration(s)")
     };
-    let title = format!("{} — {what}", source.display());
-    Plot::new(source, title, xl, yl, series, bands)
+    let mut fig = Figure::new(format!("{} — {what}", source.display()), xl, yl, series);
+    fig.bands = bands;
+    Plot::new(source, fig)
 }
 
 /// One line per girder (the space model): from a history (`moment_G_Nm`,
 /// or `deflection_G_m` with `--y deflection_m`), or from a run directory's
 /// `girders/` dataset against a summary column (other swept parameters
-/// held at their least value).
+/// held at their least value). Girder G keeps palette slot G − 1 (colours
+/// repeat dashed from girder 11 on).
 fn render_girders(source: &Path, x: Option<&str>, y: Option<&str>) -> Result<Plot> {
     let bad = |m: String| Error::Output { path: source.to_path_buf(), message: m };
     let girders_dir = source.join("girders");
@@ -591,26 +943,21 @@ fn render_girders(source: &Path, x: Option<&str>, y: Option<&str>) -> Result<Plo
         let ids = summary.col("scenario_id", source)?;
         let xs = summary.col(xn, source)?;
         // Hold every other varying swept parameter at its least value.
-        let held: Vec<(&Vec<f64>, f64)> = summary
-            .cols
-            .iter()
-            .filter(|(k, _)| k.contains('.') && k.as_str() != xn && k.as_str() != "bump.height")
-            .filter_map(|(k, v)| {
-                let least = v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min);
-                v.iter().any(|x| x.is_finite() && *x != least).then(|| (&summary.cols[k.as_str()], least))
-            })
-            .collect();
-        let held_text: Vec<(&Vec<String>, String)> = summary
-            .text
-            .values()
-            .filter_map(|v| {
-                let least = v.iter().min()?.clone();
-                v.iter().any(|x| *x != least).then_some((v, least))
+        let n = summary.rows();
+        let held: Vec<(String, AxisValue)> = swept_axes(&summary)
+            .into_iter()
+            .filter(|k| k.as_str() != xn)
+            .filter_map(|k| {
+                let mut d: Vec<AxisValue> =
+                    (0..n).map(|i| summary.axis_value(&k, i)).filter(|v| !v.0.is_nan()).collect();
+                d.sort();
+                d.dedup();
+                (d.len() > 1).then(|| (k, d[0].clone()))
             })
             .collect();
         let mut x_of: BTreeMap<u64, f64> = BTreeMap::new();
         for i in 0..ids.len() {
-            if held.iter().all(|(c, v)| c[i] == *v) && held_text.iter().all(|(c, v)| c[i] == *v) {
+            if held.iter().all(|(k, v)| summary.axis_value(k, i) == *v) {
                 x_of.insert(ids[i] as u64, xs[i] * fx);
             }
         }
@@ -627,33 +974,19 @@ fn render_girders(source: &Path, x: Option<&str>, y: Option<&str>) -> Result<Plo
             .take(16)
             .map(|(g, mut points)| {
                 points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                Series { label: format!("girder {g}"), points }
+                Series::new(format!("girder {g}"), points).slot(g.saturating_sub(1) as usize)
             })
             .collect();
         if series.is_empty() {
             return Err(bad("no girder rows to draw".into()));
         }
-        let mut at: Vec<String> = summary
-            .cols
-            .iter()
-            .filter(|(_, v)| held.iter().any(|(c, _)| std::ptr::eq(*c, *v)))
-            .map(|(k, v)| {
-                format!("{k} = {}", v.iter().copied().filter(|x| x.is_finite()).fold(f64::INFINITY, f64::min))
-            })
-            .collect();
-        at.extend(
-            summary
-                .text
-                .iter()
-                .filter(|(_, v)| held_text.iter().any(|(c, _)| std::ptr::eq(*c, *v)))
-                .map(|(k, v)| format!("{k} = {}", v.iter().min().cloned().unwrap_or_default())),
-        );
+        let at: Vec<String> = held.iter().map(|(k, v)| format!("{k} = {}", v.1)).collect();
         let title = if at.is_empty() {
             format!("{} — every girder", source.display())
         } else {
             format!("{} — every girder, with {}", source.display(), at.join(", "))
         };
-        return Plot::new(source, title, xl, yl, series, Vec::new());
+        return Plot::new(source, Figure::new(title, xl, yl, series));
     }
     let table = Table::read(source)?;
     if !table.cols.contains_key("t_s") {
@@ -678,12 +1011,12 @@ fn render_girders(source: &Path, x: Option<&str>, y: Option<&str>) -> Result<Plo
     let series: Vec<Series> = cols
         .iter()
         .take(16)
-        .map(|(g, v)| Series {
-            label: format!("girder {g}"),
-            points: t.iter().zip(v.iter()).map(|(a, b)| (*a, b * fy)).collect(),
+        .map(|(g, v)| {
+            Series::new(format!("girder {g}"), t.iter().zip(v.iter()).map(|(a, b)| (*a, b * fy)).collect())
+                .slot(g.saturating_sub(1) as usize)
         })
         .collect();
-    let bands = stage_bands(t, table.col("stage", source)?);
-    let title = format!("{} — every girder", source.display());
-    Plot::new(source, title, "t (s)".into(), yl, series, bands)
+    let mut fig = Figure::new(format!("{} — every girder", source.display()), "t (s)", yl, series);
+    fig.bands = stage_bands(t, table.col("stage", source)?);
+    Plot::new(source, fig)
 }

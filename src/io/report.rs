@@ -1,35 +1,66 @@
 //! `bumpsweep report`: one self-contained HTML page (inline SVG, no network)
-//! from a `run` and/or `limit` directory — what was run, the
-//! height-selection table, peak moment against height per configuration
-//! with the design moment and the limit and useful heights marked, a map of
-//! the limit height over two swept axes, and the time history of each
-//! configuration's recommended height (recomputed).
+//! from a `run` and/or `limit` directory — what was run (in the input's
+//! words), the height-selection table, and the figures that carry the
+//! decision, as small multiples (one small panel per configuration):
+//!
+//! - the free-decay **signal** against the obstacle height, with the sensor
+//!   threshold and threshold × `signal_margin` (the useful and recommended
+//!   heights are where the curve crosses them), on the girder whose signal
+//!   decided;
+//! - the peak moment **on the limit's basis** (dead + vehicle when
+//!   `moment_basis = "total"`) against the height, with the target;
+//! - on a space-model run, every girder's utilisation on that basis and the
+//!   governing girder;
+//! - a map of the limit height over two swept axes;
+//! - the time history at the recommended heights: the run's own
+//!   (`run --histories`), or recomputed from the sweep file only when the
+//!   file still hashes as the run's.
+//!
+//! Every curve carries the recommended height, the minimum useful height,
+//! the lift-off onset and the limit height as vertical lines.
 //!
 //! It stays small for big runs: the summary is read column by column (only
-//! the columns drawn), a panel with many configurations draws their
-//! envelope and median instead of one line each, and histories are limited
-//! to the first few configurations.
+//! the columns drawn), more than [`MAX_PANELS`] configurations are drawn as
+//! envelopes per value of `--by`, and histories are limited to the first few
+//! configurations.
 
-use super::plot::{self, Series};
+use super::plot::{self, Band, Dash, Figure, Level, Marker, Series};
 use crate::error::{Error, Result};
+use crate::sweep::{Signal, Sweep};
 use arrow_array::{Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
-/// Most configurations drawn as their own line in one panel.
-const MAX_LINES: usize = 10;
 /// Most rows of the height-selection table on the page.
 const MAX_TABLE_ROWS: usize = 500;
-/// Most recomputed histories.
+/// Most time histories.
 const MAX_HISTORIES: usize = 6;
+/// Most configurations drawn as small multiples (one panel each); beyond, one envelope panel per `--by` value.
+pub const MAX_PANELS: usize = 64;
+/// A small-multiple panel, px.
+const PANEL: (u32, u32) = (300, 230);
+
+/// Marker colours: the recommended height (green), the minimum useful height
+/// (blue), the lift-off onset (orange), the limit height and the target (red).
+const REC: (u8, u8, u8) = (0x1a, 0x98, 0x50);
+const USEFUL: (u8, u8, u8) = (0x21, 0x66, 0xac);
+const LIFTOFF: (u8, u8, u8) = (0xe0, 0x82, 0x14);
+const LIMIT: (u8, u8, u8) = (0xc0, 0x1c, 0x1c);
+/// The colour of a panel's one curve.
+const CURVE: (u8, u8, u8) = (0x30, 0x30, 0x30);
 
 fn esc(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
+fn hex(c: (u8, u8, u8)) -> String {
+    format!("#{:02x}{:02x}{:02x}", c.0, c.1, c.2)
+}
+
+/// The `part-*.parquet` files below `dir`, sorted.
 fn files(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_path_buf()];
@@ -57,6 +88,36 @@ struct Cols {
     rows: usize,
 }
 
+impl Cols {
+    /// Number `k` at row `i`; NaN when absent.
+    fn f(&self, k: &str, i: usize) -> f64 {
+        self.num.get(k).map_or(f64::NAN, |v| v[i])
+    }
+
+    /// Text `k` at row `i`; empty when absent.
+    fn s(&self, k: &str, i: usize) -> &str {
+        self.text.get(k).map_or("", |v| v[i].as_str())
+    }
+
+    fn has(&self, k: &str) -> bool {
+        self.num.get(k).is_some_and(|v| v.iter().any(|x| x.is_finite()))
+    }
+
+    /// Value of swept column `k` at row `i` as shown (numbers shortest, text as is).
+    fn value(&self, k: &str, i: usize) -> String {
+        self.num.get(k).map(|v| fmt(v[i])).or_else(|| self.text.get(k).map(|v| v[i].clone())).unwrap_or_default()
+    }
+
+    /// The same value, exactly (a configuration's key).
+    fn key(&self, k: &str, i: usize) -> String {
+        self.num
+            .get(k)
+            .map(|v| format!("{}", v[i]))
+            .or_else(|| self.text.get(k).map(|v| v[i].clone()))
+            .unwrap_or_default()
+    }
+}
+
 fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
     let mut c = Cols::default();
     for p in paths {
@@ -66,22 +127,44 @@ fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
         let schema = b.parquet_schema().clone();
         let idx: Vec<usize> = (0..schema.num_columns()).filter(|&i| want(schema.column(i).name())).collect();
         let mask = ProjectionMask::leaves(&schema, idx);
+        let before = c.rows;
         for batch in b.with_projection(mask).build().map_err(|e| bad(e.to_string()))? {
             let batch = batch.map_err(|e| bad(e.to_string()))?;
-            c.rows += batch.num_rows();
             for (i, field) in batch.schema().fields().iter().enumerate() {
                 let a = batch.column(i);
                 if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
                     let v = c.text.entry(field.name().clone()).or_default();
+                    v.resize(c.rows, String::new());
                     v.extend((0..x.len()).map(|j| if x.is_valid(j) { x.value(j).to_string() } else { String::new() }));
                 } else {
-                    let v = plot::num_column(a.as_ref()).unwrap_or_else(|| vec![f64::NAN; a.len()]);
-                    c.num.entry(field.name().clone()).or_default().extend(v);
+                    let v = c.num.entry(field.name().clone()).or_default();
+                    v.resize(c.rows, f64::NAN);
+                    v.extend(plot::num_column(a.as_ref()).unwrap_or_else(|| vec![f64::NAN; a.len()]));
                 }
             }
+            c.rows += batch.num_rows();
+        }
+        // A column missing from some parts (an older part) reads as null there.
+        let _ = before;
+        for v in c.num.values_mut() {
+            v.resize(c.rows, f64::NAN);
+        }
+        for v in c.text.values_mut() {
+            v.resize(c.rows, String::new());
         }
     }
     Ok(c)
+}
+
+/// The key-value metadata of a Parquet file (empty if unreadable).
+fn key_values(path: &Path) -> BTreeMap<String, String> {
+    let Ok(f) = std::fs::File::open(path) else { return BTreeMap::new() };
+    let Ok(b) = ParquetRecordBatchReaderBuilder::try_new(f) else { return BTreeMap::new() };
+    b.metadata()
+        .file_metadata()
+        .key_value_metadata()
+        .map(|kv| kv.iter().filter_map(|k| Some((k.key.clone(), k.value.clone()?))).collect())
+        .unwrap_or_default()
 }
 
 fn fmt(v: f64) -> String {
@@ -109,9 +192,7 @@ fn cm(v: f64) -> String {
 fn explain(status: &str, by: &str) -> String {
     let mut out = Vec::new();
     if status.starts_with("not reached") {
-        out.push(
-            "not reached in the searched heights: none of them overloads the girder by this criterion".to_string(),
-        );
+        out.push(format!("{status}: no searched height overloads the girder by this criterion"));
     } else if status.starts_with("non-monotone") {
         out.push("the peak falls somewhere as the height grows (a tire lifts off): the first crossing is given — read the curve".to_string());
     } else if status.starts_with("signal margin not reached") {
@@ -125,19 +206,322 @@ fn explain(status: &str, by: &str) -> String {
     out.join("; ")
 }
 
-/// Builds the report of `dir`; `by` chooses the axis of the panels.
+/// A Rust-style option name as the input spells it: `ModeAcceleration` → `mode-acceleration`.
+fn input_word(debug: &str) -> String {
+    let mut out = String::new();
+    for (i, ch) in debug.chars().enumerate() {
+        if ch.is_uppercase() && i > 0 {
+            out.push('-');
+        }
+        out.extend(ch.to_lowercase());
+    }
+    out
+}
+
+/// The sweep file named by the directory, as found.
+enum SweepFile {
+    /// Found, and its meaning hashes as the run's.
+    Same { path: PathBuf, sweep: Box<Sweep> },
+    /// Found, but edited since the run: what changed.
+    Changed { path: PathBuf, changes: String },
+    /// Found, but no longer a valid sweep.
+    Invalid { path: PathBuf, error: String },
+    /// Found nowhere.
+    Missing { tried: Vec<PathBuf> },
+    /// The directory names no sweep file.
+    Unnamed,
+}
+
+/// Finds the sweep file `named` (as the manifest or limits.parquet stores
+/// it, often relative to where `run` was started): at `abs` (the manifest's
+/// absolute path), as given (relative to the current directory), and
+/// relative to `dir` and each of its parents; the first whose meaning
+/// hashes to `hash` wins.
+fn resolve(
+    dir: &Path,
+    named: Option<&str>,
+    abs: Option<&str>,
+    hash: Option<&str>,
+    old: &BTreeMap<String, String>,
+) -> SweepFile {
+    let Some(named) = named else { return SweepFile::Unnamed };
+    let rel = PathBuf::from(named);
+    let mut tried: Vec<PathBuf> = Vec::new();
+    if let Some(a) = abs {
+        tried.push(PathBuf::from(a));
+    }
+    tried.push(rel.clone());
+    if rel.is_relative() {
+        let base = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        let name = rel.file_name().map(PathBuf::from);
+        for anc in base.ancestors() {
+            tried.push(anc.join(&rel));
+            if let Some(n) = &name {
+                tried.push(anc.join(n));
+            }
+        }
+    }
+    let mut seen = Vec::new();
+    let mut first_problem = None;
+    for p in &tried {
+        let Ok(c) = std::fs::canonicalize(p) else { continue };
+        if !c.is_file() || seen.contains(&c) {
+            continue;
+        }
+        seen.push(c.clone());
+        match Sweep::from_file(&c) {
+            Ok(s) => {
+                let h = crate::sweep::run::sweep_hash(&s);
+                if hash.is_none_or(|x| x == h) {
+                    return SweepFile::Same { path: c, sweep: Box::new(s) };
+                }
+                if first_problem.is_none() {
+                    let new = s.describe();
+                    let mut ch: Vec<String> = Vec::new();
+                    for (k, v) in &new {
+                        match old.get(k) {
+                            None if !old.is_empty() => ch.push(format!("{k} added ({v})")),
+                            Some(o) if o != v => ch.push(format!("{k}: {o} → {v}")),
+                            _ => {}
+                        }
+                    }
+                    ch.extend(old.keys().filter(|k| !new.contains_key(*k)).map(|k| format!("{k} removed")));
+                    let n = ch.len();
+                    ch.truncate(4);
+                    if n > 4 {
+                        ch.push(format!("… and {} more", n - 4));
+                    }
+                    let what = if ch.is_empty() { String::new() } else { format!(": {}", ch.join("; ")) };
+                    first_problem = Some(SweepFile::Changed {
+                        path: c,
+                        changes: format!("its hash is {h}, the run's {}{what}", hash.unwrap_or("—")),
+                    });
+                }
+            }
+            Err(e) => {
+                if first_problem.is_none() {
+                    first_problem = Some(SweepFile::Invalid { path: c, error: e.to_string() });
+                }
+            }
+        }
+    }
+    first_problem.unwrap_or(SweepFile::Missing { tried })
+}
+
+/// The sensor threshold and margin the limit search used, and where they were read.
+struct SignalSpec {
+    /// Strain (dimensionless) or acceleration (m/s²).
+    threshold: Signal,
+    /// The recommended height's factor over the threshold.
+    margin: f64,
+}
+
+impl SignalSpec {
+    fn value(&self) -> f64 {
+        match self.threshold {
+            Signal::Strain(x) | Signal::Accel(x) => x,
+        }
+    }
+    fn is_strain(&self) -> bool {
+        matches!(self.threshold, Signal::Strain(_))
+    }
+}
+
+/// `min_signal` and `signal_margin` from the `limit` key-value entry of
+/// limits.parquet (the limit specification as `limit` wrote it).
+fn signal_from_metadata(limit: &str) -> Option<SignalSpec> {
+    let number = |after: &str| -> Option<f64> {
+        let s = &limit[limit.find(after)? + after.len()..];
+        let end = s.find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).unwrap_or(s.len());
+        s[..end].parse().ok()
+    };
+    let threshold = if let Some(x) = number("min_signal: Some(Strain(") {
+        Signal::Strain(x)
+    } else {
+        Signal::Accel(number("min_signal: Some(Accel(")?)
+    };
+    Some(SignalSpec { threshold, margin: number("signal_margin: ").unwrap_or(2.0) })
+}
+
+/// One configuration of the non-height axes.
+struct Config {
+    /// (axis, value) of the shown axes.
+    label: Vec<(String, String)>,
+    /// Summary rows, by increasing height.
+    rows: Vec<usize>,
+    /// Its limits.parquet row.
+    lim: Option<usize>,
+}
+
+/// The heights (m) a configuration's limit row marks.
+#[derive(Clone, Copy)]
+struct Marks {
+    recommended: f64,
+    useful: f64,
+    liftoff: f64,
+    limit: f64,
+}
+
+impl Marks {
+    const NONE: Marks = Marks { recommended: f64::NAN, useful: f64::NAN, liftoff: f64::NAN, limit: f64::NAN };
+
+    /// The vertical lines, in cm.
+    fn markers(&self) -> Vec<Marker> {
+        let m =
+            |x: f64, label: &str, colour, dash, dots| Marker { x: 100.0 * x, label: label.into(), colour, dash, dots };
+        let mut v = Vec::new();
+        if self.useful.is_finite() {
+            v.push(m(self.useful, "useful", USEFUL, Dash::Dashed, false));
+        }
+        if self.liftoff.is_finite() {
+            v.push(m(self.liftoff, "lift-off", LIFTOFF, Dash::Dashed, false));
+        }
+        if self.limit.is_finite() {
+            v.push(m(self.limit, "limit", LIMIT, Dash::Solid, false));
+        }
+        if self.recommended.is_finite() {
+            v.push(m(self.recommended, "recommended", REC, Dash::Solid, true));
+        }
+        v
+    }
+
+    /// The names of the markers drawn, for the page's checks.
+    fn names(&self) -> String {
+        let mut v = Vec::new();
+        for (x, n) in [
+            (self.recommended, "recommended"),
+            (self.useful, "useful"),
+            (self.liftoff, "liftoff"),
+            (self.limit, "limit"),
+        ] {
+            if x.is_finite() {
+                v.push(n);
+            }
+        }
+        v.join(" ")
+    }
+
+    /// The heights in words, for a panel's subtitle.
+    fn words(&self) -> String {
+        let mut v = Vec::new();
+        let put = |v: &mut Vec<String>, x: f64, n: &str, none: &str| {
+            if x.is_finite() {
+                v.push(format!("{n} {}", cm(x)));
+            } else if !none.is_empty() {
+                v.push(none.to_string());
+            }
+        };
+        put(&mut v, self.recommended, "rec.", "no rec.");
+        put(&mut v, self.useful, "useful", "");
+        put(&mut v, self.liftoff, "lift-off", "");
+        put(&mut v, self.limit, "limit", "limit not reached");
+        format!("{} cm", v.join(" · "))
+    }
+}
+
+/// The HTML legend of the markers and reference lines.
+fn marker_legend(levels: &[(&str, (u8, u8, u8), Dash)]) -> String {
+    let mut s = String::from("<div class=\"legend\">");
+    let item = |s: &mut String, label: &str, c: (u8, u8, u8), dash: Dash| {
+        let da = match dash {
+            Dash::Solid => "",
+            Dash::Dashed => " stroke-dasharray=\"6 4\"",
+            Dash::Dotted => " stroke-dasharray=\"2 3\"",
+        };
+        let _ = write!(
+            s,
+            "<span><svg width=\"26\" height=\"10\"><line x1=\"0\" y1=\"5\" x2=\"26\" y2=\"5\" stroke=\"{}\" stroke-width=\"2\"{da}/></svg> {}</span>",
+            hex(c),
+            esc(label)
+        );
+    };
+    for (l, c, d) in [
+        ("recommended height (dot: on the curve)", REC, Dash::Solid),
+        ("minimum useful height", USEFUL, Dash::Dashed),
+        ("lift-off onset", LIFTOFF, Dash::Dashed),
+        ("limit height", LIMIT, Dash::Solid),
+    ] {
+        item(&mut s, l, c, d);
+    }
+    for (l, c, d) in levels {
+        item(&mut s, l, *c, *d);
+    }
+    s.push_str("</div>");
+    s
+}
+
+/// Builds the report of `dir` and prints its warnings on stderr; `by` groups the panels.
 pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
-    let manifest: serde_json::Value = std::fs::read_to_string(dir.join("manifest.json"))
-        .ok()
-        .or_else(|| {
-            std::fs::read_dir(dir).ok()?.flatten().find_map(|e| {
-                let n = e.file_name().to_string_lossy().to_string();
-                (n.starts_with("manifest") && n.ends_with(".json")).then(|| std::fs::read_to_string(e.path()).ok())?
-            })
-        })
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
+    let r = render(dir, by)?;
+    for w in &r.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(r.html)
+}
+
+/// A built report.
+pub struct Report {
+    /// The page.
+    pub html: String,
+    /// What the reader must know (also in the page): a sweep file edited or not found, mismatched inputs.
+    pub warnings: Vec<String>,
+}
+
+/// The summary columns the report reads (besides the swept parameters).
+const SUMMARY_COLS: &[&str] = &[
+    "scenario_id",
+    "status",
+    "bump_height_m",
+    "girder",
+    "peak_moment_Nm",
+    "total_peak_moment_Nm",
+    "dead_load_moment_Nm",
+    "moment_utilisation",
+    "decay_strain_amplitude",
+    "peak_accel_m_s2",
+    "governing_girder",
+    "method",
+    "contact",
+    "moment_method",
+    "modes",
+];
+
+/// The `girders/` columns the report reads.
+const GIRDER_COLS: &[&str] = &[
+    "scenario_id",
+    "girder",
+    "peak_moment_Nm",
+    "moment_utilisation",
+    "dead_load_moment_Nm",
+    "decay_strain_amplitude",
+    "peak_accel_m_s2",
+];
+
+/// Builds the report of `dir`: the page and its warnings. `by` (a swept
+/// parameter, checked like `plot --by`) groups the small multiples.
+pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
+    let (manifest, manifest_found): (serde_json::Value, bool) = {
+        let text = std::fs::read_to_string(dir.join("manifest.json")).ok().or_else(|| {
+            let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+                .ok()?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| {
+                    let n = p.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+                    n.starts_with("manifest") && n.ends_with(".json")
+                })
+                .collect();
+            names.sort();
+            std::fs::read_to_string(names.first()?).ok()
+        });
+        match text.and_then(|t| serde_json::from_str(&t).ok()) {
+            Some(v) => (v, true),
+            None => (serde_json::Value::Null, false),
+        }
+    };
     let parts = files(&dir.join("summary"));
+    let girder_parts = files(&dir.join("girders"));
+    let history_parts = files(&dir.join("histories"));
     let limits_path = dir.join("limits.parquet");
     if parts.is_empty() && !limits_path.exists() {
         return Err(Error::Output {
@@ -145,36 +529,38 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
             message: "no summary parts and no limits.parquet: run `bumpsweep run` or `limit` into it first".into(),
         });
     }
-    let swept_text = |k: &str| k.contains('.') && k != "bump.height";
-    let sum = read(&parts, &|n| {
-        ["scenario_id", "status", "bump_height_m", "peak_moment_Nm", "bridge.design_moment"].contains(&n)
-            || swept_text(n)
-    })?;
+    let swept = |k: &str| k.contains('.') && k != "bump.height";
+    let sum = read(&parts, &|n| SUMMARY_COLS.contains(&n) || n.contains('.'))?;
     let lim = if limits_path.exists() { read(std::slice::from_ref(&limits_path), &|_| true)? } else { Cols::default() };
+    let lim_kv = if limits_path.exists() { key_values(&limits_path) } else { BTreeMap::new() };
+    let gir = read(&girder_parts, &|n| GIRDER_COLS.contains(&n))?;
 
-    // Configuration axes: swept parameters other than the height.
-    let mut axes: Vec<String> = sum.num.keys().chain(sum.text.keys()).filter(|k| swept_text(k)).cloned().collect();
-    if axes.is_empty() {
-        axes = lim.num.keys().chain(lim.text.keys()).filter(|k| swept_text(k)).cloned().collect();
+    // Every swept parameter (the `--by` axes), checked before anything else.
+    let mut all_axes: Vec<String> = sum
+        .num
+        .keys()
+        .chain(sum.text.keys())
+        .chain(lim.num.keys())
+        .chain(lim.text.keys())
+        .filter(|k| swept(k))
+        .cloned()
+        .collect();
+    all_axes.sort();
+    all_axes.dedup();
+    if let Some(b) = by {
+        plot::check_by(b, &all_axes, &[], dir)?;
     }
-    axes.sort();
-    axes.dedup();
-    // The parameters an engineer reads first lead; a zipped parameter that
-    // is one-to-one with an earlier one (EI with the span) is left out.
+    let mut warnings: Vec<String> = Vec::new();
+
+    // The configuration columns: the primary source's swept parameters.
+    let src = if lim.rows > 0 { &lim } else { &sum };
+    let cfg_cols: Vec<String> = src.num.keys().chain(src.text.keys()).filter(|k| swept(k)).cloned().collect();
+    // Shown axes: the parameters an engineer reads first lead; a zipped
+    // parameter one-to-one with an earlier one (EI with the span) is left out.
+    let mut axes = cfg_cols.clone();
     let rank = |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
     axes.sort_by_key(|k| rank(k));
-    let src = if sum.rows > 0 { &sum } else { &lim };
-    let column = |k: &str| -> Vec<String> {
-        (0..src.rows)
-            .map(|i| {
-                src.num
-                    .get(k)
-                    .map(|v| v[i].to_bits().to_string())
-                    .or_else(|| src.text.get(k).map(|v| v[i].clone()))
-                    .unwrap_or_default()
-            })
-            .collect()
-    };
+    let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
     let one_to_one = |a: &[String], b: &[String]| {
         let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
         a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
@@ -182,152 +568,460 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
     let mut kept: Vec<(String, Vec<String>)> = Vec::new();
     for a in &axes {
         let c = column(a);
-        if !kept.iter().any(|(_, k)| one_to_one(k, &c)) {
+        if !kept.iter().any(|(_, k)| one_to_one(k, &c)) || by == Some(a.as_str()) {
             kept.push((a.clone(), c));
         }
     }
     let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
-    let value = |c: &Cols, k: &str, i: usize| -> String {
-        c.num.get(k).map(|v| fmt(v[i])).or_else(|| c.text.get(k).map(|v| v[i].clone())).unwrap_or_default()
+    let by: Option<String> = by.map(str::to_string).or_else(|| {
+        axes.iter()
+            .find(|a| {
+                let mut v = column(a);
+                v.sort();
+                v.dedup();
+                v.len() > 1
+            })
+            .cloned()
+    });
+
+    // The configurations: the limits rows in order, the summary rows joined to them by their swept values.
+    let key_of = |c: &Cols, i: usize| cfg_cols.iter().map(|k| c.key(k, i)).collect::<Vec<_>>().join("\u{1f}");
+    let mut configs: Vec<Config> = Vec::new();
+    let mut index: HashMap<String, usize> = HashMap::new();
+    for i in 0..lim.rows {
+        index.insert(key_of(&lim, i), configs.len());
+        configs.push(Config {
+            label: axes.iter().map(|a| (a.clone(), lim.value(a, i))).collect(),
+            rows: Vec::new(),
+            lim: Some(i),
+        });
+    }
+    let mut order: Vec<usize> = (0..sum.rows).collect();
+    order.sort_by(|a, b| sum.f("scenario_id", *a).total_cmp(&sum.f("scenario_id", *b)));
+    let mut unmatched = 0;
+    for &i in &order {
+        let k = key_of(&sum, i);
+        let c = match index.get(&k) {
+            Some(c) => *c,
+            None => {
+                if lim.rows > 0 {
+                    unmatched += 1;
+                }
+                index.insert(k, configs.len());
+                configs.push(Config {
+                    label: axes.iter().map(|a| (a.clone(), sum.value(a, i))).collect(),
+                    rows: Vec::new(),
+                    lim: None,
+                });
+                configs.len() - 1
+            }
+        };
+        configs[c].rows.push(i);
+    }
+    for c in &mut configs {
+        c.rows.sort_by(|a, b| sum.f("bump_height_m", *a).total_cmp(&sum.f("bump_height_m", *b)));
+    }
+    if unmatched > 0 {
+        warnings.push(format!(
+            "{unmatched} summary row(s) match no row of limits.parquet: the run and the limit search were made from different sweeps"
+        ));
+    }
+
+    // The sweep file: found, and unchanged since the run?
+    let run_hash = manifest["sweep_hash"].as_str().map(str::to_string);
+    let lim_hash = lim_kv.get("sweep_hash").cloned();
+    let hash = run_hash.clone().or(lim_hash.clone());
+    let named = manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned());
+    let old_desc: BTreeMap<String, String> = serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default();
+    let file = resolve(dir, named.as_deref(), manifest["sweep_file_abs"].as_str(), hash.as_deref(), &old_desc);
+    let inputs_agree = match (&run_hash, &lim_hash) {
+        (Some(a), Some(b)) if a != b => {
+            warnings.push(format!(
+                "limits.parquet was computed from another version of the sweep (hash {b}) than the run (hash {a}): \
+                 its heights may not belong to these curves; run `bumpsweep limit` again"
+            ));
+            false
+        }
+        _ => true,
     };
+    let sweep: Option<&Sweep> = match &file {
+        SweepFile::Same { sweep, .. } => Some(sweep),
+        _ => None,
+    };
+    let have_histories = !history_parts.is_empty();
+    let file_note: Option<String> = match &file {
+        SweepFile::Same { .. } | SweepFile::Unnamed => None,
+        SweepFile::Changed { path, changes } => {
+            Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
+        }
+        SweepFile::Invalid { path, error } => {
+            Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
+        }
+        SweepFile::Missing { tried } => Some(format!(
+            "the sweep file `{}` named in the {} was not found (tried {})",
+            named.as_deref().unwrap_or(""),
+            if manifest_found { "manifest" } else { "limits.parquet" },
+            tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        )),
+    };
+    if let Some(n) = &file_note {
+        warnings.push(if have_histories {
+            format!("{n}; the time histories are the run's own (DIR/histories)")
+        } else {
+            format!("{n}: the time histories are left out (recomputing them would show another sweep than the run's)")
+        });
+    }
+
+    // The limit search's settings: the sweep file (when it is the one the
+    // limits came from), else the limits file's own record of them.
+    let lim_sweep = sweep.filter(|s| lim_hash.as_deref().is_none_or(|h| h == crate::sweep::run::sweep_hash(s)));
+    let spec = lim_sweep.and_then(|s| s.limit.clone());
+    let signal: Option<SignalSpec> = match &spec {
+        Some(s) => s.min_signal.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
+        None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
+    };
+    let basis = lim
+        .text
+        .get("moment_basis")
+        .and_then(|v| v.first().cloned())
+        .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
+        .unwrap_or_else(|| "total".to_string());
+    let total = basis == "total";
+    let criterion = lim.text.get("criterion").and_then(|v| v.first().cloned()).unwrap_or_else(|| "moment".into());
+    let space = !girder_parts.is_empty() || sum.has("governing_girder") || lim.has("governing_girder");
+
+    // The member a configuration's figures follow.
+    let summary_girder =
+        |c: &Config| c.rows.first().map(|&r| sum.f("girder", r)).filter(|g| g.is_finite()).map(|g| g as u32);
+    let moment_girder = |c: &Config| -> Option<u32> {
+        c.lim.map(|i| lim.f("governing_girder", i)).filter(|g| g.is_finite()).map(|g| g as u32).or(summary_girder(c))
+    };
+    let signal_girder = |c: &Config| -> Option<u32> {
+        c.lim.map(|i| lim.f("signal_girder", i)).filter(|g| g.is_finite()).map(|g| g as u32).or(summary_girder(c))
+    };
+    let mut grow: HashMap<(u64, u32), usize> = HashMap::new();
+    if gir.rows > 0 {
+        for i in 0..gir.rows {
+            grow.insert((gir.f("scenario_id", i) as u64, gir.f("girder", i) as u32), i);
+        }
+    }
+    // The dead-load moment of member `g` of a configuration, N·m, and whether it was assumed.
+    let dead_of = |c: &Config, g: Option<u32>| -> (f64, bool) {
+        let Some(&r) = c.rows.first() else {
+            return (c.lim.map_or(f64::NAN, |i| lim.f("dead_load_moment_Nm", i)), false);
+        };
+        let own = sum.f("dead_load_moment_Nm", r);
+        match g {
+            Some(g) if Some(g) != summary_girder(c) => {
+                let id = sum.f("scenario_id", r) as u64;
+                if let Some(v) = grow.get(&(id, g)).map(|&j| gir.f("dead_load_moment_Nm", j)).filter(|v| v.is_finite())
+                {
+                    return (v, false);
+                }
+                if let Some(sc) = sweep.and_then(|s| s.scenario(id).ok()) {
+                    return (sc.member_dead_load_moment(g as usize - 1), false);
+                }
+                (own, true)
+            }
+            _ => {
+                (if own.is_finite() { own } else { c.lim.map_or(f64::NAN, |i| lim.f("dead_load_moment_Nm", i)) }, false)
+            }
+        }
+    };
+    // Peak moment of member `g` at summary row `r` (vehicle-induced), N·m.
+    let vehicle_moment = |r: usize, g: Option<u32>, own: Option<u32>| -> f64 {
+        match g {
+            Some(g) if Some(g) != own => {
+                grow.get(&(sum.f("scenario_id", r) as u64, g)).map_or(f64::NAN, |&j| gir.f("peak_moment_Nm", j))
+            }
+            _ => sum.f("peak_moment_Nm", r),
+        }
+    };
+    // The design moment of member `g` of a configuration, N·m.
+    let design_of = |c: &Config, g: Option<u32>| -> f64 {
+        if let Some(i) = c.lim {
+            let gov = lim.f("governing_girder", i);
+            if criterion == "moment" && (!gov.is_finite() || g.is_none_or(|g| g as f64 == gov)) {
+                return lim.f("target", i);
+            }
+        }
+        let own = summary_girder(c);
+        for &r in &c.rows {
+            let (m, u) = match g {
+                Some(g) if Some(g) != own => grow
+                    .get(&(sum.f("scenario_id", r) as u64, g))
+                    .map_or((f64::NAN, f64::NAN), |&j| (gir.f("peak_moment_Nm", j), gir.f("moment_utilisation", j))),
+                _ => (sum.f("peak_moment_Nm", r), sum.f("moment_utilisation", r)),
+            };
+            if m.is_finite() && u.is_finite() && u > 0.0 {
+                return m / u;
+            }
+        }
+        f64::NAN
+    };
+    let marks_of = |c: &Config| -> Marks {
+        match c.lim {
+            Some(i) => Marks {
+                recommended: lim.f("recommended_height_m", i),
+                useful: lim.f("min_useful_height_m", i),
+                liftoff: lim.f("liftoff_onset_m", i),
+                limit: lim.f("limit_height_m", i),
+            },
+            None => Marks::NONE,
+        }
+    };
+
+    // ---- The page.
     let mut h = String::new();
-    let title = manifest["sweep_file"].as_str().unwrap_or("bumpsweep results").to_string();
+    let title = named.clone().unwrap_or_else(|| "bumpsweep results".into());
     let _ = write!(
         h,
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Bump test height selection — {}</title>\
-         <style>body{{font-family:sans-serif;max-width:1250px;margin:2em auto;color:#222}}td.s{{text-align:left;max-width:330px;font-size:12px}}\
+         <style>body{{font-family:sans-serif;max-width:1260px;margin:2em auto;color:#222}}td.s{{text-align:left;max-width:330px;font-size:12px}}\
          table{{border-collapse:collapse;font-size:13px}}td,th{{border:1px solid #ccc;padding:3px 6px;text-align:right}}\
          th{{background:#f0f0f0}}td.l{{text-align:left}}figure{{margin:1em 0}}figcaption{{font-size:13px;color:#444}}\
-         .note{{font-size:13px;color:#444}}</style></head><body>",
-        esc(&title)
+         .note{{font-size:13px;color:#444}}.warn{{background:#fff3cd;border:1px solid #e0c060;padding:6px 10px;font-size:14px}}\
+         .grid{{display:grid;grid-template-columns:repeat(auto-fill,{}px);gap:6px 8px}}.grid h3{{grid-column:1/-1;margin:.8em 0 0;font-size:14px}}\
+         .grid figure{{margin:0}}.legend{{font-size:13px;margin:.4em 0}}.legend span{{margin-right:1.2em;white-space:nowrap}}\
+         </style></head><body>",
+        esc(&title),
+        PANEL.0
     );
     let _ = write!(h, "<h1>Bump test: obstacle height selection</h1>");
+    for w in &warnings {
+        let _ = write!(h, "<p class=\"warn\">⚠ {}</p>", esc(w));
+    }
 
-    // 1. What was run.
+    // 1. What was run, in the input's words.
     let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
-    let mut row = |k: &str, v: String| {
-        let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(&v));
+    let mut prov: Vec<(String, String)> = Vec::new();
+    prov.push(("sweep file".into(), title.clone()));
+    prov.push((
+        "sweep file now".into(),
+        match &file {
+            SweepFile::Same { path, .. } => format!("{} (unchanged since the run: same hash)", path.display()),
+            _ => file_note.clone().unwrap_or_else(|| "—".into()),
+        },
+    ));
+    prov.push(("sweep hash".into(), hash.clone().unwrap_or_else(|| "—".into())));
+    prov.push((
+        "bumpsweep version".into(),
+        manifest["bumpsweep_version"]
+            .as_str()
+            .or(lim_kv.get("bumpsweep_version").map(|s| s.as_str()))
+            .unwrap_or("—")
+            .into(),
+    ));
+    if manifest_found {
+        prov.push((
+            "run".into(),
+            format!(
+                "started {}, {} ({})",
+                manifest["started"].as_str().unwrap_or("—"),
+                manifest["finished"].as_str().map_or("not finished".to_string(), |f| format!("finished {f}")),
+                manifest["state"].as_str().unwrap_or("—")
+            ),
+        ));
+    }
+    // The solver options: the summary's own words, else the manifest's record of them.
+    let distinct_text = |k: &str| -> Option<String> {
+        let mut d: Vec<String> = sum.text.get(k)?.iter().filter(|s| !s.is_empty()).cloned().collect();
+        d.sort();
+        d.dedup();
+        (!d.is_empty()).then(|| d.join(", "))
     };
-    row("sweep file", title.clone());
-    row("sweep hash", manifest["sweep_hash"].as_str().unwrap_or("—").into());
-    row("bumpsweep version", manifest["bumpsweep_version"].as_str().unwrap_or("—").into());
-    row(
-        "run",
-        format!(
-            "started {}, {} ({})",
-            manifest["started"].as_str().unwrap_or("—"),
-            manifest["finished"].as_str().map_or("not finished".to_string(), |f| format!("finished {f}")),
-            manifest["state"].as_str().unwrap_or("—")
-        ),
-    );
-    row("model", manifest["model_options"].as_str().unwrap_or("—").into());
-    let desc = &manifest["sweep"];
-    for (k, label) in [
-        ("deck.method", "transverse distribution"),
-        ("deck.girder", "studied girder"),
-        ("vehicle.preset", "vehicle preset"),
-        ("bump.axles", "bumped axle(s)"),
+    let options: BTreeMap<String, String> = manifest["model_options"]
+        .as_str()
+        .or(lim_kv.get("model_options").map(|s| s.as_str()))
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|t| t.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
+        .collect();
+    let opt = |k: &str| options.get(k).map(|v| input_word(v));
+    let mut model = Vec::new();
+    for (key, col, o) in [
+        ("solver.method", "method", "method"),
+        ("solver.contact", "contact", "contact"),
+        ("solver.moment", "moment_method", "moment"),
     ] {
-        if let Some(v) = desc[k].as_str() {
-            row(label, v.trim_matches('"').into());
+        if let Some(v) = distinct_text(col).or(opt(o)) {
+            model.push(format!("{key} = {v}"));
         }
     }
+    if let Some(v) = options.get("modes") {
+        model.push(format!("bridge.modes = {v}"));
+    }
+    if let Some(v) = options.get("t_end") {
+        model.push(format!("solver.t_end = {v} s"));
+    }
+    if let Some(v) = options.get("accel_cutoff_hz") {
+        model.push(format!("output.accel_cutoff_hz = {v} Hz"));
+    }
+    if !model.is_empty() {
+        prov.push(("model".into(), model.join(" · ")));
+    }
+    let desc = &manifest["sweep"];
+    let word = |k: &str| desc[k].as_str().map(|v| v.trim_matches('"').to_string());
+    if let Some(v) = word("deck.method") {
+        prov.push(("deck.method (transverse distribution)".into(), v));
+    }
+    // The reported member: its swept values when `deck.girder` is an axis.
+    if all_axes.iter().any(|a| a == "deck.girder") {
+        let c = if sum.rows > 0 { &sum } else { &lim };
+        let mut d: Vec<String> = (0..c.rows).map(|i| c.value("deck.girder", i)).collect();
+        d.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
+        d.dedup();
+        prov.push(("deck.girder (swept)".into(), d.join(", ")));
+    } else if let Some(v) = word("deck.girder") {
+        prov.push((
+            "deck.girder".into(),
+            if space { format!("{v} (the member under the summary's single-girder names)") } else { v },
+        ));
+    }
+    if let Some(s) = &spec {
+        if let Some(g) = s.girder {
+            prov.push((
+                "limit.girder".into(),
+                match g {
+                    crate::sweep::LimitGirder::Governing => {
+                        "governing (the member that reaches its target first)".into()
+                    }
+                    crate::sweep::LimitGirder::Member(j) => format!("{}", j + 1),
+                },
+            ));
+        }
+    }
+    for (k, label) in [("vehicle.preset", "vehicle.preset"), ("bump.axles", "bump.axles (bumped)")] {
+        if let Some(v) = word(k) {
+            prov.push((label.into(), v));
+        }
+    }
+    if lim.rows > 0 {
+        let mut l = format!(
+            "criterion = {criterion}, moment_basis = {basis} ({})",
+            if total { "dead load + vehicle" } else { "the vehicle-induced moment alone, dead load not included" }
+        );
+        if let Some(sg) = &signal {
+            l.push_str(&format!(
+                ", min_signal = {}, signal_margin = {}",
+                if sg.is_strain() {
+                    format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
+                } else {
+                    format!("{{ accel = {} }} m/s²", sg.value())
+                },
+                sg.margin
+            ));
+        }
+        prov.push(("limit".into(), l));
+    }
     let ok = sum.text.get("status").map_or(0, |s| s.iter().filter(|x| *x == "ok").count());
-    row("scenarios", format!("{} in the results, {ok} solved, {} failed", sum.rows, sum.rows - ok));
-    for a in &axes {
-        let shown = match sum.num.get(a) {
+    if sum.rows > 0 {
+        prov.push(("scenarios".into(), format!("{} in the results, {ok} solved, {} failed", sum.rows, sum.rows - ok)));
+    }
+    for a in &all_axes {
+        let c = if sum.rows > 0 { &sum } else { &lim };
+        let shown = match c.num.get(a) {
             Some(v) => {
                 let mut d: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
                 d.sort_by(f64::total_cmp);
                 d.dedup();
-                format!("{} values, {} … {}", d.len(), fmt(d[0]), fmt(d[d.len() - 1]))
+                if d.is_empty() {
+                    "—".into()
+                } else if d.len() <= 8 {
+                    d.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(", ")
+                } else {
+                    format!("{} values, {} … {}", d.len(), fmt(d[0]), fmt(d[d.len() - 1]))
+                }
             }
             None => {
-                let mut d: Vec<String> = sum.text.get(a).cloned().unwrap_or_default();
+                let mut d: Vec<String> = c.text.get(a).cloned().unwrap_or_default();
                 d.sort();
                 d.dedup();
                 d.join(", ")
             }
         };
-        row(&format!("swept: {a}"), shown);
+        prov.push((format!("swept: {a}"), shown));
     }
     if let Some(hs) = sum.num.get("bump_height_m") {
         let (lo, hi) = hs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(*x), b.1.max(*x)));
-        row("swept: obstacle height", format!("{} … {} cm", cm(lo), cm(hi)));
+        prov.push(("swept: bump.height".into(), format!("{} … {} cm", cm(lo), cm(hi))));
     }
     let mut fails: BTreeMap<&str, usize> = BTreeMap::new();
     for s in sum.text.get("status").into_iter().flatten().filter(|s| *s != "ok") {
         *fails.entry(s.as_str()).or_default() += 1;
     }
+    let mut fails: Vec<(&str, usize)> = fails.into_iter().collect();
+    fails.sort_by(|a, b| b.1.cmp(&a.1));
     for (m, n) in fails.iter().take(5) {
-        row("failed", format!("{n} × {m}"));
+        prov.push(("failed".into(), format!("{n} × {m}")));
+    }
+    if fails.len() > 5 {
+        let rest: usize = fails[5..].iter().map(|f| f.1).sum();
+        prov.push(("failed".into(), format!("… and {rest} more in {} other messages", fails.len() - 5)));
+    }
+    for (k, v) in &prov {
+        let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(v));
     }
     let _ = write!(h, "</table>");
 
     // 2. The height-selection table.
-    let mut rec: Vec<(BTreeMap<String, String>, f64, f64, f64)> = Vec::new();
     if lim.rows > 0 {
         let _ = write!(
             h,
             "<h2 id=\"selection\">Height selection</h2><p class=\"note\">Limit: the least height at which the \
-             criterion ({}; moment basis: {}) reaches its target. Useful: the least height whose free-decay \
+             criterion ({}) reaches its target, on the basis <b>{}</b>. Useful: the least height whose free-decay \
              signal — the largest excursion of the strain from its final static value after touchdown, not the \
-             peak strain — reaches the sensor threshold. Recommended: the least height with twice that signal \
-             (the margin of the run), capped by the limit less its margin, the lift-off onset and the practical \
-             maximum; <i>by</i> names what decided it.</p><table id=\"selection-table\"><thead><tr>",
-            esc(lim.text.get("criterion").and_then(|v| v.first()).map_or("moment", |s| s.as_str())),
-            esc(lim.text.get("moment_basis").and_then(|v| v.first()).map_or("vehicle", |s| s.as_str())),
+             peak strain — reaches the sensor threshold. Recommended: the least height with {} that signal, \
+             capped by the limit less its margin, the lift-off onset and the practical maximum; <i>by</i> names \
+             what decided it.</p><table id=\"selection-table\"><thead><tr>",
+            esc(&criterion),
+            if total {
+                "dead load + vehicle (moment_basis = \"total\")"
+            } else {
+                "vehicle only (moment_basis = \"vehicle\"): the dead load is not counted"
+            },
+            signal.as_ref().map_or("twice".to_string(), |s| format!("{}×", s.margin)),
         );
         for a in &axes {
             let _ = write!(h, "<th>{}</th>", esc(a));
         }
-        // The space model names the girder whose criterion decides.
-        let governing = lim.num.get("governing_girder").filter(|v| v.iter().any(|x| x.is_finite()));
-        if governing.is_some() {
+        let governing = lim.has("governing_girder");
+        let sig_col = lim.has("signal_girder");
+        if governing {
             let _ = write!(h, "<th>governing girder</th>");
+        }
+        if sig_col {
+            let _ = write!(h, "<th>signal girder</th>");
         }
         let _ = write!(
             h,
             "<th>limit cm</th><th>useful cm</th><th>lift-off cm</th><th>recommended cm</th><th>by</th>\
              <th>range cm</th><th>status, in words</th></tr></thead><tbody>"
         );
-        let g = |k: &str, i: usize| lim.num.get(k).map_or(f64::NAN, |v| v[i]);
-        for i in 0..lim.rows {
-            if i >= MAX_TABLE_ROWS {
-                // Still collected for the figures; the page stays readable.
-                rec.push((
-                    BTreeMap::new(),
-                    g("recommended_height_m", i),
-                    g("limit_height_m", i),
-                    g("min_useful_height_m", i),
-                ));
-                continue;
-            }
+        for (i, c) in configs.iter().enumerate().filter(|(_, c)| c.lim.is_some()).take(MAX_TABLE_ROWS) {
+            let r = c.lim.unwrap_or(i);
             let _ = write!(h, "<tr class=\"config\">");
-            let mut key = BTreeMap::new();
-            for a in &axes {
-                let v = value(&lim, a, i);
-                let _ = write!(h, "<td>{}</td>", esc(&v));
-                key.insert(a.clone(), v);
+            for (_, v) in &c.label {
+                let _ = write!(h, "<td>{}</td>", esc(v));
             }
-            if let Some(gv) = governing {
-                let _ = write!(h, "<td>{}</td>", if gv[i].is_finite() { format!("{}", gv[i]) } else { "—".into() });
+            for (on, k) in [(governing, "governing_girder"), (sig_col, "signal_girder")] {
+                if on {
+                    let _ = write!(h, "<td>{}</td>", fmt(lim.f(k, r)));
+                }
             }
-            let by = lim.text.get("recommended_by").map_or(String::new(), |v| v[i].clone());
-            let status = lim.text.get("status").map_or(String::new(), |v| v[i].clone());
+            let byw = lim.s("recommended_by", r);
             let _ = write!(
                 h,
                 "<td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td class=\"l\">{}</td><td>{}–{}</td><td class=\"s\">{}</td></tr>",
-                cm(g("limit_height_m", i)),
-                cm(g("min_useful_height_m", i)),
-                cm(g("liftoff_onset_m", i)),
-                cm(g("recommended_height_m", i)),
-                esc(by.split(':').next().unwrap_or("")),
-                cm(g("recommended_min_m", i)),
-                cm(g("recommended_max_m", i)),
-                esc(&explain(&status, &by))
+                cm(lim.f("limit_height_m", r)),
+                cm(lim.f("min_useful_height_m", r)),
+                cm(lim.f("liftoff_onset_m", r)),
+                cm(lim.f("recommended_height_m", r)),
+                esc(byw.split(':').next().unwrap_or("")),
+                cm(lim.f("recommended_min_m", r)),
+                cm(lim.f("recommended_max_m", r)),
+                esc(&explain(lim.s("status", r), byw))
             );
-            rec.push((key, g("recommended_height_m", i), g("limit_height_m", i), g("min_useful_height_m", i)));
         }
         let _ = write!(h, "</tbody></table>");
         if lim.rows > MAX_TABLE_ROWS {
@@ -340,114 +1034,486 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
         }
     }
 
-    // 3. Peak moment against height, one panel per value of `by`.
     let mut figures = 0;
-    if sum.rows > 0 {
-        let by = by.map(str::to_string).or_else(|| axes.first().cloned());
-        let heights = &sum.num["bump_height_m"];
-        let peaks = &sum.num["peak_moment_Nm"];
-        let mut panels: BTreeMap<String, BTreeMap<String, Vec<(f64, f64)>>> = BTreeMap::new();
-        let mut design: BTreeMap<String, f64> = BTreeMap::new();
-        for i in 0..sum.rows {
-            if !(heights[i].is_finite() && peaks[i].is_finite()) {
-                continue;
-            }
-            let panel = by.as_ref().map_or(String::new(), |b| format!("{b} = {}", value(&sum, b, i)));
-            let cfg: Vec<String> = axes
+    let fig_err = |m: String| Error::Output { path: dir.to_path_buf(), message: m };
+    // The configurations drawn, grouped by the value of `by`.
+    let drawn: Vec<&Config> = configs.iter().filter(|c| !c.rows.is_empty()).collect();
+    let group_of = |c: &Config| -> String {
+        by.as_ref().map_or(String::new(), |b| {
+            let v = c
+                .label
                 .iter()
-                .filter(|a| Some(*a) != by.as_ref())
-                .map(|a| format!("{a} = {}", value(&sum, a, i)))
-                .collect();
-            panels
-                .entry(panel.clone())
-                .or_default()
-                .entry(cfg.join(", "))
-                .or_default()
-                .push((100.0 * heights[i], peaks[i] / 1e3));
-            if let Some(d) = sum.num.get("bridge.design_moment") {
-                design.insert(panel, d[i]);
+                .find(|(a, _)| a == b)
+                .map(|(_, v)| v.clone())
+                .or_else(|| c.rows.first().map(|&r| sum.value(b, r)))
+                .unwrap_or_default();
+            format!("{b} = {v}")
+        })
+    };
+    let short = |a: &str| a.rsplit('.').next().unwrap_or(a).to_string();
+    let panel_title = |c: &Config| -> String {
+        let t: Vec<String> =
+            c.label.iter().filter(|(a, _)| Some(a) != by.as_ref()).map(|(a, v)| format!("{} {v}", short(a))).collect();
+        if t.is_empty() {
+            "the configuration".into()
+        } else {
+            t.join(" · ")
+        }
+    };
+    let heights = |c: &Config| -> Vec<f64> { c.rows.iter().map(|&r| 100.0 * sum.f("bump_height_m", r)).collect() };
+    let curve = |xs: &[f64], ys: Vec<f64>| -> Vec<(f64, f64)> {
+        xs.iter().copied().zip(ys).filter(|(x, y)| x.is_finite() && y.is_finite()).collect()
+    };
+    // The signal of a configuration's rows, in µε (or m/s²), on member `g`.
+    let (sig_col, sig_scale, sig_unit) = match &signal {
+        Some(s) if !s.is_strain() => ("peak_accel_m_s2", 1.0, "m/s²"),
+        _ => ("decay_strain_amplitude", 1e6, "µε"),
+    };
+    let signal_of = |c: &Config, g: Option<u32>| -> (Vec<f64>, Option<u32>) {
+        let own = summary_girder(c);
+        let from_girders = g.is_some() && g != own && gir.has(sig_col);
+        let v = c
+            .rows
+            .iter()
+            .map(|&r| {
+                if from_girders {
+                    grow.get(&(sum.f("scenario_id", r) as u64, g.unwrap_or(0))).map_or(f64::NAN, |&j| gir.f(sig_col, j))
+                } else {
+                    sum.f(sig_col, r)
+                }
+            })
+            .map(|x| sig_scale * x)
+            .collect();
+        (v, if from_girders { g } else { own })
+    };
+    let many = drawn.len() > MAX_PANELS;
+    // One or two configurations get larger panels.
+    let psize = if drawn.len() <= 2 { (2 * PANEL.0, PANEL.1 + 140) } else { PANEL };
+    let grid = |id: &str| {
+        format!("<div class=\"grid\" id=\"{id}\" style=\"grid-template-columns:repeat(auto-fill,{}px)\">", psize.0)
+    };
+    let mut groups: Vec<(String, Vec<&Config>)> = Vec::new();
+    for c in &drawn {
+        let g = group_of(c);
+        match groups.iter_mut().find(|(k, _)| *k == g) {
+            Some((_, v)) => v.push(c),
+            None => groups.push((g, vec![c])),
+        }
+    }
+    let panel = |fig: Figure, marks: &Marks, cfg: &str| -> Result<String> {
+        let svg = fig.svg().map_err(fig_err)?;
+        Ok(format!(
+            "<figure class=\"fig panel\" data-config=\"{}\" data-marks=\"{}\">{svg}</figure>",
+            esc(cfg),
+            marks.names()
+        ))
+    };
+    let envelope = |label: &str, per: &[Vec<(f64, f64)>]| -> Vec<Series> {
+        let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+        for pts in per {
+            for (x, y) in pts {
+                at.entry(x.to_bits()).or_default().push(*y);
             }
         }
-        let fixed_design = desc["bridge.design_moment"].as_str().and_then(|s| s.parse::<f64>().ok());
-        let _ = write!(h, "<h2 id=\"peaks\">Peak moment against obstacle height</h2>");
-        for (panel, configs) in &panels {
-            let mut series: Vec<Series> = Vec::new();
-            let many = configs.len() > MAX_LINES;
-            if many {
-                // The envelope and median over the configurations, per height.
-                let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
-                for pts in configs.values() {
-                    for (x, y) in pts {
-                        at.entry(x.to_bits()).or_default().push(*y);
-                    }
-                }
-                let mut lo = Vec::new();
-                let mut mid = Vec::new();
-                let mut hi = Vec::new();
-                for (x, ys) in at.iter_mut() {
-                    ys.sort_by(f64::total_cmp);
-                    let x = f64::from_bits(*x);
-                    lo.push((x, ys[0]));
-                    mid.push((x, ys[ys.len() / 2]));
-                    hi.push((x, ys[ys.len() - 1]));
-                }
-                for (label, points) in [("largest", hi), ("median", mid), ("least", lo)] {
-                    series.push(Series { label: format!("{label} of {} configurations", configs.len()), points });
-                }
+        let (mut lo, mut mid, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+        for (x, ys) in at.iter_mut() {
+            ys.sort_by(f64::total_cmp);
+            let x = f64::from_bits(*x);
+            lo.push((x, ys[0]));
+            mid.push((x, ys[ys.len() / 2]));
+            hi.push((x, ys[ys.len() - 1]));
+        }
+        let mut v: Vec<Series> = Vec::new();
+        for (i, (n, p)) in [("largest", hi), ("median", mid), ("least", lo)].into_iter().enumerate() {
+            let mut p = p;
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            v.push(Series::new(format!("{n} {label} of {} configurations", per.len()), p).slot(i));
+        }
+        v
+    };
+
+    // 3. The signal against the height: the figure that decides most answers.
+    if sum.rows > 0 && (sum.has(sig_col) || gir.has(sig_col)) {
+        let levels: Vec<Level> = signal.as_ref().map_or(Vec::new(), |s| {
+            let t = sig_scale * s.value();
+            vec![
+                Level { y: t, label: "threshold".into(), colour: USEFUL, dash: Dash::Dotted },
+                Level { y: s.margin * t, label: format!("{}× threshold", s.margin), colour: REC, dash: Dash::Dotted },
+            ]
+        });
+        let _ = write!(
+            h,
+            "<h2 id=\"signal\">Signal against obstacle height</h2><p class=\"note\">The free-decay signal the gauges \
+             record — {} from touchdown on — against the obstacle height, on the girder whose signal the limit \
+             search judged (named in each panel). {}</p>",
+            if sig_col == "peak_accel_m_s2" {
+                "the largest acceleration (m/s²)"
             } else {
-                for (label, pts) in configs {
-                    let mut points = pts.clone();
-                    points.sort_by(|a, b| a.0.total_cmp(&b.0));
-                    series.push(Series {
-                        label: if label.is_empty() { "peak moment".into() } else { label.clone() },
-                        points,
-                    });
-                }
+                "the largest excursion of the bottom-fibre strain from its final static value (µε)"
+            },
+            match &signal {
+                Some(s) => format!(
+                    "The useful height is where the curve crosses the threshold ({} {sig_unit}), the recommended \
+                     height where it crosses {}× the threshold, unless a cap (the limit less its margin, the \
+                     lift-off onset, max_height) comes first.",
+                    fmt(sig_scale * s.value()),
+                    s.margin
+                ),
+                None =>
+                    "No sensor threshold (`[limit] min_signal`) is known for this directory: no threshold lines.".into(),
             }
-            if let Some(d) = design.get(panel).copied().or(fixed_design) {
-                let xs: Vec<f64> = series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
-                let (a, b) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, x| (m.0.min(*x), m.1.max(*x)));
-                series.push(Series {
-                    label: format!("design moment {:.0} kN·m", d / 1e3),
-                    points: vec![(a, d / 1e3), (b, d / 1e3)],
-                });
+        );
+        let lv: Vec<(&str, (u8, u8, u8), Dash)> = if signal.is_some() {
+            vec![("sensor threshold", USEFUL, Dash::Dotted), ("threshold × signal_margin", REC, Dash::Dotted)]
+        } else {
+            Vec::new()
+        };
+        h.push_str(&marker_legend(&lv));
+        h.push_str(&grid("signal-grid"));
+        for (g, cs) in &groups {
+            if !g.is_empty() {
+                let _ = write!(h, "<h3>{}</h3>", esc(g));
             }
-            // The limit and useful heights of this panel's configurations, as markers.
-            let mut marks = Vec::new();
-            for (key, _, limit, useful) in &rec {
-                let inside = by
-                    .as_ref()
-                    .is_none_or(|b| panel.ends_with(&format!("= {}", key.get(b).cloned().unwrap_or_default())));
-                if inside && marks.len() < 2 * MAX_LINES {
-                    if limit.is_finite() {
-                        marks.push((100.0 * limit, "limit"));
-                    }
-                    if useful.is_finite() {
-                        marks.push((100.0 * useful, "useful"));
-                    }
-                }
+            if many {
+                let per: Vec<Vec<(f64, f64)>> =
+                    cs.iter().map(|c| curve(&heights(c), signal_of(c, signal_girder(c)).0)).collect();
+                let mut fig = Figure::new(
+                    if g.is_empty() { "every configuration".to_string() } else { g.clone() },
+                    "obstacle height (cm)",
+                    format!("signal ({sig_unit}, log)"),
+                    envelope("signal", &per),
+                );
+                fig.levels = levels.clone();
+                fig.log_y = true;
+                fig.size = (2 * PANEL.0 + 8, PANEL.1 + 40);
+                h.push_str(&panel(fig, &Marks::NONE, g)?);
+                figures += 1;
+                continue;
             }
-            let t = if panel.is_empty() { "peak moment".to_string() } else { panel.clone() };
-            let bands: Vec<(f64, f64, &str)> = marks.iter().map(|(x, l)| (*x - 0.05, *x + 0.05, *l)).collect();
-            let svg = plot::svg(&t, "obstacle height (cm)", "peak moment (kN·m)", &series, &bands)
-                .map_err(|m| Error::Output { path: dir.to_path_buf(), message: m })?;
-            figures += 1;
+            for c in cs {
+                let (ys, girder) = signal_of(c, signal_girder(c));
+                let m = marks_of(c);
+                let mut fig = Figure::new(
+                    panel_title(c),
+                    "obstacle height (cm)",
+                    match girder {
+                        Some(gn) => format!("girder {gn} signal ({sig_unit}, log)"),
+                        None => format!("signal ({sig_unit}, log)"),
+                    },
+                    vec![Series::new("signal", curve(&heights(c), ys)).colour(CURVE)],
+                );
+                fig.subtitle = m.words();
+                fig.levels = levels.clone();
+                fig.log_y = true;
+                fig.markers = m.markers();
+                fig.size = psize;
+                fig.legend = false;
+                h.push_str(&panel(fig, &m, &panel_title(c))?);
+                figures += 1;
+            }
+        }
+        let _ = write!(h, "</div>");
+        if many {
             let _ = write!(
                 h,
-                "<figure class=\"fig\">{svg}<figcaption>{}: peak vehicle moment at the section against the obstacle \
-                 height{}; thin shaded bars mark the limit and minimum useful heights.</figcaption></figure>",
-                esc(&t),
-                if many { " (envelope and median of the configurations)" } else { "" }
+                "<p class=\"note\">{} configurations: more than {MAX_PANELS}, so each panel shows the least, median \
+                 and largest signal of the configurations of one value of {}; the heights of each configuration are \
+                 in the table.</p>",
+                drawn.len(),
+                by.as_deref().unwrap_or("the axes")
             );
         }
     }
 
-    // 4. The limit-height map over two axes.
+    // 4. The moment on the limit's basis against the height.
+    if sum.rows > 0 {
+        let what = if total { "dead load + vehicle" } else { "vehicle only" };
+        let _ = write!(
+            h,
+            "<h2 id=\"peaks\">Peak moment on the limit's basis against obstacle height</h2><p class=\"note\">The \
+             peak sagging moment at the section, <b>{what}</b> (moment_basis = \"{basis}\"), the basis the limit \
+             search compared with its target (red line){}{}.</p>",
+            if criterion == "moment" { "" } else { "; the criterion is not the moment, so no target line is drawn" },
+            if space { ", on the girder that governs the configuration's limit (named in each panel)" } else { "" }
+        );
+        h.push_str(&marker_legend(&[("target (design moment)", LIMIT, Dash::Solid)]));
+        h.push_str(&grid("peaks-grid"));
+        let mut assumed = false;
+        for (g, cs) in &groups {
+            if !g.is_empty() {
+                let _ = write!(h, "<h3>{}</h3>", esc(g));
+            }
+            let on_basis = |c: &Config, gn: Option<u32>| -> (Vec<f64>, f64, bool) {
+                let (dead, guessed) = dead_of(c, gn);
+                let own = summary_girder(c);
+                let ys = c
+                    .rows
+                    .iter()
+                    .map(|&r| {
+                        let v = vehicle_moment(r, gn, own);
+                        let t =
+                            if gn.is_none_or(|x| Some(x) == own) { sum.f("total_peak_moment_Nm", r) } else { f64::NAN };
+                        if !total {
+                            v
+                        } else if t.is_finite() {
+                            t
+                        } else {
+                            v + dead
+                        }
+                    })
+                    .collect();
+                (ys, design_of(c, gn), guessed && total)
+            };
+            if many {
+                // Utilisations: the configurations of a panel may have different targets.
+                let per: Vec<Vec<(f64, f64)>> = cs
+                    .iter()
+                    .map(|c| {
+                        let (ys, d, a) = on_basis(c, moment_girder(c));
+                        assumed |= a;
+                        curve(&heights(c), ys.into_iter().map(|y| y / d).collect())
+                    })
+                    .collect();
+                let mut fig = Figure::new(
+                    if g.is_empty() { "every configuration".to_string() } else { g.clone() },
+                    "obstacle height (cm)",
+                    format!("{what} / target"),
+                    envelope("utilisation", &per),
+                );
+                if criterion == "moment" {
+                    fig.levels = vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
+                }
+                fig.size = (2 * PANEL.0 + 8, PANEL.1 + 40);
+                h.push_str(&panel(fig, &Marks::NONE, g)?);
+                figures += 1;
+                continue;
+            }
+            for c in cs {
+                let gn = moment_girder(c);
+                let (ys, d, a) = on_basis(c, gn);
+                assumed |= a;
+                let m = marks_of(c);
+                let mut fig = Figure::new(
+                    panel_title(c),
+                    "obstacle height (cm)",
+                    match (space, gn) {
+                        (true, Some(gn)) => format!("girder {gn}, kN·m"),
+                        _ => format!("{what}, kN·m"),
+                    },
+                    vec![Series::new("moment", curve(&heights(c), ys.into_iter().map(|y| y / 1e3).collect()))
+                        .colour(CURVE)],
+                );
+                fig.subtitle = m.words();
+                if criterion == "moment" && d.is_finite() {
+                    fig.levels = vec![Level {
+                        y: d / 1e3,
+                        label: format!("target {:.0}", d / 1e3),
+                        colour: LIMIT,
+                        dash: Dash::Solid,
+                    }];
+                }
+                fig.markers = m.markers();
+                fig.size = psize;
+                fig.legend = false;
+                h.push_str(&panel(fig, &m, &panel_title(c))?);
+                figures += 1;
+            }
+        }
+        let _ = write!(h, "</div>");
+        if assumed {
+            let _ = write!(
+                h,
+                "<p class=\"note\">The dead-load moment of a governing girder other than deck.girder is not in this \
+                 directory and the sweep file is not at hand: deck.girder's dead load was added instead.</p>"
+            );
+        }
+    }
+
+    // 5. The space model: every girder.
+    if space && gir.rows > 0 && sum.rows > 0 {
+        let members: Vec<u32> = {
+            let mut g: Vec<u32> = gir
+                .num
+                .get("girder")
+                .map_or(Vec::new(), |v| v.iter().filter(|x| x.is_finite()).map(|x| *x as u32).collect());
+            g.sort();
+            g.dedup();
+            g
+        };
+        let _ = write!(
+            h,
+            "<h2 id=\"girders\">Every girder (the space model)</h2><p class=\"note\">Each girder's peak moment on the \
+             limit's basis ({}) over its own design moment, against the obstacle height, from DIR/girders/; a girder \
+             reaches its target at 1. The thick line is the girder that governs the configuration's limit. The \
+             table gives each girder's utilisation at the recommended height (interpolated between the swept heights).</p>",
+            if total { "dead load + vehicle" } else { "vehicle only" }
+        );
+        let _ = write!(h, "<div class=\"legend\">");
+        for g in &members {
+            let (c, d) = plot::style_of(*g as usize - 1);
+            let da = match d {
+                Dash::Solid => "",
+                Dash::Dashed => " stroke-dasharray=\"6 4\"",
+                Dash::Dotted => " stroke-dasharray=\"2 3\"",
+            };
+            let _ = write!(
+                h,
+                "<span><svg width=\"26\" height=\"10\"><line x1=\"0\" y1=\"5\" x2=\"26\" y2=\"5\" stroke=\"{}\" stroke-width=\"2\"{da}/></svg> girder {g}</span>",
+                hex(c)
+            );
+        }
+        let _ = write!(h, "</div>");
+        let mut table = String::from("<table id=\"girder-table\"><thead><tr>");
+        for a in &axes {
+            let _ = write!(table, "<th>{}</th>", esc(a));
+        }
+        let _ = write!(table, "<th>governing girder</th><th>at h cm</th>");
+        for g in &members {
+            let _ = write!(table, "<th>girder {g}</th>");
+        }
+        let _ = write!(table, "</tr></thead><tbody>");
+        h.push_str(&grid("girders-grid"));
+        for (gname, cs) in &groups {
+            if !gname.is_empty() && !many {
+                let _ = write!(h, "<h3>{}</h3>", esc(gname));
+            }
+            for c in cs {
+                let gov = moment_girder(c);
+                let xs = heights(c);
+                let mut series = Vec::new();
+                let m = marks_of(c);
+                let at = if m.recommended.is_finite() {
+                    100.0 * m.recommended
+                } else {
+                    xs.last().copied().unwrap_or(f64::NAN)
+                };
+                let mut row_vals = Vec::new();
+                for g in &members {
+                    let (dead, _) = dead_of(c, Some(*g));
+                    let d = design_of(c, Some(*g));
+                    let own = summary_girder(c);
+                    let ys: Vec<f64> = c
+                        .rows
+                        .iter()
+                        .map(|&r| (vehicle_moment(r, Some(*g), own) + if total { dead } else { 0.0 }) / d)
+                        .collect();
+                    let pts = curve(&xs, ys);
+                    row_vals.push(pts.windows(2).find(|w| w[0].0 <= at && at <= w[1].0).map_or(f64::NAN, |w| {
+                        w[0].1 + (w[1].1 - w[0].1) * (at - w[0].0) / (w[1].0 - w[0].0).max(1e-300)
+                    }));
+                    series.push(
+                        Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
+                            3
+                        } else {
+                            1
+                        }),
+                    );
+                }
+                let _ = write!(table, "<tr class=\"girder-row\">");
+                for (_, v) in &c.label {
+                    let _ = write!(table, "<td>{}</td>", esc(v));
+                }
+                let best = row_vals.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+                let _ = write!(
+                    table,
+                    "<td>{}</td><td>{}</td>",
+                    gov.map_or("—".into(), |g| g.to_string()),
+                    if at.is_finite() { format!("{at:.1}") } else { "—".into() }
+                );
+                for v in &row_vals {
+                    if *v == best {
+                        let _ = write!(table, "<td><b>{:.2}</b></td>", v);
+                    } else if v.is_finite() {
+                        let _ = write!(table, "<td>{:.2}</td>", v);
+                    } else {
+                        let _ = write!(table, "<td>—</td>");
+                    }
+                }
+                let _ = write!(table, "</tr>");
+                if many {
+                    continue;
+                }
+                let mut fig = Figure::new(
+                    format!("{} — girder {} governs", panel_title(c), gov.map_or("—".into(), |g| g.to_string())),
+                    "obstacle height (cm)",
+                    "moment / design",
+                    series,
+                );
+                fig.subtitle = m.words();
+                if criterion == "moment" {
+                    fig.levels = vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
+                }
+                fig.markers = m.markers();
+                fig.size = psize;
+                fig.legend = false;
+                h.push_str(&panel(fig, &m, &panel_title(c))?);
+                figures += 1;
+            }
+        }
+        let _ = write!(h, "</div>");
+        let _ = write!(table, "</tbody></table>");
+        if many {
+            let _ = write!(h, "<p class=\"note\">More than {MAX_PANELS} configurations: the table only.</p>");
+        }
+        h.push_str(&table);
+        if gir.has(sig_col) {
+            let _ = write!(h, "<h3 id=\"girder-signals\">Every girder's signal</h3>");
+            h.push_str(&grid("girder-signal-grid"));
+            for c in drawn.iter().take(MAX_PANELS) {
+                let xs = heights(c);
+                let mut series = Vec::new();
+                for g in &members {
+                    let ys: Vec<f64> = c
+                        .rows
+                        .iter()
+                        .map(|&r| {
+                            grow.get(&(sum.f("scenario_id", r) as u64, *g))
+                                .map_or(f64::NAN, |&j| sig_scale * gir.f(sig_col, j))
+                        })
+                        .collect();
+                    series.push(
+                        Series::new(format!("girder {g}"), curve(&xs, ys))
+                            .slot(*g as usize - 1)
+                            .width(if Some(*g) == signal_girder(c) { 3 } else { 1 }),
+                    );
+                }
+                let m = marks_of(c);
+                let mut fig =
+                    Figure::new(panel_title(c), "obstacle height (cm)", format!("signal ({sig_unit}, log)"), series);
+                fig.log_y = true;
+                fig.subtitle = m.words();
+                if let Some(s) = &signal {
+                    fig.levels = vec![
+                        Level {
+                            y: sig_scale * s.value(),
+                            label: "threshold".into(),
+                            colour: USEFUL,
+                            dash: Dash::Dotted,
+                        },
+                        Level {
+                            y: sig_scale * s.value() * s.margin,
+                            label: format!("{}×", s.margin),
+                            colour: REC,
+                            dash: Dash::Dotted,
+                        },
+                    ];
+                }
+                fig.markers = m.markers();
+                fig.size = psize;
+                fig.legend = false;
+                h.push_str(&panel(fig, &m, &panel_title(c))?);
+                figures += 1;
+            }
+            let _ = write!(h, "</div>");
+        }
+    }
+
+    // 6. The limit-height map over two axes.
     if lim.rows > 0 && axes.len() >= 2 {
         let varying: Vec<&String> = axes
             .iter()
             .filter(|a| {
-                let mut v: Vec<String> = (0..lim.rows).map(|i| value(&lim, a, i)).collect();
+                let mut v: Vec<String> = (0..lim.rows).map(|i| lim.value(a, i)).collect();
                 v.sort();
                 v.dedup();
                 v.len() > 1
@@ -457,21 +1523,25 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
             let (ax, ay) = (varying[0], varying[1]);
             let mut cell: BTreeMap<(String, String), f64> = BTreeMap::new();
             for i in 0..lim.rows {
-                let k = (value(&lim, ax, i), value(&lim, ay, i));
-                let v = lim.num.get("limit_height_m").map_or(f64::NAN, |c| c[i]);
+                let k = (lim.value(ax, i), lim.value(ay, i));
+                let v = lim.f("limit_height_m", i);
                 let e = cell.entry(k).or_insert(f64::INFINITY);
                 if v.is_finite() {
                     *e = e.min(v);
                 }
             }
-            let mut xs: Vec<String> = cell.keys().map(|k| k.0.clone()).collect();
-            let mut ys: Vec<String> = cell.keys().map(|k| k.1.clone()).collect();
-            let numeric = |v: &mut Vec<String>| {
-                v.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
+            // Numbers in numeric order, text in the letters' (and each value once).
+            let ordered = |mut v: Vec<String>| {
+                if v.iter().all(|s| s.parse::<f64>().is_ok()) {
+                    v.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
+                } else {
+                    v.sort();
+                }
                 v.dedup();
+                v
             };
-            numeric(&mut xs);
-            numeric(&mut ys);
+            let xs = ordered(cell.keys().map(|k| k.0.clone()).collect());
+            let ys = ordered(cell.keys().map(|k| k.1.clone()).collect());
             let vals: Vec<f64> = cell.values().copied().filter(|v| v.is_finite()).collect();
             let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, x| (m.0.min(*x), m.1.max(*x)));
             let (cw, ch, l, t) = (90.0, 34.0, 150.0, 40.0);
@@ -537,56 +1607,168 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
         }
     }
 
-    // 5. Time histories at the recommended heights, recomputed.
-    let sweep_file = manifest["sweep_file"].as_str().map(PathBuf::from);
-    if !rec.is_empty() {
+    // 7. Time histories at the recommended heights: the run's own, else recomputed from an unchanged sweep file.
+    let with_rec: Vec<&Config> =
+        configs.iter().filter(|c| c.lim.is_some_and(|i| lim.f("recommended_height_m", i).is_finite())).collect();
+    if !with_rec.is_empty() {
         let _ = write!(h, "<h2 id=\"histories\">Time histories at the recommended heights</h2>");
-        match sweep_file.as_ref().filter(|p| p.exists()).map(|p| crate::sweep::Sweep::from_file(p)) {
-            Some(Ok(sweep)) => {
-                for (g, (key, height, _, _)) in rec.iter().enumerate().take(MAX_HISTORIES) {
-                    if !height.is_finite() {
-                        continue;
+        let resolve_ok = sweep.is_some() && inputs_agree;
+        if !have_histories && !resolve_ok {
+            let why = file_note
+                .clone()
+                .unwrap_or_else(|| "limits.parquet and the run come from different versions of the sweep".to_string());
+            let _ = write!(
+                h,
+                "<p class=\"warn\" id=\"histories-left-out\">Time histories left out: {}. Recomputing them would show \
+                 another sweep than the one whose results are above. Run again with <code>bumpsweep run … \
+                 --histories</code> to keep the run's own histories, or restore the sweep file.</p>",
+                esc(&why)
+            );
+        } else {
+            let _ = write!(
+                h,
+                "<p class=\"note\">{}</p>",
+                if have_histories {
+                    "From DIR/histories (the run's own, `run --histories`), at the swept height nearest each recommended height."
+                } else {
+                    "Recomputed at each recommended height from the sweep file, which hashes as the run's (unchanged)."
+                }
+            );
+            for c in with_rec.iter().take(MAX_HISTORIES) {
+                let Some(li) = c.lim else { continue };
+                let rec = lim.f("recommended_height_m", li);
+                let gn = moment_girder(c).filter(|_| space);
+                let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                // (t, stage, named columns) of the history, and the height it is at.
+                let got: Option<(Vec<f64>, Vec<f64>, Vec<(String, Vec<f64>)>, f64, &str)> = if have_histories {
+                    let best = c.rows.iter().copied().min_by(|a, b| {
+                        (sum.f("bump_height_m", *a) - rec).abs().total_cmp(&(sum.f("bump_height_m", *b) - rec).abs())
+                    });
+                    match best {
+                        Some(r) => {
+                            let id = sum.f("scenario_id", r) as u64;
+                            read_history(&history_parts, id)?
+                                .map(|(t, s, cols)| (t, s, cols, sum.f("bump_height_m", r), "the run's"))
+                        }
+                        None => None,
                     }
-                    let Ok(mut sc) = sweep.scenario(g as u64 * sweep.group_len()) else { continue };
-                    sc.bump.height = *height;
-                    let Ok((_, r)) = crate::run_scenario(&sc, &sweep.file, true) else { continue };
-                    let Some(hist) = r.history.as_ref() else { continue };
-                    let stage: Vec<f64> = hist.stage.iter().map(|s| *s as f64).collect();
-                    let points: Vec<(f64, f64)> = hist.t.iter().zip(&hist.moment).map(|(t, m)| (*t, m / 1e3)).collect();
-                    let label: Vec<String> = key.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-                    let t = format!("h = {} cm, with {}", cm(*height), label.join(", "));
-                    let svg = plot::svg(
-                        &t,
-                        "t (s)",
-                        "moment (kN·m)",
-                        &[Series { label: "moment".into(), points }],
-                        &plot::stage_bands(&hist.t, &stage),
-                    )
-                    .map_err(|m| Error::Output { path: dir.to_path_buf(), message: m })?;
-                    figures += 1;
-                    let _ = write!(h, "<figure class=\"fig\">{svg}<figcaption>Moment at the section, recomputed at the recommended height; peak {:.1} kN·m, touchdown {:.4} s.</figcaption></figure>", r.peak_moment.value / 1e3, r.t_touchdown);
-                }
-                if rec.len() > MAX_HISTORIES {
-                    let _ = write!(
-                        h,
-                        "<p class=\"note\">The first {MAX_HISTORIES} of {} configurations are shown.</p>",
-                        rec.len()
-                    );
-                }
-            }
-            _ => {
+                } else {
+                    let s = sweep.expect("resolved");
+                    let group = c.rows.first().map_or(li as u64, |&r| sum.f("scenario_id", r) as u64 / s.group_len());
+                    match s.scenario(group * s.group_len()) {
+                        Ok(mut sc) => {
+                            sc.bump.height = rec;
+                            match crate::run_scenario(&sc, &s.file, true) {
+                                Ok((model, r)) => r.history.as_ref().map(|hist| {
+                                    let stage: Vec<f64> = hist.stage.iter().map(|x| *x as f64).collect();
+                                    (hist.t.clone(), stage, super::history::columns(&model, hist), rec, "recomputed")
+                                }),
+                                Err(_) => None,
+                            }
+                        }
+                        Err(_) => None,
+                    }
+                };
+                let Some((t, stage, cols, at, how)) = got else {
+                    let _ = write!(h, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
+                    continue;
+                };
+                let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| cols.iter().any(|(k, _)| k == n));
+                let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
+                let Some((_, m)) = cols.iter().find(|(k, _)| *k == name) else { continue };
+                let points: Vec<(f64, f64)> = t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
+                let who = match (&col, gn) {
+                    (Some(_), Some(g)) => format!("girder {g} (governing)"),
+                    _ => summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
+                };
+                let bands: Vec<Band> = plot::stage_bands(&t, &stage);
+                let touchdown = t.iter().zip(&stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
+                let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+                let mut figs = String::new();
+                let whole_title = if label.is_empty() {
+                    format!("h = {} cm ({how})", cm(at))
+                } else {
+                    format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
+                };
+                let mut fig = Figure::new(
+                    whole_title,
+                    "t (s)",
+                    format!("{who}: vehicle moment (kN·m)"),
+                    vec![Series::new("moment", points.clone()).colour(CURVE)],
+                );
+                fig.bands = bands.clone();
+                fig.legend = false;
+                fig.size = (760, 420);
+                figs.push_str(&fig.svg().map_err(fig_err)?);
+                // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
+                let t_end = t.last().copied().unwrap_or(1.0);
+                let zoom = (touchdown + 0.4).max(0.5).min(t_end);
+                let mut z = Figure::new(
+                    format!("the first {zoom:.2} s"),
+                    "t (s)",
+                    "kN·m",
+                    vec![Series::new("moment", points).colour(CURVE)],
+                );
+                z.bands = bands;
+                z.x_range = Some((0.0, zoom));
+                z.legend = false;
+                z.size = (440, 420);
+                figs.push_str(&z.svg().map_err(fig_err)?);
+                figures += 1;
                 let _ = write!(
                     h,
-                    "<p class=\"note\">The sweep file {} is not readable from here: no histories recomputed.</p>",
-                    esc(&title)
+                    "<figure class=\"fig history\">{figs}<figcaption>Vehicle-induced moment of {who} at the section \
+                     (what the gauges record), {how} at h = {} cm (recommended {} cm): peak {:.1} kN·m, touchdown \
+                     {:.3} s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
+                    cm(at),
+                    cm(rec),
+                    peak,
+                    touchdown,
+                    if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
+                );
+            }
+            if with_rec.len() > MAX_HISTORIES {
+                let _ = write!(
+                    h,
+                    "<p class=\"note\">The first {MAX_HISTORIES} of {} configurations are shown.</p>",
+                    with_rec.len()
                 );
             }
         }
     }
     let _ = writeln!(
         h,
-        "<p class=\"note\">The space model (every girder of the deck) is not part of this bumpsweep version: \
-         per-girder results are not shown.</p><p class=\"note\" id=\"figures\" data-figures=\"{figures}\">{figures} figure(s).</p></body></html>"
+        "<p class=\"note\" id=\"figures\" data-figures=\"{figures}\" data-space=\"{space}\">{figures} figure(s).</p></body></html>"
     );
-    Ok(h)
+    Ok(Report { html: h, warnings })
+}
+
+/// The history of scenario `id` from the run's `histories/` parts (named by
+/// the ids they hold): time, stage and the named columns.
+#[allow(clippy::type_complexity)]
+fn read_history(parts: &[PathBuf], id: u64) -> Result<Option<(Vec<f64>, Vec<f64>, Vec<(String, Vec<f64>)>)>> {
+    let holds = |p: &PathBuf| -> bool {
+        let n = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        let mut it = n.trim_start_matches("part-").split('-').map(|x| x.parse::<u64>().ok());
+        match (it.next().flatten(), it.next().flatten()) {
+            (Some(a), Some(b)) => a <= id && id < b,
+            _ => true,
+        }
+    };
+    for p in parts.iter().filter(|p| holds(p)) {
+        let c = read(std::slice::from_ref(p), &|_| true)?;
+        let rows: Vec<usize> = (0..c.rows).filter(|&i| c.f("scenario_id", i) as u64 == id).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let pick = |k: &str| rows.iter().map(|&i| c.f(k, i)).collect::<Vec<f64>>();
+        let cols = c
+            .num
+            .keys()
+            .filter(|k| !["scenario_id", "t_s", "stage"].contains(&k.as_str()))
+            .map(|k| (k.clone(), pick(k)))
+            .collect();
+        return Ok(Some((pick("t_s"), pick("stage"), cols)));
+    }
+    Ok(None)
 }

@@ -524,6 +524,10 @@ fn write_manifest(
     }
     m.insert("groups_per_chunk".into(), ch.groups_per_chunk.into());
     m.insert("histories".into(), opts.histories.into());
+    // The sweep file's absolute path, so that `report` finds it from any working directory.
+    if let Ok(abs) = std::fs::canonicalize(&sweep.file) {
+        m.insert("sweep_file_abs".into(), abs.display().to_string().into());
+    }
     m.insert("sweep".into(), serde_json::to_value(sweep.describe()).expect("map serialises"));
     if let serde_json::Value::Object(e) = extra {
         m.extend(e);
