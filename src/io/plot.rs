@@ -468,7 +468,7 @@ fn clip(s: &str, n: usize) -> String {
 }
 
 /// `y` of the polyline `points` (sorted by x) at `x`, if `x` is inside it.
-fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
+pub fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
     let i = points.windows(2).position(|w| w[0].0 <= x && x <= w[1].0)?;
     let ((xa, ya), (xb, yb)) = (points[i], points[i + 1]);
     Some(if xb > xa { ya + (yb - ya) * (x - xa) / (xb - xa) } else { ya })
@@ -554,6 +554,8 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
     let plot_w = chart.plotting_area().dim_in_pixel().0.max(1) as f64;
     let px = (x1 - x0) / plot_w;
     let row = |k: usize| y1 - (0.015 + 0.055 * k as f64 * if small { 1.3 } else { 1.0 }) * (y1 - y0);
+    // The shaded bands first, then their labels (a later band must not cover an earlier one's label).
+    let mut labels = Vec::new();
     for (i, b) in f.bands.iter().enumerate() {
         let (mut a, mut z) = (b.from.max(x0), b.to.min(x1));
         if z < a || b.to < b.from {
@@ -581,10 +583,13 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
         }
         // Every band is named in the plot, next to it: a narrow one to its right, with an arrow.
         let label = if narrow { format!("← {}", b.label) } else { b.label.clone() };
+        labels.push((label, (if narrow { z + 3.0 * px } else { a + 4.0 * px }, row(labels.len()))));
+    }
+    for (label, at) in labels {
         chart
             .draw_series(std::iter::once(Text::new(
                 label,
-                (if narrow { z + 3.0 * px } else { a + 4.0 * px }, row(i)),
+                at,
                 ("sans-serif", fs(12)).into_font().color(&RGBColor(0x33, 0x4d, 0x70)),
             )))
             .map_err(|x| e(&x))?;

@@ -127,7 +127,6 @@ fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
         let schema = b.parquet_schema().clone();
         let idx: Vec<usize> = (0..schema.num_columns()).filter(|&i| want(schema.column(i).name())).collect();
         let mask = ProjectionMask::leaves(&schema, idx);
-        let before = c.rows;
         for batch in b.with_projection(mask).build().map_err(|e| bad(e.to_string()))? {
             let batch = batch.map_err(|e| bad(e.to_string()))?;
             for (i, field) in batch.schema().fields().iter().enumerate() {
@@ -145,7 +144,6 @@ fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
             c.rows += batch.num_rows();
         }
         // A column missing from some parts (an older part) reads as null there.
-        let _ = before;
         for v in c.num.values_mut() {
             v.resize(c.rows, f64::NAN);
         }
@@ -327,14 +325,17 @@ impl SignalSpec {
     }
 }
 
+/// The number just after `after` in `text` (e.g. "signal_margin: 2.0, …").
+fn number_after(text: &str, after: &str) -> Option<f64> {
+    let s = &text[text.find(after)? + after.len()..];
+    let end = s.find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).unwrap_or(s.len());
+    s[..end].parse().ok()
+}
+
 /// `min_signal` and `signal_margin` from the `limit` key-value entry of
 /// limits.parquet (the limit specification as `limit` wrote it).
 fn signal_from_metadata(limit: &str) -> Option<SignalSpec> {
-    let number = |after: &str| -> Option<f64> {
-        let s = &limit[limit.find(after)? + after.len()..];
-        let end = s.find(|c: char| !(c.is_ascii_digit() || "+-.eE".contains(c))).unwrap_or(s.len());
-        s[..end].parse().ok()
-    };
+    let number = |after: &str| number_after(limit, after);
     let threshold = if let Some(x) = number("min_signal: Some(Strain(") {
         Signal::Strain(x)
     } else {
@@ -419,32 +420,17 @@ impl Marks {
     }
 }
 
-/// The HTML legend of the markers and reference lines.
+/// The HTML legend of the markers and of the reference lines `levels`.
 fn marker_legend(levels: &[(&str, (u8, u8, u8), Dash)]) -> String {
     let mut s = String::from("<div class=\"legend\">");
-    let item = |s: &mut String, label: &str, c: (u8, u8, u8), dash: Dash| {
-        let da = match dash {
-            Dash::Solid => "",
-            Dash::Dashed => " stroke-dasharray=\"6 4\"",
-            Dash::Dotted => " stroke-dasharray=\"2 3\"",
-        };
-        let _ = write!(
-            s,
-            "<span><svg width=\"26\" height=\"10\"><line x1=\"0\" y1=\"5\" x2=\"26\" y2=\"5\" stroke=\"{}\" stroke-width=\"2\"{da}/></svg> {}</span>",
-            hex(c),
-            esc(label)
-        );
-    };
-    for (l, c, d) in [
+    let marks = [
         ("recommended height (dot: on the curve)", REC, Dash::Solid),
         ("minimum useful height", USEFUL, Dash::Dashed),
         ("lift-off onset", LIFTOFF, Dash::Dashed),
         ("limit height", LIMIT, Dash::Solid),
-    ] {
-        item(&mut s, l, c, d);
-    }
-    for (l, c, d) in levels {
-        item(&mut s, l, *c, *d);
+    ];
+    for (l, c, d) in marks.iter().chain(levels) {
+        let _ = write!(s, "<span>{} {}</span>", swatch(*c, *d), esc(l));
     }
     s.push_str("</div>");
     s
@@ -463,7 +449,8 @@ pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
 pub struct Report {
     /// The page.
     pub html: String,
-    /// What the reader must know (also in the page): a sweep file edited or not found, mismatched inputs.
+    /// What the reader must know (also at the top of the page): a sweep file
+    /// edited or not found, a limit search from another sweep.
     pub warnings: Vec<String>,
 }
 
@@ -483,10 +470,9 @@ const SUMMARY_COLS: &[&str] = &[
     "method",
     "contact",
     "moment_method",
-    "modes",
 ];
 
-/// The `girders/` columns the report reads.
+/// The `girders/` columns the report reads (those absent from an older run read as null).
 const GIRDER_COLS: &[&str] = &[
     "scenario_id",
     "girder",
@@ -497,99 +483,475 @@ const GIRDER_COLS: &[&str] = &[
     "peak_accel_m_s2",
 ];
 
-/// Builds the report of `dir`: the page and its warnings. `by` (a swept
-/// parameter, checked like `plot --by`) groups the small multiples.
-pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
-    let (manifest, manifest_found): (serde_json::Value, bool) = {
-        let text = std::fs::read_to_string(dir.join("manifest.json")).ok().or_else(|| {
-            let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
-                .ok()?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| {
-                    let n = p.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-                    n.starts_with("manifest") && n.ends_with(".json")
+/// A time history: time (s), stage, and the named columns (SI).
+struct Trace {
+    t: Vec<f64>,
+    stage: Vec<f64>,
+    cols: Vec<(String, Vec<f64>)>,
+}
+
+/// Everything the report reads of a directory, joined by configuration.
+struct Run {
+    dir: PathBuf,
+    manifest: serde_json::Value,
+    manifest_found: bool,
+    /// The summary, the limits (and their key-value metadata) and the girders.
+    sum: Cols,
+    lim: Cols,
+    lim_kv: BTreeMap<String, String>,
+    gir: Cols,
+    /// The girders row of (scenario id, girder number).
+    grow: HashMap<(u64, u32), usize>,
+    history_parts: Vec<PathBuf>,
+    /// Every swept parameter but the height, and those shown (zipped duplicates left out).
+    all_axes: Vec<String>,
+    axes: Vec<String>,
+    /// The axis that groups the panels.
+    by: Option<String>,
+    configs: Vec<Config>,
+    /// The sweep file as the directory names it, its hash, and what was found.
+    named: Option<String>,
+    hash: Option<String>,
+    file: SweepFile,
+    file_note: Option<String>,
+    /// Whether the limits and the run come from the same sweep.
+    inputs_agree: bool,
+    spec: Option<crate::sweep::LimitSpec>,
+    signal: Option<SignalSpec>,
+    /// "total" or "vehicle", and the criterion's name.
+    basis: String,
+    criterion: String,
+    space: bool,
+    warnings: Vec<String>,
+}
+
+impl Run {
+    /// Reads `dir`; `by` must be one of its swept parameters.
+    fn load(dir: &Path, by: Option<&str>) -> Result<Run> {
+        let (manifest, manifest_found) = read_manifest(dir);
+        let parts = files(&dir.join("summary"));
+        let girder_parts = files(&dir.join("girders"));
+        let limits_path = dir.join("limits.parquet");
+        if parts.is_empty() && !limits_path.exists() {
+            return Err(Error::Output {
+                path: dir.to_path_buf(),
+                message: "no summary parts and no limits.parquet: run `bumpsweep run` or `limit` into it first".into(),
+            });
+        }
+        let swept = |k: &str| k.contains('.') && k != "bump.height";
+        let sum = read(&parts, &|n| SUMMARY_COLS.contains(&n) || n.contains('.'))?;
+        let (lim, lim_kv) = if limits_path.exists() {
+            (read(std::slice::from_ref(&limits_path), &|_| true)?, key_values(&limits_path))
+        } else {
+            (Cols::default(), BTreeMap::new())
+        };
+        let gir = read(&girder_parts, &|n| GIRDER_COLS.contains(&n))?;
+
+        // Every swept parameter (the `--by` axes), checked before anything else.
+        let mut all_axes: Vec<String> =
+            [&sum, &lim].iter().flat_map(|c| c.num.keys().chain(c.text.keys())).filter(|k| swept(k)).cloned().collect();
+        all_axes.sort();
+        all_axes.dedup();
+        if let Some(b) = by {
+            plot::check_by(b, &all_axes, &[], dir)?;
+        }
+        let mut warnings = Vec::new();
+
+        // The configuration columns: the primary source's swept parameters.
+        let src = if lim.rows > 0 { &lim } else { &sum };
+        let cfg_cols: Vec<String> = src.num.keys().chain(src.text.keys()).filter(|k| swept(k)).cloned().collect();
+        let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
+        // Shown axes: the parameters an engineer reads first lead; a zipped
+        // parameter one-to-one with an earlier one (EI with the span) is left out.
+        let mut axes = cfg_cols.clone();
+        let rank =
+            |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
+        axes.sort_by_key(|k| rank(k));
+        let one_to_one = |a: &[String], b: &[String]| {
+            let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
+            a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
+        };
+        let mut kept: Vec<(String, Vec<String>)> = Vec::new();
+        for a in &axes {
+            let c = column(a);
+            if by == Some(a.as_str()) || !kept.iter().any(|(_, k)| one_to_one(k, &c)) {
+                kept.push((a.clone(), c));
+            }
+        }
+        let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
+        let by = by.map(str::to_string).or_else(|| {
+            axes.iter()
+                .find(|a| {
+                    let mut v = column(a);
+                    v.sort();
+                    v.dedup();
+                    v.len() > 1
                 })
-                .collect();
-            names.sort();
-            std::fs::read_to_string(names.first()?).ok()
+                .cloned()
         });
-        match text.and_then(|t| serde_json::from_str(&t).ok()) {
-            Some(v) => (v, true),
-            None => (serde_json::Value::Null, false),
+        let (configs, unmatched) = configurations(&sum, &lim, &cfg_cols, &axes);
+        if unmatched > 0 {
+            warnings.push(format!(
+                "{unmatched} summary row(s) match no row of limits.parquet: the run and the limit search were made \
+                 from different sweeps"
+            ));
         }
-    };
-    let parts = files(&dir.join("summary"));
-    let girder_parts = files(&dir.join("girders"));
-    let history_parts = files(&dir.join("histories"));
-    let limits_path = dir.join("limits.parquet");
-    if parts.is_empty() && !limits_path.exists() {
-        return Err(Error::Output {
-            path: dir.to_path_buf(),
-            message: "no summary parts and no limits.parquet: run `bumpsweep run` or `limit` into it first".into(),
-        });
-    }
-    let swept = |k: &str| k.contains('.') && k != "bump.height";
-    let sum = read(&parts, &|n| SUMMARY_COLS.contains(&n) || n.contains('.'))?;
-    let lim = if limits_path.exists() { read(std::slice::from_ref(&limits_path), &|_| true)? } else { Cols::default() };
-    let lim_kv = if limits_path.exists() { key_values(&limits_path) } else { BTreeMap::new() };
-    let gir = read(&girder_parts, &|n| GIRDER_COLS.contains(&n))?;
 
-    // Every swept parameter (the `--by` axes), checked before anything else.
-    let mut all_axes: Vec<String> = sum
-        .num
-        .keys()
-        .chain(sum.text.keys())
-        .chain(lim.num.keys())
-        .chain(lim.text.keys())
-        .filter(|k| swept(k))
-        .cloned()
-        .collect();
-    all_axes.sort();
-    all_axes.dedup();
-    if let Some(b) = by {
-        plot::check_by(b, &all_axes, &[], dir)?;
-    }
-    let mut warnings: Vec<String> = Vec::new();
+        // The sweep file: found, and unchanged since the run?
+        let run_hash = manifest["sweep_hash"].as_str().map(str::to_string);
+        let lim_hash = lim_kv.get("sweep_hash").cloned();
+        let hash = run_hash.clone().or(lim_hash.clone());
+        let named = manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned());
+        let old: BTreeMap<String, String> = serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default();
+        let file = resolve(dir, named.as_deref(), manifest["sweep_file_abs"].as_str(), hash.as_deref(), &old);
+        let inputs_agree = match (&run_hash, &lim_hash) {
+            (Some(a), Some(b)) if a != b => {
+                warnings.push(format!(
+                    "limits.parquet was computed from another version of the sweep (hash {b}) than the run (hash \
+                     {a}): its heights may not belong to these curves; run `bumpsweep limit` again"
+                ));
+                false
+            }
+            _ => true,
+        };
+        let history_parts = files(&dir.join("histories"));
+        let file_note = match &file {
+            SweepFile::Same { .. } | SweepFile::Unnamed => None,
+            SweepFile::Changed { path, changes } => {
+                Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
+            }
+            SweepFile::Invalid { path, error } => {
+                Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
+            }
+            SweepFile::Missing { tried } => Some(format!(
+                "the sweep file `{}` named in the {} was not found (tried {})",
+                named.as_deref().unwrap_or(""),
+                if manifest_found { "manifest" } else { "limits.parquet" },
+                tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+            )),
+        };
+        if let Some(n) = &file_note {
+            warnings.push(if history_parts.is_empty() {
+                format!(
+                    "{n}: the time histories are left out (recomputed, they would show another sweep than the run's)"
+                )
+            } else {
+                format!("{n}; the time histories shown are the run's own (DIR/histories)")
+            });
+        }
 
-    // The configuration columns: the primary source's swept parameters.
-    let src = if lim.rows > 0 { &lim } else { &sum };
-    let cfg_cols: Vec<String> = src.num.keys().chain(src.text.keys()).filter(|k| swept(k)).cloned().collect();
-    // Shown axes: the parameters an engineer reads first lead; a zipped
-    // parameter one-to-one with an earlier one (EI with the span) is left out.
-    let mut axes = cfg_cols.clone();
-    let rank = |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
-    axes.sort_by_key(|k| rank(k));
-    let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
-    let one_to_one = |a: &[String], b: &[String]| {
-        let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
-        a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
-    };
-    let mut kept: Vec<(String, Vec<String>)> = Vec::new();
-    for a in &axes {
-        let c = column(a);
-        if !kept.iter().any(|(_, k)| one_to_one(k, &c)) || by == Some(a.as_str()) {
-            kept.push((a.clone(), c));
+        // The limit search's settings: the sweep file (when it is the one the
+        // limits came from), else the limits file's own record of them.
+        let spec = match &file {
+            SweepFile::Same { sweep, .. }
+                if lim_hash.as_deref().is_none_or(|h| h == crate::sweep::run::sweep_hash(sweep)) =>
+            {
+                sweep.limit.clone()
+            }
+            _ => None,
+        };
+        let signal = match &spec {
+            Some(s) => s.min_signal.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
+            None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
+        };
+        let first = |k: &str| lim.text.get(k).and_then(|v| v.first().cloned());
+        let basis = first("moment_basis")
+            .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
+            .unwrap_or_else(|| "total".to_string());
+        let criterion = first("criterion").unwrap_or_else(|| "moment".into());
+        let space = !girder_parts.is_empty() || sum.has("governing_girder") || lim.has("governing_girder");
+        let grow = (0..gir.rows).map(|i| ((gir.f("scenario_id", i) as u64, gir.f("girder", i) as u32), i)).collect();
+        Ok(Run {
+            dir: dir.to_path_buf(),
+            manifest,
+            manifest_found,
+            sum,
+            lim,
+            lim_kv,
+            gir,
+            grow,
+            history_parts,
+            all_axes,
+            axes,
+            by,
+            configs,
+            named,
+            hash,
+            file,
+            file_note,
+            inputs_agree,
+            spec,
+            signal,
+            basis,
+            criterion,
+            space,
+            warnings,
+        })
+    }
+
+    fn total(&self) -> bool {
+        self.basis == "total"
+    }
+
+    fn sweep(&self) -> Option<&Sweep> {
+        match &self.file {
+            SweepFile::Same { sweep, .. } => Some(sweep),
+            _ => None,
         }
     }
-    let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
-    let by: Option<String> = by.map(str::to_string).or_else(|| {
-        axes.iter()
-            .find(|a| {
-                let mut v = column(a);
-                v.sort();
-                v.dedup();
-                v.len() > 1
+
+    /// The member under the summary's names (`deck.girder`), 1-based.
+    fn summary_girder(&self, c: &Config) -> Option<u32> {
+        c.rows.first().map(|&r| self.sum.f("girder", r)).filter(|g| g.is_finite()).map(|g| g as u32)
+    }
+
+    /// The limits row's girder column `k`, else the summary's girder.
+    fn limit_girder(&self, c: &Config, k: &str) -> Option<u32> {
+        c.lim.map(|i| self.lim.f(k, i)).filter(|g| g.is_finite()).map(|g| g as u32).or(self.summary_girder(c))
+    }
+
+    /// The girder whose moment decides the configuration's limit.
+    fn moment_girder(&self, c: &Config) -> Option<u32> {
+        self.limit_girder(c, "governing_girder")
+    }
+
+    /// The girder whose signal decided (limits.parquet's `signal_girder`; before it existed, `deck.girder`).
+    fn signal_girder(&self, c: &Config) -> Option<u32> {
+        self.limit_girder(c, "signal_girder")
+    }
+
+    /// The girders row of member `g` in summary row `r`'s scenario.
+    fn member(&self, r: usize, g: u32) -> Option<usize> {
+        self.grow.get(&(self.sum.f("scenario_id", r) as u64, g)).copied()
+    }
+
+    /// Member `g`'s column `k` at summary row `r`: the summary's own for its girder (or `None`), else `girders/`.
+    fn at(&self, r: usize, g: Option<u32>, own: Option<u32>, k: &str) -> f64 {
+        match g {
+            Some(g) if Some(g) != own => self.member(r, g).map_or(f64::NAN, |j| self.gir.f(k, j)),
+            _ => self.sum.f(k, r),
+        }
+    }
+
+    /// The dead-load moment of member `g` of a configuration, N·m, and whether deck.girder's was taken for it.
+    fn dead(&self, c: &Config, g: Option<u32>) -> (f64, bool) {
+        let from_limits = c.lim.map_or(f64::NAN, |i| self.lim.f("dead_load_moment_Nm", i));
+        let Some(&r) = c.rows.first() else { return (from_limits, false) };
+        let own = self.sum.f("dead_load_moment_Nm", r);
+        let own = if own.is_finite() { own } else { from_limits };
+        match g {
+            Some(g) if Some(g) != self.summary_girder(c) => {
+                if let Some(v) =
+                    self.member(r, g).map(|j| self.gir.f("dead_load_moment_Nm", j)).filter(|v| v.is_finite())
+                {
+                    return (v, false);
+                }
+                if let Some(sc) = self.sweep().and_then(|s| s.scenario(self.sum.f("scenario_id", r) as u64).ok()) {
+                    return (sc.member_dead_load_moment(g as usize - 1), false);
+                }
+                (own, true)
+            }
+            _ => (own, false),
+        }
+    }
+
+    /// The design moment of member `g` of a configuration, N·m: the limit's
+    /// target for the member it followed, else peak / utilisation.
+    fn design(&self, c: &Config, g: Option<u32>) -> f64 {
+        if self.criterion == "moment" {
+            // A target given as a number holds for every member.
+            if let Some(t) = self.spec.as_ref().and_then(|s| s.target) {
+                return t;
+            }
+            if let Some(t) = self.lim_kv.get("limit").and_then(|l| number_after(l, "target: Some(")) {
+                return t;
+            }
+        }
+        if let Some(i) = c.lim {
+            let gov = self.lim.f("governing_girder", i);
+            if self.criterion == "moment" && (!gov.is_finite() || g.is_none_or(|g| g as f64 == gov)) {
+                return self.lim.f("target", i);
+            }
+        }
+        let own = self.summary_girder(c);
+        c.rows
+            .iter()
+            .map(|&r| (self.at(r, g, own, "peak_moment_Nm"), self.at(r, g, own, "moment_utilisation")))
+            .find(|(m, u)| m.is_finite() && u.is_finite() && *u > 0.0)
+            .map_or(f64::NAN, |(m, u)| m / u)
+    }
+
+    /// Member `g`'s peak moment on the limit's basis per row (N·m), its design moment, and whether its dead load was assumed.
+    fn on_basis(&self, c: &Config, g: Option<u32>) -> (Vec<f64>, f64, bool) {
+        let (dead, assumed) = self.dead(c, g);
+        let own = self.summary_girder(c);
+        let ys = c
+            .rows
+            .iter()
+            .map(|&r| {
+                let v = self.at(r, g, own, "peak_moment_Nm");
+                let t = if g.is_none_or(|x| Some(x) == own) { self.sum.f("total_peak_moment_Nm", r) } else { f64::NAN };
+                match (self.total(), t.is_finite()) {
+                    (false, _) => v,
+                    (true, true) => t,
+                    (true, false) => v + dead,
+                }
             })
-            .cloned()
-    });
+            .collect();
+        (ys, self.design(c, g), assumed && self.total())
+    }
 
-    // The configurations: the limits rows in order, the summary rows joined to them by their swept values.
+    /// The signal column, its display factor and unit.
+    fn signal_column(&self) -> (&'static str, f64, &'static str) {
+        match &self.signal {
+            Some(s) if !s.is_strain() => ("peak_accel_m_s2", 1.0, "m/s²"),
+            _ => ("decay_strain_amplitude", 1e6, "µε"),
+        }
+    }
+
+    /// Member `g`'s signal per row (µε or m/s²), and the member it is of.
+    fn signal_of(&self, c: &Config, g: Option<u32>) -> (Vec<f64>, Option<u32>) {
+        let (col, scale, _) = self.signal_column();
+        let own = self.summary_girder(c);
+        // An older girders/ has no signal columns: deck.girder's is what the search used then.
+        let g = if g.is_some() && g != own && self.gir.has(col) { g } else { own };
+        (c.rows.iter().map(|&r| scale * self.at(r, g, own, col)).collect(), g)
+    }
+
+    /// The threshold and threshold × margin lines, in the signal's display unit.
+    fn signal_levels(&self, short: bool) -> Vec<Level> {
+        let (_, scale, _) = self.signal_column();
+        self.signal.as_ref().map_or(Vec::new(), |s| {
+            let t = scale * s.value();
+            vec![
+                Level { y: t, label: "threshold".into(), colour: USEFUL, dash: Dash::Dotted },
+                Level {
+                    y: s.margin * t,
+                    label: if short { format!("{}×", s.margin) } else { format!("{}× threshold", s.margin) },
+                    colour: REC,
+                    dash: Dash::Dotted,
+                },
+            ]
+        })
+    }
+
+    fn marks(&self, c: &Config) -> Marks {
+        match c.lim {
+            Some(i) => Marks {
+                recommended: self.lim.f("recommended_height_m", i),
+                useful: self.lim.f("min_useful_height_m", i),
+                liftoff: self.lim.f("liftoff_onset_m", i),
+                limit: self.lim.f("limit_height_m", i),
+            },
+            None => Marks::NONE,
+        }
+    }
+
+    /// A configuration's swept heights, cm.
+    fn heights(&self, c: &Config) -> Vec<f64> {
+        c.rows.iter().map(|&r| 100.0 * self.sum.f("bump_height_m", r)).collect()
+    }
+
+    /// "axis = value" of `by` for a configuration (empty without `by`).
+    fn group_of(&self, c: &Config) -> String {
+        self.by.as_ref().map_or(String::new(), |b| {
+            let v = c
+                .label
+                .iter()
+                .find(|(a, _)| a == b)
+                .map(|(_, v)| v.clone())
+                .or_else(|| c.rows.first().map(|&r| self.sum.value(b, r)))
+                .unwrap_or_default();
+            format!("{b} = {v}")
+        })
+    }
+
+    /// A panel's title: the configuration's values but `by`'s, by short names.
+    fn panel_title(&self, c: &Config) -> String {
+        let t: Vec<String> = c
+            .label
+            .iter()
+            .filter(|(a, _)| Some(a) != self.by.as_ref())
+            .map(|(a, v)| format!("{} {v}", a.rsplit('.').next().unwrap_or(a)))
+            .collect();
+        if t.is_empty() {
+            "the configuration".into()
+        } else {
+            t.join(" · ")
+        }
+    }
+
+    /// The configurations with summary rows, grouped by the value of `by` (in order of appearance).
+    fn groups(&self) -> Vec<(String, Vec<&Config>)> {
+        let mut groups: Vec<(String, Vec<&Config>)> = Vec::new();
+        for c in self.configs.iter().filter(|c| !c.rows.is_empty()) {
+            let g = self.group_of(c);
+            match groups.iter_mut().find(|(k, _)| *k == g) {
+                Some((_, v)) => v.push(c),
+                None => groups.push((g, vec![c])),
+            }
+        }
+        groups
+    }
+
+    /// The history of a configuration near its recommended height: the run's
+    /// own (`DIR/histories`, at the nearest swept height) or recomputed at it
+    /// from the unchanged sweep file. With the height and how it was had.
+    fn history(&self, c: &Config, rec: f64) -> Result<Option<(Trace, f64, &'static str)>> {
+        if !self.history_parts.is_empty() {
+            let near = |r: &usize| (self.sum.f("bump_height_m", *r) - rec).abs();
+            let Some(r) = c.rows.iter().copied().min_by(|a, b| near(a).total_cmp(&near(b))) else { return Ok(None) };
+            let id = self.sum.f("scenario_id", r) as u64;
+            return Ok(read_history(&self.history_parts, id)?
+                .map(|t| (t, self.sum.f("bump_height_m", r), "as the run wrote it")));
+        }
+        let Some(s) = self.sweep() else { return Ok(None) };
+        let group =
+            c.rows.first().map_or(c.lim.unwrap_or(0) as u64, |&r| self.sum.f("scenario_id", r) as u64 / s.group_len());
+        let Ok(mut sc) = s.scenario(group * s.group_len()) else { return Ok(None) };
+        sc.bump.height = rec;
+        let Ok((model, r)) = crate::run_scenario(&sc, &s.file, true) else { return Ok(None) };
+        Ok(r.history.as_ref().map(|hist| {
+            let trace = Trace {
+                t: hist.t.clone(),
+                stage: hist.stage.iter().map(|x| *x as f64).collect(),
+                cols: super::history::columns(&model, hist),
+            };
+            (trace, rec, "recomputed")
+        }))
+    }
+}
+
+/// The run's manifest (the first shard's when sharded), and whether there is one.
+fn read_manifest(dir: &Path) -> (serde_json::Value, bool) {
+    let text = std::fs::read_to_string(dir.join("manifest.json")).ok().or_else(|| {
+        let mut names: Vec<PathBuf> = std::fs::read_dir(dir)
+            .ok()?
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                let n = p.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+                n.starts_with("manifest") && n.ends_with(".json")
+            })
+            .collect();
+        names.sort();
+        std::fs::read_to_string(names.first()?).ok()
+    });
+    match text.and_then(|t| serde_json::from_str(&t).ok()) {
+        Some(v) => (v, true),
+        None => (serde_json::Value::Null, false),
+    }
+}
+
+/// The configurations: the limits rows in order, the summary rows joined to
+/// them by their swept values (by increasing height); and how many summary
+/// rows matched no limits row.
+fn configurations(sum: &Cols, lim: &Cols, cfg_cols: &[String], axes: &[String]) -> (Vec<Config>, usize) {
     let key_of = |c: &Cols, i: usize| cfg_cols.iter().map(|k| c.key(k, i)).collect::<Vec<_>>().join("\u{1f}");
     let mut configs: Vec<Config> = Vec::new();
     let mut index: HashMap<String, usize> = HashMap::new();
     for i in 0..lim.rows {
-        index.insert(key_of(&lim, i), configs.len());
+        index.insert(key_of(lim, i), configs.len());
         configs.push(Config {
             label: axes.iter().map(|a| (a.clone(), lim.value(a, i))).collect(),
             rows: Vec::new(),
@@ -600,7 +962,7 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
     order.sort_by(|a, b| sum.f("scenario_id", *a).total_cmp(&sum.f("scenario_id", *b)));
     let mut unmatched = 0;
     for &i in &order {
-        let k = key_of(&sum, i);
+        let k = key_of(sum, i);
         let c = match index.get(&k) {
             Some(c) => *c,
             None => {
@@ -621,159 +983,118 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
     for c in &mut configs {
         c.rows.sort_by(|a, b| sum.f("bump_height_m", *a).total_cmp(&sum.f("bump_height_m", *b)));
     }
-    if unmatched > 0 {
-        warnings.push(format!(
-            "{unmatched} summary row(s) match no row of limits.parquet: the run and the limit search were made from different sweeps"
-        ));
+    (configs, unmatched)
+}
+
+/// The points of a curve with finite coordinates.
+fn curve(xs: &[f64], ys: Vec<f64>) -> Vec<(f64, f64)> {
+    xs.iter().copied().zip(ys).filter(|(x, y)| x.is_finite() && y.is_finite()).collect()
+}
+
+/// The least, median and largest of `per` (curves on common x), per x.
+fn envelope(what: &str, per: &[Vec<(f64, f64)>]) -> Vec<Series> {
+    let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for (x, y) in per.iter().flatten() {
+        at.entry(x.to_bits()).or_default().push(*y);
+    }
+    let (mut lo, mut mid, mut hi) = (Vec::new(), Vec::new(), Vec::new());
+    for (x, ys) in at.iter_mut() {
+        ys.sort_by(f64::total_cmp);
+        let x = f64::from_bits(*x);
+        lo.push((x, ys[0]));
+        mid.push((x, ys[ys.len() / 2]));
+        hi.push((x, ys[ys.len() - 1]));
+    }
+    [("largest", hi), ("median", mid), ("least", lo)]
+        .into_iter()
+        .enumerate()
+        .map(|(i, (n, mut p))| {
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            Series::new(format!("{n} {what} of {} configurations", per.len()), p).slot(i)
+        })
+        .collect()
+}
+
+/// The page being written: its HTML, the figures so far, and the panel layout.
+struct Page {
+    html: String,
+    figures: usize,
+    /// Panel size, px (larger for one or two configurations).
+    panel: (u32, u32),
+    /// More configurations than [`MAX_PANELS`]: envelopes per `by` value.
+    many: bool,
+    dir: PathBuf,
+}
+
+impl Page {
+    /// Opens a grid of panels.
+    fn grid(&mut self, id: &str) {
+        let _ = write!(
+            self.html,
+            "<div class=\"grid\" id=\"{id}\" style=\"grid-template-columns:repeat(auto-fill,{}px)\">",
+            self.panel.0
+        );
     }
 
-    // The sweep file: found, and unchanged since the run?
-    let run_hash = manifest["sweep_hash"].as_str().map(str::to_string);
-    let lim_hash = lim_kv.get("sweep_hash").cloned();
-    let hash = run_hash.clone().or(lim_hash.clone());
-    let named = manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned());
-    let old_desc: BTreeMap<String, String> = serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default();
-    let file = resolve(dir, named.as_deref(), manifest["sweep_file_abs"].as_str(), hash.as_deref(), &old_desc);
-    let inputs_agree = match (&run_hash, &lim_hash) {
-        (Some(a), Some(b)) if a != b => {
-            warnings.push(format!(
-                "limits.parquet was computed from another version of the sweep (hash {b}) than the run (hash {a}): \
-                 its heights may not belong to these curves; run `bumpsweep limit` again"
-            ));
-            false
-        }
-        _ => true,
-    };
-    let sweep: Option<&Sweep> = match &file {
-        SweepFile::Same { sweep, .. } => Some(sweep),
-        _ => None,
-    };
-    let have_histories = !history_parts.is_empty();
-    let file_note: Option<String> = match &file {
-        SweepFile::Same { .. } | SweepFile::Unnamed => None,
-        SweepFile::Changed { path, changes } => {
-            Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
-        }
-        SweepFile::Invalid { path, error } => {
-            Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
-        }
-        SweepFile::Missing { tried } => Some(format!(
-            "the sweep file `{}` named in the {} was not found (tried {})",
-            named.as_deref().unwrap_or(""),
-            if manifest_found { "manifest" } else { "limits.parquet" },
-            tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-        )),
-    };
-    if let Some(n) = &file_note {
-        warnings.push(if have_histories {
-            format!("{n}; the time histories are the run's own (DIR/histories)")
-        } else {
-            format!("{n}: the time histories are left out (recomputing them would show another sweep than the run's)")
-        });
+    /// Draws `fig` and writes it as one figure of the page.
+    fn figure(&mut self, fig: &Figure, marks: &Marks, config: &str) -> Result<()> {
+        let svg = fig.svg().map_err(|m| Error::Output { path: self.dir.clone(), message: m })?;
+        let _ = write!(
+            self.html,
+            "<figure class=\"fig panel\" data-config=\"{}\" data-marks=\"{}\">{svg}</figure>",
+            esc(config),
+            marks.names()
+        );
+        self.figures += 1;
+        Ok(())
     }
 
-    // The limit search's settings: the sweep file (when it is the one the
-    // limits came from), else the limits file's own record of them.
-    let lim_sweep = sweep.filter(|s| lim_hash.as_deref().is_none_or(|h| h == crate::sweep::run::sweep_hash(s)));
-    let spec = lim_sweep.and_then(|s| s.limit.clone());
-    let signal: Option<SignalSpec> = match &spec {
-        Some(s) => s.min_signal.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
-        None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
-    };
-    let basis = lim
-        .text
-        .get("moment_basis")
-        .and_then(|v| v.first().cloned())
-        .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
-        .unwrap_or_else(|| "total".to_string());
-    let total = basis == "total";
-    let criterion = lim.text.get("criterion").and_then(|v| v.first().cloned()).unwrap_or_else(|| "moment".into());
-    let space = !girder_parts.is_empty() || sum.has("governing_girder") || lim.has("governing_girder");
-
-    // The member a configuration's figures follow.
-    let summary_girder =
-        |c: &Config| c.rows.first().map(|&r| sum.f("girder", r)).filter(|g| g.is_finite()).map(|g| g as u32);
-    let moment_girder = |c: &Config| -> Option<u32> {
-        c.lim.map(|i| lim.f("governing_girder", i)).filter(|g| g.is_finite()).map(|g| g as u32).or(summary_girder(c))
-    };
-    let signal_girder = |c: &Config| -> Option<u32> {
-        c.lim.map(|i| lim.f("signal_girder", i)).filter(|g| g.is_finite()).map(|g| g as u32).or(summary_girder(c))
-    };
-    let mut grow: HashMap<(u64, u32), usize> = HashMap::new();
-    if gir.rows > 0 {
-        for i in 0..gir.rows {
-            grow.insert((gir.f("scenario_id", i) as u64, gir.f("girder", i) as u32), i);
-        }
+    /// A panel of one configuration: its markers, no legend.
+    fn panel(&mut self, mut fig: Figure, marks: &Marks, config: &str) -> Result<()> {
+        fig.subtitle = marks.words();
+        fig.markers = marks.markers();
+        fig.size = self.panel;
+        fig.legend = false;
+        self.figure(&fig, marks, config)
     }
-    // The dead-load moment of member `g` of a configuration, N·m, and whether it was assumed.
-    let dead_of = |c: &Config, g: Option<u32>| -> (f64, bool) {
-        let Some(&r) = c.rows.first() else {
-            return (c.lim.map_or(f64::NAN, |i| lim.f("dead_load_moment_Nm", i)), false);
-        };
-        let own = sum.f("dead_load_moment_Nm", r);
-        match g {
-            Some(g) if Some(g) != summary_girder(c) => {
-                let id = sum.f("scenario_id", r) as u64;
-                if let Some(v) = grow.get(&(id, g)).map(|&j| gir.f("dead_load_moment_Nm", j)).filter(|v| v.is_finite())
-                {
-                    return (v, false);
-                }
-                if let Some(sc) = sweep.and_then(|s| s.scenario(id).ok()) {
-                    return (sc.member_dead_load_moment(g as usize - 1), false);
-                }
-                (own, true)
-            }
-            _ => {
-                (if own.is_finite() { own } else { c.lim.map_or(f64::NAN, |i| lim.f("dead_load_moment_Nm", i)) }, false)
-            }
-        }
-    };
-    // Peak moment of member `g` at summary row `r` (vehicle-induced), N·m.
-    let vehicle_moment = |r: usize, g: Option<u32>, own: Option<u32>| -> f64 {
-        match g {
-            Some(g) if Some(g) != own => {
-                grow.get(&(sum.f("scenario_id", r) as u64, g)).map_or(f64::NAN, |&j| gir.f("peak_moment_Nm", j))
-            }
-            _ => sum.f("peak_moment_Nm", r),
-        }
-    };
-    // The design moment of member `g` of a configuration, N·m.
-    let design_of = |c: &Config, g: Option<u32>| -> f64 {
-        if let Some(i) = c.lim {
-            let gov = lim.f("governing_girder", i);
-            if criterion == "moment" && (!gov.is_finite() || g.is_none_or(|g| g as f64 == gov)) {
-                return lim.f("target", i);
-            }
-        }
-        let own = summary_girder(c);
-        for &r in &c.rows {
-            let (m, u) = match g {
-                Some(g) if Some(g) != own => grow
-                    .get(&(sum.f("scenario_id", r) as u64, g))
-                    .map_or((f64::NAN, f64::NAN), |&j| (gir.f("peak_moment_Nm", j), gir.f("moment_utilisation", j))),
-                _ => (sum.f("peak_moment_Nm", r), sum.f("moment_utilisation", r)),
-            };
-            if m.is_finite() && u.is_finite() && u > 0.0 {
-                return m / u;
-            }
-        }
-        f64::NAN
-    };
-    let marks_of = |c: &Config| -> Marks {
-        match c.lim {
-            Some(i) => Marks {
-                recommended: lim.f("recommended_height_m", i),
-                useful: lim.f("min_useful_height_m", i),
-                liftoff: lim.f("liftoff_onset_m", i),
-                limit: lim.f("limit_height_m", i),
-            },
-            None => Marks::NONE,
-        }
-    };
 
-    // ---- The page.
-    let mut h = String::new();
-    let title = named.clone().unwrap_or_else(|| "bumpsweep results".into());
+    /// A panel of many configurations' envelope.
+    fn envelope(&mut self, mut fig: Figure, group: &str) -> Result<()> {
+        fig.size = (2 * PANEL.0 + 8, PANEL.1 + 40);
+        self.figure(&fig, &Marks::NONE, group)
+    }
+}
+
+/// Builds the report of `dir`: the page and its warnings. `by` (a swept
+/// parameter, checked like `plot --by`) groups the small multiples.
+pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
+    let run = Run::load(dir, by)?;
+    let drawn = run.configs.iter().filter(|c| !c.rows.is_empty()).count();
+    let mut page = Page {
+        html: String::new(),
+        figures: 0,
+        panel: if drawn <= 2 { (2 * PANEL.0, PANEL.1 + 140) } else { PANEL },
+        many: drawn > MAX_PANELS,
+        dir: dir.to_path_buf(),
+    };
+    head(&run, &mut page.html);
+    provenance(&run, &mut page.html);
+    selection(&run, &mut page.html);
+    signal_section(&run, &mut page)?;
+    moment_section(&run, &mut page)?;
+    girders_section(&run, &mut page)?;
+    map_section(&run, &mut page);
+    histories_section(&run, &mut page)?;
+    let _ = writeln!(
+        page.html,
+        "<p class=\"note\" id=\"figures\" data-figures=\"{0}\" data-space=\"{1}\">{0} figure(s).</p></body></html>",
+        page.figures, run.space
+    );
+    Ok(Report { html: page.html, warnings: run.warnings })
+}
+
+/// The page's head, title and warnings.
+fn head(run: &Run, h: &mut String) {
     let _ = write!(
         h,
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Bump test height selection — {}</title>\
@@ -781,38 +1102,32 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
          table{{border-collapse:collapse;font-size:13px}}td,th{{border:1px solid #ccc;padding:3px 6px;text-align:right}}\
          th{{background:#f0f0f0}}td.l{{text-align:left}}figure{{margin:1em 0}}figcaption{{font-size:13px;color:#444}}\
          .note{{font-size:13px;color:#444}}.warn{{background:#fff3cd;border:1px solid #e0c060;padding:6px 10px;font-size:14px}}\
-         .grid{{display:grid;grid-template-columns:repeat(auto-fill,{}px);gap:6px 8px}}.grid h3{{grid-column:1/-1;margin:.8em 0 0;font-size:14px}}\
+         .grid{{display:grid;gap:6px 8px}}.grid h3{{grid-column:1/-1;margin:.8em 0 0;font-size:14px}}\
          .grid figure{{margin:0}}.legend{{font-size:13px;margin:.4em 0}}.legend span{{margin-right:1.2em;white-space:nowrap}}\
-         </style></head><body>",
-        esc(&title),
-        PANEL.0
+         </style></head><body><h1>Bump test: obstacle height selection</h1>",
+        esc(run.named.as_deref().unwrap_or("bumpsweep results"))
     );
-    let _ = write!(h, "<h1>Bump test: obstacle height selection</h1>");
-    for w in &warnings {
+    for w in &run.warnings {
         let _ = write!(h, "<p class=\"warn\">⚠ {}</p>", esc(w));
     }
+}
 
-    // 1. What was run, in the input's words.
-    let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
+/// Section 1: what was run, in the input's words.
+fn provenance(run: &Run, h: &mut String) {
+    let (sum, lim, manifest) = (&run.sum, &run.lim, &run.manifest);
     let mut prov: Vec<(String, String)> = Vec::new();
-    prov.push(("sweep file".into(), title.clone()));
+    prov.push(("sweep file".into(), run.named.clone().unwrap_or_else(|| "—".into())));
     prov.push((
         "sweep file now".into(),
-        match &file {
+        match &run.file {
             SweepFile::Same { path, .. } => format!("{} (unchanged since the run: same hash)", path.display()),
-            _ => file_note.clone().unwrap_or_else(|| "—".into()),
+            _ => run.file_note.clone().unwrap_or_else(|| "—".into()),
         },
     ));
-    prov.push(("sweep hash".into(), hash.clone().unwrap_or_else(|| "—".into())));
-    prov.push((
-        "bumpsweep version".into(),
-        manifest["bumpsweep_version"]
-            .as_str()
-            .or(lim_kv.get("bumpsweep_version").map(|s| s.as_str()))
-            .unwrap_or("—")
-            .into(),
-    ));
-    if manifest_found {
+    prov.push(("sweep hash".into(), run.hash.clone().unwrap_or_else(|| "—".into())));
+    let kv = |k: &str| manifest[k].as_str().or(run.lim_kv.get(k).map(|s| s.as_str()));
+    prov.push(("bumpsweep version".into(), kv("bumpsweep_version").unwrap_or("—").into()));
+    if run.manifest_found {
         prov.push((
             "run".into(),
             format!(
@@ -823,73 +1138,61 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
             ),
         ));
     }
-    // The solver options: the summary's own words, else the manifest's record of them.
+    // The solver options: the summary's own words, else the manifest's record of them as the input spells them.
     let distinct_text = |k: &str| -> Option<String> {
         let mut d: Vec<String> = sum.text.get(k)?.iter().filter(|s| !s.is_empty()).cloned().collect();
         d.sort();
         d.dedup();
         (!d.is_empty()).then(|| d.join(", "))
     };
-    let options: BTreeMap<String, String> = manifest["model_options"]
-        .as_str()
-        .or(lim_kv.get("model_options").map(|s| s.as_str()))
+    let options: BTreeMap<String, String> = kv("model_options")
         .unwrap_or("")
         .split_whitespace()
         .filter_map(|t| t.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
         .collect();
-    let opt = |k: &str| options.get(k).map(|v| input_word(v));
     let mut model = Vec::new();
     for (key, col, o) in [
         ("solver.method", "method", "method"),
         ("solver.contact", "contact", "contact"),
         ("solver.moment", "moment_method", "moment"),
     ] {
-        if let Some(v) = distinct_text(col).or(opt(o)) {
+        if let Some(v) = distinct_text(col).or(options.get(o).map(|v| input_word(v))) {
             model.push(format!("{key} = {v}"));
         }
     }
-    if let Some(v) = options.get("modes") {
-        model.push(format!("bridge.modes = {v}"));
-    }
-    if let Some(v) = options.get("t_end") {
-        model.push(format!("solver.t_end = {v} s"));
-    }
-    if let Some(v) = options.get("accel_cutoff_hz") {
-        model.push(format!("output.accel_cutoff_hz = {v} Hz"));
+    for (o, key, unit) in [
+        ("modes", "bridge.modes", ""),
+        ("t_end", "solver.t_end", " s"),
+        ("accel_cutoff_hz", "output.accel_cutoff_hz", " Hz"),
+    ] {
+        if let Some(v) = options.get(o) {
+            model.push(format!("{key} = {v}{unit}"));
+        }
     }
     if !model.is_empty() {
         prov.push(("model".into(), model.join(" · ")));
     }
-    let desc = &manifest["sweep"];
-    let word = |k: &str| desc[k].as_str().map(|v| v.trim_matches('"').to_string());
+    let word = |k: &str| manifest["sweep"][k].as_str().map(|v| v.trim_matches('"').to_string());
     if let Some(v) = word("deck.method") {
         prov.push(("deck.method (transverse distribution)".into(), v));
     }
     // The reported member: its swept values when `deck.girder` is an axis.
-    if all_axes.iter().any(|a| a == "deck.girder") {
-        let c = if sum.rows > 0 { &sum } else { &lim };
+    let c = if sum.rows > 0 { sum } else { lim };
+    if run.all_axes.iter().any(|a| a == "deck.girder") {
         let mut d: Vec<String> = (0..c.rows).map(|i| c.value("deck.girder", i)).collect();
         d.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
         d.dedup();
         prov.push(("deck.girder (swept)".into(), d.join(", ")));
     } else if let Some(v) = word("deck.girder") {
-        prov.push((
-            "deck.girder".into(),
-            if space { format!("{v} (the member under the summary's single-girder names)") } else { v },
-        ));
+        let what = if run.space { format!("{v} (the member under the summary's single-girder names)") } else { v };
+        prov.push(("deck.girder".into(), what));
     }
-    if let Some(s) = &spec {
-        if let Some(g) = s.girder {
-            prov.push((
-                "limit.girder".into(),
-                match g {
-                    crate::sweep::LimitGirder::Governing => {
-                        "governing (the member that reaches its target first)".into()
-                    }
-                    crate::sweep::LimitGirder::Member(j) => format!("{}", j + 1),
-                },
-            ));
-        }
+    if let Some(g) = run.spec.as_ref().and_then(|s| s.girder) {
+        let what = match g {
+            crate::sweep::LimitGirder::Governing => "governing (the member that reaches its target first)".into(),
+            crate::sweep::LimitGirder::Member(j) => format!("{}", j + 1),
+        };
+        prov.push(("limit.girder".into(), what));
     }
     for (k, label) in [("vehicle.preset", "vehicle.preset"), ("bump.axles", "bump.axles (bumped)")] {
         if let Some(v) = word(k) {
@@ -898,39 +1201,39 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
     }
     if lim.rows > 0 {
         let mut l = format!(
-            "criterion = {criterion}, moment_basis = {basis} ({})",
-            if total { "dead load + vehicle" } else { "the vehicle-induced moment alone, dead load not included" }
+            "criterion = {}, moment_basis = {} ({})",
+            run.criterion,
+            run.basis,
+            if run.total() {
+                "dead load + vehicle"
+            } else {
+                "the vehicle-induced moment alone, dead load not included"
+            }
         );
-        if let Some(sg) = &signal {
-            l.push_str(&format!(
-                ", min_signal = {}, signal_margin = {}",
-                if sg.is_strain() {
-                    format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
-                } else {
-                    format!("{{ accel = {} }} m/s²", sg.value())
-                },
-                sg.margin
-            ));
+        if let Some(sg) = &run.signal {
+            let thr = if sg.is_strain() {
+                format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
+            } else {
+                format!("{{ accel = {} }} (m/s²)", sg.value())
+            };
+            let _ = write!(l, ", min_signal = {thr}, signal_margin = {}", sg.margin);
         }
         prov.push(("limit".into(), l));
     }
-    let ok = sum.text.get("status").map_or(0, |s| s.iter().filter(|x| *x == "ok").count());
     if sum.rows > 0 {
+        let ok = sum.text.get("status").map_or(0, |s| s.iter().filter(|x| *x == "ok").count());
         prov.push(("scenarios".into(), format!("{} in the results, {ok} solved, {} failed", sum.rows, sum.rows - ok)));
     }
-    for a in &all_axes {
-        let c = if sum.rows > 0 { &sum } else { &lim };
+    for a in &run.all_axes {
         let shown = match c.num.get(a) {
             Some(v) => {
                 let mut d: Vec<f64> = v.iter().copied().filter(|x| x.is_finite()).collect();
                 d.sort_by(f64::total_cmp);
                 d.dedup();
-                if d.is_empty() {
-                    "—".into()
-                } else if d.len() <= 8 {
-                    d.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(", ")
-                } else {
-                    format!("{} values, {} … {}", d.len(), fmt(d[0]), fmt(d[d.len() - 1]))
+                match d.len() {
+                    0 => "—".into(),
+                    1..=8 => d.iter().map(|x| fmt(*x)).collect::<Vec<_>>().join(", "),
+                    n => format!("{n} values, {} … {}", fmt(d[0]), fmt(d[n - 1])),
                 }
             }
             None => {
@@ -951,802 +1254,571 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
         *fails.entry(s.as_str()).or_default() += 1;
     }
     let mut fails: Vec<(&str, usize)> = fails.into_iter().collect();
-    fails.sort_by(|a, b| b.1.cmp(&a.1));
+    fails.sort_by_key(|f| std::cmp::Reverse(f.1));
     for (m, n) in fails.iter().take(5) {
         prov.push(("failed".into(), format!("{n} × {m}")));
     }
     if fails.len() > 5 {
         let rest: usize = fails[5..].iter().map(|f| f.1).sum();
-        prov.push(("failed".into(), format!("… and {rest} more in {} other messages", fails.len() - 5)));
+        prov.push(("failed".into(), format!("… and {rest} more, under {} other messages", fails.len() - 5)));
     }
+    let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
     for (k, v) in &prov {
         let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(v));
     }
     let _ = write!(h, "</table>");
-
-    // 2. The height-selection table.
-    if lim.rows > 0 {
-        let _ = write!(
-            h,
-            "<h2 id=\"selection\">Height selection</h2><p class=\"note\">Limit: the least height at which the \
-             criterion ({}) reaches its target, on the basis <b>{}</b>. Useful: the least height whose free-decay \
-             signal — the largest excursion of the strain from its final static value after touchdown, not the \
-             peak strain — reaches the sensor threshold. Recommended: the least height with {} that signal, \
-             capped by the limit less its margin, the lift-off onset and the practical maximum; <i>by</i> names \
-             what decided it.</p><table id=\"selection-table\"><thead><tr>",
-            esc(&criterion),
-            if total {
-                "dead load + vehicle (moment_basis = \"total\")"
-            } else {
-                "vehicle only (moment_basis = \"vehicle\"): the dead load is not counted"
-            },
-            signal.as_ref().map_or("twice".to_string(), |s| format!("{}×", s.margin)),
-        );
-        for a in &axes {
-            let _ = write!(h, "<th>{}</th>", esc(a));
-        }
-        let governing = lim.has("governing_girder");
-        let sig_col = lim.has("signal_girder");
-        if governing {
-            let _ = write!(h, "<th>governing girder</th>");
-        }
-        if sig_col {
-            let _ = write!(h, "<th>signal girder</th>");
-        }
-        let _ = write!(
-            h,
-            "<th>limit cm</th><th>useful cm</th><th>lift-off cm</th><th>recommended cm</th><th>by</th>\
-             <th>range cm</th><th>status, in words</th></tr></thead><tbody>"
-        );
-        for (i, c) in configs.iter().enumerate().filter(|(_, c)| c.lim.is_some()).take(MAX_TABLE_ROWS) {
-            let r = c.lim.unwrap_or(i);
-            let _ = write!(h, "<tr class=\"config\">");
-            for (_, v) in &c.label {
-                let _ = write!(h, "<td>{}</td>", esc(v));
-            }
-            for (on, k) in [(governing, "governing_girder"), (sig_col, "signal_girder")] {
-                if on {
-                    let _ = write!(h, "<td>{}</td>", fmt(lim.f(k, r)));
-                }
-            }
-            let byw = lim.s("recommended_by", r);
-            let _ = write!(
-                h,
-                "<td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td class=\"l\">{}</td><td>{}–{}</td><td class=\"s\">{}</td></tr>",
-                cm(lim.f("limit_height_m", r)),
-                cm(lim.f("min_useful_height_m", r)),
-                cm(lim.f("liftoff_onset_m", r)),
-                cm(lim.f("recommended_height_m", r)),
-                esc(byw.split(':').next().unwrap_or("")),
-                cm(lim.f("recommended_min_m", r)),
-                cm(lim.f("recommended_max_m", r)),
-                esc(&explain(lim.s("status", r), byw))
-            );
-        }
-        let _ = write!(h, "</tbody></table>");
-        if lim.rows > MAX_TABLE_ROWS {
-            let _ = write!(
-                h,
-                "<p class=\"note\">The first {MAX_TABLE_ROWS} of {} configurations; all of them are in limits.parquet \
-                 (scripts/recipes/height_selection.sql).</p>",
-                lim.rows
-            );
-        }
-    }
-
-    let mut figures = 0;
-    let fig_err = |m: String| Error::Output { path: dir.to_path_buf(), message: m };
-    // The configurations drawn, grouped by the value of `by`.
-    let drawn: Vec<&Config> = configs.iter().filter(|c| !c.rows.is_empty()).collect();
-    let group_of = |c: &Config| -> String {
-        by.as_ref().map_or(String::new(), |b| {
-            let v = c
-                .label
-                .iter()
-                .find(|(a, _)| a == b)
-                .map(|(_, v)| v.clone())
-                .or_else(|| c.rows.first().map(|&r| sum.value(b, r)))
-                .unwrap_or_default();
-            format!("{b} = {v}")
-        })
-    };
-    let short = |a: &str| a.rsplit('.').next().unwrap_or(a).to_string();
-    let panel_title = |c: &Config| -> String {
-        let t: Vec<String> =
-            c.label.iter().filter(|(a, _)| Some(a) != by.as_ref()).map(|(a, v)| format!("{} {v}", short(a))).collect();
-        if t.is_empty() {
-            "the configuration".into()
-        } else {
-            t.join(" · ")
-        }
-    };
-    let heights = |c: &Config| -> Vec<f64> { c.rows.iter().map(|&r| 100.0 * sum.f("bump_height_m", r)).collect() };
-    let curve = |xs: &[f64], ys: Vec<f64>| -> Vec<(f64, f64)> {
-        xs.iter().copied().zip(ys).filter(|(x, y)| x.is_finite() && y.is_finite()).collect()
-    };
-    // The signal of a configuration's rows, in µε (or m/s²), on member `g`.
-    let (sig_col, sig_scale, sig_unit) = match &signal {
-        Some(s) if !s.is_strain() => ("peak_accel_m_s2", 1.0, "m/s²"),
-        _ => ("decay_strain_amplitude", 1e6, "µε"),
-    };
-    let signal_of = |c: &Config, g: Option<u32>| -> (Vec<f64>, Option<u32>) {
-        let own = summary_girder(c);
-        let from_girders = g.is_some() && g != own && gir.has(sig_col);
-        let v = c
-            .rows
-            .iter()
-            .map(|&r| {
-                if from_girders {
-                    grow.get(&(sum.f("scenario_id", r) as u64, g.unwrap_or(0))).map_or(f64::NAN, |&j| gir.f(sig_col, j))
-                } else {
-                    sum.f(sig_col, r)
-                }
-            })
-            .map(|x| sig_scale * x)
-            .collect();
-        (v, if from_girders { g } else { own })
-    };
-    let many = drawn.len() > MAX_PANELS;
-    // One or two configurations get larger panels.
-    let psize = if drawn.len() <= 2 { (2 * PANEL.0, PANEL.1 + 140) } else { PANEL };
-    let grid = |id: &str| {
-        format!("<div class=\"grid\" id=\"{id}\" style=\"grid-template-columns:repeat(auto-fill,{}px)\">", psize.0)
-    };
-    let mut groups: Vec<(String, Vec<&Config>)> = Vec::new();
-    for c in &drawn {
-        let g = group_of(c);
-        match groups.iter_mut().find(|(k, _)| *k == g) {
-            Some((_, v)) => v.push(c),
-            None => groups.push((g, vec![c])),
-        }
-    }
-    let panel = |fig: Figure, marks: &Marks, cfg: &str| -> Result<String> {
-        let svg = fig.svg().map_err(fig_err)?;
-        Ok(format!(
-            "<figure class=\"fig panel\" data-config=\"{}\" data-marks=\"{}\">{svg}</figure>",
-            esc(cfg),
-            marks.names()
-        ))
-    };
-    let envelope = |label: &str, per: &[Vec<(f64, f64)>]| -> Vec<Series> {
-        let mut at: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
-        for pts in per {
-            for (x, y) in pts {
-                at.entry(x.to_bits()).or_default().push(*y);
-            }
-        }
-        let (mut lo, mut mid, mut hi) = (Vec::new(), Vec::new(), Vec::new());
-        for (x, ys) in at.iter_mut() {
-            ys.sort_by(f64::total_cmp);
-            let x = f64::from_bits(*x);
-            lo.push((x, ys[0]));
-            mid.push((x, ys[ys.len() / 2]));
-            hi.push((x, ys[ys.len() - 1]));
-        }
-        let mut v: Vec<Series> = Vec::new();
-        for (i, (n, p)) in [("largest", hi), ("median", mid), ("least", lo)].into_iter().enumerate() {
-            let mut p = p;
-            p.sort_by(|a, b| a.0.total_cmp(&b.0));
-            v.push(Series::new(format!("{n} {label} of {} configurations", per.len()), p).slot(i));
-        }
-        v
-    };
-
-    // 3. The signal against the height: the figure that decides most answers.
-    if sum.rows > 0 && (sum.has(sig_col) || gir.has(sig_col)) {
-        let levels: Vec<Level> = signal.as_ref().map_or(Vec::new(), |s| {
-            let t = sig_scale * s.value();
-            vec![
-                Level { y: t, label: "threshold".into(), colour: USEFUL, dash: Dash::Dotted },
-                Level { y: s.margin * t, label: format!("{}× threshold", s.margin), colour: REC, dash: Dash::Dotted },
-            ]
-        });
-        let _ = write!(
-            h,
-            "<h2 id=\"signal\">Signal against obstacle height</h2><p class=\"note\">The free-decay signal the gauges \
-             record — {} from touchdown on — against the obstacle height, on the girder whose signal the limit \
-             search judged (named in each panel). {}</p>",
-            if sig_col == "peak_accel_m_s2" {
-                "the largest acceleration (m/s²)"
-            } else {
-                "the largest excursion of the bottom-fibre strain from its final static value (µε)"
-            },
-            match &signal {
-                Some(s) => format!(
-                    "The useful height is where the curve crosses the threshold ({} {sig_unit}), the recommended \
-                     height where it crosses {}× the threshold, unless a cap (the limit less its margin, the \
-                     lift-off onset, max_height) comes first.",
-                    fmt(sig_scale * s.value()),
-                    s.margin
-                ),
-                None =>
-                    "No sensor threshold (`[limit] min_signal`) is known for this directory: no threshold lines.".into(),
-            }
-        );
-        let lv: Vec<(&str, (u8, u8, u8), Dash)> = if signal.is_some() {
-            vec![("sensor threshold", USEFUL, Dash::Dotted), ("threshold × signal_margin", REC, Dash::Dotted)]
-        } else {
-            Vec::new()
-        };
-        h.push_str(&marker_legend(&lv));
-        h.push_str(&grid("signal-grid"));
-        for (g, cs) in &groups {
-            if !g.is_empty() {
-                let _ = write!(h, "<h3>{}</h3>", esc(g));
-            }
-            if many {
-                let per: Vec<Vec<(f64, f64)>> =
-                    cs.iter().map(|c| curve(&heights(c), signal_of(c, signal_girder(c)).0)).collect();
-                let mut fig = Figure::new(
-                    if g.is_empty() { "every configuration".to_string() } else { g.clone() },
-                    "obstacle height (cm)",
-                    format!("signal ({sig_unit}, log)"),
-                    envelope("signal", &per),
-                );
-                fig.levels = levels.clone();
-                fig.log_y = true;
-                fig.size = (2 * PANEL.0 + 8, PANEL.1 + 40);
-                h.push_str(&panel(fig, &Marks::NONE, g)?);
-                figures += 1;
-                continue;
-            }
-            for c in cs {
-                let (ys, girder) = signal_of(c, signal_girder(c));
-                let m = marks_of(c);
-                let mut fig = Figure::new(
-                    panel_title(c),
-                    "obstacle height (cm)",
-                    match girder {
-                        Some(gn) => format!("girder {gn} signal ({sig_unit}, log)"),
-                        None => format!("signal ({sig_unit}, log)"),
-                    },
-                    vec![Series::new("signal", curve(&heights(c), ys)).colour(CURVE)],
-                );
-                fig.subtitle = m.words();
-                fig.levels = levels.clone();
-                fig.log_y = true;
-                fig.markers = m.markers();
-                fig.size = psize;
-                fig.legend = false;
-                h.push_str(&panel(fig, &m, &panel_title(c))?);
-                figures += 1;
-            }
-        }
-        let _ = write!(h, "</div>");
-        if many {
-            let _ = write!(
-                h,
-                "<p class=\"note\">{} configurations: more than {MAX_PANELS}, so each panel shows the least, median \
-                 and largest signal of the configurations of one value of {}; the heights of each configuration are \
-                 in the table.</p>",
-                drawn.len(),
-                by.as_deref().unwrap_or("the axes")
-            );
-        }
-    }
-
-    // 4. The moment on the limit's basis against the height.
-    if sum.rows > 0 {
-        let what = if total { "dead load + vehicle" } else { "vehicle only" };
-        let _ = write!(
-            h,
-            "<h2 id=\"peaks\">Peak moment on the limit's basis against obstacle height</h2><p class=\"note\">The \
-             peak sagging moment at the section, <b>{what}</b> (moment_basis = \"{basis}\"), the basis the limit \
-             search compared with its target (red line){}{}.</p>",
-            if criterion == "moment" { "" } else { "; the criterion is not the moment, so no target line is drawn" },
-            if space { ", on the girder that governs the configuration's limit (named in each panel)" } else { "" }
-        );
-        h.push_str(&marker_legend(&[("target (design moment)", LIMIT, Dash::Solid)]));
-        h.push_str(&grid("peaks-grid"));
-        let mut assumed = false;
-        for (g, cs) in &groups {
-            if !g.is_empty() {
-                let _ = write!(h, "<h3>{}</h3>", esc(g));
-            }
-            let on_basis = |c: &Config, gn: Option<u32>| -> (Vec<f64>, f64, bool) {
-                let (dead, guessed) = dead_of(c, gn);
-                let own = summary_girder(c);
-                let ys = c
-                    .rows
-                    .iter()
-                    .map(|&r| {
-                        let v = vehicle_moment(r, gn, own);
-                        let t =
-                            if gn.is_none_or(|x| Some(x) == own) { sum.f("total_peak_moment_Nm", r) } else { f64::NAN };
-                        if !total {
-                            v
-                        } else if t.is_finite() {
-                            t
-                        } else {
-                            v + dead
-                        }
-                    })
-                    .collect();
-                (ys, design_of(c, gn), guessed && total)
-            };
-            if many {
-                // Utilisations: the configurations of a panel may have different targets.
-                let per: Vec<Vec<(f64, f64)>> = cs
-                    .iter()
-                    .map(|c| {
-                        let (ys, d, a) = on_basis(c, moment_girder(c));
-                        assumed |= a;
-                        curve(&heights(c), ys.into_iter().map(|y| y / d).collect())
-                    })
-                    .collect();
-                let mut fig = Figure::new(
-                    if g.is_empty() { "every configuration".to_string() } else { g.clone() },
-                    "obstacle height (cm)",
-                    format!("{what} / target"),
-                    envelope("utilisation", &per),
-                );
-                if criterion == "moment" {
-                    fig.levels = vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
-                }
-                fig.size = (2 * PANEL.0 + 8, PANEL.1 + 40);
-                h.push_str(&panel(fig, &Marks::NONE, g)?);
-                figures += 1;
-                continue;
-            }
-            for c in cs {
-                let gn = moment_girder(c);
-                let (ys, d, a) = on_basis(c, gn);
-                assumed |= a;
-                let m = marks_of(c);
-                let mut fig = Figure::new(
-                    panel_title(c),
-                    "obstacle height (cm)",
-                    match (space, gn) {
-                        (true, Some(gn)) => format!("girder {gn}, kN·m"),
-                        _ => format!("{what}, kN·m"),
-                    },
-                    vec![Series::new("moment", curve(&heights(c), ys.into_iter().map(|y| y / 1e3).collect()))
-                        .colour(CURVE)],
-                );
-                fig.subtitle = m.words();
-                if criterion == "moment" && d.is_finite() {
-                    fig.levels = vec![Level {
-                        y: d / 1e3,
-                        label: format!("target {:.0}", d / 1e3),
-                        colour: LIMIT,
-                        dash: Dash::Solid,
-                    }];
-                }
-                fig.markers = m.markers();
-                fig.size = psize;
-                fig.legend = false;
-                h.push_str(&panel(fig, &m, &panel_title(c))?);
-                figures += 1;
-            }
-        }
-        let _ = write!(h, "</div>");
-        if assumed {
-            let _ = write!(
-                h,
-                "<p class=\"note\">The dead-load moment of a governing girder other than deck.girder is not in this \
-                 directory and the sweep file is not at hand: deck.girder's dead load was added instead.</p>"
-            );
-        }
-    }
-
-    // 5. The space model: every girder.
-    if space && gir.rows > 0 && sum.rows > 0 {
-        let members: Vec<u32> = {
-            let mut g: Vec<u32> = gir
-                .num
-                .get("girder")
-                .map_or(Vec::new(), |v| v.iter().filter(|x| x.is_finite()).map(|x| *x as u32).collect());
-            g.sort();
-            g.dedup();
-            g
-        };
-        let _ = write!(
-            h,
-            "<h2 id=\"girders\">Every girder (the space model)</h2><p class=\"note\">Each girder's peak moment on the \
-             limit's basis ({}) over its own design moment, against the obstacle height, from DIR/girders/; a girder \
-             reaches its target at 1. The thick line is the girder that governs the configuration's limit. The \
-             table gives each girder's utilisation at the recommended height (interpolated between the swept heights).</p>",
-            if total { "dead load + vehicle" } else { "vehicle only" }
-        );
-        let _ = write!(h, "<div class=\"legend\">");
-        for g in &members {
-            let (c, d) = plot::style_of(*g as usize - 1);
-            let da = match d {
-                Dash::Solid => "",
-                Dash::Dashed => " stroke-dasharray=\"6 4\"",
-                Dash::Dotted => " stroke-dasharray=\"2 3\"",
-            };
-            let _ = write!(
-                h,
-                "<span><svg width=\"26\" height=\"10\"><line x1=\"0\" y1=\"5\" x2=\"26\" y2=\"5\" stroke=\"{}\" stroke-width=\"2\"{da}/></svg> girder {g}</span>",
-                hex(c)
-            );
-        }
-        let _ = write!(h, "</div>");
-        let mut table = String::from("<table id=\"girder-table\"><thead><tr>");
-        for a in &axes {
-            let _ = write!(table, "<th>{}</th>", esc(a));
-        }
-        let _ = write!(table, "<th>governing girder</th><th>at h cm</th>");
-        for g in &members {
-            let _ = write!(table, "<th>girder {g}</th>");
-        }
-        let _ = write!(table, "</tr></thead><tbody>");
-        h.push_str(&grid("girders-grid"));
-        for (gname, cs) in &groups {
-            if !gname.is_empty() && !many {
-                let _ = write!(h, "<h3>{}</h3>", esc(gname));
-            }
-            for c in cs {
-                let gov = moment_girder(c);
-                let xs = heights(c);
-                let mut series = Vec::new();
-                let m = marks_of(c);
-                let at = if m.recommended.is_finite() {
-                    100.0 * m.recommended
-                } else {
-                    xs.last().copied().unwrap_or(f64::NAN)
-                };
-                let mut row_vals = Vec::new();
-                for g in &members {
-                    let (dead, _) = dead_of(c, Some(*g));
-                    let d = design_of(c, Some(*g));
-                    let own = summary_girder(c);
-                    let ys: Vec<f64> = c
-                        .rows
-                        .iter()
-                        .map(|&r| (vehicle_moment(r, Some(*g), own) + if total { dead } else { 0.0 }) / d)
-                        .collect();
-                    let pts = curve(&xs, ys);
-                    row_vals.push(pts.windows(2).find(|w| w[0].0 <= at && at <= w[1].0).map_or(f64::NAN, |w| {
-                        w[0].1 + (w[1].1 - w[0].1) * (at - w[0].0) / (w[1].0 - w[0].0).max(1e-300)
-                    }));
-                    series.push(
-                        Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
-                            3
-                        } else {
-                            1
-                        }),
-                    );
-                }
-                let _ = write!(table, "<tr class=\"girder-row\">");
-                for (_, v) in &c.label {
-                    let _ = write!(table, "<td>{}</td>", esc(v));
-                }
-                let best = row_vals.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
-                let _ = write!(
-                    table,
-                    "<td>{}</td><td>{}</td>",
-                    gov.map_or("—".into(), |g| g.to_string()),
-                    if at.is_finite() { format!("{at:.1}") } else { "—".into() }
-                );
-                for v in &row_vals {
-                    if *v == best {
-                        let _ = write!(table, "<td><b>{:.2}</b></td>", v);
-                    } else if v.is_finite() {
-                        let _ = write!(table, "<td>{:.2}</td>", v);
-                    } else {
-                        let _ = write!(table, "<td>—</td>");
-                    }
-                }
-                let _ = write!(table, "</tr>");
-                if many {
-                    continue;
-                }
-                let mut fig = Figure::new(
-                    format!("{} — girder {} governs", panel_title(c), gov.map_or("—".into(), |g| g.to_string())),
-                    "obstacle height (cm)",
-                    "moment / design",
-                    series,
-                );
-                fig.subtitle = m.words();
-                if criterion == "moment" {
-                    fig.levels = vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
-                }
-                fig.markers = m.markers();
-                fig.size = psize;
-                fig.legend = false;
-                h.push_str(&panel(fig, &m, &panel_title(c))?);
-                figures += 1;
-            }
-        }
-        let _ = write!(h, "</div>");
-        let _ = write!(table, "</tbody></table>");
-        if many {
-            let _ = write!(h, "<p class=\"note\">More than {MAX_PANELS} configurations: the table only.</p>");
-        }
-        h.push_str(&table);
-        if gir.has(sig_col) {
-            let _ = write!(h, "<h3 id=\"girder-signals\">Every girder's signal</h3>");
-            h.push_str(&grid("girder-signal-grid"));
-            for c in drawn.iter().take(MAX_PANELS) {
-                let xs = heights(c);
-                let mut series = Vec::new();
-                for g in &members {
-                    let ys: Vec<f64> = c
-                        .rows
-                        .iter()
-                        .map(|&r| {
-                            grow.get(&(sum.f("scenario_id", r) as u64, *g))
-                                .map_or(f64::NAN, |&j| sig_scale * gir.f(sig_col, j))
-                        })
-                        .collect();
-                    series.push(
-                        Series::new(format!("girder {g}"), curve(&xs, ys))
-                            .slot(*g as usize - 1)
-                            .width(if Some(*g) == signal_girder(c) { 3 } else { 1 }),
-                    );
-                }
-                let m = marks_of(c);
-                let mut fig =
-                    Figure::new(panel_title(c), "obstacle height (cm)", format!("signal ({sig_unit}, log)"), series);
-                fig.log_y = true;
-                fig.subtitle = m.words();
-                if let Some(s) = &signal {
-                    fig.levels = vec![
-                        Level {
-                            y: sig_scale * s.value(),
-                            label: "threshold".into(),
-                            colour: USEFUL,
-                            dash: Dash::Dotted,
-                        },
-                        Level {
-                            y: sig_scale * s.value() * s.margin,
-                            label: format!("{}×", s.margin),
-                            colour: REC,
-                            dash: Dash::Dotted,
-                        },
-                    ];
-                }
-                fig.markers = m.markers();
-                fig.size = psize;
-                fig.legend = false;
-                h.push_str(&panel(fig, &m, &panel_title(c))?);
-                figures += 1;
-            }
-            let _ = write!(h, "</div>");
-        }
-    }
-
-    // 6. The limit-height map over two axes.
-    if lim.rows > 0 && axes.len() >= 2 {
-        let varying: Vec<&String> = axes
-            .iter()
-            .filter(|a| {
-                let mut v: Vec<String> = (0..lim.rows).map(|i| lim.value(a, i)).collect();
-                v.sort();
-                v.dedup();
-                v.len() > 1
-            })
-            .collect();
-        if varying.len() >= 2 {
-            let (ax, ay) = (varying[0], varying[1]);
-            let mut cell: BTreeMap<(String, String), f64> = BTreeMap::new();
-            for i in 0..lim.rows {
-                let k = (lim.value(ax, i), lim.value(ay, i));
-                let v = lim.f("limit_height_m", i);
-                let e = cell.entry(k).or_insert(f64::INFINITY);
-                if v.is_finite() {
-                    *e = e.min(v);
-                }
-            }
-            // Numbers in numeric order, text in the letters' (and each value once).
-            let ordered = |mut v: Vec<String>| {
-                if v.iter().all(|s| s.parse::<f64>().is_ok()) {
-                    v.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
-                } else {
-                    v.sort();
-                }
-                v.dedup();
-                v
-            };
-            let xs = ordered(cell.keys().map(|k| k.0.clone()).collect());
-            let ys = ordered(cell.keys().map(|k| k.1.clone()).collect());
-            let vals: Vec<f64> = cell.values().copied().filter(|v| v.is_finite()).collect();
-            let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, x| (m.0.min(*x), m.1.max(*x)));
-            let (cw, ch, l, t) = (90.0, 34.0, 150.0, 40.0);
-            let mut s = format!(
-                "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" font-family=\"sans-serif\" font-size=\"12\">",
-                l + cw * xs.len() as f64 + 20.0,
-                t + ch * ys.len() as f64 + 50.0
-            );
-            for (j, y) in ys.iter().enumerate() {
-                let _ = write!(
-                    s,
-                    "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>",
-                    l - 6.0,
-                    t + ch * j as f64 + ch / 2.0 + 4.0,
-                    esc(y)
-                );
-                for (i, x) in xs.iter().enumerate() {
-                    let v = cell.get(&(x.clone(), y.clone())).copied().unwrap_or(f64::NAN);
-                    let (fill, label) = if v.is_finite() {
-                        let u = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
-                        // Low limits (red) to high limits (green).
-                        (format!("rgb({},{},{})", (230.0 - 150.0 * u) as u8, (90.0 + 130.0 * u) as u8, 90), cm(v))
-                    } else {
-                        ("#dddddd".to_string(), "not reached".to_string())
-                    };
-                    let _ = write!(
-                        s,
-                        "<rect class=\"cell\" x=\"{}\" y=\"{}\" width=\"{cw}\" height=\"{ch}\" fill=\"{fill}\" stroke=\"white\"/>\
-                         <text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{label}</text>",
-                        l + cw * i as f64,
-                        t + ch * j as f64,
-                        l + cw * i as f64 + cw / 2.0,
-                        t + ch * j as f64 + ch / 2.0 + 4.0
-                    );
-                }
-            }
-            for (i, x) in xs.iter().enumerate() {
-                let _ = write!(
-                    s,
-                    "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
-                    l + cw * i as f64 + cw / 2.0,
-                    t - 8.0,
-                    esc(x)
-                );
-            }
-            let _ = write!(
-                s,
-                "<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{} →</text><text x=\"10\" y=\"{}\" font-size=\"13\">{} ↓</text></svg>",
-                l + cw * xs.len() as f64 / 2.0,
-                esc(ax),
-                t + ch * ys.len() as f64 + 30.0,
-                esc(ay)
-            );
-            figures += 1;
-            let _ = write!(
-                h,
-                "<h2 id=\"map\">Limit height map</h2><figure class=\"fig\">{s}<figcaption>Limit height (cm) over {} and {}; \
-                 where other axes vary too, each cell shows the least limit over them (the governing case). Grey: not \
-                 reached in the searched heights.</figcaption></figure>",
-                esc(ax),
-                esc(ay)
-            );
-        }
-    }
-
-    // 7. Time histories at the recommended heights: the run's own, else recomputed from an unchanged sweep file.
-    let with_rec: Vec<&Config> =
-        configs.iter().filter(|c| c.lim.is_some_and(|i| lim.f("recommended_height_m", i).is_finite())).collect();
-    if !with_rec.is_empty() {
-        let _ = write!(h, "<h2 id=\"histories\">Time histories at the recommended heights</h2>");
-        let resolve_ok = sweep.is_some() && inputs_agree;
-        if !have_histories && !resolve_ok {
-            let why = file_note
-                .clone()
-                .unwrap_or_else(|| "limits.parquet and the run come from different versions of the sweep".to_string());
-            let _ = write!(
-                h,
-                "<p class=\"warn\" id=\"histories-left-out\">Time histories left out: {}. Recomputing them would show \
-                 another sweep than the one whose results are above. Run again with <code>bumpsweep run … \
-                 --histories</code> to keep the run's own histories, or restore the sweep file.</p>",
-                esc(&why)
-            );
-        } else {
-            let _ = write!(
-                h,
-                "<p class=\"note\">{}</p>",
-                if have_histories {
-                    "From DIR/histories (the run's own, `run --histories`), at the swept height nearest each recommended height."
-                } else {
-                    "Recomputed at each recommended height from the sweep file, which hashes as the run's (unchanged)."
-                }
-            );
-            for c in with_rec.iter().take(MAX_HISTORIES) {
-                let Some(li) = c.lim else { continue };
-                let rec = lim.f("recommended_height_m", li);
-                let gn = moment_girder(c).filter(|_| space);
-                let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-                // (t, stage, named columns) of the history, and the height it is at.
-                let got: Option<(Vec<f64>, Vec<f64>, Vec<(String, Vec<f64>)>, f64, &str)> = if have_histories {
-                    let best = c.rows.iter().copied().min_by(|a, b| {
-                        (sum.f("bump_height_m", *a) - rec).abs().total_cmp(&(sum.f("bump_height_m", *b) - rec).abs())
-                    });
-                    match best {
-                        Some(r) => {
-                            let id = sum.f("scenario_id", r) as u64;
-                            read_history(&history_parts, id)?
-                                .map(|(t, s, cols)| (t, s, cols, sum.f("bump_height_m", r), "the run's"))
-                        }
-                        None => None,
-                    }
-                } else {
-                    let s = sweep.expect("resolved");
-                    let group = c.rows.first().map_or(li as u64, |&r| sum.f("scenario_id", r) as u64 / s.group_len());
-                    match s.scenario(group * s.group_len()) {
-                        Ok(mut sc) => {
-                            sc.bump.height = rec;
-                            match crate::run_scenario(&sc, &s.file, true) {
-                                Ok((model, r)) => r.history.as_ref().map(|hist| {
-                                    let stage: Vec<f64> = hist.stage.iter().map(|x| *x as f64).collect();
-                                    (hist.t.clone(), stage, super::history::columns(&model, hist), rec, "recomputed")
-                                }),
-                                Err(_) => None,
-                            }
-                        }
-                        Err(_) => None,
-                    }
-                };
-                let Some((t, stage, cols, at, how)) = got else {
-                    let _ = write!(h, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
-                    continue;
-                };
-                let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| cols.iter().any(|(k, _)| k == n));
-                let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
-                let Some((_, m)) = cols.iter().find(|(k, _)| *k == name) else { continue };
-                let points: Vec<(f64, f64)> = t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
-                let who = match (&col, gn) {
-                    (Some(_), Some(g)) => format!("girder {g} (governing)"),
-                    _ => summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
-                };
-                let bands: Vec<Band> = plot::stage_bands(&t, &stage);
-                let touchdown = t.iter().zip(&stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
-                let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
-                let mut figs = String::new();
-                let whole_title = if label.is_empty() {
-                    format!("h = {} cm ({how})", cm(at))
-                } else {
-                    format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
-                };
-                let mut fig = Figure::new(
-                    whole_title,
-                    "t (s)",
-                    format!("{who}: vehicle moment (kN·m)"),
-                    vec![Series::new("moment", points.clone()).colour(CURVE)],
-                );
-                fig.bands = bands.clone();
-                fig.legend = false;
-                fig.size = (760, 420);
-                figs.push_str(&fig.svg().map_err(fig_err)?);
-                // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
-                let t_end = t.last().copied().unwrap_or(1.0);
-                let zoom = (touchdown + 0.4).max(0.5).min(t_end);
-                let mut z = Figure::new(
-                    format!("the first {zoom:.2} s"),
-                    "t (s)",
-                    "kN·m",
-                    vec![Series::new("moment", points).colour(CURVE)],
-                );
-                z.bands = bands;
-                z.x_range = Some((0.0, zoom));
-                z.legend = false;
-                z.size = (440, 420);
-                figs.push_str(&z.svg().map_err(fig_err)?);
-                figures += 1;
-                let _ = write!(
-                    h,
-                    "<figure class=\"fig history\">{figs}<figcaption>Vehicle-induced moment of {who} at the section \
-                     (what the gauges record), {how} at h = {} cm (recommended {} cm): peak {:.1} kN·m, touchdown \
-                     {:.3} s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
-                    cm(at),
-                    cm(rec),
-                    peak,
-                    touchdown,
-                    if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
-                );
-            }
-            if with_rec.len() > MAX_HISTORIES {
-                let _ = write!(
-                    h,
-                    "<p class=\"note\">The first {MAX_HISTORIES} of {} configurations are shown.</p>",
-                    with_rec.len()
-                );
-            }
-        }
-    }
-    let _ = writeln!(
-        h,
-        "<p class=\"note\" id=\"figures\" data-figures=\"{figures}\" data-space=\"{space}\">{figures} figure(s).</p></body></html>"
-    );
-    Ok(Report { html: h, warnings })
 }
 
-/// The history of scenario `id` from the run's `histories/` parts (named by
-/// the ids they hold): time, stage and the named columns.
-#[allow(clippy::type_complexity)]
-fn read_history(parts: &[PathBuf], id: u64) -> Result<Option<(Vec<f64>, Vec<f64>, Vec<(String, Vec<f64>)>)>> {
+/// Section 2: the height-selection table.
+fn selection(run: &Run, h: &mut String) {
+    let lim = &run.lim;
+    if lim.rows == 0 {
+        return;
+    }
+    let _ = write!(
+        h,
+        "<h2 id=\"selection\">Height selection</h2><p class=\"note\">Limit: the least height at which the \
+         criterion ({}) reaches its target, on the basis <b>{}</b>. Useful: the least height whose free-decay \
+         signal — the largest excursion of the strain from its final static value after touchdown, not the \
+         peak strain — reaches the sensor threshold. Recommended: the least height with {} that signal, \
+         capped by the limit less its margin, the lift-off onset and the practical maximum; <i>by</i> names \
+         what decided it.</p><table id=\"selection-table\"><thead><tr>",
+        esc(&run.criterion),
+        if run.total() {
+            "dead load + vehicle (moment_basis = \"total\")"
+        } else {
+            "vehicle only (moment_basis = \"vehicle\"): the dead load is not counted"
+        },
+        run.signal.as_ref().map_or("twice".to_string(), |s| format!("{}×", s.margin)),
+    );
+    for a in &run.axes {
+        let _ = write!(h, "<th>{}</th>", esc(a));
+    }
+    let girder_cols: Vec<(&str, &str)> = [("governing_girder", "governing girder"), ("signal_girder", "signal girder")]
+        .into_iter()
+        .filter(|(k, _)| lim.has(k))
+        .collect();
+    for (_, t) in &girder_cols {
+        let _ = write!(h, "<th>{t}</th>");
+    }
+    let _ = write!(
+        h,
+        "<th>limit cm</th><th>useful cm</th><th>lift-off cm</th><th>recommended cm</th><th>by</th>\
+         <th>range cm</th><th>status, in words</th></tr></thead><tbody>"
+    );
+    for c in run.configs.iter().filter(|c| c.lim.is_some()).take(MAX_TABLE_ROWS) {
+        let r = c.lim.unwrap_or(0);
+        let _ = write!(h, "<tr class=\"config\">");
+        for (_, v) in &c.label {
+            let _ = write!(h, "<td>{}</td>", esc(v));
+        }
+        for (k, _) in &girder_cols {
+            let _ = write!(h, "<td>{}</td>", fmt(lim.f(k, r)));
+        }
+        let by = lim.s("recommended_by", r);
+        let _ = write!(
+            h,
+            "<td>{}</td><td>{}</td><td>{}</td><td><b>{}</b></td><td class=\"l\">{}</td><td>{}–{}</td><td class=\"s\">{}</td></tr>",
+            cm(lim.f("limit_height_m", r)),
+            cm(lim.f("min_useful_height_m", r)),
+            cm(lim.f("liftoff_onset_m", r)),
+            cm(lim.f("recommended_height_m", r)),
+            esc(by.split(':').next().unwrap_or("")),
+            cm(lim.f("recommended_min_m", r)),
+            cm(lim.f("recommended_max_m", r)),
+            esc(&explain(lim.s("status", r), by))
+        );
+    }
+    let _ = write!(h, "</tbody></table>");
+    if lim.rows > MAX_TABLE_ROWS {
+        let _ = write!(
+            h,
+            "<p class=\"note\">The first {MAX_TABLE_ROWS} of {} configurations; all of them are in limits.parquet \
+             (scripts/recipes/height_selection.sql).</p>",
+            lim.rows
+        );
+    }
+}
+
+/// Section 3: the signal against the height: the figure that decides most answers.
+fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
+    let (col, _, unit) = run.signal_column();
+    if run.sum.rows == 0 || !(run.sum.has(col) || run.gir.has(col)) {
+        return Ok(());
+    }
+    let what = if col == "peak_accel_m_s2" {
+        "the largest acceleration (m/s²)"
+    } else {
+        "the largest excursion of the bottom-fibre strain from its final static value (µε)"
+    };
+    let how = match &run.signal {
+        Some(s) => format!(
+            "The useful height is where the curve crosses the threshold ({} {unit}), the recommended height where it \
+             crosses {}× the threshold, unless a cap (the limit less its margin, the lift-off onset, max_height) \
+             comes first. Logarithmic scale, so that both crossings show.",
+            fmt(run.signal_column().1 * s.value()),
+            s.margin
+        ),
+        None => "No sensor threshold (`[limit] min_signal`) is known for this directory: no threshold lines.".into(),
+    };
+    let _ = write!(
+        page.html,
+        "<h2 id=\"signal\">Signal against obstacle height</h2><p class=\"note\">The free-decay signal the gauges \
+         record — {what} from touchdown on — against the obstacle height, on the girder whose signal the limit \
+         search judged (named on each panel's axis). {how}</p>"
+    );
+    let lv: Vec<(&str, (u8, u8, u8), Dash)> = if run.signal.is_some() {
+        vec![("sensor threshold", USEFUL, Dash::Dotted), ("threshold × signal_margin", REC, Dash::Dotted)]
+    } else {
+        Vec::new()
+    };
+    page.html.push_str(&marker_legend(&lv));
+    page.grid("signal-grid");
+    for (g, cs) in run.groups() {
+        if !g.is_empty() {
+            let _ = write!(page.html, "<h3>{}</h3>", esc(&g));
+        }
+        if page.many {
+            let per: Vec<Vec<(f64, f64)>> =
+                cs.iter().map(|c| curve(&run.heights(c), run.signal_of(c, run.signal_girder(c)).0)).collect();
+            let title = if g.is_empty() { "every configuration".to_string() } else { g.clone() };
+            let mut fig =
+                Figure::new(title, "obstacle height (cm)", format!("signal ({unit}, log)"), envelope("signal", &per));
+            fig.levels = run.signal_levels(false);
+            fig.log_y = true;
+            page.envelope(fig, &g)?;
+            continue;
+        }
+        for c in cs {
+            let (ys, girder) = run.signal_of(c, run.signal_girder(c));
+            let ylabel = match girder {
+                Some(gn) => format!("girder {gn} signal ({unit}, log)"),
+                None => format!("signal ({unit}, log)"),
+            };
+            let series = vec![Series::new("signal", curve(&run.heights(c), ys)).colour(CURVE)];
+            let mut fig = Figure::new(run.panel_title(c), "obstacle height (cm)", ylabel, series);
+            fig.levels = run.signal_levels(false);
+            fig.log_y = true;
+            page.panel(fig, &run.marks(c), &run.panel_title(c))?;
+        }
+    }
+    let _ = write!(page.html, "</div>");
+    if page.many {
+        let _ = write!(
+            page.html,
+            "<p class=\"note\">More than {MAX_PANELS} configurations: each panel shows the least, median and largest \
+             signal of the configurations of one value of {}; each configuration's heights are in the table.</p>",
+            run.by.as_deref().unwrap_or("the axes")
+        );
+    }
+    Ok(())
+}
+
+/// Section 4: the peak moment on the limit's basis against the height.
+fn moment_section(run: &Run, page: &mut Page) -> Result<()> {
+    if run.sum.rows == 0 {
+        return Ok(());
+    }
+    let what = if run.total() { "dead load + vehicle" } else { "vehicle only" };
+    let _ = write!(
+        page.html,
+        "<h2 id=\"peaks\">Peak moment on the limit's basis against obstacle height</h2><p class=\"note\">The peak \
+         sagging moment at the section, <b>{what}</b> (moment_basis = \"{}\"), the basis the limit search compared \
+         with its target (red line){}{}.</p>",
+        run.basis,
+        if run.criterion == "moment" { "" } else { "; the criterion is not the moment, so no target line is drawn" },
+        if run.space {
+            ", on the girder that governs the configuration's limit (named on each panel's axis)"
+        } else {
+            ""
+        }
+    );
+    page.html.push_str(&marker_legend(&[("target (design moment)", LIMIT, Dash::Solid)]));
+    page.grid("peaks-grid");
+    let target = |y: f64, label: String| Level { y, label, colour: LIMIT, dash: Dash::Solid };
+    let mut assumed = false;
+    for (g, cs) in run.groups() {
+        if !g.is_empty() {
+            let _ = write!(page.html, "<h3>{}</h3>", esc(&g));
+        }
+        if page.many {
+            // Utilisations: the configurations of a panel may have different targets.
+            let per: Vec<Vec<(f64, f64)>> = cs
+                .iter()
+                .map(|c| {
+                    let (ys, d, a) = run.on_basis(c, run.moment_girder(c));
+                    assumed |= a;
+                    curve(&run.heights(c), ys.into_iter().map(|y| y / d).collect())
+                })
+                .collect();
+            let title = if g.is_empty() { "every configuration".to_string() } else { g.clone() };
+            let mut fig =
+                Figure::new(title, "obstacle height (cm)", format!("{what} / target"), envelope("utilisation", &per));
+            if run.criterion == "moment" {
+                fig.levels = vec![target(1.0, "target".into())];
+            }
+            page.envelope(fig, &g)?;
+            continue;
+        }
+        for c in cs {
+            let gn = run.moment_girder(c);
+            let (ys, d, a) = run.on_basis(c, gn);
+            assumed |= a;
+            let ylabel = match (run.space, gn) {
+                (true, Some(gn)) => format!("girder {gn}, kN·m"),
+                _ => format!("{what}, kN·m"),
+            };
+            let series =
+                vec![Series::new("moment", curve(&run.heights(c), ys.iter().map(|y| y / 1e3).collect())).colour(CURVE)];
+            let mut fig = Figure::new(run.panel_title(c), "obstacle height (cm)", ylabel, series);
+            if run.criterion == "moment" && d.is_finite() {
+                fig.levels = vec![target(d / 1e3, format!("target {:.0}", d / 1e3))];
+            }
+            page.panel(fig, &run.marks(c), &run.panel_title(c))?;
+        }
+    }
+    let _ = write!(page.html, "</div>");
+    if assumed {
+        let _ = write!(
+            page.html,
+            "<p class=\"note\">The dead-load moment of a governing girder other than deck.girder is not in this \
+             directory and the sweep file is not at hand: deck.girder's dead load was added instead.</p>"
+        );
+    }
+    Ok(())
+}
+
+/// Section 5, the space model: every girder's utilisation and signal, and the governing girder.
+fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
+    if !(run.space && run.gir.rows > 0 && run.sum.rows > 0) {
+        return Ok(());
+    }
+    let mut members: Vec<u32> = run
+        .gir
+        .num
+        .get("girder")
+        .map_or(Vec::new(), |v| v.iter().filter(|x| x.is_finite()).map(|x| *x as u32).collect());
+    members.sort();
+    members.dedup();
+    let _ = write!(
+        page.html,
+        "<h2 id=\"girders\">Every girder (the space model)</h2><p class=\"note\">Each girder's peak moment on the \
+         limit's basis ({}) over its own design moment, against the obstacle height, from DIR/girders/: a girder \
+         reaches its target at 1. The thick line is the girder that governs the configuration's limit. The table \
+         gives each girder's utilisation at the recommended height (interpolated between the swept heights; the \
+         largest in bold).</p>",
+        if run.total() { "dead load + vehicle" } else { "vehicle only" }
+    );
+    let _ = write!(page.html, "<div class=\"legend\">");
+    for g in &members {
+        let (c, d) = plot::style_of(*g as usize - 1);
+        let _ = write!(page.html, "<span>{} girder {g}</span>", swatch(c, d));
+    }
+    let _ = write!(page.html, "</div>");
+    let mut table = String::from("<table id=\"girder-table\"><thead><tr>");
+    for a in &run.axes {
+        let _ = write!(table, "<th>{}</th>", esc(a));
+    }
+    let _ = write!(table, "<th>governing girder</th><th>at h cm</th>");
+    for g in &members {
+        let _ = write!(table, "<th>girder {g}</th>");
+    }
+    let _ = write!(table, "</tr></thead><tbody>");
+    let target = || vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
+    page.grid("girders-grid");
+    for (gname, cs) in run.groups() {
+        if !gname.is_empty() && !page.many {
+            let _ = write!(page.html, "<h3>{}</h3>", esc(&gname));
+        }
+        for c in cs {
+            let gov = run.moment_girder(c);
+            let xs = run.heights(c);
+            let m = run.marks(c);
+            let at = if m.recommended.is_finite() { 100.0 * m.recommended } else { f64::NAN };
+            let mut series = Vec::new();
+            let mut utilisation = Vec::new();
+            for g in &members {
+                let (ys, d, _) = run.on_basis(c, Some(*g));
+                let pts = curve(&xs, ys.into_iter().map(|y| y / d).collect());
+                utilisation.push(plot::interpolate(&pts, at).unwrap_or(f64::NAN));
+                series.push(Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
+                    3
+                } else {
+                    1
+                }));
+            }
+            let _ = write!(table, "<tr class=\"girder-row\">");
+            for (_, v) in &c.label {
+                let _ = write!(table, "<td>{}</td>", esc(v));
+            }
+            let best = utilisation.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+            let _ = write!(table, "<td>{}</td><td>{}</td>", gov.map_or("—".into(), |g| g.to_string()), cm(at / 100.0));
+            for v in &utilisation {
+                let _ = match (v.is_finite(), *v == best) {
+                    (true, true) => write!(table, "<td><b>{v:.2}</b></td>"),
+                    (true, false) => write!(table, "<td>{v:.2}</td>"),
+                    _ => write!(table, "<td>—</td>"),
+                };
+            }
+            let _ = write!(table, "</tr>");
+            if page.many {
+                continue;
+            }
+            let title =
+                format!("{} — girder {} governs", run.panel_title(c), gov.map_or("—".into(), |g| g.to_string()));
+            let mut fig = Figure::new(title, "obstacle height (cm)", "moment / design", series);
+            if run.criterion == "moment" {
+                fig.levels = target();
+            }
+            page.panel(fig, &m, &run.panel_title(c))?;
+        }
+    }
+    let _ = write!(page.html, "</div>");
+    if page.many {
+        let _ = write!(page.html, "<p class=\"note\">More than {MAX_PANELS} configurations: the table only.</p>");
+    }
+    let _ = write!(table, "</tbody></table>");
+    page.html.push_str(&table);
+    let (col, scale, unit) = run.signal_column();
+    if !run.gir.has(col) || page.many {
+        return Ok(());
+    }
+    let _ = write!(page.html, "<h3 id=\"girder-signals\">Every girder's signal</h3>");
+    page.grid("girder-signal-grid");
+    for c in run.configs.iter().filter(|c| !c.rows.is_empty()) {
+        let xs = run.heights(c);
+        let sg = run.signal_girder(c);
+        let series = members
+            .iter()
+            .map(|g| {
+                let ys =
+                    c.rows.iter().map(|&r| run.member(r, *g).map_or(f64::NAN, |j| scale * run.gir.f(col, j))).collect();
+                Series::new(format!("girder {g}"), curve(&xs, ys)).slot(*g as usize - 1).width(if Some(*g) == sg {
+                    3
+                } else {
+                    1
+                })
+            })
+            .collect();
+        let mut fig = Figure::new(run.panel_title(c), "obstacle height (cm)", format!("signal ({unit}, log)"), series);
+        fig.levels = run.signal_levels(true);
+        fig.log_y = true;
+        page.panel(fig, &run.marks(c), &run.panel_title(c))?;
+    }
+    let _ = write!(page.html, "</div>");
+    Ok(())
+}
+
+/// An SVG sample of a line's colour and stroke, for an HTML legend.
+fn swatch(c: (u8, u8, u8), dash: Dash) -> String {
+    let da = match dash {
+        Dash::Solid => "",
+        Dash::Dashed => " stroke-dasharray=\"6 4\"",
+        Dash::Dotted => " stroke-dasharray=\"2 3\"",
+    };
+    format!(
+        "<svg width=\"26\" height=\"10\"><line x1=\"0\" y1=\"5\" x2=\"26\" y2=\"5\" stroke=\"{}\" stroke-width=\"2\"{da}/></svg>",
+        hex(c)
+    )
+}
+
+/// Section 6: the limit-height map over the first two varying axes.
+fn map_section(run: &Run, page: &mut Page) {
+    let lim = &run.lim;
+    if lim.rows == 0 || run.axes.len() < 2 {
+        return;
+    }
+    let varying: Vec<&String> = run
+        .axes
+        .iter()
+        .filter(|a| {
+            let mut v: Vec<String> = (0..lim.rows).map(|i| lim.value(a, i)).collect();
+            v.sort();
+            v.dedup();
+            v.len() > 1
+        })
+        .collect();
+    if varying.len() < 2 {
+        return;
+    }
+    let (ax, ay) = (varying[0], varying[1]);
+    let mut cell: BTreeMap<(String, String), f64> = BTreeMap::new();
+    for i in 0..lim.rows {
+        let v = lim.f("limit_height_m", i);
+        let e = cell.entry((lim.value(ax, i), lim.value(ay, i))).or_insert(f64::INFINITY);
+        if v.is_finite() {
+            *e = e.min(v);
+        }
+    }
+    // Numbers in numeric order, text in the letters' (and each value once).
+    let ordered = |mut v: Vec<String>| {
+        if v.iter().all(|s| s.parse::<f64>().is_ok()) {
+            v.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
+        } else {
+            v.sort();
+        }
+        v.dedup();
+        v
+    };
+    let xs = ordered(cell.keys().map(|k| k.0.clone()).collect());
+    let ys = ordered(cell.keys().map(|k| k.1.clone()).collect());
+    let vals: Vec<f64> = cell.values().copied().filter(|v| v.is_finite()).collect();
+    let (lo, hi) = vals.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |m, x| (m.0.min(*x), m.1.max(*x)));
+    let (cw, ch, l, t) = (90.0, 34.0, 150.0, 40.0);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\" font-family=\"sans-serif\" font-size=\"12\">",
+        l + cw * xs.len() as f64 + 20.0,
+        t + ch * ys.len() as f64 + 50.0
+    );
+    for (j, y) in ys.iter().enumerate() {
+        let ty = t + ch * j as f64;
+        let _ =
+            write!(s, "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{}</text>", l - 6.0, ty + ch / 2.0 + 4.0, esc(y));
+        for (i, x) in xs.iter().enumerate() {
+            let v = cell.get(&(x.clone(), y.clone())).copied().unwrap_or(f64::NAN);
+            let (fill, label) = if v.is_finite() {
+                let u = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                // Low limits (red) to high limits (green).
+                (format!("rgb({},{},{})", (230.0 - 150.0 * u) as u8, (90.0 + 130.0 * u) as u8, 90), cm(v))
+            } else {
+                ("#dddddd".to_string(), "not reached".to_string())
+            };
+            let tx = l + cw * i as f64;
+            let _ = write!(
+                s,
+                "<rect class=\"cell\" x=\"{tx}\" y=\"{ty}\" width=\"{cw}\" height=\"{ch}\" fill=\"{fill}\" stroke=\"white\"/>\
+                 <text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{label}</text>",
+                tx + cw / 2.0,
+                ty + ch / 2.0 + 4.0
+            );
+        }
+    }
+    for (i, x) in xs.iter().enumerate() {
+        let _ = write!(
+            s,
+            "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            l + cw * i as f64 + cw / 2.0,
+            t - 8.0,
+            esc(x)
+        );
+    }
+    let _ = write!(
+        s,
+        "<text x=\"{}\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">{} →</text><text x=\"10\" y=\"{}\" font-size=\"13\">{} ↓</text></svg>",
+        l + cw * xs.len() as f64 / 2.0,
+        esc(ax),
+        t + ch * ys.len() as f64 + 30.0,
+        esc(ay)
+    );
+    page.figures += 1;
+    let _ = write!(
+        page.html,
+        "<h2 id=\"map\">Limit height map</h2><figure class=\"fig\">{s}<figcaption>Limit height (cm) over {} and {}; \
+         where other axes vary too, each cell shows the least limit over them (the governing case). Grey: not \
+         reached in the searched heights.</figcaption></figure>",
+        esc(ax),
+        esc(ay)
+    );
+}
+
+/// Section 7, the time histories at the recommended heights: the run's own,
+/// else recomputed from the sweep file only when it still hashes as the run's.
+fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
+    let lim = &run.lim;
+    let with_rec: Vec<&Config> =
+        run.configs.iter().filter(|c| c.lim.is_some_and(|i| lim.f("recommended_height_m", i).is_finite())).collect();
+    if with_rec.is_empty() {
+        return Ok(());
+    }
+    let _ = write!(page.html, "<h2 id=\"histories\">Time histories at the recommended heights</h2>");
+    let own = !run.history_parts.is_empty();
+    let recompute = run.sweep().is_some() && run.inputs_agree;
+    if !(own || recompute) {
+        let why = run
+            .file_note
+            .clone()
+            .unwrap_or_else(|| "limits.parquet and the run come from different versions of the sweep".to_string());
+        let _ = write!(
+            page.html,
+            "<p class=\"warn\" id=\"histories-left-out\">Time histories left out: {}. Recomputed, they would show \
+             another sweep than the one whose results are above. Keep the run's own histories with <code>bumpsweep \
+             run … --histories</code>, or restore the sweep file.</p>",
+            esc(&why)
+        );
+        return Ok(());
+    }
+    let _ = write!(
+        page.html,
+        "<p class=\"note\">{}</p>",
+        if own {
+            "From DIR/histories (the run's own, `run --histories`), at the swept height nearest each recommended height."
+        } else {
+            "Recomputed at each recommended height from the sweep file, which hashes as the run's (unchanged)."
+        }
+    );
+    let fig_err = |m: String| Error::Output { path: run.dir.clone(), message: m };
+    for c in with_rec.iter().take(MAX_HISTORIES) {
+        let rec = c.lim.map_or(f64::NAN, |i| lim.f("recommended_height_m", i));
+        let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+        let Some((trace, at, how)) = run.history(c, rec)? else {
+            let _ = write!(page.html, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
+            continue;
+        };
+        // The governing girder's moment where the history has it (the space model), else the section's.
+        let gn = run.moment_girder(c).filter(|_| run.space);
+        let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| trace.cols.iter().any(|(k, _)| k == n));
+        let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
+        let Some((_, m)) = trace.cols.iter().find(|(k, _)| *k == name) else { continue };
+        let points: Vec<(f64, f64)> = trace.t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
+        let who = match (&col, gn) {
+            (Some(_), Some(g)) => format!("girder {g} (governing)"),
+            _ => run.summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
+        };
+        let bands: Vec<Band> = plot::stage_bands(&trace.t, &trace.stage);
+        let touchdown = trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
+        let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+        let title = if label.is_empty() {
+            format!("h = {} cm ({how})", cm(at))
+        } else {
+            format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
+        };
+        let curve = vec![Series::new("moment", points).colour(CURVE)];
+        let mut whole = Figure::new(format!("{who}: {title}"), "t (s)", "vehicle moment (kN·m)", curve.clone());
+        whole.bands = bands.clone();
+        whole.legend = false;
+        whole.size = (760, 420);
+        // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
+        let zoom = (touchdown + 0.4).max(0.5).min(trace.t.last().copied().unwrap_or(1.0));
+        let mut near = Figure::new(format!("the first {zoom:.2} s"), "t (s)", "kN·m", curve);
+        near.bands = bands;
+        near.x_range = Some((0.0, zoom));
+        near.legend = false;
+        near.size = (440, 420);
+        let svg = whole.svg().map_err(fig_err)? + &near.svg().map_err(fig_err)?;
+        page.figures += 1;
+        let _ = write!(
+            page.html,
+            "<figure class=\"fig history\">{svg}<figcaption>Vehicle-induced moment of {who} at the section (what the \
+             gauges record), {how} at h = {} cm (recommended {} cm): peak {peak:.1} kN·m, touchdown {touchdown:.3} \
+             s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
+            cm(at),
+            cm(rec),
+            if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
+        );
+    }
+    if with_rec.len() > MAX_HISTORIES {
+        let _ = write!(
+            page.html,
+            "<p class=\"note\">The first {MAX_HISTORIES} of {} configurations are shown.</p>",
+            with_rec.len()
+        );
+    }
+    Ok(())
+}
+
+/// The history of scenario `id` from the run's `histories/` parts (named
+/// `part-{first}-{end}` by the ids they hold, end exclusive).
+fn read_history(parts: &[PathBuf], id: u64) -> Result<Option<Trace>> {
     let holds = |p: &PathBuf| -> bool {
         let n = p.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
         let mut it = n.trim_start_matches("part-").split('-').map(|x| x.parse::<u64>().ok());
@@ -1768,7 +1840,7 @@ fn read_history(parts: &[PathBuf], id: u64) -> Result<Option<(Vec<f64>, Vec<f64>
             .filter(|k| !["scenario_id", "t_s", "stage"].contains(&k.as_str()))
             .map(|k| (k.clone(), pick(k)))
             .collect();
-        return Ok(Some((pick("t_s"), pick("stage"), cols)));
+        return Ok(Some(Trace { t: pick("t_s"), stage: pick("stage"), cols }));
     }
     Ok(None)
 }
