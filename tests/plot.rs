@@ -67,8 +67,42 @@ fn report_is_one_self_contained_page() {
     }
     let rows = html.matches("<tr class=\"config\"").count();
     assert_eq!(rows, 48, "one row per configuration of the limit study");
-    assert!(html.matches("<figure class=\"fig\">").count() >= 3, "panels, map or histories");
+    assert!(html.matches("<figure class=\"fig").count() >= 3, "panels, map or histories");
     // No results: a clear error.
     let empty = bs(&["report", &d("nothing")]);
     assert!(!empty.status.success());
+}
+
+#[test]
+fn eleven_girders_are_eleven_different_lines() {
+    // The 16 m deck of 11 hinged slabs: girder 11 must not look like girder 1.
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let mut t: toml::Table = std::fs::read_to_string("sweeps/slab16m-hinge-deck.toml").unwrap().parse().unwrap();
+    t.remove("sweep");
+    t.remove("limit");
+    std::fs::write(d("slab.toml"), toml::to_string(&t).unwrap()).unwrap();
+    let o = bs(&["simulate", &d("slab.toml"), "--history", &d("h.parquet")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = bs(&["plot", &d("h.parquet"), "--by", "girder", "--out", &d("g.svg")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(d("g.svg")).unwrap();
+    let stroke = |l: &str| l.split("stroke=\"").nth(1).map(|s| s[..7].to_string());
+    // Girders 1-10: one solid line through the 5001 samples each, ten colours.
+    let solid: Vec<String> = svg
+        .lines()
+        .filter(|l| l.starts_with("<polyline") && l.matches(',').count() > 1000)
+        .filter_map(stroke)
+        .collect();
+    let mut colours = solid.clone();
+    colours.sort();
+    colours.dedup();
+    assert_eq!((solid.len(), colours.len()), (10, 10), "{solid:?}");
+    // Girder 11: girder 1's colour, dashed (many short segments, in the legend too).
+    let dashes = svg
+        .lines()
+        .filter(|l| l.starts_with("<polyline") && l.matches(',').count() < 100 && l.contains("stroke=\"#1F77B4\""))
+        .count();
+    assert!(dashes > 50, "girder 11 dashed: {dashes} segments");
+    assert!(svg.lines().any(|l| l == "girder 1") && svg.lines().any(|l| l == "girder 11"), "both in the legend");
 }

@@ -420,7 +420,8 @@ fn register_font() {
     });
 }
 
-/// The data range of `series` and `levels` (x from `x_range` when given), padded, never empty.
+/// The data range of `series` and `levels` (x from `x_range` when given, else
+/// widened to markers within a quarter of the data's span), padded, never empty.
 fn ranges(f: &Figure) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for &(x, y) in f.series.iter().flat_map(|s| s.points.iter()) {
@@ -442,6 +443,17 @@ fn ranges(f: &Figure) -> ((f64, f64), (f64, f64)) {
     }
     if let Some((a, b)) = f.x_range {
         (x0, x1) = (a, b);
+    } else if x1 > x0 {
+        // A marker just beyond the data (a limit height above the last swept one) widens the axis to show it.
+        let reach = 0.25 * (x1 - x0);
+        for m in f.markers.iter().filter(|m| m.x.is_finite()) {
+            if m.x > x1 && m.x <= x1 + reach {
+                x1 = m.x;
+            }
+            if m.x < x0 && m.x >= x0 - reach {
+                x0 = m.x;
+            }
+        }
     }
     if !x0.is_finite() || !x1.is_finite() {
         (x0, x1) = (0.0, 1.0);
