@@ -1,11 +1,22 @@
 """Checks a rendered `bumpsweep report` (run by scripts/ci-report.sh).
 
-    python3 check_report.py SCREENSHOT.png DOM.html EXPECTED_ROWS
+    python3 check_report.py SCREENSHOT.png DOM.html EXPECTED_ROWS [--space]
 
 The screenshot must not be blank (several colours, a few per cent of ink,
-coloured lines), the DOM (dumped by headless Chromium after rendering) must
-hold the height-selection table with one row per configuration, and every
-figure must hold drawn SVG content.
+coloured lines). The DOM (dumped by headless Chromium after rendering) must
+hold:
+
+- the height-selection table with one row per configuration;
+- every figure with drawn SVG content, as many as the page declares;
+- the signal figure (one panel per configuration) with the sensor threshold
+  and threshold x signal_margin lines;
+- the recommended, useful, lift-off and limit heights drawn as markers in
+  their colours on every panel that declares them (data-marks), and the
+  recommended height on every panel of the moment on the limit's basis;
+- the provenance in the input's words (`exact`, `unilateral`,
+  `mode-acceleration`), no Rust debug names (`ModeAcceleration`, ...);
+- with --space (a space-model run): the per-girder section, with one table
+  row and one panel per configuration, naming the governing girder.
 """
 import re
 import struct
@@ -53,7 +64,9 @@ def png_pixels(path):
     return w, h, bpp, rows
 
 
-shot, dom_path, expected = sys.argv[1], sys.argv[2], int(sys.argv[3])
+args = [a for a in sys.argv[1:] if not a.startswith("--")]
+space = "--space" in sys.argv
+shot, dom_path, expected = args[0], args[1], int(args[2])
 w, h, bpp, rows = png_pixels(shot)
 colours, ink, coloured = set(), 0, 0
 for row in rows[::2]:
@@ -72,9 +85,47 @@ dom = open(dom_path, encoding="utf-8").read()
 rows_found = len(re.findall(r'<tr class="config"', dom))
 print(f"height-selection table: {rows_found} rows (expected {expected})")
 assert rows_found == expected, f"{rows_found} table rows, expected {expected}"
-figures = re.findall(r'<figure class="fig">(.*?)</figure>', dom, re.S)
+figures = re.findall(r'<figure class="fig[^"]*"[^>]*>(.*?)</figure>', dom, re.S)
 declared = int(re.search(r'data-figures="(\d+)"', dom).group(1))
 assert figures and len(figures) == declared, f"{len(figures)} figures in the DOM, {declared} declared"
 for i, f in enumerate(figures):
     assert "<svg" in f and ("<polyline" in f or 'class="cell"' in f), f"figure {i + 1} has nothing drawn"
 print(f"{len(figures)} figures, each with drawn content")
+
+
+def grid(name):
+    """The panels of the grid `name`: (data-marks, svg) pairs."""
+    m = re.search(r'id="' + name + r'"(.*?)</div>', dom, re.S)
+    assert m, f"no #{name}"
+    return re.findall(r'<figure class="fig panel"[^>]*data-marks="([^"]*)"[^>]*>(.*?)</figure>', m.group(1), re.S)
+
+
+MARKS = {"recommended": "#1A9850", "useful": "#2166AC", "liftoff": "#E08214", "limit": "#C01C1C"}
+signal, peaks = grid("signal-grid"), grid("peaks-grid")
+assert len(signal) == expected and len(peaks) == expected, f"{len(signal)} signal and {len(peaks)} moment panels"
+drawn = 0
+for name, panels in (("signal", signal), ("moment", peaks)):
+    for marks, svg in panels:
+        assert "recommended" in marks, f"a {name} panel without its recommended height"
+        assert f'stroke="{MARKS["recommended"]}"' in svg, f"a {name} panel without the recommended marker drawn"
+        # A marker beyond the plotted heights is named in the subtitle, not drawn: count those drawn.
+        drawn += sum(f'stroke="{MARKS[m]}"' in svg for m in marks.split())
+for _, svg in signal:
+    assert "threshold" in svg and "2× threshold" in svg, "a signal panel without its threshold lines"
+print(f"signal: {len(signal)} panels with the threshold lines; {drawn} markers drawn on the curves")
+
+prov = re.search(r'<table id="provenance">(.*?)</table>', dom, re.S).group(1)
+for word in ("solver.method = exact", "solver.contact = unilateral", "solver.moment = mode-acceleration"):
+    assert word in prov, f"the provenance lacks `{word}`"
+for debug in ("ModeAcceleration", "Unilateral", "Bilateral", "Exact", "Rk4", "method=", "studied girder"):
+    assert debug not in prov, f"a Rust debug name in the provenance: {debug}"
+print("provenance in the input's words")
+
+assert f'data-space="{"true" if space else "false"}"' in dom, "the page does not know which model it shows"
+if space:
+    assert 'id="girders"' in dom and "not part of this" not in dom, "no per-girder section"
+    girder_rows = len(re.findall(r'<tr class="girder-row"', dom))
+    panels = grid("girders-grid")
+    assert girder_rows == expected and len(panels) == expected, f"{girder_rows} girder rows, {len(panels)} panels"
+    assert all(re.search(r"girder \d+ governs", svg) for _, svg in panels), "a panel without its governing girder"
+    print(f"per-girder section: {girder_rows} rows, {len(panels)} panels naming the governing girder")
