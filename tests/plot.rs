@@ -68,6 +68,9 @@ fn report_is_one_self_contained_page() {
     let rows = html.matches("<tr class=\"config\"").count();
     assert_eq!(rows, 48, "one row per configuration of the limit study");
     assert!(html.matches("<figure class=\"fig").count() >= 3, "panels, map or histories");
+    // Small multiples: one signal panel and one moment panel per configuration, grouped by lateral position.
+    assert_eq!(html.matches("<figure class=\"fig panel\"").count(), 2 * 48);
+    assert_eq!(html.matches("<h3>bump.lateral = ").count(), 2 * 4, "four lateral positions in each figure");
     // No results: a clear error.
     let empty = bs(&["report", &d("nothing")]);
     assert!(!empty.status.success());

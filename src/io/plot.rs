@@ -1,9 +1,13 @@
 //! Line plots as SVG, for the curves an engineer reads faster than a table:
-//! a time history (moment against time, stages shaded) or a sweep result
-//! (peak moment against obstacle height, one line per configuration).
+//! a time history (moment against time, stages shaded and named) or a sweep
+//! result (peak moment against obstacle height, one line per configuration),
+//! and the report's small panels: [`Figure`] carries the lines, shaded
+//! [`Band`]s, vertical [`Marker`]s (heights), horizontal [`Level`]s
+//! (thresholds, targets) and an optional logarithmic y axis.
 //!
 //! Drawn with plotters: SVG (renders in any browser, embeds in reports) or
-//! PNG (with a shipped font, so no system font packages are needed).
+//! PNG (with a shipped font, so no system font packages are needed). Line
+//! colours repeat after ten, dashed, then dotted ([`style_of`]).
 
 use crate::error::{Error, Result};
 use arrow_array::{Array, Float64Array, RecordBatch, UInt32Array, UInt64Array, UInt8Array};

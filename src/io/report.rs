@@ -42,6 +42,8 @@ const MAX_HISTORIES: usize = 6;
 pub const MAX_PANELS: usize = 64;
 /// A small-multiple panel, px.
 const PANEL: (u32, u32) = (300, 230);
+/// An envelope panel (many configurations), px.
+const ENVELOPE: (u32, u32) = (2 * PANEL.0 + 8, PANEL.1 + 40);
 
 /// Marker colours: the recommended height (green), the minimum useful height
 /// (blue), the lift-off onset (orange), the limit height and the target (red).
@@ -420,16 +422,16 @@ impl Marks {
     }
 }
 
-/// The HTML legend of the markers and of the reference lines `levels`.
-fn marker_legend(levels: &[(&str, (u8, u8, u8), Dash)]) -> String {
+/// The HTML legend of the markers (when `marks`) and of the reference lines `levels`.
+fn marker_legend(marks: bool, levels: &[(&str, (u8, u8, u8), Dash)]) -> String {
     let mut s = String::from("<div class=\"legend\">");
-    let marks = [
+    let shown = [
         ("recommended height (dot: on the curve)", REC, Dash::Solid),
         ("minimum useful height", USEFUL, Dash::Dashed),
         ("lift-off onset", LIFTOFF, Dash::Dashed),
         ("limit height", LIMIT, Dash::Solid),
     ];
-    for (l, c, d) in marks.iter().chain(levels) {
+    for (l, c, d) in shown.iter().take(if marks { 4 } else { 0 }).chain(levels) {
         let _ = write!(s, "<span>{} {}</span>", swatch(*c, *d), esc(l));
     }
     s.push_str("</div>");
@@ -1029,11 +1031,27 @@ struct Page {
 impl Page {
     /// Opens a grid of panels.
     fn grid(&mut self, id: &str) {
+        let width = if self.many { ENVELOPE.0 } else { self.panel.0 };
+        if self.many {
+            // The envelopes' three lines, once for the grid.
+            let _ = write!(self.html, "<div class=\"legend\">");
+            for (slot, what) in ["largest", "median", "least"].iter().enumerate() {
+                let (c, d) = plot::style_of(slot);
+                let _ = write!(self.html, "<span>{} {what} of the configurations</span>", swatch(c, d));
+            }
+            let _ = write!(self.html, "</div>");
+        }
         let _ = write!(
             self.html,
-            "<div class=\"grid\" id=\"{id}\" style=\"grid-template-columns:repeat(auto-fill,{}px)\">",
-            self.panel.0
+            "<div class=\"grid\" id=\"{id}\" style=\"grid-template-columns:repeat(auto-fill,{width}px)\">"
         );
+    }
+
+    /// A heading of the group `g` of panels (envelope panels carry it in their title).
+    fn heading(&mut self, g: &str) {
+        if !g.is_empty() && !self.many {
+            let _ = write!(self.html, "<h3>{}</h3>", esc(g));
+        }
     }
 
     /// Draws `fig` and writes it as one figure of the page.
@@ -1060,7 +1078,8 @@ impl Page {
 
     /// A panel of many configurations' envelope.
     fn envelope(&mut self, mut fig: Figure, group: &str) -> Result<()> {
-        fig.size = (2 * PANEL.0 + 8, PANEL.1 + 40);
+        fig.size = ENVELOPE;
+        fig.legend = false;
         self.figure(&fig, &Marks::NONE, group)
     }
 }
@@ -1372,12 +1391,10 @@ fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
     } else {
         Vec::new()
     };
-    page.html.push_str(&marker_legend(&lv));
+    page.html.push_str(&marker_legend(!page.many, &lv));
     page.grid("signal-grid");
-    for (g, cs) in run.groups() {
-        if !g.is_empty() {
-            let _ = write!(page.html, "<h3>{}</h3>", esc(&g));
-        }
+    for (g, cs) in run.groups().into_iter().take(MAX_PANELS) {
+        page.heading(&g);
         if page.many {
             let per: Vec<Vec<(f64, f64)>> =
                 cs.iter().map(|c| curve(&run.heights(c), run.signal_of(c, run.signal_girder(c)).0)).collect();
@@ -1407,7 +1424,7 @@ fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
         let _ = write!(
             page.html,
             "<p class=\"note\">More than {MAX_PANELS} configurations: each panel shows the least, median and largest \
-             signal of the configurations of one value of {}; each configuration's heights are in the table.</p>",
+             signal of the configurations of one value of {} (at most {MAX_PANELS} panels); each configuration's heights are in the table.</p>",
             run.by.as_deref().unwrap_or("the axes")
         );
     }
@@ -1433,14 +1450,12 @@ fn moment_section(run: &Run, page: &mut Page) -> Result<()> {
             ""
         }
     );
-    page.html.push_str(&marker_legend(&[("target (design moment)", LIMIT, Dash::Solid)]));
+    page.html.push_str(&marker_legend(!page.many, &[("target (design moment)", LIMIT, Dash::Solid)]));
     page.grid("peaks-grid");
     let target = |y: f64, label: String| Level { y, label, colour: LIMIT, dash: Dash::Solid };
     let mut assumed = false;
-    for (g, cs) in run.groups() {
-        if !g.is_empty() {
-            let _ = write!(page.html, "<h3>{}</h3>", esc(&g));
-        }
+    for (g, cs) in run.groups().into_iter().take(MAX_PANELS) {
+        page.heading(&g);
         if page.many {
             // Utilisations: the configurations of a panel may have different targets.
             let per: Vec<Vec<(f64, f64)>> = cs
@@ -1526,11 +1541,14 @@ fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
     let _ = write!(table, "</tr></thead><tbody>");
     let target = || vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
     page.grid("girders-grid");
-    for (gname, cs) in run.groups() {
-        if !gname.is_empty() && !page.many {
-            let _ = write!(page.html, "<h3>{}</h3>", esc(&gname));
-        }
+    let mut rows = 0;
+    'groups: for (gname, cs) in run.groups() {
+        page.heading(&gname);
         for c in cs {
+            if rows == MAX_TABLE_ROWS {
+                break 'groups;
+            }
+            rows += 1;
             let gov = run.moment_girder(c);
             let xs = run.heights(c);
             let m = run.marks(c);
@@ -1575,7 +1593,10 @@ fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
     }
     let _ = write!(page.html, "</div>");
     if page.many {
-        let _ = write!(page.html, "<p class=\"note\">More than {MAX_PANELS} configurations: the table only.</p>");
+        let _ = write!(
+            page.html,
+            "<p class=\"note\">More than {MAX_PANELS} configurations: the table only (its first {MAX_TABLE_ROWS} rows).</p>"
+        );
     }
     let _ = write!(table, "</tbody></table>");
     page.html.push_str(&table);
