@@ -67,7 +67,7 @@ fn commands(md: &str) -> Vec<String> {
 
 /// Whether an inline command has arguments and names real files, not placeholders.
 fn concrete(cmd: &str) -> bool {
-    cmd.split_whitespace().count() > 2
+    cmd.split_whitespace().skip(2).any(|w| !w.starts_with('-'))
         && !cmd.split_whitespace().skip(1).any(|w| {
             w.starts_with('[')
                 || w.contains("...")
