@@ -153,7 +153,8 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
     let whole = dir.path().join("whole");
     run(&s, &RunOptions { out: whole.clone(), quiet: true, threads: Some(2), ..Default::default() }).unwrap();
     let expect = table(&whole);
-    for delay_ms in [50u64, 150, 400] {
+    let (mut inside, mut finished) = (0, 0);
+    for delay_ms in [50u64, 150, 400, 1500] {
         let out = dir.path().join(format!("out{delay_ms}"));
         let args = ["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1", "-q"];
         // One part of 12,000 scenarios: a SIGTERM lands inside it.
@@ -166,10 +167,18 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
         let exit_s = t0.elapsed().as_secs_f64();
         let err = String::from_utf8_lossy(&o.stderr);
         if o.status.success() {
+            finished += 1;
             continue; // finished before the signal: nothing to show
         }
         assert_eq!(o.status.code(), Some(EXIT_INTERRUPTED as i32), "{err}");
         assert!(exit_s < 5.0, "exit {exit_s} s after SIGTERM");
+        if err.contains("interrupted during the set-up") {
+            // A loaded machine may still be planning: then nothing is written
+            // (tests/limit_resume.rs checks that case); a later delay solves.
+            assert!(!out.join("manifest.json").exists(), "{err}");
+            continue;
+        }
+        inside += 1;
         let m: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
         assert_eq!(m["state"], "interrupted");
@@ -184,6 +193,9 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
         assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
         assert_eq!(table(&out), expect, "resumed = uninterrupted, bit for bit");
     }
+    // Either a signal landed while solving, or the machine outran the delays:
+    // never only set-up stops.
+    assert!(inside > 0 || finished > 0, "no SIGTERM landed while scenarios were being solved");
 }
 
 #[test]
