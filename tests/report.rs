@@ -78,7 +78,7 @@ fn an_edited_sweep_file_leaves_the_histories_out_and_says_why() {
     let html = page(&d.path().join("out"));
     assert!(html.contains("class=\"fig history\""), "the unchanged file: histories recomputed");
     assert!(!html.contains("histories-left-out") && !stderr(&before).contains("warning"), "{}", stderr(&before));
-    assert!(html.contains("unchanged since the run"));
+    assert!(html.contains("unchanged: it hashes as the results' sweep_hash"));
 
     // A heavier truck after the run: the histories would show another truck than the table.
     sweep(d.path(), "tbeam-height.toml", |t| {
@@ -127,7 +127,7 @@ fn the_sweep_file_is_found_from_another_working_directory_or_said_missing() {
     let o = ok(bs(elsewhere.path(), &["report", out_s]));
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
     let html = page(&out);
-    assert!(html.contains("unchanged since the run") && html.contains("class=\"fig history\""));
+    assert!(html.contains("unchanged: it hashes as the results' sweep_hash") && html.contains("class=\"fig history\""));
 
     // Without the absolute path (an older manifest): found relative to DIR's parent.
     let mut m = manifest.clone();

@@ -520,6 +520,8 @@ struct Run {
     inputs_agree: bool,
     spec: Option<crate::sweep::LimitSpec>,
     signal: Option<SignalSpec>,
+    /// The limit search judged the bridge-mode signal, not the free-decay excursion.
+    bridge_mode: bool,
     /// "total" or "vehicle", and the criterion's name.
     basis: String,
     criterion: String,
@@ -656,6 +658,11 @@ impl Run {
             Some(s) => s.min_signal.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
             None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
         };
+        // The limit specification as written (typed, or as limits.parquet recorded it): its `signal` choice.
+        let written = spec.as_ref().map(|s| format!("{s:?}")).or(lim_kv.get("limit").cloned()).unwrap_or_default();
+        let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
+            input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
+        });
         let first = |k: &str| lim.text.get(k).and_then(|v| v.first().cloned());
         let basis = first("moment_basis")
             .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
@@ -684,6 +691,7 @@ impl Run {
             inputs_agree,
             spec,
             signal,
+            bridge_mode,
             basis,
             criterion,
             space,
@@ -807,6 +815,10 @@ impl Run {
     fn signal_column(&self) -> (&'static str, f64, &'static str) {
         match &self.signal {
             Some(s) if !s.is_strain() => ("peak_accel_m_s2", 1.0, "m/s²"),
+            // A search on the bridge-mode signal (SPEC, `[limit] signal = "bridge-mode"`) is drawn on that signal.
+            _ if self.bridge_mode && self.sum.has("bridge_mode_strain_amplitude") => {
+                ("bridge_mode_strain_amplitude", 1e6, "µε")
+            }
             _ => ("decay_strain_amplitude", 1e6, "µε"),
         }
     }
@@ -1139,7 +1151,9 @@ fn provenance(run: &Run, h: &mut String) {
     prov.push((
         "sweep file now".into(),
         match &run.file {
-            SweepFile::Same { path, .. } => format!("{} (unchanged since the run: same hash)", path.display()),
+            SweepFile::Same { path, .. } => {
+                format!("{} (unchanged: it hashes as the results' sweep_hash)", path.display())
+            }
             _ => run.file_note.clone().unwrap_or_else(|| "—".into()),
         },
     ));
@@ -1164,8 +1178,18 @@ fn provenance(run: &Run, h: &mut String) {
         d.dedup();
         (!d.is_empty()).then(|| d.join(", "))
     };
+    // Without a manifest (a `limit` directory), the sweep file's own options.
+    let from_file = run.sweep().map(|s| {
+        let (sc, o) = (&s.base_scenario, &s.base_scenario.solver);
+        format!(
+            "method={:?} contact={:?} moment={:?} modes={} t_end={} accel_cutoff_hz={}",
+            o.method, o.contact, o.moment, sc.bridge.modes, o.t_end, sc.output.accel_cutoff_hz
+        )
+    });
     let options: BTreeMap<String, String> = kv("model_options")
-        .unwrap_or("")
+        .map(str::to_string)
+        .or(from_file)
+        .unwrap_or_default()
         .split_whitespace()
         .filter_map(|t| t.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())))
         .collect();
@@ -1191,7 +1215,14 @@ fn provenance(run: &Run, h: &mut String) {
     if !model.is_empty() {
         prov.push(("model".into(), model.join(" · ")));
     }
-    let word = |k: &str| manifest["sweep"][k].as_str().map(|v| v.trim_matches('"').to_string());
+    let described = if run.manifest_found { None } else { run.sweep().map(|s| s.describe()) };
+    let word = |k: &str| {
+        manifest["sweep"][k]
+            .as_str()
+            .map(str::to_string)
+            .or_else(|| described.as_ref().and_then(|d| d.get(k).cloned()))
+            .map(|v| v.trim_matches('"').to_string())
+    };
     if let Some(v) = word("deck.method") {
         prov.push(("deck.method (transverse distribution)".into(), v));
     }
