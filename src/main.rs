@@ -1,7 +1,7 @@
 //! The `bumpsweep` command line: parses and validates, then hands over to the library.
 
 use bumpsweep::sweep::run::{self as runner, RunOptions};
-use bumpsweep::sweep::{limit, Sweep};
+use bumpsweep::sweep::{limit, limit_progress, Sweep};
 use bumpsweep::{io, run_scenario, Error, InputError, Scenario, Summary};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -28,7 +28,7 @@ struct Cli {
 enum Command {
     /// Simulate one scenario: static → wheel falling → touchdown → coupled free decay.
     Simulate {
-        /// Scenario file (TOML).
+        /// Scenario file (TOML), or a sweep file: its base scenario, without [sweep] and [limit].
         scenario: PathBuf,
         /// Print the summary as one JSON object on stdout.
         #[arg(long)]
@@ -113,6 +113,15 @@ enum Command {
         #[arg(long)]
         by: Option<String>,
     },
+    /// What a run directory holds: per shard complete / interrupted / running / missing, scenarios done
+    /// and expected, failures by kind, whether the dataset is complete, and the commands that finish it.
+    Status {
+        /// A `run` (or `limit`) output directory.
+        dir: PathBuf,
+        /// Print one JSON object (top-level boolean `complete`, per-shard details) instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Find the limit (and minimum useful) obstacle height of every configuration; writes DIR/limits.parquet.
     Limit {
         /// Sweep file (TOML) with a [limit] table.
@@ -120,6 +129,12 @@ enum Command {
         /// Output directory.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Keep the configurations an interrupted search finished (DIR/.limits-progress) and do the rest.
+        #[arg(long)]
+        resume: bool,
+        /// Discard an earlier search in DIR (its checkpoint and limits.parquet).
+        #[arg(long, conflicts_with = "resume")]
+        force: bool,
         /// Worker threads (default: all cores).
         #[arg(long)]
         threads: Option<usize>,
@@ -191,8 +206,11 @@ fn main() -> ExitCode {
                 strict,
             )
         }
-        Command::Limit { sweep, out, threads, strict } => limits(&sweep, &out, threads, strict),
+        Command::Limit { sweep, out, resume, force, threads, strict } => {
+            limits(&sweep, &out, threads, strict, limit_progress::Mode { resume, force })
+        }
         Command::Report { dir, out, by } => report(&dir, out, by.as_deref()),
+        Command::Status { dir, json } => status(&dir, json),
         Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
     match res {
@@ -219,13 +237,13 @@ fn simulate(
     strict: bool,
 ) -> Result<(), Failure> {
     let name = path.display().to_string();
-    let sc = Scenario::from_file(path)?;
+    let sc = read_scenario(path)?;
     // The checks need only the statics: they run (and `--strict` refuses)
     // before the solve, and are printed even when the solve then fails.
     let checks = scenario_warnings(&sc);
     if strict {
         if let Some(w) = checks.first() {
-            return Err(InputError::new(&name, w.key, format!("{} (--strict)", w.message)).into());
+            return Err(InputError::new(&name, &w.key, format!("{} (--strict)", w.message)).into());
         }
     }
     for w in &checks {
@@ -253,6 +271,50 @@ fn simulate(
     Ok(())
 }
 
+/// The tables of a sweep file that `simulate` leaves out.
+const SWEEP_ONLY: [&str; 2] = ["sweep", "limit"];
+
+/// The scenario `simulate` solves: the file itself, or a sweep file's base
+/// scenario (the file less `[sweep]` and `[limit]`, validated whole, so an
+/// unknown key anywhere is still an error), saying on stderr which tables
+/// were left out.
+fn read_scenario(path: &std::path::Path) -> Result<Scenario, InputError> {
+    let name = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| InputError::new(&name, "", format!("cannot read: {e}")))?;
+    let ignored: Vec<&str> = match text.parse::<toml::Table>() {
+        Ok(t) => SWEEP_ONLY.into_iter().filter(|k| t.contains_key(*k)).collect(),
+        Err(_) => Vec::new(), // the scenario reader says where the TOML is broken
+    };
+    if ignored.is_empty() {
+        return Scenario::from_toml_str(&text, &name);
+    }
+    let sweep = Sweep::from_toml_str(&text, &name)?;
+    let tables: Vec<String> = ignored
+        .iter()
+        .map(|t| match *t {
+            "sweep" if !sweep.axes.is_empty() => {
+                let axes: Vec<String> = sweep
+                    .axes
+                    .iter()
+                    .map(|a| match a.keys.len() {
+                        1 => a.keys[0].clone(),
+                        n => format!("{} zipped with {} more", a.keys[0], n - 1),
+                    })
+                    .collect();
+                format!("[sweep] ({} scenarios: {})", sweep.len(), axes.join(" × "))
+            }
+            other => format!("[{other}]"),
+        })
+        .collect();
+    eprintln!(
+        "note: {name} is a sweep file: simulating its base scenario (bump.height = {} m); ignored: {} \
+         (for `bumpsweep run` and `bumpsweep limit`)",
+        sweep.base_scenario.bump.height,
+        tables.join(" and ")
+    );
+    Ok(sweep.base_scenario)
+}
+
 /// The plausibility warnings of one scenario, from its final static state.
 fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
     let model = bumpsweep::Model::new(sc);
@@ -273,15 +335,19 @@ fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
 fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
     let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
     for g in 0..sweep.groups() {
+        // A million-scenario sweep takes seconds here: a stop request ends it (the caller then stops).
+        if runner::stop_requested() {
+            break;
+        }
         let ids = [g * sweep.group_len(), (g + 1) * sweep.group_len() - 1];
-        let mut seen_here: Vec<&'static str> = Vec::new();
+        let mut seen_here: Vec<String> = Vec::new();
         for id in ids {
             let Ok(sc) = sweep.scenario(id) else { continue };
             for w in scenario_warnings(&sc) {
                 if seen_here.contains(&w.key) {
                     continue;
                 }
-                seen_here.push(w.key);
+                seen_here.push(w.key.clone());
                 match out.iter_mut().find(|(o, _)| o.key == w.key) {
                     Some((_, n)) => *n += 1,
                     None => out.push((w, 1)),
@@ -292,14 +358,29 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
     out
 }
 
+/// Stops before anything is written when a stop was requested during the
+/// set-up of `run` or `limit` (reading and checking a large sweep takes seconds).
+fn stopped_in_setup() -> Result<(), Failure> {
+    if runner::stop_requested() {
+        eprintln!("interrupted during the set-up: nothing written; run the same command again");
+        return Err(Interrupted);
+    }
+    Ok(())
+}
+
 /// Prints a sweep's plausibility warnings, or fails on the first with `strict`.
 fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     let ws = sweep_warnings(sweep);
+    // Cut short by a stop: neither print nor judge a partial list.
+    stopped_in_setup()?;
     if strict {
         if let Some((w, n)) = ws.first() {
-            return Err(
-                InputError::new(&sweep.file, w.key, format!("{} ({n} configuration(s); --strict)", w.message)).into()
-            );
+            return Err(InputError::new(
+                &sweep.file,
+                &w.key,
+                format!("{} ({n} configuration(s); --strict)", w.message),
+            )
+            .into());
         }
     }
     for (w, n) in &ws {
@@ -448,11 +529,30 @@ fn print_truck(sc: &Scenario, model: &bumpsweep::Model, s: &Summary, r: &bumpswe
         }
     }
     let deck: Vec<String> = r.static_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
-    if model.tires.iter().any(|t| t.side != 0) {
-        println!("            tire forces at rest on the deck (left / right per axle) {} kN", deck.join(" / "));
-    } else {
-        println!("            tire forces at rest on the deck {} kN", deck.join(" / "));
-    }
+    let per = if model.tires.iter().any(|t| t.side != 0) { " (left / right per axle)" } else { "" };
+    println!("            tire forces at rest on the deck{per} {} kN", deck.join(" / "));
+    // Stage I: the obstacle lifts the bumped axle(s) and shifts load between
+    // the axles (from three axles on, or across the wheel lines).
+    let stage1: Vec<String> = r.stage1_tire_forces.iter().map(|p| format!("{:.1}", p / 1e3)).collect();
+    let shift: Vec<f64> = r.stage1_tire_forces.iter().zip(&r.static_tire_forces).map(|(a, b)| (a - b) / 1e3).collect();
+    let bumped: Vec<String> = sc.bump.axles.iter().map(|k| (k + 1).to_string()).collect();
+    let wheel = match (sc.is_space(), sc.bump.sides) {
+        (true, bumpsweep::scenario::Sides::Left) => "'s left wheel",
+        (true, bumpsweep::scenario::Sides::Right) => "'s right wheel",
+        _ => "",
+    };
+    println!(
+        "            tire forces with axle {}{wheel} on the obstacle (Stage I){per} {} kN{}",
+        bumped.join(", "),
+        stage1.join(" / "),
+        if shift.iter().all(|d| d.abs() < 0.05) {
+            ", as at rest".to_string()
+        } else {
+            let d: Vec<String> =
+                shift.iter().map(|d| if d.abs() < 0.05 { "0.0".into() } else { format!("{d:+.1}") }).collect();
+            format!(" ({} kN against at rest: the obstacle shifts load between the tires)", d.join(" / "))
+        }
+    );
     let xs = sc.axle_positions();
     let off: Vec<String> = xs
         .iter()
@@ -498,6 +598,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
         method,
         positions: sc.deck.positions.clone(),
         girder: sc.deck.girder,
+        overhang: sc.deck.overhang,
     };
     let mut methods: Vec<(&str, DistributionMethod)> = Vec::new();
     if d.ei.len() >= 2 {
@@ -556,9 +657,14 @@ fn print_space(sc: &Scenario, s: &Summary) {
         one.bridge.y_bottom = d.y_bottom[j];
         one.bridge.design_moment = d.design_moment[j];
         one.bridge.max_frequency_hz = None;
+        // The η model's truck: one tire per axle (two axles: the paper's half-car).
+        let truck = match sc.vehicle.axles.len() {
+            2 => "the two-axle half-car".to_string(),
+            k => format!("the {k}-axle truck on one tire per axle"),
+        };
         match bumpsweep::run_scenario(&one, "<single girder>", false) {
             Ok((_, r)) => println!(
-                "single girder ({pick}, half-car, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
+                "single girder ({pick}, {truck}, both wheels bumped): peak {:.1} kN·m, static {:.1} kN·m, touchdown {:.6} s \
                  — the deck gives {:.1} kN·m, {:.1} kN·m, {:.6} s for girder {}{}",
                 r.peak_moment.value / 1e3,
                 r.static_moment / 1e3,
@@ -632,6 +738,8 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
 }
 
 fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict: bool) -> Result<(), Failure> {
+    // From the start: a signal during the set-up (reading and checking a large sweep takes seconds) is a clean stop too.
+    install_stop_handlers();
     let sweep = Sweep::from_file(path)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
@@ -641,10 +749,17 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
             .map_err(|m| InputError::new(&name, "", format!("shard from the environment: {m}")))?,
     };
     let threads = threads_or_cores(opts.threads);
-    install_stop_handlers();
+    stopped_in_setup()?;
     let rep = runner::run(&sweep, &opts)?;
     let shard = opts.shard.map_or(String::new(), |(k, n)| format!(" (shard {k}/{n})"));
     let sum = opts.out.join("summary");
+    if rep.interrupted && rep.solved == 0 {
+        eprintln!(
+            "interrupted before any scenario was solved{shard}: no part written; finish with the same command and \
+             --resume"
+        );
+        return Err(Interrupted);
+    }
     if rep.solved == 0 {
         println!("nothing to do{shard}: all {} scenarios are already in {}", rep.shard_scenarios, sum.display());
     } else {
@@ -673,21 +788,44 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
         );
         return Err(Interrupted);
     }
-    let failed: u64 = rep.failures.values().sum();
+    let failed = rep.failures.total();
     if failed > 0 {
-        eprintln!("failed      {failed} scenario(s):");
-        let mut by: Vec<_> = rep.failures.iter().collect();
-        by.sort_by(|a, b| b.1.cmp(a.1));
-        for (msg, n) in by.iter().take(10) {
+        // By kind (numbers masked, their ranges shown), the ten largest.
+        eprintln!("failed      {failed} scenario(s), {} kind(s) of failure:", rep.failures.kinds());
+        let (lines, more, in_more) = rep.failures.summary(10);
+        for (n, msg) in lines {
             eprintln!("  {n:>8} × {msg}");
+        }
+        if more > 0 {
+            eprintln!("  … and {more} more kind(s) ({in_more} scenario(s)); every row's message is in `status`");
         }
         return Err(Failed(failed));
     }
     Ok(())
 }
 
-fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>, strict: bool) -> Result<(), Failure> {
+/// A path as a shell word (quoted when it holds anything but plain characters).
+fn shell_word(p: &std::path::Path) -> String {
+    let s = p.display().to_string();
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_./-+=:,@%".contains(c)) {
+        s
+    } else {
+        format!("'{}'", s.replace('\'', r"'\''"))
+    }
+}
+
+fn limits(
+    path: &std::path::Path,
+    out: &std::path::Path,
+    threads: Option<usize>,
+    strict: bool,
+    mode: limit_progress::Mode,
+) -> Result<(), Failure> {
     use rayon::prelude::*;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Mutex;
+    // From the start, as `run`: a stop during the set-up writes nothing.
+    install_stop_handlers();
     let sweep = Sweep::from_file(path)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
@@ -696,24 +834,101 @@ fn limits(path: &std::path::Path, out: &std::path::Path, threads: Option<usize>,
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| Error::Output { path: out.to_path_buf(), message: e.to_string() })?;
+    stopped_in_setup()?;
+    let (checkpoint, mut kept) = match limit_progress::open(out, &sweep, &spec, mode)? {
+        limit_progress::Start::Complete(file) => {
+            println!(
+                "nothing to do: {} already holds the limits of all {} configuration(s) of this sweep",
+                file.display(),
+                sweep.groups()
+            );
+            return Ok(());
+        }
+        limit_progress::Start::Search { checkpoint, kept } => (checkpoint, kept),
+    };
+    let total = sweep.groups();
+    let todo: Vec<u64> = (0..total).filter(|g| !kept.contains_key(g)).collect();
+    // Each configuration goes to the checkpoint as it finishes; once a stop
+    // is asked no new one starts, and the ones in flight finish.
+    let fresh: Mutex<Vec<limit::LimitResult>> = Mutex::new(Vec::with_capacity(todo.len()));
+    let failure: Mutex<Option<Error>> = Mutex::new(None);
+    let failed = AtomicBool::new(false);
     let t = std::time::Instant::now();
-    let results: Vec<limit::LimitResult> =
-        pool.install(|| (0..sweep.groups()).into_par_iter().map(|g| limit::search(&sweep, &spec, g)).collect());
+    pool.install(|| {
+        todo.par_iter().for_each(|&g| {
+            if runner::stop_requested() || failed.load(Ordering::Relaxed) {
+                return;
+            }
+            let r = limit::search(&sweep, &spec, g);
+            match checkpoint.append(&r) {
+                Ok(()) => fresh.lock().unwrap_or_else(|p| p.into_inner()).push(r),
+                Err(e) => {
+                    failed.store(true, Ordering::Relaxed);
+                    failure.lock().unwrap_or_else(|p| p.into_inner()).get_or_insert(e);
+                }
+            }
+        })
+    });
     let secs = t.elapsed().as_secs_f64();
-    std::fs::create_dir_all(out).map_err(|e| Error::Io { path: out.to_path_buf(), source: e })?;
-    let file = out.join("limits.parquet");
-    let table = limit::table(&sweep, &spec, &results);
+    let synced = checkpoint.sync();
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e.into());
+    }
+    synced?;
+    let fresh = fresh.into_inner().unwrap_or_else(|p| p.into_inner());
+    let (searched, solves): (usize, u32) = (fresh.len(), fresh.iter().map(|r| r.iterations).sum());
+    let earlier = kept.len();
+    for r in fresh {
+        kept.insert(r.group, r);
+    }
+    if (kept.len() as u64) < total {
+        if kept.is_empty() {
+            checkpoint.remove()?;
+            eprintln!("interrupted before any configuration was finished: nothing written; run the same command again");
+        } else {
+            let mut cmd = format!("bumpsweep limit {} --out {} --resume", shell_word(path), shell_word(out));
+            if let Some(t) = threads {
+                cmd.push_str(&format!(" --threads {t}"));
+            }
+            if strict {
+                cmd.push_str(" --strict");
+            }
+            eprintln!(
+                "interrupted: {} of {total} configurations done{}, kept in {}; finish with: {cmd}",
+                kept.len(),
+                if earlier > 0 { format!(" ({searched} now, {earlier} from an earlier run)") } else { String::new() },
+                checkpoint.path().display()
+            );
+        }
+        return Err(Interrupted);
+    }
+    // In group order, as an uninterrupted search: the same rows in the same order.
+    let results: Vec<limit::LimitResult> = kept.into_values().collect();
+    let file = out.join(limit_progress::RESULT);
+    let mut table = limit::table(&sweep, &spec, &results);
+    // What `limit --resume` checks before calling a finished table this one.
+    table.provenance.push(("limit_hash".into(), limit_progress::limit_hash(&spec)));
     io::limits::write(&file, &table)?;
+    checkpoint.remove()?;
     io::limits::print_table(&table);
-    let solves: u32 = results.iter().map(|r| r.iterations).sum();
     println!(
-        "\n{} configuration(s) in {:.2} s ({:.1} ms of one thread each, {} solves); written to {}",
-        results.len(),
+        "\n{searched} configuration(s) searched in {:.2} s ({:.1} ms of one thread each, {solves} solves){}; written to {}",
         secs,
-        1e3 * secs * threads_or_cores(threads) as f64 / results.len().max(1) as f64,
-        solves,
+        1e3 * secs * threads_or_cores(threads) as f64 / searched.max(1) as f64,
+        if earlier > 0 { format!(", {earlier} kept from an interrupted run") } else { String::new() },
         file.display()
     );
+    Ok(())
+}
+
+/// Prints the status of a run directory; exit 0 whether or not it is complete.
+fn status(dir: &std::path::Path, json: bool) -> Result<(), Failure> {
+    let st = bumpsweep::sweep::status::status(dir)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&st).expect("status serialises"));
+    } else {
+        print!("{}", st.text());
+    }
     Ok(())
 }
 

@@ -1299,18 +1299,20 @@ fn provenance(run: &Run, h: &mut String) {
         let (lo, hi) = hs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(*x), b.1.max(*x)));
         prov.push(("swept: bump.height".into(), format!("{} … {} cm", cm(lo), cm(hi))));
     }
-    let mut fails: BTreeMap<&str, usize> = BTreeMap::new();
+    // By kind, as `run` prints them: the five largest and what is left out.
+    let mut fails = crate::sweep::run::Failures::default();
     for s in sum.text.get("status").into_iter().flatten().filter(|s| *s != "ok") {
-        *fails.entry(s.as_str()).or_default() += 1;
+        fails.add(s);
     }
-    let mut fails: Vec<(&str, usize)> = fails.into_iter().collect();
-    fails.sort_by_key(|f| std::cmp::Reverse(f.1));
-    for (m, n) in fails.iter().take(5) {
+    let (kinds, more, in_more) = fails.summary(5);
+    for (n, m) in kinds {
         prov.push(("failed".into(), format!("{n} × {m}")));
     }
-    if fails.len() > 5 {
-        let rest: usize = fails[5..].iter().map(|f| f.1).sum();
-        prov.push(("failed".into(), format!("… and {rest} more, under {} other messages", fails.len() - 5)));
+    if more > 0 {
+        prov.push((
+            "failed".into(),
+            format!("… and {more} more kind(s) ({in_more} scenario(s)); every message is in `status`"),
+        ));
     }
     let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
     for (k, v) in &prov {

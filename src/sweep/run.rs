@@ -67,14 +67,148 @@ pub struct RunReport {
     pub solved: u64,
     /// Scenarios found complete from an earlier run.
     pub kept: u64,
-    /// Failures by message.
-    pub failures: BTreeMap<String, u64>,
+    /// Failed scenarios, by kind of message.
+    pub failures: Failures,
     /// Wall time, s.
     pub seconds: f64,
     /// Parts written now.
     pub parts_written: usize,
     /// Stopped by [`request_stop`] before the shard was complete.
     pub interrupted: bool,
+}
+
+/// Failed scenarios grouped by kind: the message with its numbers masked
+/// ("body pitch −102.8°" and "−114.2°" are one kind), each kind with its
+/// count and the range of every masked number. Bounded by the number of
+/// kinds, not of messages.
+#[derive(Debug, Clone, Default)]
+pub struct Failures {
+    kinds: BTreeMap<String, FailureKind>,
+}
+
+/// One kind of failure: how many, the text around its numbers, and each
+/// number's least and largest value (with their text as printed).
+#[derive(Debug, Clone)]
+struct FailureKind {
+    count: u64,
+    text: Vec<String>,
+    ranges: Vec<((f64, String), (f64, String))>,
+}
+
+/// Splits `msg` at its numbers: the text between them (one more than the
+/// numbers) and the numbers with their text. A number starts at a digit, or
+/// a sign (`-`, `+`, `−`) before one, not inside a word or a dotted key
+/// (`axle 2` is masked, `vehicle.axles.2.load`, `f1` and `0b101` are not),
+/// with an optional fraction and exponent.
+fn split_numbers(msg: &str) -> (Vec<String>, Vec<(f64, String)>) {
+    let c: Vec<char> = msg.chars().collect();
+    let word = |ch: char| ch.is_alphanumeric() || ch == '_';
+    let (mut text, mut nums) = (vec![String::new()], Vec::new());
+    let mut i = 0;
+    while i < c.len() {
+        let starts = |j: usize| c.get(j).is_some_and(|d| d.is_ascii_digit());
+        let prev_ok = i == 0 || !(word(c[i - 1]) || c[i - 1] == '.');
+        let sign = matches!(c[i], '-' | '+' | '−') && starts(i + 1);
+        if prev_ok && (starts(i) || sign) {
+            let mut j = i + usize::from(sign);
+            while starts(j) {
+                j += 1;
+            }
+            if c.get(j) == Some(&'.') && starts(j + 1) {
+                j += 1;
+                while starts(j) {
+                    j += 1;
+                }
+            }
+            if matches!(c.get(j), Some('e' | 'E')) {
+                let k = j + 1 + usize::from(matches!(c.get(j + 1), Some('-' | '+')));
+                if starts(k) {
+                    j = k;
+                    while starts(j) {
+                        j += 1;
+                    }
+                }
+            }
+            if !c.get(j).is_some_and(|&d| word(d)) {
+                let s: String = c[i..j].iter().collect();
+                if let Ok(v) = s.replace('−', "-").parse::<f64>() {
+                    nums.push((v, s));
+                    text.push(String::new());
+                    i = j;
+                    continue;
+                }
+            }
+            // Part of a word (`2nd`, `0b101`): copied as it is.
+            let mut k = j;
+            while c.get(k).is_some_and(|&d| word(d)) {
+                k += 1;
+            }
+            text.last_mut().expect("never empty").extend(&c[i..k]);
+            i = k;
+            continue;
+        }
+        text.last_mut().expect("never empty").push(c[i]);
+        i += 1;
+    }
+    (text, nums)
+}
+
+impl Failures {
+    /// Counts one failed scenario with status `msg`.
+    pub fn add(&mut self, msg: &str) {
+        let (text, nums) = split_numbers(msg);
+        let key = text.join("#");
+        let k = self.kinds.entry(key).or_insert_with(|| FailureKind {
+            count: 0,
+            text,
+            ranges: nums.iter().map(|n| (n.clone(), n.clone())).collect(),
+        });
+        k.count += 1;
+        for (r, n) in k.ranges.iter_mut().zip(nums) {
+            if n.0 < r.0 .0 {
+                r.0 = n.clone();
+            }
+            if n.0 > r.1 .0 {
+                r.1 = n;
+            }
+        }
+    }
+
+    /// Failed scenarios in all.
+    pub fn total(&self) -> u64 {
+        self.kinds.values().map(|k| k.count).sum()
+    }
+
+    /// Number of kinds.
+    pub fn kinds(&self) -> usize {
+        self.kinds.len()
+    }
+
+    /// The `shown` most frequent kinds, largest count first, each as
+    /// (count, the message with every varying number as its range
+    /// `[least … largest]`), and the kinds and scenarios left out.
+    pub fn summary(&self, shown: usize) -> (Vec<(u64, String)>, usize, u64) {
+        let mut all: Vec<(&String, &FailureKind)> = self.kinds.iter().collect();
+        all.sort_by(|a, b| b.1.count.cmp(&a.1.count).then(a.0.cmp(b.0)));
+        let lines = all
+            .iter()
+            .take(shown)
+            .map(|(_, k)| {
+                let mut out = k.text[0].clone();
+                for (r, t) in k.ranges.iter().zip(&k.text[1..]) {
+                    if r.0 .1 == r.1 .1 {
+                        out.push_str(&r.0 .1);
+                    } else {
+                        out.push_str(&format!("[{} … {}]", r.0 .1, r.1 .1));
+                    }
+                    out.push_str(t);
+                }
+                (k.count, out)
+            })
+            .collect();
+        let rest = &all[all.len().min(shown)..];
+        (lines, rest.len(), rest.iter().map(|(_, k)| k.count).sum())
+    }
 }
 
 /// The shard from the scheduler's variables: a SLURM job array
@@ -141,13 +275,17 @@ pub const EXIT_INTERRUPTED: u8 = 75;
 
 /// The scenario ids of shard `(k, n)`: whole groups `[⌊(k−1)G/n⌋, ⌊kG/n⌋)`.
 pub fn shard_range(sweep: &Sweep, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
-    let g = sweep.groups() as u128;
+    plan_shard_range(sweep.groups(), sweep.group_len(), shard)
+}
+
+/// [`shard_range`] of a plan of `groups` groups of `group_len` scenarios.
+pub(crate) fn plan_shard_range(groups: u64, group_len: u64, shard: Option<(u64, u64)>) -> std::ops::Range<u64> {
+    let g = groups as u128;
     let (a, b) = match shard {
         None => (0, g),
         Some((k, n)) => ((k as u128 - 1) * g / n as u128, k as u128 * g / n as u128),
     };
-    let gl = sweep.group_len();
-    (a as u64) * gl..(b as u64) * gl
+    (a as u64) * group_len..(b as u64) * group_len
 }
 
 /// Parses `K/N`.
@@ -191,7 +329,7 @@ fn part_name(r: &std::ops::Range<u64>) -> String {
 }
 
 /// The id range of a part's file name.
-fn parse_part_name(name: &str) -> Option<std::ops::Range<u64>> {
+pub(crate) fn parse_part_name(name: &str) -> Option<std::ops::Range<u64>> {
     let (a, b) = name.strip_prefix("part-")?.strip_suffix(".parquet")?.split_once('-')?;
     let (a, b): (u64, u64) = (a.parse().ok()?, b.parse().ok()?);
     (a < b).then_some(a..b)
@@ -240,14 +378,14 @@ fn units_of(sweep: &Sweep, r: &std::ops::Range<u64>) -> Vec<(u64, std::ops::Rang
     out
 }
 
-fn shard_dir(shard: Option<(u64, u64)>) -> String {
+pub(crate) fn shard_dir(shard: Option<(u64, u64)>) -> String {
     match shard {
         Some((k, n)) => format!("shard={k}-of-{n}"),
         None => String::new(),
     }
 }
 
-fn manifest_path(out: &Path, shard: Option<(u64, u64)>) -> PathBuf {
+pub(crate) fn manifest_path(out: &Path, shard: Option<(u64, u64)>) -> PathBuf {
     match shard {
         Some((k, n)) => out.join(format!("manifest.shard={k}-of-{n}.json")),
         None => out.join("manifest.json"),
@@ -691,6 +829,11 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
         report.seconds = t0.elapsed().as_secs_f64();
         return Ok(report);
     }
+    if stop_requested() {
+        // Stopped during the set-up: no manifest, no part.
+        report.interrupted = true;
+        return Ok(report);
+    }
     let started = now();
     write_manifest(&mpath, sweep, opts, &ch, serde_json::json!({ "started": started, "state": "running" }))?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -751,7 +894,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             let mut hists = Vec::new();
             for (row, h) in results {
                 if row.status != "ok" {
-                    *report.failures.entry(row.status.clone()).or_insert(0) += 1;
+                    report.failures.add(&row.status);
                 }
                 if let Some(h) = h {
                     hists.push((row.id, h));
@@ -785,7 +928,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     }
     progress.finish();
     report.seconds = t0.elapsed().as_secs_f64();
-    let failures: u64 = report.failures.values().sum();
+    let failures: u64 = report.failures.total();
     let state = if report.interrupted { "interrupted" } else { "complete" };
     let mut extra = serde_json::json!({ "started": started, "state": state, "solved_this_run": report.solved, "failed_this_run": failures, "seconds_this_run": report.seconds });
     if !report.interrupted {
@@ -799,10 +942,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
 /// the returned file lives: a second writer of the same shard is refused,
 /// and a crashed holder's lock dies with it, so `--resume` is never blocked.
 fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::fs::File> {
-    let path = match shard {
-        Some((k, n)) => out.join(format!(".lock.shard={k}-of-{n}")),
-        None => out.join(".lock"),
-    };
+    let path = lock_path(out, shard);
     let mut f = std::fs::OpenOptions::new()
         .create(true)
         .truncate(false)
@@ -837,4 +977,12 @@ fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::
         let _ = write!(f, "{}", std::process::id());
     }
     Ok(f)
+}
+
+/// The lock file of a shard: `DIR/.lock.shard=K-of-N`, or `DIR/.lock` unsharded.
+pub(crate) fn lock_path(out: &Path, shard: Option<(u64, u64)>) -> PathBuf {
+    match shard {
+        Some((k, n)) => out.join(format!(".lock.shard={k}-of-{n}")),
+        None => out.join(".lock"),
+    }
 }
