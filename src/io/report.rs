@@ -1244,6 +1244,22 @@ fn provenance(run: &Run, h: &mut String) {
         };
         prov.push(("limit.girder".into(), what));
     }
+    // The gauged girders whose signal the useful height needs (`[limit] gauges`).
+    let mut gauges: Vec<&str> = lim.text.get("gauges").map_or(Vec::new(), |v| v.iter().map(|s| s.as_str()).collect());
+    gauges.sort();
+    gauges.dedup();
+    gauges.retain(|g| !g.is_empty());
+    match gauges.len() {
+        0 => {}
+        1 => prov.push(("limit.gauges".into(), format!("[{}]", gauges[0].replace(',', ", ")))),
+        _ => prov.push((
+            "limit.gauges".into(),
+            format!(
+                "by configuration (the row's girder unless given): {}",
+                gauges.iter().map(|g| format!("[{}]", g.replace(',', ", "))).collect::<Vec<_>>().join(", ")
+            ),
+        )),
+    }
     for (k, label) in [("vehicle.preset", "vehicle.preset"), ("bump.axles", "bump.axles (bumped)")] {
         if let Some(v) = word(k) {
             prov.push((label.into(), v));
@@ -1639,7 +1655,14 @@ fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
     }
     let _ = write!(page.html, "<h3 id=\"girder-signals\">Every girder's signal</h3>");
     page.grid("girder-signal-grid");
-    for c in run.configs.iter().filter(|c| !c.rows.is_empty()) {
+    for (c, gname) in run
+        .groups()
+        .into_iter()
+        .flat_map(|(g, cs)| cs.into_iter().enumerate().map(move |(i, c)| (c, (i == 0).then(|| g.clone()))))
+    {
+        if let Some(g) = gname {
+            page.heading(&g);
+        }
         let xs = run.heights(c);
         let sg = run.signal_girder(c);
         let series = members
