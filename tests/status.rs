@@ -292,12 +292,11 @@ fn failures_are_grouped_by_kind() {
     assert_eq!(
         kinds,
         [
-            ("non-physical state at t = # s: body pitch #° (bound #°)", 4),
-            ("bumped tire of axle # did not land before t_end = # s; increase solver.t_end", 3)
+            ("non-physical state at t = 0.000000 s: body pitch [31.8 … 44.5]° (bound 20°)", 4),
+            ("bumped tire of axle 2 did not land before t_end = [0.03 … 0.04] s; increase solver.t_end", 3)
         ],
         "{f:#}"
     );
-    assert!(f["kinds"][1]["example"].as_str().unwrap().contains("t_end = 0.0"), "{f:#}");
     assert_eq!(f["more_kinds"], 0);
     let text = status_text(&out);
     assert!(text.contains("7 scenario(s) of 2 kind(s)") && text.contains("       4 × non-physical state"), "{text}");

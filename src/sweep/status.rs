@@ -16,7 +16,8 @@
 //! - **missing**: one of the N shards with neither a manifest nor parts.
 //!
 //! Failed scenarios (`status` ≠ "ok") are counted by *kind*
-//! ([`failure_kind`]: the message with its numbers taken out); the status
+//! ([`super::run::Failures`], as `run` groups them: the message with its
+//! numbers masked, each shown as its range over the kind); the status
 //! column is read only from the row groups whose statistics do not already
 //! say "all ok". The dataset is complete when every shard of one layout is
 //! complete and every scenario id of the plan is present exactly once; the
@@ -98,12 +99,11 @@ pub struct ShardStatus {
 /// Failed scenarios of one kind.
 #[derive(Debug, Clone, Serialize)]
 pub struct FailureKind {
-    /// The message with its numbers replaced by `#` (see [`failure_kind`]).
+    /// The message, every number that varies within the kind shown as its
+    /// range `[least … largest]` (as `run` lists them, [`super::run::Failures`]).
     pub kind: String,
     /// Scenarios of this kind.
     pub count: u64,
-    /// The first message of this kind found, verbatim.
-    pub example: String,
 }
 
 /// Failed scenarios by kind, the largest kinds first.
@@ -189,68 +189,6 @@ pub struct RunStatus {
     pub limits: Option<LimitStatus>,
     /// Anything else worth knowing (mixed layouts, another version, …).
     pub notes: Vec<String>,
-}
-
-/// The kind of a failure message: every number (`12`, `-0.5`, `1.2e-3`,
-/// `0b101`, `NaN`, `inf`) replaced by `#`, so that "non-physical state at t
-/// = 0.412 s: body pitch 21.3° over 20°" and the same at 0.57 s are one
-/// kind. Digits inside words (`f1`, `axle_2`) are kept.
-pub fn failure_kind(msg: &str) -> String {
-    let c: Vec<char> = msg.chars().collect();
-    let word = |i: usize| i < c.len() && (c[i].is_alphanumeric() || c[i] == '_');
-    let digit = |i: usize| i < c.len() && c[i].is_ascii_digit();
-    let mut out = String::with_capacity(msg.len());
-    let mut i = 0;
-    while i < c.len() {
-        let after_word = i > 0 && word(i - 1);
-        // A sign or a leading point belongs to the number when a digit follows.
-        let signed = matches!(c[i], '-' | '+' | '−')
-            && !after_word
-            && (digit(i + 1) || (c.get(i + 1) == Some(&'.') && digit(i + 2)));
-        let starts = !after_word && (digit(i) || signed || (c[i] == '.' && digit(i + 1)));
-        if starts {
-            let mut j = i + usize::from(signed);
-            if c.get(j) == Some(&'0')
-                && matches!(c.get(j + 1), Some('b' | 'x' | 'o'))
-                && c.get(j + 2).is_some_and(|x| x.is_ascii_hexdigit())
-            {
-                j += 2;
-                while c.get(j).is_some_and(|x| x.is_ascii_hexdigit()) {
-                    j += 1;
-                }
-            } else {
-                while digit(j) || (c.get(j) == Some(&'.') && digit(j + 1)) {
-                    j += 1;
-                }
-                if matches!(c.get(j), Some('e' | 'E')) {
-                    let k = j + 1 + usize::from(matches!(c.get(j + 1), Some('-' | '+')));
-                    if digit(k) {
-                        j = k;
-                        while digit(j) {
-                            j += 1;
-                        }
-                    }
-                }
-            }
-            if !word(j) {
-                out.push('#');
-                i = j;
-                continue;
-            }
-        }
-        // NaN and inf as whole words.
-        let special = ["NaN", "inf"]
-            .into_iter()
-            .find(|w| !after_word && c[i..].iter().take(w.len()).copied().eq(w.chars()) && !word(i + w.len()));
-        if let Some(w) = special {
-            out.push('#');
-            i += w.len();
-            continue;
-        }
-        out.push(c[i]);
-        i += 1;
-    }
-    out
 }
 
 /// `shard=K-of-N` → (K, N).
@@ -718,8 +656,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     // Per shard.
     let mut shards = Vec::new();
     let mut counted: Vec<Range<u64>> = Vec::new();
-    let mut failures_by_kind: BTreeMap<String, (u64, String)> = BTreeMap::new();
-    let mut total_failed = 0;
+    let mut by_kind = super::run::Failures::default();
     for (shard, f) in shard_keys.iter().zip(files) {
         let sd = shard_dir(*shard);
         let m = manifests.iter().find(|m| dir.join(&m.name) == manifest_path(dir, *shard));
@@ -780,9 +717,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
                         if range.as_ref().is_none_or(|r| r.contains(&id)) {
                             st.scenarios_failed += 1;
                         }
-                        total_failed += 1;
-                        let e = failures_by_kind.entry(failure_kind(&msg)).or_insert((0, msg));
-                        e.0 += 1;
+                        by_kind.add(&msg);
                     }
                 }
                 Err(e) => notes.push(format!("status column not read: {e}")),
@@ -966,15 +901,12 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         .filter_map(|s| s.command.clone())
         .chain(limit_status.as_ref().and_then(|l| l.command.clone()))
         .collect();
-    let mut kinds: Vec<FailureKind> =
-        failures_by_kind.into_iter().map(|(kind, (count, example))| FailureKind { kind, count, example }).collect();
-    kinds.sort_by(|a, b| b.count.cmp(&a.count).then_with(|| a.kind.cmp(&b.kind)));
-    let rest = kinds.split_off(kinds.len().min(MAX_KINDS));
+    let (lines, more_kinds, more_scenarios) = by_kind.summary(MAX_KINDS);
     let failures = Failures {
-        total: total_failed,
-        kinds,
-        more_kinds: rest.len() as u64,
-        more_scenarios: rest.iter().map(|k| k.count).sum(),
+        total: by_kind.total(),
+        kinds: lines.into_iter().map(|(count, kind)| FailureKind { kind, count }).collect(),
+        more_kinds: more_kinds as u64,
+        more_scenarios,
     };
     Ok(RunStatus {
         complete,
@@ -1133,15 +1065,11 @@ impl RunStatus {
             let kinds = f.kinds.len() as u64 + f.more_kinds;
             let _ = writeln!(
                 s,
-                "failed      {} scenario(s) of {kinds} kind(s) (`status` column; numbers shown as #):",
+                "failed      {} scenario(s) of {kinds} kind(s) (`status` column; a varying number as [least … largest]):",
                 f.total
             );
             for k in f.kinds.iter().take(SHOWN_KINDS) {
                 let _ = writeln!(s, "  {:>8} × {}", k.count, k.kind);
-                if k.example != k.kind {
-                    let ex: String = k.example.chars().take(160).collect();
-                    let _ = writeln!(s, "             e.g. {ex}");
-                }
             }
             let left: Vec<&FailureKind> = f.kinds.iter().skip(SHOWN_KINDS).collect();
             let (more_k, more_n) =
@@ -1185,21 +1113,35 @@ mod tests {
     use super::*;
 
     #[test]
-    fn kinds_strip_numbers_not_words() {
-        assert_eq!(
-            failure_kind("non-physical state at t = 0.412000 s: body pitch -21.3° over 20°"),
-            "non-physical state at t = # s: body pitch #° over #°"
-        );
-        assert_eq!(
-            failure_kind("bumped tire of axle 2 left did not land before t_end = 1e-2 s; increase solver.t_end"),
-            "bumped tire of axle # left did not land before t_end = # s; increase solver.t_end"
-        );
-        assert_eq!(
-            failure_kind("eigendecomposition failed for contact set 0b101: NaN"),
-            "eigendecomposition failed for contact set #: #"
-        );
-        assert_eq!(failure_kind("f1 of mode12 is inf"), "f1 of mode12 is #");
-        assert_eq!(failure_kind("x-3 and (-.5, +7)"), "x-# and (#, #)");
+    fn the_text_lists_the_largest_kinds_and_says_how_many_more() {
+        let kinds: Vec<FailureKind> = (0..10u64)
+            .map(|i| FailureKind { kind: format!("kind {}", (b'a' + i as u8) as char), count: 10 - i })
+            .collect();
+        let st = RunStatus {
+            complete: true,
+            run_complete: None,
+            dir: "d".into(),
+            sweep_file: None,
+            sweep_file_found: None,
+            sweep_hash: None,
+            sweep_file_changed: false,
+            shard_count: None,
+            scenarios_expected: None,
+            configurations: None,
+            scenarios_done: 0,
+            duplicate_scenarios: 0,
+            missing_scenarios: None,
+            shards: Vec::new(),
+            failures: Failures { total: 55 + 7, kinds, more_kinds: 2, more_scenarios: 7 },
+            commands: Vec::new(),
+            limits: None,
+            notes: Vec::new(),
+        };
+        let text = st.text();
+        assert!(text.contains("62 scenario(s) of 12 kind(s)"), "{text}");
+        assert!(text.contains("       3 × kind h") && !text.contains("kind i"), "{text}");
+        // Kinds i and j (2 + 1 scenarios) and the 2 kinds (7 scenarios) beyond the JSON list.
+        assert!(text.contains("… and 4 more kind(s) (10 scenarios"), "{text}");
     }
 
     #[test]
