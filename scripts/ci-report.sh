@@ -43,7 +43,7 @@ check() {
     target/release/bumpsweep run "$sweep" --out "$dir" --quiet >/dev/null
     target/release/bumpsweep limit "$sweep" --out "$dir" >/dev/null
     target/release/bumpsweep report "$dir" "${by[@]}"
-    timeout 120 "$browser" "${flags[@]}" --window-size=1300,2600 --screenshot="$dir/report.png" \
+    timeout 120 "$browser" "${flags[@]}" --window-size=1300,8000 --screenshot="$dir/report.png" \
         "file://$dir/report.html" 2>/dev/null
     timeout 120 "$browser" "${flags[@]}" --dump-dom "file://$dir/report.html" 2>/dev/null >"$dir/dom.html"
     python3 scripts/check_report.py "$dir/report.png" "$dir/dom.html" "$rows" "${space[@]}"
