@@ -9,6 +9,7 @@ use crate::summary::Summary;
 use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
+use parquet::arrow::arrow_writer::compute_leaves;
 use parquet::arrow::ArrowWriter;
 use parquet::basic::{Compression, Encoding, ZstdLevel};
 use parquet::file::metadata::KeyValue;
@@ -133,67 +134,114 @@ fn value_text(v: &toml::Value) -> String {
 
 /// The rows as one Arrow batch.
 pub fn batch(swept: &[(String, bool)], rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowError> {
-    let schema = Arc::new(schema(swept));
-    let mut cols: Vec<ArrayRef> = Vec::new();
-    let mut ids = UInt64Builder::with_capacity(rows.len());
-    let mut hashes = StringBuilder::new();
-    let mut status = StringBuilder::new();
+    let mut b = SummaryColumns::new(swept, rows.len());
     for r in rows {
-        ids.append_value(r.id);
-        hashes.append_value(format!("{:016x}", r.hash));
-        status.append_value(&r.status);
+        b.push(r);
     }
-    cols.push(Arc::new(ids.finish()));
-    cols.push(Arc::new(hashes.finish()));
-    cols.push(Arc::new(status.finish()));
-    for (j, (_, text)) in swept.iter().enumerate() {
-        if *text {
-            let mut b = StringBuilder::new();
-            for r in rows {
-                b.append_value(value_text(&r.params[j]));
-            }
-            cols.push(Arc::new(b.finish()));
-        } else {
-            let mut b = Float64Builder::with_capacity(rows.len());
-            for r in rows {
-                b.append_option(value_f64(&r.params[j]));
-            }
-            cols.push(Arc::new(b.finish()));
+    b.finish()
+}
+
+/// One column being filled.
+enum Builder {
+    F64(Float64Builder),
+    U32(UInt32Builder),
+    Str(StringBuilder),
+}
+
+impl Builder {
+    fn of(t: &DataType, rows: usize) -> Self {
+        match t {
+            DataType::Float64 => Builder::F64(Float64Builder::with_capacity(rows)),
+            DataType::UInt32 => Builder::U32(UInt32Builder::with_capacity(rows)),
+            _ => Builder::Str(StringBuilder::with_capacity(rows, 0)),
         }
     }
-    for (_, c) in result_columns() {
-        match c {
-            Col::F64(f) => {
-                let mut b = Float64Builder::with_capacity(rows.len());
-                for r in rows {
-                    b.append_option(r.summary.as_ref().and_then(|s| f(s).filter(|x| x.is_finite())));
-                }
-                cols.push(Arc::new(b.finish()));
+
+    fn finish(&mut self) -> ArrayRef {
+        match self {
+            Builder::F64(b) => Arc::new(b.finish()),
+            Builder::U32(b) => Arc::new(b.finish()),
+            Builder::Str(b) => Arc::new(b.finish()),
+        }
+    }
+}
+
+/// The columns of one summary part, filled a row at a time as scenarios are
+/// solved, so that a part never holds more than its Arrow arrays (about
+/// 470 bytes a row for 55 columns, against ~1.6 kB for a [`Row`] with its
+/// [`Summary`]). The arrays are exactly [`batch`]'s for the same rows.
+pub struct SummaryColumns {
+    schema: Arc<Schema>,
+    ids: UInt64Builder,
+    hashes: StringBuilder,
+    status: StringBuilder,
+    /// Swept parameters, in [`crate::sweep::Sweep::swept_columns`] order.
+    swept: Vec<Builder>,
+    /// The result columns, with their getters.
+    results: Vec<(Col, Builder)>,
+}
+
+impl SummaryColumns {
+    /// Empty columns for a part of about `rows` rows (the capacity reserved up front).
+    pub fn new(swept: &[(String, bool)], rows: usize) -> Self {
+        let schema = Arc::new(schema(swept));
+        SummaryColumns {
+            ids: UInt64Builder::with_capacity(rows),
+            hashes: StringBuilder::with_capacity(rows, 16 * rows),
+            status: StringBuilder::with_capacity(rows, 2 * rows),
+            swept: swept
+                .iter()
+                .map(|(_, text)| Builder::of(if *text { &DataType::Utf8 } else { &DataType::Float64 }, rows))
+                .collect(),
+            results: result_columns()
+                .into_iter()
+                .map(|(_, c)| {
+                    let t = match c {
+                        Col::F64(_) => DataType::Float64,
+                        Col::U32(_) | Col::U32N(_) => DataType::UInt32,
+                        Col::Str(_) => DataType::Utf8,
+                    };
+                    (c, Builder::of(&t, rows))
+                })
+                .collect(),
+            schema,
+        }
+    }
+
+    /// Appends one scenario's row.
+    pub fn push(&mut self, r: &Row) {
+        use std::fmt::Write;
+        self.ids.append_value(r.id);
+        let _ = write!(self.hashes, "{:016x}", r.hash);
+        self.hashes.append_value("");
+        self.status.append_value(&r.status);
+        for (b, v) in self.swept.iter_mut().zip(&r.params) {
+            match b {
+                Builder::Str(b) => b.append_value(value_text(v)),
+                Builder::F64(b) => b.append_option(value_f64(v)),
+                Builder::U32(_) => unreachable!("swept columns are text or Float64"),
             }
-            Col::U32(f) => {
-                let mut b = UInt32Builder::with_capacity(rows.len());
-                for r in rows {
-                    b.append_option(r.summary.as_ref().map(f));
-                }
-                cols.push(Arc::new(b.finish()));
-            }
-            Col::U32N(f) => {
-                let mut b = UInt32Builder::with_capacity(rows.len());
-                for r in rows {
-                    b.append_option(r.summary.as_ref().and_then(f));
-                }
-                cols.push(Arc::new(b.finish()));
-            }
-            Col::Str(f) => {
-                let mut b = StringBuilder::new();
-                for r in rows {
-                    b.append_option(r.summary.as_ref().map(f));
-                }
-                cols.push(Arc::new(b.finish()));
+        }
+        let s = r.summary.as_ref();
+        for (c, b) in &mut self.results {
+            match (c, b) {
+                (Col::F64(f), Builder::F64(b)) => b.append_option(s.and_then(|s| f(s).filter(|x| x.is_finite()))),
+                (Col::U32(f), Builder::U32(b)) => b.append_option(s.map(f)),
+                (Col::U32N(f), Builder::U32(b)) => b.append_option(s.and_then(f)),
+                (Col::Str(f), Builder::Str(b)) => b.append_option(s.map(f)),
+                _ => unreachable!("builders are made from the column kinds"),
             }
         }
     }
-    RecordBatch::try_new(schema, cols)
+
+    /// The rows appended so far as one Arrow batch; the columns start empty again.
+    pub fn finish(&mut self) -> Result<RecordBatch, arrow_schema::ArrowError> {
+        let mut cols: Vec<ArrayRef> =
+            vec![Arc::new(self.ids.finish()), Arc::new(self.hashes.finish()), Arc::new(self.status.finish())];
+        cols.extend(self.swept.iter_mut().map(Builder::finish));
+        cols.extend(self.results.iter_mut().map(|(_, b)| b.finish()));
+        RecordBatch::try_new(self.schema.clone(), cols)
+    }
 }
 
 /// Writer properties: zstd, dictionary off and BYTE_STREAM_SPLIT for the f64 columns.
@@ -212,12 +260,40 @@ pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> Write
 }
 
 /// Writes `batch` to `path` atomically: hidden temporary name, finish, fsync, rename.
+///
+/// The file is the one [`ArrowWriter`] writes for the batch (row groups of
+/// `props`' row count, the Arrow schema in the metadata, byte for byte), but
+/// its column chunks are encoded one at a time and each goes to the file as
+/// soon as it is complete: the writer holds one column's pages and one zstd
+/// context (~1 MB at level 3) instead of every column's (55 contexts, 52 MB,
+/// for a summary part).
 pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -> Result<()> {
     super::atomic::replace_with(path, |tmp| {
         let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };
         let f = std::fs::File::create(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
-        let mut w = ArrowWriter::try_new(f, batch.schema(), Some(props)).map_err(|e| out_err(&e))?;
-        w.write(batch).map_err(|e| out_err(&e))?;
+        let group_rows = props.max_row_group_row_count().unwrap_or(usize::MAX).max(1);
+        let schema = batch.schema();
+        let (mut w, columns) = ArrowWriter::try_new(f, schema.clone(), Some(props))
+            .and_then(|w| w.into_serialized_writer())
+            .map_err(|e| out_err(&e))?;
+        let mut start = 0;
+        while start < batch.num_rows() {
+            let rows = batch.slice(start, group_rows.min(batch.num_rows() - start));
+            let mut writers =
+                columns.create_column_writers(w.flushed_row_groups().len()).map_err(|e| out_err(&e))?.into_iter();
+            let mut group = w.next_row_group().map_err(|e| out_err(&e))?;
+            for (field, array) in schema.fields().iter().zip(rows.columns()) {
+                for leaf in compute_leaves(field, array).map_err(|e| out_err(&e))? {
+                    let mut c = writers.next().ok_or_else(|| out_err(&"fewer column writers than leaves"))?;
+                    c.write(&leaf)
+                        .and_then(|()| c.close())
+                        .and_then(|chunk| chunk.append_to_row_group(&mut group))
+                        .map_err(|e| out_err(&e))?;
+                }
+            }
+            group.close().map_err(|e| out_err(&e))?;
+            start += rows.num_rows();
+        }
         w.into_inner().map_err(|e| out_err(&e))?;
         // Float statistics every reader uses (see io::footer).
         super::footer::type_defined_float_order(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
@@ -294,37 +370,60 @@ pub fn girders_schema() -> Schema {
 
 /// The member rows of `rows` (scenarios that failed have none) as one Arrow batch.
 pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowError> {
-    use crate::summary::GirderRow;
-    let all: Vec<(u64, &GirderRow)> = rows
-        .iter()
-        .filter_map(|r| r.summary.as_ref().map(|s| (r.id, s)))
-        .flat_map(|(id, s)| s.girders.iter().map(move |g| (id, g)))
-        .collect();
-    let mut ids = UInt64Builder::with_capacity(all.len());
-    let mut girder = UInt32Builder::with_capacity(all.len());
-    for (id, g) in &all {
-        ids.append_value(*id);
-        girder.append_value(g.girder);
+    let mut b = GirderColumns::new(0);
+    for r in rows {
+        b.push(r);
     }
-    let mut cols: Vec<ArrayRef> = vec![Arc::new(ids.finish()), Arc::new(girder.finish())];
-    let getters: [fn(&GirderRow) -> Option<f64>; 10] = [
-        |g| Some(g.peak_moment_nm),
-        |g| Some(g.t_peak_moment_s),
-        |g| Some(g.min_moment_nm),
-        |g| Some(g.static_moment_nm),
-        |g| Some(g.daf),
-        |g| Some(g.peak_deflection_m),
-        |g| g.peak_strain,
-        |g| Some(g.peak_accel_m_s2),
-        |g| Some(g.eta_static),
-        |g| g.moment_utilisation,
-    ];
-    for f in getters {
-        let mut b = Float64Builder::with_capacity(all.len());
-        for (_, g) in &all {
-            b.append_option(f(g).filter(|x| x.is_finite()));
+    b.finish()
+}
+
+/// Each member's result columns of `DIR/girders/` after `scenario_id` and `girder`, in [`girders_schema`] order.
+const GIRDER_VALUES: [fn(&crate::summary::GirderRow) -> Option<f64>; 10] = [
+    |g| Some(g.peak_moment_nm),
+    |g| Some(g.t_peak_moment_s),
+    |g| Some(g.min_moment_nm),
+    |g| Some(g.static_moment_nm),
+    |g| Some(g.daf),
+    |g| Some(g.peak_deflection_m),
+    |g| g.peak_strain,
+    |g| Some(g.peak_accel_m_s2),
+    |g| Some(g.eta_static),
+    |g| g.moment_utilisation,
+];
+
+/// The columns of one `DIR/girders/` part, filled a scenario at a time
+/// (like [`SummaryColumns`]); the arrays are exactly [`girders_batch`]'s.
+pub struct GirderColumns {
+    ids: UInt64Builder,
+    girder: UInt32Builder,
+    values: Vec<Float64Builder>,
+}
+
+impl GirderColumns {
+    /// Empty columns with room for `rows` member rows.
+    pub fn new(rows: usize) -> Self {
+        GirderColumns {
+            ids: UInt64Builder::with_capacity(rows),
+            girder: UInt32Builder::with_capacity(rows),
+            values: GIRDER_VALUES.iter().map(|_| Float64Builder::with_capacity(rows)).collect(),
         }
-        cols.push(Arc::new(b.finish()));
     }
-    RecordBatch::try_new(Arc::new(girders_schema()), cols)
+
+    /// Appends the member rows of one scenario (none when it failed).
+    pub fn push(&mut self, r: &Row) {
+        for g in r.summary.iter().flat_map(|s| &s.girders) {
+            self.ids.append_value(r.id);
+            self.girder.append_value(g.girder);
+            for (b, f) in self.values.iter_mut().zip(GIRDER_VALUES) {
+                b.append_option(f(g).filter(|x| x.is_finite()));
+            }
+        }
+    }
+
+    /// The member rows appended so far as one Arrow batch; the columns start empty again.
+    pub fn finish(&mut self) -> Result<RecordBatch, arrow_schema::ArrowError> {
+        let mut cols: Vec<ArrayRef> = vec![Arc::new(self.ids.finish()), Arc::new(self.girder.finish())];
+        cols.extend(self.values.iter_mut().map(|b| Arc::new(b.finish()) as ArrayRef));
+        RecordBatch::try_new(Arc::new(girders_schema()), cols)
+    }
 }

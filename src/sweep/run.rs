@@ -22,11 +22,10 @@ use crate::scenario::Method;
 use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
 use crate::summary::Summary;
 use parquet::file::metadata::KeyValue;
-use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -606,6 +605,63 @@ pub fn hms(s: f64) -> String {
     format!("{}:{:02}:{:02}", s / 3600, s % 3600 / 60, s % 60)
 }
 
+/// One solved scenario: its summary row, and its history when asked for.
+type Solved = (Row, Option<(Model, crate::solver::History)>);
+
+/// Solved scenarios that may wait for the writer, as rows (about 1.6 kB
+/// each): enough for the workers to go on while a part is written.
+const BACKLOG_ROWS: u64 = 4096;
+
+/// The part being filled, in scenario-id order: its columns and where they go.
+struct OpenPart {
+    /// First scenario id.
+    start: u64,
+    /// One past the last scenario id appended.
+    end: u64,
+    /// Scenarios the part holds when complete.
+    capacity: usize,
+    summary: summary::SummaryColumns,
+    /// The members' rows (the space model), made on the first scenario that has some.
+    girders: Option<summary::GirderColumns>,
+    hists: Vec<(u64, (Model, crate::solver::History))>,
+}
+
+impl OpenPart {
+    fn new(start: u64, capacity: usize, swept: &[(String, bool)]) -> Self {
+        OpenPart {
+            start,
+            end: start,
+            capacity,
+            summary: summary::SummaryColumns::new(swept, capacity),
+            girders: None,
+            hists: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, row: Row, h: Option<(Model, crate::solver::History)>, space: bool) {
+        self.summary.push(&row);
+        if space {
+            let members = row.summary.as_ref().map_or(0, |s| s.girders.len());
+            self.girders.get_or_insert_with(|| summary::GirderColumns::new(self.capacity * members)).push(&row);
+        }
+        if let Some(h) = h {
+            self.hists.push((row.id, h));
+        }
+    }
+}
+
+/// Tells the other workers to stop when a worker panics, so that the panic
+/// reaches the caller without the rest of the sweep being solved first.
+struct AbortOnPanic<'a>(&'a AtomicBool);
+
+impl Drop for AbortOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
+}
+
 /// Runs (this shard of) the sweep into `opts.out`.
 pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     let t0 = Instant::now();
@@ -697,87 +753,109 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
     let swept = sweep.swept_columns();
     let kv: Vec<KeyValue> = provenance(sweep, opts, &ch).into_iter().map(|(k, v)| KeyValue::new(k, v)).collect();
     let schema = summary::schema(&swept);
-    for part in &pending {
-        if stop_requested() {
-            report.interrupted = true;
-            break;
+    // Every pending part's units, in id order. The workers take them in that
+    // order, and each solved unit's rows go at once into its part's Arrow
+    // columns: a part in memory is its columns, never its rows.
+    let units: Vec<(usize, u64, std::ops::Range<u64>)> = pending
+        .iter()
+        .enumerate()
+        .flat_map(|(p, part)| units_of(sweep, part).into_iter().map(move |(g, js)| (p, g, js)))
+        .collect();
+    let gl = sweep.group_len();
+    let backlog = ((BACKLOG_ROWS / UNIT_HEIGHTS.min(gl).max(1)) as usize).max(2 * pool.current_num_threads());
+    let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Vec<Solved>)>(backlog);
+    let next = AtomicUsize::new(0);
+    let abort = AtomicBool::new(false);
+    let write_part = |part: OpenPart, report: &mut RunReport| -> Result<()> {
+        let range = part.start..part.end;
+        let name = part_name(&range);
+        if opts.histories {
+            crate::io::history::write_long(&hist_dir.join(&name), &part.hists, &kv)?;
         }
-        let units = units_of(sweep, part);
-        let done = progress.done.clone();
-        // A unit not started when a stop arrives is skipped (None); the
-        // solved ones are written below as complete parts of their own.
-        let results: Vec<Option<Vec<_>>> = pool.install(|| {
-            units
-                .par_iter()
-                .map(|(g, js)| {
-                    if stop_requested() {
-                        return None;
-                    }
+        // Written before the summary part: a summary part on disk means its members are too.
+        if space {
+            let gb = part
+                .girders
+                .unwrap_or_else(|| summary::GirderColumns::new(0))
+                .finish()
+                .map_err(|e| Error::Output { path: gird_dir.clone(), message: e.to_string() })?;
+            summary::write_atomic(
+                &gird_dir.join(&name),
+                &gb,
+                summary::properties(&summary::girders_schema(), PART_ROWS as usize, kv.clone()),
+            )?;
+        }
+        let mut columns = part.summary;
+        let batch = columns.finish().map_err(|e| Error::Output { path: sum_dir.clone(), message: e.to_string() })?;
+        summary::write_atomic(
+            &sum_dir.join(&name),
+            &batch,
+            summary::properties(&schema, PART_ROWS as usize, kv.clone()),
+        )?;
+        report.solved += (range.end - range.start) as u64;
+        report.parts_written += 1;
+        Ok(())
+    };
+    let mut taken_in_order = 0;
+    let written = std::thread::scope(|s| {
+        let (units, next, abort, done) = (&units, &next, &abort, &progress.done);
+        s.spawn(move || {
+            pool.broadcast(|_| {
+                let _guard = AbortOnPanic(abort);
+                let tx = tx.clone();
+                // A unit not taken when a stop arrives is left for --resume;
+                // every unit taken is solved and sent, so the solved units are
+                // always the first ones, with no gap.
+                while !stop_requested() && !abort.load(Ordering::Relaxed) {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((_, g, js)) = units.get(i) else { break };
                     let r = solve_group(sweep, *g, js.clone(), opts.histories, opts.no_reuse);
                     done.fetch_add(r.len() as u64, Ordering::Relaxed);
-                    Some(r)
-                })
-                .collect()
-        });
-        // Maximal runs of solved units, in id order.
-        let mut runs: Vec<(std::ops::Range<u64>, Vec<_>)> = Vec::new();
-        let gl = sweep.group_len();
-        let mut last_solved = false;
-        for ((g, js), r) in units.iter().zip(results) {
-            match r {
-                None => {
-                    report.interrupted = true;
-                    last_solved = false;
-                }
-                Some(rows) => {
-                    let range = g * gl + js.start..g * gl + js.end;
-                    match runs.last_mut() {
-                        Some((rr, v)) if last_solved => {
-                            rr.end = range.end;
-                            v.extend(rows);
-                        }
-                        _ => runs.push((range, rows)),
+                    if tx.send((i, r)).is_err() {
+                        break;
                     }
-                    last_solved = true;
+                }
+            });
+        });
+        // Solved units in id order into their parts; a part is written once
+        // its last unit is in, and at a stop the part in progress is written
+        // with the units solved so far (a complete part of its own).
+        let res = (|| -> Result<()> {
+            let rx = rx;
+            let mut waiting = BTreeMap::new();
+            let mut open: Option<OpenPart> = None;
+            for (i, rows) in rx.iter() {
+                waiting.insert(i, rows);
+                while let Some(rows) = waiting.remove(&taken_in_order) {
+                    let (p, g, js) = &units[taken_in_order];
+                    let part = open.get_or_insert_with(|| {
+                        OpenPart::new(g * gl + js.start, (pending[*p].end - g * gl - js.start) as usize, &swept)
+                    });
+                    for (row, h) in rows {
+                        if row.status != "ok" {
+                            *report.failures.entry(row.status.clone()).or_insert(0) += 1;
+                        }
+                        part.push(row, h, space);
+                    }
+                    part.end = g * gl + js.end;
+                    taken_in_order += 1;
+                    if units.get(taken_in_order).is_none_or(|u| u.0 != *p) {
+                        write_part(open.take().expect("a part is open"), &mut report)?;
+                    }
                 }
             }
-        }
-        for (range, results) in runs {
-            let mut rows = Vec::with_capacity(results.len());
-            let mut hists = Vec::new();
-            for (row, h) in results {
-                if row.status != "ok" {
-                    *report.failures.entry(row.status.clone()).or_insert(0) += 1;
-                }
-                if let Some(h) = h {
-                    hists.push((row.id, h));
-                }
-                rows.push(row);
+            if let Some(part) = open.take() {
+                write_part(part, &mut report)?;
             }
-            let batch = summary::batch(&swept, &rows)
-                .map_err(|e| Error::Output { path: sum_dir.clone(), message: e.to_string() })?;
-            let name = part_name(&range);
-            if opts.histories {
-                crate::io::history::write_long(&hist_dir.join(&name), &hists, &kv)?;
-            }
-            // Written before the summary part: a summary part on disk means its members are too.
-            if space {
-                let gb = summary::girders_batch(&rows)
-                    .map_err(|e| Error::Output { path: gird_dir.clone(), message: e.to_string() })?;
-                summary::write_atomic(
-                    &gird_dir.join(&name),
-                    &gb,
-                    summary::properties(&summary::girders_schema(), PART_ROWS as usize, kv.clone()),
-                )?;
-            }
-            summary::write_atomic(
-                &sum_dir.join(&name),
-                &batch,
-                summary::properties(&schema, PART_ROWS as usize, kv.clone()),
-            )?;
-            report.solved += rows.len() as u64;
-            report.parts_written += 1;
-        }
+            Ok(())
+        })();
+        // On an error the workers stop after their unit (the receiver is gone too).
+        abort.store(res.is_err(), Ordering::Relaxed);
+        res
+    });
+    written?;
+    if taken_in_order < units.len() {
+        report.interrupted = true;
     }
     progress.finish();
     report.seconds = t0.elapsed().as_secs_f64();
