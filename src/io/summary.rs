@@ -168,8 +168,9 @@ impl Builder {
 
 /// The columns of one summary part, filled a row at a time as scenarios are
 /// solved, so that a part never holds more than its Arrow arrays (about
-/// 470 bytes a row for 55 columns, against ~1.6 kB for a [`Row`] with its
-/// [`Summary`]). The arrays are exactly [`batch`]'s for the same rows.
+/// 450 bytes a scenario for the 55 columns of `sweeps/overnight-1m.toml`,
+/// against ~1 kB for a [`Row`] with its [`Summary`] and swept values). The
+/// arrays are exactly [`batch`]'s for the same rows.
 pub struct SummaryColumns {
     schema: Arc<Schema>,
     ids: UInt64Builder,

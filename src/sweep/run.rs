@@ -13,6 +13,11 @@
 //! On SIGTERM/SIGINT ([`request_stop`]) the runner takes no new work,
 //! writes what it solved as complete parts, marks the manifest
 //! `interrupted` and returns: `--resume` finishes the job.
+//!
+//! The workers take the work units in id order, and the main thread puts
+//! each solved unit's rows straight into its part's Arrow columns, so a
+//! part in memory is its columns (~450 bytes a scenario), never its rows
+//! (docs/performance.md, "Memory").
 
 use super::Sweep;
 use crate::error::{Error, InputError, Result};
@@ -792,7 +797,7 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             &batch,
             summary::properties(&schema, PART_ROWS as usize, kv.clone()),
         )?;
-        report.solved += (range.end - range.start) as u64;
+        report.solved += range.end - range.start;
         report.parts_written += 1;
         Ok(())
     };
@@ -850,7 +855,9 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
             Ok(())
         })();
         // On an error the workers stop after their unit (the receiver is gone too).
-        abort.store(res.is_err(), Ordering::Relaxed);
+        if res.is_err() {
+            abort.store(true, Ordering::Relaxed);
+        }
         res
     });
     written?;
