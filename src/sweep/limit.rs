@@ -138,8 +138,8 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     };
     // The dead load counts unless the user says otherwise: comparing the
     // vehicle's part alone with the design moment is the unconservative
-    // reading (the T-beam's curb limit is 17.9 cm on the vehicle basis and
-    // 7.1 cm with the girder's self-weight). The basis means nothing for
+    // reading (sweeps/tbeam-height.toml: 25.5 cm on the vehicle basis and
+    // 8.8 cm with the girder's self-weight). The basis means nothing for
     // deflection and lift-off, which stay on the vehicle's response.
     let moment_basis = match t.get("moment_basis") {
         None if matches!(criterion, Criterion::Moment | Criterion::Strain) => MomentBasis::Total,
