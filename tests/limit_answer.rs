@@ -24,12 +24,8 @@ fn limits(dir: &Path) -> RecordBatch {
     let f = std::fs::File::open(dir.join("limits.parquet")).unwrap();
     let batches: Vec<RecordBatch> =
         ParquetRecordBatchReaderBuilder::try_new(f).unwrap().build().unwrap().map(|b| b.unwrap()).collect();
-    arrow_select_concat(&batches)
-}
-
-fn arrow_select_concat(b: &[RecordBatch]) -> RecordBatch {
-    assert_eq!(b.len(), 1, "one batch");
-    b[0].clone()
+    assert_eq!(batches.len(), 1, "one batch");
+    batches.into_iter().next().unwrap()
 }
 
 fn f64s(b: &RecordBatch, c: &str) -> Vec<Option<f64>> {

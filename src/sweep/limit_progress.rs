@@ -188,40 +188,17 @@ fn holds(path: &Path, header: &Header) -> bool {
 /// An exclusive OS lock (flock) on `DIR/.lock.limit`, held while the file
 /// lives; a crashed holder's lock dies with it.
 fn lock(out: &Path, file: &str) -> Result<std::fs::File> {
-    let path = out.join(LOCK);
-    let mut f = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .read(true)
-        .write(true)
-        .open(&path)
-        .map_err(io_err(&path))?;
-    #[cfg(unix)]
-    {
-        use std::io::{Read, Seek};
-        use std::os::unix::io::AsRawFd;
-        // SAFETY: flock on a descriptor this function owns; no memory is shared.
-        let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
-        if rc != 0 {
-            let mut holder = String::new();
-            let _ = f.read_to_string(&mut holder);
-            return Err(InputError::new(
-                file,
-                "--out",
-                format!(
-                    "another bumpsweep limit process{} is writing into {}: one at a time (wait for it, or use \
-                     another --out)",
-                    if holder.trim().is_empty() { String::new() } else { format!(" (pid {})", holder.trim()) },
-                    out.display()
-                ),
-            )
-            .into());
-        }
-        let _ = f.set_len(0);
-        let _ = f.rewind();
-        let _ = write!(f, "{}", std::process::id());
-    }
-    Ok(f)
+    super::run::lock_writer(&out.join(LOCK), |pid| {
+        InputError::new(
+            file,
+            "--out",
+            format!(
+                "another bumpsweep limit process{pid} is writing into {}: one at a time (wait for it, or use \
+                 another --out)",
+                out.display()
+            ),
+        )
+    })
 }
 
 /// Removes `path` if it exists.

@@ -1027,14 +1027,28 @@ pub fn run(sweep: &Sweep, opts: &RunOptions) -> Result<RunReport> {
 /// the returned file lives: a second writer of the same shard is refused,
 /// and a crashed holder's lock dies with it, so `--resume` is never blocked.
 fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::fs::File> {
-    let path = lock_path(out, shard);
-    let mut f = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .read(true)
-        .write(true)
-        .open(&path)
-        .map_err(io(&path))?;
+    let what = shard.map_or("this sweep".to_string(), |(k, n)| format!("shard {k}/{n}"));
+    lock_writer(&lock_path(out, shard), |pid| {
+        InputError::new(
+            file,
+            "--out",
+            format!(
+                "another bumpsweep process{pid} is writing {what} into {}: one writer per shard (wait for it, or use \
+                 another shard or --out)",
+                out.display()
+            ),
+        )
+    })
+}
+
+/// Takes an exclusive, non-blocking OS lock (flock) on the lock file `path`
+/// and writes this process's id into it; held while the returned file
+/// lives, and released by the OS when a holder dies. When another process
+/// holds it, `refused(" (pid N)")` is the error (the holder's pid as it
+/// wrote it, or "" when unknown).
+pub(crate) fn lock_writer(path: &Path, refused: impl FnOnce(String) -> InputError) -> Result<std::fs::File> {
+    let mut f =
+        std::fs::OpenOptions::new().create(true).truncate(false).read(true).write(true).open(path).map_err(io(path))?;
     #[cfg(unix)]
     {
         use std::io::{Read, Seek, Write};
@@ -1044,18 +1058,8 @@ fn lock_shard(out: &Path, shard: Option<(u64, u64)>, file: &str) -> Result<std::
         if rc != 0 {
             let mut holder = String::new();
             let _ = f.read_to_string(&mut holder);
-            return Err(InputError::new(
-                file,
-                "--out",
-                format!(
-                    "another bumpsweep process{} is writing {} into {}: one writer per shard (wait for it, or use \
-                     another shard or --out)",
-                    if holder.trim().is_empty() { String::new() } else { format!(" (pid {})", holder.trim()) },
-                    shard.map_or("this sweep".to_string(), |(k, n)| format!("shard {k}/{n}")),
-                    out.display()
-                ),
-            )
-            .into());
+            let pid = if holder.trim().is_empty() { String::new() } else { format!(" (pid {})", holder.trim()) };
+            return Err(refused(pid).into());
         }
         let _ = f.set_len(0);
         let _ = f.rewind();
