@@ -82,11 +82,57 @@ fn files(dir: &Path) -> Vec<PathBuf> {
     out
 }
 
+/// A text column, each distinct value kept once (a million rows of "ok" cost 4 bytes each).
+#[derive(Default)]
+struct Text {
+    words: Vec<String>,
+    index: HashMap<String, u32>,
+    rows: Vec<u32>,
+}
+
+impl Text {
+    fn push(&mut self, s: &str) {
+        let n = self.words.len() as u32;
+        let code = *self.index.entry(s.to_string()).or_insert_with(|| {
+            self.words.push(s.to_string());
+            n
+        });
+        self.rows.push(code);
+    }
+
+    /// Pads with empty values (null) to `n` rows.
+    fn resize(&mut self, n: usize) {
+        while self.rows.len() < n {
+            self.push("");
+        }
+    }
+
+    fn get(&self, i: usize) -> &str {
+        &self.words[self.rows[i] as usize]
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &str> {
+        self.rows.iter().map(|c| self.words[*c as usize].as_str())
+    }
+
+    /// The distinct non-empty values, sorted.
+    fn distinct(&self) -> Vec<&str> {
+        let mut used = vec![false; self.words.len()];
+        for c in &self.rows {
+            used[*c as usize] = true;
+        }
+        let mut d: Vec<&str> =
+            self.words.iter().zip(used).filter(|(w, u)| *u && !w.is_empty()).map(|(w, _)| w.as_str()).collect();
+        d.sort();
+        d
+    }
+}
+
 /// Columns of a Parquet file set: numbers as f64 (NaN for null or text), text as strings.
 #[derive(Default)]
 struct Cols {
     num: BTreeMap<String, Vec<f64>>,
-    text: BTreeMap<String, Vec<String>>,
+    text: BTreeMap<String, Text>,
     rows: usize,
 }
 
@@ -98,7 +144,7 @@ impl Cols {
 
     /// Text `k` at row `i`; empty when absent.
     fn s(&self, k: &str, i: usize) -> &str {
-        self.text.get(k).map_or("", |v| v[i].as_str())
+        self.text.get(k).map_or("", |v| v.get(i))
     }
 
     fn has(&self, k: &str) -> bool {
@@ -107,7 +153,11 @@ impl Cols {
 
     /// Value of swept column `k` at row `i` as shown (numbers shortest, text as is).
     fn value(&self, k: &str, i: usize) -> String {
-        self.num.get(k).map(|v| fmt(v[i])).or_else(|| self.text.get(k).map(|v| v[i].clone())).unwrap_or_default()
+        self.num
+            .get(k)
+            .map(|v| fmt(v[i]))
+            .or_else(|| self.text.get(k).map(|v| v.get(i).to_string()))
+            .unwrap_or_default()
     }
 
     /// The same value, exactly (a configuration's key).
@@ -115,13 +165,21 @@ impl Cols {
         self.num
             .get(k)
             .map(|v| format!("{}", v[i]))
-            .or_else(|| self.text.get(k).map(|v| v[i].clone()))
+            .or_else(|| self.text.get(k).map(|v| v.get(i).to_string()))
             .unwrap_or_default()
     }
 }
 
 fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
     let mut c = Cols::default();
+    // Every column is allocated once at its final length (the files' footers give it): no doubling.
+    let total: usize = paths
+        .iter()
+        .filter_map(|p| {
+            let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(p).ok()?).ok()?;
+            Some(b.metadata().file_metadata().num_rows() as usize)
+        })
+        .sum();
     for p in paths {
         let bad = |m: String| Error::Output { path: p.clone(), message: m };
         let f = std::fs::File::open(p).map_err(|e| Error::Io { path: p.clone(), source: e })?;
@@ -134,11 +192,16 @@ fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
             for (i, field) in batch.schema().fields().iter().enumerate() {
                 let a = batch.column(i);
                 if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
-                    let v = c.text.entry(field.name().clone()).or_default();
-                    v.resize(c.rows, String::new());
-                    v.extend((0..x.len()).map(|j| if x.is_valid(j) { x.value(j).to_string() } else { String::new() }));
+                    let v = c
+                        .text
+                        .entry(field.name().clone())
+                        .or_insert_with(|| Text { rows: Vec::with_capacity(total), ..Default::default() });
+                    v.resize(c.rows);
+                    for j in 0..x.len() {
+                        v.push(if x.is_valid(j) { x.value(j) } else { "" });
+                    }
                 } else {
-                    let v = c.num.entry(field.name().clone()).or_default();
+                    let v = c.num.entry(field.name().clone()).or_insert_with(|| Vec::with_capacity(total));
                     v.resize(c.rows, f64::NAN);
                     v.extend(plot::num_column(a.as_ref()).unwrap_or_else(|| vec![f64::NAN; a.len()]));
                 }
@@ -150,7 +213,7 @@ fn read(paths: &[PathBuf], want: &dyn Fn(&str) -> bool) -> Result<Cols> {
             v.resize(c.rows, f64::NAN);
         }
         for v in c.text.values_mut() {
-            v.resize(c.rows, String::new());
+            v.resize(c.rows);
         }
     }
     Ok(c)
@@ -663,7 +726,7 @@ impl Run {
         let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
             input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
         });
-        let first = |k: &str| lim.text.get(k).and_then(|v| v.first().cloned());
+        let first = |k: &str| lim.text.get(k).filter(|v| !v.rows.is_empty()).map(|v| v.get(0).to_string());
         let basis = first("moment_basis")
             .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
             .unwrap_or_else(|| "total".to_string());
@@ -1173,9 +1236,7 @@ fn provenance(run: &Run, h: &mut String) {
     }
     // The solver options: the summary's own words, else the manifest's record of them as the input spells them.
     let distinct_text = |k: &str| -> Option<String> {
-        let mut d: Vec<String> = sum.text.get(k)?.iter().filter(|s| !s.is_empty()).cloned().collect();
-        d.sort();
-        d.dedup();
+        let d = sum.text.get(k)?.distinct();
         (!d.is_empty()).then(|| d.join(", "))
     };
     // Without a manifest (a `limit` directory), the sweep file's own options.
@@ -1245,10 +1306,7 @@ fn provenance(run: &Run, h: &mut String) {
         prov.push(("limit.girder".into(), what));
     }
     // The gauged girders whose signal the useful height needs (`[limit] gauges`).
-    let mut gauges: Vec<&str> = lim.text.get("gauges").map_or(Vec::new(), |v| v.iter().map(|s| s.as_str()).collect());
-    gauges.sort();
-    gauges.dedup();
-    gauges.retain(|g| !g.is_empty());
+    let gauges: Vec<&str> = lim.text.get("gauges").map_or(Vec::new(), |v| v.distinct());
     match gauges.len() {
         0 => {}
         1 => prov.push(("limit.gauges".into(), format!("[{}]", gauges[0].replace(',', ", ")))),
@@ -1302,12 +1360,7 @@ fn provenance(run: &Run, h: &mut String) {
                     n => format!("{n} values, {} … {}", fmt(d[0]), fmt(d[n - 1])),
                 }
             }
-            None => {
-                let mut d: Vec<String> = c.text.get(a).cloned().unwrap_or_default();
-                d.sort();
-                d.dedup();
-                d.join(", ")
-            }
+            None => c.text.get(a).map_or(Vec::new(), |v| v.distinct()).join(", "),
         };
         prov.push((format!("swept: {a}"), shown));
     }
@@ -1317,7 +1370,7 @@ fn provenance(run: &Run, h: &mut String) {
     }
     // By kind, as `run` prints them: the five largest and what is left out.
     let mut fails = crate::sweep::run::Failures::default();
-    for s in sum.text.get("status").into_iter().flatten().filter(|s| *s != "ok") {
+    for s in sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok") {
         fails.add(s);
     }
     let (kinds, more, in_more) = fails.summary(5);
