@@ -244,8 +244,8 @@ pub struct Figure {
     pub legend: bool,
     /// The x range; `None`: the data's.
     pub x_range: Option<(f64, f64)>,
-    /// A logarithmic y axis (values ≤ 0 are left out; with levels, the axis
-    /// starts at a fifth of the lowest one).
+    /// A logarithmic y axis (values ≤ 0 are left out; it spans at most three
+    /// decades below the largest value, or starts at a fifth of the lowest level).
     pub log_y: bool,
 }
 
@@ -284,7 +284,7 @@ impl Figure {
             .flat_map(|s| s.points.iter().map(|p| p.1))
             .filter(|v| positive(*v))
             .fold(f64::INFINITY, f64::min)
-            .max(1e-6 * top);
+            .max(1e-3 * top);
         let low_level = self.levels.iter().map(|l| l.y).filter(|v| positive(*v)).fold(f64::INFINITY, f64::min);
         let floor = if low_level.is_finite() { low_data.max(low_level / 5.0) } else { low_data };
         let mut g = self.clone();

@@ -1480,7 +1480,10 @@ fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
             fmt(run.signal_column().1 * s.value()),
             s.margin
         ),
-        None => "No sensor threshold (`[limit] min_signal`) is known for this directory: no threshold lines.".into(),
+        None => {
+            "No sensor threshold (<code>[limit] min_signal</code>) is known for this directory: no threshold lines."
+                .into()
+        }
     };
     let _ = write!(
         page.html,
