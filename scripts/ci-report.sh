@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `bumpsweep report` checked in a real browser: installs Debian's headless
 # Chromium, renders two reports and checks each screenshot is not blank
-# (pixels) and that the DOM holds what the page promises
+# (pixels, over the first 4200 px: the table and the first figures) and that the DOM holds what the page promises
 # (scripts/check_report.py): the height-selection table with one row per
 # configuration, every figure drawn, the signal figure with its threshold
 # lines, the recommended/useful/lift-off/limit markers on the curves, the
@@ -43,7 +43,7 @@ check() {
     target/release/bumpsweep run "$sweep" --out "$dir" --quiet >/dev/null
     target/release/bumpsweep limit "$sweep" --out "$dir" >/dev/null
     target/release/bumpsweep report "$dir" "${by[@]}"
-    timeout 120 "$browser" "${flags[@]}" --window-size=1300,2600 --screenshot="$dir/report.png" \
+    timeout 120 "$browser" "${flags[@]}" --window-size=1300,4200 --screenshot="$dir/report.png" \
         "file://$dir/report.html" 2>/dev/null
     timeout 120 "$browser" "${flags[@]}" --dump-dom "file://$dir/report.html" 2>/dev/null >"$dir/dom.html"
     python3 scripts/check_report.py "$dir/report.png" "$dir/dom.html" "$rows" "${space[@]}"
