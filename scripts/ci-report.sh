@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # `bumpsweep report` checked in a real browser: installs Debian's headless
 # Chromium, renders two reports and checks each screenshot is not blank
-# (pixels, over the first 4200 px: the table and the first figures) and that the DOM holds what the page promises
-# (scripts/check_report.py): the height-selection table with one row per
-# configuration, every figure drawn, the signal figure with its threshold
-# lines, the recommended/useful/lift-off/limit markers on the curves, the
-# provenance in the input's words (no Rust debug names) and, on a
-# space-model run, the per-girder section. Run by .ci/run.
+# (pixels, over its first 4200 px: the table and the first figures) and that
+# the DOM holds what the page promises (scripts/check_report.py): the
+# height-selection table with one row per configuration, every figure drawn,
+# the signal figure with its threshold lines, the recommended/useful/
+# lift-off/limit markers on the curves, the provenance in the input's words
+# (no Rust debug names) and, on a space-model run, the per-girder section.
+# Run by .ci/run.
 #   1. the limit study (48 configurations of the η model), panels by span;
 #   2. the T-beam deck across its width (15 configurations of the space model).
 set -euo pipefail
