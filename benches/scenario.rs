@@ -61,7 +61,9 @@ fn scenario(c: &mut Criterion) {
         let mut cache = bumpsweep::solver::exact::SystemCache::default();
         let opts = bumpsweep::solver::exact::ExactOptions::default();
         g.bench_with_input(BenchmarkId::new("solve_cached_systems", modes), &m, |b, m| {
-            b.iter(|| bumpsweep::solver::exact::solve_with(black_box(m), 5.0, &opts, &mut cache).unwrap())
+            b.iter(|| {
+                bumpsweep::solver::exact::solve_with(black_box(m), sc.bump.height, 5.0, &opts, &mut cache).unwrap()
+            })
         });
     }
     g.finish();
@@ -86,7 +88,7 @@ fn space(c: &mut Criterion) {
     let mut cache = bumpsweep::solver::exact::SystemCache::default();
     let opts = bumpsweep::solver::exact::ExactOptions::default();
     g.bench_function("solve_cached_systems", |b| {
-        b.iter(|| bumpsweep::solver::exact::solve_with(black_box(&m), 5.0, &opts, &mut cache).unwrap())
+        b.iter(|| bumpsweep::solver::exact::solve_with(black_box(&m), sc.bump.height, 5.0, &opts, &mut cache).unwrap())
     });
     g.finish();
 }

@@ -8,10 +8,8 @@ fn main() {
         sc.bridge.modes = n;
         let m = bumpsweep::Model::new(&sc);
         let t = std::time::Instant::now();
-        let r = solve(&m, 5.0, &ExactOptions::default()).unwrap();
-        let mut h0 = m.clone();
-        h0.height = 0.0;
-        let z = solve(&h0, 1.0, &ExactOptions::default()).unwrap();
+        let r = solve(&m, sc.bump.height, 5.0, &ExactOptions::default()).unwrap();
+        let z = solve(&m, 0.0, 1.0, &ExactOptions::default()).unwrap();
         println!(
             "N={n}: peak {:.6} kN·m at {:.6} s, td {:.12} s, f1c {:.6} Hz; h=0: peak/static - 1 = {:.1e}  ({:.1} ms)",
             r.peak_moment.value / 1e3,

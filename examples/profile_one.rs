@@ -10,13 +10,13 @@ fn main() {
         let opts = ExactOptions { grid, ..Default::default() };
         let t = std::time::Instant::now();
         for _ in 0..n {
-            std::hint::black_box(solve(&m, sc.solver.t_end, &opts).unwrap());
+            std::hint::black_box(solve(&m, sc.bump.height, sc.solver.t_end, &opts).unwrap());
         }
         let fresh = t.elapsed().as_secs_f64() / n as f64 * 1e6;
         let mut cache = SystemCache::default();
         let t = std::time::Instant::now();
         for _ in 0..n {
-            std::hint::black_box(solve_with(&m, sc.solver.t_end, &opts, &mut cache).unwrap());
+            std::hint::black_box(solve_with(&m, sc.bump.height, sc.solver.t_end, &opts, &mut cache).unwrap());
         }
         let reused = t.elapsed().as_secs_f64() / n as f64 * 1e6;
         eprintln!("grid {grid:?}: {fresh:.1} us fresh, {reused:.1} us with reused systems");

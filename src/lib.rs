@@ -51,26 +51,12 @@ pub use scenario::Scenario;
 pub use solver::Response;
 pub use summary::Summary;
 
-/// Assembles and solves one scenario read from `file`; an RK4 step beyond the
-/// stability limit is reported as an input error on `solver.dt`.
+/// Assembles and solves one scenario read from `file` (named in errors) at
+/// its own `bump.height`, with the integrator it asks for
+/// ([`solver::Prepared`]); an RK4 step beyond the stability limit is
+/// reported as an input error on `solver.dt`.
 pub fn run_scenario(sc: &Scenario, file: &str, history: bool) -> Result<(Model, Response)> {
-    let model = Model::new(sc);
-    if sc.solver.method == scenario::Method::Rk4 {
-        let max = solver::rk4::max_stable_step(&model)?;
-        if sc.solver.dt >= max {
-            return Err(InputError::new(
-                file,
-                "solver.dt",
-                format!(
-                    "{} s is too large for RK4 stability: the stiffest mode of this model needs dt < {:.3e} s; use dt = {:e} s",
-                    sc.solver.dt,
-                    max,
-                    solver::rk4::suggested_step(max)
-                ),
-            )
-            .into());
-        }
-    }
-    let response = solver::simulate(sc, &model, history)?;
-    Ok((model, response))
+    let mut prepared = solver::Prepared::new(sc, file)?;
+    let response = prepared.solve(sc.bump.height, history)?;
+    Ok((prepared.into_model(), response))
 }

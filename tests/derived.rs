@@ -36,7 +36,8 @@ fn check(model: &Model, label: &str) {
         }
         assert!(worst <= 1e-13, "{label}, tire {k} up: eigenvalues differ by {worst:.1e} of the largest");
         // The response from the Stage I state with an arbitrary velocity.
-        let u0 = model.static_solution(model.all_contact(), true).unwrap();
+        // Any static state serves: the Stage I one under a 10 cm obstacle.
+        let u0 = model.static_solution(model.all_contact(), 0.10).unwrap();
         let v0: Vec<f64> = (0..model.ndof).map(|i| 0.05 * ((i * 7 % 5) as f64 - 2.0)).collect();
         let (mut s1, mut s2) = (Default::default(), Default::default());
         from.start(&u0, &v0, &mut s1);

@@ -170,7 +170,7 @@ fn both_eigen_paths_give_the_same_closed_form() {
                 assert!((a - b).abs() <= 1e-9 * b.abs().max(1.0));
             }
             // Same response from the Stage I state at a few times.
-            let u0 = m.static_solution(m.all_contact(), true).unwrap();
+            let u0 = m.static_solution(m.all_contact(), sc.bump.height).unwrap();
             let v0 = vec![0.1; m.ndof];
             let (mut s1, mut s2) = (Default::default(), Default::default());
             fast.start(&u0, &v0, &mut s1);

@@ -92,9 +92,9 @@ fn scan_grid_changes_nothing_but_speed() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
     let sc = common::scenario(common::TBEAM, &[]);
     let m = bumpsweep::Model::new(&sc);
-    let base = solve(&m, 5.0, &ExactOptions { grid: Some(1e-3), ..Default::default() }).unwrap();
+    let base = solve(&m, sc.bump.height, 5.0, &ExactOptions { grid: Some(1e-3), ..Default::default() }).unwrap();
     for g in [3e-3, 1e-2, 3e-2] {
-        let r = solve(&m, 5.0, &ExactOptions { grid: Some(g), ..Default::default() }).unwrap();
+        let r = solve(&m, sc.bump.height, 5.0, &ExactOptions { grid: Some(g), ..Default::default() }).unwrap();
         for (a, b) in [
             (r.peak_moment.value, base.peak_moment.value),
             (r.min_moment.value, base.min_moment.value),
@@ -114,9 +114,10 @@ fn early_stop_changes_nothing() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
     for (base, o) in [(common::TBEAM, vec![]), (common::TRUCK3, vec![]), (common::TBEAM, vec![("bump.height", "0.08")])]
     {
-        let m = bumpsweep::Model::new(&common::scenario(base, &o));
-        let stop = solve(&m, 5.0, &ExactOptions::default()).unwrap();
-        let full = solve(&m, 5.0, &ExactOptions { early_stop: false, ..Default::default() }).unwrap();
+        let sc = common::scenario(base, &o);
+        let m = bumpsweep::Model::new(&sc);
+        let stop = solve(&m, sc.bump.height, 5.0, &ExactOptions::default()).unwrap();
+        let full = solve(&m, sc.bump.height, 5.0, &ExactOptions { early_stop: false, ..Default::default() }).unwrap();
         assert!(stop.t_followed < 5.0, "the bound should settle before t_end");
         assert_eq!(full.t_followed, 5.0);
         for (a, b) in [

@@ -138,11 +138,12 @@ fn deferred_peak_resolution_changes_nothing_but_speed() {
         ("deck 0.25 m", &deck, vec![("bump.height", "0.25")]),
     ];
     for (name, base, over) in cases {
-        let m = bumpsweep::Model::new(&scenario(base, &over));
-        let one = solve(&m, 5.0, &ExactOptions { batch: 1, ..Default::default() }).unwrap();
+        let sc = scenario(base, &over);
+        let m = bumpsweep::Model::new(&sc);
+        let one = solve(&m, sc.bump.height, 5.0, &ExactOptions { batch: 1, ..Default::default() }).unwrap();
         assert!(one.switches >= 1, "{name}: one segment only, nothing to defer");
         for batch in [2, ExactOptions::default().batch] {
-            let r = solve(&m, 5.0, &ExactOptions { batch, ..Default::default() }).unwrap();
+            let r = solve(&m, sc.bump.height, 5.0, &ExactOptions { batch, ..Default::default() }).unwrap();
             assert_eq!(r.t_followed, one.t_followed, "{name}, batch {batch}: early stop moved");
             assert_eq!(r.switches, one.switches, "{name}, batch {batch}");
             let mut pairs = vec![

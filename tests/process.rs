@@ -41,7 +41,7 @@ fn below_static_tire_compression_stage2_has_zero_length() {
 fn energy(m: &Model, mask: bumpsweep::model::ContactSet, y: &[f64]) -> f64 {
     let n = m.ndof;
     let k = m.stiffness(mask);
-    let f = m.force(false);
+    let f = m.force(0.0);
     let (u, v) = y.split_at(n);
     let mut e = 0.0;
     for i in 0..n {

@@ -18,15 +18,14 @@ fn scenario(text: &str) -> Scenario {
 
 fn check(text: &str) {
     let sc = scenario(text);
-    let mut model = Model::new(&sc);
+    let model = Model::new(&sc);
     let opts = ExactOptions::default();
     let heights = [0.23, 0.0, 0.05, 0.15, 0.012, 0.23];
     for order in [heights.to_vec(), heights.iter().rev().copied().collect()] {
         let mut cache = SystemCache::default();
         for h in order {
-            model.height = h;
-            let shared = solve_with(&model, 3.0, &opts, &mut cache).unwrap();
-            let fresh = solve(&model, 3.0, &opts).unwrap();
+            let shared = solve_with(&model, h, 3.0, &opts, &mut cache).unwrap();
+            let fresh = solve(&model, h, 3.0, &opts).unwrap();
             // Debug prints every f64 in its shortest round-trip form: equal strings, equal bits.
             assert_eq!(format!("{shared:?}"), format!("{fresh:?}"), "height {h} m");
         }

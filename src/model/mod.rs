@@ -106,8 +106,6 @@ pub struct Model {
     b_tire: Vec<Vec<f64>>,
     /// Tires under the obstacle in Stage I, 0-based.
     pub bumped: Vec<usize>,
-    /// Obstacle height, m.
-    pub height: f64,
     /// Moment recovery method.
     pub moment_method: MomentMethod,
     /// Contact law.
@@ -196,7 +194,6 @@ impl Model {
             bumped: (0..tires.len()).filter(|&k| tires[k].bumped).collect(),
             tires,
             b_tire,
-            height: sc.bump.height,
             moment_method: sc.solver.moment,
             contact: sc.solver.contact,
             accel_cutoff_hz: sc.output.accel_cutoff_hz,
@@ -292,27 +289,31 @@ impl Model {
         self.add_tires(&self.c0, mask, |t| t.damping)
     }
 
-    /// Load vector: gravity, plus the obstacle's `-kt r b_k` when `obstacle` is true.
-    pub fn force(&self, obstacle: bool) -> Vec<f64> {
+    /// Load vector: gravity, plus the obstacle's `-kt h b_k` under every
+    /// bumped tire for an obstacle of height `height` (m; 0: no obstacle).
+    pub fn force(&self, height: f64) -> Vec<f64> {
         let nm = self.n_modes;
         let mut f = vec![0.0; self.ndof];
         for (i, g) in self.vehicle.gravity(self.gravity).into_iter().enumerate() {
             f[nm + i] = g;
         }
-        if obstacle {
+        // Height 0 adds exactly nothing (x − 0·b is x for every finite x here).
+        if height != 0.0 {
             for &k in &self.bumped {
                 let b = self.tire_vector(k);
                 let kt = self.tires[k].stiffness;
                 for j in 0..self.ndof {
-                    f[j] -= kt * self.height * b[j];
+                    f[j] -= kt * height * b[j];
                 }
             }
         }
         f
     }
 
-    /// Static displacements of configuration `mask` (all its stiffness must be positive definite).
-    pub fn static_solution(&self, mask: ContactSet, obstacle: bool) -> Result<Vec<f64>, SolveError> {
+    /// Static displacements of configuration `mask` with an obstacle of
+    /// height `height` (m; 0: none) under the bumped tires (all its
+    /// stiffness must be positive definite).
+    pub fn static_solution(&self, mask: ContactSet, height: f64) -> Result<Vec<f64>, SolveError> {
         let n = self.ndof;
         let factor = || {
             let k = self.stiffness(mask);
@@ -329,7 +330,7 @@ impl Model {
             fresh.as_ref()
         };
         let llt = llt.ok_or(SolveError::Singular { what: "static stiffness" })?;
-        let f = self.force(obstacle);
+        let f = self.force(height);
         let fm = faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]);
         let x = faer::linalg::solvers::Solve::solve(llt, &fm);
         let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
@@ -356,7 +357,7 @@ impl Model {
         let nm = self.n_modes;
         let kmat = self.stiffness(mask);
         let cmat = self.damping(mask);
-        let f = self.force(false);
+        let f = self.force(0.0);
         let zero = || Affine { row: vec![0.0; 2 * n], constant: 0.0 };
         // Modal acceleration q_j'' = (F_j - C_j·v - K_j·u) / M_j (F_j = 0 for bridge modes).
         let accel_row = |j: usize| -> Affine {
@@ -450,12 +451,13 @@ impl Model {
         Outputs { rows }
     }
 
-    /// Tire forces in a static state with the obstacle in place (Stage I), N.
-    pub fn stage1_tire_forces(&self, u: &[f64]) -> Vec<f64> {
+    /// Tire forces in a static state `u` with an obstacle of height `height`
+    /// (m) under the bumped tires (Stage I), N.
+    pub fn stage1_tire_forces(&self, u: &[f64], height: f64) -> Vec<f64> {
         (0..self.n_tires)
             .map(|k| {
                 let b = self.tire_vector(k);
-                let r = if self.bumped.contains(&k) { self.height } else { 0.0 };
+                let r = if self.bumped.contains(&k) { height } else { 0.0 };
                 let d: f64 = b.iter().zip(u).map(|(x, y)| x * y).sum::<f64>() + r;
                 self.tires[k].stiffness * d
             })

@@ -89,8 +89,9 @@ pub struct Contact {
 }
 
 impl Contact {
-    /// The state at t = 0+, from the Stage I tire forces `t1` (N).
-    pub fn at_release(model: &Model, t1: &[f64]) -> Self {
+    /// The state at t = 0+ after an obstacle of height `height` (m) is
+    /// removed, from the Stage I tire forces `t1` (N).
+    pub fn at_release(model: &Model, height: f64, t1: &[f64]) -> Self {
         let k_ax = model.n_tires;
         let mut tires = vec![Tire::Contact; k_ax];
         let mut waiting = vec![false; k_ax];
@@ -99,7 +100,7 @@ impl Contact {
             let kt = model.tires[k].stiffness;
             if model.bumped.contains(&k) {
                 // Gap with the obstacle gone: -h + T_static / kt.
-                if t1[k] / kt - model.height < 0.0 {
+                if t1[k] / kt - height < 0.0 {
                     tires[k] = Tire::Off { compressed: false };
                     waiting[k] = true;
                 }

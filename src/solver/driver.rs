@@ -67,16 +67,18 @@ fn leaves_compressed(model: &Model, ev: EventKind, pen: impl Fn(usize) -> f64) -
     }
 }
 
-/// Solves the whole process of `model` to `t_end` (s): `make` builds the
-/// propagator from the Stage I extrema and history.
+/// Solves the whole process of `model` with an obstacle of height `height`
+/// (m) to `t_end` (s): `make` builds the propagator from the Stage I extrema
+/// and history.
 pub(crate) fn drive<P: Propagator>(
     model: &Model,
+    height: f64,
     t_end: f64,
     history: bool,
     coupled: (f64, f64),
     make: impl FnOnce(Extrema, Option<History>) -> P,
 ) -> Result<Response, SolveError> {
-    let (st, mut contact, best, hist) = start(model, history)?;
+    let (st, mut contact, best, hist) = start(model, height, history)?;
     let mut prop = make(best, hist);
     let mut u = st.s1.u.clone();
     let mut v = vec![0.0; model.ndof];

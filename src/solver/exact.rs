@@ -156,15 +156,17 @@ impl SystemCache {
     }
 }
 
-/// Solves the whole process of `model` up to `t_end` (s) in closed form.
-pub fn solve(model: &Model, t_end: f64, opts: &ExactOptions) -> Result<Response, SolveError> {
+/// Solves the whole process of `model` with an obstacle of height `height`
+/// (m) up to `t_end` (s) in closed form.
+pub fn solve(model: &Model, height: f64, t_end: f64, opts: &ExactOptions) -> Result<Response, SolveError> {
     let mut cache = SystemCache::default();
-    solve_with(model, t_end, opts, &mut cache)
+    solve_with(model, height, t_end, opts, &mut cache)
 }
 
 /// As [`solve`], reusing (and filling) a cache of diagonalised configurations.
 pub fn solve_with(
     model: &Model,
+    height: f64,
     t_end: f64,
     opts: &ExactOptions,
     cache: &mut SystemCache,
@@ -175,7 +177,7 @@ pub fn solve_with(
     let Spare { scratch, mut pool, segs, u, v, lists } = std::mem::take(&mut cache.spare);
     let Lists { peaks, pending, cands, tols } = lists;
     pool.resize_with(2 * POOL_DEPTH, Vec::new);
-    drive(model, t_end, opts.history.is_some(), coupled, |best, history| Closed {
+    drive(model, height, t_end, opts.history.is_some(), coupled, |best, history| Closed {
         cache,
         grid,
         run: Run { model, opts, best, history, pool, scratch, peaks, pending, cands, tols },

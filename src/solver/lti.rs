@@ -161,7 +161,7 @@ impl ModalSystem {
         let n = model.ndof;
         let kmat = model.stiffness(mask);
         let cmat = model.damping(mask);
-        let force = model.force(false);
+        let force = model.force(0.0);
         let mass = model.mass.clone();
         let s: Vec<f64> = mass.iter().map(|x| x.sqrt()).collect();
         let r = model.rigid_modes(mask);

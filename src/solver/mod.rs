@@ -10,11 +10,13 @@ pub mod contact;
 pub mod driver;
 pub mod exact;
 pub mod lti;
+pub mod prepared;
 pub mod rk4;
+
+pub use prepared::Prepared;
 
 use crate::error::SolveError;
 use crate::model::{out, Model};
-use crate::scenario::{Method, Scenario};
 
 /// A value and the time it occurs, s.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -165,9 +167,10 @@ pub(crate) struct Stage1 {
     pub members: Vec<(f64, f64)>,
 }
 
-pub(crate) fn stage1(model: &Model) -> Result<Stage1, SolveError> {
-    let u = model.static_solution(model.all_contact(), true)?;
-    let tire = model.stage1_tire_forces(&u);
+/// Stage I: the truck at rest with an obstacle of height `height` (m) under the bumped tires.
+pub(crate) fn stage1(model: &Model, height: f64) -> Result<Stage1, SolveError> {
+    let u = model.static_solution(model.all_contact(), height)?;
+    let tire = model.stage1_tire_forces(&u, height);
     let members: Vec<(f64, f64)> = (0..model.n_members())
         .map(|m| (model.member_deflection(m, &u), model.member_static_moment(m, &u, &tire)))
         .collect();
@@ -403,7 +406,7 @@ pub(crate) type Begun = (Start, contact::Contact, Extrema, Option<History>);
 /// The final static state (truck at rest on the deck, no obstacle): the
 /// displacements and the tire forces, N.
 pub fn final_static(model: &Model) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
-    let u_static = model.static_solution(model.all_contact(), false)?;
+    let u_static = model.static_solution(model.all_contact(), 0.0)?;
     let static_tires: Vec<f64> = (0..model.n_tires)
         .map(|k| {
             let b = model.tire_vector(k);
@@ -413,10 +416,10 @@ pub fn final_static(model: &Model) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
     Ok((u_static, static_tires))
 }
 
-pub(crate) fn start(model: &Model, history: bool) -> Result<Begun, SolveError> {
-    let s1 = stage1(model)?;
+pub(crate) fn start(model: &Model, height: f64, history: bool) -> Result<Begun, SolveError> {
+    let s1 = stage1(model, height)?;
     let (u_static, static_tires) = final_static(model)?;
-    let contact = contact::Contact::at_release(model, &s1.tire);
+    let contact = contact::Contact::at_release(model, height, &s1.tire);
     let mut warnings = Vec::new();
     if !contact.released_in_tension.is_empty() {
         if model.tires.iter().all(|t| t.side == 0) {
@@ -573,17 +576,5 @@ impl Response {
     /// includes the static part and Stage I, and is the overload measure.
     pub fn decay_amplitude(&self) -> f64 {
         (self.decay_moment_max.value - self.static_moment).max(self.static_moment - self.decay_moment_min.value)
-    }
-}
-
-/// Solves one scenario with the integrator it asks for.
-pub fn simulate(sc: &Scenario, model: &Model, history: bool) -> Result<Response, crate::error::Error> {
-    match sc.solver.method {
-        Method::Exact => Ok(exact::solve(
-            model,
-            sc.solver.t_end,
-            &exact::ExactOptions { history: history.then_some(sc.solver.output_dt), ..Default::default() },
-        )?),
-        Method::Rk4 => rk4::solve(model, sc.solver.t_end, sc.solver.dt, history.then_some(sc.solver.output_dt)),
     }
 }

@@ -26,7 +26,7 @@ impl Dense {
         let n = model.ndof;
         let k = model.stiffness(mask);
         let c = model.damping(mask);
-        let f = model.force(false);
+        let f = model.force(0.0);
         let ak = (0..n * n).map(|i| -k[i] / model.mass[i / n]).collect();
         let ac = (0..n * n).map(|i| -c[i] / model.mass[i / n]).collect();
         let g = (0..n).map(|i| f[i] / model.mass[i]).collect();
@@ -186,9 +186,40 @@ impl Tri {
     }
 }
 
-/// Solves the whole process of `model` to `t_end` with fixed step `dt` (s).
-pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result<Response, crate::error::Error> {
-    let coupled = coupled_first(&super::lti::ModalSystem::new(model, model.all_contact())?);
+/// The dense first-order systems of one model's contact configurations and
+/// its first coupled frequency, kept from one solve to the next (they do not
+/// depend on the obstacle height).
+#[derive(Default)]
+pub struct Rk4Cache {
+    systems: Vec<Dense>,
+    coupled: Option<(f64, f64)>,
+}
+
+/// Solves the whole process of `model` with an obstacle of height `height`
+/// (m) to `t_end` with fixed step `dt` (s).
+pub fn solve(
+    model: &Model,
+    height: f64,
+    t_end: f64,
+    dt: f64,
+    history: Option<f64>,
+) -> Result<Response, crate::error::Error> {
+    solve_with(model, height, t_end, dt, history, &mut Rk4Cache::default())
+}
+
+/// As [`solve`], reusing (and filling) `cache`, which must belong to `model`.
+pub fn solve_with(
+    model: &Model,
+    height: f64,
+    t_end: f64,
+    dt: f64,
+    history: Option<f64>,
+    cache: &mut Rk4Cache,
+) -> Result<Response, crate::error::Error> {
+    let coupled = match cache.coupled {
+        Some(c) => c,
+        None => *cache.coupled.insert(coupled_first(&super::lti::ModalSystem::new(model, model.all_contact())?)),
+    };
     let n = model.ndof;
     let work = || Work {
         k1: vec![0.0; 2 * n],
@@ -197,12 +228,12 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
         k4: vec![0.0; 2 * n],
         tmp: vec![0.0; 2 * n],
     };
-    Ok(drive(model, t_end, history.is_some(), coupled, |best, hist| Stepper {
+    Ok(drive(model, height, t_end, history.is_some(), coupled, |best, hist| Stepper {
         dt,
         history,
         best,
         hist,
-        systems: Vec::new(),
+        systems: &mut cache.systems,
         current: 0,
         work: work(),
         y: vec![0.0; 2 * n],
@@ -212,12 +243,12 @@ pub fn solve(model: &Model, t_end: f64, dt: f64, history: Option<f64>) -> Result
 }
 
 /// The fixed-step propagator: RK4 on the dense first-order form of each contact set.
-struct Stepper {
+struct Stepper<'c> {
     dt: f64,
     history: Option<f64>,
     best: Extrema,
     hist: Option<super::History>,
-    systems: Vec<Dense>,
+    systems: &'c mut Vec<Dense>,
     current: usize,
     work: Work,
     /// The entered state `[u; v]`, then (after an advance) the state at its end.
@@ -232,7 +263,7 @@ fn offer(best: &mut Extrema, g: usize, v: f64, t: f64, q: usize) {
     }
 }
 
-impl Propagator for Stepper {
+impl Propagator for Stepper<'_> {
     fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
         self.current = match self.systems.iter().position(|s| s.mask == mask) {
             Some(i) => i,

@@ -8,8 +8,7 @@
 use super::{num, Criterion, LimitGirder, LimitSpec, MomentBasis, Signal, Sweep};
 use crate::error::InputError;
 use crate::io::limits::LimitTable;
-use crate::model::Model;
-use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
+use crate::solver::Prepared;
 use crate::solver::Response;
 use toml::Value;
 
@@ -316,11 +315,10 @@ pub fn describe(spec: &LimitSpec) -> String {
     }
 }
 
-/// One configuration's model, its diagonalisation cache and its solves.
+/// One configuration's prepared model (solved by the integrator its
+/// `solver.method` names) and the number of solves it took.
 struct Probe {
-    model: Model,
-    cache: SystemCache,
-    t_end: f64,
+    prepared: Prepared,
     solves: u32,
     /// The space model (the response has every member) or the η model (the studied girder only).
     space: bool,
@@ -374,9 +372,8 @@ impl Members {
 
 impl Probe {
     fn at(&mut self, h: f64) -> Result<Response, String> {
-        self.model.height = h;
         self.solves += 1;
-        solve_with(&self.model, self.t_end, &ExactOptions::default(), &mut self.cache).map_err(|e| e.to_string())
+        self.prepared.solve(h, false).map_err(|e| e.to_string())
     }
 
     /// The criterion at height `h` (the space model: the followed members'
@@ -658,7 +655,15 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         (_, None) => unreachable!("validated: target required"),
     };
     res.target = target;
-    let model = Model::new(&sc);
+    let prepared = match Prepared::new(&sc, &sweep.file) {
+        Ok(p) => p,
+        Err(e) => {
+            res.status = e.to_string();
+            res.recommended_by = "none: the configuration is invalid".into();
+            return res;
+        }
+    };
+    let model = prepared.model();
     let space = sc.is_space();
     let strain: Vec<f64> = match &sc.deck.method {
         crate::scenario::DistributionMethod::Harmonic(d) => {
@@ -721,8 +726,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         _ => None,
     };
     let space_target = members.as_ref().map(|_| 1.0);
-    let mut probe =
-        Probe { model, cache: SystemCache::default(), t_end: sc.solver.t_end, solves: 0, space, strain, members };
+    let mut probe = Probe { prepared, solves: 0, space, strain, members };
     let mut notes: Vec<String> = Vec::new();
     let outcome = (|| -> Result<(), String> {
         let (lo, hi) = spec.bracket;

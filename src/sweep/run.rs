@@ -23,8 +23,7 @@ use super::Sweep;
 use crate::error::{Error, InputError, Result};
 use crate::io::summary::{self, Row};
 use crate::model::Model;
-use crate::scenario::Method;
-use crate::solver::exact::{solve_with, ExactOptions, SystemCache};
+use crate::solver::Prepared;
 use crate::summary::Summary;
 use parquet::file::metadata::KeyValue;
 use std::collections::BTreeMap;
@@ -546,28 +545,24 @@ fn solve_group(
         Err(e) => return js.map(|j| (fail(first + j, e.message.clone()), None)).collect(),
     };
     let heights = sweep.heights();
-    let mut model = Model::new(&sc0);
-    let mut cache = SystemCache::default();
-    let opts = ExactOptions { history: histories.then_some(sc0.solver.output_dt), ..Default::default() };
+    let mut prepared = match Prepared::new(&sc0, &sweep.file) {
+        Ok(p) => p,
+        Err(e) => return js.map(|j| (fail(first + j, e.to_string()), None)).collect(),
+    };
     js.map(|j| {
         let id = first + j;
         let mut sc = sc0.clone();
         if let Some(h) = heights.get(j as usize) {
             sc.bump.height = *h;
-            model.height = *h;
         }
-        let res = match sc.solver.method {
-            Method::Exact => {
-                if no_reuse {
-                    cache = SystemCache::default();
-                }
-                solve_with(&model, sc.solver.t_end, &opts, &mut cache).map_err(Error::from)
-            }
-            Method::Rk4 => crate::run_scenario(&sc, &sweep.file, histories).map(|(_, r)| r),
-        };
+        if no_reuse {
+            prepared.forget();
+        }
+        let res = prepared.solve(sc.bump.height, histories);
+        let model = prepared.model();
         match res {
             Ok(mut r) => {
-                let mut s = Summary::new(&sc, &model, &r);
+                let mut s = Summary::new(&sc, model, &r);
                 s.scenario_id = id;
                 for g in &mut s.girders {
                     g.scenario_id = id;
