@@ -484,7 +484,7 @@ fn print_human(name: &str, sc: &Scenario, model: &bumpsweep::Model, s: &Summary,
         "peak accel      {:>12.4} m/s²  at t = {:.5} s (modes ≤ {} Hz)",
         s.peak_accel_m_s2, s.t_peak_accel_s, sc.output.accel_cutoff_hz
     );
-    let peak_tire = r.peak_tire_force.source.checked_sub(model.tire_index(0)).and_then(|k| model.tires.get(k));
+    let peak_tire = model.tire_of_output(r.peak_tire_force.source).map(|k| &model.tires[k]);
     println!(
         "peak tire force {:>12.3} kN    {} at t = {:.5} s",
         s.peak_tire_force_n / 1e3,

@@ -27,19 +27,32 @@ use vehicle::{HalfCar, Tire, Vehicle};
 /// rigid ground). 64 bits: a 3-D truck of 16 axles has 32 tires.
 pub type ContactSet = u64;
 
-/// Index of the studied member's outputs in [`Outputs`]; member rank `m`'s
-/// are at `3 m +` these ([`Model::probe_index`]), the tires' after all
-/// members ([`Model::tire_index`]).
-pub mod out {
-    /// Deflection at the studied section, m.
-    pub const DEFLECTION: usize = 0;
-    /// Bending moment at the studied section, N·m (sagging positive).
-    pub const MOMENT: usize = 1;
-    /// Band-limited acceleration at the studied section, m/s².
-    pub const ACCEL: usize = 2;
-    /// Outputs per member.
-    pub const PER_MEMBER: usize = 3;
+/// A recovered output of the coupled model: one row of [`Outputs`]
+/// (an affine functional of the state), named by what it measures.
+/// Members are probed by rank (0: the studied `deck.girder`, see
+/// [`bridge::Bridge::member`]); tires by their index in [`Model::tires`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Probe {
+    /// Deflection of member rank `m` at the studied section, m.
+    Deflection(usize),
+    /// Bending moment of member rank `m` at the studied section, N·m (sagging positive).
+    Moment(usize),
+    /// Band-limited acceleration of member rank `m` at the studied section, m/s².
+    Accel(usize),
+    /// Force of tire `k`, N (0 while it is off the deck).
+    TireForce(usize),
+    /// Penetration of tire `k` into the deck (or ground), m, whether in contact or not.
+    Penetration(usize),
+    /// The force law `kt δ + ct δ'` of tire `k`, N, whether in contact or
+    /// not: the tire force while in contact, and what decides when a free,
+    /// still compressed tire carries load again (docs/model.md).
+    ForceLaw(usize),
+    /// Body roll, rad (a vehicle that rolls, [`vehicle::Vehicle::roll_dof`]).
+    Roll,
 }
+
+/// Outputs per probed member (deflection, moment, acceleration).
+const PER_MEMBER: usize = 3;
 
 /// An affine functional `row · [u; v] + constant` of the state.
 #[derive(Debug, Clone, PartialEq)]
@@ -68,7 +81,7 @@ impl Affine {
 /// the tire is in contact or not).
 #[derive(Debug, Clone)]
 pub struct Outputs {
-    /// All functionals, indexed by [`out`] constants and [`Model::pen_index`].
+    /// All functionals, in the order of [`Model::output`].
     pub rows: Vec<Affine>,
 }
 
@@ -220,36 +233,33 @@ impl Model {
         self.bridge.members()
     }
 
-    /// Index of output `q` (an [`out`] constant) of member rank `m` in [`Outputs::rows`].
-    pub fn probe_index(&self, m: usize, q: usize) -> usize {
-        out::PER_MEMBER * m + q
+    /// Index of output `p` in [`Outputs::rows`]: each member's deflection,
+    /// moment and acceleration by rank, then the tires' forces,
+    /// penetrations and force laws, then the body roll.
+    pub fn output(&self, p: Probe) -> usize {
+        let tires = PER_MEMBER * self.n_members();
+        match p {
+            Probe::Deflection(m) => PER_MEMBER * m,
+            Probe::Moment(m) => PER_MEMBER * m + 1,
+            Probe::Accel(m) => PER_MEMBER * m + 2,
+            Probe::TireForce(k) => tires + k,
+            Probe::Penetration(k) => tires + self.n_tires + k,
+            Probe::ForceLaw(k) => tires + 2 * self.n_tires + k,
+            Probe::Roll => {
+                debug_assert!(self.vehicle.roll_dof().is_some(), "body roll of a vehicle that cannot roll");
+                tires + 3 * self.n_tires
+            }
+        }
     }
 
-    /// Index of the force output of tire `k` in [`Outputs::rows`].
-    pub fn tire_index(&self, k: usize) -> usize {
-        out::PER_MEMBER * self.n_members() + k
-    }
-
-    /// Index of the penetration output of tire `k` in [`Outputs::rows`].
-    pub fn pen_index(&self, k: usize) -> usize {
-        self.tire_index(0) + self.n_tires + k
-    }
-
-    /// Index of the force-law output `kt δ + ct δ'` of tire `k` in
-    /// [`Outputs::rows`]: the tire force while in contact, and what decides
-    /// when a free, still compressed tire carries load again (docs/model.md).
-    pub fn law_index(&self, k: usize) -> usize {
-        self.tire_index(0) + 2 * self.n_tires + k
-    }
-
-    /// Index of the body-roll output (rad) in [`Outputs::rows`], for a vehicle that rolls.
-    pub fn roll_index(&self) -> Option<usize> {
-        self.vehicle.roll_dof().map(|_| self.tire_index(0) + 3 * self.n_tires)
+    /// The tire whose force output has index `q` (None for any other output).
+    pub fn tire_of_output(&self, q: usize) -> Option<usize> {
+        q.checked_sub(self.output(Probe::TireForce(0))).filter(|&k| k < self.n_tires)
     }
 
     /// Number of output functionals.
     pub fn n_outputs(&self) -> usize {
-        self.tire_index(0) + 3 * self.n_tires + usize::from(self.vehicle.roll_dof().is_some())
+        PER_MEMBER * self.n_members() + 3 * self.n_tires + usize::from(self.vehicle.roll_dof().is_some())
     }
 
     /// The tire vector `b_k = [−φ(x_k, y_k); coupling_k]`: penetration = b_k · u + r_k.
@@ -369,7 +379,7 @@ impl Model {
             a.constant = f[j] / self.mass[j];
             a
         };
-        let mut rows = Vec::with_capacity(out::PER_MEMBER * self.n_members() + 3 * self.n_tires);
+        let mut rows = Vec::with_capacity(self.n_outputs());
         let tires: Vec<Affine> = (0..self.n_tires)
             .map(|k| {
                 let mut t = zero();

@@ -2,7 +2,7 @@
 //! tires are down, which switching events are armed, and the bookkeeping of
 //! landings, lift-offs and the measurement windows of SPEC's summary.
 
-use crate::model::{ContactSet, Model};
+use crate::model::{ContactSet, Model, Probe};
 use crate::scenario::ContactLaw;
 
 /// State of one tire.
@@ -143,18 +143,41 @@ impl Contact {
             match t {
                 Tire::Contact => {
                     if self.law == ContactLaw::Unilateral {
-                        v.push(EventFn { kind: EventKind::Leave(k), q: model.tire_index(k), d: 0, sign: 1.0 });
+                        v.push(EventFn {
+                            kind: EventKind::Leave(k),
+                            q: model.output(Probe::TireForce(k)),
+                            d: 0,
+                            sign: 1.0,
+                        });
                     }
                     if self.first_max_pending[k] {
-                        v.push(EventFn { kind: EventKind::FirstMax(k), q: model.tire_index(k), d: 1, sign: 1.0 });
+                        v.push(EventFn {
+                            kind: EventKind::FirstMax(k),
+                            q: model.output(Probe::TireForce(k)),
+                            d: 1,
+                            sign: 1.0,
+                        });
                     }
                 }
-                Tire::Off { compressed: false } => {
-                    v.push(EventFn { kind: EventKind::Land(k), q: model.pen_index(k), d: 0, sign: -1.0 })
-                }
+                Tire::Off { compressed: false } => v.push(EventFn {
+                    kind: EventKind::Land(k),
+                    q: model.output(Probe::Penetration(k)),
+                    d: 0,
+                    sign: -1.0,
+                }),
                 Tire::Off { compressed: true } => {
-                    v.push(EventFn { kind: EventKind::Regrip(k), q: model.law_index(k), d: 0, sign: -1.0 });
-                    v.push(EventFn { kind: EventKind::Clear(k), q: model.pen_index(k), d: 0, sign: 1.0 });
+                    v.push(EventFn {
+                        kind: EventKind::Regrip(k),
+                        q: model.output(Probe::ForceLaw(k)),
+                        d: 0,
+                        sign: -1.0,
+                    });
+                    v.push(EventFn {
+                        kind: EventKind::Clear(k),
+                        q: model.output(Probe::Penetration(k)),
+                        d: 0,
+                        sign: 1.0,
+                    });
                 }
             }
         }

@@ -6,8 +6,8 @@
 //! the fixed-step Runge–Kutta of [`super::rk4`]. A third integrator is one
 //! more `impl Propagator`.
 
-use super::contact::{Contact, EventFn, EventKind};
-use super::{finish, start, Extrema, History, Response};
+use super::contact::{Contact, EventFn, EventKind, Tire};
+use super::{finish, start, Extrema, History, Response, Slot};
 use crate::error::SolveError;
 use crate::model::{ContactSet, Model};
 
@@ -54,6 +54,8 @@ pub(crate) trait Propagator {
     fn penetration(&self, model: &Model, k: usize, at_end: bool) -> f64;
     /// Displacements and velocities at the end of the last advance.
     fn state(&self) -> (Vec<f64>, Vec<f64>);
+    /// The followed extrema so far (what the driver offers itself).
+    fn extrema(&mut self) -> &mut Extrema;
     /// The followed extrema and the history, when the solve is over.
     fn results(self) -> (Extrema, Option<History>);
 }
@@ -97,6 +99,11 @@ pub(crate) fn drive<P: Propagator>(
         }
         if t_end - t <= 0.0 {
             break;
+        }
+        if contact.tire_window() && contact.tires.iter().any(|k| *k != Tire::Contact) {
+            // A tire off the deck carries 0 N: the least tire force is 0
+            // from the start of the segment on.
+            prop.extrema().offer(Slot::TIRE_MIN, 0.0, t, usize::MAX);
         }
         let end = prop.advance(model, &contact, &evs, &st.static_tires, t, t_end)?;
         let event = end.event.map(|e| (e, leaves_compressed(model, e.kind, |k| prop.penetration(model, k, true))));

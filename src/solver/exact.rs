@@ -16,13 +16,13 @@
 //! them are then resolved together, most promising first (`Run::resolve`),
 //! so that a local peak a later segment beats costs no bisection.
 
-use super::contact::{Contact, EventFn, EventKind, Tire};
+use super::contact::{Contact, EventFn, EventKind};
 use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
 use super::lti::{Halving, ModalSystem, Segment, Slack};
 use super::{coupled_first, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
 use crate::model::ContactSet;
-use crate::model::Model;
+use crate::model::{Model, Probe};
 use faer::c64;
 use std::cell::Cell;
 
@@ -66,8 +66,6 @@ const SLACK_REFRESH: usize = 32;
 /// borrow its output's slack table: three steps back cut the deck's
 /// instructions by 4 %, one step back by 3 % (docs/performance.md).
 const REUSE_STEPS: f64 = 3.5;
-
-use super::group::TIRE as G_TIRE;
 
 struct Cand {
     /// Its segment (index into [`Run::pending`]) and track there.
@@ -266,11 +264,15 @@ impl Propagator for Closed<'_, '_> {
     fn penetration(&self, model: &Model, k: usize, at_end: bool) -> f64 {
         let tau = if at_end { self.tau } else { 0.0 };
         let seg = &self.segs[self.cur];
-        seg.eval(model.pen_index(k), 0, tau, &exps_of(seg, tau))
+        seg.eval(model.output(Probe::Penetration(k)), 0, tau, &exps_of(seg, tau))
     }
 
     fn state(&self) -> (Vec<f64>, Vec<f64>) {
         (self.u.clone(), self.v.clone())
+    }
+
+    fn extrema(&mut self) -> &mut Extrema {
+        &mut self.run.best
     }
 
     fn results(mut self) -> (Extrema, Option<History>) {
@@ -303,7 +305,7 @@ fn state_scale(model: &Model, e: &EventFn, u: &[f64], v: &[f64], ref_force: &[f6
     // The static tire force (and compression) floors the scale: at a
     // lift-off the penetration's terms are all near zero.
     let f_ref = ref_force[k].abs();
-    if e.q == model.pen_index(k) {
+    if e.q == model.output(Probe::Penetration(k)) {
         if d == 0 {
             su.max(f_ref / a.stiffness)
         } else {
@@ -532,12 +534,6 @@ struct Shape<'a> {
 }
 
 impl Run<'_> {
-    fn offer(&mut self, group: usize, value: f64, t: f64, q: usize) {
-        if value > self.best[group].value {
-            self.best[group] = Extremum::from(value, t, q);
-        }
-    }
-
     /// Whether a segment may stop early, once no channel can reach its best
     /// or zero.
     fn stoppable(&self, sys: &ModalSystem, contact: &Contact, evs: &[EventFn]) -> bool {
@@ -560,7 +556,7 @@ impl Run<'_> {
                 continue;
             }
             let reach = tr.sign * seg.konst[tr.q] + env[i];
-            if reach <= self.best[tr.group].value + tol[i] {
+            if reach <= self.best.get(tr.slot).value + tol[i] {
                 continue;
             }
             let top = top.get_or_insert_with(|| {
@@ -569,14 +565,14 @@ impl Run<'_> {
                 for c in self.cands.iter().filter(|c| c.seg < n) {
                     let p = &self.pending[c.seg];
                     let ub = c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) + self.tols[p.off + c.track];
-                    for g in p.tracks[c.track].groups() {
-                        u[g].value = u[g].value.max(ub);
+                    for g in p.tracks[c.track].slots() {
+                        u.raise(g, ub);
                     }
                 }
                 u
             });
             // A margin for the rounding of the bounds.
-            let u = top[tr.group].value;
+            let u = top.get(tr.slot).value;
             if reach <= u + tol[i] + 1e-9 * u.abs() {
                 return true;
             }
@@ -597,10 +593,6 @@ impl Run<'_> {
         horizon: f64,
     ) -> ClosedEnd {
         let tracks = tracks(self.model, contact);
-        if contact.tire_window() && contact.tires.iter().any(|t| *t != Tire::Contact) {
-            // A tire off the deck carries 0 N.
-            self.offer(G_TIRE, 0.0, t0, usize::MAX);
-        }
         let h = seg.h;
         let dt = self.opts.grid.expect("grid set in solve_with");
         // e^{λ Δ}: the halving table's first row when it is this grid's (the same values).
@@ -641,8 +633,8 @@ impl Run<'_> {
         refill(fa_tr, tracks.iter().map(|tr| tr.sign * seg.eval(tr.q, 0, 0.0, z)));
         refill(fa_ev, evs.iter().map(|e| e.sign * seg.eval(e.q, e.d, 0.0, z)));
         for (i, tr) in tracks.iter().enumerate() {
-            for g in tr.groups() {
-                self.offer(g, fa_tr[i], t0, tr.q);
+            for g in tr.slots() {
+                self.best.offer(g, fa_tr[i], t0, tr.q);
             }
         }
         refill(fb_tr, fa_tr.iter().copied());
@@ -717,11 +709,11 @@ impl Run<'_> {
                     raw[slot[i]] = seg.eval(tr.q, 0, b, zb);
                 }
                 fb_tr[i] = tr.sign * raw[slot[i]];
-                for g in tr.groups() {
-                    self.offer(g, fb_tr[i], t0 + b, tr.q);
+                for g in tr.slots() {
+                    self.best.offer(g, fb_tr[i], t0 + b, tr.q);
                 }
                 let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
-                if ub > self.best[tr.group].value + tr_tol[i] {
+                if ub > self.best.get(tr.slot).value + tr_tol[i] {
                     let at = *saved.get_or_insert_with(|| {
                         sc.zs.extend_from_slice(z);
                         sc.zas.extend_from_slice(za);
@@ -780,7 +772,7 @@ impl Run<'_> {
                             };
                         }
                         let reach = tr.sign * seg.konst[tr.q] + env[i];
-                        if !seg.has_poly(tr.q) && reach <= self.best[tr.group].value + tr_tol[i] {
+                        if !seg.has_poly(tr.q) && reach <= self.best.get(tr.slot).value + tr_tol[i] {
                             live_tr[i] = false;
                         }
                     }
@@ -850,7 +842,7 @@ impl Run<'_> {
         cands.retain(|c| {
             let p = &pending[c.seg];
             let tr = p.tracks[c.track];
-            c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) > self.best[tr.group].value + self.tols[p.off + c.track]
+            c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) > self.best.get(tr.slot).value + self.tols[p.off + c.track]
         });
         cands.sort_by(|x, y| y.fa.max(y.fb).total_cmp(&x.fa.max(x.fb)));
         let mut n_tables = 0;
@@ -862,7 +854,7 @@ impl Run<'_> {
             let tol = self.tols[p.off + c.track];
             // `refine` would return at once: its slack is at most this one
             // (widened for |e^{λ Δ}| a rounding above 1 in an undamped mode).
-            if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best[tr.group].value + tol {
+            if c.fa.max(c.fb) + c.slack * (1.0 + 1e-9) <= self.best.get(tr.slot).value + tol {
                 continue;
             }
             // A table of the same output from this grid point or up to
@@ -923,8 +915,8 @@ impl Run<'_> {
         let mut done: PolishMemo = Vec::new();
         for (k, tr) in p.tracks.iter().enumerate() {
             let i = p.off + k;
-            for g in tr.groups() {
-                let best = self.best[g];
+            for g in tr.slots() {
+                let best = self.best.get(g);
                 let tau = best.t - t0;
                 if !(tau > 0.0 && tau < end) {
                     continue;
@@ -933,7 +925,7 @@ impl Run<'_> {
                 // polished peak, next to it, is that peak: keep its time.
                 let (px, pv, ps) = self.peaks[i];
                 if ps.is_finite() && (tau - px).abs() <= 1e-3 * dt && best.value - pv <= 1e-13 * best.value.abs() {
-                    self.best[g] = Extremum::from(best.value.max(pv), t0 + px, tr.q);
+                    self.best.set(g, Extremum::from(best.value.max(pv), t0 + px, tr.q));
                     continue;
                 }
                 let r = match done.iter().find(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == best.t) {
@@ -946,11 +938,11 @@ impl Run<'_> {
                 };
                 let (x, val, _) = r;
                 if val >= best.value - 1e-13 * best.value.abs() {
-                    self.best[g] = Extremum::from(val.max(best.value), t0 + x, tr.q);
+                    self.best.set(g, Extremum::from(val.max(best.value), t0 + x, tr.q));
                     if r.2.is_finite() {
                         self.peaks[i] = r;
                     }
-                    let t = self.best[g].t;
+                    let t = self.best.get(g).t;
                     if !done.iter().any(|d| d.0 == tr.q && d.1 == tr.sign && d.2 == t) {
                         done.push((tr.q, tr.sign, t, r));
                     }
@@ -995,7 +987,9 @@ impl Run<'_> {
         zp: &mut Vec<c64>,
     ) {
         let (c, fc, e, fe) = (lo.t, lo.f, hi.t, hi.f);
-        if depth as usize >= POOL_DEPTH || fc.max(fe) + shape.slack.at(e - c) <= self.best[tr.group].value + shape.tol {
+        if depth as usize >= POOL_DEPTH
+            || fc.max(fe) + shape.slack.at(e - c) <= self.best.get(tr.slot).value + shape.tol
+        {
             return;
         }
         let zc = lo.z.expect("an interval's start has its exponentials");
@@ -1003,7 +997,7 @@ impl Run<'_> {
         let mut hz = hi.z;
         if depth >= 1 {
             let w = e - c;
-            let top = self.best[tr.group].value + shape.tol;
+            let top = self.best.get(tr.slot).value + shape.tol;
             let cubic = |d1: f64, d2: f64| taylor3_rise(d1, d2, shape.m3, w);
             let (d1c, d2c) = lo.d.pair(|| {
                 let (d1, d2) = seg.eval12(tr.q, c, zc);
@@ -1054,11 +1048,11 @@ impl Run<'_> {
                     let start = (c + (e - c) * d1c / (d1c - d1e)).clamp(c, e);
                     let r = polish(seg, tr, start, shape.end, shape.dt, zp);
                     if r.0 >= c && r.0 <= e && r.2.is_finite() {
-                        for g in tr.groups() {
-                            self.offer(g, r.1, t0 + r.0, tr.q);
+                        for g in tr.slots() {
+                            self.best.offer(g, r.1, t0 + r.0, tr.q);
                         }
                         self.peaks[shape.track] = r;
-                        let top = self.best[tr.group].value + shape.tol;
+                        let top = self.best.get(tr.slot).value + shape.tol;
                         if r.1 + r.2 * r.2 / (2.0 * k) <= top {
                             return self.give_back(depth, own_e);
                         }
@@ -1077,8 +1071,8 @@ impl Run<'_> {
         let mut zm = std::mem::take(&mut self.pool[depth as usize]);
         midpoint_exps(seg, table, zc, depth, m, &mut zm);
         let fm = tr.sign * seg.eval(tr.q, 0, m, &zm);
-        for g in tr.groups() {
-            self.offer(g, fm, t0 + m, tr.q);
+        for g in tr.slots() {
+            self.best.offer(g, fm, t0 + m, tr.q);
         }
         let dm = Derivs::default();
         let mid = Point { t: m, f: fm, z: Some(&zm), d: &dm };

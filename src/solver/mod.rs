@@ -9,6 +9,7 @@
 pub mod contact;
 pub mod driver;
 pub mod exact;
+pub(crate) mod extrema;
 pub mod lti;
 pub mod prepared;
 pub mod rk4;
@@ -16,29 +17,9 @@ pub mod rk4;
 pub use prepared::Prepared;
 
 use crate::error::SolveError;
-use crate::model::{out, Model};
-
-/// A value and the time it occurs, s.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Extremum {
-    /// The value.
-    pub value: f64,
-    /// Its time, s.
-    pub t: f64,
-    /// Output index it came from (which tire, for the tire-force extrema);
-    /// `usize::MAX` for the Stage I value or none.
-    pub source: usize,
-}
-
-impl Extremum {
-    fn new(value: f64, t: f64) -> Self {
-        Self { value, t, source: usize::MAX }
-    }
-
-    fn from(value: f64, t: f64, source: usize) -> Self {
-        Self { value, t, source }
-    }
-}
+use crate::model::{Model, Probe};
+pub use extrema::Extremum;
+pub(crate) use extrema::{tracks, Extrema, Slot, Track};
 
 /// Sampled time history of one scenario.
 #[derive(Debug, Clone, Default)]
@@ -82,18 +63,18 @@ impl History {
         let u = y;
         self.t.push(t);
         self.stage.push(stage);
-        self.deflection.push(vals[out::DEFLECTION]);
-        self.moment.push(vals[out::MOMENT]);
-        self.accel.push(vals[out::ACCEL]);
+        self.deflection.push(vals[model.output(Probe::Deflection(0))]);
+        self.moment.push(vals[model.output(Probe::Moment(0))]);
+        self.accel.push(vals[model.output(Probe::Accel(0))]);
         for k in 0..model.n_tires {
-            self.tire[k].push(vals[model.tire_index(k)]);
+            self.tire[k].push(vals[model.output(Probe::TireForce(k))]);
         }
         for (j, d) in self.dofs.iter_mut().enumerate() {
             d.push(u[model.n_modes + j]);
         }
         for m in 0..self.member_moment.len() {
-            self.member_deflection[m].push(vals[model.probe_index(m, out::DEFLECTION)]);
-            self.member_moment[m].push(vals[model.probe_index(m, out::MOMENT)]);
+            self.member_deflection[m].push(vals[model.output(Probe::Deflection(m))]);
+            self.member_moment[m].push(vals[model.output(Probe::Moment(m))]);
         }
         self.state.push(y.to_vec());
     }
@@ -200,107 +181,6 @@ pub(crate) fn min_tire(model: &Model, best: Extremum) -> Extremum {
     let v = -best.value;
     let v = if model.contact == crate::scenario::ContactLaw::Unilateral { v.max(0.0) } else { v };
     Extremum::new(v, best.t)
-}
-
-/// The extrema both integrators follow, each kept as the maximum of `sign × output`.
-pub(crate) mod group {
-    /// Deflection maximum.
-    pub const DEFL: usize = 0;
-    /// Moment maximum.
-    pub const MMAX: usize = 1;
-    /// Moment minimum (stored negated).
-    pub const MMIN: usize = 2;
-    /// |acceleration| maximum, from touchdown on.
-    pub const ACC: usize = 3;
-    /// Tire force minimum (stored negated), in its window.
-    pub const TIRE: usize = 4;
-    /// Tire force maximum.
-    pub const TMAX: usize = 5;
-    /// Moment maximum in Stage III (the free decay).
-    pub const M3MAX: usize = 6;
-    /// Moment minimum in Stage III (stored negated).
-    pub const M3MIN: usize = 7;
-    /// |Body roll| maximum (a vehicle that rolls).
-    pub const ROLL: usize = 8;
-    /// Number of followed extrema of the studied member and the vehicle;
-    /// every further probed member `m ≥ 1` adds [`PER_MEMBER`] from
-    /// [`member`]`(m)`: deflection, moment maximum, minimum, |acceleration|,
-    /// and the free decay's moment maximum and minimum (the member's signal).
-    pub const COUNT: usize = 9;
-    /// Extrema per further member.
-    pub const PER_MEMBER: usize = 6;
-
-    /// First extremum of probed member rank `m ≥ 1`.
-    pub fn member(m: usize) -> usize {
-        COUNT + PER_MEMBER * (m - 1)
-    }
-}
-
-/// The followed extrema, indexed by [`group`] constants.
-pub(crate) type Extrema = Vec<Extremum>;
-
-/// A followed function: `sign × output q`, feeding extremum `group` and,
-/// when set, `also` (whose best is never below `group`'s: a window inside
-/// a wider one, so pruning against `group` is safe for both).
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Track {
-    pub q: usize,
-    pub sign: f64,
-    pub group: usize,
-    pub also: Option<usize>,
-}
-
-impl Track {
-    fn new(q: usize, sign: f64, group: usize) -> Self {
-        Track { q, sign, group, also: None }
-    }
-
-    /// The extrema this track feeds.
-    pub fn groups(&self) -> impl Iterator<Item = usize> {
-        std::iter::once(self.group).chain(self.also)
-    }
-}
-
-/// The followed functions in the current contact state (the windows of SPEC's summary).
-pub(crate) fn tracks(model: &Model, contact: &contact::Contact) -> Vec<Track> {
-    let mut t = vec![Track::new(out::DEFLECTION, 1.0, group::DEFL)];
-    if contact.in_stage3() {
-        // The free-decay window's moment extrema, inside the whole process's.
-        t.push(Track { also: Some(group::MMAX), ..Track::new(out::MOMENT, 1.0, group::M3MAX) });
-        t.push(Track { also: Some(group::MMIN), ..Track::new(out::MOMENT, -1.0, group::M3MIN) });
-        t.push(Track::new(out::ACCEL, 1.0, group::ACC));
-        t.push(Track::new(out::ACCEL, -1.0, group::ACC));
-    } else {
-        t.push(Track::new(out::MOMENT, 1.0, group::MMAX));
-        t.push(Track::new(out::MOMENT, -1.0, group::MMIN));
-    }
-    for (k, tire) in contact.tires.iter().enumerate() {
-        if *tire == contact::Tire::Contact {
-            t.push(Track::new(model.tire_index(k), 1.0, group::TMAX));
-            if contact.tire_window() {
-                t.push(Track::new(model.tire_index(k), -1.0, group::TIRE));
-            }
-        }
-    }
-    if let Some(r) = model.roll_index() {
-        t.push(Track::new(r, 1.0, group::ROLL));
-        t.push(Track::new(r, -1.0, group::ROLL));
-    }
-    for m in 1..model.n_members() {
-        let g = group::member(m);
-        t.push(Track::new(model.probe_index(m, out::DEFLECTION), 1.0, g));
-        if contact.in_stage3() {
-            // As for the studied member: the free decay's window inside the whole process's.
-            t.push(Track { also: Some(g + 1), ..Track::new(model.probe_index(m, out::MOMENT), 1.0, g + 4) });
-            t.push(Track { also: Some(g + 2), ..Track::new(model.probe_index(m, out::MOMENT), -1.0, g + 5) });
-            t.push(Track::new(model.probe_index(m, out::ACCEL), 1.0, g + 3));
-            t.push(Track::new(model.probe_index(m, out::ACCEL), -1.0, g + 3));
-        } else {
-            t.push(Track::new(model.probe_index(m, out::MOMENT), 1.0, g + 1));
-            t.push(Track::new(model.probe_index(m, out::MOMENT), -1.0, g + 2));
-        }
-    }
-    t
 }
 
 /// Extremes of one probed member (girder or slab strip) at the studied section.
@@ -434,48 +314,15 @@ pub(crate) fn start(model: &Model, height: f64, history: bool) -> Result<Begun, 
         }
     }
     let roll0 = model.vehicle.roll_dof().map_or(0.0, |r| s1.u[model.n_modes + r].abs());
-    let mut best = vec![
-        Extremum::new(s1.deflection, 0.0),
-        Extremum::new(s1.moment, 0.0),
-        Extremum::new(-s1.moment, 0.0),
-        Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(f64::NEG_INFINITY, 0.0),
-        {
-            let (k, f) =
-                s1.tire.iter().copied().enumerate().fold(
-                    (0, f64::NEG_INFINITY),
-                    |b, (k, f)| {
-                        if f > b.1 {
-                            (k, f)
-                        } else {
-                            b
-                        }
-                    },
-                );
-            Extremum::from(f, 0.0, model.tire_index(k))
-        },
-        Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(f64::NEG_INFINITY, 0.0),
-        Extremum::new(roll0, 0.0),
-    ];
-    for &(w, m) in &s1.members[1..] {
-        best.extend([
-            Extremum::new(w, 0.0),
-            Extremum::new(m, 0.0),
-            Extremum::new(-m, 0.0),
-            Extremum::new(f64::NEG_INFINITY, 0.0),
-            Extremum::new(f64::NEG_INFINITY, 0.0),
-            Extremum::new(f64::NEG_INFINITY, 0.0),
-        ]);
-    }
+    let best = Extrema::at_stage1(model, &s1.members, &s1.tire, roll0);
     let history = history.then(|| {
         let mut h = History::new(model);
         let mut vals = vec![0.0; model.n_outputs()];
         for (m, &(w, mo)) in s1.members.iter().enumerate() {
-            vals[model.probe_index(m, out::DEFLECTION)] = w;
-            vals[model.probe_index(m, out::MOMENT)] = mo;
+            vals[model.output(Probe::Deflection(m))] = w;
+            vals[model.output(Probe::Moment(m))] = mo;
         }
-        let t0 = model.tire_index(0);
+        let t0 = model.output(Probe::TireForce(0));
         vals[t0..t0 + model.n_tires].copy_from_slice(&s1.tire);
         h.push(model, 0.0, 1, &vals, &[s1.u.clone(), vec![0.0; model.ndof]].concat());
         h
@@ -497,37 +344,35 @@ pub(crate) fn finish(
     t_followed: f64,
     history: Option<History>,
 ) -> Result<Response, SolveError> {
-    if best[group::DEFL].value.abs() > st.sanity.deflection {
+    let studied = best.member(0);
+    if studied.deflection.value.abs() > st.sanity.deflection {
         return Err(SolveError::NonPhysical {
             what: format!(
                 "peak deflection {:.4} m at the section (bound span / 20 = {:.3} m)",
-                best[group::DEFL].value,
-                st.sanity.deflection
+                studied.deflection.value, st.sanity.deflection
             ),
-            t: best[group::DEFL].t,
+            t: studied.deflection.t,
         });
     }
     if let Some(k) = contact.waiting.iter().position(|w| *w) {
         return Err(SolveError::NoTouchdown { tire: model.tires[k].name(), t_end });
     }
     let touchdown = contact.touchdown.unwrap_or(0.0);
+    // No free decay reached: no acceleration window, 0 at touchdown.
     let accel = |e: Extremum| if e.value.is_finite() { e } else { Extremum::new(0.0, touchdown) };
+    // A minimum in its true sign, from no particular output.
+    let least = |e: Extremum| Extremum::new(e.value, e.t);
     let members: Vec<MemberPeaks> = (0..model.n_members())
         .map(|m| {
-            let (d, mx, mn, ac, dmx, dmn) = if m == 0 {
-                (group::DEFL, group::MMAX, group::MMIN, group::ACC, group::M3MAX, group::M3MIN)
-            } else {
-                let g = group::member(m);
-                (g, g + 1, g + 2, g + 3, g + 4, g + 5)
-            };
+            let x = best.member(m);
             MemberPeaks {
                 member: model.bridge.member(m),
-                peak_deflection: best[d],
-                peak_moment: best[mx],
-                min_moment: Extremum::new(-best[mn].value, best[mn].t),
-                peak_accel: accel(best[ac]),
-                decay_moment_max: best[dmx],
-                decay_moment_min: Extremum::new(-best[dmn].value, best[dmn].t),
+                peak_deflection: x.deflection,
+                peak_moment: x.moment_max,
+                min_moment: least(x.moment_min),
+                peak_accel: accel(x.accel),
+                decay_moment_max: x.decay_max,
+                decay_moment_min: least(x.decay_min),
                 stage1_moment: st.s1.members[m].1,
                 static_moment: model.member_static_moment(m, &st.u_static, &st.static_tires),
                 static_deflection: model.member_deflection(m, &st.u_static),
@@ -535,23 +380,20 @@ pub(crate) fn finish(
         })
         .collect();
     let (static_moment, static_deflection) = (members[0].static_moment, members[0].static_deflection);
+    let tire_max = best.tire_max();
     Ok(Response {
-        members,
-        peak_roll: best[group::ROLL],
+        peak_roll: best.roll(),
         t_touchdown: touchdown,
-        peak_deflection: best[group::DEFL],
-        peak_moment: best[group::MMAX],
-        min_moment: Extremum::new(-best[group::MMIN].value, best[group::MMIN].t),
-        peak_accel: if best[group::ACC].value.is_finite() { best[group::ACC] } else { Extremum::new(0.0, touchdown) },
-        min_tire_force: min_tire(model, best[group::TIRE]),
-        peak_tire_force: best[group::TMAX],
-        peak_tire_axle: best[group::TMAX]
-            .source
-            .checked_sub(model.tire_index(0))
-            .and_then(|k| model.tires.get(k))
-            .map_or(0, |t| t.axle),
-        decay_moment_max: best[group::M3MAX],
-        decay_moment_min: Extremum::new(-best[group::M3MIN].value, best[group::M3MIN].t),
+        peak_deflection: studied.deflection,
+        peak_moment: studied.moment_max,
+        min_moment: least(studied.moment_min),
+        peak_accel: accel(studied.accel),
+        min_tire_force: min_tire(model, best.tire_min_kept()),
+        peak_tire_force: tire_max,
+        peak_tire_axle: model.tire_of_output(tire_max.source).map_or(0, |k| model.tires[k].axle),
+        decay_moment_max: studied.decay_max,
+        decay_moment_min: least(studied.decay_min),
+        members,
         liftoffs: contact.liftoffs,
         switches: contact.switches,
         contact_log: contact.log.clone(),

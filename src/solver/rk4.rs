@@ -4,11 +4,11 @@
 //! (a root of the event function along a partial RK4 step), peaks are
 //! refined by a parabola through the three samples around a discrete maximum.
 
-use super::contact::{Contact, EventFn, Tire};
+use super::contact::{Contact, EventFn};
 use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
-use super::{coupled_first, tracks, Extrema, Extremum, Response};
+use super::{coupled_first, tracks, Extrema, Response};
 use crate::error::SolveError;
-use crate::model::{Affine, ContactSet, Model};
+use crate::model::{Affine, ContactSet, Model, Probe};
 use faer::Mat;
 
 /// First-order dense form `u' = v, v' = Ak u + Ac v + g` of one configuration.
@@ -257,12 +257,6 @@ struct Stepper<'c> {
     next_sample: i64,
 }
 
-fn offer(best: &mut Extrema, g: usize, v: f64, t: f64, q: usize) {
-    if v > best[g].value {
-        best[g] = Extremum::from(v, t, q);
-    }
-}
-
 impl Propagator for Stepper<'_> {
     fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
         self.current = match self.systems.iter().position(|s| s.mask == mask) {
@@ -327,13 +321,10 @@ impl Propagator for Stepper<'_> {
         let mut t = t0;
         let tracks = tracks(model, contact);
         let mut tri = vec![Tri::default(); tracks.len()];
-        if contact.tire_window() && contact.tires.iter().any(|x| *x != Tire::Contact) {
-            offer(best, super::group::TIRE, 0.0, t, usize::MAX);
-        }
         for (i, tr) in tracks.iter().enumerate() {
             let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
-            for g in tr.groups() {
-                offer(best, g, f, t, tr.q);
+            for g in tr.slots() {
+                best.offer(g, f, t, tr.q);
             }
             tri[i].push(t, f);
         }
@@ -391,10 +382,10 @@ impl Propagator for Stepper<'_> {
             for (i, tr) in tracks.iter().enumerate() {
                 let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
                 tri[i].push(t, f);
-                for g in tr.groups() {
-                    offer(best, g, f, t, tr.q);
+                for g in tr.slots() {
+                    best.offer(g, f, t, tr.q);
                     if let Some((tv, fv)) = tri[i].vertex() {
-                        offer(best, g, fv, tv, tr.q);
+                        best.offer(g, fv, tv, tr.q);
                     }
                 }
             }
@@ -411,12 +402,16 @@ impl Propagator for Stepper<'_> {
     }
 
     fn penetration(&self, model: &Model, k: usize, _at_end: bool) -> f64 {
-        self.systems[self.current].eval(model.pen_index(k), 0, &self.y, &self.y)
+        self.systems[self.current].eval(model.output(Probe::Penetration(k)), 0, &self.y, &self.y)
     }
 
     fn state(&self) -> (Vec<f64>, Vec<f64>) {
         let n = self.y.len() / 2;
         (self.y[..n].to_vec(), self.y[n..].to_vec())
+    }
+
+    fn extrema(&mut self) -> &mut Extrema {
+        &mut self.best
     }
 
     fn results(self) -> (Extrema, Option<super::History>) {
