@@ -436,7 +436,7 @@ fn print_human(name: &str, sc: &Scenario, model: &bumpsweep::Model, s: &Summary,
             .iter()
             .take(8)
             .map(|e| {
-                format!("{} {} at {:.5} s", model.tires[e.axle].name(), if e.landing { "lands" } else { "leaves" }, e.t)
+                format!("{} {} at {:.5} s", model.tires[e.tire].name(), if e.landing { "lands" } else { "leaves" }, e.t)
             })
             .collect();
         let more = r.contact_log.len().saturating_sub(8);

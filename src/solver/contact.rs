@@ -7,7 +7,7 @@ use crate::scenario::ContactLaw;
 
 /// State of one tire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Tire {
+pub enum TireState {
     /// Pressing on the deck (or rigid ground).
     Contact,
     /// Off the deck. A damped tire leaves where its force law
@@ -56,8 +56,9 @@ pub struct EventFn {
 pub struct ContactEvent {
     /// Time, s.
     pub t: f64,
-    /// 0-based axle.
-    pub axle: usize,
+    /// The tire, 0-based index into [`crate::model::Model::tires`] (its
+    /// axle and side: [`crate::model::vehicle::Tire::name`]).
+    pub tire: usize,
     /// True for a landing, false for a lift-off.
     pub landing: bool,
 }
@@ -66,7 +67,7 @@ pub struct ContactEvent {
 #[derive(Debug, Clone)]
 pub struct Contact {
     /// Per tire.
-    pub tires: Vec<Tire>,
+    pub tires: Vec<TireState>,
     law: ContactLaw,
     /// Bumped tires that left the deck at t = 0+ and have not landed yet.
     pub waiting: Vec<bool>,
@@ -80,7 +81,7 @@ pub struct Contact {
     pub liftoffs: u32,
     /// Contact changes of any kind.
     pub switches: usize,
-    /// Tires released at t = 0+ because they were in tension in Stage I (1-based axles).
+    /// Tires (0-based) released at t = 0+ because they were in tension in Stage I.
     pub released_in_tension: Vec<usize>,
     /// Time from which the minimum tire force is measured, s.
     pub tire_window_from: Option<f64>,
@@ -93,7 +94,7 @@ impl Contact {
     /// removed, from the Stage I tire forces `t1` (N).
     pub fn at_release(model: &Model, height: f64, t1: &[f64]) -> Self {
         let k_ax = model.n_tires;
-        let mut tires = vec![Tire::Contact; k_ax];
+        let mut tires = vec![TireState::Contact; k_ax];
         let mut waiting = vec![false; k_ax];
         let mut released = Vec::new();
         for k in 0..k_ax {
@@ -101,13 +102,13 @@ impl Contact {
             if model.bumped.contains(&k) {
                 // Gap with the obstacle gone: -h + T_static / kt.
                 if t1[k] / kt - height < 0.0 {
-                    tires[k] = Tire::Off { compressed: false };
+                    tires[k] = TireState::Off { compressed: false };
                     waiting[k] = true;
                 }
             } else if model.contact == ContactLaw::Unilateral && t1[k] < 0.0 {
                 // In tension at rest: its penetration is negative.
-                tires[k] = Tire::Off { compressed: false };
-                released.push(k + 1);
+                tires[k] = TireState::Off { compressed: false };
+                released.push(k);
             }
         }
         let none_left = !waiting.iter().any(|w| *w);
@@ -128,7 +129,7 @@ impl Contact {
 
     /// Contact mask (bit k: tire k down).
     pub fn mask(&self) -> ContactSet {
-        self.tires.iter().enumerate().filter(|(_, t)| **t == Tire::Contact).fold(0, |m, (k, _)| m | (1 << k))
+        self.tires.iter().enumerate().filter(|(_, t)| **t == TireState::Contact).fold(0, |m, (k, _)| m | (1 << k))
     }
 
     /// Whether Stage III has begun.
@@ -141,7 +142,7 @@ impl Contact {
         let mut v = Vec::new();
         for (k, t) in self.tires.iter().enumerate() {
             match t {
-                Tire::Contact => {
+                TireState::Contact => {
                     if self.law == ContactLaw::Unilateral {
                         v.push(EventFn {
                             kind: EventKind::Leave(k),
@@ -159,13 +160,13 @@ impl Contact {
                         });
                     }
                 }
-                Tire::Off { compressed: false } => v.push(EventFn {
+                TireState::Off { compressed: false } => v.push(EventFn {
                     kind: EventKind::Land(k),
                     q: model.output(Probe::Penetration(k)),
                     d: 0,
                     sign: -1.0,
                 }),
-                Tire::Off { compressed: true } => {
+                TireState::Off { compressed: true } => {
                     v.push(EventFn {
                         kind: EventKind::Regrip(k),
                         q: model.output(Probe::ForceLaw(k)),
@@ -189,8 +190,8 @@ impl Contact {
     pub fn apply(&mut self, ev: EventKind, t: f64, compressed: bool) {
         match ev {
             EventKind::Leave(k) => {
-                self.log.push(ContactEvent { t, axle: k, landing: false });
-                self.tires[k] = Tire::Off { compressed };
+                self.log.push(ContactEvent { t, tire: k, landing: false });
+                self.tires[k] = TireState::Off { compressed };
                 self.first_max_pending[k] = false;
                 if self.first_landing.is_some() {
                     self.liftoffs += 1;
@@ -198,8 +199,8 @@ impl Contact {
                 self.switches += 1;
             }
             EventKind::Land(k) | EventKind::Regrip(k) => {
-                self.log.push(ContactEvent { t, axle: k, landing: true });
-                self.tires[k] = Tire::Contact;
+                self.log.push(ContactEvent { t, tire: k, landing: true });
+                self.tires[k] = TireState::Contact;
                 self.switches += 1;
                 if self.waiting[k] {
                     self.waiting[k] = false;
@@ -210,7 +211,7 @@ impl Contact {
                     }
                 }
             }
-            EventKind::Clear(k) => self.tires[k] = Tire::Off { compressed: false },
+            EventKind::Clear(k) => self.tires[k] = TireState::Off { compressed: false },
             EventKind::FirstMax(k) => {
                 self.first_max_pending[k] = false;
             }

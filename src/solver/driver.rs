@@ -6,7 +6,7 @@
 //! the fixed-step Runge–Kutta of [`super::rk4`]. A third integrator is one
 //! more `impl Propagator`.
 
-use super::contact::{Contact, EventFn, EventKind, Tire};
+use super::contact::{Contact, EventFn, EventKind, TireState};
 use super::{finish, start, Extrema, History, Response, Slot};
 use crate::error::SolveError;
 use crate::model::{ContactSet, Model};
@@ -100,7 +100,7 @@ pub(crate) fn drive<P: Propagator>(
         if t_end - t <= 0.0 {
             break;
         }
-        if contact.tire_window() && contact.tires.iter().any(|k| *k != Tire::Contact) {
+        if contact.tire_window() && contact.tires.iter().any(|k| *k != TireState::Contact) {
             // A tire off the deck carries 0 N: the least tire force is 0
             // from the start of the segment on.
             prop.extrema().offer(Slot::TIRE_MIN, 0.0, t, usize::MAX);

@@ -10,7 +10,7 @@
 //! [`Extrema`] is read back by name ([`Extrema::member`],
 //! [`Extrema::tire_min`], …) when the response is assembled.
 
-use super::contact::{Contact, Tire};
+use super::contact::{Contact, TireState};
 use crate::model::{Model, Probe};
 
 /// A value and the time it occurs, s.
@@ -225,7 +225,7 @@ pub(crate) fn tracks(model: &Model, contact: &Contact) -> Vec<Track> {
     // The studied member first, then the vehicle, then the further members.
     member_tracks(model, 0, contact.in_stage3(), &mut t);
     for (k, tire) in contact.tires.iter().enumerate() {
-        if *tire == Tire::Contact {
+        if *tire == TireState::Contact {
             t.push(Track::new(model.output(Probe::TireForce(k)), 1.0, Slot::TIRE_MAX));
             if contact.tire_window() {
                 t.push(Track::new(model.output(Probe::TireForce(k)), -1.0, Slot::TIRE_MIN));

@@ -305,10 +305,10 @@ pub(crate) fn start(model: &Model, height: f64, history: bool) -> Result<Begun, 
         if model.tires.iter().all(|t| t.side == 0) {
             warnings.push(format!(
                 "tire(s) of axle(s) {:?} are in tension in Stage I and were released at t = 0+",
-                contact.released_in_tension
+                contact.released_in_tension.iter().map(|k| k + 1).collect::<Vec<_>>()
             ));
         } else {
-            let names: Vec<String> = contact.released_in_tension.iter().map(|k| model.tires[k - 1].name()).collect();
+            let names: Vec<String> = contact.released_in_tension.iter().map(|&k| model.tires[k].name()).collect();
             warnings
                 .push(format!("tire(s) of {} are in tension in Stage I and were released at t = 0+", names.join(", ")));
         }
