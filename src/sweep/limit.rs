@@ -8,6 +8,7 @@
 use super::{num, Criterion, LimitGirder, LimitSpec, MomentBasis, Signal, Sweep};
 use crate::error::InputError;
 use crate::io::limits::LimitTable;
+use crate::scenario::Scenario;
 use crate::solver::Prepared;
 use crate::solver::Response;
 use toml::Value;
@@ -604,6 +605,21 @@ fn recommend(
     Ok(rec)
 }
 
+/// What a search stops at before any solve: the row's status and `recommended_by`.
+type Refusal = (String, String);
+
+/// A configuration ready to search: its prepared model with the criterion's
+/// factors, and the targets on the search's (vehicle) scale.
+struct Setup {
+    probe: Probe,
+    /// The whole target in the criterion's unit (on the limit's basis).
+    target: f64,
+    /// The vehicle's share of it: the target less the dead load on the total basis.
+    vehicle_target: f64,
+    /// The space model following members: the criterion is value / target, reached at 1.
+    space_target: Option<f64>,
+}
+
 /// Searches the limit (and minimum useful) height of configuration `group`.
 pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     let first = group * sweep.group_len();
@@ -631,261 +647,22 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         signal_at_recommended: None,
         utilisation_at_recommended: None,
     };
+    let refuse = |mut res: LimitResult, (status, by): Refusal| {
+        res.status = status;
+        res.recommended_by = by;
+        res
+    };
     let sc = match sweep.scenario(first) {
         Ok(s) => s,
-        Err(e) => {
-            res.status = e.to_string();
-            res.recommended_by = "none: the configuration is invalid".into();
-            return res;
-        }
+        Err(e) => return refuse(res, (e.to_string(), "none: the configuration is invalid".into())),
     };
-    let dead = sc.dead_load_moment();
-    res.dead_load_moment = dead;
-    let target = match (spec.criterion, spec.target) {
-        (Criterion::Liftoff, _) => 0.5,
-        (_, Some(t)) => t,
-        (Criterion::Moment, None) => match sc.design_moment() {
-            Some(d) => d,
-            None => {
-                res.status = "no bridge.design_moment for this configuration".into();
-                res.recommended_by = "none: no design moment".into();
-                return res;
-            }
-        },
-        (_, None) => unreachable!("validated: target required"),
+    res.dead_load_moment = sc.dead_load_moment();
+    let mut setup = match set_up(sweep, spec, &sc, &mut res.target) {
+        Ok(s) => s,
+        Err(r) => return refuse(res, r),
     };
-    res.target = target;
-    let prepared = match Prepared::new(&sc, &sweep.file) {
-        Ok(p) => p,
-        Err(e) => {
-            res.status = e.to_string();
-            res.recommended_by = "none: the configuration is invalid".into();
-            return res;
-        }
-    };
-    let model = prepared.model();
-    let space = sc.is_space();
-    let strain: Vec<f64> = match &sc.deck.method {
-        crate::scenario::DistributionMethod::Harmonic(d) => {
-            (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect()
-        }
-        _ => vec![sc.bridge.y_bottom.unwrap_or(f64::NAN) / model.bridge.flexural_rigidity(0)],
-    };
-    // The dead load's part of the criterion on the limit's basis (criterion unit).
-    let dead_part = |dead: f64, strain: f64| match (spec.moment_basis, spec.criterion) {
-        (MomentBasis::Total, Criterion::Moment) => dead,
-        (MomentBasis::Total, Criterion::Strain) => dead * strain,
-        _ => 0.0,
-    };
-    // The search runs on the vehicle-induced response; with the total basis
-    // the dead load's share is taken off the target.
-    let vehicle_target = target - dead_part(dead, strain[0]);
-    if vehicle_target.is_nan() || vehicle_target <= 0.0 {
-        res.status = format!(
-            "the dead load alone ({:.1} kN·m) reaches the target {}",
-            dead / 1e3,
-            in_unit(spec.criterion, target)
-        );
-        res.recommended_by = "none: no capacity left for the vehicle".into();
-        return res;
-    }
-    let members = match (&sc.deck.method, spec.girder) {
-        (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) if spec.criterion != Criterion::Liftoff => {
-            let n = d.ei.len();
-            let (mut target_j, mut full, mut dead_j) =
-                (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
-            for j in 0..n {
-                let t = match (spec.criterion, spec.target) {
-                    (_, Some(t)) => t,
-                    (_, None) => match d.design_moment[j] {
-                        Some(dm) => dm,
-                        None => {
-                            res.status = format!("no design moment for girder {} (deck.design_moment)", j + 1);
-                            res.recommended_by = "none: no design moment".into();
-                            return res;
-                        }
-                    },
-                };
-                let dj = dead_part(sc.member_dead_load_moment(j), strain[j]);
-                full.push(t);
-                dead_j.push(dj);
-                target_j.push(t - dj);
-            }
-            if let Some(j) = target_j.iter().position(|t| t.is_nan() || *t <= 0.0) {
-                res.status = format!(
-                    "the dead load alone ({:.1} kN·m) reaches girder {}'s target {}",
-                    sc.member_dead_load_moment(j) / 1e3,
-                    j + 1,
-                    in_unit(spec.criterion, full[j])
-                );
-                res.recommended_by = "none: no capacity left for the vehicle".into();
-                return res;
-            }
-            Some(Members { follow, target: target_j, full, dead: dead_j, strain: strain.clone() })
-        }
-        _ => None,
-    };
-    let space_target = members.as_ref().map(|_| 1.0);
-    let mut probe = Probe { prepared, solves: 0, space, strain, members };
     let mut notes: Vec<String> = Vec::new();
-    let outcome = (|| -> Result<(), String> {
-        let (lo, hi) = spec.bracket;
-        let crossing = first_crossing(
-            |h| probe.criterion(spec.criterion, h),
-            spec.bracket,
-            space_target.unwrap_or(vehicle_target),
-            spec.tolerance,
-        )?;
-        let limit = crossing.height;
-        res.limit_height = limit;
-        // The criterion's value in words, on the limit's basis: (value, its target), criterion unit.
-        let on_basis = |v: f64, j: Option<usize>| match (&probe.members, j) {
-            (Some(m), Some(j)) => (v * m.target[j] + m.dead[j], m.full[j]),
-            _ => (v + (target - vehicle_target), target),
-        };
-        match (limit, spec.criterion) {
-            (None, Criterion::Liftoff) => {
-                notes.push(format!("no lift-off after touchdown in [{}, {}]", cm(lo), cm(hi)))
-            }
-            (None, c) => {
-                let (v, h, j) = crossing.largest;
-                let (shown, of) = on_basis(v, j);
-                notes.push(format!(
-                    "not reached in [{}, {}]: the largest {} is {}{} at h = {}, {:.0} % of the target {}",
-                    cm(lo),
-                    cm(hi),
-                    quantity(spec),
-                    in_unit(c, shown),
-                    j.map_or(String::new(), |j| format!(" on girder {}", j + 1)),
-                    cm(h),
-                    100.0 * shown / of,
-                    in_unit(c, of)
-                ));
-            }
-            (Some(_), _) if crossing.at_lower_end => {
-                notes.push(format!("reached at the bracket's lower end ({})", cm(lo)))
-            }
-            _ => {}
-        }
-        if let Some((a, b)) = crossing.falls {
-            notes.push(format!(
-                "non-monotone: the criterion falls between h = {} and {}{}",
-                cm(a),
-                cm(b),
-                if limit.is_some() { " (the first crossing is reported: plot the curve)" } else { "" }
-            ));
-        }
-        if spec.avoid_liftoff {
-            let onset = first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance)?;
-            res.liftoff_onset = onset.height;
-            if onset.height.is_none() {
-                notes.push(format!(
-                    "no lift-off up to the bracket top {}: the lift-off onset lies above the bracket and was not searched",
-                    cm(hi)
-                ));
-            }
-        }
-        // The caps, tightest first (on a tie the earlier one names it); just
-        // below the lift-off onset (by the search tolerance) so the
-        // recommended drop itself does not bounce.
-        let mut caps: Vec<(f64, &str)> = vec![(spec.max_height, "max_height"), (hi, "bracket")];
-        if let Some(l) = limit {
-            caps.push(((1.0 - spec.margin) * l, "limit"));
-        }
-        if let Some(o) = res.liftoff_onset {
-            caps.push(((o - spec.tolerance).max(lo), "liftoff"));
-        }
-        let cap = caps.iter().copied().fold((f64::INFINITY, ""), |b, c| if c.0 < b.0 { c } else { b });
-        // The row's girder: the followed member, or the governing one at the
-        // limit height (not reached: at the recommended height, below).
-        let mut row = match (&probe.members, spec.girder) {
-            (Some(_), Some(LimitGirder::Member(j))) => Some(j),
-            (Some(_), _) => Some(probe.governing(spec.criterion, limit.unwrap_or(cap.0))?),
-            _ => None,
-        };
-        let gauges_of = |row: Option<usize>| spec.gauges.clone().unwrap_or_else(|| vec![row.unwrap_or(sc.deck.girder)]);
-        let mut rec = recommend(&mut probe, spec, limit, cap, &gauges_of(row))?;
-        if let (Some(j), None, Some(LimitGirder::Governing)) = (row, limit, spec.girder) {
-            if probe.members.is_some() {
-                let at = rec.height.unwrap_or(cap.0);
-                let g = probe.governing(spec.criterion, at)?;
-                if g != j {
-                    row = Some(g);
-                    rec = recommend(&mut probe, spec, limit, cap, &gauges_of(row))?;
-                    let again = probe.governing(spec.criterion, rec.height.unwrap_or(cap.0))?;
-                    if again != g {
-                        notes.push(format!(
-                            "the governing girder changes with the height (girder {} at {}, {} at the recommended height): look at both",
-                            g + 1,
-                            cm(at),
-                            again + 1
-                        ));
-                    }
-                }
-            }
-        }
-        let gauges = gauges_of(row);
-        res.gauges = gauges.iter().map(|g| *g as u32 + 1).collect();
-        res.governing_girder = row.map(|j| j as u32 + 1);
-        if let (Some(j), Some(m)) = (row, &probe.members) {
-            res.target = m.full[j];
-            res.dead_load_moment = sc.member_dead_load_moment(j);
-        }
-        res.min_useful_height = rec.useful;
-        res.signal_height = rec.signal_height;
-        res.signal_girder = rec.decider.map(|j| j as u32 + 1);
-        res.recommended = rec.range;
-        res.recommended_height = rec.height;
-        res.recommended_by = rec.by.clone();
-        if let (Some(sig), None, Some((v, h))) = (spec.min_signal, rec.useful, rec.largest_signal) {
-            let thr = match sig {
-                Signal::Strain(x) | Signal::Accel(x) => x,
-            };
-            res.recommended_by = format!(
-                "none: the signal never reaches the sensor threshold {} in the bracket (largest {} at h = {}{})",
-                signal_words(sig, thr),
-                signal_words(sig, v),
-                cm(h),
-                rec.decider.filter(|_| space).map_or(String::new(), |j| format!(", girder {}", j + 1))
-            );
-        }
-        if let Some(h) = rec.height {
-            let r = probe.at(h)?;
-            // The row's member in the space model, the girder otherwise.
-            let (peak, defl, k, j) = match row {
-                Some(j) if space => {
-                    let m = r.members.iter().find(|m| m.member == j).expect("every member probed");
-                    (m.peak_moment.value, m.peak_deflection.value, probe.strain[j], Some(j))
-                }
-                _ => (r.peak_moment.value, r.peak_deflection.value, probe.strain[0], None),
-            };
-            res.peak_moment_at_recommended = Some(peak);
-            res.peak_strain_at_recommended = Some(peak * k).filter(|x| x.is_finite());
-            res.utilisation_at_recommended = match spec.criterion {
-                Criterion::Moment => Some(on_basis_value(peak, &probe, j, target, vehicle_target)),
-                Criterion::Strain => Some(on_basis_value(peak * k, &probe, j, target, vehicle_target)),
-                Criterion::Deflection => Some(defl / res.target),
-                Criterion::Liftoff => None,
-            };
-            if let Some(sig) = spec.min_signal {
-                let v = probe.signal_of(sig, &gauges, &r).0;
-                res.signal_at_recommended = Some(v);
-                let thr = match sig {
-                    Signal::Strain(x) | Signal::Accel(x) => x,
-                };
-                if res.recommended_by != "signal" {
-                    notes.push(format!(
-                        "signal margin not reached: {:.2}× the threshold at the recommended height (asked: {}×)",
-                        v / thr,
-                        spec.signal_margin
-                    ));
-                }
-            }
-        } else {
-            notes.push("no recommended height (see recommended_by)".into());
-        }
-        Ok(())
-    })();
+    let outcome = answer(spec, &sc, &mut setup, &mut res, &mut notes);
     match outcome {
         Ok(()) if notes.is_empty() => res.status = "ok".into(),
         Ok(()) => res.status = notes.join("; "),
@@ -896,8 +673,309 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
             }
         }
     }
-    res.iterations = probe.solves;
+    res.iterations = setup.probe.solves;
     res
+}
+
+/// The target, the prepared model and the per-member targets of scenario
+/// `sc`; `target` (the row's) is set as soon as it is known.
+fn set_up(sweep: &Sweep, spec: &LimitSpec, sc: &Scenario, target_out: &mut f64) -> Result<Setup, Refusal> {
+    let dead = sc.dead_load_moment();
+    let target = match (spec.criterion, spec.target) {
+        (Criterion::Liftoff, _) => 0.5,
+        (_, Some(t)) => t,
+        (Criterion::Moment, None) => match sc.design_moment() {
+            Some(d) => d,
+            None => {
+                return Err(("no bridge.design_moment for this configuration".into(), "none: no design moment".into()))
+            }
+        },
+        (_, None) => unreachable!("validated: target required"),
+    };
+    *target_out = target;
+    let prepared = Prepared::new(sc, &sweep.file)
+        .map_err(|e| (e.to_string(), "none: the configuration is invalid".to_string()))?;
+    let model = prepared.model();
+    let space = sc.is_space();
+    let strain: Vec<f64> = match &sc.deck.method {
+        crate::scenario::DistributionMethod::Harmonic(d) => {
+            (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect()
+        }
+        _ => vec![sc.bridge.y_bottom.unwrap_or(f64::NAN) / model.bridge.flexural_rigidity(0)],
+    };
+    // The search runs on the vehicle-induced response; with the total basis
+    // the dead load's share is taken off the target.
+    let vehicle_target = target - dead_part(spec, dead, strain[0]);
+    if vehicle_target.is_nan() || vehicle_target <= 0.0 {
+        return Err((
+            format!(
+                "the dead load alone ({:.1} kN·m) reaches the target {}",
+                dead / 1e3,
+                in_unit(spec.criterion, target)
+            ),
+            "none: no capacity left for the vehicle".into(),
+        ));
+    }
+    let members = members(spec, sc, &strain)?;
+    let space_target = members.as_ref().map(|_| 1.0);
+    Ok(Setup { probe: Probe { prepared, solves: 0, space, strain, members }, target, vehicle_target, space_target })
+}
+
+/// The dead load's part of the criterion on the limit's basis (criterion
+/// unit), from its moment `dead` (N·m) and the member's `strain` factor.
+fn dead_part(spec: &LimitSpec, dead: f64, strain: f64) -> f64 {
+    match (spec.moment_basis, spec.criterion) {
+        (MomentBasis::Total, Criterion::Moment) => dead,
+        (MomentBasis::Total, Criterion::Strain) => dead * strain,
+        _ => 0.0,
+    }
+}
+
+/// The space model's followed members with their targets (None: the η
+/// model, or a lift-off search, or no `[limit] girder`).
+fn members(spec: &LimitSpec, sc: &Scenario, strain: &[f64]) -> Result<Option<Members>, Refusal> {
+    let (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) = (&sc.deck.method, spec.girder) else {
+        return Ok(None);
+    };
+    if spec.criterion == Criterion::Liftoff {
+        return Ok(None);
+    }
+    let n = d.ei.len();
+    let (mut target_j, mut full, mut dead_j) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
+    for j in 0..n {
+        let t = match (spec.criterion, spec.target) {
+            (_, Some(t)) => t,
+            (_, None) => match d.design_moment[j] {
+                Some(dm) => dm,
+                None => {
+                    return Err((
+                        format!("no design moment for girder {} (deck.design_moment)", j + 1),
+                        "none: no design moment".into(),
+                    ))
+                }
+            },
+        };
+        let dj = dead_part(spec, sc.member_dead_load_moment(j), strain[j]);
+        full.push(t);
+        dead_j.push(dj);
+        target_j.push(t - dj);
+    }
+    if let Some(j) = target_j.iter().position(|t| t.is_nan() || *t <= 0.0) {
+        return Err((
+            format!(
+                "the dead load alone ({:.1} kN·m) reaches girder {}'s target {}",
+                sc.member_dead_load_moment(j) / 1e3,
+                j + 1,
+                in_unit(spec.criterion, full[j])
+            ),
+            "none: no capacity left for the vehicle".into(),
+        ));
+    }
+    Ok(Some(Members { follow, target: target_j, full, dead: dead_j, strain: strain.to_vec() }))
+}
+
+/// The criterion's value in words, on the limit's basis: (value, its
+/// target), in the criterion's unit, from a search value `v` of member `j`.
+fn on_basis(setup: &Setup, v: f64, j: Option<usize>) -> (f64, f64) {
+    match (&setup.probe.members, j) {
+        (Some(m), Some(j)) => (v * m.target[j] + m.dead[j], m.full[j]),
+        _ => (v + (setup.target - setup.vehicle_target), setup.target),
+    }
+}
+
+/// The searches of one configuration: the limit, the lift-off onset, the
+/// caps, the row's girder and the recommendation, into `res` and `notes`.
+fn answer(
+    spec: &LimitSpec,
+    sc: &Scenario,
+    setup: &mut Setup,
+    res: &mut LimitResult,
+    notes: &mut Vec<String>,
+) -> Result<(), String> {
+    let (lo, hi) = spec.bracket;
+    let goal = setup.space_target.unwrap_or(setup.vehicle_target);
+    let crossing = first_crossing(|h| setup.probe.criterion(spec.criterion, h), spec.bracket, goal, spec.tolerance)?;
+    let limit = crossing.height;
+    res.limit_height = limit;
+    crossing_notes(spec, setup, &crossing, notes);
+    if spec.avoid_liftoff {
+        let probe = &mut setup.probe;
+        let onset = first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance)?;
+        res.liftoff_onset = onset.height;
+        if onset.height.is_none() {
+            notes.push(format!(
+                "no lift-off up to the bracket top {}: the lift-off onset lies above the bracket and was not searched",
+                cm(hi)
+            ));
+        }
+    }
+    // The caps, tightest first (on a tie the earlier one names it); just
+    // below the lift-off onset (by the search tolerance) so the
+    // recommended drop itself does not bounce.
+    let mut caps: Vec<(f64, &str)> = vec![(spec.max_height, "max_height"), (hi, "bracket")];
+    if let Some(l) = limit {
+        caps.push(((1.0 - spec.margin) * l, "limit"));
+    }
+    if let Some(o) = res.liftoff_onset {
+        caps.push(((o - spec.tolerance).max(lo), "liftoff"));
+    }
+    let cap = caps.iter().copied().fold((f64::INFINITY, ""), |b, c| if c.0 < b.0 { c } else { b });
+    let (row, gauges, rec) = row_and_recommendation(spec, sc, &mut setup.probe, limit, cap, notes)?;
+    res.gauges = gauges.iter().map(|g| *g as u32 + 1).collect();
+    res.governing_girder = row.map(|j| j as u32 + 1);
+    if let (Some(j), Some(m)) = (row, &setup.probe.members) {
+        res.target = m.full[j];
+        res.dead_load_moment = sc.member_dead_load_moment(j);
+    }
+    res.min_useful_height = rec.useful;
+    res.signal_height = rec.signal_height;
+    res.signal_girder = rec.decider.map(|j| j as u32 + 1);
+    res.recommended = rec.range;
+    res.recommended_height = rec.height;
+    res.recommended_by = rec.by.clone();
+    if let (Some(sig), None, Some((v, h))) = (spec.min_signal, rec.useful, rec.largest_signal) {
+        res.recommended_by = format!(
+            "none: the signal never reaches the sensor threshold {} in the bracket (largest {} at h = {}{})",
+            signal_words(sig, threshold(sig)),
+            signal_words(sig, v),
+            cm(h),
+            rec.decider.filter(|_| setup.probe.space).map_or(String::new(), |j| format!(", girder {}", j + 1))
+        );
+    }
+    match rec.height {
+        Some(h) => at_recommended(spec, setup, row, &gauges, h, res, notes),
+        None => {
+            notes.push("no recommended height (see recommended_by)".into());
+            Ok(())
+        }
+    }
+}
+
+/// A signal's sensor threshold (µε as strain, m/s²).
+fn threshold(sig: Signal) -> f64 {
+    match sig {
+        Signal::Strain(x) | Signal::Accel(x) => x,
+    }
+}
+
+/// The limit search's outcome in words: not reached (the largest value and
+/// where), reached at the lower end, or not monotone.
+fn crossing_notes(spec: &LimitSpec, setup: &Setup, crossing: &Crossing, notes: &mut Vec<String>) {
+    let (lo, hi) = spec.bracket;
+    let limit = crossing.height;
+    match (limit, spec.criterion) {
+        (None, Criterion::Liftoff) => notes.push(format!("no lift-off after touchdown in [{}, {}]", cm(lo), cm(hi))),
+        (None, c) => {
+            let (v, h, j) = crossing.largest;
+            let (shown, of) = on_basis(setup, v, j);
+            notes.push(format!(
+                "not reached in [{}, {}]: the largest {} is {}{} at h = {}, {:.0} % of the target {}",
+                cm(lo),
+                cm(hi),
+                quantity(spec),
+                in_unit(c, shown),
+                j.map_or(String::new(), |j| format!(" on girder {}", j + 1)),
+                cm(h),
+                100.0 * shown / of,
+                in_unit(c, of)
+            ));
+        }
+        (Some(_), _) if crossing.at_lower_end => notes.push(format!("reached at the bracket's lower end ({})", cm(lo))),
+        _ => {}
+    }
+    if let Some((a, b)) = crossing.falls {
+        notes.push(format!(
+            "non-monotone: the criterion falls between h = {} and {}{}",
+            cm(a),
+            cm(b),
+            if limit.is_some() { " (the first crossing is reported: plot the curve)" } else { "" }
+        ));
+    }
+}
+
+/// The row's girder (the followed member, or the governing one at the
+/// limit height — not reached: at the recommended height), its gauges and
+/// the recommendation for them under `cap`.
+fn row_and_recommendation(
+    spec: &LimitSpec,
+    sc: &Scenario,
+    probe: &mut Probe,
+    limit: Option<f64>,
+    cap: (f64, &str),
+    notes: &mut Vec<String>,
+) -> Result<(Option<usize>, Vec<usize>, Recommendation), String> {
+    let mut row = match (&probe.members, spec.girder) {
+        (Some(_), Some(LimitGirder::Member(j))) => Some(j),
+        (Some(_), _) => Some(probe.governing(spec.criterion, limit.unwrap_or(cap.0))?),
+        _ => None,
+    };
+    let gauges_of = |row: Option<usize>| spec.gauges.clone().unwrap_or_else(|| vec![row.unwrap_or(sc.deck.girder)]);
+    let mut rec = recommend(probe, spec, limit, cap, &gauges_of(row))?;
+    if let (Some(j), None, Some(LimitGirder::Governing)) = (row, limit, spec.girder) {
+        if probe.members.is_some() {
+            let at = rec.height.unwrap_or(cap.0);
+            let g = probe.governing(spec.criterion, at)?;
+            if g != j {
+                row = Some(g);
+                rec = recommend(probe, spec, limit, cap, &gauges_of(row))?;
+                let again = probe.governing(spec.criterion, rec.height.unwrap_or(cap.0))?;
+                if again != g {
+                    notes.push(format!(
+                        "the governing girder changes with the height (girder {} at {}, {} at the recommended height): look at both",
+                        g + 1,
+                        cm(at),
+                        again + 1
+                    ));
+                }
+            }
+        }
+    }
+    Ok((row, gauges_of(row), rec))
+}
+
+/// The values at the recommended height `h` (m): the row member's peak
+/// moment, strain and utilisation, and the signal with its margin.
+fn at_recommended(
+    spec: &LimitSpec,
+    setup: &mut Setup,
+    row: Option<usize>,
+    gauges: &[usize],
+    h: f64,
+    res: &mut LimitResult,
+    notes: &mut Vec<String>,
+) -> Result<(), String> {
+    let probe = &mut setup.probe;
+    let r = probe.at(h)?;
+    // The row's member in the space model, the girder otherwise.
+    let (peak, defl, k, j) = match row {
+        Some(j) if probe.space => {
+            let m = r.members.iter().find(|m| m.member == j).expect("every member probed");
+            (m.peak_moment.value, m.peak_deflection.value, probe.strain[j], Some(j))
+        }
+        _ => (r.peak_moment.value, r.peak_deflection.value, probe.strain[0], None),
+    };
+    let (target, vehicle_target) = (setup.target, setup.vehicle_target);
+    let probe = &setup.probe;
+    res.peak_moment_at_recommended = Some(peak);
+    res.peak_strain_at_recommended = Some(peak * k).filter(|x| x.is_finite());
+    res.utilisation_at_recommended = match spec.criterion {
+        Criterion::Moment => Some(on_basis_value(peak, probe, j, target, vehicle_target)),
+        Criterion::Strain => Some(on_basis_value(peak * k, probe, j, target, vehicle_target)),
+        Criterion::Deflection => Some(defl / res.target),
+        Criterion::Liftoff => None,
+    };
+    if let Some(sig) = spec.min_signal {
+        let v = probe.signal_of(sig, gauges, &r).0;
+        res.signal_at_recommended = Some(v);
+        if res.recommended_by != "signal" {
+            notes.push(format!(
+                "signal margin not reached: {:.2}× the threshold at the recommended height (asked: {}×)",
+                v / threshold(sig),
+                spec.signal_margin
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// A vehicle value of the moment or strain criterion over its whole target,
