@@ -1,12 +1,25 @@
 //! The two integrators cross-checked: `exact` (closed form) against `rk4` at
 //! dt = 1e-5 s on named scenarios covering every model feature, and on random
-//! valid scenarios (proptest). Two independent methods agreeing to 1e-6 is the
+//! valid scenarios (proptest). Two independent methods agreeing is the
 //! oracle; neither is computed from the other.
+//!
+//! The tolerance, [`TOL`] = 1e-8 of each quantity's scale, is what
+//! docs/model.md and the README state. Measured (2026-12-20, `cargo test
+//! --release --test agreement -- --nocapture` prints each case's largest
+//! difference): the named cases' peak moments within 6e-12, their worst
+//! quantity 1.1e-9 (the acceleration with the front axle off the bridge);
+//! over 400 random scenarios the median peak moment 1e-12 and the worst
+//! 5.8e-10, the worst quantity 8.8e-10 (an acceleration). What is left is
+//! rk4's own error: its phase error grows like (ω dt)⁴ ω t, largest for the
+//! highest modes inside the acceleration's band.
 
 mod common;
 use bumpsweep::Response;
 use common::*;
 use proptest::prelude::*;
+
+/// Largest difference of exact and rk4, relative to the quantity's scale.
+const TOL: f64 = 1e-8;
 
 fn both(base: &str, overrides: &[(&str, &str)]) -> (Response, Response) {
     let mut o: Vec<(&str, &str)> = overrides.to_vec();
@@ -20,8 +33,13 @@ fn both(base: &str, overrides: &[(&str, &str)]) -> (Response, Response) {
 }
 
 fn assert_agree(name: &str, ex: &Response, rk: &Response, tol: f64) {
-    let close = |what: &str, a: f64, b: f64, scale: f64| {
-        assert!((a - b).abs() <= tol * scale.abs().max(1e-300), "{name}: {what}: exact {a} vs rk4 {b}");
+    let worst = std::cell::Cell::new((0.0f64, ""));
+    let close = |what: &'static str, a: f64, b: f64, scale: f64| {
+        let d = (a - b).abs() / scale.abs().max(1e-300);
+        if d > worst.get().0 {
+            worst.set((d, what));
+        }
+        assert!(d <= tol, "{name}: {what}: exact {a} vs rk4 {b}, {d:.1e} of its scale");
     };
     close("peak moment", ex.peak_moment.value, rk.peak_moment.value, ex.peak_moment.value);
     close("peak deflection", ex.peak_deflection.value, rk.peak_deflection.value, ex.peak_deflection.value);
@@ -34,11 +52,13 @@ fn assert_agree(name: &str, ex: &Response, rk: &Response, tol: f64) {
     }
     assert_eq!(ex.liftoffs, rk.liftoffs, "{name}: lift-offs");
     eprintln!(
-        "{:<45} peak moment {:.1e}  peak deflection {:.1e}  touchdown {:.1e}",
+        "{:<45} peak moment {:.1e}  peak deflection {:.1e}  touchdown {:.1e}  worst {:.1e} ({})",
         name.lines().next().unwrap_or(""),
         rel(rk.peak_moment.value, ex.peak_moment.value),
         rel(rk.peak_deflection.value, ex.peak_deflection.value),
-        (rk.t_touchdown - ex.t_touchdown).abs()
+        (rk.t_touchdown - ex.t_touchdown).abs(),
+        worst.get().0,
+        worst.get().1
     );
     for (a, b) in [(ex, rk)] {
         for v in [
@@ -91,7 +111,7 @@ fn named_scenarios_agree() {
     ];
     for (name, base, o) in cases {
         let (ex, rk) = both(base, &o);
-        assert_agree(name, &ex, &rk, 1e-6);
+        assert_agree(name, &ex, &rk, TOL);
     }
 }
 
@@ -167,7 +187,7 @@ proptest! {
     #[test]
     fn random_scenarios_agree(text in random_scenario()) {
         let (ex, rk) = both(&text, &[]);
-        assert_agree(&text, &ex, &rk, 1e-6);
+        assert_agree(&text, &ex, &rk, TOL);
     }
 }
 

@@ -153,12 +153,19 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
     let whole = dir.path().join("whole");
     run(&s, &RunOptions { out: whole.clone(), quiet: true, threads: Some(2), ..Default::default() }).unwrap();
     let expect = table(&whole);
-    let (mut inside, mut finished) = (0, 0);
-    for delay_ms in [50u64, 150, 400, 1500] {
-        let out = dir.path().join(format!("out{delay_ms}"));
+    // Delays after the start (a SIGTERM may land in the set-up, or after the
+    // run on a fast machine), and one after the manifest is on disk: the
+    // set-up is over then, and 200 ms is far from the 12,000 scenarios'
+    // end on any machine, so at least that case stops while solving.
+    let mut inside = 0;
+    for (after_manifest, delay_ms) in [(false, 50u64), (false, 150), (false, 400), (false, 1500), (true, 200)] {
+        let out = dir.path().join(format!("out{delay_ms}{}", if after_manifest { "-manifest" } else { "" }));
         let args = ["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--threads", "1", "-q"];
         // One part of 12,000 scenarios: a SIGTERM lands inside it.
         let child = bin().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
+        if after_manifest {
+            wait_for("the run's manifest", || out.join("manifest.json").exists());
+        }
         std::thread::sleep(Duration::from_millis(delay_ms));
         // SAFETY: signalling our own child process.
         unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGTERM) };
@@ -167,7 +174,6 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
         let exit_s = t0.elapsed().as_secs_f64();
         let err = String::from_utf8_lossy(&o.stderr);
         if o.status.success() {
-            finished += 1;
             continue; // finished before the signal: nothing to show
         }
         assert_eq!(o.status.code(), Some(EXIT_INTERRUPTED as i32), "{err}");
@@ -178,24 +184,33 @@ fn sigterm_keeps_every_solved_scenario_and_resume_finishes() {
             assert!(!out.join("manifest.json").exists(), "{err}");
             continue;
         }
-        inside += 1;
         let m: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(out.join("manifest.json")).unwrap()).unwrap();
         assert_eq!(m["state"], "interrupted");
-        let solved: u64 = err.split("interrupted: ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
-        let kept = table(&out);
-        assert_eq!(kept.len() as u64, solved, "every scenario solved before the signal is on disk");
-        for (id, row) in &kept {
-            assert_eq!(row, &expect[id], "scenario {id} as in the uninterrupted run");
+        let when = format!("{delay_ms} ms after {}", if after_manifest { "the manifest" } else { "the start" });
+        if err.contains("interrupted before any scenario was solved") {
+            // Stopped before its first work unit was done: nothing to keep.
+            let parts = std::fs::read_dir(out.join("summary")).map_or(0, |d| d.count());
+            assert_eq!(parts, 0, "{err}");
+            eprintln!("SIGTERM {when}: before the first scenario was solved");
+        } else {
+            inside += 1;
+            let solved = err.split("interrupted: ").nth(1).unwrap_or_else(|| panic!("{err}"));
+            let solved: u64 = solved.split(' ').next().unwrap().parse().unwrap();
+            let kept = table(&out);
+            assert_eq!(kept.len() as u64, solved, "every scenario solved before the signal is on disk");
+            for (id, row) in &kept {
+                assert_eq!(row, &expect[id], "scenario {id} as in the uninterrupted run");
+            }
+            eprintln!("SIGTERM {when}: {solved} scenarios kept, exit after {exit_s:.3} s");
         }
-        eprintln!("SIGTERM after {delay_ms} ms: {solved} scenarios kept, exit after {exit_s:.3} s");
         let ok = bin().args(args).arg("--resume").output().unwrap();
         assert!(ok.status.success(), "{}", String::from_utf8_lossy(&ok.stderr));
         assert_eq!(table(&out), expect, "resumed = uninterrupted, bit for bit");
     }
-    // Either a signal landed while solving, or the machine outran the delays:
-    // never only set-up stops.
-    assert!(inside > 0 || finished > 0, "no SIGTERM landed while scenarios were being solved");
+    // What the test is for: at least one run was stopped while solving, and
+    // its rows and its resume were checked above.
+    assert!(inside > 0, "no SIGTERM landed while scenarios were being solved: nothing was checked");
 }
 
 #[test]

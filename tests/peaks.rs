@@ -1,6 +1,6 @@
 //! The exact integrator's peaks against dense sampling of the same process:
 //! an oracle for the branch and bound, its concavity pruning and the Newton
-//! polish (issue 8 changed all three). The history (every 20 µs) is sampled
+//! polish (the speed-ups of docs/dev/perf-log.md changed all three). The history (every 20 µs) is sampled
 //! from the closed form without any peak search, so
 //!
 //! - no sample may exceed a reported maximum (or undercut a minimum) beyond
@@ -95,12 +95,23 @@ fn peaks_are_the_extremes_of_the_densely_sampled_process() {
 /// where the third-order Taylor bounds prune most (the body roll's flat
 /// start at rest, member moments rising into a touchdown), every member's
 /// peaks and the body roll, over the drop and the first bounces.
+///
+/// `Response.members` and the history's member curves are both in probe
+/// rank order (rank 0 is `deck.girder`), so a member's curve is found by its
+/// rank, not by its member number; the case with `deck.girder = 3` fails if
+/// the two are mixed.
 #[test]
 fn deck_peaks_are_the_extremes_of_the_densely_sampled_process() {
     let deck = include_str!("../sweeps/bench-deck-heights.toml").split("[sweep]").next().unwrap_or("").to_string();
-    for (lat, h) in [("1.1", "0.23"), ("1.1", "0.05"), ("0.3", "0.15")] {
-        let name = format!("deck lateral {lat} h={h}");
-        let over = [("bump.height", h), ("bump.lateral", lat), ("solver.t_end", "0.8"), ("solver.output_dt", "2.0e-5")];
+    for (lat, h, girder) in [("1.1", "0.23", "1"), ("1.1", "0.05", "1"), ("0.3", "0.15", "1"), ("1.1", "0.23", "3")] {
+        let name = format!("deck lateral {lat} h={h} girder {girder}");
+        let over = [
+            ("bump.height", h),
+            ("bump.lateral", lat),
+            ("deck.girder", girder),
+            ("solver.t_end", "0.8"),
+            ("solver.output_dt", "2.0e-5"),
+        ];
         let sc = scenario(&deck, &over);
         let (_, r) = solve(&sc);
         let (_, rh) = solve_history(&sc);
@@ -110,11 +121,12 @@ fn deck_peaks_are_the_extremes_of_the_densely_sampled_process() {
         let roll: Vec<f64> = hist.dofs[2].iter().map(|x| x.abs()).collect();
         check(&name, "peak roll", r.peak_roll.value, &roll, 1.0);
         assert!(!r.members.is_empty(), "{name}: a deck reports its members");
-        for m in &r.members {
+        assert_eq!(r.members[0].member + 1, girder.parse::<usize>().unwrap(), "{name}: rank 0 is deck.girder");
+        for (rank, m) in r.members.iter().enumerate() {
             let what = |q: &str| format!("member {} {q}", m.member + 1);
-            check(&name, &what("peak moment"), m.peak_moment.value, &hist.member_moment[m.member], 1.0);
-            check(&name, &what("least moment"), m.min_moment.value, &hist.member_moment[m.member], -1.0);
-            check(&name, &what("peak deflection"), m.peak_deflection.value, &hist.member_deflection[m.member], 1.0);
+            check(&name, &what("peak moment"), m.peak_moment.value, &hist.member_moment[rank], 1.0);
+            check(&name, &what("least moment"), m.min_moment.value, &hist.member_moment[rank], -1.0);
+            check(&name, &what("peak deflection"), m.peak_deflection.value, &hist.member_deflection[rank], 1.0);
         }
     }
 }
