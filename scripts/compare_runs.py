@@ -6,7 +6,8 @@ and, in brackets, the largest difference relative to the column's scale
 (its largest |value|: a least moment of -101 N·m beside peaks of 1.5 MN·m is
 compared at the scale of the moments); per other column the number of rows
 that differ. How a faster version is
-checked against the one before it (issue 8: peaks within 1e-12 relative).
+checked against the one before it (the accuracy contract of
+docs/dev/measuring.md#results-unchanged: peaks within 1e-12 of their scale).
 
     python3 scripts/compare_runs.py OLD_DIR NEW_DIR [--tol 1e-12] [--peaks-only]
 
