@@ -4,8 +4,10 @@
 # median and the best printed:
 #   tbeam    sweeps/bench-tbeam-heights.toml: 5 laterals x 2,000 heights, 10 modes, t_end 5 s
 #   mixed    sweeps/bench-mixed.toml: lateral x body mass x span x contact law x 400 heights
-#   fresh    the tbeam benchmark's first 1,000 scenarios with --no-reuse (every
-#            scenario assembles and diagonalises its model: the fresh-scenario cost)
+#   fresh    the tbeam benchmark cut to 200 heights (1,000 scenarios) with --no-reuse:
+#            every scenario diagonalises its contact configurations afresh, but the
+#            model itself is still assembled once per work unit of up to 256 heights
+#            (here once per lateral): the cost of fresh diagonalisations, not of assembly
 #   rk4      100 scenarios with rk4 at dt = 1e-4 s
 #   deck     sweeps/bench-deck-heights.toml: the space model, 2 x 1,000 heights
 #
@@ -17,7 +19,7 @@
 #
 # The machines are shared VMs whose speed drifts by 15-30 % within minutes:
 # compare only numbers from one run of this script, and prefer instruction
-# counts (valgrind --tool=callgrind, see docs/performance.md) for small changes.
+# counts (valgrind --tool=callgrind, see docs/dev/measuring.md) for small changes.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}

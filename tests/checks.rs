@@ -1,4 +1,5 @@
-//! Guards against confident wrong answers (issue 9): unit slips give a
+//! Guards against confident wrong answers (docs/model.md#checks,
+//! docs/model.md#non-physical): unit slips give a
 //! warning naming the key (an error with `--strict`), non-physical states
 //! fail the scenario, the dead load and the axle-load description of a
 //! truck follow closed-form statics, the recommended height names what

@@ -175,7 +175,7 @@ fn undamped_tire_needs_negative_penetration_and_gets_it() {
     assert!((lands[2] - t_again).abs() < 5e-7, "second landing {} vs {t_again}", lands[2]);
 }
 
-/// The user trial of issue 9 (sweeps/slab13m-3axle-damped.toml) at one lateral position.
+/// A user's trial deck, sweeps/slab13m-3axle-damped.toml, at one lateral position.
 fn slab13m(overrides: &[(&str, &str)]) -> bumpsweep::Scenario {
     let mut table: toml::Table =
         include_str!("../sweeps/slab13m-3axle-damped.toml").parse().expect("sweep file parses");

@@ -1,5 +1,5 @@
 //! Transverse distribution against the published textbook numbers of
-//! docs/model.md (《桥梁工程》, examples 2-4-2 to 2-4-6), and wheel lines
+//! docs/model.md#published-distribution (《桥梁工程》, examples 2-4-2 to 2-4-6), and wheel lines
 //! outside the outer girder (`deck.overhang`) against the closed forms.
 
 mod common;

@@ -1,4 +1,4 @@
-//! Every command the README and docs/ print runs as written: each `sh`
+//! Every command the README and docs/ (with docs/dev/) print runs as written: each `sh`
 //! block's lines and each inline `bumpsweep …` / `cargo run --release -- …`
 //! command with concrete arguments (not a placeholder such as `SWEEP.toml`
 //! or `DIR`), in the order a reader meets them, in a scratch copy of the
@@ -15,9 +15,17 @@ const ELSEWHERE: &[(&str, &str)] = &[
     ("cargo test", "CI runs the test suite itself (.ci/run)"),
     ("duckdb ", "scripts/ci-recipes.sh runs the recipes' SQL with DuckDB"),
     ("python3 scripts/recipes/", "scripts/ci-recipes.sh"),
-    ("python3 scripts/compare_runs.py", "a developer's tool: docs/performance.md"),
-    ("python3 scripts/eigen_accuracy.py", "a developer's tool: docs/performance.md"),
-    ("cargo run --release --example", "a developer's tool: docs/performance.md"),
+    ("python3 scripts/compare_runs.py", "a developer's tool: docs/dev/measuring.md"),
+    ("python3 scripts/eigen_accuracy.py", "a developer's tool: docs/dev/measuring.md"),
+    ("cargo run --release --example", "a developer's tool: docs/dev/measuring.md"),
+    ("scripts/bench-sweep.sh", "a benchmark, minutes of wall clock: docs/dev/measuring.md"),
+    ("BASE=", "a benchmark against another binary: docs/dev/measuring.md"),
+    ("cargo bench", "a benchmark: docs/dev/measuring.md"),
+    ("valgrind", "minutes under valgrind: docs/dev/measuring.md"),
+    ("callgrind_annotate", "reads valgrind's output: docs/dev/measuring.md"),
+    ("RUSTFLAGS=", "a second release build: docs/dev/measuring.md"),
+    ("perf ", "a profiler, not in CI: docs/dev/measuring.md"),
+    ("scripts/compare-binaries.sh", "needs the binary before a change; issue branches run it: docs/dev/measuring.md"),
     ("sbatch", "scripts/slurm/ci-test.sh submits to a real SLURM cluster"),
     ("kubectl", "a Kubernetes cluster is not available in CI (scripts/k8s/)"),
 ];
@@ -97,9 +105,9 @@ fn every_printed_command_runs_as_written() {
         copy_dir(Path::new(d), &scratch.path().join(d));
     }
     let bin = env!("CARGO_BIN_EXE_bumpsweep");
-    let mut files: Vec<String> = std::fs::read_dir("docs")
-        .unwrap()
-        .flatten()
+    let mut files: Vec<String> = ["docs", "docs/dev"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(d).unwrap().flatten())
         .map(|e| e.path().to_string_lossy().into_owned())
         .filter(|p| p.ends_with(".md"))
         .collect();

@@ -1,5 +1,6 @@
 //! `simulate --history` writes a complete, readable time history (Parquet
-//! read back with the arrow reader; CSV), and `--json` carries SPEC's names.
+//! read back with the arrow reader; CSV), and `--json` carries the column names
+//! of docs/output.md#summary.
 
 mod common;
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;

@@ -2,7 +2,7 @@
 //! part in the making is held as its Arrow columns (~450 bytes a scenario)
 //! and written one column chunk at a time, so a whole part costs a few tens
 //! of MB over the process's floor, not the ~120 MB that holding its rows and
-//! one zstd context per column cost before (docs/performance.md, "Memory").
+//! one zstd context per column cost before (docs/dev/perf-log.md, "Memory of `run`").
 #![cfg(target_os = "linux")]
 
 mod common;

@@ -1,6 +1,6 @@
 //! A height group shares one `SystemCache`, which also keeps the solver's
-//! buffers from one scenario to the next (issue 8). No result may depend on
-//! what the cache held before: every solve through a shared cache, in any
+//! buffers from one scenario to the next (docs/dev/perf-log.md). No result
+//! may depend on what the cache held before: every solve through a shared cache, in any
 //! order of heights, must equal — bit for bit — the solve with a fresh cache.
 
 use bumpsweep::scenario::{set_dotted, Scenario};

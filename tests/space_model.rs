@@ -1,5 +1,5 @@
-//! The space model (`deck.method = "harmonic"`, docs/model.md "The space
-//! model") against oracles that do not come from its own code: closed forms
+//! The space model (`deck.method = "harmonic"`, docs/model.md#space-model)
+//! against oracles that do not come from its own code: closed forms
 //! of the textbook distribution methods, closed-form deck frequencies, the
 //! single-girder model, reciprocity, mirror symmetry, energy conservation
 //! and the second integrator.
@@ -69,7 +69,7 @@ fn rigid_first_harmonic_is_the_torsion_corrected_eccentric_compression() {
     }
 }
 
-/// A hinge deck of `n` equal slabs of width `b` whose γ (MODEL section 6) is `gamma`.
+/// A hinge deck of `n` equal slabs of width `b` whose γ (docs/model.md#distribution) is `gamma`.
 fn hinge_deck(n: usize, gamma: f64, l: f64, b: f64, harmonics: usize) -> HarmonicDeck {
     let ei = 4.5e8;
     // γ = (π² EI / (4 GJ)) (b/L)²  ⇒  GJ = π² EI b² / (4 γ L²).
@@ -98,7 +98,7 @@ fn hinge_first_harmonic_is_the_hinged_plate_method() {
             }
         }
     }
-    // The printed tables of the textbook (MODEL 9.2), to half their last digit.
+    // The printed tables of the textbook (docs/model.md#published-distribution), to half their last digit.
     let printed = [
         (0.02, 0, [236, 194, 147, 113, 88, 70, 57, 49, 46]),
         (0.02, 4, [88, 95, 110, 134, 148, 134, 110, 95, 88]),
@@ -151,7 +151,7 @@ fn two_members_joined_by_a_slab_have_the_closed_form_frequencies() {
 
 #[test]
 fn one_member_with_a_centred_truck_is_the_single_girder_model() {
-    // G = 1 and a symmetric truck centred on it: section 4 with η = 1.
+    // G = 1 and a symmetric truck centred on it: the single girder (docs/model.md#girder) with η = 1.
     let deck_keys = [
         ("deck", "{ method = \"harmonic\", girders = 1, girder = 1, connection = \"rigid\", overhang = 1.5, IT = 3.0e-3, G = 1.3e10, polar_mass = 300.0 }"),
         ("bump.lateral", "0.0"),
@@ -193,7 +193,7 @@ fn one_member_with_a_centred_truck_is_the_single_girder_model() {
 
 #[test]
 fn static_series_converges_and_matches_the_plain_sum() {
-    // The 16 m hinge-jointed hollow-slab deck (MODEL 9.4), where c_n
+    // The 16 m hinge-jointed hollow-slab deck (docs/model.md#slab16m), where c_n
     // approaches its limit late: the accelerated series against the plain
     // partial sums, extrapolated (x = x_o = L/2: only odd n, tail ~ 1/N).
     let (e, g_mod, l) = (3.25e10, 3.25e10 / 2.4, 15.5);
