@@ -1,33 +1,50 @@
 //! # bumpsweep
 //!
 //! Whole-process simulation of the **vehicle bump test** of small and medium
-//! span bridges: a loaded truck stands on the girder with one axle on an
-//! obstacle of height `h`; the axle drops, the tire hits the deck and the
-//! bridge rings down with the truck on it.
+//! span bridges: a loaded truck stands on the deck with one or more axles on
+//! an obstacle of height `h`; the obstacle goes, the wheel falls, the tire
+//! hits the deck and the bridge rings down with the truck on it. Sweeps run
+//! it over many configurations, and the limit search finds the heights a
+//! test may use.
 //!
-//! The data flow, one module per step:
+//! The data flow, one floor per step:
 //!
-//! 1. [`scenario`] — read and validate a scenario (TOML, SPEC format); every
-//!    error names the file and the dotted key.
-//! 2. [`model`] — assemble the coupled girder–vehicle system: modal girder
-//!    (sine modes, constant or Rayleigh damping), K-axle rigid-body vehicle,
-//!    the transverse distribution coefficient ([`model::distribution`]), and
+//! 1. [`scenario`] — read and validate a scenario (TOML, docs/input.md);
+//!    every error names the file and the dotted key; the assumed vehicles
+//!    are in [`scenario::preset`].
+//! 2. [`model`] — assemble the coupled bridge–vehicle system, [`Model`]:
+//!    the single girder with its load share η ([`model::distribution`]) and
+//!    the half-car, or the space model's whole deck in harmonics
+//!    ([`model::deck`]) and the 3-D truck that rolls ([`model::vehicle`]);
 //!    the recovered outputs as affine functionals of the state.
-//! 3. [`solver`] — Stage I static solve, Stage II (wheel falling), touchdown,
-//!    Stage III (coupled decay), with unilateral or bilateral tire contact.
-//!    [`solver::exact`] solves each contact configuration in closed form;
-//!    [`solver::rk4`] is the paper's fixed-step integrator, kept as a check.
-//! 4. [`summary`] — the summary row (SPEC column names, SI units), with the
+//! 3. [`solver`] — Stage I static solve, Stage II (wheel falling),
+//!    touchdown, Stage III (coupled decay), with the contact law's events
+//!    ([`solver::contact`], [`solver::driver`]), into a [`Response`].
+//!    [`solver::exact`] solves each contact configuration in closed form
+//!    ([`solver::lti`]); [`solver::rk4`] is the paper's fixed-step
+//!    integrator, kept as a check.
+//! 4. [`summary`] — the summary row of a response (docs/output.md's column
+//!    names, SI units) and, for the space model, a row per girder, with the
 //!    plausibility warnings of [`checks`] (unit slips named by their key).
-//! 5. [`io`] — sinks: time histories (CSV or Parquet), summary parts and
-//!    `limits.parquet` (zstd Parquet, written atomically), SVG plots.
+//! 5. [`io`] — the sinks: summary and girder parts and `limits.parquet`
+//!    (zstd Parquet, written atomically), time histories (Parquet or CSV),
+//!    plots (SVG or PNG) and the HTML report of a run or limit directory.
 //! 6. [`sweep`] — the sweep file and its lazy plan ([`sweep::Sweep`]), the
-//!    parallel runner with shards and resume ([`sweep::run`]), and the
-//!    limit-height search ([`sweep::limit`]).
+//!    parallel runner with shards, stop and resume ([`sweep::run`]), the
+//!    limit-height search and its checkpoint ([`sweep::limit`],
+//!    [`sweep::limit_progress`]), and where a run directory stands
+//!    ([`sweep::status`]).
+//!
+//! Beneath them the numeric kernels: [`linalg`] (the eigensolvers and
+//! factorisations of the exact path), [`cexp`] (the complex exponential of
+//! the closed form) and [`simd`] (its vector kernels, AVX2 where the CPU
+//! has it, the same bits as the portable forms). [`error`] has one error
+//! type per floor.
 //!
 //! The physics, inputs and outputs are documented for users in `docs/`
-//! (model.md, input.md, limits.md, output.md); each function's doc
-//! says which equation it implements.
+//! (model.md, input.md, limits.md, output.md); how the code is built and
+//! measured in `docs/dev/` (architecture.md, measuring.md, perf-log.md).
+//! Each function's doc says which equation it implements.
 
 // Numeric kernels index several parallel arrays with one loop variable; the
 // iterator form clippy suggests obscures the equations they transcribe.

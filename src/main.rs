@@ -8,8 +8,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// mimalloc instead of glibc's malloc: the solver's set-up of a contact
-/// configuration allocates its matrices, and glibc's free lists cost a fresh
-/// scenario 7-11 % of its time (docs/performance.md).
+/// configuration allocates its matrices, and glibc's free lists made a
+/// fresh scenario measurably slower (docs/dev/perf-log.md).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
@@ -592,7 +592,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
             if Some(g.girder) == s.governing_girder { "  ← governing" } else { "" }
         );
     }
-    // Section 6's coefficients for the same deck and wheel lines.
+    // The coefficients of docs/model.md#distribution (§6) for the same deck and wheel lines.
     let e = sc.bump.lateral;
     let with = |method: DistributionMethod| bumpsweep::scenario::Deck {
         method,

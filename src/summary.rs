@@ -1,4 +1,4 @@
-//! The summary row of one scenario: SPEC's column names, SI units.
+//! The summary row of one scenario: the column names of docs/output.md#summary, SI units.
 
 use crate::model::Model;
 use crate::scenario::{ContactLaw, Method, MomentMethod, Scenario};
@@ -56,7 +56,7 @@ pub struct Summary {
     pub f1_bridge_hz: f64,
     /// First girder-dominated frequency of the loaded (Stage III) system, Hz.
     pub f1_coupled_hz: Option<f64>,
-    // ---- extensions beyond SPEC ----
+    // ---- the columns added after the first set (all in docs/output.md#summary) ----
     /// Damping ratio of that coupled eigenpair.
     pub zeta1_coupled: Option<f64>,
     /// Integrator used.
@@ -177,7 +177,7 @@ pub struct GirderRow {
 }
 
 /// The member rows of a space-model response and the index of the
-/// governing one (MODEL 10.5: largest utilisation, or largest peak moment
+/// governing one (docs/model.md#space-reported: largest utilisation, or largest peak moment
 /// without design moments; within 1e-9 relative the lowest number wins).
 pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow>, Option<usize>) {
     let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method else {

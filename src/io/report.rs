@@ -878,7 +878,8 @@ impl Run {
     fn signal_column(&self) -> (&'static str, f64, &'static str) {
         match &self.signal {
             Some(s) if !s.is_strain() => ("peak_accel_m_s2", 1.0, "m/s²"),
-            // A search on the bridge-mode signal (SPEC, `[limit] signal = "bridge-mode"`) is drawn on that signal.
+            // A search that recorded `signal = "bridge-mode"` (not a `[limit]` key of
+            // this version, docs/input.md#limit) is drawn on that signal.
             _ if self.bridge_mode && self.sum.has("bridge_mode_strain_amplitude") => {
                 ("bridge_mode_strain_amplitude", 1e6, "µε")
             }

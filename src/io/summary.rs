@@ -1,4 +1,4 @@
-//! The summary sink: Parquet part files of summary rows (SPEC column names,
+//! The summary sink: Parquet part files of summary rows (docs/output.md's column names,
 //! swept parameters by their dotted names), zstd-compressed, f64 columns in
 //! BYTE_STREAM_SPLIT, provenance in the key-value metadata. Each part is
 //! written under a hidden temporary name, synced and renamed, so a reader
@@ -41,7 +41,7 @@ enum Col {
     Str(fn(&Summary) -> String),
 }
 
-/// The result columns, in order: SPEC's, then the extensions.
+/// The result columns, in the files' order (docs/output.md#summary): the first set, then the later ones.
 fn result_columns() -> Vec<(&'static str, Col)> {
     use Col::*;
     vec![

@@ -1,5 +1,5 @@
 //! Bridge models: what the coupled assembly needs of a bridge, as modal
-//! coordinates with a diagonal mass (docs/model.md, "The bridge").
+//! coordinates with a diagonal mass (docs/model.md#girder, #space-model).
 //!
 //! A bridge model gives its modes (generalised mass, circular frequency,
 //! damping ratio), its mode shapes at any wheel contact point (one vector

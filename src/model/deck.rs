@@ -1,5 +1,5 @@
 //! The space model's bridge: every member of a simply supported deck, in
-//! harmonics along the span (docs/model.md, "The space model").
+//! harmonics along the span (docs/model.md#space-model).
 //!
 //! Member j (centreline `y_j`) deflects `w_j` and twists `φ_j`; the
 //! connection couples neighbours (a transverse slab, shear hinges, or a
@@ -14,7 +14,7 @@
 //! whose terms are the single-beam terms `s_n` times a share
 //! `c_n = EI_j k_n⁴ w_j(n)`. For large `k`, `c_n = c_∞ + c_2 / k² + O(k⁻⁴)`
 //! with `c_∞`, `c_2` from a singular-perturbation expansion of
-//! `(k⁴ B + k² S + K₀)⁻¹` (derived in docs/model.md): both are subtracted
+//! `(k⁴ B + k² S + K₀)⁻¹` (derived in docs/model.md#member-moments): both are subtracted
 //! with the closed-form sums `Σ s_n` (the moment triangle) and `Σ s_n / k_n²`
 //! (the beam's deflection), so that the rest falls like `n⁻⁶` and is summed
 //! until its tail is below 1e-15 of the span.
@@ -31,7 +31,7 @@ use std::sync::Mutex;
 /// influence (never reached in the bundled decks: the tail is checked).
 const MAX_STATIC_HARMONICS: usize = 400_000;
 
-/// The harmonic deck of `deck.method = "harmonic"` (MODEL.md section 10).
+/// The harmonic deck of `deck.method = "harmonic"` (docs/model.md#space-model).
 #[derive(Debug)]
 pub struct HarmonicDeck {
     span: f64,
@@ -297,7 +297,7 @@ impl HarmonicDeck {
         self.y.len()
     }
 
-    /// The wheel influence vector `N(y)` on `[w_1, φ_1, .., w_G, φ_G]` (MODEL 10.3).
+    /// The wheel influence vector `N(y)` on `[w_1, φ_1, .., w_G, φ_G]` (docs/model.md#wheel-influence).
     pub fn wheel_vector(&self, y: f64) -> Vec<f64> {
         let g = self.y.len();
         let mut v = vec![0.0; 2 * g];
@@ -338,7 +338,7 @@ impl HarmonicDeck {
 
     /// Member j's share `c_n = EI_j k_n⁴ w_j(n)` of harmonic `n` (1-based) under a
     /// wheel line at `y`: the static transverse distribution of that harmonic
-    /// (for n = 1 and a slab deck, the influence ordinate of section 6's methods).
+    /// (for n = 1 and a slab deck, the influence ordinate of the methods of docs/model.md#distribution).
     pub fn harmonic_share(&self, n: usize, y: f64) -> Vec<f64> {
         let k = n as f64 * PI / self.span;
         let w = self.harmonic_deflections(k, &self.reduced_load(y));
@@ -521,7 +521,7 @@ impl Asymptote {
     }
 }
 
-/// The basis T (2G × nc, row-major) of the connection's constraints (MODEL 10.1).
+/// The basis T (2G × nc, row-major) of the connection's constraints (docs/model.md#members).
 fn constraint_basis(conn: Connection, y: &[f64]) -> (usize, Vec<f64>) {
     let g = y.len();
     let n2 = 2 * g;

@@ -1,5 +1,5 @@
 //! Load transverse distribution: the share `eta_i` of a vehicle's load that the
-//! studied girder carries (docs/model.md).
+//! studied girder carries (docs/model.md#distribution).
 //!
 //! Every method yields the influence ordinate `eta_i(e)` for a unit load at
 //! transverse position `e` (m from girder 1 toward girder n); the coefficient

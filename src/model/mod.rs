@@ -1,6 +1,6 @@
 //! Model assembly: a bridge model ([`bridge`]) and a vehicle model
 //! ([`vehicle`]) joined by the vehicle's tires into the coupled system of
-//! docs/model.md, with the affine output functionals of section 7.
+//! docs/model.md, with the affine output functionals of docs/model.md#recovered.
 //!
 //! Unknowns `u = [q_1..q_N; vehicle DOFs]` (the bridge's modal coordinates,
 //! then e.g. `z_b, θ, z_1..z_K` of the half-car; displacements positive
@@ -128,7 +128,7 @@ pub use bridge::static_moment_influence;
 
 impl Model {
     /// Assembles the model of a validated scenario: the single girder of
-    /// docs/model.md with its η and the half-car of section 3, or (with
+    /// docs/model.md#girder with its η and the half-car of docs/model.md#truck, or (with
     /// `deck.method = "harmonic"`) the harmonic deck and the 3-D truck.
     pub fn new(sc: &Scenario) -> Self {
         if let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method {

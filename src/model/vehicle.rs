@@ -1,5 +1,5 @@
-//! Vehicle models: a rigid body on suspensions and tires (docs/model.md section
-//! 3; the 3-D truck of section 10.4 goes here too).
+//! Vehicle models: a rigid body on suspensions and tires (docs/model.md#truck;
+//! the 3-D truck of the space model, docs/model.md#full-car, too).
 //!
 //! A vehicle model gives its own degrees of freedom (mass diagonal, the
 //! suspension stiffness and damping among them, gravity), its tires — each
@@ -167,7 +167,7 @@ impl Vehicle for HalfCar {
     }
 }
 
-/// The 3-D truck of docs/model.md ("The space model"): a rigid body that
+/// The 3-D truck of the space model (docs/model.md#full-car): a rigid body that
 /// bounces, pitches and rolls on K solid axles that bounce and roll, with a
 /// left (σ = −1, toward member 1) and a right tire per axle. DOFs
 /// `[z_b, θ, ρ, z_1, ρ_1, .., z_K, ρ_K]`; tires `2k` (left) and `2k + 1`

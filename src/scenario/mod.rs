@@ -57,7 +57,7 @@ pub struct Bridge {
     pub superimposed_dead_load: f64,
     /// Space model: deck modes above this frequency leave the dynamics, Hz.
     pub max_frequency_hz: Option<f64>,
-    /// Space model: the dropped harmonics' static flexibility at the wheels (MODEL 10.5).
+    /// Space model: the dropped harmonics' static flexibility at the wheels (docs/model.md#harmonics-left-out).
     pub residual_flexibility: bool,
 }
 
@@ -109,7 +109,7 @@ pub struct Deck {
     pub overhang: Option<f64>,
 }
 
-/// How the influence ordinate of a girder is computed (docs/model.md).
+/// How the influence ordinate of a girder is computed (docs/model.md#distribution).
 #[derive(Debug, Clone, PartialEq)]
 pub enum DistributionMethod {
     /// The coefficient is stated directly.
@@ -139,11 +139,11 @@ pub enum DistributionMethod {
         /// γ = (π² E I / (4 G IT)) (b / L)².
         gamma: f64,
     },
-    /// The space model: every member of the deck in harmonics (docs/model.md, "The space model").
+    /// The space model: every member of the deck in harmonics (docs/model.md#space-model).
     Harmonic(Box<SpaceDeck>),
 }
 
-/// The members and connection of the space model (MODEL.md section 10.1), per member.
+/// The members and connection of the space model (docs/model.md#members), per member.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpaceDeck {
     /// How neighbouring members are joined.

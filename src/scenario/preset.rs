@@ -1,10 +1,11 @@
 //! Named vehicle parameter sets.
 //!
 //! The paper's vehicle table (after Mulcahy, 1983) is not available; the
-//! presets here are **assumed stand-ins**, documented in `docs/model.md`
-//! section 9.3, chosen to match the paper's vehicle class: a 36 t body on two
-//! axles with body bounce near 2 Hz, axle hop 10–14 Hz, about 3 cm static tire
-//! deflection and about 10 % suspension damping.
+//! presets here are **assumed stand-ins**, documented in
+//! `docs/model.md#reference-values` (§9.3), chosen to match the paper's
+//! vehicle class: a 36 t body on two axles with body bounce near 2 Hz, axle
+//! hop 10–14 Hz, about 3 cm static tire deflection and about 10 % suspension
+//! damping.
 
 use super::{Axle, Vehicle};
 

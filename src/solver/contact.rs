@@ -1,6 +1,7 @@
 //! The contact law as a state machine shared by both integrators: which
 //! tires are down, which switching events are armed, and the bookkeeping of
-//! landings, lift-offs and the measurement windows of SPEC's summary.
+//! landings, lift-offs and the measurement windows of the summary columns
+//! (docs/output.md#summary).
 
 use crate::model::{ContactSet, Model};
 use crate::scenario::ContactLaw;
@@ -14,7 +15,7 @@ pub enum Tire {
     /// `kt δ + ct δ'` reaches zero, with its penetration δ still positive
     /// (`compressed`): it carries load again as soon as the force law turns
     /// positive while δ > 0, or, once δ has dropped to zero, when δ crosses
-    /// zero upward (docs/model.md, the clipped Kelvin–Voigt law).
+    /// zero upward (the clipped Kelvin–Voigt law, docs/model.md#contact).
     Off {
         /// Penetration still positive since the tire left.
         compressed: bool,
@@ -56,7 +57,9 @@ pub struct EventFn {
 pub struct ContactEvent {
     /// Time, s.
     pub t: f64,
-    /// 0-based axle.
+    /// The tire, 0-based: an index into `Model::tires`, not an axle number
+    /// (the same number only when every axle has one tire, as on the single
+    /// girder; the space model's axle k has tires 2k and 2k + 1).
     pub axle: usize,
     /// True for a landing, false for a lift-off.
     pub landing: bool,
@@ -80,7 +83,8 @@ pub struct Contact {
     pub liftoffs: u32,
     /// Contact changes of any kind.
     pub switches: usize,
-    /// Tires released at t = 0+ because they were in tension in Stage I (1-based axles).
+    /// Tires released at t = 0+ because they were in tension in Stage I, 1-based
+    /// tire indices (axle numbers when every axle has one tire).
     pub released_in_tension: Vec<usize>,
     /// Time from which the minimum tire force is measured, s.
     pub tire_window_from: Option<f64>,

@@ -58,13 +58,14 @@ const POOL_DEPTH: usize = 60;
 const DROP_CHECK: usize = 16;
 
 /// Scan steps between refreshes of the channels' step slack (a multiple of
-/// [`DROP_CHECK`]: the slack is refreshed at a check). Every 16 steps cost
-/// the deck 1.6 % more instructions than every 32, every 64 0.4 % more.
+/// [`DROP_CHECK`]: the slack is refreshed at a check). A staler slack is
+/// still a bound (the amplitudes only decay), only looser; 32 is the
+/// measured optimum (docs/dev/perf-log.md).
 const SLACK_REFRESH: usize = 32;
 
 /// How far back (in scan steps, with room for rounding) a candidate may
-/// borrow its output's slack table: three steps back cut the deck's
-/// instructions by 4 %, one step back by 3 % (docs/performance.md).
+/// borrow its output's slack table: an earlier table bounds the later step
+/// too, more loosely, and costs less than building one (docs/dev/perf-log.md).
 const REUSE_STEPS: f64 = 3.5;
 
 use super::group::TIRE as G_TIRE;
@@ -102,8 +103,8 @@ fn midpoint_exps(seg: &Segment, table: Option<&Halving>, za: &[c64], depth: u32,
 
 /// Cache of diagonalised contact configurations of one model (and scan
 /// grid), and the solver's buffers, which keep their allocations from one
-/// scenario to the next (a height group's ~200 allocations per scenario were
-/// ~5 % of a sweep).
+/// scenario to the next (allocating them per scenario was a measurable part
+/// of a sweep: docs/dev/perf-log.md).
 #[derive(Default)]
 pub struct SystemCache {
     systems: Vec<ModalSystem>,
@@ -378,8 +379,8 @@ struct Run<'a> {
 /// resolved together, most promising first, once every segment's grid values
 /// are in the best (the whole process's, or [`ExactOptions::batch`] segments'), so a
 /// segment's local peaks below a later segment's grid values are dropped
-/// without a branch and bound (a deck scenario then needs 9 % fewer
-/// instructions; one seeded with its own final best would need 19 % fewer).
+/// without a branch and bound (the gain, and how far it is from a solve
+/// seeded with its own final best: docs/dev/perf-log.md).
 struct Pending {
     /// Its system (index into [`SystemCache::systems`]).
     sys: usize,
@@ -423,7 +424,7 @@ struct Scratch {
     /// The slack tables of this segment's refined candidates, with their
     /// output, grid point (offset in `zs`) and third-derivative bound: the
     /// two tracks of an output (its maximum and minimum) at one grid point
-    /// share one (22 % of a deck scenario's tables were such repeats).
+    /// share one (such repeats are common on the deck).
     tables: Vec<SharedTable>,
     /// `e^{λ τ}` for the peak polish.
     z: Vec<c64>,
@@ -432,8 +433,8 @@ struct Scratch {
 }
 
 /// The per-segment vectors of the scan in [`Run::segment`] (one allocation
-/// each per run instead of per segment: ~20 allocations a segment were ~4 %
-/// of a sweep).
+/// each per run instead of per segment, which was a measurable part of a
+/// sweep).
 #[derive(Default)]
 struct ScanBufs {
     step_abs: Vec<f64>,

@@ -88,7 +88,7 @@ pub enum Eigensolver {
 
 /// `e^{λ_j Δ / 2^d}` for d = 0..=[`HALVINGS`], each level computed on first
 /// use: a fresh scenario's bisections reach a few levels of its three
-/// systems, and tabulating all 41 was 4 % of its cost.
+/// systems, so tabulating all 41 would be mostly wasted.
 #[derive(Debug, Clone, Default)]
 pub struct Halving {
     lam: Vec<c64>,
@@ -123,8 +123,8 @@ impl Halving {
 }
 
 /// Largest flexible block (unknowns) for the quadratic-problem eigenvectors:
-/// measured faster than the full eigendecomposition up to about 45 (7 % at
-/// 14 unknowns, 10 % at 24), slower beyond (its per-eigenvalue LU is O(m³)).
+/// measured faster than the full eigendecomposition up to about 45, slower
+/// beyond (its per-eigenvalue LU is O(m³); figures in docs/dev/perf-log.md).
 pub const QUADRATIC_MAX: usize = 40;
 
 /// Number of eigen terms from which [`Segment::eval`] sums in four lanes
@@ -842,7 +842,7 @@ fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: Conta
 pub use crate::linalg::clear_avx_state;
 
 /// `x^d` by repeated squaring, the same products in the same order as
-/// `f64::powi` (compiler-builtins' `__powidf2`), but inlined: the call was 1 % of a sweep.
+/// `f64::powi` (compiler-builtins' `__powidf2`), but inlined: the call was measurable in a sweep.
 #[inline]
 fn ipow(mut x: f64, mut d: u32) -> f64 {
     let mut r = 1.0;

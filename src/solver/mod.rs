@@ -258,7 +258,7 @@ impl Track {
     }
 }
 
-/// The followed functions in the current contact state (the windows of SPEC's summary).
+/// The followed functions in the current contact state (the windows of the summary columns, docs/output.md#summary).
 pub(crate) fn tracks(model: &Model, contact: &contact::Contact) -> Vec<Track> {
     let mut t = vec![Track::new(out::DEFLECTION, 1.0, group::DEFL)];
     if contact.in_stage3() {

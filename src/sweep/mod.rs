@@ -1,4 +1,4 @@
-//! Sweeps: a scenario plus axes of parameter values (SPEC "Sweep file").
+//! Sweeps: a scenario plus axes of parameter values (docs/input.md#sweep).
 //!
 //! [`Sweep`] expands the axes lazily: scenario `id` maps to one value per
 //! axis by mixed-radix arithmetic, with the `bump.height` axis innermost so
@@ -40,7 +40,7 @@ impl Axis {
     }
 }
 
-/// What the limit search looks for (SPEC `[limit]`).
+/// What the limit search looks for (`[limit]`, docs/input.md#limit and docs/limits.md).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LimitSpec {
     /// The criterion.
@@ -162,7 +162,8 @@ pub struct Sweep {
     /// Whether an axis sets `vehicle.body_mass` while none sets `vehicle.pitch_inertia`.
     scale_inertia: bool,
     /// FNV-1a state after the serialised `base` (the prefix of every
-    /// [`Self::scenario_hash`]): serialising the tables for every row cost 3 % of a sweep.
+    /// [`Self::scenario_hash`]), so that a row's hash does not serialise the
+    /// tables again (measured: docs/dev/perf-log.md).
     base_hash: u64,
 }
 

@@ -17,7 +17,7 @@
 //! The workers take the work units in id order, and the main thread puts
 //! each solved unit's rows straight into its part's Arrow columns, so a
 //! part in memory is its columns (~450 bytes a scenario), never its rows
-//! (docs/performance.md, "Memory").
+//! (docs/dev/perf-log.md, "Memory of `run`").
 
 use super::Sweep;
 use crate::error::{Error, InputError, Result};
