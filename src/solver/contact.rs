@@ -1,6 +1,7 @@
 //! The contact law as a state machine shared by both integrators: which
 //! tires are down, which switching events are armed, and the bookkeeping of
-//! landings, lift-offs and the measurement windows of SPEC's summary.
+//! landings, lift-offs and the measurement windows of the summary columns
+//! (docs/output.md#summary).
 
 use crate::model::{ContactSet, Model, Probe};
 use crate::scenario::ContactLaw;
@@ -14,7 +15,7 @@ pub enum TireState {
     /// `kt δ + ct δ'` reaches zero, with its penetration δ still positive
     /// (`compressed`): it carries load again as soon as the force law turns
     /// positive while δ > 0, or, once δ has dropped to zero, when δ crosses
-    /// zero upward (docs/model.md, the clipped Kelvin–Voigt law).
+    /// zero upward (the clipped Kelvin–Voigt law, docs/model.md#contact).
     Off {
         /// Penetration still positive since the tire left.
         compressed: bool,
