@@ -159,195 +159,29 @@ impl ModalSystem {
 
     fn build(model: &Model, mask: ContactSet, quadratic: bool, base: Option<&ModalSystem>) -> Result<Self, SolveError> {
         let n = model.ndof;
-        let kmat = model.stiffness(mask);
-        let cmat = model.damping(mask);
         let force = model.force(0.0);
         let mass = model.mass.clone();
         let s: Vec<f64> = mass.iter().map(|x| x.sqrt()).collect();
         let r = model.rigid_modes(mask);
         let m = n - r;
         let eig_err = |why: String| SolveError::Eigen { mask, why };
-
-        // Mass-normalised rigid modes and an orthonormal basis of their complement.
-        let rigid = model.rigid_basis(mask);
-        let mut rt = Mat::<f64>::zeros(n, r.max(1));
-        for (c, v) in rigid.iter().enumerate() {
-            for i in 0..n {
-                rt[(i, c)] = s[i] * v[i];
-            }
-        }
-        let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
-        // Q's first r columns span the rigid modes; the rest is the flexible complement.
-        // In the mass-normalised complement coordinates ξ (u = Φ_F ξ, Φ_F = M^-1/2 Q_F,
-        // M-orthonormal) the flexible block is ξ'' + C_F ξ' + K_F ξ = f_F. No
-        // undamped eigenproblem is solved: faer's symmetric solver loses relative
-        // accuracy on such graded matrices above n = 128 (measured: residual 25×
-        // the smallest eigenvalue at n = 134), and the first-order eigensolve
-        // below does not need one.
-        let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
-        let ctil_full = Mat::<f64>::from_fn(n, n, |i, j| cmat[i * n + j] / (s[i] * s[j]));
-        let (kf, cf) = if r == 0 {
-            (ktil, ctil_full)
-        } else {
-            let qf = q.subcols(r, m).to_owned();
-            (qf.transpose() * &ktil * &qf, qf.transpose() * &ctil_full * &qf)
-        };
-        let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
-        let ctil = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (cf[(i, j)] + cf[(j, i)]));
-        let phi_f: Vec<f64> = (0..m)
-            .flat_map(|c| (0..n).map(move |i| (c, i)))
-            .map(|(c, i)| {
-                if r == 0 {
-                    if i == c {
-                        1.0 / s[i]
-                    } else {
-                        0.0
-                    }
-                } else {
-                    q[(i, r + c)] / s[i]
-                }
-            })
-            .collect();
-        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
+        let Flexible { kf, ctil, phi_f, phi_r } = Flexible::of(model, mask, &s, r);
         let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
         let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
         // Static particular solution K_F ξ_p = f_F (Cholesky: K_F is positive definite).
         let llt = kf.llt(Side::Lower).map_err(|_| eig_err("flexible stiffness not positive definite".into()))?;
         let fcol = Mat::<f64>::from_fn(m, 1, |i, _| f_f[i]);
         let xi_p = faer::linalg::solvers::Solve::solve(&llt, &fcol);
-
-        // First-order flexible system, balanced as x = [ξ; ξ'/d] with d_i = √K_F,ii,
-        // so that both off-diagonal blocks are of the size of the frequencies
-        // (the eigenvalues are unchanged; their accuracy no longer suffers from
-        // the spread of the girder's ω_n²).
-        let om: Vec<f64> = (0..m).map(|i| kf[(i, i)].sqrt()).collect();
-        let a = |i: usize, j: usize| {
-            if i < m {
-                if j == m + i {
-                    om[i]
-                } else {
-                    0.0
-                }
-            } else if j < m {
-                -kf[(i - m, j)] / om[i - m]
-            } else {
-                -ctil[(i - m, j - m)] * om[j - m] / om[i - m]
-            }
-        };
-        // Physical first-order coordinates are D x with D = diag(1, d).
-        let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
-        let mut carried = 0;
-        let fast = if quadratic && m <= QUADRATIC_MAX {
-            let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
-            let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
-            // A base with the same tires down and one more.
-            let derived =
-                base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
-                    let k = (b.mask & !mask).trailing_zeros() as usize;
-                    let t = &model.tires[k];
-                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), &s, &phi_f, &kr, &cr, m, r)
-                });
-            match derived {
-                Some((sp, kept)) => {
-                    carried = kept;
-                    Some((sp, Eigensolver::Derived))
-                }
-                None => {
-                    let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
-                    crate::linalg::real_eigenvalues(&mut ar, 2 * m)
-                        .and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
-                        .map(|sp| (sp, Eigensolver::Quadratic))
-                }
-            }
-        } else {
-            None
-        };
-        let ((lam, fac, v_half, vinv_half), eigensolver) = match fast {
-            Some(sp) => sp,
-            None => (full_eigen(&Mat::<f64>::from_fn(2 * m, 2 * m, a), m, &dscale, mask)?, Eigensolver::Full),
-        };
+        let (spectrum, eigensolver, carried) =
+            Self::eigenpairs(model, mask, (quadratic, base), (&kf, &ctil), (&s, &phi_f), (m, r))?;
+        let (lam, fac, v_half, vinv_half) = by_modulus_when_wide(spectrum, m);
         let h = lam.len();
-        // A wide system's modes in |λ| order: the bounds walk the modes in
-        // that order (see `Slack`), and in it they read contiguous memory
-        // instead of gathering. Below WIDE the eigensolver's order is kept
-        // (the single girder's sums, and so its results, stay bit for bit).
-        let (lam, fac, v_half, vinv_half) = if h >= WIDE {
-            let mut by: Vec<usize> = (0..h).collect();
-            by.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
-            // Mode j's column of V and row of V⁻¹ are both its j-th block of 2m.
-            let block = |v: &[c64], j: usize| v[j * 2 * m..(j + 1) * 2 * m].to_vec();
-            (
-                by.iter().map(|&j| lam[j]).collect::<Vec<_>>(),
-                by.iter().map(|&j| fac[j]).collect::<Vec<_>>(),
-                by.iter().flat_map(|&j| block(&v_half, j)).collect::<Vec<_>>(),
-                by.iter().flat_map(|&j| block(&vinv_half, j)).collect::<Vec<_>>(),
-            )
-        } else {
-            (lam, fac, v_half, vinv_half)
-        };
         let mut xp = vec![0.0; 2 * m];
         for c in 0..m {
             xp[c] = xi_p[(c, 0)];
         }
-
-        // Girder share of kinetic energy of each eigenpair (velocity ∝ λ Φ_F η).
-        let nm = model.n_modes;
-        let girder_share: Vec<f64> = (0..h)
-            .map(|c| {
-                let mut tot = 0.0;
-                let mut gir = 0.0;
-                for i in 0..n {
-                    let mut ui = c64::new(0.0, 0.0);
-                    for k in 0..m {
-                        ui += v_half[c * 2 * m + k] * phi_f[k * n + i];
-                    }
-                    let e = mass[i] * ui.norm_sqr();
-                    tot += e;
-                    if i < nm {
-                        gir += e;
-                    }
-                }
-                if tot > 0.0 {
-                    gir / tot
-                } else {
-                    0.0
-                }
-            })
-            .collect();
-
-        // Outputs projected on the modal solution.
-        let outs = model.outputs(mask);
-        let n_out = outs.rows.len();
-        let mut konst = vec![0.0; n_out];
-        let mut p = vec![c64::new(0.0, 0.0); n_out * h];
-        let mut ru = vec![0.0; n_out * r];
-        let mut rv = vec![0.0; n_out * r];
-        for (qi, row) in outs.rows.iter().enumerate() {
-            // G T_F: [g_u Φ_F, g_v Φ_F].
-            let mut gt = vec![0.0; 2 * m];
-            for c in 0..m {
-                let mut su = 0.0;
-                let mut sv = 0.0;
-                for i in 0..n {
-                    su += row.row[i] * phi_f[c * n + i];
-                    sv += row.row[n + i] * phi_f[c * n + i];
-                }
-                gt[c] = su;
-                gt[m + c] = sv;
-            }
-            konst[qi] = row.constant + gt.iter().zip(&xp).map(|(g, x)| g * x).sum::<f64>();
-            for c in 0..h {
-                let mut acc = c64::new(0.0, 0.0);
-                for i in 0..2 * m {
-                    acc += v_half[c * 2 * m + i] * gt[i];
-                }
-                p[qi * h + c] = acc;
-            }
-            for c in 0..r {
-                ru[qi * r + c] = (0..n).map(|i| row.row[i] * phi_r[c * n + i]).sum();
-                rv[qi * r + c] = (0..n).map(|i| row.row[n + i] * phi_r[c * n + i]).sum();
-            }
-        }
+        let girder_share = girder_share(model, &mass, &v_half, &phi_f, m, h);
+        let (n_out, konst, p, ru, rv) = project_outputs(model, mask, (&phi_f, &phi_r), &v_half, &xp, (m, r, h));
         clear_avx_state();
         let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
         let diag = (r == 0)
@@ -391,6 +225,72 @@ impl ModalSystem {
         })
     }
 
+    /// The flexible system's eigenpairs (half spectrum): derived from `base`
+    /// by a rank-one update, or by the quadratic eigensolver, or the full
+    /// first-order one; with the eigensolver that ran and the modes carried
+    /// over from the base.
+    #[allow(clippy::type_complexity)]
+    fn eigenpairs(
+        model: &Model,
+        mask: ContactSet,
+        (quadratic, base): (bool, Option<&ModalSystem>),
+        (kf, ctil): (&Mat<f64>, &Mat<f64>),
+        (s, phi_f): (&[f64], &[f64]),
+        (m, r): (usize, usize),
+    ) -> Result<(Spectral, Eigensolver, usize), SolveError> {
+        let n = model.ndof;
+        // First-order flexible system, balanced as x = [ξ; ξ'/d] with d_i = √K_F,ii,
+        // so that both off-diagonal blocks are of the size of the frequencies
+        // (the eigenvalues are unchanged; their accuracy no longer suffers from
+        // the spread of the girder's ω_n²).
+        let om: Vec<f64> = (0..m).map(|i| kf[(i, i)].sqrt()).collect();
+        let a = |i: usize, j: usize| {
+            if i < m {
+                if j == m + i {
+                    om[i]
+                } else {
+                    0.0
+                }
+            } else if j < m {
+                -kf[(i - m, j)] / om[i - m]
+            } else {
+                -ctil[(i - m, j - m)] * om[j - m] / om[i - m]
+            }
+        };
+        // Physical first-order coordinates are D x with D = diag(1, d).
+        let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
+        let mut carried = 0;
+        let fast = if quadratic && m <= QUADRATIC_MAX {
+            let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
+            let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
+            // A base with the same tires down and one more.
+            let derived =
+                base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
+                    let k = (b.mask & !mask).trailing_zeros() as usize;
+                    let t = &model.tires[k];
+                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, m, r)
+                });
+            match derived {
+                Some((sp, kept)) => {
+                    carried = kept;
+                    Some((sp, Eigensolver::Derived))
+                }
+                None => {
+                    let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
+                    crate::linalg::real_eigenvalues(&mut ar, 2 * m)
+                        .and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
+                        .map(|sp| (sp, Eigensolver::Quadratic))
+                }
+            }
+        } else {
+            None
+        };
+        let (spectrum, eigensolver) = match fast {
+            Some(sp) => sp,
+            None => (full_eigen(&Mat::<f64>::from_fn(2 * m, 2 * m, a), m, &dscale, mask)?, Eigensolver::Full),
+        };
+        Ok((spectrum, eigensolver, carried))
+    }
     /// Sets the scan grid `dt` (s) of the table of its halvings, so that
     /// bisection inside a grid interval costs one multiply per mode.
     pub fn set_grid(&mut self, dt: f64) {
@@ -579,6 +479,169 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
         }
         true
     })
+}
+
+/// The flexible block of one contact configuration in mass-normalised
+/// coordinates of the complement of its rigid-body modes.
+struct Flexible {
+    /// Stiffness `K_F` (m × m, symmetrised).
+    kf: Mat<f64>,
+    /// Damping `C_F` (m × m, symmetrised).
+    ctil: Mat<f64>,
+    /// Flexible modes Φ_F (u = Φ_F ξ), column c at `c n ..`.
+    phi_f: Vec<f64>,
+    /// Mass-normalised rigid-body modes Φ_R, column c at `c n ..`.
+    phi_r: Vec<f64>,
+}
+
+impl Flexible {
+    /// The flexible block of configuration `mask` of `model`, with `s` the
+    /// square roots of the mass diagonal and `r` its rigid-body modes.
+    fn of(model: &Model, mask: ContactSet, s: &[f64], r: usize) -> Self {
+        let n = model.ndof;
+        let m = n - r;
+        let kmat = model.stiffness(mask);
+        let cmat = model.damping(mask);
+        // Mass-normalised rigid modes and an orthonormal basis of their complement.
+        let rigid = model.rigid_basis(mask);
+        let mut rt = Mat::<f64>::zeros(n, r.max(1));
+        for (c, v) in rigid.iter().enumerate() {
+            for i in 0..n {
+                rt[(i, c)] = s[i] * v[i];
+            }
+        }
+        let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
+        // Q's first r columns span the rigid modes; the rest is the flexible complement.
+        // In the mass-normalised complement coordinates ξ (u = Φ_F ξ, Φ_F = M^-1/2 Q_F,
+        // M-orthonormal) the flexible block is ξ'' + C_F ξ' + K_F ξ = f_F. No
+        // undamped eigenproblem is solved: faer's symmetric solver loses relative
+        // accuracy on such graded matrices above n = 128 (measured: residual 25×
+        // the smallest eigenvalue at n = 134), and the first-order eigensolve
+        // does not need one.
+        let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
+        let ctil_full = Mat::<f64>::from_fn(n, n, |i, j| cmat[i * n + j] / (s[i] * s[j]));
+        let (kf, cf) = if r == 0 {
+            (ktil, ctil_full)
+        } else {
+            let qf = q.subcols(r, m).to_owned();
+            (qf.transpose() * &ktil * &qf, qf.transpose() * &ctil_full * &qf)
+        };
+        let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
+        let ctil = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (cf[(i, j)] + cf[(j, i)]));
+        let phi_f: Vec<f64> = (0..m)
+            .flat_map(|c| (0..n).map(move |i| (c, i)))
+            .map(|(c, i)| {
+                if r == 0 {
+                    if i == c {
+                        1.0 / s[i]
+                    } else {
+                        0.0
+                    }
+                } else {
+                    q[(i, r + c)] / s[i]
+                }
+            })
+            .collect();
+        let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
+        Flexible { kf, ctil, phi_f, phi_r }
+    }
+}
+
+/// A wide system's modes in |λ| order: the bounds walk the modes in that
+/// order (see `Slack`), and in it they read contiguous memory instead of
+/// gathering. Below WIDE the eigensolver's order is kept (the single
+/// girder's sums, and so its results, stay bit for bit).
+fn by_modulus_when_wide(spectrum: Spectral, m: usize) -> Spectral {
+    let (lam, fac, v_half, vinv_half) = spectrum;
+    let h = lam.len();
+    if h < WIDE {
+        return (lam, fac, v_half, vinv_half);
+    }
+    let mut by: Vec<usize> = (0..h).collect();
+    by.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
+    // Mode j's column of V and row of V⁻¹ are both its j-th block of 2m.
+    let block = |v: &[c64], j: usize| v[j * 2 * m..(j + 1) * 2 * m].to_vec();
+    (
+        by.iter().map(|&j| lam[j]).collect::<Vec<_>>(),
+        by.iter().map(|&j| fac[j]).collect::<Vec<_>>(),
+        by.iter().flat_map(|&j| block(&v_half, j)).collect::<Vec<_>>(),
+        by.iter().flat_map(|&j| block(&vinv_half, j)).collect::<Vec<_>>(),
+    )
+}
+
+/// Girder share of kinetic energy of each of the `h` eigenpairs (velocity ∝ λ Φ_F η).
+fn girder_share(model: &Model, mass: &[f64], v_half: &[c64], phi_f: &[f64], m: usize, h: usize) -> Vec<f64> {
+    let (n, nm) = (model.ndof, model.n_modes);
+    (0..h)
+        .map(|c| {
+            let mut tot = 0.0;
+            let mut gir = 0.0;
+            for i in 0..n {
+                let mut ui = c64::new(0.0, 0.0);
+                for k in 0..m {
+                    ui += v_half[c * 2 * m + k] * phi_f[k * n + i];
+                }
+                let e = mass[i] * ui.norm_sqr();
+                tot += e;
+                if i < nm {
+                    gir += e;
+                }
+            }
+            if tot > 0.0 {
+                gir / tot
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+/// The outputs of configuration `mask` projected on the modal solution:
+/// their number, constants, modal coefficients (n_out × h) and rigid-body
+/// displacement and velocity coefficients (n_out × r).
+#[allow(clippy::type_complexity)]
+fn project_outputs(
+    model: &Model,
+    mask: ContactSet,
+    (phi_f, phi_r): (&[f64], &[f64]),
+    v_half: &[c64],
+    xp: &[f64],
+    (m, r, h): (usize, usize, usize),
+) -> (usize, Vec<f64>, Vec<c64>, Vec<f64>, Vec<f64>) {
+    let n = model.ndof;
+    let outs = model.outputs(mask);
+    let n_out = outs.rows.len();
+    let mut konst = vec![0.0; n_out];
+    let mut p = vec![c64::new(0.0, 0.0); n_out * h];
+    let mut ru = vec![0.0; n_out * r];
+    let mut rv = vec![0.0; n_out * r];
+    for (qi, row) in outs.rows.iter().enumerate() {
+        // G T_F: [g_u Φ_F, g_v Φ_F].
+        let mut gt = vec![0.0; 2 * m];
+        for c in 0..m {
+            let mut su = 0.0;
+            let mut sv = 0.0;
+            for i in 0..n {
+                su += row.row[i] * phi_f[c * n + i];
+                sv += row.row[n + i] * phi_f[c * n + i];
+            }
+            gt[c] = su;
+            gt[m + c] = sv;
+        }
+        konst[qi] = row.constant + gt.iter().zip(xp).map(|(g, x)| g * x).sum::<f64>();
+        for c in 0..h {
+            let mut acc = c64::new(0.0, 0.0);
+            for i in 0..2 * m {
+                acc += v_half[c * 2 * m + i] * gt[i];
+            }
+            p[qi * h + c] = acc;
+        }
+        for c in 0..r {
+            ru[qi * r + c] = (0..n).map(|i| row.row[i] * phi_r[c * n + i]).sum();
+            rv[qi * r + c] = (0..n).map(|i| row.row[n + i] * phi_r[c * n + i]).sum();
+        }
+    }
+    (n_out, konst, p, ru, rv)
 }
 
 /// The eigenpairs of a configuration from those of `base`, which has one
