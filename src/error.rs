@@ -42,7 +42,7 @@ pub enum SolveError {
     #[error("eigendecomposition failed for contact set {mask:#b}: {why}")]
     Eigen {
         /// Contact set (bit k set: tire k+1 in contact).
-        mask: crate::model::ContactSet,
+        mask: crate::contact_set::ContactSet,
         /// What went wrong.
         why: String,
     },
@@ -63,6 +63,15 @@ pub enum SolveError {
         what: String,
         /// Time, s.
         t: f64,
+    },
+    /// The model cannot be built from a validated scenario: an assumption of
+    /// the physics does not hold (a mass matrix not positive definite, a
+    /// deck whose torsion does not hold its unbent motions, a vehicle
+    /// without a parameter its model needs).
+    #[error("cannot build the model: {what}")]
+    Model {
+        /// Which assumption failed, in the domain's words.
+        what: String,
     },
     /// More contact events than the solver allows (chattering contact).
     #[error("more than {limit} contact events before t = {time:.6} s (chattering contact)")]

@@ -35,6 +35,8 @@
 
 pub mod cexp;
 pub mod checks;
+pub mod contact_set;
+pub mod distribution;
 pub mod error;
 pub mod io;
 pub mod linalg;
@@ -54,7 +56,7 @@ pub use summary::Summary;
 /// Assembles and solves one scenario read from `file`; an RK4 step beyond the
 /// stability limit is reported as an input error on `solver.dt`.
 pub fn run_scenario(sc: &Scenario, file: &str, history: bool) -> Result<(Model, Response)> {
-    let model = Model::new(sc);
+    let model = Model::build(sc)?;
     if sc.solver.method == scenario::Method::Rk4 {
         let max = solver::rk4::max_stable_step(&model)?;
         if sc.solver.dt >= max {

@@ -317,7 +317,9 @@ fn read_scenario(path: &std::path::Path) -> Result<Scenario, InputError> {
 
 /// The plausibility warnings of one scenario, from its final static state.
 fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
-    let model = bumpsweep::Model::new(sc);
+    let Ok(model) = bumpsweep::Model::build(sc) else {
+        return Vec::new();
+    };
     let Ok((u, tires)) = bumpsweep::solver::final_static(&model) else {
         return Vec::new();
     };
@@ -462,7 +464,7 @@ fn print_human(name: &str, sc: &Scenario, model: &bumpsweep::Model, s: &Summary,
         },
         s.total_peak_moment_nm / 1e3
     );
-    if let Some(d) = sc.design_moment() {
+    if let Some(d) = model.bridge.design_moment(sc.deck.girder) {
         println!(
             "design moment   {:>12.3} kN·m  (vehicle moment alone uses {:.1} % of it; dead + vehicle uses {:.1} %)",
             d / 1e3,
@@ -569,8 +571,9 @@ fn print_truck(sc: &Scenario, model: &bumpsweep::Model, s: &Summary, r: &bumpswe
 /// girder, and the static share against the section-6 methods (with the
 /// single-girder answer of the one an engineer would pick for this deck).
 fn print_space(sc: &Scenario, s: &Summary) {
-    use bumpsweep::scenario::{Connection, DistributionMethod};
-    let DistributionMethod::Harmonic(d) = &sc.deck.method else { return };
+    use bumpsweep::model::distribution;
+    use bumpsweep::scenario::{BridgeSpec, Connection, VehicleSpec};
+    let BridgeSpec::Deck(d) = &sc.bridge_model else { return };
     println!();
     println!("every girder at x = {:.3} m (the space model)", sc.output.x);
     println!(
@@ -594,36 +597,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
     }
     // Section 6's coefficients for the same deck and wheel lines.
     let e = sc.bump.lateral;
-    let with = |method: DistributionMethod| bumpsweep::scenario::Deck {
-        method,
-        positions: sc.deck.positions.clone(),
-        girder: sc.deck.girder,
-        overhang: sc.deck.overhang,
-    };
-    let mut methods: Vec<(&str, DistributionMethod)> = Vec::new();
-    if d.ei.len() >= 2 {
-        methods.push(("eccentric-compression", DistributionMethod::EccentricCompression { inertia: d.ei.clone() }));
-        methods.push((
-            "eccentric-compression-torsion",
-            DistributionMethod::EccentricCompressionTorsion {
-                inertia: d.ei.clone(),
-                torsion: d.gj.clone(),
-                e: 1.0,
-                g: 1.0,
-                span: sc.bridge.span,
-            },
-        ));
-        methods.push(("lever", DistributionMethod::Lever));
-        let p = &sc.deck.positions;
-        let uniform = p.windows(3).all(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() <= 1e-9 * (w[2] - w[0]))
-            && d.ei.iter().all(|x| *x == d.ei[0])
-            && d.gj.iter().all(|x| *x == d.gj[0]);
-        if uniform {
-            let b = p[1] - p[0];
-            let gamma = std::f64::consts::PI.powi(2) * d.ei[0] / (4.0 * d.gj[0]) * (b / sc.bridge.span).powi(2);
-            methods.push(("hinged-plate", DistributionMethod::HingedPlate { gamma }));
-        }
-    }
+    let methods = distribution::textbook_methods(&d.ei, &d.gj, &sc.deck.positions, sc.bridge.span);
     let pick = match d.connection {
         Connection::Hinge => "hinged-plate",
         Connection::Slab { .. } | Connection::Rigid => "eccentric-compression-torsion",
@@ -641,7 +615,7 @@ fn print_space(sc: &Scenario, s: &Summary) {
         s.girder
     );
     for (name, m) in &methods {
-        let eta = bumpsweep::model::distribution::coefficient(&with(m.clone()), e, sc.vehicle.track);
+        let eta = distribution::coefficient(m, &sc.deck.positions, sc.deck.girder, e, sc.vehicle.track);
         println!(
             "            {name:<30} η = {eta:.4}{}",
             if *name == pick { "  (the usual choice for this deck)" } else { "" }
@@ -651,7 +625,8 @@ fn print_space(sc: &Scenario, s: &Summary) {
     if let Some((_, m)) = methods.iter().find(|(n, _)| *n == pick) {
         let mut one = sc.clone();
         let j = sc.deck.girder;
-        one.deck.method = m.clone();
+        one.bridge_model = BridgeSpec::Girder(m.clone());
+        one.vehicle_model = VehicleSpec::HalfCar;
         one.bridge.ei = d.ei[j];
         one.bridge.mass_per_length = d.mass[j];
         one.bridge.y_bottom = d.y_bottom[j];

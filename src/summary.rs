@@ -180,9 +180,10 @@ pub struct GirderRow {
 /// governing one (MODEL 10.5: largest utilisation, or largest peak moment
 /// without design moments; within 1e-9 relative the lowest number wins).
 pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow>, Option<usize>) {
-    let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method else {
+    if !sc.is_space() {
         return (Vec::new(), None);
-    };
+    }
+    let bridge = &model.bridge;
     let total: f64 = r.members.iter().map(|m| m.static_moment).sum();
     let mut rows: Vec<GirderRow> = r
         .members
@@ -199,16 +200,16 @@ pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow
                 static_moment_nm: m.static_moment,
                 daf: m.peak_moment.value / m.static_moment,
                 peak_deflection_m: m.peak_deflection.value,
-                peak_strain: d.y_bottom[j].map(|y| m.peak_moment.value * y / model.bridge.flexural_rigidity(rank)),
+                peak_strain: bridge.y_bottom(j).map(|y| m.peak_moment.value * y / bridge.flexural_rigidity(rank)),
                 peak_accel_m_s2: m.peak_accel.value,
                 eta_static: m.static_moment / total,
-                moment_utilisation: d.design_moment[j].map(|dm| m.peak_moment.value / dm),
+                moment_utilisation: bridge.design_moment(j).map(|dm| m.peak_moment.value / dm),
                 decay_moment_amplitude_nm: m.decay_amplitude(),
-                decay_strain_amplitude: d.y_bottom[j]
-                    .map(|y| m.decay_amplitude() * y / model.bridge.flexural_rigidity(rank)),
-                dead_load_moment_nm: sc.member_dead_load_moment(j),
-                total_moment_utilisation: d.design_moment[j]
-                    .map(|dm| (sc.member_dead_load_moment(j) + m.peak_moment.value) / dm),
+                decay_strain_amplitude: bridge.y_bottom(j).map(|y| m.decay_amplitude() * y / bridge.flexural_rigidity(rank)),
+                dead_load_moment_nm: bridge.dead_load_moment(j, model.gravity),
+                total_moment_utilisation: bridge
+                    .design_moment(j)
+                    .map(|dm| (bridge.dead_load_moment(j, model.gravity) + m.peak_moment.value) / dm),
             }
         })
         .collect();
@@ -232,8 +233,8 @@ impl Summary {
         let space = !girders.is_empty();
         let studied = girders.iter().find(|g| g.girder as usize == sc.deck.girder + 1);
         let eta_static = studied.map(|g| g.eta_static);
-        let design = sc.design_moment();
-        let dead = sc.dead_load_moment();
+        let design = model.bridge.design_moment(sc.deck.girder);
+        let dead = model.bridge.dead_load_moment(sc.deck.girder, model.gravity);
         let checks = crate::checks::plausibility(
             sc,
             model,

@@ -29,19 +29,8 @@ pub fn columns(model: &Model, h: &History) -> Vec<(String, Vec<f64>)> {
     for (k, t) in h.tire.iter().enumerate() {
         cols.push((tire_column(model, k), t.clone()));
     }
-    cols.push(("body_bounce_m".into(), h.dofs[0].clone()));
-    cols.push(("body_pitch_rad".into(), h.dofs[1].clone()));
-    if model.vehicle.roll_dof().is_some() {
-        // The 3-D truck: [z_b, θ, ρ, z_1, ρ_1, ..].
-        cols.push(("body_roll_rad".into(), h.dofs[2].clone()));
-        for k in 0..(h.dofs.len() - 3) / 2 {
-            cols.push((format!("axle_{}_m", k + 1), h.dofs[3 + 2 * k].clone()));
-            cols.push((format!("axle_{}_roll_rad", k + 1), h.dofs[4 + 2 * k].clone()));
-        }
-    } else {
-        for k in 0..model.n_tires {
-            cols.push((format!("axle_{}_m", k + 1), h.dofs[2 + k].clone()));
-        }
+    for (name, dof) in model.vehicle.dof_names().into_iter().zip(&h.dofs) {
+        cols.push((name, dof.clone()));
     }
     cols.extend(member_columns(model, h));
     cols

@@ -820,7 +820,9 @@ impl Run {
                     return (v, false);
                 }
                 if let Some(sc) = self.sweep().and_then(|s| s.scenario(self.sum.f("scenario_id", r) as u64).ok()) {
-                    return (sc.member_dead_load_moment(g as usize - 1), false);
+                    if let Ok(m) = crate::Model::build(&sc) {
+                        return (m.bridge.dead_load_moment(g as usize - 1, m.gravity), false);
+                    }
                 }
                 (own, true)
             }

@@ -9,9 +9,15 @@
 //! wheel load (for the mode-acceleration moment). The coupled assembly in
 //! [`super::Model`] does the rest, whatever the bridge.
 //!
+//! A bridge model also answers the facts of its members that the rows and
+//! the limit search need: design moment, dead-load moment, strain factor,
+//! and the deck's lateral extent.
+//!
 //! To add a bridge model (a continuous two-span girder, a harmonic model of
-//! the whole deck), implement [`Bridge`] and build it in [`super::Model::new`].
+//! the whole deck), implement [`Bridge`], give it a variant of
+//! [`crate::scenario::BridgeSpec`] and build it in [`super::Model::build`].
 
+use crate::error::SolveError;
 use crate::scenario::Scenario;
 use std::f64::consts::PI;
 
@@ -52,6 +58,83 @@ pub trait Bridge: std::fmt::Debug + Send + Sync {
     /// Share of the wheel loads the model's coordinates carry (η of the
     /// single-girder model; 1 for a model of the whole deck).
     fn load_share(&self) -> f64;
+
+    /// Sums ahead what the static moment of wheel loads at `points` (x, y;
+    /// m) needs, so that a wheel point where it cannot be summed fails the
+    /// model build rather than a solve (nothing to do for a closed form).
+    fn prepare(&self, _points: &[(f64, f64)]) -> Result<(), SolveError> {
+        Ok(())
+    }
+
+    // ---- facts of deck member j (0-based, girder 1 = 0, deck order: not a
+    // probe rank). The single girder answers for the studied girder whatever
+    // j is asked: the η model's girders are all the one girder given. ----
+
+    /// Design sagging moment of member `j`, N·m, when given (limit criterion).
+    fn design_moment(&self, j: usize) -> Option<f64>;
+    /// Dead-load moment of member `j` at the studied section under gravity
+    /// `g` (m/s²), N·m: `bridge.dead_load_moment` when given, else its self
+    /// weight plus the superimposed dead load on the simply supported span.
+    fn dead_load_moment(&self, j: usize, g: f64) -> f64;
+    /// Neutral axis to bottom fibre of member `j`, m (None: no strain).
+    fn y_bottom(&self, j: usize) -> Option<f64>;
+    /// Flexural rigidity of member `j`, N·m².
+    fn member_rigidity(&self, j: usize) -> f64;
+    /// Bottom-fibre strain per moment of member `j`, `y_b / EI`, 1/(N·m)
+    /// (None without its `y_bottom`).
+    fn strain_factor(&self, j: usize) -> Option<f64> {
+        self.y_bottom(j).map(|y| y / self.member_rigidity(j))
+    }
+    /// Bottom-fibre strain of member `j` under `moment` (N·m), `M y_b / EI`
+    /// (None without its `y_bottom`).
+    fn strain(&self, j: usize, moment: f64) -> Option<f64> {
+        self.y_bottom(j).map(|y| moment * y / self.member_rigidity(j))
+    }
+    /// Probe rank of deck member `j`, if the model probes it.
+    fn rank_of(&self, j: usize) -> Option<usize> {
+        (0..self.members()).find(|&m| self.member(m) == j)
+    }
+    /// Lateral extent of the deck, m on the `bump.lateral` axis (None: a
+    /// stated η, no geometry).
+    fn lateral_extent(&self) -> Option<(f64, f64)>;
+}
+
+/// What the dead-load moment at the studied section needs besides a
+/// member's own mass: `bridge.dead_load_moment` when stated, else the
+/// superimposed dead load (N/m) added to the self weight on the simply
+/// supported span `span` (m), at section `x` (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DeadLoad {
+    given: Option<f64>,
+    superimposed: f64,
+    x: f64,
+    span: f64,
+}
+
+impl DeadLoad {
+    /// The dead load of scenario `sc`.
+    pub fn of(sc: &Scenario) -> Self {
+        DeadLoad {
+            given: sc.bridge.dead_load_moment,
+            superimposed: sc.bridge.superimposed_dead_load,
+            x: sc.output.x,
+            span: sc.bridge.span,
+        }
+    }
+
+    /// Self weight only (no stated moment, nothing superimposed) at section `x` of span `span`, m.
+    pub fn self_weight(x: f64, span: f64) -> Self {
+        DeadLoad { given: None, superimposed: 0.0, x, span }
+    }
+
+    /// Moment at the section of a member of `mass` kg/m under gravity `g`,
+    /// N·m: `q x (L − x) / 2` with `q = m g + superimposed`, or the stated one.
+    pub fn moment(&self, mass: f64, g: f64) -> f64 {
+        self.given.unwrap_or_else(|| {
+            let q = mass * g + self.superimposed;
+            q * self.x * (self.span - self.x) / 2.0
+        })
+    }
 }
 
 /// The single girder of docs/model.md: a simply supported
@@ -65,6 +148,12 @@ pub struct SineGirder {
     eta: f64,
     girder: usize,
     x_out: f64,
+    /// The girder's own mass per length, kg/m (not the equivalent beam's m̄/η).
+    mass_per_length: f64,
+    design_moment: Option<f64>,
+    y_bottom: Option<f64>,
+    dead_load: DeadLoad,
+    extent: Option<(f64, f64)>,
     mass: Vec<f64>,
     omega: Vec<f64>,
     xi: Vec<f64>,
@@ -99,6 +188,11 @@ impl SineGirder {
             eta,
             girder: sc.deck.girder,
             x_out: sc.output.x,
+            mass_per_length: mbar,
+            design_moment: sc.bridge.design_moment,
+            y_bottom: sc.bridge.y_bottom,
+            dead_load: DeadLoad::of(sc),
+            extent: crate::distribution::lateral_extent(&sc.deck.positions, sc.deck.overhang),
             mass: vec![gen_mass; nm],
             omega,
             xi,
@@ -155,5 +249,20 @@ impl Bridge for SineGirder {
     }
     fn load_share(&self) -> f64 {
         self.eta
+    }
+    fn design_moment(&self, _j: usize) -> Option<f64> {
+        self.design_moment
+    }
+    fn dead_load_moment(&self, _j: usize, g: f64) -> f64 {
+        self.dead_load.moment(self.mass_per_length, g)
+    }
+    fn y_bottom(&self, _j: usize) -> Option<f64> {
+        self.y_bottom
+    }
+    fn member_rigidity(&self, _j: usize) -> f64 {
+        self.ei
+    }
+    fn lateral_extent(&self) -> Option<(f64, f64)> {
+        self.extent
     }
 }

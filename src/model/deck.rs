@@ -17,19 +17,60 @@
 //! `(k⁴ B + k² S + K₀)⁻¹` (derived in docs/model.md): both are subtracted
 //! with the closed-form sums `Σ s_n` (the moment triangle) and `Σ s_n / k_n²`
 //! (the beam's deflection), so that the rest falls like `n⁻⁶` and is summed
-//! until its tail is below 1e-15 of the span.
+//! until its tail is below [`TAIL_TOLERANCE`] of the span.
+//!
+//! What the physics assumes (positive masses, torsion that holds the
+//! motions no member's bending holds) is checked while the deck is built:
+//! a deck that breaks it is a [`SolveError::Model`], not a panic.
 
-use super::bridge::{static_moment_influence, Bridge};
+use super::bridge::{static_moment_influence, Bridge, DeadLoad};
+use crate::error::SolveError;
 use crate::linalg::{
     backward_solve as backward, cholesky, cholesky_in_place, cholesky_solve, forward_solve as forward, sym_eigen,
 };
-use crate::scenario::{Connection, DistributionMethod, Scenario, SpaceDeck};
+use crate::scenario::{BridgeSpec, Connection, Scenario, SpaceDeck};
 use std::f64::consts::PI;
 use std::sync::Mutex;
 
 /// Most harmonics summed beyond the asymptotic switch for one static
-/// influence (never reached in the bundled decks: the tail is checked).
+/// influence (never reached in the bundled decks: the tail is checked, and a
+/// tail still above [`TAIL_TOLERANCE`] there is an error).
 const MAX_STATIC_HARMONICS: usize = 400_000;
+
+/// The expansion `c_∞ + c_2/k²` replaces the plain terms once `c_2/k²` is
+/// below this fraction of the largest share: its first neglected term,
+/// `O(k⁻⁴)`, is then about its square (1e-4) of the share, and the
+/// remainder solved beyond the switch carries it exactly.
+const EXPANSION_SWITCH: f64 = 0.01;
+
+/// The remainder series stops when its estimated tail is below this
+/// fraction of `L` times the largest share (the moment influence is of
+/// order `L`): some 50 ulps, below anything the moment shows.
+const TAIL_TOLERANCE: f64 = 1e-14;
+
+/// Terms in a row whose tail is below [`TAIL_TOLERANCE`] before the series
+/// stops: `sin(k x_o) sin(k x)` can make one term vanish by itself, so one
+/// small term does not show that the tail is small.
+const QUIET_TERMS: usize = 4;
+
+/// The remainder's terms fall like `n^-DECAY_POWER` (the expansion takes
+/// the leading parts off the `n⁻²` series): the tail beyond `n`,
+/// `Σ_{m>n} m⁻⁶ ≈ n⁻⁵ / 5`, is `n / 5` times the last term.
+const DECAY_POWER: f64 = 6.0;
+
+/// A floor under the largest share `c_∞` in the relative tests, so that a
+/// wheel line carried by no member (all `c_∞` zero) divides by no zero.
+const TINY_SHARE: f64 = 1e-300;
+
+/// Eigenvalues of the bending matrix B below this fraction of its largest
+/// are motions that bend no member: B is EI on the deflections and exactly
+/// singular on the rest, where rounding leaves some 1e-16 of the largest.
+const NULL_BENDING: f64 = 1e-10;
+
+/// A [`SolveError::Model`] about the deck.
+fn model_error(what: impl Into<String>) -> SolveError {
+    SolveError::Model { what: what.into() }
+}
 
 /// The harmonic deck of `deck.method = "harmonic"` (MODEL.md section 10).
 #[derive(Debug)]
@@ -60,6 +101,14 @@ pub struct HarmonicDeck {
     asym: Asymptote,
     /// Static influences already summed, per wheel point (x, y) bits: one value per member.
     memo: Mutex<Vec<Memo>>,
+    /// Per member (deck order): mass per length (kg/m), neutral axis to
+    /// bottom fibre (m), design moment (N·m).
+    member_mass: Vec<f64>,
+    y_bottom: Vec<Option<f64>>,
+    design_moment: Vec<Option<f64>>,
+    dead_load: DeadLoad,
+    /// Deck edges on the lateral axis, m.
+    extent: (f64, f64),
 }
 
 /// The large-k expansion of one wheel load: `c_∞`, `c_2` per member, and
@@ -139,15 +188,14 @@ pub fn unit_beam_deflection(l: f64, x: f64, a: f64) -> f64 {
 }
 
 impl HarmonicDeck {
-    /// The deck of scenario `sc` (`deck.method = "harmonic"`).
-    ///
-    /// # Panics
-    /// If the scenario's deck is not harmonic (the caller dispatches on it).
-    pub fn new(sc: &Scenario) -> Self {
-        let DistributionMethod::Harmonic(d) = &sc.deck.method else {
-            panic!("HarmonicDeck::new on a deck that is not harmonic");
+    /// The deck of scenario `sc` (`deck.method = "harmonic"`); an error if
+    /// its bridge model is not the deck, or the deck breaks an assumption
+    /// of the physics.
+    pub fn new(sc: &Scenario) -> Result<Self, SolveError> {
+        let BridgeSpec::Deck(d) = &sc.bridge_model else {
+            return Err(model_error("the harmonic deck needs deck.method = \"harmonic\""));
         };
-        Self::build(
+        let mut deck = Self::build(
             d,
             &sc.deck.positions,
             sc.deck.girder,
@@ -156,12 +204,15 @@ impl HarmonicDeck {
             sc.bridge.modes,
             |w| sc.bridge.damping.ratio(w),
             sc.bridge.max_frequency_hz,
-        )
+        )?;
+        deck.dead_load = DeadLoad::of(sc);
+        Ok(deck)
     }
 
     /// The deck of members `d` at centrelines `y` (m), studied member
     /// `girder` (0-based), span `l`, section `x_out`, `harmonics` harmonics,
-    /// modal damping `xi(ω)`, modes above `max_hz` dropped (the lowest kept).
+    /// modal damping `xi(ω)`, modes above `max_hz` dropped (the lowest kept);
+    /// its dead load is the members' self weight alone.
     #[allow(clippy::too_many_arguments)]
     pub fn build(
         d: &SpaceDeck,
@@ -172,7 +223,7 @@ impl HarmonicDeck {
         harmonics: usize,
         xi: impl Fn(f64) -> f64,
         max_hz: Option<f64>,
-    ) -> Self {
+    ) -> Result<Self, SolveError> {
         let g = y.len();
         let n2 = 2 * g;
         let (nc, t) = constraint_basis(d.connection, y);
@@ -211,7 +262,8 @@ impl HarmonicDeck {
         let total_mass: f64 = d.mass.iter().sum();
 
         // Deck modes per harmonic: K ψ = ω² M ψ through M = L Lᵀ.
-        let lm = cholesky(&mr, nc).expect("deck mass matrix is positive definite (masses > 0)");
+        let lm = cholesky(&mr, nc)
+            .ok_or_else(|| model_error("the deck's mass matrix is not positive definite (every mass must be > 0)"))?;
         let mut modes: Vec<(f64, usize, usize, Vec<f64>)> = Vec::new();
         for n in 1..=harmonics {
             let k = n as f64 * PI / l;
@@ -233,7 +285,8 @@ impl HarmonicDeck {
                     cm[r * nc + j] = row[j];
                 }
             }
-            let (vals, vecs) = sym_eigen(&cm, nc).expect("symmetric eigen-decomposition of a deck harmonic");
+            let (vals, vecs) = sym_eigen(&cm, nc)
+                .ok_or_else(|| model_error(format!("the eigendecomposition of deck harmonic {n} failed")))?;
             for r in 0..nc {
                 let mut psi: Vec<f64> = vecs[r * nc..(r + 1) * nc].to_vec();
                 backward(&lm, nc, &mut psi);
@@ -267,7 +320,7 @@ impl HarmonicDeck {
             omega: modes.iter().map(|m| m.0).collect(),
             xi: modes.iter().map(|m| xi(m.0)).collect(),
             shapes: modes.into_iter().map(|m| m.3).collect(),
-            asym: Asymptote::new(&br, &sr, nc),
+            asym: Asymptote::new(&br, &sr, nc)?,
             t,
             br,
             sr,
@@ -276,6 +329,12 @@ impl HarmonicDeck {
             section: Vec::new(),
             curvature: Vec::new(),
             memo: Mutex::new(Vec::new()),
+            member_mass: d.mass.clone(),
+            y_bottom: d.y_bottom.clone(),
+            design_moment: d.design_moment.clone(),
+            dead_load: DeadLoad::self_weight(x_out, l),
+            extent: crate::distribution::lateral_extent(y, Some(d.overhang))
+                .ok_or_else(|| model_error("the deck has no members"))?,
         };
         for &j in &deck.order {
             let sec: Vec<f64> = (0..deck.omega.len())
@@ -289,7 +348,7 @@ impl HarmonicDeck {
             deck.section.push(sec);
             deck.curvature.push(curv);
         }
-        deck
+        Ok(deck)
     }
 
     /// Number of members G.
@@ -327,22 +386,22 @@ impl HarmonicDeck {
 
     /// Deflection `w_j` of every member under a unit load `sin(k x) N(y)` per unit
     /// length with `k = n π / L` (harmonic `n` alone, statics), m per N/m.
-    fn harmonic_deflections(&self, k: f64, f: &[f64]) -> Vec<f64> {
+    fn harmonic_deflections(&self, k: f64, f: &[f64]) -> Result<Vec<f64>, SolveError> {
         let nc = self.nc;
         let a: Vec<f64> = (0..nc * nc).map(|i| k.powi(4) * self.br[i] + k * k * self.sr[i] + self.k0r[i]).collect();
-        let l = cholesky(&a, nc).expect("deck harmonic stiffness is positive definite");
+        let l = cholesky(&a, nc).ok_or_else(|| not_definite(k * self.span / PI))?;
         let mut u = f.to_vec();
         cholesky_solve(&l, nc, &mut u);
-        (0..self.y.len()).map(|j| (0..nc).map(|c| self.t[2 * j * nc + c] * u[c]).sum()).collect()
+        Ok((0..self.y.len()).map(|j| (0..nc).map(|c| self.t[2 * j * nc + c] * u[c]).sum()).collect())
     }
 
     /// Member j's share `c_n = EI_j k_n⁴ w_j(n)` of harmonic `n` (1-based) under a
     /// wheel line at `y`: the static transverse distribution of that harmonic
     /// (for n = 1 and a slab deck, the influence ordinate of section 6's methods).
-    pub fn harmonic_share(&self, n: usize, y: f64) -> Vec<f64> {
+    pub fn harmonic_share(&self, n: usize, y: f64) -> Result<Vec<f64>, SolveError> {
         let k = n as f64 * PI / self.span;
-        let w = self.harmonic_deflections(k, &self.reduced_load(y));
-        w.iter().zip(&self.ei).map(|(w, ei)| ei * k.powi(4) * w).collect()
+        let w = self.harmonic_deflections(k, &self.reduced_load(y))?;
+        Ok(w.iter().zip(&self.ei).map(|(w, ei)| ei * k.powi(4) * w).collect())
     }
 
     /// The limits `c_∞` and the `1/k²` coefficients `c_2` of every member's
@@ -352,32 +411,41 @@ impl HarmonicDeck {
     }
 
     /// Static moment at the section of every member (by member index) under
-    /// a unit load at `(x, y)`: the converged series `G_j(x, y)`, m.
+    /// a unit load at `(x, y)`: the converged series `G_j(x, y)`, m. NaN
+    /// where the series cannot be summed (a wheel point the model build did
+    /// not [`Bridge::prepare`]: those fail the build instead).
     pub fn influences(&self, x: f64, y: f64) -> Vec<f64> {
-        let key = (x.to_bits(), y.to_bits());
-        if let Some((_, v)) = self.memo.lock().expect("memo lock").iter().find(|(k, _)| *k == key) {
-            return v.clone();
-        }
-        let v = self.sum_influences(x, y);
-        self.memo.lock().expect("memo lock").push((key, v.clone()));
-        v
+        self.try_influences(x, y).unwrap_or_else(|_| vec![f64::NAN; self.y.len()])
     }
 
-    fn sum_influences(&self, x: f64, y: f64) -> Vec<f64> {
+    /// [`Self::influences`], or why the series cannot be summed.
+    pub fn try_influences(&self, x: f64, y: f64) -> Result<Vec<f64>, SolveError> {
+        let key = (x.to_bits(), y.to_bits());
+        // A poisoned lock only means another worker panicked while pushing: the values are still sound.
+        let memo = || self.memo.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, v)) = memo().iter().find(|(k, _)| *k == key) {
+            return Ok(v.clone());
+        }
+        let v = self.sum_influences(x, y)?;
+        memo().push((key, v.clone()));
+        Ok(v)
+    }
+
+    fn sum_influences(&self, x: f64, y: f64) -> Result<Vec<f64>, SolveError> {
         let g = self.y.len();
         let l = self.span;
         if x <= 0.0 || x >= l {
-            return vec![0.0; g];
+            return Ok(vec![0.0; g]);
         }
         let f = self.reduced_load(y);
         let ex = self.asym.expansion(self, &f);
         let (cinf, c2) = (&ex.cinf, &ex.c2);
-        let cs = cinf.iter().fold(0.0f64, |m, c| m.max(c.abs())).max(1e-300);
+        let cs = cinf.iter().fold(0.0f64, |m, c| m.max(c.abs())).max(TINY_SHARE);
         // Below n1 the expansion is not yet accurate (c₂/k² above 1 % of the
         // share): sum the plain terms there, the expanded remainder beyond.
         let n1 = c2
             .iter()
-            .map(|c| ((c.abs() / (0.01 * cs)).sqrt() * l / PI).ceil())
+            .map(|c| ((c.abs() / (EXPANSION_SWITCH * cs)).sqrt() * l / PI).ceil())
             .fold(1.0f64, f64::max)
             .min(MAX_STATIC_HARMONICS as f64) as usize;
         let nc = self.nc;
@@ -386,13 +454,16 @@ impl HarmonicDeck {
         let mut sum = vec![0.0; g];
         let (mut p0, mut p2) = (0.0, 0.0);
         let mut quiet = 0;
+        let mut tail = f64::INFINITY;
         for n in 1..=n1 + MAX_STATIC_HARMONICS {
             let k = n as f64 * PI / l;
             let (k2, k4) = (k * k, k.powi(4));
             for i in 0..nc * nc {
                 a[i] = k4 * self.br[i] + k2 * self.sr[i] + self.k0r[i];
             }
-            assert!(cholesky_in_place(&mut a, nc), "deck harmonic stiffness is positive definite");
+            if !cholesky_in_place(&mut a, nc) {
+                return Err(not_definite(n as f64));
+            }
             let s = 2.0 / l * (k * self.x_out).sin() * (k * x).sin() / k2;
             if n < n1 {
                 u.copy_from_slice(&f);
@@ -418,29 +489,42 @@ impl HarmonicDeck {
                 env = env.max(rem.abs());
             }
             // Terms fall like n⁻⁶: the tail beyond n is about n/5 times the last term's bound.
-            let tail = env * 2.0 / (l * k2) * n as f64 / 5.0;
-            quiet = if tail < 1e-14 * l * cs { quiet + 1 } else { 0 };
-            if quiet >= 4 {
+            tail = env * 2.0 / (l * k2) * n as f64 / (DECAY_POWER - 1.0);
+            quiet = if tail < TAIL_TOLERANCE * l * cs { quiet + 1 } else { 0 };
+            if quiet >= QUIET_TERMS {
                 break;
             }
+        }
+        // Out of harmonics with the last tail still above the tolerance: the
+        // series has not settled, and a truncated sum would be a wrong moment.
+        if quiet == 0 {
+            return Err(model_error(format!(
+                "the static moment of a wheel at x = {x} m, y = {y} m does not settle within {} \
+                 harmonics (its tail is {tail:.3e} m, against {:.3e} m)",
+                n1 + MAX_STATIC_HARMONICS,
+                TAIL_TOLERANCE * l * cs
+            )));
         }
         let (cinf, c2) = (&ex.cinf, &ex.c2);
         let tri = static_moment_influence(l, self.x_out, x) - p0;
         let quad = unit_beam_deflection(l, self.x_out, x) - p2;
-        (0..g).map(|j| sum[j] + cinf[j] * tri + c2[j] * quad).collect()
-    }
-
-    /// Member index (0-based) of probe rank `m`.
-    pub fn member_of_rank(&self, m: usize) -> usize {
-        self.order[m]
+        Ok((0..g).map(|j| sum[j] + cinf[j] * tri + c2[j] * quad).collect())
     }
 }
 
+/// The deck's stiffness of harmonic `n` is not positive definite (its
+/// members' EI and GJ are > 0, so only a deck far outside any bridge's
+/// proportions gets here).
+fn not_definite(n: f64) -> SolveError {
+    model_error(format!("the deck's stiffness of harmonic {n:.0} is not positive definite"))
+}
+
 impl Asymptote {
-    fn new(br: &[f64], sr: &[f64], nc: usize) -> Self {
-        let (vals, vecs) = sym_eigen(br, nc).expect("symmetric eigen-decomposition of the bending matrix");
+    fn new(br: &[f64], sr: &[f64], nc: usize) -> Result<Self, SolveError> {
+        let (vals, vecs) =
+            sym_eigen(br, nc).ok_or_else(|| model_error("the eigendecomposition of the deck's bending matrix failed"))?;
         let top = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let null: Vec<usize> = (0..nc).filter(|&i| vals[i] <= 1e-10 * top).collect();
+        let null: Vec<usize> = (0..nc).filter(|&i| vals[i] <= NULL_BENDING * top).collect();
         let p = null.len();
         let mut z = vec![0.0; nc * p];
         for (c, &i) in null.iter().enumerate() {
@@ -470,9 +554,14 @@ impl Asymptote {
                 sz[a * p + b] = s;
             }
         }
-        let sz_chol =
-            if p == 0 { Vec::new() } else { cholesky(&sz, p).expect("torsion holds the unbent motions (IT > 0)") };
-        Asymptote { p, z, sz_chol, bplus }
+        let sz_chol = if p == 0 {
+            Vec::new()
+        } else {
+            cholesky(&sz, p).ok_or_else(|| {
+                model_error("the members' torsion does not hold the motions that bend no member (IT must be > 0)")
+            })?
+        };
+        Ok(Asymptote { p, z, sz_chol, bplus })
     }
 
     /// `(c_∞, c_2)` per member for the reduced load `f`: the `k⁻⁴` and `k⁻⁶`
@@ -617,5 +706,26 @@ impl Bridge for HarmonicDeck {
     }
     fn load_share(&self) -> f64 {
         1.0
+    }
+    fn prepare(&self, points: &[(f64, f64)]) -> Result<(), SolveError> {
+        for &(x, y) in points {
+            self.try_influences(x, y)?;
+        }
+        Ok(())
+    }
+    fn design_moment(&self, j: usize) -> Option<f64> {
+        self.design_moment[j]
+    }
+    fn dead_load_moment(&self, j: usize, g: f64) -> f64 {
+        self.dead_load.moment(self.member_mass[j], g)
+    }
+    fn y_bottom(&self, j: usize) -> Option<f64> {
+        self.y_bottom[j]
+    }
+    fn member_rigidity(&self, j: usize) -> f64 {
+        self.ei[j]
+    }
+    fn lateral_extent(&self) -> Option<(f64, f64)> {
+        Some(self.extent)
     }
 }

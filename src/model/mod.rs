@@ -13,19 +13,18 @@
 
 pub mod bridge;
 pub mod deck;
-pub mod distribution;
 pub mod vehicle;
 
+/// The η methods, on the ground floor (the parser uses them too).
+pub use crate::distribution;
+
+pub use crate::contact_set::ContactSet;
 use crate::error::SolveError;
-use crate::scenario::{ContactLaw, MomentMethod, Scenario};
+use crate::scenario::{BridgeSpec, ContactLaw, MomentMethod, Scenario, VehicleSpec};
 use bridge::{Bridge, SineGirder};
 use std::f64::consts::PI;
 use std::sync::Arc;
-use vehicle::{HalfCar, Tire, Vehicle};
-
-/// A contact configuration: bit k set while tire k is on the deck (or on
-/// rigid ground). 64 bits: a 3-D truck of 16 axles has 32 tires.
-pub type ContactSet = u64;
+use vehicle::{FullCar, HalfCar, Tire, Vehicle};
 
 /// Index of the studied member's outputs in [`Outputs`]; member rank `m`'s
 /// are at `3 m +` these ([`Model::probe_index`]), the tires' after all
@@ -127,21 +126,49 @@ pub struct Model {
 pub use bridge::static_moment_influence;
 
 impl Model {
-    /// Assembles the model of a validated scenario: the single girder of
-    /// docs/model.md with its η and the half-car of section 3, or (with
-    /// `deck.method = "harmonic"`) the harmonic deck and the 3-D truck.
-    pub fn new(sc: &Scenario) -> Self {
-        if let crate::scenario::DistributionMethod::Harmonic(d) = &sc.deck.method {
-            let bridge = Arc::new(deck::HarmonicDeck::new(sc));
-            let vehicle = Arc::new(vehicle::FullCar::new(sc));
-            let mut m = Self::assemble(sc, bridge, vehicle);
-            m.y_bottom = d.y_bottom[sc.deck.girder];
-            return m;
+    /// Builds the model of a validated scenario from its spec types: the
+    /// bridge of [`Scenario::bridge_model`] (the single girder of
+    /// docs/model.md with its η, or the harmonic deck) and the vehicle of
+    /// [`Scenario::vehicle_model`] (the half-car, or the 3-D truck). An
+    /// error when an assumption of the physics does not hold.
+    pub fn build(sc: &Scenario) -> Result<Self, SolveError> {
+        let bridge: Arc<dyn Bridge> = match &sc.bridge_model {
+            BridgeSpec::Girder(method) => {
+                let eta = distribution::coefficient(
+                    method,
+                    &sc.deck.positions,
+                    sc.deck.girder,
+                    sc.bump.lateral,
+                    sc.vehicle.track,
+                );
+                // The equivalent beam's mass is m̄ L / 2η (the parser refuses η ≤ 0 too, naming the key).
+                if eta.is_nan() || eta <= 0.0 {
+                    return Err(SolveError::Model {
+                        what: format!("girder {} carries no share of the truck (η = {eta:.4})", sc.deck.girder + 1),
+                    });
+                }
+                Arc::new(SineGirder::new(sc, eta))
+            }
+            BridgeSpec::Deck(_) => Arc::new(deck::HarmonicDeck::new(sc)?),
+        };
+        let vehicle: Arc<dyn Vehicle> = match sc.vehicle_model {
+            VehicleSpec::HalfCar => Arc::new(HalfCar::new(sc)),
+            VehicleSpec::FullCar => Arc::new(FullCar::new(sc)?),
+        };
+        if sc.solver.moment == MomentMethod::ModeAcceleration {
+            let points: Vec<(f64, f64)> = vehicle.tires().iter().map(|t| (t.x, t.y)).collect();
+            bridge.prepare(&points)?;
         }
-        let eta = distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
-        let bridge = Arc::new(SineGirder::new(sc, eta));
-        let vehicle = Arc::new(HalfCar::new(sc));
-        Self::assemble(sc, bridge, vehicle)
+        Ok(Self::assemble(sc, bridge, vehicle))
+    }
+
+    /// [`Self::build`] for a scenario known to build.
+    ///
+    /// # Panics
+    /// If the model cannot be built: kept only until the last caller moves
+    /// to [`Self::build`].
+    pub fn new(sc: &Scenario) -> Self {
+        Self::build(sc).unwrap_or_else(|e| panic!("Model::new on a scenario that does not build: {e}"))
     }
 
     /// Joins `bridge` and `vehicle` through the vehicle's tires (docs/model.md):
@@ -200,7 +227,7 @@ impl Model {
             moment_method: sc.solver.moment,
             contact: sc.solver.contact,
             accel_cutoff_hz: sc.output.accel_cutoff_hz,
-            y_bottom: sc.bridge.y_bottom,
+            y_bottom: bridge.y_bottom(bridge.member(0)),
             bridge,
             vehicle,
             k0,

@@ -8,6 +8,7 @@
 //! left free when few tires touch. The coupled assembly in [`super::Model`]
 //! joins the tires to any bridge model.
 
+use crate::error::SolveError;
 use crate::scenario::Scenario;
 
 use super::ContactSet;
@@ -66,6 +67,11 @@ pub trait Vehicle: std::fmt::Debug + Send + Sync {
     fn roll_dof(&self) -> Option<usize> {
         None
     }
+    /// Index of the body pitch among the DOFs, rad.
+    fn pitch_dof(&self) -> usize;
+    /// Name of each DOF in DOF order, with its unit: the time history's
+    /// columns (`body_bounce_m`, `body_pitch_rad`, `axle_1_m`, …).
+    fn dof_names(&self) -> Vec<String>;
 }
 
 /// The rigid body on K axles of docs/model.md: DOFs
@@ -165,6 +171,14 @@ impl Vehicle for HalfCar {
             _ => vec![],
         }
     }
+    fn pitch_dof(&self) -> usize {
+        1
+    }
+    fn dof_names(&self) -> Vec<String> {
+        let mut names = vec!["body_bounce_m".to_string(), "body_pitch_rad".to_string()];
+        names.extend((1..=self.offsets.len()).map(|k| format!("axle_{k}_m")));
+        names
+    }
 }
 
 /// The 3-D truck of docs/model.md ("The space model"): a rigid body that
@@ -187,14 +201,17 @@ pub const ROLL_DOF: usize = 2;
 
 impl FullCar {
     /// The vehicle of scenario `sc`, standing at its axle positions with its
-    /// centreline at `bump.lateral`.
-    pub fn new(sc: &Scenario) -> Self {
+    /// centreline at `bump.lateral`; an error without `vehicle.roll_inertia`.
+    pub fn new(sc: &Scenario) -> Result<Self, SolveError> {
         let v = &sc.vehicle;
         let k_ax = v.axles.len();
         let n = 3 + 2 * k_ax;
         let s2 = 0.5 * v.track;
         let d2 = 0.5 * v.suspension_track.unwrap_or(v.track);
-        let mut mass = vec![v.body_mass, v.pitch_inertia, v.roll_inertia.expect("roll inertia validated")];
+        let roll = v.roll_inertia.ok_or_else(|| SolveError::Model {
+            what: "the 3-D truck needs vehicle.roll_inertia (the body rolls)".into(),
+        })?;
+        let mut mass = vec![v.body_mass, v.pitch_inertia, roll];
         for a in &v.axles {
             mass.push(a.mass);
             mass.push(a.roll_inertia.unwrap_or(a.mass * s2 * s2));
@@ -234,7 +251,7 @@ impl FullCar {
                 });
             }
         }
-        FullCar { mass, k, c, offsets: v.axles.iter().map(|a| a.offset).collect(), half_track: s2, tires }
+        Ok(FullCar { mass, k, c, offsets: v.axles.iter().map(|a| a.offset).collect(), half_track: s2, tires })
     }
 }
 
@@ -264,6 +281,17 @@ impl Vehicle for FullCar {
     }
     fn roll_dof(&self) -> Option<usize> {
         Some(ROLL_DOF)
+    }
+    fn pitch_dof(&self) -> usize {
+        1
+    }
+    fn dof_names(&self) -> Vec<String> {
+        let mut names = vec!["body_bounce_m".to_string(), "body_pitch_rad".to_string(), "body_roll_rad".to_string()];
+        for k in 1..=self.offsets.len() {
+            names.push(format!("axle_{k}_m"));
+            names.push(format!("axle_{k}_roll_rad"));
+        }
+        names
     }
     fn rigid_basis(&self, contact: ContactSet) -> Vec<Vec<f64>> {
         // With every spring unstressed the truck moves as one rigid body

@@ -8,6 +8,7 @@ mod parse;
 pub use parse::{accepted_keys, INTEGER_KEYS};
 pub mod preset;
 
+pub use crate::distribution::DistributionMethod;
 use crate::error::InputError;
 
 /// Standard gravity, m/s² (the default of `solver.gravity`).
@@ -18,8 +19,14 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 pub struct Scenario {
     /// The studied girder as a simply supported beam.
     pub bridge: Bridge,
-    /// How the vehicle's load is shared between girders.
+    /// The deck's members: where they stand and which one is studied.
     pub deck: Deck,
+    /// Which bridge model carries the vehicle, with its own input (chosen
+    /// by `deck.method`).
+    pub bridge_model: BridgeSpec,
+    /// Which vehicle model stands on it (chosen by `deck.method` too: the
+    /// deck of every member carries a 3-D truck, the single girder a half-car).
+    pub vehicle_model: VehicleSpec,
     /// The K-axle rigid-body vehicle.
     pub vehicle: Vehicle,
     /// The obstacle and where the vehicle stands.
@@ -95,11 +102,9 @@ impl Damping {
     }
 }
 
-/// Transverse distribution input: the method and the girder studied.
+/// The deck's members as the bridge models see them.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Deck {
-    /// Distribution method with its parameters.
-    pub method: DistributionMethod,
     /// Girder (or slab) axis positions measured from girder 1, m, increasing.
     pub positions: Vec<f64>,
     /// The studied girder, 0-based.
@@ -109,38 +114,27 @@ pub struct Deck {
     pub overhang: Option<f64>,
 }
 
-/// How the influence ordinate of a girder is computed (docs/model.md).
+/// The bridge model of a scenario (docs/model.md), chosen by `deck.method`.
 #[derive(Debug, Clone, PartialEq)]
-pub enum DistributionMethod {
-    /// The coefficient is stated directly.
-    Given(f64),
-    /// Rigid cross beams; `inertia` per girder (relative values suffice).
-    EccentricCompression {
-        /// Second moments of area per girder, m⁴.
-        inertia: Vec<f64>,
-    },
-    /// Rigid cross beams with the torsion correction factor β.
-    EccentricCompressionTorsion {
-        /// Second moments of area per girder, m⁴.
-        inertia: Vec<f64>,
-        /// Torsion constants per girder, m⁴.
-        torsion: Vec<f64>,
-        /// Young's modulus, Pa.
-        e: f64,
-        /// Shear modulus, Pa.
-        g: f64,
-        /// Span used in β, m.
-        span: f64,
-    },
-    /// Lever principle (deck cut at every girder).
-    Lever,
-    /// Hinge-jointed slabs with stiffness parameter γ.
-    HingedPlate {
-        /// γ = (π² E I / (4 G IT)) (b / L)².
-        gamma: f64,
-    },
-    /// The space model: every member of the deck in harmonics (docs/model.md, "The space model").
-    Harmonic(Box<SpaceDeck>),
+pub enum BridgeSpec {
+    /// The studied girder alone as a simply supported sine-mode beam,
+    /// carrying the share η of every wheel load given by an η method.
+    Girder(DistributionMethod),
+    /// The space model: every member of the deck in harmonics
+    /// (`deck.method = "harmonic"`; docs/model.md, "The space model").
+    Deck(Box<SpaceDeck>),
+}
+
+/// The vehicle model of a scenario (docs/model.md), chosen with the bridge
+/// model by `deck.method`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VehicleSpec {
+    /// A rigid body that bounces and pitches on K axles, one tire per axle
+    /// (with the single girder).
+    HalfCar,
+    /// The 3-D truck: the body also rolls, every axle bounces and rolls on a
+    /// left and a right tire (with the space model).
+    FullCar,
 }
 
 /// The members and connection of the space model (MODEL.md section 10.1), per member.
@@ -375,53 +369,9 @@ impl Scenario {
         Self::from_toml_str(&text, &name)
     }
 
-    /// Dead-load moment at the studied section, N·m: `bridge.dead_load_moment`
-    /// when given, else the girder's self-weight `m̄ g` plus the superimposed
-    /// dead load on the simply supported span, `q x (L − x) / 2`.
-    pub fn dead_load_moment(&self) -> f64 {
-        self.member_dead_load_moment(self.deck.girder)
-    }
-
-    /// [`Self::dead_load_moment`] of deck member `j` (0-based): its own mass
-    /// per length in the space model, the girder's otherwise, N·m.
-    pub fn member_dead_load_moment(&self, j: usize) -> f64 {
-        self.bridge.dead_load_moment.unwrap_or_else(|| {
-            let mass = match &self.deck.method {
-                DistributionMethod::Harmonic(d) => d.mass[j],
-                _ => self.bridge.mass_per_length,
-            };
-            let q = mass * self.solver.gravity + self.bridge.superimposed_dead_load;
-            q * self.output.x * (self.bridge.span - self.output.x) / 2.0
-        })
-    }
-
-    /// Design moment of the studied member, N·m (the space model's
-    /// per-member value, else `bridge.design_moment`).
-    pub fn design_moment(&self) -> Option<f64> {
-        match &self.deck.method {
-            DistributionMethod::Harmonic(d) => d.design_moment[self.deck.girder],
-            _ => self.bridge.design_moment,
-        }
-    }
-
     /// Whether this is the space model (`deck.method = "harmonic"`).
     pub fn is_space(&self) -> bool {
-        matches!(self.deck.method, DistributionMethod::Harmonic(_))
-    }
-
-    /// Lateral extent of the deck, m on the `bump.lateral` axis:
-    /// `deck.overhang` beyond the outer members' centrelines, by default half
-    /// the outer spacing (their tributary strips). None with `given`.
-    pub fn deck_extent(&self) -> Option<(f64, f64)> {
-        let p = &self.deck.positions;
-        let n = p.len();
-        let (lo, hi) = match (&self.deck.method, self.deck.overhang) {
-            (DistributionMethod::Harmonic(d), _) => (d.overhang, d.overhang),
-            (_, _) if n < 2 => return None,
-            (_, Some(o)) => (o, o),
-            (_, None) => (0.5 * (p[1] - p[0]), 0.5 * (p[n - 1] - p[n - 2])),
-        };
-        Some((p[0] - lo, p[n - 1] + hi))
+        matches!(self.bridge_model, BridgeSpec::Deck(_))
     }
 
     /// Longitudinal positions of the axles on the span, m (may lie outside [0, L]).

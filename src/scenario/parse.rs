@@ -180,31 +180,51 @@ const BRIDGE: &[&str] = &[
     "max_frequency_hz",
     "residual_flexibility",
 ];
-const DECK: &[&str] = &[
-    "method",
-    "girders",
-    "spacing",
-    "positions",
-    "girder",
-    "eta",
-    "I",
-    "IT",
-    "G",
-    "poisson",
-    "E",
-    "slab_width",
-    "gamma",
-    "overhang",
-    "connection",
-    "slab_thickness",
-    "transverse_D",
-    "polar_mass",
-    "mass_per_length",
-    "y_bottom",
-    "design_moment",
+/// Which deck models read a `[deck]` key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Readers {
+    /// Any method that reads it (each method refuses the ones it does not).
+    Any,
+    /// Only the space model (`method = "harmonic"`).
+    Harmonic,
+}
+
+/// The keys of `[deck]`, in the order error messages list them, each with
+/// the deck models that read it.
+const DECK: &[(&str, Readers)] = &[
+    ("method", Readers::Any),
+    ("girders", Readers::Any),
+    ("spacing", Readers::Any),
+    ("positions", Readers::Any),
+    ("girder", Readers::Any),
+    ("eta", Readers::Any),
+    ("I", Readers::Any),
+    ("IT", Readers::Any),
+    ("G", Readers::Any),
+    ("poisson", Readers::Any),
+    ("E", Readers::Any),
+    ("slab_width", Readers::Any),
+    ("gamma", Readers::Any),
+    ("overhang", Readers::Any),
+    ("connection", Readers::Harmonic),
+    ("slab_thickness", Readers::Harmonic),
+    ("transverse_D", Readers::Harmonic),
+    ("polar_mass", Readers::Harmonic),
+    ("mass_per_length", Readers::Harmonic),
+    ("y_bottom", Readers::Harmonic),
+    ("design_moment", Readers::Harmonic),
 ];
-/// Keys of `[deck]` only the space model reads: the last seven of [`DECK`].
-const DECK_HARMONIC_ONLY: &[&str] = DECK.split_at(DECK.len() - 7).1;
+
+/// Every key of `[deck]`.
+fn deck_keys() -> Vec<&'static str> {
+    DECK.iter().map(|(k, _)| *k).collect()
+}
+
+/// Keys of `[deck]` only the space model reads.
+fn deck_harmonic_only() -> impl Iterator<Item = &'static str> {
+    DECK.iter().filter(|(_, r)| *r == Readers::Harmonic).map(|(k, _)| *k)
+}
+
 const VEHICLE: &[&str] =
     &["preset", "body_mass", "pitch_inertia", "track", "axles", "roll_inertia", "suspension_track"];
 const AXLE: &[&str] = &[
@@ -229,7 +249,7 @@ pub fn accepted_keys() -> Vec<String> {
     let mut out = Vec::new();
     for (table, keys) in [
         ("bridge", BRIDGE),
-        ("deck", DECK),
+        ("deck", &deck_keys()),
         ("vehicle", VEHICLE),
         ("bump", BUMP),
         ("solver", SOLVER),
@@ -271,47 +291,58 @@ pub(super) fn scenario(table: &Table, file: &str, ignore: &[&str]) -> Result<Sce
         Ok(top.child(k, allowed)?.unwrap_or(Node { file, path: k.to_string(), table: &empty }))
     };
 
-    let bridge = bridge(&req("bridge", BRIDGE)?)?;
-    let deck_node = req("deck", DECK)?;
+    let bridge_node = req("bridge", BRIDGE)?;
+    let bridge = bridge(&bridge_node)?;
+    let deck_node = req("deck", &deck_keys())?;
     let vehicle_node = req("vehicle", VEHICLE)?;
     let bump_node = req("bump", BUMP)?;
     let solver = solver(&opt("solver", SOLVER)?)?;
     let output_node = opt("output", OUTPUT)?;
 
-    let deck = deck(&deck_node, &bridge)?;
-    let space = matches!(deck.method, DistributionMethod::Harmonic(_));
+    let (deck, bridge_model) = deck(&deck_node, &bridge)?;
+    // The deck of every member carries the 3-D truck, the single girder the half-car.
+    let vehicle_model = match bridge_model {
+        BridgeSpec::Deck(_) => VehicleSpec::FullCar,
+        BridgeSpec::Girder(_) => VehicleSpec::HalfCar,
+    };
+    let space = vehicle_model == VehicleSpec::FullCar;
     if !space {
-        // A key only the space model reads would be silently ignored.
-        let bridge_node = req("bridge", BRIDGE)?;
-        for (node, keys) in [
-            (&bridge_node, &["max_frequency_hz", "residual_flexibility"][..]),
-            (&vehicle_node, &["roll_inertia", "suspension_track"][..]),
-            (&bump_node, &["sides"][..]),
-        ] {
-            for k in keys {
-                if node.has(k) {
-                    return Err(node.err(k, "only used with deck.method = \"harmonic\" (the space model)"));
-                }
-            }
-        }
-        if let Some(Value::Array(list)) = vehicle_node.table.get("axles") {
-            for (j, v) in list.iter().enumerate() {
-                if v.as_table().is_some_and(|t| t.contains_key("roll_inertia")) {
-                    let key = format!("axles[{}].roll_inertia", j + 1);
-                    return Err(vehicle_node.err(&key, "only used with deck.method = \"harmonic\" (the space model)"));
-                }
-            }
-        }
+        refuse_space_only(&bridge_node, &vehicle_node, &bump_node)?;
     }
-    let needs_track = !matches!(deck.method, DistributionMethod::Given(_));
+    let needs_track = !matches!(bridge_model, BridgeSpec::Girder(DistributionMethod::Given(_)));
     let vehicle = vehicle(&vehicle_node, needs_track, space)?;
     let bump = bump(&bump_node, &bridge, &vehicle)?;
     let output = output(&output_node, &bridge)?;
 
-    let sc = Scenario { bridge, deck, vehicle, bump, solver, output };
+    let sc = Scenario { bridge, deck, bridge_model, vehicle_model, vehicle, bump, solver, output };
     check_axles_on_deck(&sc, &bump_node)?;
     check_lateral(&sc, &bump_node)?;
     Ok(sc)
+}
+
+/// Refuses the keys only the space model reads, which the single girder
+/// and the half-car would silently ignore.
+fn refuse_space_only(bridge: &Node, vehicle: &Node, bump: &Node) -> Result<(), InputError> {
+    for (node, keys) in [
+        (bridge, &["max_frequency_hz", "residual_flexibility"][..]),
+        (vehicle, &["roll_inertia", "suspension_track"][..]),
+        (bump, &["sides"][..]),
+    ] {
+        for k in keys {
+            if node.has(k) {
+                return Err(node.err(k, "only used with deck.method = \"harmonic\" (the space model)"));
+            }
+        }
+    }
+    if let Some(Value::Array(list)) = vehicle.table.get("axles") {
+        for (j, v) in list.iter().enumerate() {
+            if v.as_table().is_some_and(|t| t.contains_key("roll_inertia")) {
+                let key = format!("axles[{}].roll_inertia", j + 1);
+                return Err(vehicle.err(&key, "only used with deck.method = \"harmonic\" (the space model)"));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn bridge(n: &Node) -> Result<Bridge, InputError> {
@@ -336,7 +367,34 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
         (None, Some(a), Some(r)) => a * r,
         (None, _, _) => return Err(n.err("mass_per_length", "required key is missing (or give both area and density)")),
     };
-    let damping = match (n.f64("damping_ratio")?, n.child("rayleigh", &["f1", "f2", "xi1", "xi2"])?) {
+    let damping = damping(n)?;
+    let modes = n.uint("modes")?.unwrap_or(10);
+    if modes == 0 || modes > MAX_MODES {
+        return Err(n.err("modes", format!("must be between 1 and {MAX_MODES}, got {modes}")));
+    }
+    Ok(Bridge {
+        span,
+        ei,
+        mass_per_length,
+        damping,
+        modes,
+        y_bottom: n.pos_opt("y_bottom")?,
+        design_moment: n.pos_opt("design_moment")?,
+        e,
+        i,
+        dead_load_moment: dead_load_moment(n)?,
+        superimposed_dead_load: n.non_negative(
+            "superimposed_dead_load",
+            n.f64("superimposed_dead_load")?.unwrap_or(0.0),
+        )?,
+        max_frequency_hz: n.pos_opt("max_frequency_hz")?,
+        residual_flexibility: residual_flexibility(n)?,
+    })
+}
+
+/// `bridge.damping_ratio`, or the two points of `[bridge.rayleigh]`.
+fn damping(n: &Node) -> Result<Damping, InputError> {
+    Ok(match (n.f64("damping_ratio")?, n.child("rayleigh", &["f1", "f2", "xi1", "xi2"])?) {
         (Some(_), Some(_)) => return Err(n.err("rayleigh", "give either damping_ratio or [bridge.rayleigh], not both")),
         (Some(xi), None) => Damping::Constant(n.ratio("damping_ratio", xi)?),
         (None, Some(r)) => {
@@ -357,51 +415,33 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
             d
         }
         (None, None) => return Err(n.err("damping_ratio", "required key is missing (or give [bridge.rayleigh])")),
-    };
-    let modes = n.uint("modes")?.unwrap_or(10);
-    if modes == 0 || modes > MAX_MODES {
-        return Err(n.err("modes", format!("must be between 1 and {MAX_MODES}, got {modes}")));
-    }
-    Ok(Bridge {
-        span,
-        ei,
-        mass_per_length,
-        damping,
-        modes,
-        y_bottom: n.pos_opt("y_bottom")?,
-        design_moment: n.pos_opt("design_moment")?,
-        e,
-        i,
-        dead_load_moment: match (n.f64("dead_load_moment")?, n.has("superimposed_dead_load")) {
-            (Some(_), true) => {
-                return Err(n.err(
-                    "superimposed_dead_load",
-                    "give either dead_load_moment (at the section) or superimposed_dead_load (added to self-weight), not both",
-                ))
-            }
-            (Some(m), false) => Some(n.non_negative("dead_load_moment", m)?),
-            (None, _) => None,
-        },
-        superimposed_dead_load: n.non_negative(
-            "superimposed_dead_load",
-            n.f64("superimposed_dead_load")?.unwrap_or(0.0),
-        )?,
-        max_frequency_hz: n.pos_opt("max_frequency_hz")?,
-        residual_flexibility: match n.table.get("residual_flexibility") {
-            None => false,
-            Some(Value::Boolean(false)) => false,
-            Some(Value::Boolean(true)) => {
-                return Err(n.err(
-                    "residual_flexibility",
-                    "true is not available in this version (the plain modal model is the reference; \
-                     docs/model.md, \"What N harmonics leave out\")",
-                ))
-            }
-            Some(other) => {
-                return Err(n.err("residual_flexibility", format!("expected true or false, got {}", type_name(other))))
-            }
-        },
     })
+}
+
+/// `bridge.dead_load_moment`, which excludes `superimposed_dead_load`.
+fn dead_load_moment(n: &Node) -> Result<Option<f64>, InputError> {
+    match (n.f64("dead_load_moment")?, n.has("superimposed_dead_load")) {
+        (Some(_), true) => Err(n.err(
+            "superimposed_dead_load",
+            "give either dead_load_moment (at the section) or superimposed_dead_load (added to self-weight), not both",
+        )),
+        (Some(m), false) => Ok(Some(n.non_negative("dead_load_moment", m)?)),
+        (None, _) => Ok(None),
+    }
+}
+
+/// `bridge.residual_flexibility`: only `false` in this version.
+fn residual_flexibility(n: &Node) -> Result<bool, InputError> {
+    match n.table.get("residual_flexibility") {
+        None => Ok(false),
+        Some(Value::Boolean(false)) => Ok(false),
+        Some(Value::Boolean(true)) => Err(n.err(
+            "residual_flexibility",
+            "true is not available in this version (the plain modal model is the reference; \
+             docs/model.md, \"What N harmonics leave out\")",
+        )),
+        Some(other) => Err(n.err("residual_flexibility", format!("expected true or false, got {}", type_name(other)))),
+    }
 }
 
 fn per_girder(n: &Node, k: &str, values: Vec<f64>, girders: usize) -> Result<Vec<f64>, InputError> {
@@ -417,37 +457,16 @@ fn per_girder(n: &Node, k: &str, values: Vec<f64>, girders: usize) -> Result<Vec
     }
 }
 
-fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
+fn deck(n: &Node, bridge: &Bridge) -> Result<(Deck, BridgeSpec), InputError> {
     let method = n.str("method")?.ok_or_else(|| n.err("method", "required key is missing"))?;
     if method == "given" {
-        let eta = n.f64_req("eta")?;
-        // A coefficient above 1 is possible for an edge girder under a
-        // cantilevered wheel line (lever rule); 2 is far beyond any deck.
-        if !(eta > 0.0 && eta <= 2.0) {
-            return Err(n.err("eta", format!("must be in (0, 2], got {eta}")));
-        }
-        for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma", "overhang"] {
-            if n.has(k) {
-                return Err(n.err(k, "not used with method = \"given\" (η is stated: the deck has no geometry)"));
-            }
-        }
-        for k in DECK_HARMONIC_ONLY {
-            if n.has(k) {
-                return Err(n.err(k, "only used with method = \"harmonic\" (the space model)"));
-            }
-        }
-        let girder = match n.uint("girder")? {
-            None => 0,
-            Some(0) => return Err(n.err("girder", "girders are numbered from 1, got 0")),
-            Some(g) => g - 1,
-        };
-        return Ok(Deck { method: DistributionMethod::Given(eta), positions: vec![0.0], girder, overhang: None });
+        return given_deck(n);
     }
     if n.has("eta") {
         return Err(n.err("eta", format!("only used with method = \"given\" (method is \"{method}\")")));
     }
     if method != "harmonic" {
-        for k in DECK_HARMONIC_ONLY {
+        for k in deck_harmonic_only() {
             if n.has(k) {
                 return Err(n.err(k, format!("only used with method = \"harmonic\" (method is \"{method}\")")));
             }
@@ -458,7 +477,83 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
     if !(least..=MAX_GIRDERS).contains(&girders) {
         return Err(n.err("girders", format!("must be between {least} and {MAX_GIRDERS}, got {girders}")));
     }
-    let positions = match (n.f64_list("positions")?, n.f64("spacing")?) {
+    let positions = deck_positions(n, girders)?;
+    let girder = n.uint("girder")?.ok_or_else(|| n.err("girder", "required key is missing"))?;
+    if girder < 1 || girder > girders {
+        return Err(n.err("girder", format!("must be between 1 and {girders}, got {girder}")));
+    }
+    let d = DeckInput { n, bridge, method, girders };
+    let spec = match method {
+        "eccentric-compression" => {
+            d.unused(&["IT", "G", "poisson", "E", "slab_width", "gamma"])?;
+            BridgeSpec::Girder(DistributionMethod::EccentricCompression { inertia: d.inertia()? })
+        }
+        "eccentric-compression-torsion" => {
+            d.unused(&["slab_width", "gamma"])?;
+            let e = d.e_mod()?;
+            BridgeSpec::Girder(DistributionMethod::EccentricCompressionTorsion {
+                inertia: d.inertia()?,
+                torsion: d.torsion()?,
+                e,
+                g: d.shear(e)?,
+                span: bridge.span,
+            })
+        }
+        "lever" => {
+            d.unused(&["I", "IT", "G", "poisson", "E", "slab_width", "gamma"])?;
+            BridgeSpec::Girder(DistributionMethod::Lever)
+        }
+        "harmonic" => {
+            d.unused(&["slab_width", "gamma"])?;
+            BridgeSpec::Deck(Box::new(harmonic_deck(&d, &positions)?))
+        }
+        "hinged-plate" => BridgeSpec::Girder(DistributionMethod::HingedPlate { gamma: hinged_plate_gamma(&d, &positions)? }),
+        other => {
+            return Err(n.err(
+                "method",
+                format!(
+                    "unknown method \"{other}\" (expected given, eccentric-compression, \
+                     eccentric-compression-torsion, lever, hinged-plate, harmonic)"
+                ),
+            ))
+        }
+    };
+    // Every method's deck ends `overhang` beyond the outer members (the
+    // space model resolves its default in `space_deck`).
+    let overhang = n.f64("overhang")?.map(|o| n.non_negative("overhang", o)).transpose()?;
+    Ok((Deck { positions, girder: girder - 1, overhang }, spec))
+}
+
+/// `deck.method = "given"`: η stated, no geometry.
+fn given_deck(n: &Node) -> Result<(Deck, BridgeSpec), InputError> {
+    let eta = n.f64_req("eta")?;
+    // A coefficient above 1 is possible for an edge girder under a
+    // cantilevered wheel line (lever rule); 2 is far beyond any deck.
+    if !(eta > 0.0 && eta <= 2.0) {
+        return Err(n.err("eta", format!("must be in (0, 2], got {eta}")));
+    }
+    for k in ["girders", "spacing", "positions", "I", "IT", "G", "poisson", "slab_width", "gamma", "overhang"] {
+        if n.has(k) {
+            return Err(n.err(k, "not used with method = \"given\" (η is stated: the deck has no geometry)"));
+        }
+    }
+    for k in deck_harmonic_only() {
+        if n.has(k) {
+            return Err(n.err(k, "only used with method = \"harmonic\" (the space model)"));
+        }
+    }
+    let girder = match n.uint("girder")? {
+        None => 0,
+        Some(0) => return Err(n.err("girder", "girders are numbered from 1, got 0")),
+        Some(g) => g - 1,
+    };
+    let deck = Deck { positions: vec![0.0], girder, overhang: None };
+    Ok((deck, BridgeSpec::Girder(DistributionMethod::Given(eta))))
+}
+
+/// `deck.positions`, or `deck.spacing` from girder 1, of `girders` members.
+fn deck_positions(n: &Node, girders: usize) -> Result<Vec<f64>, InputError> {
+    Ok(match (n.f64_list("positions")?, n.f64("spacing")?) {
         (Some(_), Some(_)) => return Err(n.err("positions", "give either spacing or positions, not both")),
         (Some(p), None) => {
             if p.len() != girders {
@@ -475,21 +570,35 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
         }
         (None, None) if girders == 1 => vec![0.0],
         (None, None) => return Err(n.err("spacing", "required key is missing (or give positions)")),
-    };
-    let girder = n.uint("girder")?.ok_or_else(|| n.err("girder", "required key is missing"))?;
-    if girder < 1 || girder > girders {
-        return Err(n.err("girder", format!("must be between 1 and {girders}, got {girder}")));
-    }
-    let inertia = || -> Result<Vec<f64>, InputError> {
-        match n.f64_list("I")? {
-            Some(v) => per_girder(n, "I", v, girders),
-            None => Ok(vec![bridge.i.unwrap_or(1.0); girders]),
+    })
+}
+
+/// The `[deck]` table of a method with geometry, and the reads its methods share.
+struct DeckInput<'n, 'a> {
+    n: &'n Node<'a>,
+    bridge: &'n Bridge,
+    method: &'n str,
+    girders: usize,
+}
+
+impl DeckInput<'_, '_> {
+    /// `deck.I` per girder, else `bridge.I` (else 1: relative values suffice).
+    fn inertia(&self) -> Result<Vec<f64>, InputError> {
+        match self.n.f64_list("I")? {
+            Some(v) => per_girder(self.n, "I", v, self.girders),
+            None => Ok(vec![self.bridge.i.unwrap_or(1.0); self.girders]),
         }
-    };
-    let e_mod = || -> Result<f64, InputError> {
-        n.pos_opt("E")?.or(bridge.e).ok_or_else(|| n.err("E", "required for this method (or give bridge.E)"))
-    };
-    let shear = |e: f64| -> Result<f64, InputError> {
+    }
+
+    /// `deck.E`, else `bridge.E`.
+    fn e_mod(&self) -> Result<f64, InputError> {
+        let n = self.n;
+        n.pos_opt("E")?.or(self.bridge.e).ok_or_else(|| n.err("E", "required for this method (or give bridge.E)"))
+    }
+
+    /// `deck.G`, or from `deck.poisson` with Young's modulus `e`.
+    fn shear(&self, e: f64) -> Result<f64, InputError> {
+        let n = self.n;
         match (n.pos_opt("G")?, n.f64("poisson")?) {
             (Some(_), Some(_)) => Err(n.err("poisson", "give either G or poisson, not both")),
             (Some(g), None) => Ok(g),
@@ -497,104 +606,77 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<Deck, InputError> {
             (None, Some(nu)) => Err(n.err("poisson", format!("must be in (-1, 0.5), got {nu}"))),
             (None, None) => Err(n.err("G", "required for this method (or give poisson)")),
         }
-    };
-    let torsion = || -> Result<Vec<f64>, InputError> {
-        let v = n.f64_list("IT")?.ok_or_else(|| n.err("IT", "required for this method"))?;
-        per_girder(n, "IT", v, girders)
-    };
-    let unused = |keys: &[&str]| -> Result<(), InputError> {
+    }
+
+    /// `deck.IT` per girder.
+    fn torsion(&self) -> Result<Vec<f64>, InputError> {
+        let v = self.n.f64_list("IT")?.ok_or_else(|| self.n.err("IT", "required for this method"))?;
+        per_girder(self.n, "IT", v, self.girders)
+    }
+
+    /// Refuses the keys this method does not read.
+    fn unused(&self, keys: &[&str]) -> Result<(), InputError> {
         for k in keys {
-            if n.has(k) {
-                return Err(n.err(k, format!("not used with method = \"{method}\"")));
+            if self.n.has(k) {
+                return Err(self.n.err(k, format!("not used with method = \"{}\"", self.method)));
             }
         }
         Ok(())
+    }
+}
+
+/// γ of `method = "hinged-plate"`: given, or π² E I / (4 G IT) (b / L)² of identical slabs.
+fn hinged_plate_gamma(d: &DeckInput, positions: &[f64]) -> Result<f64, InputError> {
+    let (n, bridge) = (d.n, d.bridge);
+    if positions.windows(3).any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0])) {
+        return Err(n.err("positions", "hinged-plate needs slabs of equal width (uniform spacing)"));
+    }
+    if let Some(g) = n.f64("gamma")? {
+        d.unused(&["I", "IT", "G", "poisson", "E", "slab_width"])?;
+        return n.non_negative("gamma", g);
+    }
+    let pick = |k: &str, v: Vec<f64>| -> Result<f64, InputError> {
+        if v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0]) {
+            return Err(n.err(k, "hinged-plate needs identical slabs (one value)"));
+        }
+        Ok(v[0])
     };
-    let method = match method {
-        "eccentric-compression" => {
-            unused(&["IT", "G", "poisson", "E", "slab_width", "gamma"])?;
-            DistributionMethod::EccentricCompression { inertia: inertia()? }
-        }
-        "eccentric-compression-torsion" => {
-            unused(&["slab_width", "gamma"])?;
-            let e = e_mod()?;
-            DistributionMethod::EccentricCompressionTorsion {
-                inertia: inertia()?,
-                torsion: torsion()?,
-                e,
-                g: shear(e)?,
-                span: bridge.span,
-            }
-        }
-        "lever" => {
-            unused(&["I", "IT", "G", "poisson", "E", "slab_width", "gamma"])?;
-            DistributionMethod::Lever
-        }
-        "harmonic" => {
-            unused(&["slab_width", "gamma"])?;
-            let d = space_deck(n, bridge, &positions, shear)?;
-            let per = match d.connection {
-                Connection::Slab { .. } => 2 * positions.len(),
-                Connection::Hinge => positions.len() + 1,
-                Connection::Rigid => 2,
-            };
-            if bridge.modes * per > MAX_DECK_MODES {
-                return Err(InputError::new(
-                    n.file,
-                    "bridge.modes",
-                    format!(
-                        "{} harmonics × {per} deck modes each = {} deck modes, more than {MAX_DECK_MODES} \
-                         (the coupled eigenproblem grows with their square): use fewer harmonics",
-                        bridge.modes,
-                        bridge.modes * per
-                    ),
-                ));
-            }
-            DistributionMethod::Harmonic(Box::new(d))
-        }
-        "hinged-plate" => {
-            if positions.windows(3).any(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() > 1e-9 * (w[2] - w[0])) {
-                return Err(n.err("positions", "hinged-plate needs slabs of equal width (uniform spacing)"));
-            }
-            let gamma = if let Some(g) = n.f64("gamma")? {
-                unused(&["I", "IT", "G", "poisson", "E", "slab_width"])?;
-                n.non_negative("gamma", g)?
-            } else {
-                let pick = |k: &str, v: Vec<f64>| -> Result<f64, InputError> {
-                    if v.iter().any(|x| (x - v[0]).abs() > 1e-12 * v[0]) {
-                        return Err(n.err(k, "hinged-plate needs identical slabs (one value)"));
-                    }
-                    Ok(v[0])
-                };
-                let i = pick("I", inertia()?)?;
-                if !n.has("I") && bridge.i.is_none() {
-                    return Err(n.err("I", "required for hinged-plate (or give bridge.I, or gamma)"));
-                }
-                let it = pick("IT", torsion()?)?;
-                let e = e_mod()?;
-                let g = shear(e)?;
-                let b = match n.pos_opt("slab_width")? {
-                    Some(b) => b,
-                    None => positions[1] - positions[0],
-                };
-                std::f64::consts::PI.powi(2) * e * i / (4.0 * g * it) * (b / bridge.span).powi(2)
-            };
-            DistributionMethod::HingedPlate { gamma }
-        }
-        other => {
-            return Err(n.err(
-                "method",
-                format!(
-                    "unknown method \"{other}\" (expected given, eccentric-compression, \
-                     eccentric-compression-torsion, lever, hinged-plate, harmonic)"
-                ),
-            ))
-        }
+    let i = pick("I", d.inertia()?)?;
+    if !n.has("I") && bridge.i.is_none() {
+        return Err(n.err("I", "required for hinged-plate (or give bridge.I, or gamma)"));
+    }
+    let it = pick("IT", d.torsion()?)?;
+    let e = d.e_mod()?;
+    let g = d.shear(e)?;
+    let b = match n.pos_opt("slab_width")? {
+        Some(b) => b,
+        None => positions[1] - positions[0],
     };
-    // Every method's deck ends `overhang` beyond the outer members (the
-    // space model resolves its default in `space_deck`).
-    let overhang = n.f64("overhang")?.map(|o| n.non_negative("overhang", o)).transpose()?;
-    Ok(Deck { method, positions, girder: girder - 1, overhang })
+    Ok(std::f64::consts::PI.powi(2) * e * i / (4.0 * g * it) * (b / bridge.span).powi(2))
+}
+
+/// The space model's members, within [`MAX_DECK_MODES`].
+fn harmonic_deck(d: &DeckInput, positions: &[f64]) -> Result<SpaceDeck, InputError> {
+    let bridge = d.bridge;
+    let deck = space_deck(d.n, bridge, positions, |e| d.shear(e))?;
+    let per = match deck.connection {
+        Connection::Slab { .. } => 2 * positions.len(),
+        Connection::Hinge => positions.len() + 1,
+        Connection::Rigid => 2,
+    };
+    if bridge.modes * per > MAX_DECK_MODES {
+        return Err(InputError::new(
+            d.n.file,
+            "bridge.modes",
+            format!(
+                "{} harmonics × {per} deck modes each = {} deck modes, more than {MAX_DECK_MODES} \
+                 (the coupled eigenproblem grows with their square): use fewer harmonics",
+                bridge.modes,
+                bridge.modes * per
+            ),
+        ));
+    }
+    Ok(deck)
 }
 
 /// The members and connection of `deck.method = "harmonic"`, per member
@@ -646,7 +728,16 @@ fn space_deck(
     if polar.iter().any(|p| *p <= 0.0) {
         return Err(n.err("polar_mass", "must be > 0 (give it, or a deck of non-zero width)"));
     }
-    let connection = match n.str("connection")? {
+    let connection = connection(n, e_mod)?;
+    let y_bottom = list("y_bottom", bridge.y_bottom)?.map_or(vec![None; g], |v| v.into_iter().map(Some).collect());
+    let design_moment =
+        list("design_moment", bridge.design_moment)?.map_or(vec![None; g], |v| v.into_iter().map(Some).collect());
+    Ok(SpaceDeck { connection, ei, gj, mass, polar, y_bottom, design_moment, overhang })
+}
+
+/// `deck.connection` of the space model; `e_mod` (Pa) for a slab given by its thickness.
+fn connection(n: &Node, e_mod: Option<f64>) -> Result<Connection, InputError> {
+    Ok(match n.str("connection")? {
         None => {
             return Err(n.err("connection", "required for method = \"harmonic\" (\"slab\", \"hinge\" or \"rigid\")"))
         }
@@ -667,10 +758,9 @@ fn space_deck(
             Connection::Slab { d }
         }
         Some(other) => {
+            let unknown = || n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"));
             if !matches!(other, "hinge" | "rigid") {
-                return Err(
-                    n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"))
-                );
+                return Err(unknown());
             }
             // slab_thickness / transverse_D are read only by "slab"; they are
             // accepted beside "hinge" and "rigid" so that `deck.connection`
@@ -680,21 +770,13 @@ fn space_deck(
                     n.positive(k, n.f64(k)?.unwrap_or(1.0))?;
                 }
             }
-            match other {
-                "hinge" => Connection::Hinge,
-                "rigid" => Connection::Rigid,
-                _ => {
-                    return Err(
-                        n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"))
-                    )
-                }
+            if other == "hinge" {
+                Connection::Hinge
+            } else {
+                Connection::Rigid
             }
         }
-    };
-    let y_bottom = list("y_bottom", bridge.y_bottom)?.map_or(vec![None; g], |v| v.into_iter().map(Some).collect());
-    let design_moment =
-        list("design_moment", bridge.design_moment)?.map_or(vec![None; g], |v| v.into_iter().map(Some).collect());
-    Ok(SpaceDeck { connection, ei, gj, mass, polar, y_bottom, design_moment, overhang })
+    })
 }
 
 fn axle(n: &Node, base: Option<&Axle>) -> Result<Axle, InputError> {
@@ -752,72 +834,12 @@ fn vehicle(n: &Node, needs_track: bool, space: bool) -> Result<Vehicle, InputErr
         (None, None) if needs_track => return Err(n.err("track", "required key is missing")),
         (None, None) => 0.0,
     };
-    let mut axles = match n.table.get("axles") {
-        None => match &base {
-            Some(b) => b.axles.clone(),
-            None => return Err(n.err("axles", "required: at least two [[vehicle.axles]]")),
-        },
-        Some(Value::Array(list)) => {
-            let mut out = Vec::with_capacity(list.len());
-            for (j, v) in list.iter().enumerate() {
-                let key = format!("axles[{}]", j + 1);
-                let Value::Table(t) = v else {
-                    return Err(n.err(&key, format!("expected a table, got {}", type_name(v))));
-                };
-                let child = Node::open(n.file, n.key(&key), t, AXLE)?;
-                out.push(axle(&child, base.as_ref().and_then(|b| b.axles.get(j)))?);
-            }
-            out
-        }
-        Some(other) => return Err(n.err("axles", format!("expected an array of tables, got {}", type_name(other)))),
-    };
-    if axles.len() < 2 {
-        return Err(n.err("axles", format!("at least two axles are required, got {}", axles.len())));
-    }
+    let mut axles = vehicle_axles(n, base.as_ref())?;
     let given_axle_loads = match &loads {
         None => None,
-        Some(l) => {
-            if l.loads.len() != axles.len() {
-                return Err(n.err("axles", "give load and position on every axle, or on none"));
-            }
-            // A weighbridge reads in standard gravity, whatever `solver.gravity` says.
-            let g = STANDARD_GRAVITY;
-            // The body rests on each axle's suspension with the axle load
-            // less the axle's own weight; its CG is where those balance.
-            let sprung: Vec<f64> = l.loads.iter().zip(&axles).map(|(p, a)| p - a.mass * g).collect();
-            for (j, s) in sprung.iter().enumerate() {
-                if *s <= 0.0 {
-                    return Err(n.err(
-                        &format!("axles[{}].load", j + 1),
-                        format!("{} N does not exceed the axle's own weight {:.1} N", l.loads[j], axles[j].mass * g),
-                    ));
-                }
-            }
-            let total: f64 = sprung.iter().sum();
-            let x_cg = sprung.iter().zip(&l.positions).map(|(s, p)| s * p).sum::<f64>() / total;
-            for (a, p) in axles.iter_mut().zip(&l.positions) {
-                a.offset = x_cg - p;
-            }
-            Some(l.loads.clone())
-        }
+        Some(l) => Some(place_by_loads(n, l, &mut axles)?),
     };
-    if axles.len() > 16 {
-        return Err(n.err("axles", format!("at most 16 axles are supported, got {}", axles.len())));
-    }
-    for (j, a) in axles.iter().enumerate() {
-        if a.offset.abs() > MAX_AXLE_OFFSET {
-            let k = if given_axle_loads.is_some() { "position" } else { "offset" };
-            return Err(n.err(
-                &format!("axles[{}].{k}", j + 1),
-                format!("axle {} m from the CG: more than {MAX_AXLE_OFFSET} m, not a truck", a.offset),
-            ));
-        }
-    }
-    for j in 1..axles.len() {
-        if axles[..j].iter().any(|a| (a.offset - axles[j].offset).abs() < 1e-9) {
-            return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
-        }
-    }
+    check_axles(n, &axles, given_axle_loads.is_some())?;
     let roll_inertia =
         match (n.f64("roll_inertia")?, base.as_ref().and_then(|b| b.roll_inertia.map(|r| (r, b.body_mass)))) {
             (Some(r), _) => Some(n.positive("roll_inertia", r)?),
@@ -842,6 +864,82 @@ fn vehicle(n: &Node, needs_track: bool, space: bool) -> Result<Vehicle, InputErr
         roll_inertia,
         suspension_track,
     })
+}
+
+/// `[[vehicle.axles]]` (each entry over the preset's axle of its rank), or the preset's; at least two.
+fn vehicle_axles(n: &Node, base: Option<&Vehicle>) -> Result<Vec<Axle>, InputError> {
+    let axles = match n.table.get("axles") {
+        None => match base {
+            Some(b) => b.axles.clone(),
+            None => return Err(n.err("axles", "required: at least two [[vehicle.axles]]")),
+        },
+        Some(Value::Array(list)) => {
+            let mut out = Vec::with_capacity(list.len());
+            for (j, v) in list.iter().enumerate() {
+                let key = format!("axles[{}]", j + 1);
+                let Value::Table(t) = v else {
+                    return Err(n.err(&key, format!("expected a table, got {}", type_name(v))));
+                };
+                let child = Node::open(n.file, n.key(&key), t, AXLE)?;
+                out.push(axle(&child, base.and_then(|b| b.axles.get(j)))?);
+            }
+            out
+        }
+        Some(other) => return Err(n.err("axles", format!("expected an array of tables, got {}", type_name(other)))),
+    };
+    if axles.len() < 2 {
+        return Err(n.err("axles", format!("at least two axles are required, got {}", axles.len())));
+    }
+    Ok(axles)
+}
+
+/// Sets the axles' offsets from the CG that the weighbridge loads `l` put
+/// there; returns the loads as given, N.
+fn place_by_loads(n: &Node, l: &AxleLoads, axles: &mut [Axle]) -> Result<Vec<f64>, InputError> {
+    if l.loads.len() != axles.len() {
+        return Err(n.err("axles", "give load and position on every axle, or on none"));
+    }
+    // A weighbridge reads in standard gravity, whatever `solver.gravity` says.
+    let g = STANDARD_GRAVITY;
+    // The body rests on each axle's suspension with the axle load
+    // less the axle's own weight; its CG is where those balance.
+    let sprung: Vec<f64> = l.loads.iter().zip(axles.iter()).map(|(p, a)| p - a.mass * g).collect();
+    for (j, s) in sprung.iter().enumerate() {
+        if *s <= 0.0 {
+            return Err(n.err(
+                &format!("axles[{}].load", j + 1),
+                format!("{} N does not exceed the axle's own weight {:.1} N", l.loads[j], axles[j].mass * g),
+            ));
+        }
+    }
+    let total: f64 = sprung.iter().sum();
+    let x_cg = sprung.iter().zip(&l.positions).map(|(s, p)| s * p).sum::<f64>() / total;
+    for (a, p) in axles.iter_mut().zip(&l.positions) {
+        a.offset = x_cg - p;
+    }
+    Ok(l.loads.clone())
+}
+
+/// At most 16 axles, each within [`MAX_AXLE_OFFSET`] of the CG, no two at one offset.
+fn check_axles(n: &Node, axles: &[Axle], by_loads: bool) -> Result<(), InputError> {
+    if axles.len() > 16 {
+        return Err(n.err("axles", format!("at most 16 axles are supported, got {}", axles.len())));
+    }
+    for (j, a) in axles.iter().enumerate() {
+        if a.offset.abs() > MAX_AXLE_OFFSET {
+            let k = if by_loads { "position" } else { "offset" };
+            return Err(n.err(
+                &format!("axles[{}].{k}", j + 1),
+                format!("axle {} m from the CG: more than {MAX_AXLE_OFFSET} m, not a truck", a.offset),
+            ));
+        }
+    }
+    for j in 1..axles.len() {
+        if axles[..j].iter().any(|a| (a.offset - axles[j].offset).abs() < 1e-9) {
+            return Err(n.err(&format!("axles[{}].offset", j + 1), "two axles at the same offset"));
+        }
+    }
+    Ok(())
 }
 
 /// Static axle loads (N) and positions behind the first axle (m), as given.
@@ -960,7 +1058,15 @@ fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {
 /// The truck's wheel lines must stand on the deck, and the studied girder
 /// must carry a share of its load (η > 0: the model's girder mass is m̄ L / 2η).
 fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
-    if let Some((lo, hi)) = sc.deck_extent() {
+    let method = match &sc.bridge_model {
+        BridgeSpec::Girder(method) => Some(method),
+        BridgeSpec::Deck(_) => None,
+    };
+    let overhang = match &sc.bridge_model {
+        BridgeSpec::Deck(d) => Some(d.overhang),
+        BridgeSpec::Girder(_) => sc.deck.overhang,
+    };
+    if let Some((lo, hi)) = crate::distribution::lateral_extent(&sc.deck.positions, overhang) {
         let (e, half) = (sc.bump.lateral, sc.vehicle.track / 2.0);
         if e - half < lo - 1e-9 || e + half > hi + 1e-9 {
             let p = &sc.deck.positions;
@@ -984,10 +1090,11 @@ fn check_lateral(sc: &Scenario, n: &Node) -> Result<(), InputError> {
             ));
         }
     }
-    if matches!(sc.deck.method, DistributionMethod::Harmonic(_)) {
+    let Some(method) = method else {
         return Ok(());
-    }
-    let eta = crate::model::distribution::coefficient(&sc.deck, sc.bump.lateral, sc.vehicle.track);
+    };
+    let eta =
+        crate::distribution::coefficient(method, &sc.deck.positions, sc.deck.girder, sc.bump.lateral, sc.vehicle.track);
     if eta.is_nan() || eta <= 0.0 {
         return Err(n.err(
             "lateral",

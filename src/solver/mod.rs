@@ -53,7 +53,10 @@ pub struct History {
     pub accel: Vec<f64>,
     /// Tire forces per axle, N.
     pub tire: Vec<Vec<f64>>,
-    /// Vehicle DOFs: body bounce (m), pitch (rad), axle displacements (m).
+    /// Vehicle DOFs in the vehicle's order, named by [`crate::model::vehicle::Vehicle::dof_names`]
+    /// (the half-car: body bounce (m), pitch (rad), axle displacements (m);
+    /// the 3-D truck: body bounce, pitch, roll (rad), then each axle's
+    /// displacement and roll).
     pub dofs: Vec<Vec<f64>>,
     /// Full state `[u; v]` per sample (modal girder coordinates included).
     pub state: Vec<Vec<f64>>,
@@ -385,7 +388,7 @@ impl Sanity {
                 ));
             }
         }
-        let pitch = u[model.n_modes + 1];
+        let pitch = u[model.n_modes + model.vehicle.pitch_dof()];
         if pitch.is_nan() || pitch.abs() > self.pitch {
             return fail(format!("body pitch {:.1}° (bound 20°)", pitch.to_degrees()));
         }

@@ -546,7 +546,10 @@ fn solve_group(
         Err(e) => return js.map(|j| (fail(first + j, e.message.clone()), None)).collect(),
     };
     let heights = sweep.heights();
-    let mut model = Model::new(&sc0);
+    let mut model = match Model::build(&sc0) {
+        Ok(m) => m,
+        Err(e) => return js.map(|j| (fail(first + j, e.to_string()), None)).collect(),
+    };
     let mut cache = SystemCache::default();
     let opts = ExactOptions { history: histories.then_some(sc0.solver.output_dt), ..Default::default() };
     js.map(|j| {
