@@ -86,7 +86,9 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     if criterion == Criterion::Moment && target.is_none() {
         let swept =
             sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "bridge.design_moment" || k == "deck.design_moment"));
-        if sweep.base_scenario.design_moment().is_none() && !swept {
+        let base = &sweep.base_scenario;
+        let design = Model::build(base).ok().and_then(|m| m.bridge.design_moment(base.deck.girder));
+        if design.is_none() && !swept {
             return Err(e("target", "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into()));
         }
     }
@@ -642,12 +644,20 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
             return res;
         }
     };
-    let dead = sc.dead_load_moment();
+    let model = match Model::build(&sc) {
+        Ok(m) => m,
+        Err(e) => {
+            res.status = e.to_string();
+            res.recommended_by = "none: the configuration is invalid".into();
+            return res;
+        }
+    };
+    let dead = model.bridge.dead_load_moment(sc.deck.girder, model.gravity);
     res.dead_load_moment = dead;
     let target = match (spec.criterion, spec.target) {
         (Criterion::Liftoff, _) => 0.5,
         (_, Some(t)) => t,
-        (Criterion::Moment, None) => match sc.design_moment() {
+        (Criterion::Moment, None) => match model.bridge.design_moment(sc.deck.girder) {
             Some(d) => d,
             None => {
                 res.status = "no bridge.design_moment for this configuration".into();
@@ -658,13 +668,12 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         (_, None) => unreachable!("validated: target required"),
     };
     res.target = target;
-    let model = Model::new(&sc);
     let space = sc.is_space();
-    let strain: Vec<f64> = match &sc.deck.method {
-        crate::scenario::DistributionMethod::Harmonic(d) => {
-            (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect()
-        }
-        _ => vec![sc.bridge.y_bottom.unwrap_or(f64::NAN) / model.bridge.flexural_rigidity(0)],
+    let strain_factor = |j: usize| model.bridge.strain_factor(j).unwrap_or(f64::NAN);
+    let strain: Vec<f64> = if space {
+        (0..sc.deck.positions.len()).map(strain_factor).collect()
+    } else {
+        vec![strain_factor(sc.deck.girder)]
     };
     // The dead load's part of the criterion on the limit's basis (criterion unit).
     let dead_part = |dead: f64, strain: f64| match (spec.moment_basis, spec.criterion) {
@@ -684,15 +693,15 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         res.recommended_by = "none: no capacity left for the vehicle".into();
         return res;
     }
-    let members = match (&sc.deck.method, spec.girder) {
-        (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) if spec.criterion != Criterion::Liftoff => {
-            let n = d.ei.len();
+    let members = match (space, spec.girder) {
+        (true, Some(follow)) if spec.criterion != Criterion::Liftoff => {
+            let n = sc.deck.positions.len();
             let (mut target_j, mut full, mut dead_j) =
                 (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
             for j in 0..n {
                 let t = match (spec.criterion, spec.target) {
                     (_, Some(t)) => t,
-                    (_, None) => match d.design_moment[j] {
+                    (_, None) => match model.bridge.design_moment(j) {
                         Some(dm) => dm,
                         None => {
                             res.status = format!("no design moment for girder {} (deck.design_moment)", j + 1);
@@ -701,7 +710,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
                         }
                     },
                 };
-                let dj = dead_part(sc.member_dead_load_moment(j), strain[j]);
+                let dj = dead_part(model.bridge.dead_load_moment(j, model.gravity), strain[j]);
                 full.push(t);
                 dead_j.push(dj);
                 target_j.push(t - dj);
@@ -709,7 +718,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
             if let Some(j) = target_j.iter().position(|t| t.is_nan() || *t <= 0.0) {
                 res.status = format!(
                     "the dead load alone ({:.1} kN·m) reaches girder {}'s target {}",
-                    sc.member_dead_load_moment(j) / 1e3,
+                    model.bridge.dead_load_moment(j, model.gravity) / 1e3,
                     j + 1,
                     in_unit(spec.criterion, full[j])
                 );
@@ -825,7 +834,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         res.governing_girder = row.map(|j| j as u32 + 1);
         if let (Some(j), Some(m)) = (row, &probe.members) {
             res.target = m.full[j];
-            res.dead_load_moment = sc.member_dead_load_moment(j);
+            res.dead_load_moment = probe.model.bridge.dead_load_moment(j, probe.model.gravity);
         }
         res.min_useful_height = rec.useful;
         res.signal_height = rec.signal_height;
