@@ -41,7 +41,7 @@ fn scenario(c: &mut Criterion) {
     let mut g = c.benchmark_group("exact_parts");
     for modes in [10, 20] {
         let sc = tbeam(modes, "exact");
-        let m = Model::new(&sc);
+        let m = Model::build(&sc).expect("the model builds");
         g.bench_with_input(BenchmarkId::new("diagonalise_stage3", modes), &m, |b, m| {
             b.iter(|| bumpsweep::solver::lti::ModalSystem::new(black_box(m), m.all_contact()).unwrap())
         });
@@ -56,7 +56,7 @@ fn scenario(c: &mut Criterion) {
             b.iter(|| bumpsweep::solver::lti::ModalSystem::derived(black_box(m), released, &base).unwrap())
         });
         g.bench_with_input(BenchmarkId::new("assemble_model", modes), &sc, |b, sc| {
-            b.iter(|| Model::new(black_box(sc)))
+            b.iter(|| Model::build(black_box(sc)).expect("the model builds"))
         });
         let mut cache = bumpsweep::solver::exact::SystemCache::default();
         let opts = bumpsweep::solver::exact::ExactOptions::default();
@@ -74,12 +74,13 @@ fn space(c: &mut Criterion) {
     g.bench_function("fresh_scenario", |b| b.iter(|| run_scenario(black_box(&sc), "bench", false).unwrap()));
     g.bench_function("assemble_model", |b| {
         b.iter(|| {
-            let m = Model::new(black_box(&sc));
-            // The static influences are summed on first use (memoised per model).
+            let m = Model::build(black_box(&sc)).expect("the model builds");
+            // The static influences are summed in the build (memoised per model); the
+            // outputs as before, so that the figure stays comparable.
             m.outputs(m.all_contact())
         })
     });
-    let m = Model::new(&sc);
+    let m = Model::build(&sc).expect("the model builds");
     g.bench_function("diagonalise_stage3", |b| {
         b.iter(|| bumpsweep::solver::lti::ModalSystem::new(black_box(&m), m.all_contact()).unwrap())
     });

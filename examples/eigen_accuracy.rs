@@ -16,7 +16,7 @@ use std::collections::HashMap;
 fn main() {
     let path = std::env::args().nth(1).expect("usage: eigen_accuracy SCENARIO.toml");
     let sc = bumpsweep::Scenario::from_file(std::path::Path::new(&path)).expect("scenario");
-    let model = bumpsweep::Model::new(&sc);
+    let model = bumpsweep::Model::build(&sc).expect("the model builds");
     let all = model.all_contact();
     // All tires down, each single tire up, and every pair of tires up.
     let nt = model.n_tires;

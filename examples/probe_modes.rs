@@ -6,7 +6,7 @@ fn main() {
     for n in [10, 60, 120, 130, 150, 200, 300] {
         let mut sc = base.clone();
         sc.bridge.modes = n;
-        let m = bumpsweep::Model::new(&sc);
+        let m = bumpsweep::Model::build(&sc).expect("the model builds");
         let t = std::time::Instant::now();
         let r = solve(&m, 5.0, &ExactOptions::default()).unwrap();
         let mut h0 = m.clone();

@@ -5,7 +5,7 @@ fn main() {
     let p = std::env::args().nth(1).unwrap();
     let n: usize = std::env::args().nth(2).map_or(200, |s| s.parse().unwrap());
     let sc = bumpsweep::Scenario::from_file(std::path::Path::new(&p)).unwrap();
-    let m = bumpsweep::Model::new(&sc);
+    let m = bumpsweep::Model::build(&sc).expect("the model builds");
     for grid in [None, Some(2e-3), Some(4e-3), Some(1.6e-2)] {
         let opts = ExactOptions { grid, ..Default::default() };
         let t = std::time::Instant::now();

@@ -205,7 +205,9 @@ pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow
                 eta_static: m.static_moment / total,
                 moment_utilisation: bridge.design_moment(j).map(|dm| m.peak_moment.value / dm),
                 decay_moment_amplitude_nm: m.decay_amplitude(),
-                decay_strain_amplitude: bridge.y_bottom(j).map(|y| m.decay_amplitude() * y / bridge.flexural_rigidity(rank)),
+                decay_strain_amplitude: bridge
+                    .y_bottom(j)
+                    .map(|y| m.decay_amplitude() * y / bridge.flexural_rigidity(rank)),
                 dead_load_moment_nm: bridge.dead_load_moment(j, model.gravity),
                 total_moment_utilisation: bridge
                     .design_moment(j)

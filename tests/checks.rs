@@ -68,16 +68,22 @@ fn non_physical_states_fail_by_name() {
     assert!(err.to_string().starts_with("non-physical state"), "{err}");
 }
 
+/// The studied girder's dead-load moment as its model answers it, N·m.
+fn dead_load(sc: &bumpsweep::Scenario) -> f64 {
+    let m = bumpsweep::Model::build(sc).expect("the model builds");
+    m.bridge.dead_load_moment(sc.deck.girder, m.gravity)
+}
+
 #[test]
 fn dead_load_is_the_uniform_load_moment() {
     let sc = scenario(TBEAM, &[]);
     let (l, x) = (19.5, 9.75);
     let q = 0.3902 * 2500.0 * G;
-    assert!(rel(sc.dead_load_moment(), q * x * (l - x) / 2.0) < 1e-14);
+    assert!(rel(dead_load(&sc), q * x * (l - x) / 2.0) < 1e-14);
     let sc = scenario(TBEAM, &[("bridge.superimposed_dead_load", "4000.0"), ("output.x", "6.0")]);
-    assert!(rel(sc.dead_load_moment(), (q + 4000.0) * 6.0 * 13.5 / 2.0) < 1e-14);
+    assert!(rel(dead_load(&sc), (q + 4000.0) * 6.0 * 13.5 / 2.0) < 1e-14);
     let sc = scenario(TBEAM, &[("bridge.dead_load_moment", "1.2e6")]);
-    assert_eq!(sc.dead_load_moment(), 1.2e6);
+    assert_eq!(dead_load(&sc), 1.2e6);
     let (m, r) = solve(&sc);
     let s = bumpsweep::Summary::new(&sc, &m, &r);
     assert!(rel(s.total_peak_moment_nm, 1.2e6 + s.peak_moment_nm) < 1e-15);
@@ -91,7 +97,7 @@ fn the_total_basis_is_the_vehicle_basis_with_the_dead_load_taken_off() {
              moment_basis = \"{basis}\"\nbracket = [0.0, 0.6]\ntolerance = 1e-5\n"
         )
     };
-    let dead = scenario(TBEAM, &[]).dead_load_moment();
+    let dead = dead_load(&scenario(TBEAM, &[]));
     let design = 1.8e6;
     let total = Sweep::from_toml_str(&text("total", design), "t.toml").unwrap();
     let vehicle = Sweep::from_toml_str(&text("vehicle", design - dead), "v.toml").unwrap();

@@ -64,7 +64,7 @@ fn check(model: &Model, label: &str) {
 #[test]
 fn two_axle_truck_on_the_t_beam() {
     let sc = scenario(TBEAM, &[]);
-    check(&Model::new(&sc), "tbeam-20m");
+    check(&Model::build(&sc).expect("the model builds"), "tbeam-20m");
 }
 
 #[test]
@@ -77,24 +77,24 @@ fn two_axle_truck_with_damped_tires_off_centre() {
             ("vehicle.axles", "[{tire_damping = 3.0e3}, {tire_damping = 5.0e3}]"),
         ],
     );
-    check(&Model::new(&sc), "tbeam-20m, damped tires at x = 6.1 m");
+    check(&Model::build(&sc).expect("the model builds"), "tbeam-20m, damped tires at x = 6.1 m");
 }
 
 #[test]
 fn three_axle_truck_on_the_slab() {
-    check(&Model::new(&scenario(TRUCK3, &[])), "truck-3axle-slab16m");
+    check(&Model::build(&scenario(TRUCK3, &[])).expect("the model builds"), "truck-3axle-slab16m");
     // A sweep file: its scenario is the file without the [sweep] and [limit] tables.
     let mut t: toml::Table = DAMPED.parse().unwrap();
     t.remove("sweep");
     t.remove("limit");
-    check(&Model::new(&scenario(&t.to_string(), &[])), "slab13m-3axle-damped");
+    check(&Model::build(&scenario(&t.to_string(), &[])).expect("the model builds"), "slab13m-3axle-damped");
 }
 
 #[test]
 fn a_tire_at_mid_span_barely_moves_the_even_modes() {
     // The rear axle at x = L/2: sin(2kπx/L) vanishes there to rounding.
     let sc = scenario(TBEAM, &[("bump.x", "9.75"), ("bridge.modes", "12")]);
-    check(&Model::new(&sc), "tbeam-20m, rear axle at mid-span");
+    check(&Model::build(&sc).expect("the model builds"), "tbeam-20m, rear axle at mid-span");
 }
 
 #[test]
@@ -105,7 +105,7 @@ fn modes_with_a_node_under_both_axles_are_carried_over() {
     // modes (four eigenvalues with their conjugates) as they were: the
     // update takes them over instead of solving for them.
     let sc = scenario(TBEAM, &[("bridge.span", "18.0"), ("bump.x", "9.0"), ("output.x", "9.0")]);
-    let model = Model::new(&sc);
+    let model = Model::build(&sc).expect("the model builds");
     check(&model, "18 m, axles on nodes of the 4th and 8th harmonics");
     let base = ModalSystem::new(&model, model.all_contact()).unwrap();
     for k in 0..model.n_tires {
@@ -113,7 +113,7 @@ fn modes_with_a_node_under_both_axles_are_carried_over() {
         assert_eq!(from.carried, 4, "tire {k} up: the 4th and 8th harmonics are not carried over");
     }
     // And off the nodes nothing is.
-    let model = Model::new(&scenario(TBEAM, &[]));
+    let model = Model::build(&scenario(TBEAM, &[])).expect("the model builds");
     let base = ModalSystem::new(&model, model.all_contact()).unwrap();
     for k in 0..model.n_tires {
         assert_eq!(ModalSystem::derived(&model, model.all_contact() & !(1 << k), &base).unwrap().carried, 0);

@@ -4,12 +4,27 @@
 
 mod common;
 
-use bumpsweep::model::distribution::{coefficient, hinged_plate_shares, ordinate, torsion_beta};
-use bumpsweep::scenario::{Deck, DistributionMethod};
+use bumpsweep::model::distribution::{self, hinged_plate_shares, torsion_beta};
+use bumpsweep::scenario::{BridgeSpec, DistributionMethod};
 use std::process::Command;
 
+/// An η method on a deck, as the textbook examples state it.
+struct Deck {
+    method: DistributionMethod,
+    positions: Vec<f64>,
+    girder: usize,
+}
+
+fn ordinate(d: &Deck, i: usize, e: f64) -> f64 {
+    distribution::ordinate(&d.method, &d.positions, i, e)
+}
+
+fn coefficient(d: &Deck, lateral: f64, track: f64) -> f64 {
+    distribution::coefficient(&d.method, &d.positions, d.girder, lateral, track)
+}
+
 fn tbeam_deck(method: DistributionMethod) -> Deck {
-    Deck { method, positions: (0..5).map(|j| j as f64 * 1.6).collect(), girder: 0, overhang: None }
+    Deck { method, positions: (0..5).map(|j| j as f64 * 1.6).collect(), girder: 0 }
 }
 
 fn rigid() -> Deck {
@@ -103,7 +118,7 @@ axles = [2]
 lateral = 0.9
 "#;
     let sc = bumpsweep::Scenario::from_toml_str(toml, "<test>").unwrap();
-    let DistributionMethod::HingedPlate { gamma } = sc.deck.method else { panic!() };
+    let BridgeSpec::Girder(DistributionMethod::HingedPlate { gamma }) = sc.bridge_model else { panic!() };
     assert!((gamma - 0.0214).abs() < 1e-4, "γ = {gamma}");
 }
 
@@ -117,7 +132,6 @@ fn ordinates_sum_to_one_and_are_reciprocal() {
             method: DistributionMethod::HingedPlate { gamma: 0.0137 },
             positions: (0..11).map(|j| j as f64).collect(),
             girder: 0,
-            overhang: None,
         },
     ];
     for d in &decks {
@@ -244,7 +258,6 @@ fn hinged_plate_beyond_the_edge_slab_extends_its_outer_segment() {
         method: DistributionMethod::HingedPlate { gamma },
         positions: (0..9).map(|j| j as f64).collect(),
         girder: 0,
-        overhang: Some(0.5),
     };
     let s = hinged_plate_shares(9, gamma, 0);
     let t = hinged_plate_shares(9, gamma, 1);
@@ -275,20 +288,17 @@ fn hinged_plate_beyond_the_edge_slab_extends_its_outer_segment() {
             overhang: 0.5,
         };
         let y: Vec<f64> = (0..9).map(|j| j as f64).collect();
-        let space = HarmonicDeck::build(&members, &y, 0, l, 0.5 * l, 1, |_| 0.02, None);
-        let exact = space.harmonic_share(1, -0.5)[0];
+        let space = HarmonicDeck::build(&members, &y, 0, l, 0.5 * l, 1, |_| 0.02, None).expect("the deck builds");
+        let exact = space.harmonic_share(1, -0.5).expect("definite")[0];
         let eta = ordinate(&deck_with(gamma), 0, -0.5);
         let over = eta / exact - 1.0;
         assert!((0.01..0.04).contains(&over), "γ {gamma}: hinged-plate {eta:.4}, deck {exact:.4} at the edge");
-        assert!(((space.harmonic_share(1, 0.0)[0]) - ordinate(&deck_with(gamma), 0, 0.0)).abs() < 1e-12);
+        assert!(
+            ((space.harmonic_share(1, 0.0).expect("definite")[0]) - ordinate(&deck_with(gamma), 0, 0.0)).abs() < 1e-12
+        );
     }
 }
 
 fn deck_with(gamma: f64) -> Deck {
-    Deck {
-        method: DistributionMethod::HingedPlate { gamma },
-        positions: (0..9).map(|j| j as f64).collect(),
-        girder: 0,
-        overhang: Some(0.5),
-    }
+    Deck { method: DistributionMethod::HingedPlate { gamma }, positions: (0..9).map(|j| j as f64).collect(), girder: 0 }
 }

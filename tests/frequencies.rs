@@ -71,7 +71,7 @@ fn frequencies(k: &[f64], m: &[f64], n: usize) -> Vec<f64> {
 
 /// Undamped frequencies (Hz) of the Stage III system, ascending.
 fn coupled(sc: &bumpsweep::Scenario) -> Vec<f64> {
-    let m = bumpsweep::Model::new(sc);
+    let m = bumpsweep::Model::build(sc).expect("the model builds");
     let sys = ModalSystem::new(&m, m.all_contact()).unwrap();
     let mut f: Vec<f64> = sys.lam.iter().map(|l| l.im / (2.0 * PI)).collect();
     f.sort_by(f64::total_cmp);
@@ -157,7 +157,7 @@ fn both_eigen_paths_give_the_same_closed_form() {
     // faer's full eigendecomposition, on Stage II (one rigid mode) and Stage III.
     for base in [TBEAM, TRUCK3] {
         let sc = scenario(base, &[]);
-        let m = bumpsweep::Model::new(&sc);
+        let m = bumpsweep::Model::build(&sc).expect("the model builds");
         let released = m.bumped.iter().fold(m.all_contact(), |k, b| k & !(1 << b));
         for mask in [m.all_contact(), released] {
             let fast = ModalSystem::new_with(&m, mask, true).unwrap();

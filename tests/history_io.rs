@@ -91,7 +91,7 @@ fn json_summary_has_the_spec_names() {
 fn scan_grid_changes_nothing_but_speed() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
     let sc = common::scenario(common::TBEAM, &[]);
-    let m = bumpsweep::Model::new(&sc);
+    let m = bumpsweep::Model::build(&sc).expect("the model builds");
     let base = solve(&m, 5.0, &ExactOptions { grid: Some(1e-3), ..Default::default() }).unwrap();
     for g in [3e-3, 1e-2, 3e-2] {
         let r = solve(&m, 5.0, &ExactOptions { grid: Some(g), ..Default::default() }).unwrap();
@@ -114,7 +114,7 @@ fn early_stop_changes_nothing() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
     for (base, o) in [(common::TBEAM, vec![]), (common::TRUCK3, vec![]), (common::TBEAM, vec![("bump.height", "0.08")])]
     {
-        let m = bumpsweep::Model::new(&common::scenario(base, &o));
+        let m = bumpsweep::Model::build(&common::scenario(base, &o)).expect("the model builds");
         let stop = solve(&m, 5.0, &ExactOptions::default()).unwrap();
         let full = solve(&m, 5.0, &ExactOptions { early_stop: false, ..Default::default() }).unwrap();
         assert!(stop.t_followed < 5.0, "the bound should settle before t_end");

@@ -138,7 +138,7 @@ fn deferred_peak_resolution_changes_nothing_but_speed() {
         ("deck 0.25 m", &deck, vec![("bump.height", "0.25")]),
     ];
     for (name, base, over) in cases {
-        let m = bumpsweep::Model::new(&scenario(base, &over));
+        let m = bumpsweep::Model::build(&scenario(base, &over)).expect("the model builds");
         let one = solve(&m, 5.0, &ExactOptions { batch: 1, ..Default::default() }).unwrap();
         assert!(one.switches >= 1, "{name}: one segment only, nothing to defer");
         for batch in [2, ExactOptions::default().batch] {

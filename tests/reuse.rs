@@ -18,7 +18,7 @@ fn scenario(text: &str) -> Scenario {
 
 fn check(text: &str) {
     let sc = scenario(text);
-    let mut model = Model::new(&sc);
+    let mut model = Model::build(&sc).expect("the model builds");
     let opts = ExactOptions::default();
     let heights = [0.23, 0.0, 0.05, 0.15, 0.012, 0.23];
     for order in [heights.to_vec(), heights.iter().rev().copied().collect()] {

@@ -8,7 +8,7 @@ mod common;
 
 use bumpsweep::model::deck::HarmonicDeck;
 use bumpsweep::model::distribution;
-use bumpsweep::scenario::{Connection, Deck, DistributionMethod, SpaceDeck};
+use bumpsweep::scenario::{Connection, DistributionMethod, SpaceDeck};
 use common::{rel, scenario, solve, solve_history};
 use std::f64::consts::PI;
 
@@ -45,7 +45,7 @@ fn rigid_first_harmonic_is_the_torsion_corrected_eccentric_compression() {
         975.5,
         208.0,
     );
-    let deck = HarmonicDeck::build(&d, &y, 0, l, 9.75, 1, |_| 0.02, None);
+    let deck = HarmonicDeck::build(&d, &y, 0, l, 9.75, 1, |_| 0.02, None).expect("the deck builds");
     let sum_i: f64 = inertia.iter().sum();
     let c = y.iter().zip(&inertia).map(|(p, i)| p * i).sum::<f64>() / sum_i;
     let sum_a2i: f64 = y.iter().zip(&inertia).map(|(p, i)| (p - c).powi(2) * i).sum();
@@ -53,7 +53,7 @@ fn rigid_first_harmonic_is_the_torsion_corrected_eccentric_compression() {
     let denom = sum_a2i + (l / PI).powi(2) * sum_gj / e;
     let mut worst = 0.0f64;
     for load in [-0.8, 0.0, 0.2, 1.1, 3.2, 4.0, 5.9, 7.2] {
-        let share = deck.harmonic_share(1, load);
+        let share = deck.harmonic_share(1, load).expect("definite");
         for (i, s) in share.iter().enumerate() {
             let closed = inertia[i] / sum_i + (load - c) * (y[i] - c) * inertia[i] / denom;
             worst = worst.max((s - closed).abs());
@@ -77,23 +77,19 @@ fn hinge_deck(n: usize, gamma: f64, l: f64, b: f64, harmonics: usize) -> Harmoni
     let mut d = members(Connection::Hinge, vec![ei; n], vec![gj; n], 1000.0, 100.0);
     d.overhang = 0.5 * b;
     let y: Vec<f64> = (0..n).map(|j| b * j as f64).collect();
-    HarmonicDeck::build(&d, &y, 0, l, 0.5 * l, harmonics, |_| 0.02, None)
+    HarmonicDeck::build(&d, &y, 0, l, 0.5 * l, harmonics, |_| 0.02, None).expect("the deck builds")
 }
 
 #[test]
 fn hinge_first_harmonic_is_the_hinged_plate_method() {
     for gamma in [0.02, 0.04, 0.0137, 0.3] {
         let deck = hinge_deck(9, gamma, 12.6, 1.0, 1);
-        let eta_deck = Deck {
-            method: DistributionMethod::HingedPlate { gamma },
-            positions: (0..9).map(|j| j as f64).collect(),
-            girder: 0,
-            overhang: None,
-        };
+        let eta_method = DistributionMethod::HingedPlate { gamma };
+        let positions: Vec<f64> = (0..9).map(|j| j as f64).collect();
         for p in 0..9 {
-            let share = deck.harmonic_share(1, p as f64);
+            let share = deck.harmonic_share(1, p as f64).expect("definite");
             for (i, s) in share.iter().enumerate() {
-                let m6 = distribution::ordinate(&eta_deck, i, p as f64);
+                let m6 = distribution::ordinate(&eta_method, &positions, i, p as f64);
                 assert!((s - m6).abs() < 1e-12, "γ {gamma}, load on slab {}, slab {}: {s} vs {m6}", p + 1, i + 1);
             }
         }
@@ -106,7 +102,7 @@ fn hinge_first_harmonic_is_the_hinged_plate_method() {
     ];
     for (gamma, p, row) in printed {
         let deck = hinge_deck(9, gamma, 12.6, 1.0, 1);
-        let share = deck.harmonic_share(1, p as f64);
+        let share = deck.harmonic_share(1, p as f64).expect("definite");
         for (i, v) in row.iter().enumerate() {
             assert!(
                 (share[i] * 1000.0 - *v as f64).abs() <= 0.5 + 1e-9,
@@ -126,7 +122,7 @@ fn two_members_joined_by_a_slab_have_the_closed_form_frequencies() {
     let (ei, gj, m, r, dd, s, l) = (1.1e10, 4.0e8, 1200.0, 260.0, 5.0e6, 2.2, 18.0);
     let mut d = members(Connection::Slab { d: dd }, vec![ei; 2], vec![gj; 2], m, r);
     d.overhang = 1.1;
-    let deck = HarmonicDeck::build(&d, &[0.0, s], 0, l, 9.0, 5, |_| 0.0, None);
+    let deck = HarmonicDeck::build(&d, &[0.0, s], 0, l, 9.0, 5, |_| 0.0, None).expect("the deck builds");
     use bumpsweep::model::bridge::Bridge;
     let mut got: Vec<f64> = deck.omega().to_vec();
     let mut want = Vec::new();
@@ -200,14 +196,14 @@ fn static_series_converges_and_matches_the_plain_sum() {
     let mut d = members(Connection::Hinge, vec![e * 0.03214; 11], vec![g_mod * 0.05658; 11], 1054.6, 90.0);
     d.overhang = 0.5;
     let y: Vec<f64> = (0..11).map(|j| j as f64).collect();
-    let deck = HarmonicDeck::build(&d, &y, 0, l, 0.5 * l, 1, |_| 0.02, None);
+    let deck = HarmonicDeck::build(&d, &y, 0, l, 0.5 * l, 1, |_| 0.02, None).expect("the deck builds");
     for load in [0.0, 0.3, 2.0, 5.0] {
         let got = deck.influences(0.5 * l, load);
         let plain = |nmax: usize| -> Vec<f64> {
             let mut s = vec![0.0; 11];
             for n in (1..=nmax).step_by(2) {
                 let k = n as f64 * PI / l;
-                let c = deck.harmonic_share(n, load);
+                let c = deck.harmonic_share(n, load).expect("definite");
                 for j in 0..11 {
                     s[j] += c[j] * 2.0 / (l * k * k) * (k * 0.5 * l).sin().powi(2);
                 }
@@ -241,8 +237,8 @@ fn maxwell_betti_reciprocity_of_the_static_influence() {
     let y = [0.0, 1.5, 3.2, 4.8];
     for conn in [Connection::Slab { d: e * 0.12f64.powi(3) / 12.0 }, Connection::Hinge, Connection::Rigid] {
         let d = members(conn, inertia.iter().map(|i| e * i).collect(), vec![1.3e10 * 2.8e-3; 4], 975.5, 208.0);
-        let deck_a = HarmonicDeck::build(&d, &y, 0, 19.5, 7.0, 1, |_| 0.02, None);
-        let deck_b = HarmonicDeck::build(&d, &y, 0, 19.5, 12.3, 1, |_| 0.02, None);
+        let deck_a = HarmonicDeck::build(&d, &y, 0, 19.5, 7.0, 1, |_| 0.02, None).expect("the deck builds");
+        let deck_b = HarmonicDeck::build(&d, &y, 0, 19.5, 12.3, 1, |_| 0.02, None).expect("the deck builds");
         for i in 0..4 {
             let gi = deck_a.influences(12.3, y[i]);
             for j in 0..4 {
@@ -481,7 +477,11 @@ fn a_centred_truck_on_a_symmetric_deck_never_rolls() {
 #[test]
 fn every_members_signal_is_its_own_studied_signal() {
     let (_, r1) = solve(&scenario(DECK, &[]));
-    let s1 = bumpsweep::Summary::new(&scenario(DECK, &[]), &bumpsweep::Model::new(&scenario(DECK, &[])), &r1);
+    let s1 = bumpsweep::Summary::new(
+        &scenario(DECK, &[]),
+        &bumpsweep::Model::build(&scenario(DECK, &[])).expect("the model builds"),
+        &r1,
+    );
     for g in 1..=5u32 {
         let sc = scenario(DECK, &[("deck.girder", &g.to_string())]);
         let (m, r) = solve(&sc);

@@ -66,14 +66,14 @@ fn modal_moment_converges_as_the_textbook_table() {
 #[test]
 fn empty_girder_frequencies_follow_the_beam_formula() {
     let sc = scenario(SIMPLE, &[]);
-    let m = bumpsweep::Model::new(&sc);
+    let m = bumpsweep::Model::build(&sc).expect("the model builds");
     for (j, w) in m.omega.iter().enumerate() {
         let n = (j + 1) as f64;
         let exact = (n * PI / 10.0).powi(2) * (2.0e9f64 / 2000.0).sqrt();
         assert!(rel(*w, exact) < 1e-14);
     }
     // The 20 m T-beam of docs/model.md: f1 ≈ 6.14 Hz.
-    let t = bumpsweep::Model::new(&scenario(TBEAM, &[]));
+    let t = bumpsweep::Model::build(&scenario(TBEAM, &[])).expect("the model builds");
     assert!((t.f1_bridge_hz() - 6.14).abs() < 0.005, "{}", t.f1_bridge_hz());
 }
 

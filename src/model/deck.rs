@@ -521,8 +521,8 @@ fn not_definite(n: f64) -> SolveError {
 
 impl Asymptote {
     fn new(br: &[f64], sr: &[f64], nc: usize) -> Result<Self, SolveError> {
-        let (vals, vecs) =
-            sym_eigen(br, nc).ok_or_else(|| model_error("the eigendecomposition of the deck's bending matrix failed"))?;
+        let (vals, vecs) = sym_eigen(br, nc)
+            .ok_or_else(|| model_error("the eigendecomposition of the deck's bending matrix failed"))?;
         let top = vals.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let null: Vec<usize> = (0..nc).filter(|&i| vals[i] <= NULL_BENDING * top).collect();
         let p = null.len();

@@ -383,10 +383,8 @@ fn bridge(n: &Node) -> Result<Bridge, InputError> {
         e,
         i,
         dead_load_moment: dead_load_moment(n)?,
-        superimposed_dead_load: n.non_negative(
-            "superimposed_dead_load",
-            n.f64("superimposed_dead_load")?.unwrap_or(0.0),
-        )?,
+        superimposed_dead_load: n
+            .non_negative("superimposed_dead_load", n.f64("superimposed_dead_load")?.unwrap_or(0.0))?,
         max_frequency_hz: n.pos_opt("max_frequency_hz")?,
         residual_flexibility: residual_flexibility(n)?,
     })
@@ -507,7 +505,9 @@ fn deck(n: &Node, bridge: &Bridge) -> Result<(Deck, BridgeSpec), InputError> {
             d.unused(&["slab_width", "gamma"])?;
             BridgeSpec::Deck(Box::new(harmonic_deck(&d, &positions)?))
         }
-        "hinged-plate" => BridgeSpec::Girder(DistributionMethod::HingedPlate { gamma: hinged_plate_gamma(&d, &positions)? }),
+        "hinged-plate" => {
+            BridgeSpec::Girder(DistributionMethod::HingedPlate { gamma: hinged_plate_gamma(&d, &positions)? })
+        }
         other => {
             return Err(n.err(
                 "method",
@@ -758,7 +758,8 @@ fn connection(n: &Node, e_mod: Option<f64>) -> Result<Connection, InputError> {
             Connection::Slab { d }
         }
         Some(other) => {
-            let unknown = || n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"));
+            let unknown =
+                || n.err("connection", format!("unknown connection \"{other}\" (expected slab, hinge, rigid)"));
             if !matches!(other, "hinge" | "rigid") {
                 return Err(unknown());
             }
