@@ -227,34 +227,7 @@ impl HarmonicDeck {
         let g = y.len();
         let n2 = 2 * g;
         let (nc, t) = constraint_basis(d.connection, y);
-        let mut bd = vec![0.0; n2 * n2];
-        let mut sd = vec![0.0; n2 * n2];
-        let mut md = vec![0.0; n2 * n2];
-        for j in 0..g {
-            bd[2 * j * n2 + 2 * j] = d.ei[j];
-            sd[(2 * j + 1) * n2 + 2 * j + 1] = d.gj[j];
-            md[2 * j * n2 + 2 * j] = d.mass[j];
-            md[(2 * j + 1) * n2 + 2 * j + 1] = d.polar[j];
-        }
-        let mut kslab = vec![0.0; n2 * n2];
-        if let Connection::Slab { d: dd } = d.connection {
-            for j in 0..g.saturating_sub(1) {
-                let s = y[j + 1] - y[j];
-                let c = dd / s.powi(3);
-                let e = [
-                    [12.0, 6.0 * s, -12.0, 6.0 * s],
-                    [6.0 * s, 4.0 * s * s, -6.0 * s, 2.0 * s * s],
-                    [-12.0, -6.0 * s, 12.0, -6.0 * s],
-                    [6.0 * s, 2.0 * s * s, -6.0 * s, 4.0 * s * s],
-                ];
-                let dofs = [2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
-                for (a, &ra) in dofs.iter().enumerate() {
-                    for (b, &rb) in dofs.iter().enumerate() {
-                        kslab[ra * n2 + rb] += c * e[a][b];
-                    }
-                }
-            }
-        }
+        let [bd, sd, md, kslab] = member_matrices(d, y);
         let br = reduce(&t, &bd, n2, nc);
         let sr = reduce(&t, &sd, n2, nc);
         let k0r = reduce(&t, &kslab, n2, nc);
@@ -608,6 +581,43 @@ impl Asymptote {
             r6: mat_vec(&deck.k0r, nc, nc, &u2),
         }
     }
+}
+
+/// The deck's matrices per unit length on `[w_1, φ_1, .., w_G, φ_G]` for
+/// members at centrelines `y` (m), row-major 2G × 2G: bending EI (× k⁴),
+/// torsion GJ (× k²), mass, and the transverse slab's stiffness.
+fn member_matrices(d: &SpaceDeck, y: &[f64]) -> [Vec<f64>; 4] {
+    let g = y.len();
+    let n2 = 2 * g;
+    let mut bd = vec![0.0; n2 * n2];
+    let mut sd = vec![0.0; n2 * n2];
+    let mut md = vec![0.0; n2 * n2];
+    for j in 0..g {
+        bd[2 * j * n2 + 2 * j] = d.ei[j];
+        sd[(2 * j + 1) * n2 + 2 * j + 1] = d.gj[j];
+        md[2 * j * n2 + 2 * j] = d.mass[j];
+        md[(2 * j + 1) * n2 + 2 * j + 1] = d.polar[j];
+    }
+    let mut kslab = vec![0.0; n2 * n2];
+    if let Connection::Slab { d: dd } = d.connection {
+        for j in 0..g.saturating_sub(1) {
+            let s = y[j + 1] - y[j];
+            let c = dd / s.powi(3);
+            let e = [
+                [12.0, 6.0 * s, -12.0, 6.0 * s],
+                [6.0 * s, 4.0 * s * s, -6.0 * s, 2.0 * s * s],
+                [-12.0, -6.0 * s, 12.0, -6.0 * s],
+                [6.0 * s, 2.0 * s * s, -6.0 * s, 4.0 * s * s],
+            ];
+            let dofs = [2 * j, 2 * j + 1, 2 * j + 2, 2 * j + 3];
+            for (a, &ra) in dofs.iter().enumerate() {
+                for (b, &rb) in dofs.iter().enumerate() {
+                    kslab[ra * n2 + rb] += c * e[a][b];
+                }
+            }
+        }
+    }
+    [bd, sd, md, kslab]
 }
 
 /// The basis T (2G × nc, row-major) of the connection's constraints (MODEL 10.1).
