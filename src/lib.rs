@@ -52,6 +52,8 @@
 
 pub mod cexp;
 pub mod checks;
+pub mod contact_set;
+pub mod distribution;
 pub mod error;
 pub mod io;
 pub mod linalg;

@@ -38,14 +38,14 @@ eta = 1.0
 [vehicle]
 body_mass = 2800.0
 pitch_inertia = 4000.0
-[[vehicle.axles]]
+[[vehicle.tires]]
 offset = 1.0
 mass = 100.0
 suspension_stiffness = 1.0e12
 suspension_damping = 1.0e7
 tire_stiffness = 1.0e6
 tire_damping = 2.0e4
-[[vehicle.axles]]
+[[vehicle.tires]]
 offset = -1.0
 mass = 100.0
 suspension_stiffness = 1.0e12
@@ -151,8 +151,8 @@ fn undamped_tire_needs_negative_penetration_and_gets_it() {
     let sc = scenario(
         RIGID_DROP,
         &[
-            ("vehicle.axles.1.tire_damping", "0.0"),
-            ("vehicle.axles.2.tire_damping", "0.0"),
+            ("vehicle.tires.1.tire_damping", "0.0"),
+            ("vehicle.tires.2.tire_damping", "0.0"),
             ("bump.height", "0.2"),
             ("solver.t_end", "1.0"),
         ],
@@ -293,13 +293,13 @@ fn a_tire_that_has_just_left_does_not_land_at_the_same_instant() {
         ],
     );
     let (_, r) = solve(&sc);
-    let log: Vec<(f64, usize, bool)> = r.contact_log.iter().map(|e| (e.t, e.axle, e.landing)).collect();
+    let log: Vec<(f64, usize, bool)> = r.contact_log.iter().map(|e| (e.t, e.tire, e.landing)).collect();
     for w in r.contact_log.windows(2) {
         assert!(w[1].t - w[0].t > 1e-6, "two switches {:.1e} s apart: {log:?}", w[1].t - w[0].t);
     }
     assert_eq!(r.liftoffs, 2, "{log:?}");
     // The landing after the first lift-off, 2.6 ms later.
-    let leave = r.contact_log.iter().position(|e| e.axle == 0 && !e.landing).expect("front tire leaves");
+    let leave = r.contact_log.iter().position(|e| e.tire == 0 && !e.landing).expect("front tire leaves");
     let land = &r.contact_log[leave + 1];
-    assert!(land.landing && land.axle == 0 && (land.t - r.contact_log[leave].t - 2.607e-3).abs() < 1e-5, "{log:?}");
+    assert!(land.landing && land.tire == 0 && (land.t - r.contact_log[leave].t - 2.607e-3).abs() < 1e-5, "{log:?}");
 }

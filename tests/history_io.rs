@@ -92,7 +92,7 @@ fn json_summary_has_the_spec_names() {
 fn scan_grid_changes_nothing_but_speed() {
     use bumpsweep::solver::exact::{solve, ExactOptions};
     let sc = common::scenario(common::TBEAM, &[]);
-    let m = bumpsweep::Model::new(&sc);
+    let m = bumpsweep::Model::build(&sc).expect("the model builds");
     let base = solve(&m, sc.bump.height, 5.0, &ExactOptions { grid: Some(1e-3), ..Default::default() }).unwrap();
     for g in [3e-3, 1e-2, 3e-2] {
         let r = solve(&m, sc.bump.height, 5.0, &ExactOptions { grid: Some(g), ..Default::default() }).unwrap();
@@ -116,7 +116,7 @@ fn early_stop_changes_nothing() {
     for (base, o) in [(common::TBEAM, vec![]), (common::TRUCK3, vec![]), (common::TBEAM, vec![("bump.height", "0.08")])]
     {
         let sc = common::scenario(base, &o);
-        let m = bumpsweep::Model::new(&sc);
+        let m = bumpsweep::Model::build(&sc).expect("the model builds");
         let stop = solve(&m, sc.bump.height, 5.0, &ExactOptions::default()).unwrap();
         let full = solve(&m, sc.bump.height, 5.0, &ExactOptions { early_stop: false, ..Default::default() }).unwrap();
         assert!(stop.t_followed < 5.0, "the bound should settle before t_end");

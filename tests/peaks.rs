@@ -151,7 +151,7 @@ fn deferred_peak_resolution_changes_nothing_but_speed() {
     ];
     for (name, base, over) in cases {
         let sc = scenario(base, &over);
-        let m = bumpsweep::Model::new(&sc);
+        let m = bumpsweep::Model::build(&sc).expect("the model builds");
         let one = solve(&m, sc.bump.height, 5.0, &ExactOptions { batch: 1, ..Default::default() }).unwrap();
         assert!(one.switches >= 1, "{name}: one segment only, nothing to defer");
         for batch in [2, ExactOptions::default().batch] {

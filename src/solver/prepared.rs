@@ -41,7 +41,7 @@ impl Prepared {
     /// beyond the stability limit of the model's stiffest configuration is
     /// refused as an input error on `solver.dt`, with a step that works.
     pub fn new(sc: &Scenario, file: &str) -> Result<Self, Error> {
-        let model = Model::new(sc);
+        let model = Model::build(sc)?;
         let integrator = match sc.solver.method {
             Method::Exact => Integrator::Exact(SystemCache::default()),
             Method::Rk4 => {

@@ -8,6 +8,7 @@
 use super::{num, Criterion, LimitGirder, LimitSpec, MomentBasis, Signal, Sweep};
 use crate::error::InputError;
 use crate::io::limits::LimitTable;
+use crate::model::Model;
 use crate::scenario::Scenario;
 use crate::solver::Prepared;
 use crate::solver::Response;
@@ -86,7 +87,9 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     if criterion == Criterion::Moment && target.is_none() {
         let swept =
             sweep.axes.iter().any(|a| a.keys.iter().any(|k| k == "bridge.design_moment" || k == "deck.design_moment"));
-        if sweep.base_scenario.design_moment().is_none() && !swept {
+        let base = &sweep.base_scenario;
+        let design = Model::build(base).ok().and_then(|m| m.bridge.design_moment(base.deck.girder));
+        if design.is_none() && !swept {
             return Err(e("target", "\"design_moment\" needs bridge.design_moment (or give a number in N·m)".into()));
         }
     }
@@ -656,8 +659,13 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         Ok(s) => s,
         Err(e) => return refuse(res, (e.to_string(), "none: the configuration is invalid".into())),
     };
-    res.dead_load_moment = sc.dead_load_moment();
-    let mut setup = match set_up(sweep, spec, &sc, &mut res.target) {
+    let prepared = match Prepared::new(&sc, &sweep.file) {
+        Ok(p) => p,
+        Err(e) => return refuse(res, (e.to_string(), "none: the configuration is invalid".into())),
+    };
+    let model = prepared.model();
+    res.dead_load_moment = model.bridge.dead_load_moment(sc.deck.girder, model.gravity);
+    let mut setup = match set_up(spec, &sc, prepared, &mut res.target) {
         Ok(s) => s,
         Err(r) => return refuse(res, r),
     };
@@ -677,14 +685,15 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     res
 }
 
-/// The target, the prepared model and the per-member targets of scenario
-/// `sc`; `target` (the row's) is set as soon as it is known.
-fn set_up(sweep: &Sweep, spec: &LimitSpec, sc: &Scenario, target_out: &mut f64) -> Result<Setup, Refusal> {
-    let dead = sc.dead_load_moment();
+/// The target and the per-member targets of scenario `sc` with its
+/// prepared model; `target_out` (the row's) is set as soon as it is known.
+fn set_up(spec: &LimitSpec, sc: &Scenario, prepared: Prepared, target_out: &mut f64) -> Result<Setup, Refusal> {
+    let model = prepared.model();
+    let dead = model.bridge.dead_load_moment(sc.deck.girder, model.gravity);
     let target = match (spec.criterion, spec.target) {
         (Criterion::Liftoff, _) => 0.5,
         (_, Some(t)) => t,
-        (Criterion::Moment, None) => match sc.design_moment() {
+        (Criterion::Moment, None) => match model.bridge.design_moment(sc.deck.girder) {
             Some(d) => d,
             None => {
                 return Err(("no bridge.design_moment for this configuration".into(), "none: no design moment".into()))
@@ -693,15 +702,12 @@ fn set_up(sweep: &Sweep, spec: &LimitSpec, sc: &Scenario, target_out: &mut f64) 
         (_, None) => unreachable!("validated: target required"),
     };
     *target_out = target;
-    let prepared = Prepared::new(sc, &sweep.file)
-        .map_err(|e| (e.to_string(), "none: the configuration is invalid".to_string()))?;
-    let model = prepared.model();
     let space = sc.is_space();
-    let strain: Vec<f64> = match &sc.deck.method {
-        crate::scenario::DistributionMethod::Harmonic(d) => {
-            (0..d.ei.len()).map(|j| d.y_bottom[j].unwrap_or(f64::NAN) / d.ei[j]).collect()
-        }
-        _ => vec![sc.bridge.y_bottom.unwrap_or(f64::NAN) / model.bridge.flexural_rigidity(0)],
+    let strain_factor = |j: usize| model.bridge.strain_factor(j).unwrap_or(f64::NAN);
+    let strain: Vec<f64> = if space {
+        (0..sc.deck.positions.len()).map(strain_factor).collect()
+    } else {
+        vec![strain_factor(sc.deck.girder)]
     };
     // The search runs on the vehicle-induced response; with the total basis
     // the dead load's share is taken off the target.
@@ -716,7 +722,7 @@ fn set_up(sweep: &Sweep, spec: &LimitSpec, sc: &Scenario, target_out: &mut f64) 
             "none: no capacity left for the vehicle".into(),
         ));
     }
-    let members = members(spec, sc, &strain)?;
+    let members = members(spec, sc, model, &strain)?;
     let space_target = members.as_ref().map(|_| 1.0);
     Ok(Setup { probe: Probe { prepared, solves: 0, space, strain, members }, target, vehicle_target, space_target })
 }
@@ -733,19 +739,20 @@ fn dead_part(spec: &LimitSpec, dead: f64, strain: f64) -> f64 {
 
 /// The space model's followed members with their targets (None: the η
 /// model, or a lift-off search, or no `[limit] girder`).
-fn members(spec: &LimitSpec, sc: &Scenario, strain: &[f64]) -> Result<Option<Members>, Refusal> {
-    let (crate::scenario::DistributionMethod::Harmonic(d), Some(follow)) = (&sc.deck.method, spec.girder) else {
+fn members(spec: &LimitSpec, sc: &Scenario, model: &Model, strain: &[f64]) -> Result<Option<Members>, Refusal> {
+    let (true, Some(follow)) = (sc.is_space(), spec.girder) else {
         return Ok(None);
     };
     if spec.criterion == Criterion::Liftoff {
         return Ok(None);
     }
-    let n = d.ei.len();
+    let n = sc.deck.positions.len();
+    let dead_of = |j: usize| model.bridge.dead_load_moment(j, model.gravity);
     let (mut target_j, mut full, mut dead_j) = (Vec::with_capacity(n), Vec::with_capacity(n), Vec::with_capacity(n));
     for j in 0..n {
         let t = match (spec.criterion, spec.target) {
             (_, Some(t)) => t,
-            (_, None) => match d.design_moment[j] {
+            (_, None) => match model.bridge.design_moment(j) {
                 Some(dm) => dm,
                 None => {
                     return Err((
@@ -755,7 +762,7 @@ fn members(spec: &LimitSpec, sc: &Scenario, strain: &[f64]) -> Result<Option<Mem
                 }
             },
         };
-        let dj = dead_part(spec, sc.member_dead_load_moment(j), strain[j]);
+        let dj = dead_part(spec, dead_of(j), strain[j]);
         full.push(t);
         dead_j.push(dj);
         target_j.push(t - dj);
@@ -764,7 +771,7 @@ fn members(spec: &LimitSpec, sc: &Scenario, strain: &[f64]) -> Result<Option<Mem
         return Err((
             format!(
                 "the dead load alone ({:.1} kN·m) reaches girder {}'s target {}",
-                sc.member_dead_load_moment(j) / 1e3,
+                dead_of(j) / 1e3,
                 j + 1,
                 in_unit(spec.criterion, full[j])
             ),
@@ -825,7 +832,8 @@ fn answer(
     res.governing_girder = row.map(|j| j as u32 + 1);
     if let (Some(j), Some(m)) = (row, &setup.probe.members) {
         res.target = m.full[j];
-        res.dead_load_moment = sc.member_dead_load_moment(j);
+        let model = setup.probe.prepared.model();
+        res.dead_load_moment = model.bridge.dead_load_moment(j, model.gravity);
     }
     res.min_useful_height = rec.useful;
     res.signal_height = rec.signal_height;
