@@ -491,21 +491,21 @@ fn say_layout(n: Option<u64>) -> String {
     n.map_or("an unsharded run".to_string(), |n| format!("{n} shards"))
 }
 
-/// Reads the run directory `dir` and says, per shard, what is done and
-/// what is left; an error only when `dir` is not a run directory.
-pub fn status(dir: &Path) -> Result<RunStatus> {
-    let shown = dir.display().to_string();
-    let not_run = |why: String| -> crate::error::Error {
-        InputError::new(&shown, "", format!("not a bumpsweep run directory: {why}")).into()
-    };
-    if !dir.is_dir() {
-        return Err(not_run(if dir.exists() { "not a directory".into() } else { "no such directory".into() }));
-    }
-    let mut notes = Vec::new();
-    // What the top level holds.
-    let mut manifests: Vec<Manifest> = Vec::new();
-    let mut held_layouts: BTreeSet<Option<u64>> = BTreeSet::new();
-    let mut manifest_files = 0;
+/// What the top level of a run directory holds.
+struct TopLevel {
+    /// The manifests that could be read.
+    manifests: Vec<Manifest>,
+    /// Files named like a manifest, whether they could be read or not.
+    manifest_files: usize,
+    /// The layouts (shard count N; None: unsharded) whose shard lock a live
+    /// process holds now.
+    held_layouts: BTreeSet<Option<u64>>,
+}
+
+/// Reads the manifests at the top of `dir` and tries its shard locks; a
+/// manifest that cannot be read is said in `notes`.
+fn read_top_level(dir: &Path, notes: &mut Vec<String>) -> TopLevel {
+    let mut top = TopLevel { manifests: Vec::new(), manifest_files: 0, held_layouts: BTreeSet::new() };
     for n in list_dir(dir) {
         let shard = if n == "manifest.json" {
             Some(None)
@@ -513,9 +513,9 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             n.strip_prefix("manifest.").and_then(|r| r.strip_suffix(".json")).and_then(parse_tag).map(Some)
         };
         if let Some(shard) = shard {
-            manifest_files += 1;
+            top.manifest_files += 1;
             match read_manifest(&dir.join(&n), &n, shard) {
-                Ok(m) => manifests.push(m),
+                Ok(m) => top.manifests.push(m),
                 Err(e) => notes.push(format!("{n} cannot be read ({e}): its shard is judged by its parts alone")),
             }
             continue;
@@ -523,27 +523,60 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         let lock_shard = if n == ".lock" { Some(None) } else { n.strip_prefix(".lock.").and_then(parse_tag).map(Some) };
         if let Some(s) = lock_shard {
             if matches!(try_lock(&dir.join(&n)), Lock::Held(_)) {
-                held_layouts.insert(s.map(|(_, n)| n));
+                top.held_layouts.insert(s.map(|(_, n)| n));
             }
         }
     }
-    let summary = dir.join("summary");
-    let limits_path = dir.join("limits.parquet");
-    let checkpoint_path = dir.join(limit_progress::FILE);
-    let limit_lock = try_lock(&dir.join(limit_progress::LOCK));
-    let has_summary = summary.is_dir();
-    let has_limit = limits_path.is_file() || checkpoint_path.is_file() || matches!(limit_lock, Lock::Held(_));
-    if manifest_files == 0 && !has_summary && !has_limit {
-        return Err(not_run(format!(
-            "no manifest*.json, summary/, limits.parquet or {} in it (give the --out directory of `bumpsweep run` or \
-             `bumpsweep limit`)",
-            limit_progress::FILE
-        )));
+    top
+}
+
+/// The files of the directory's limit search (`bumpsweep limit`), as found.
+struct LimitFiles {
+    /// `DIR/limits.parquet`, the finished table.
+    table_path: PathBuf,
+    /// `DIR/.limits-progress`, the checkpoint of an unfinished search.
+    checkpoint_path: PathBuf,
+    /// `DIR/.lock.limit`, tried.
+    lock: Lock,
+    /// Whether DIR holds a limit search: the table, the checkpoint or a held lock.
+    present: bool,
+    /// The table's footer, if the table is there.
+    table: Option<Part>,
+    /// The checkpoint's header and its count of finished configurations, if
+    /// the checkpoint is there (None inside: this version cannot read it).
+    peeked: Option<Option<(limit_progress::Header, u64)>>,
+}
+
+impl LimitFiles {
+    fn look(dir: &Path) -> Self {
+        let table_path = dir.join("limits.parquet");
+        let checkpoint_path = dir.join(limit_progress::FILE);
+        let lock = try_lock(&dir.join(limit_progress::LOCK));
+        let present = table_path.is_file() || checkpoint_path.is_file() || matches!(lock, Lock::Held(_));
+        let table = table_path.is_file().then(|| read_part(&table_path, limit_progress::RESULT, 0..1));
+        let peeked = checkpoint_path.is_file().then(|| limit_progress::peek(&checkpoint_path));
+        LimitFiles { table_path, checkpoint_path, lock, present, table, peeked }
     }
-    // Layouts: the shard counts the manifests, the summary's shard
-    // directories, its unsharded parts and the held locks speak of.
-    let mut layouts: BTreeSet<Option<u64>> = manifests.iter().map(|m| m.shard.map(|(_, n)| n)).collect();
-    layouts.extend(held_layouts);
+
+    /// The checkpoint's header, if it is there and readable.
+    fn header(&self) -> Option<&limit_progress::Header> {
+        self.peeked.as_ref()?.as_ref().map(|(h, _)| h)
+    }
+}
+
+/// The layouts `dir` holds (shard count N; None: unsharded): those its
+/// manifests, the summary's shard directories, its unsharded parts and the
+/// held locks speak of. More than one is said in `notes`.
+fn layouts(
+    dir: &Path,
+    shown: &str,
+    top: &TopLevel,
+    has_summary: bool,
+    notes: &mut Vec<String>,
+) -> BTreeSet<Option<u64>> {
+    let summary = dir.join("summary");
+    let mut layouts: BTreeSet<Option<u64>> = top.manifests.iter().map(|m| m.shard.map(|(_, n)| n)).collect();
+    layouts.extend(top.held_layouts.iter().copied());
     let mut unsharded_parts = false;
     for n in list_dir(&summary) {
         if let Some((_, k)) = parse_tag(&n) {
@@ -568,30 +601,112 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             all.join(" and ")
         ));
     }
-    // The shards of every layout and their files.
+    layouts
+}
+
+/// The shards of every layout, in order: None for an unsharded run, (K, N)
+/// for K = 1 … N.
+fn shard_keys(layouts: &BTreeSet<Option<u64>>) -> Vec<Option<(u64, u64)>> {
     let mut shard_keys: Vec<Option<(u64, u64)>> = Vec::new();
-    for l in &layouts {
+    for l in layouts {
         match l {
             None => shard_keys.push(None),
             Some(n) => shard_keys.extend((1..=*n).map(|k| Some((k, *n)))),
         }
     }
-    let files: Vec<ShardFiles> = shard_keys.iter().map(|s| shard_files(dir, *s)).collect();
-    // The results' sweep: the manifests' majority hash, else the parts'.
-    let limits = limits_path.is_file().then(|| read_part(&limits_path, limit_progress::RESULT, 0..1));
-    let peeked = checkpoint_path.is_file().then(|| limit_progress::peek(&checkpoint_path));
-    let sweep_hash_ref = majority(manifests.iter().filter_map(|m| m.sweep_hash.as_deref()))
-        .or_else(|| majority(files.iter().flat_map(|f| f.parts.iter()).filter_map(|p| p.sweep_hash.as_deref())))
-        .or_else(|| limits.as_ref().and_then(|l| l.sweep_hash.clone()))
-        .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_hash.clone())));
-    let same = |h: Option<&str>| h.is_none() || sweep_hash_ref.is_none() || h == sweep_hash_ref.as_deref();
-    for m in manifests.iter().filter(|m| !same(m.sweep_hash.as_deref())) {
+    shard_keys
+}
+
+/// Whether the sweep hash `h` is `reference` (either unknown counts as the same).
+fn same_sweep(reference: Option<&str>, h: Option<&str>) -> bool {
+    h.is_none() || reference.is_none() || h == reference
+}
+
+/// The sweep the results are of, as the manifests, the parts, the limit
+/// search and the sweep file tell.
+struct Origin {
+    /// The results' sweep hash: the manifests' majority, else the parts',
+    /// else the limit search's.
+    hash: Option<String>,
+    /// The sweep file the results name.
+    file: Option<String>,
+    /// That file as found from here, and the sweep it holds.
+    found: Option<(String, Sweep)>,
+    /// Whether the file found now means another sweep than the results.
+    changed: bool,
+    /// The plan: the manifests', else the parts', else the sweep file's.
+    plan: Option<Plan>,
+    /// Whether a manifest of this sweep says the run writes histories.
+    histories: bool,
+}
+
+impl Origin {
+    /// Works out the results' sweep; manifests of another sweep or version,
+    /// and a sweep file changed or not found, are said in `notes`.
+    fn read(
+        dir: &Path,
+        shown: &str,
+        manifests: &[Manifest],
+        files: &[ShardFiles],
+        lim: &LimitFiles,
+        notes: &mut Vec<String>,
+    ) -> Self {
+        let parts = || files.iter().flat_map(|f| f.parts.iter());
+        let hash = majority(manifests.iter().filter_map(|m| m.sweep_hash.as_deref()))
+            .or_else(|| majority(parts().filter_map(|p| p.sweep_hash.as_deref())))
+            .or_else(|| lim.table.as_ref().and_then(|l| l.sweep_hash.clone()))
+            .or_else(|| lim.header().map(|h| h.sweep_hash.clone()));
+        let same = |h: Option<&str>| same_sweep(hash.as_deref(), h);
+        note_other_manifests(manifests, hash.as_deref(), notes);
+        let file = manifests
+            .iter()
+            .filter(|m| same(m.sweep_hash.as_deref()))
+            .find_map(|m| m.sweep_file.clone())
+            .or_else(|| parts().filter(|p| same(p.sweep_hash.as_deref())).find_map(|p| p.sweep_file.clone()))
+            .or_else(|| lim.table.as_ref().and_then(|l| l.sweep_file.clone()))
+            .or_else(|| lim.header().map(|h| h.sweep_file.clone()));
+        let found = file.as_deref().and_then(|f| find_sweep(f, dir, hash.as_deref()));
+        let changed = sweep_file_changed(found.as_ref(), file.as_deref(), hash.as_deref(), shown, notes);
+        let plan = manifests
+            .iter()
+            .filter(|m| same(m.sweep_hash.as_deref()))
+            .find_map(|m| m.plan)
+            .or_else(|| parts().filter(|p| same(p.sweep_hash.as_deref())).find_map(|p| p.plan))
+            .or_else(|| {
+                found.as_ref().filter(|_| !changed).map(|(_, s)| Plan { scenarios: s.len(), groups: s.groups() })
+            });
+        let histories = manifests.iter().any(|m| m.histories && same(m.sweep_hash.as_deref()));
+        Origin { hash, file, found, changed, plan, histories }
+    }
+
+    /// Whether the sweep hash `h` is the results' (either unknown counts as the same).
+    fn same(&self, h: Option<&str>) -> bool {
+        same_sweep(self.hash.as_deref(), h)
+    }
+
+    /// The command that finishes `shard` of the run in `shown`.
+    fn run_command(&self, shown: &str, shard: Option<(u64, u64)>) -> String {
+        let sweep_word =
+            shell_word(self.found.as_ref().map(|(p, _)| p.as_str()).or(self.file.as_deref()).unwrap_or("SWEEP.toml"));
+        format!(
+            "bumpsweep run {sweep_word} --out {}{}{} --resume",
+            shell_word(shown),
+            shard.map_or(String::new(), |(k, n)| format!(" --shard {k}/{n}")),
+            if self.histories { " --histories" } else { "" }
+        )
+    }
+}
+
+/// Says in `notes` which manifests are of another sweep than `hash`, and
+/// whether one was written by another version of bumpsweep.
+fn note_other_manifests(manifests: &[Manifest], hash: Option<&str>, notes: &mut Vec<String>) {
+    for m in manifests.iter().filter(|m| !same_sweep(hash, m.sweep_hash.as_deref())) {
         notes.push(format!(
             "{} is of a different sweep (hash {}, the others' {}): its shard's results do not belong to this \
              dataset, and `run` refuses to add to the directory until it is moved out",
             m.name,
             m.sweep_hash.as_deref().unwrap_or("?"),
-            sweep_hash_ref.as_deref().unwrap_or("?")
+            hash.unwrap_or("?")
         ));
     }
     let version = env!("CARGO_PKG_VERSION");
@@ -600,98 +715,149 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             "written by bumpsweep {v}; this is {version}: `run --resume` with this version refuses to add to it"
         ));
     }
-    let sweep_file = manifests
-        .iter()
-        .filter(|m| same(m.sweep_hash.as_deref()))
-        .find_map(|m| m.sweep_file.clone())
-        .or_else(|| {
-            files
-                .iter()
-                .flat_map(|f| f.parts.iter())
-                .filter(|p| same(p.sweep_hash.as_deref()))
-                .find_map(|p| p.sweep_file.clone())
-        })
-        .or_else(|| limits.as_ref().and_then(|l| l.sweep_file.clone()))
-        .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_file.clone())));
-    let found = sweep_file.as_deref().and_then(|f| find_sweep(f, dir, sweep_hash_ref.as_deref()));
-    let mut sweep_file_changed = false;
-    if let Some((path, sw)) = &found {
-        if sweep_hash_ref.as_deref().is_some_and(|h| h != sweep_hash(sw)) {
-            sweep_file_changed = true;
+}
+
+/// Whether the sweep file `found` from here now has another sweep hash than
+/// the results' `hash`; that, or the named `file` not found, is said in `notes`.
+fn sweep_file_changed(
+    found: Option<&(String, Sweep)>,
+    file: Option<&str>,
+    hash: Option<&str>,
+    shown: &str,
+    notes: &mut Vec<String>,
+) -> bool {
+    let mut changed = false;
+    if let Some((path, sw)) = found {
+        if hash.is_some_and(|h| h != sweep_hash(sw)) {
+            changed = true;
             notes.push(format!(
                 "{path} has changed since the run (sweep hash {} now, {} in the results): `run --resume` refuses it; \
                  restore the file as it was, or start afresh in another --out",
                 sweep_hash(sw),
-                sweep_hash_ref.as_deref().unwrap_or("?")
+                hash.unwrap_or("?")
             ));
         }
-    } else if let Some(f) = &sweep_file {
+    } else if let Some(f) = file {
         notes.push(format!(
             "the sweep file {f} is not found from here (nor beside {shown}): the commands below name it as the run \
              did; run them from the directory the run was started in"
         ));
     }
-    // The plan: the manifests', else the parts', else the sweep file's.
-    let plan = manifests
-        .iter()
-        .filter(|m| same(m.sweep_hash.as_deref()))
-        .find_map(|m| m.plan)
-        .or_else(|| {
-            files.iter().flat_map(|f| f.parts.iter()).filter(|p| same(p.sweep_hash.as_deref())).find_map(|p| p.plan)
-        })
-        .or_else(|| {
-            found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| Plan { scenarios: s.len(), groups: s.groups() })
-        });
-    let histories = manifests.iter().any(|m| m.histories && same(m.sweep_hash.as_deref()));
-    let sweep_word =
-        shell_word(found.as_ref().map(|(p, _)| p.as_str()).or(sweep_file.as_deref()).unwrap_or("SWEEP.toml"));
-    let command = |shard: Option<(u64, u64)>| {
-        format!(
-            "bumpsweep run {sweep_word} --out {}{}{} --resume",
-            shell_word(&shown),
-            shard.map_or(String::new(), |(k, n)| format!(" --shard {k}/{n}")),
-            if histories { " --histories" } else { "" }
-        )
-    };
-    // Per shard.
-    let mut shards = Vec::new();
-    let mut counted: Vec<Range<u64>> = Vec::new();
-    let mut by_kind = super::run::Failures::default();
-    for (shard, f) in shard_keys.iter().zip(files) {
-        let sd = shard_dir(*shard);
-        let m = manifests.iter().find(|m| dir.join(&m.name) == manifest_path(dir, *shard));
-        let lock = try_lock(&lock_path(dir, *shard));
-        let range = plan.map(|p| p.range(*shard));
-        let space = dir.join("girders").join(&sd).is_dir();
-        let hist = m.is_some_and(|m| m.histories);
+    changed
+}
+
+/// What judging a shard needs to know of the whole directory.
+struct Judge<'a> {
+    dir: &'a Path,
+    /// The directory as given.
+    shown: &'a str,
+    manifests: &'a [Manifest],
+    origin: &'a Origin,
+    /// Whether the directory holds a single layout: the commands are named only then.
+    one_layout: bool,
+}
+
+/// What the shards' complete parts add up to.
+#[derive(Default)]
+struct Tally {
+    /// The scenario-id ranges of every complete part counted.
+    counted: Vec<Range<u64>>,
+    /// Their failed scenarios, by kind.
+    by_kind: super::run::Failures,
+}
+
+/// One shard as the directory holds it.
+struct ShardIn<'a> {
+    /// `shard=K-of-N` (empty for an unsharded run): its folder in summary/, girders/, histories/.
+    sd: String,
+    manifest: Option<&'a Manifest>,
+    files: ShardFiles,
+    /// The shard's share of the plan's scenario ids, when the plan is known.
+    range: Option<Range<u64>>,
+}
+
+impl Judge<'_> {
+    /// Judges one shard and adds its complete parts to `tally`; anything odd
+    /// is said in `notes`.
+    fn shard(
+        &self,
+        key: Option<(u64, u64)>,
+        files: ShardFiles,
+        tally: &mut Tally,
+        notes: &mut Vec<String>,
+    ) -> ShardStatus {
+        let dir = self.dir;
+        let m = self.manifests.iter().find(|m| dir.join(&m.name) == manifest_path(dir, key));
+        let lock = try_lock(&lock_path(dir, key));
+        let sh = ShardIn { sd: shard_dir(key), manifest: m, files, range: self.origin.plan.map(|p| p.range(key)) };
         let mut st = ShardStatus {
-            shard: shard.map(|(k, n)| format!("{k}/{n}")),
+            shard: key.map(|(k, n)| format!("{k}/{n}")),
             state: State::Missing,
             reason: String::new(),
             manifest_state: m.and_then(|m| m.state.clone()),
             pid: None,
-            scenarios_expected: range.as_ref().map(|r| r.end - r.start),
+            scenarios_expected: sh.range.as_ref().map(|r| r.end - r.start),
             scenarios_done: 0,
             scenarios_failed: 0,
             parts: 0,
             foreign_parts: Vec::new(),
-            bad_parts: f.strange.clone(),
-            temporary_parts: f.temporary.clone(),
+            bad_parts: sh.files.strange.clone(),
+            temporary_parts: sh.files.temporary.clone(),
             command: None,
             seconds_since_last_write: last_write_age(
-                m.map(|m| dir.join(&m.name)).into_iter().chain(f.parts.iter().map(|p| p.path.clone())),
+                m.map(|m| dir.join(&m.name)).into_iter().chain(sh.files.parts.iter().map(|p| p.path.clone())),
             ),
         };
+        let mine = self.count_parts(&sh, &mut st, tally, notes);
+        st.scenarios_done = covered(&mine, sh.range.as_ref());
+        let outside = covered(&mine, None) - st.scenarios_done;
+        if outside > 0 {
+            notes.push(format!(
+                "{outside} scenario(s) in summary/{} lie outside shard {}'s share of the plan",
+                sh.sd,
+                st.shard.as_deref().unwrap_or("1/1")
+            ));
+        }
+        let lock_name = lock_path(dir, key).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+        if let Lock::Untried(e) = &lock {
+            notes.push(format!("{lock_name} cannot be tried ({e}): whether a process is writing the shard is unknown"));
+        }
+        (st.state, st.reason) = self.judge_shard(&sh, &st, &lock, &lock_name);
+        // The holder's pid, or the last writer's where it stopped without finishing.
+        st.pid = match (st.state, &lock) {
+            (State::Running | State::Interrupted, Lock::Held(p) | Lock::Free(p)) => *p,
+            _ => None,
+        };
+        if matches!(st.state, State::Interrupted | State::Missing) && self.one_layout {
+            st.command = Some(self.origin.run_command(self.shown, key));
+        }
+        st
+    }
+
+    /// Counts the shard's complete parts of this sweep into `st` and `tally`
+    /// and returns their id ranges; a part of another sweep, unreadable, of
+    /// the wrong length or without its girders/histories companion is
+    /// listed in `st` instead.
+    fn count_parts(
+        &self,
+        sh: &ShardIn,
+        st: &mut ShardStatus,
+        tally: &mut Tally,
+        notes: &mut Vec<String>,
+    ) -> Vec<Range<u64>> {
+        let (dir, sd) = (self.dir, &sh.sd);
+        let space = dir.join("girders").join(sd).is_dir();
+        let hist = sh.manifest.is_some_and(|m| m.histories);
         let mut mine: Vec<Range<u64>> = Vec::new();
-        for p in &f.parts {
+        for p in &sh.files.parts {
             let len = p.range.end - p.range.start;
-            if !same(p.sweep_hash.as_deref()) {
+            if !self.origin.same(p.sweep_hash.as_deref()) {
                 st.foreign_parts.push(format!("{} (sweep hash {})", p.name, p.sweep_hash.as_deref().unwrap_or("?")));
                 continue;
             }
             let ids_ok = p.ids.is_none_or(|(a, b)| a == p.range.start && b + 1 == p.range.end);
-            let companions_ok = (!space || dir.join("girders").join(&sd).join(&p.name).is_file())
-                && (!hist || dir.join("histories").join(&sd).join(&p.name).is_file());
+            let companions_ok = (!space || dir.join("girders").join(sd).join(&p.name).is_file())
+                && (!hist || dir.join("histories").join(sd).join(&p.name).is_file());
             if p.rows != Some(len) || !ids_ok {
                 st.bad_parts.push(format!(
                     "{} ({})",
@@ -710,37 +876,29 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             }
             st.parts += 1;
             mine.push(p.range.clone());
-            counted.push(p.range.clone());
+            tally.counted.push(p.range.clone());
             match failed_statuses(p) {
                 Ok(fails) => {
                     for (id, msg) in fails {
-                        if range.as_ref().is_none_or(|r| r.contains(&id)) {
+                        if sh.range.as_ref().is_none_or(|r| r.contains(&id)) {
                             st.scenarios_failed += 1;
                         }
-                        by_kind.add(&msg);
+                        tally.by_kind.add(&msg);
                     }
                 }
                 Err(e) => notes.push(format!("status column not read: {e}")),
             }
         }
-        st.scenarios_done = match &range {
-            Some(r) => covered(&mine, Some(r)),
-            None => covered(&mine, None),
-        };
-        let outside = covered(&mine, None) - st.scenarios_done;
-        if outside > 0 {
-            notes.push(format!(
-                "{outside} scenario(s) in summary/{sd} lie outside shard {}'s share of the plan",
-                st.shard.as_deref().unwrap_or("1/1")
-            ));
-        }
+        mine
+    }
+
+    /// The shard's state and why, from its lock, its manifest and what its
+    /// parts hold (`st`, counted).
+    fn judge_shard(&self, sh: &ShardIn, st: &ShardStatus, lock: &Lock, lock_name: &str) -> (State, String) {
+        let m = sh.manifest;
         let all_there = st.scenarios_expected.is_some_and(|e| st.scenarios_done == e);
-        let nothing = m.is_none() && f.parts.is_empty() && f.strange.is_empty();
-        let lock_name = lock_path(dir, *shard).file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
-        if let Lock::Untried(e) = &lock {
-            notes.push(format!("{lock_name} cannot be tried ({e}): whether a process is writing the shard is unknown"));
-        }
-        (st.state, st.reason) = if let Lock::Held(pid) = lock {
+        let nothing = m.is_none() && sh.files.parts.is_empty() && sh.files.strange.is_empty();
+        if let Lock::Held(pid) = lock {
             (
                 State::Running,
                 format!("a live process{} holds {lock_name} now", pid.map_or(String::new(), |p| format!(" (pid {p})"))),
@@ -755,12 +913,13 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
             };
             (State::Complete, why)
         } else {
-            let foreign = m.filter(|m| !same(m.sweep_hash.as_deref()));
-            let why = match (m.and_then(|m| m.state.as_deref()), plan.is_some()) {
+            let foreign = m.filter(|m| !self.origin.same(m.sweep_hash.as_deref()));
+            let why = match (m.and_then(|m| m.state.as_deref()), self.origin.plan.is_some()) {
                 _ if foreign.is_some() => format!(
-                    "its manifest is of a different sweep (hash {}): move it and the shard's parts out of {shown}, \
+                    "its manifest is of a different sweep (hash {}): move it and the shard's parts out of {}, \
                      then run the shard",
-                    foreign.and_then(|m| m.sweep_hash.as_deref()).unwrap_or("?")
+                    foreign.and_then(|m| m.sweep_hash.as_deref()).unwrap_or("?"),
+                    self.shown
                 ),
                 (_, false) => "the plan is unknown (no manifest or part names it)".to_string(),
                 (Some("interrupted"), _) => {
@@ -776,22 +935,36 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
                 (None, _) => "parts without a manifest (the run died before writing it, or it was removed)".into(),
             };
             (State::Interrupted, why)
-        };
-        // The holder's pid, or the last writer's where it stopped without finishing.
-        st.pid = match (st.state, &lock) {
-            (State::Running | State::Interrupted, Lock::Held(p) | Lock::Free(p)) => *p,
-            _ => None,
-        };
-        if matches!(st.state, State::Interrupted | State::Missing) && layouts.len() == 1 {
-            st.command = Some(command(*shard));
         }
-        shards.push(st);
     }
-    // The dataset as a whole.
-    let scenarios_done = covered(&counted, None);
+}
+
+/// The run's dataset as a whole.
+struct Dataset {
+    /// Distinct scenario ids in the parts counted.
+    scenarios_done: u64,
+    /// Scenarios found in more than one part.
+    duplicate_scenarios: u64,
+    /// Scenario ids of the plan in no part counted (null when the plan is unknown).
+    missing_scenarios: Option<u64>,
+    /// Whether the dataset is complete (null when DIR holds no run results).
+    run_complete: Option<bool>,
+}
+
+/// Adds up the shards; scenarios in more than one part, parts of another
+/// sweep (than `hash`) and temporary parts are said in `notes`.
+fn dataset(
+    shards: &[ShardStatus],
+    counted: &[Range<u64>],
+    plan: Option<Plan>,
+    one_layout: bool,
+    hash: Option<&str>,
+    notes: &mut Vec<String>,
+) -> Dataset {
+    let scenarios_done = covered(counted, None);
     let total_len: u64 = counted.iter().map(|r| r.end - r.start).sum();
     let duplicate_scenarios = total_len - scenarios_done;
-    let missing_scenarios = plan.map(|p| p.scenarios - covered(&counted, Some(&(0..p.scenarios))));
+    let missing_scenarios = plan.map(|p| p.scenarios - covered(counted, Some(&(0..p.scenarios))));
     if duplicate_scenarios > 0 {
         notes.push(format!(
             "{duplicate_scenarios} scenario(s) are in more than one part: a reader of summary/**/*.parquet sees them twice"
@@ -802,7 +975,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         notes.push(format!(
             "{foreign} part(s) come from a different sweep (another sweep hash than {}): they are not counted, and a \
              reader of summary/**/*.parquet would mix them in; move them out",
-            sweep_hash_ref.as_deref().unwrap_or("?")
+            hash.unwrap_or("?")
         ));
     }
     let temps: usize = shards.iter().map(|s| s.temporary_parts.len()).sum();
@@ -814,85 +987,140 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     }
     let bad: usize = shards.iter().map(|s| s.bad_parts.len()).sum();
     let run_complete = (!shards.is_empty()).then(|| {
-        layouts.len() == 1
+        one_layout
             && shards.iter().all(|s| s.state == State::Complete)
             && missing_scenarios == Some(0)
             && duplicate_scenarios == 0
             && foreign == 0
             && bad == 0
     });
-    let limit_status = has_limit.then(|| {
-        let expected = peeked
-            .as_ref()
-            .and_then(|p| Some(p.as_ref()?.0.configurations))
-            .or(found.as_ref().filter(|_| !sweep_file_changed).map(|(_, s)| s.groups()))
-            .or(plan.map(|p| p.groups));
-        let limit_hash = limits
-            .as_ref()
-            .and_then(|l| l.sweep_hash.clone())
-            .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_hash.clone())));
-        if !same(limit_hash.as_deref()) {
-            notes.push(format!(
-                "the limit search is of a different sweep (hash {}) than the run's results ({})",
-                limit_hash.as_deref().unwrap_or("?"),
-                sweep_hash_ref.as_deref().unwrap_or("?")
-            ));
+    Dataset { scenarios_done, duplicate_scenarios, missing_scenarios, run_complete }
+}
+
+/// The limit search of the directory; one of another sweep than the run's
+/// results is said in `notes`.
+fn limit_status(lim: &LimitFiles, origin: &Origin, shown: &str, notes: &mut Vec<String>) -> LimitStatus {
+    let expected = lim
+        .header()
+        .map(|h| h.configurations)
+        .or(origin.found.as_ref().filter(|_| !origin.changed).map(|(_, s)| s.groups()))
+        .or(origin.plan.map(|p| p.groups));
+    let limit_hash =
+        lim.table.as_ref().and_then(|l| l.sweep_hash.clone()).or_else(|| lim.header().map(|h| h.sweep_hash.clone()));
+    if !origin.same(limit_hash.as_deref()) {
+        notes.push(format!(
+            "the limit search is of a different sweep (hash {}) than the run's results ({})",
+            limit_hash.as_deref().unwrap_or("?"),
+            origin.hash.as_deref().unwrap_or("?")
+        ));
+    }
+    let rows = lim.table.as_ref().and_then(|l| l.rows);
+    let kept = lim.peeked.as_ref().map(|p| p.as_ref().map_or(0, |(_, n)| *n));
+    let (state, reason) = judge_limit(lim, rows, expected);
+    let limit_sweep = origin
+        .found
+        .as_ref()
+        .filter(|(_, s)| limit_hash.as_deref().is_none_or(|h| h == sweep_hash(s)))
+        .map(|(p, _)| p.clone())
+        .or_else(|| lim.header().map(|h| h.sweep_file.clone()))
+        .or(origin.file.clone())
+        .unwrap_or("SWEEP.toml".into());
+    LimitStatus {
+        command: (state == State::Interrupted)
+            .then(|| format!("bumpsweep limit {} --out {} --resume", shell_word(&limit_sweep), shell_word(shown))),
+        state,
+        reason,
+        file: lim.table.as_ref().map(|_| lim.table_path.display().to_string()),
+        checkpoint: lim.peeked.as_ref().map(|_| lim.checkpoint_path.display().to_string()),
+        configurations_done: kept.or(rows).unwrap_or(0),
+        configurations_expected: expected,
+        sweep_hash: limit_hash,
+    }
+}
+
+/// The limit search's state and why, from its lock, its checkpoint and the
+/// `rows` of its table against the `expected` configurations.
+fn judge_limit(lim: &LimitFiles, rows: Option<u64>, expected: Option<u64>) -> (State, String) {
+    match (&lim.lock, &lim.peeked, rows) {
+        (Lock::Held(pid), ..) => (
+            State::Running,
+            format!(
+                "a live `bumpsweep limit`{} holds {} now",
+                pid.map_or(String::new(), |p| format!(" (pid {p})")),
+                limit_progress::LOCK
+            ),
+        ),
+        (_, Some(None), _) => {
+            (State::Interrupted, format!("{} is not a checkpoint this version can read", limit_progress::FILE))
         }
-        let rows = limits.as_ref().and_then(|l| l.rows);
-        let kept = peeked.as_ref().map(|p| p.as_ref().map_or(0, |(_, n)| *n));
-        let (state, reason) = match (&limit_lock, &peeked, rows) {
-            (Lock::Held(pid), ..) => (
-                State::Running,
-                format!(
-                    "a live `bumpsweep limit`{} holds {} now",
-                    pid.map_or(String::new(), |p| format!(" (pid {p})")),
-                    limit_progress::LOCK
-                ),
+        (_, Some(Some((_, n))), _) => (
+            State::Interrupted,
+            format!(
+                "stopped (a signal, kill -9 or a crash): {n} of {} configuration(s) kept in {}",
+                count_or_unknown(expected),
+                limit_progress::FILE
             ),
-            (_, Some(None), _) => {
-                (State::Interrupted, format!("{} is not a checkpoint this version can read", limit_progress::FILE))
-            }
-            (_, Some(Some((_, n))), _) => (
-                State::Interrupted,
-                format!(
-                    "stopped (a signal, kill -9 or a crash): {n} of {} configuration(s) kept in {}",
-                    count_or_unknown(expected),
-                    limit_progress::FILE
-                ),
+        ),
+        (_, None, None) => (State::Interrupted, format!("{} cannot be read", limit_progress::RESULT)),
+        (_, None, Some(r)) if expected.is_some_and(|e| e != r) => (
+            State::Interrupted,
+            format!(
+                "{} holds {r} of the plan's {} configuration(s)",
+                limit_progress::RESULT,
+                count_or_unknown(expected)
             ),
-            (_, None, None) => (State::Interrupted, format!("{} cannot be read", limit_progress::RESULT)),
-            (_, None, Some(r)) if expected.is_some_and(|e| e != r) => (
-                State::Interrupted,
-                format!(
-                    "{} holds {r} of the plan's {} configuration(s)",
-                    limit_progress::RESULT,
-                    count_or_unknown(expected)
-                ),
-            ),
-            (_, None, Some(r)) => {
-                (State::Complete, format!("{} holds all {r} configuration(s)", limit_progress::RESULT))
-            }
-        };
-        let limit_sweep = found
-            .as_ref()
-            .filter(|(_, s)| limit_hash.as_deref().is_none_or(|h| h == sweep_hash(s)))
-            .map(|(p, _)| p.clone())
-            .or_else(|| peeked.as_ref().and_then(|p| Some(p.as_ref()?.0.sweep_file.clone())))
-            .or(sweep_file.clone())
-            .unwrap_or("SWEEP.toml".into());
-        LimitStatus {
-            command: (state == State::Interrupted)
-                .then(|| format!("bumpsweep limit {} --out {} --resume", shell_word(&limit_sweep), shell_word(&shown))),
-            state,
-            reason,
-            file: limits.as_ref().map(|_| limits_path.display().to_string()),
-            checkpoint: peeked.as_ref().map(|_| checkpoint_path.display().to_string()),
-            configurations_done: kept.or(rows).unwrap_or(0),
-            configurations_expected: expected,
-            sweep_hash: limit_hash,
-        }
-    });
-    let complete = run_complete.unwrap_or(true) && limit_status.as_ref().is_none_or(|l| l.state == State::Complete);
+        ),
+        (_, None, Some(r)) => (State::Complete, format!("{} holds all {r} configuration(s)", limit_progress::RESULT)),
+    }
+}
+
+/// The failed scenarios by kind as reported: the largest [`MAX_KINDS`] kinds.
+fn failures(by_kind: &super::run::Failures) -> Failures {
+    let (lines, more_kinds, more_scenarios) = by_kind.summary(MAX_KINDS);
+    Failures {
+        total: by_kind.total(),
+        kinds: lines.into_iter().map(|(count, kind)| FailureKind { kind, count }).collect(),
+        more_kinds: more_kinds as u64,
+        more_scenarios,
+    }
+}
+
+/// Reads the run directory `dir` and says, per shard, what is done and
+/// what is left; an error only when `dir` is not a run directory.
+pub fn status(dir: &Path) -> Result<RunStatus> {
+    let shown = dir.display().to_string();
+    let not_run = |why: String| -> crate::error::Error {
+        InputError::new(&shown, "", format!("not a bumpsweep run directory: {why}")).into()
+    };
+    if !dir.is_dir() {
+        return Err(not_run(if dir.exists() { "not a directory".into() } else { "no such directory".into() }));
+    }
+    let mut notes = Vec::new();
+    let top = read_top_level(dir, &mut notes);
+    let has_summary = dir.join("summary").is_dir();
+    let lim = LimitFiles::look(dir);
+    if top.manifest_files == 0 && !has_summary && !lim.present {
+        return Err(not_run(format!(
+            "no manifest*.json, summary/, limits.parquet or {} in it (give the --out directory of `bumpsweep run` or \
+             `bumpsweep limit`)",
+            limit_progress::FILE
+        )));
+    }
+    let layouts = layouts(dir, &shown, &top, has_summary, &mut notes);
+    let shard_keys = shard_keys(&layouts);
+    let files: Vec<ShardFiles> = shard_keys.iter().map(|s| shard_files(dir, *s)).collect();
+    let origin = Origin::read(dir, &shown, &top.manifests, &files, &lim, &mut notes);
+    let one_layout = layouts.len() == 1;
+    let judge = Judge { dir, shown: &shown, manifests: &top.manifests, origin: &origin, one_layout };
+    let mut tally = Tally::default();
+    let mut shards = Vec::new();
+    for (shard, f) in shard_keys.iter().zip(files) {
+        shards.push(judge.shard(*shard, f, &mut tally, &mut notes));
+    }
+    let whole = dataset(&shards, &tally.counted, origin.plan, one_layout, origin.hash.as_deref(), &mut notes);
+    let limit_status = lim.present.then(|| limit_status(&lim, &origin, &shown, &mut notes));
+    let complete =
+        whole.run_complete.unwrap_or(true) && limit_status.as_ref().is_none_or(|l| l.state == State::Complete);
     if shards.is_empty() {
         notes.push(format!("{shown} holds a `bumpsweep limit` search only, no `run` results"));
     }
@@ -901,30 +1129,24 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
         .filter_map(|s| s.command.clone())
         .chain(limit_status.as_ref().and_then(|l| l.command.clone()))
         .collect();
-    let (lines, more_kinds, more_scenarios) = by_kind.summary(MAX_KINDS);
-    let failures = Failures {
-        total: by_kind.total(),
-        kinds: lines.into_iter().map(|(count, kind)| FailureKind { kind, count }).collect(),
-        more_kinds: more_kinds as u64,
-        more_scenarios,
-    };
+    let failures = failures(&tally.by_kind);
     Ok(RunStatus {
         complete,
-        run_complete,
+        run_complete: whole.run_complete,
         dir: shown,
-        sweep_file,
-        sweep_file_found: found.map(|(p, _)| p),
-        sweep_hash: sweep_hash_ref,
-        sweep_file_changed,
+        sweep_file: origin.file,
+        sweep_file_found: origin.found.map(|(p, _)| p),
+        sweep_hash: origin.hash,
+        sweep_file_changed: origin.changed,
         shard_count: match layouts.iter().collect::<Vec<_>>().as_slice() {
             [one] => **one,
             _ => None,
         },
-        scenarios_expected: plan.map(|p| p.scenarios),
-        configurations: plan.map(|p| p.groups),
-        scenarios_done,
-        duplicate_scenarios,
-        missing_scenarios,
+        scenarios_expected: origin.plan.map(|p| p.scenarios),
+        configurations: origin.plan.map(|p| p.groups),
+        scenarios_done: whole.scenarios_done,
+        duplicate_scenarios: whole.duplicate_scenarios,
+        missing_scenarios: whole.missing_scenarios,
         shards,
         failures,
         commands,
@@ -1017,7 +1239,47 @@ impl RunStatus {
                 count_or_unknown(self.configurations)
             )),
         );
-        // Many complete shards (a big array) on one line; every other shard on its own.
+        self.write_shards(&mut s);
+        if let Some(l) = &self.limits {
+            let _ = writeln!(
+                s,
+                "limits      {:<11} {:>8} / {} configurations: {}",
+                l.state.name(),
+                l.configurations_done,
+                count_or_unknown(l.configurations_expected),
+                l.reason
+            );
+        }
+        self.write_failures(&mut s);
+        for n in &self.notes {
+            let _ = writeln!(s, "note        {n}");
+        }
+        if let Some(done) = self.run_complete {
+            let _ = writeln!(
+                s,
+                "dataset     {}: {} of {} scenarios{}",
+                if done { "complete" } else { "incomplete" },
+                self.scenarios_done,
+                count_or_unknown(self.scenarios_expected),
+                if done { ", each exactly once".to_string() } else { String::new() }
+            );
+        }
+        let running = self.shards.iter().filter(|x| x.state == State::Running).count();
+        if running > 0 {
+            let _ = writeln!(s, "running     {running} shard(s) still being written: wait for them");
+        }
+        if self.limits.as_ref().is_some_and(|l| l.state == State::Running) {
+            let _ = writeln!(s, "running     the limit search: wait for it");
+        }
+        for (i, c) in self.commands.iter().enumerate() {
+            let _ = writeln!(s, "{:<11} {c}", if i == 0 { "finish with" } else { "" });
+        }
+        s
+    }
+
+    /// The shard lines: many complete shards (a big array) on one line, every other shard on its own.
+    fn write_shards(&self, s: &mut String) {
+        use std::fmt::Write;
         let many = self.shards.len() > 12;
         let done_ks: Vec<u64> = self
             .shards
@@ -1050,16 +1312,11 @@ impl RunStatus {
                 let _ = writeln!(s, "              temporary:   {t}");
             }
         }
-        if let Some(l) = &self.limits {
-            let _ = writeln!(
-                s,
-                "limits      {:<11} {:>8} / {} configurations: {}",
-                l.state.name(),
-                l.configurations_done,
-                count_or_unknown(l.configurations_expected),
-                l.reason
-            );
-        }
+    }
+
+    /// The failed scenarios by kind, the largest [`SHOWN_KINDS`] kinds listed.
+    fn write_failures(&self, s: &mut String) {
+        use std::fmt::Write;
         let f = &self.failures;
         if f.total > 0 {
             let kinds = f.kinds.len() as u64 + f.more_kinds;
@@ -1081,30 +1338,6 @@ impl RunStatus {
                 );
             }
         }
-        for n in &self.notes {
-            let _ = writeln!(s, "note        {n}");
-        }
-        if let Some(done) = self.run_complete {
-            let _ = writeln!(
-                s,
-                "dataset     {}: {} of {} scenarios{}",
-                if done { "complete" } else { "incomplete" },
-                self.scenarios_done,
-                count_or_unknown(self.scenarios_expected),
-                if done { ", each exactly once".to_string() } else { String::new() }
-            );
-        }
-        let running = self.shards.iter().filter(|x| x.state == State::Running).count();
-        if running > 0 {
-            let _ = writeln!(s, "running     {running} shard(s) still being written: wait for them");
-        }
-        if self.limits.as_ref().is_some_and(|l| l.state == State::Running) {
-            let _ = writeln!(s, "running     the limit search: wait for it");
-        }
-        for (i, c) in self.commands.iter().enumerate() {
-            let _ = writeln!(s, "{:<11} {c}", if i == 0 { "finish with" } else { "" });
-        }
-        s
     }
 }
 
