@@ -1,7 +1,7 @@
 //! The `bumpsweep` command line: parses and validates, then hands over to the library.
 
 use bumpsweep::sweep::run::{self as runner, RunOptions};
-use bumpsweep::sweep::{limit, limit_progress, Sweep};
+use bumpsweep::sweep::{limit, limit_progress, status, Sweep};
 use bumpsweep::{io, run_scenario, Error, InputError, Scenario, Summary};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -154,24 +154,22 @@ enum Failure {
 use Failure::{Failed, Interrupted, Other};
 
 /// SIGTERM (a scheduler's time limit, `scancel`) and SIGINT (Ctrl-C) ask the
-/// runner to stop; a second one kills at once. SIGXFSZ is ignored so that a
-/// file-size limit is a write error naming the file, not a silent death.
+/// runner to stop; a second one of either kills at once. SIGXFSZ is caught
+/// (and nothing done) so that a file-size limit is a write error naming the
+/// file, not a silent death.
 fn install_stop_handlers() {
     #[cfg(unix)]
     {
-        extern "C" fn on_signal(sig: libc::c_int) {
-            runner::request_stop();
-            // SAFETY: signal() is async-signal-safe; restores the default for a second signal.
-            unsafe {
-                libc::signal(sig, libc::SIG_DFL);
-            }
+        use signal_hook::consts::{SIGINT, SIGTERM, SIGXFSZ};
+        use signal_hook::flag;
+        let stop = runner::stop_flag();
+        for sig in [SIGTERM, SIGINT] {
+            // Registered first, so it sees the flag as it was before this
+            // signal: the default action (death) once a stop was asked.
+            let _ = flag::register_conditional_default(sig, stop);
+            let _ = flag::register(sig, stop);
         }
-        // SAFETY: installing handlers that only store an atomic and reset themselves.
-        unsafe {
-            libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
-            libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
-            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
-        }
+        let _ = flag::register(SIGXFSZ, std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)));
     }
 }
 
@@ -188,12 +186,13 @@ impl From<InputError> for Failure {
 }
 
 fn main() -> ExitCode {
-    // Die quietly when the reader of our output goes away (`... | head`), as Unix tools do.
+    // Die quietly when the reader of our output goes away (`... | head`), as
+    // Unix tools do: SIGPIPE's default action, which Rust's start-up replaced.
     #[cfg(unix)]
-    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    let _ = signal_hook::flag::register_conditional_default(
+        signal_hook::consts::SIGPIPE,
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true)),
+    );
     let cli = Cli::parse();
     let res = match cli.command {
         Command::Simulate { scenario, json, history, strict } => simulate(&scenario, json, history.as_deref(), strict),
@@ -804,14 +803,9 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
     Ok(())
 }
 
-/// A path as a shell word (quoted when it holds anything but plain characters).
-fn shell_word(p: &std::path::Path) -> String {
-    let s = p.display().to_string();
-    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "_./-+=:,@%".contains(c)) {
-        s
-    } else {
-        format!("'{}'", s.replace('\'', r"'\''"))
-    }
+/// A path as a shell word ([`status::shell_word`]).
+fn shell_path(p: &std::path::Path) -> String {
+    status::shell_word(&p.display().to_string())
 }
 
 fn limits(
@@ -886,7 +880,7 @@ fn limits(
             checkpoint.remove()?;
             eprintln!("interrupted before any configuration was finished: nothing written; run the same command again");
         } else {
-            let mut cmd = format!("bumpsweep limit {} --out {} --resume", shell_word(path), shell_word(out));
+            let mut cmd = format!("bumpsweep limit {} --out {} --resume", shell_path(path), shell_path(out));
             if let Some(t) = threads {
                 cmd.push_str(&format!(" --threads {t}"));
             }

@@ -180,5 +180,5 @@ pub fn write_long(
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
     // Row groups of about 8 scenarios: statistics on scenario_id let a reader skip the rest.
     let per = hists.first().map_or(1, |(_, (_, h))| h.t.len()).max(1);
-    super::summary::write_atomic(path, &batch, super::summary::properties(&schema, 8 * per, kv.to_vec()))
+    super::parquet::write_atomic(path, &batch, super::parquet::properties(&schema, 8 * per, kv.to_vec()))
 }

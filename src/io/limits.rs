@@ -167,7 +167,7 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
     let kv: Vec<KeyValue> = table.provenance.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
-    super::summary::write_atomic(path, &batch, super::summary::properties(&schema, 65_536, kv))
+    super::parquet::write_atomic(path, &batch, super::parquet::properties(&schema, 65_536, kv))
 }
 
 fn cm(x: Option<f64>) -> String {

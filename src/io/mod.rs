@@ -4,6 +4,8 @@ pub mod atomic;
 pub mod footer;
 pub mod history;
 pub mod limits;
+pub mod parquet;
 pub mod plot;
 pub mod report;
+pub mod sink;
 pub mod summary;

@@ -1,20 +1,13 @@
-//! The summary sink: Parquet part files of summary rows (SPEC column names,
-//! swept parameters by their dotted names), zstd-compressed, f64 columns in
-//! BYTE_STREAM_SPLIT, provenance in the key-value metadata. Each part is
-//! written under a hidden temporary name, synced and renamed, so a reader
-//! never sees a torn file.
+//! The summary and girders tables of a run's parts: their schemas, and
+//! their Arrow columns filled a scenario at a time (SPEC column names,
+//! swept parameters by their dotted names). [`super::sink`] writes them
+//! through [`super::parquet`].
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::summary::Summary;
 use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder, UInt64Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::arrow_writer::compute_leaves;
-use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, Encoding, ZstdLevel};
-use parquet::file::metadata::KeyValue;
-use parquet::file::properties::WriterProperties;
-use parquet::schema::types::ColumnPath;
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::sync::Arc;
@@ -282,63 +275,6 @@ impl SummaryColumns {
     }
 }
 
-/// Writer properties: zstd, dictionary off and BYTE_STREAM_SPLIT for the f64 columns.
-pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> WriterProperties {
-    let mut b = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).expect("valid zstd level")))
-        .set_max_row_group_row_count(Some(row_group))
-        .set_key_value_metadata(Some(kv));
-    for f in schema.fields() {
-        if f.data_type() == &DataType::Float64 {
-            let p = ColumnPath::from(f.name().as_str());
-            b = b.set_column_dictionary_enabled(p.clone(), false).set_column_encoding(p, Encoding::BYTE_STREAM_SPLIT);
-        }
-    }
-    b.build()
-}
-
-/// Writes `batch` to `path` atomically: hidden temporary name, finish, fsync, rename.
-///
-/// The file is the one [`ArrowWriter`] writes for the batch (row groups of
-/// `props`' row count, the Arrow schema in the metadata, byte for byte), but
-/// its column chunks are encoded one at a time and each goes to the file as
-/// soon as it is complete: the writer holds one column's pages and one zstd
-/// context (~1 MB at level 3) instead of every column's (55 contexts, 52 MB,
-/// for a summary part).
-pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -> Result<()> {
-    super::atomic::replace_with(path, |tmp| {
-        let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };
-        let f = std::fs::File::create(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
-        let group_rows = props.max_row_group_row_count().unwrap_or(usize::MAX).max(1);
-        let schema = batch.schema();
-        let (mut w, columns) = ArrowWriter::try_new(f, schema.clone(), Some(props))
-            .and_then(|w| w.into_serialized_writer())
-            .map_err(|e| out_err(&e))?;
-        let mut start = 0;
-        while start < batch.num_rows() {
-            let rows = batch.slice(start, group_rows.min(batch.num_rows() - start));
-            let mut writers =
-                columns.create_column_writers(w.flushed_row_groups().len()).map_err(|e| out_err(&e))?.into_iter();
-            let mut group = w.next_row_group().map_err(|e| out_err(&e))?;
-            for (field, array) in schema.fields().iter().zip(rows.columns()) {
-                for leaf in compute_leaves(field, array).map_err(|e| out_err(&e))? {
-                    let mut c = writers.next().ok_or_else(|| out_err(&"fewer column writers than leaves"))?;
-                    c.write(&leaf)
-                        .and_then(|()| c.close())
-                        .and_then(|chunk| chunk.append_to_row_group(&mut group))
-                        .map_err(|e| out_err(&e))?;
-                }
-            }
-            group.close().map_err(|e| out_err(&e))?;
-            start += rows.num_rows();
-        }
-        w.into_inner().map_err(|e| out_err(&e))?;
-        // Float statistics every reader uses (see io::footer).
-        super::footer::type_defined_float_order(tmp).map_err(|e| Error::Io { path: tmp.to_path_buf(), source: e })?;
-        Ok(())
-    })
-}
-
 /// Every summary row of a `run` directory (`DIR/summary/**/part-*.parquet`)
 /// by scenario id, each value as text — floats as their bit patterns — so
 /// that two runs compare bit for bit. A scenario found twice is an error.
@@ -389,25 +325,9 @@ pub fn rows_bitwise(dir: &Path) -> std::result::Result<BTreeMap<u64, Vec<String>
 
 /// Arrow schema of a `DIR/girders/` part: one row per (scenario, member).
 pub fn girders_schema() -> Schema {
-    let f64c = |n: &str| Field::new(n, DataType::Float64, true);
-    Schema::new(vec![
-        Field::new("scenario_id", DataType::UInt64, false),
-        Field::new("girder", DataType::UInt32, false),
-        f64c("peak_moment_Nm"),
-        f64c("t_peak_moment_s"),
-        f64c("min_moment_Nm"),
-        f64c("static_moment_Nm"),
-        f64c("daf"),
-        f64c("peak_deflection_m"),
-        f64c("peak_strain"),
-        f64c("peak_accel_m_s2"),
-        f64c("eta_static"),
-        f64c("moment_utilisation"),
-        f64c("decay_moment_amplitude_Nm"),
-        f64c("decay_strain_amplitude"),
-        f64c("dead_load_moment_Nm"),
-        f64c("total_moment_utilisation"),
-    ])
+    let mut f = vec![Field::new("scenario_id", DataType::UInt64, false), Field::new("girder", DataType::UInt32, false)];
+    f.extend(GIRDER_VALUES.iter().map(|(name, _)| Field::new(*name, DataType::Float64, true)));
+    Schema::new(f)
 }
 
 /// The member rows of `rows` (scenarios that failed have none) as one Arrow batch.
@@ -419,22 +339,24 @@ pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowErr
     b.finish()
 }
 
-/// Each member's result columns of `DIR/girders/` after `scenario_id` and `girder`, in [`girders_schema`] order.
-const GIRDER_VALUES: [fn(&crate::summary::GirderRow) -> Option<f64>; 14] = [
-    |g| Some(g.peak_moment_nm),
-    |g| Some(g.t_peak_moment_s),
-    |g| Some(g.min_moment_nm),
-    |g| Some(g.static_moment_nm),
-    |g| Some(g.daf),
-    |g| Some(g.peak_deflection_m),
-    |g| g.peak_strain,
-    |g| Some(g.peak_accel_m_s2),
-    |g| Some(g.eta_static),
-    |g| g.moment_utilisation,
-    |g| Some(g.decay_moment_amplitude_nm),
-    |g| g.decay_strain_amplitude,
-    |g| Some(g.dead_load_moment_nm),
-    |g| g.total_moment_utilisation,
+/// Each member's result columns of `DIR/girders/` after `scenario_id` and
+/// `girder`, in order: name and value (Float64, null when absent or not finite).
+#[allow(clippy::type_complexity)]
+const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 14] = [
+    ("peak_moment_Nm", |g| Some(g.peak_moment_nm)),
+    ("t_peak_moment_s", |g| Some(g.t_peak_moment_s)),
+    ("min_moment_Nm", |g| Some(g.min_moment_nm)),
+    ("static_moment_Nm", |g| Some(g.static_moment_nm)),
+    ("daf", |g| Some(g.daf)),
+    ("peak_deflection_m", |g| Some(g.peak_deflection_m)),
+    ("peak_strain", |g| g.peak_strain),
+    ("peak_accel_m_s2", |g| Some(g.peak_accel_m_s2)),
+    ("eta_static", |g| Some(g.eta_static)),
+    ("moment_utilisation", |g| g.moment_utilisation),
+    ("decay_moment_amplitude_Nm", |g| Some(g.decay_moment_amplitude_nm)),
+    ("decay_strain_amplitude", |g| g.decay_strain_amplitude),
+    ("dead_load_moment_Nm", |g| Some(g.dead_load_moment_nm)),
+    ("total_moment_utilisation", |g| g.total_moment_utilisation),
 ];
 
 /// The columns of one `DIR/girders/` part, filled a scenario at a time
@@ -460,7 +382,7 @@ impl GirderColumns {
         for g in r.summary.iter().flat_map(|s| &s.girders) {
             self.ids.append_value(r.id);
             self.girder.append_value(g.girder);
-            for (b, f) in self.values.iter_mut().zip(GIRDER_VALUES) {
+            for (b, (_, f)) in self.values.iter_mut().zip(GIRDER_VALUES) {
                 b.append_option(f(g).filter(|x| x.is_finite()));
             }
         }

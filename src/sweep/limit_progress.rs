@@ -185,10 +185,10 @@ fn holds(path: &Path, header: &Header) -> bool {
     get("sweep_hash") == Some(header.sweep_hash.as_str()) && get("limit_hash") == Some(header.limit_hash.as_str())
 }
 
-/// An exclusive OS lock (flock) on `DIR/.lock.limit`, held while the file
+/// An exclusive OS lock on `DIR/.lock.limit`, held while the file
 /// lives; a crashed holder's lock dies with it.
 fn lock(out: &Path, file: &str) -> Result<std::fs::File> {
-    super::run::lock_writer(&out.join(LOCK), |pid| {
+    super::lock::lock_writer(&out.join(LOCK), |pid| {
         InputError::new(
             file,
             "--out",

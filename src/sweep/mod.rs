@@ -7,9 +7,14 @@
 //! ([`crate::solver::exact::SystemCache`]). Nothing is materialised: a plan
 //! of a million scenarios is a few axis vectors.
 
+pub mod failures;
+mod layout;
 pub mod limit;
 pub mod limit_progress;
+mod lock;
+pub mod progress;
 pub mod run;
+pub mod shard;
 pub mod status;
 
 use crate::error::InputError;

@@ -16,7 +16,7 @@
 //! - **missing**: one of the N shards with neither a manifest nor parts.
 //!
 //! Failed scenarios (`status` ≠ "ok") are counted by *kind*
-//! ([`super::run::Failures`], as `run` groups them: the message with its
+//! ([`super::failures::Failures`], as `run` groups them: the message with its
 //! numbers masked, each shown as its range over the kind); the status
 //! column is read only from the row groups whose statistics do not already
 //! say "all ok". The dataset is complete when every shard of one layout is
@@ -25,7 +25,9 @@
 //! limit search of the directory, if any, is judged the same way: its
 //! `limits.parquet`, its checkpoint (`.limits-progress`) and its lock.
 
-use super::run::{lock_path, manifest_path, parse_part_name, plan_shard_range, shard_dir, sweep_hash};
+use super::layout::{lock_path, manifest_path, parse_part_name, shard_dir, sweep_hash};
+use super::lock::{try_lock, Lock};
+use super::shard::plan_shard_range;
 use super::{limit_progress, Sweep};
 use crate::error::{InputError, Result};
 use serde::Serialize;
@@ -100,7 +102,7 @@ pub struct ShardStatus {
 #[derive(Debug, Clone, Serialize)]
 pub struct FailureKind {
     /// The message, every number that varies within the kind shown as its
-    /// range `[least … largest]` (as `run` lists them, [`super::run::Failures`]).
+    /// range `[least … largest]` (as `run` lists them, [`super::failures::Failures`]).
     pub kind: String,
     /// Scenarios of this kind.
     pub count: u64,
@@ -330,50 +332,9 @@ fn failed_statuses(part: &Part) -> std::result::Result<Vec<(u64, String)>, Strin
     Ok(out)
 }
 
-/// Whether a shard's lock is held by a live process now.
-#[derive(Debug, Clone, PartialEq, Eq)]
-enum Lock {
-    /// No lock file: no run of this shard ever started here.
-    NoFile,
-    /// Nobody holds it; the pid the last holder wrote, if any.
-    Free(Option<u32>),
-    /// A live process holds it.
-    Held(Option<u32>),
-    /// The file system refuses the lock itself (e.g. Lustre mounted `noflock`).
-    Untried(String),
-}
-
-/// Tries the lock without blocking, as a shared lock (so that two `status`
-/// never see each other), and lets it go at once.
-fn try_lock(path: &Path) -> Lock {
-    let Ok(mut f) = std::fs::File::open(path) else { return Lock::NoFile };
-    let pid = {
-        use std::io::Read;
-        let mut s = String::new();
-        let _ = f.read_to_string(&mut s);
-        s.trim().parse::<u32>().ok()
-    };
-    #[cfg(unix)]
-    {
-        use std::os::unix::io::AsRawFd;
-        // SAFETY: flock on a descriptor this function owns; no memory is shared.
-        let rc = unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_SH | libc::LOCK_NB) };
-        if rc != 0 {
-            let e = std::io::Error::last_os_error();
-            return if e.kind() == std::io::ErrorKind::WouldBlock {
-                Lock::Held(pid)
-            } else {
-                Lock::Untried(e.to_string())
-            };
-        }
-        // SAFETY: as above; closing the file would release it too.
-        unsafe { libc::flock(f.as_raw_fd(), libc::LOCK_UN) };
-    }
-    Lock::Free(pid)
-}
-
-/// Quotes a path for a POSIX shell when it needs it.
-fn shell_word(s: &str) -> String {
+/// Quotes a word (a path) for a POSIX shell when it holds anything but
+/// plain characters, as the commands `status` and `limit` print.
+pub fn shell_word(s: &str) -> String {
     let plain = !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c));
     if plain {
         s.to_string()
@@ -656,7 +617,7 @@ pub fn status(dir: &Path) -> Result<RunStatus> {
     // Per shard.
     let mut shards = Vec::new();
     let mut counted: Vec<Range<u64>> = Vec::new();
-    let mut by_kind = super::run::Failures::default();
+    let mut by_kind = super::failures::Failures::default();
     for (shard, f) in shard_keys.iter().zip(files) {
         let sd = shard_dir(*shard);
         let m = manifests.iter().find(|m| dir.join(&m.name) == manifest_path(dir, *shard));
