@@ -251,7 +251,11 @@ fn simulate(
     let (model, resp) = run_scenario(&sc, &name, history.is_some())?;
     let summary = Summary::new(&sc, &model, &resp);
     if let (Some(p), Some(h)) = (history, resp.history.as_ref()) {
-        io::history::write(p, &model, h)?;
+        let provenance = [
+            ("bumpsweep_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            ("scenario_file".to_string(), name.clone()),
+        ];
+        io::history::write(p, &model, h, &provenance)?;
     }
     if json {
         println!("{}", serde_json::to_string(&summary).expect("summary serialises"));

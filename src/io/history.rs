@@ -1,4 +1,5 @@
-//! Time-history writer: CSV, or Parquet (zstd) when the name does not end in `.csv`.
+//! Time-history writer: CSV, or Parquet (written as every sink's, see
+//! [`super::parquet`]) when the name does not end in `.csv`.
 //!
 //! Written to a hidden temporary name beside the target and renamed when
 //! complete, so a reader never sees a torn file.
@@ -8,9 +9,8 @@ use crate::model::Model;
 use crate::solver::History;
 use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt8Array};
 use arrow_schema::{DataType, Field, Schema};
-use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, ZstdLevel};
-use parquet::file::properties::WriterProperties;
+use parquet::file::metadata::KeyValue;
+use parquet::file::properties::DEFAULT_MAX_ROW_GROUP_ROW_COUNT;
 use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
@@ -77,15 +77,14 @@ fn io_err(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
     move |source| Error::Io { path: path.to_path_buf(), source }
 }
 
-/// Writes `h` to `path` (CSV when it ends in `.csv`, else Parquet).
-pub fn write(path: &Path, model: &Model, h: &History) -> Result<()> {
-    super::atomic::replace_with(path, |tmp| {
-        if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
-            write_csv(tmp, model, h)
-        } else {
-            write_parquet(tmp, model, h)
-        }
-    })
+/// Writes `h` to `path` (CSV when it ends in `.csv`, else Parquet, with
+/// the key-value `provenance` in its metadata).
+pub fn write(path: &Path, model: &Model, h: &History, provenance: &[(String, String)]) -> Result<()> {
+    if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("csv")) {
+        super::atomic::replace_with(path, |tmp| write_csv(tmp, model, h))
+    } else {
+        write_parquet(path, model, h, provenance)
+    }
 }
 
 fn write_csv(tmp: &Path, model: &Model, h: &History) -> Result<()> {
@@ -106,7 +105,8 @@ fn write_csv(tmp: &Path, model: &Model, h: &History) -> Result<()> {
     f.sync_all().map_err(io_err(tmp))
 }
 
-fn write_parquet(tmp: &Path, model: &Model, h: &History) -> Result<()> {
+/// The Parquet history: `t_s`, `stage`, then every column of [`columns`], in one row group.
+fn write_parquet(path: &Path, model: &Model, h: &History, provenance: &[(String, String)]) -> Result<()> {
     let cols = columns(model, h);
     let mut fields = vec![Field::new("t_s", DataType::Float64, false), Field::new("stage", DataType::UInt8, false)];
     let mut arrays: Vec<ArrayRef> =
@@ -116,24 +116,17 @@ fn write_parquet(tmp: &Path, model: &Model, h: &History) -> Result<()> {
         arrays.push(Arc::new(Float64Array::from(v)));
     }
     let schema = Arc::new(Schema::new(fields));
-    let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };
-    let batch = RecordBatch::try_new(schema.clone(), arrays).map_err(|e| out_err(&e))?;
-    let props = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).map_err(|e| out_err(&e))?))
-        .build();
-    let f = std::fs::File::create(tmp).map_err(io_err(tmp))?;
-    let mut w = ArrowWriter::try_new(f, schema, Some(props)).map_err(|e| out_err(&e))?;
-    w.write(&batch).map_err(|e| out_err(&e))?;
-    w.into_inner().map_err(|e| out_err(&e))?;
-    super::footer::type_defined_float_order(tmp).map_err(io_err(tmp))?;
-    Ok(())
+    let batch = RecordBatch::try_new(schema.clone(), arrays)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
+    let kv = provenance.iter().map(|(k, v)| KeyValue::new(k.clone(), v.clone())).collect();
+    super::parquet::write_atomic(path, &batch, super::parquet::properties(&schema, DEFAULT_MAX_ROW_GROUP_ROW_COUNT, kv))
 }
 
 /// Writes the long-format histories of one sweep part: scenario_id, t_s, stage, section outputs, tire forces.
 pub fn write_long(
     path: &Path,
     hists: &[(u64, (Model, History))],
-    kv: &[parquet::file::metadata::KeyValue],
+    kv: &[KeyValue],
 ) -> Result<()> {
     use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt64Array, UInt8Array};
     use arrow_schema::{DataType, Field, Schema};
