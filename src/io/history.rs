@@ -123,11 +123,7 @@ fn write_parquet(path: &Path, model: &Model, h: &History, provenance: &[(String,
 }
 
 /// Writes the long-format histories of one sweep part: scenario_id, t_s, stage, section outputs, tire forces.
-pub fn write_long(
-    path: &Path,
-    hists: &[(u64, (Model, History))],
-    kv: &[KeyValue],
-) -> Result<()> {
+pub fn write_long(path: &Path, hists: &[(u64, (Model, History))], kv: &[KeyValue]) -> Result<()> {
     use arrow_array::{ArrayRef, Float64Array, RecordBatch, UInt64Array, UInt8Array};
     use arrow_schema::{DataType, Field, Schema};
     let k_ax = hists.first().map_or(0, |(_, (m, _))| m.n_tires);
