@@ -3,7 +3,7 @@
 //!
 //! Fresh parts are cut at multiples of about 32k scenarios in whole groups
 //! (64 with histories); the run directory, its parts and its resume are
-//! described in [`super::layout`], shards in [`super::shard`]. One process
+//! described in `sweep::layout`, shards in [`super::shard`]. One process
 //! writes a shard at a time (an OS lock on `DIR/.lock.shard=K-of-N`).
 //! On SIGTERM/SIGINT ([`request_stop`]) the runner takes no new work,
 //! writes what it solved as complete parts, marks the manifest
