@@ -141,13 +141,12 @@ pub fn cexp(z: c64) -> c64 {
 
 /// `out_j = e^{λ_j τ}` for all j (`out` at least as long as `lam`): one
 /// loop without branches when every argument is in range, so that the
-/// terms' independent chains overlap (3 % fewer instructions of a sweep than
-/// a loop of [`cexp`], with the same results to the bit).
+/// terms' independent chains overlap (with the same results to the bit as
+/// a loop of [`cexp`]).
 pub fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
     #[cfg(target_arch = "x86_64")]
-    if crate::simd::use_avx2() {
-        // SAFETY: AVX2 is present (checked once by `use_avx2`).
-        return unsafe { avx2::cexp_all(lam, tau, out) };
+    if let Some(s) = crate::simd::avx2() {
+        return s.vectorize(avx2::CexpAll { s, lam, tau, out });
     }
     cexp_all_portable(lam, tau, out)
 }
@@ -174,89 +173,168 @@ fn cexp_all_portable(lam: &[c64], tau: f64, out: &mut [c64]) {
 /// bits), so every term is the scalar one to the bit. A group of four with
 /// an argument out of range takes [`cexp`] (which is `exp_core` and
 /// `sin_cos_core` for the terms in range), so the result does not depend on
-/// which terms share a group.
+/// which terms share a group. The intrinsics are those of pulp's safe
+/// `x86::V3` token, as in `crate::simd`.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use super::*;
-    use std::arch::x86_64::*;
+    use pulp::core_arch::x86::Avx;
+    use pulp::x86::V3;
+    use pulp::{as_arrays, as_arrays_mut, cast};
+    use std::arch::x86_64::{__m256d, _CMP_GE_OQ, _CMP_LE_OQ};
 
-    /// # Safety
-    /// The CPU must support AVX2.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn cexp_all(lam: &[c64], tau: f64, out: &mut [c64]) {
+    /// [`cexp_all`]'s call as a value that `V3::vectorize` runs, its
+    /// `call` inlined there with the features on (a closure's body may be
+    /// compiled apart, without them: see `crate::simd`).
+    pub struct CexpAll<'a> {
+        pub s: V3,
+        pub lam: &'a [c64],
+        pub tau: f64,
+        pub out: &'a mut [c64],
+    }
+
+    impl pulp::NullaryFnOnce for CexpAll<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn call(self) {
+            cexp_all(self.s, self.lam, self.tau, self.out)
+        }
+    }
+
+    /// Compiled inside `V3::vectorize` (hence `inline(always)`).
+    #[inline(always)]
+    pub fn cexp_all(s: V3, lam: &[c64], tau: f64, out: &mut [c64]) {
+        let (v, v2) = (s.avx, s.avx2);
         let n = lam.len().min(out.len());
-        let q = n / 4 * 4;
-        let f = |i: usize| _mm256_set1_pd(INV_FACT[i]);
-        let (add, sub, mul) = (|a, b| _mm256_add_pd(a, b), |a, b| _mm256_sub_pd(a, b), |a, b| _mm256_mul_pd(a, b));
-        let tv = _mm256_set1_pd(tau);
-        let shifter = _mm256_set1_pd(SHIFTER);
-        let shifter_bits = _mm256_set1_epi64x(SHIFTER.to_bits() as i64);
-        let one_i = _mm256_set1_epi64x(1);
-        let two_i = _mm256_set1_epi64x(2);
-        let mut j = 0;
-        while j < q {
-            let p = lam.as_ptr().add(j) as *const f64;
-            let (a, b) = (_mm256_loadu_pd(p), _mm256_loadu_pd(p.add(4)));
+        let (lam, out) = (&lam[..n], &mut out[..n]);
+        // Functions rather than closures: a closure is compiled without the
+        // token's features, and its intrinsics would be calls.
+        #[inline(always)]
+        fn f(v: Avx, i: usize) -> __m256d {
+            v._mm256_set1_pd(INV_FACT[i])
+        }
+        #[inline(always)]
+        fn add(v: Avx, a: __m256d, b: __m256d) -> __m256d {
+            v._mm256_add_pd(a, b)
+        }
+        #[inline(always)]
+        fn sub(v: Avx, a: __m256d, b: __m256d) -> __m256d {
+            v._mm256_sub_pd(a, b)
+        }
+        #[inline(always)]
+        fn mul(v: Avx, a: __m256d, b: __m256d) -> __m256d {
+            v._mm256_mul_pd(a, b)
+        }
+        let tv = v._mm256_set1_pd(tau);
+        let shifter = v._mm256_set1_pd(SHIFTER);
+        let shifter_bits = v._mm256_set1_epi64x(SHIFTER.to_bits() as i64);
+        let one_i = v._mm256_set1_epi64x(1);
+        let two_i = v._mm256_set1_epi64x(2);
+        let ((l4, lr), (o4, or)) = (as_arrays::<4, _>(lam), as_arrays_mut::<4, _>(out));
+        for (lq, oq) in l4.iter().zip(o4.iter_mut()) {
+            let [a, b]: [__m256d; 2] = cast(*lq);
             // Terms in lane order 0, 2, 1, 3.
-            let x = mul(_mm256_unpacklo_pd(a, b), tv);
-            let y = mul(_mm256_unpackhi_pd(a, b), tv);
-            let in_x = _mm256_and_pd(
-                _mm256_cmp_pd::<_CMP_GE_OQ>(x, _mm256_set1_pd(-708.0)),
-                _mm256_cmp_pd::<_CMP_LE_OQ>(x, _mm256_set1_pd(709.0)),
+            let x = mul(v, v._mm256_unpacklo_pd(a, b), tv);
+            let y = mul(v, v._mm256_unpackhi_pd(a, b), tv);
+            let in_x = v._mm256_and_pd(
+                v._mm256_cmp_pd::<_CMP_GE_OQ>(x, v._mm256_set1_pd(-708.0)),
+                v._mm256_cmp_pd::<_CMP_LE_OQ>(x, v._mm256_set1_pd(709.0)),
             );
-            let ay = _mm256_andnot_pd(_mm256_set1_pd(-0.0), y);
-            let in_y = _mm256_cmp_pd::<_CMP_LE_OQ>(ay, _mm256_set1_pd(1e6));
-            if _mm256_movemask_pd(_mm256_and_pd(in_x, in_y)) != 0b1111 {
-                for k in j..j + 4 {
-                    out[k] = cexp(lam[k] * tau);
+            let ay = v._mm256_andnot_pd(v._mm256_set1_pd(-0.0), y);
+            let in_y = v._mm256_cmp_pd::<_CMP_LE_OQ>(ay, v._mm256_set1_pd(1e6));
+            if v._mm256_movemask_pd(v._mm256_and_pd(in_x, in_y)) != 0b1111 {
+                for (o, l) in oq.iter_mut().zip(lq) {
+                    *o = cexp(l * tau);
                 }
-                j += 4;
                 continue;
             }
             // exp_core.
-            let t = add(mul(x, _mm256_set1_pd(std::f64::consts::LOG2_E)), shifter);
-            let kf = sub(t, shifter);
-            let k = _mm256_sub_epi64(_mm256_castpd_si256(t), shifter_bits);
-            let r = sub(sub(x, mul(kf, _mm256_set1_pd(LN2_HI))), mul(kf, _mm256_set1_pd(LN2_LO)));
-            let pe = add(f(9), mul(r, add(f(10), mul(r, add(f(11), mul(r, add(f(12), mul(r, f(13)))))))));
-            let pe = add(f(5), mul(r, add(f(6), mul(r, add(f(7), mul(r, add(f(8), mul(r, pe))))))));
-            let pe = add(f(0), mul(r, add(f(1), mul(r, add(f(2), mul(r, add(f(3), mul(r, add(f(4), mul(r, pe))))))))));
-            let scale = _mm256_castsi256_pd(_mm256_slli_epi64::<52>(_mm256_add_epi64(k, _mm256_set1_epi64x(1023))));
-            let m = mul(pe, scale);
-            // sin_cos_core.
-            let t = add(mul(y, _mm256_set1_pd(std::f64::consts::FRAC_2_PI)), shifter);
-            let kf = sub(t, shifter);
-            let k = _mm256_sub_epi64(_mm256_castpd_si256(t), shifter_bits);
-            let r = sub(
-                sub(sub(y, mul(kf, _mm256_set1_pd(PIO2_1))), mul(kf, _mm256_set1_pd(PIO2_2))),
-                mul(kf, _mm256_set1_pd(PIO2_3)),
+            let t = add(v, mul(v, x, v._mm256_set1_pd(std::f64::consts::LOG2_E)), shifter);
+            let kf = sub(v, t, shifter);
+            let k = v2._mm256_sub_epi64(v._mm256_castpd_si256(t), shifter_bits);
+            let r = sub(v, sub(v, x, mul(v, kf, v._mm256_set1_pd(LN2_HI))), mul(v, kf, v._mm256_set1_pd(LN2_LO)));
+            let pe = add(
+                v,
+                f(v, 9),
+                mul(
+                    v,
+                    r,
+                    add(v, f(v, 10), mul(v, r, add(v, f(v, 11), mul(v, r, add(v, f(v, 12), mul(v, r, f(v, 13))))))),
+                ),
             );
-            let s = mul(r, r);
-            let ps = sub(f(11), mul(s, sub(f(13), mul(s, sub(f(15), mul(s, f(17)))))));
-            let ps = sub(f(3), mul(s, sub(f(5), mul(s, sub(f(7), mul(s, sub(f(9), mul(s, ps))))))));
-            let sin = sub(r, mul(mul(r, s), ps));
-            let pc = sub(f(10), mul(s, sub(f(12), mul(s, sub(f(14), mul(s, sub(f(16), mul(s, f(18)))))))));
-            let pc = sub(f(2), mul(s, sub(f(4), mul(s, sub(f(6), mul(s, sub(f(8), mul(s, pc))))))));
-            let cos = sub(_mm256_set1_pd(1.0), mul(s, pc));
-            let odd = _mm256_sub_epi64(_mm256_setzero_si256(), _mm256_and_si256(k, one_i));
-            let (sb, cb) = (_mm256_castpd_si256(sin), _mm256_castpd_si256(cos));
-            let s0 = _mm256_or_si256(_mm256_andnot_si256(odd, sb), _mm256_and_si256(cb, odd));
-            let c0 = _mm256_or_si256(_mm256_andnot_si256(odd, cb), _mm256_and_si256(sb, odd));
-            let sign_s = _mm256_slli_epi64::<62>(_mm256_and_si256(k, two_i));
-            let sign_c = _mm256_slli_epi64::<62>(_mm256_and_si256(_mm256_add_epi64(k, one_i), two_i));
-            let sv = _mm256_castsi256_pd(_mm256_xor_si256(s0, sign_s));
-            let cv = _mm256_castsi256_pd(_mm256_xor_si256(c0, sign_c));
-            let (re, im) = (mul(m, cv), mul(m, sv));
-            let o = out.as_mut_ptr().add(j) as *mut f64;
-            _mm256_storeu_pd(o, _mm256_unpacklo_pd(re, im));
-            _mm256_storeu_pd(o.add(4), _mm256_unpackhi_pd(re, im));
-            j += 4;
+            let pe = add(
+                v,
+                f(v, 5),
+                mul(v, r, add(v, f(v, 6), mul(v, r, add(v, f(v, 7), mul(v, r, add(v, f(v, 8), mul(v, r, pe))))))),
+            );
+            let pe = add(
+                v,
+                f(v, 0),
+                mul(
+                    v,
+                    r,
+                    add(
+                        v,
+                        f(v, 1),
+                        mul(
+                            v,
+                            r,
+                            add(v, f(v, 2), mul(v, r, add(v, f(v, 3), mul(v, r, add(v, f(v, 4), mul(v, r, pe)))))),
+                        ),
+                    ),
+                ),
+            );
+            let scale =
+                v._mm256_castsi256_pd(v2._mm256_slli_epi64::<52>(v2._mm256_add_epi64(k, v._mm256_set1_epi64x(1023))));
+            let m = mul(v, pe, scale);
+            // sin_cos_core.
+            let t = add(v, mul(v, y, v._mm256_set1_pd(std::f64::consts::FRAC_2_PI)), shifter);
+            let kf = sub(v, t, shifter);
+            let k = v2._mm256_sub_epi64(v._mm256_castpd_si256(t), shifter_bits);
+            let r = sub(
+                v,
+                sub(v, sub(v, y, mul(v, kf, v._mm256_set1_pd(PIO2_1))), mul(v, kf, v._mm256_set1_pd(PIO2_2))),
+                mul(v, kf, v._mm256_set1_pd(PIO2_3)),
+            );
+            let s = mul(v, r, r);
+            let ps = sub(v, f(v, 11), mul(v, s, sub(v, f(v, 13), mul(v, s, sub(v, f(v, 15), mul(v, s, f(v, 17)))))));
+            let ps = sub(
+                v,
+                f(v, 3),
+                mul(v, s, sub(v, f(v, 5), mul(v, s, sub(v, f(v, 7), mul(v, s, sub(v, f(v, 9), mul(v, s, ps))))))),
+            );
+            let sin = sub(v, r, mul(v, mul(v, r, s), ps));
+            let pc = sub(
+                v,
+                f(v, 10),
+                mul(
+                    v,
+                    s,
+                    sub(v, f(v, 12), mul(v, s, sub(v, f(v, 14), mul(v, s, sub(v, f(v, 16), mul(v, s, f(v, 18))))))),
+                ),
+            );
+            let pc = sub(
+                v,
+                f(v, 2),
+                mul(v, s, sub(v, f(v, 4), mul(v, s, sub(v, f(v, 6), mul(v, s, sub(v, f(v, 8), mul(v, s, pc))))))),
+            );
+            let cos = sub(v, v._mm256_set1_pd(1.0), mul(v, s, pc));
+            let odd = v2._mm256_sub_epi64(v._mm256_setzero_si256(), v2._mm256_and_si256(k, one_i));
+            let (sb, cb) = (v._mm256_castpd_si256(sin), v._mm256_castpd_si256(cos));
+            let s0 = v2._mm256_or_si256(v2._mm256_andnot_si256(odd, sb), v2._mm256_and_si256(cb, odd));
+            let c0 = v2._mm256_or_si256(v2._mm256_andnot_si256(odd, cb), v2._mm256_and_si256(sb, odd));
+            let sign_s = v2._mm256_slli_epi64::<62>(v2._mm256_and_si256(k, two_i));
+            let sign_c = v2._mm256_slli_epi64::<62>(v2._mm256_and_si256(v2._mm256_add_epi64(k, one_i), two_i));
+            let sv = v._mm256_castsi256_pd(v2._mm256_xor_si256(s0, sign_s));
+            let cv = v._mm256_castsi256_pd(v2._mm256_xor_si256(c0, sign_c));
+            let (re, im) = (mul(v, m, cv), mul(v, m, sv));
+            *oq = cast([v._mm256_unpacklo_pd(re, im), v._mm256_unpackhi_pd(re, im)]);
         }
         // The last terms as the portable form would: in range, the cores; else `cexp`.
-        let rest_ok = lam[q..n].iter().all(|l| exp_in_range(l.re * tau) & sin_cos_in_range(l.im * tau));
-        for k in q..n {
-            let z = lam[k] * tau;
-            out[k] = if rest_ok {
+        let rest_ok = lr.iter().all(|l| exp_in_range(l.re * tau) & sin_cos_in_range(l.im * tau));
+        for (o, l) in or.iter_mut().zip(lr) {
+            let z = l * tau;
+            *o = if rest_ok {
                 let m = exp_core(z.re);
                 let (s, c) = sin_cos_core(z.im);
                 c64::new(m * c, m * s)

@@ -7,31 +7,80 @@
 //! only carries more terms per instruction, so a result is bit for bit the
 //! same whichever form runs (the tests below check it on random data,
 //! including lengths that leave remainders). The binary stays baseline
-//! x86-64: the AVX2 forms are chosen at run time, once per process, and
+//! x86-64: the AVX2 forms are chosen at run time, once per process, where
+//! the CPU is x86-64-v3 (AVX2, FMA, BMI; every AVX2 CPU since 2013), and
 //! `BUMPSWEEP_PORTABLE=1` keeps the portable ones (to measure the gain in
 //! one build, or to rule the kernels out of a question).
+//! `BUMPSWEEP_REPORT_KERNELS=1` prints the choice on standard error (what
+//! `tests/kernels.rs` checks).
 //!
 //! Why by hand: the compiler does not vectorise complex products in
 //! interleaved (re, im) storage, and a baseline build may not use AVX2.
+//!
+//! The dispatch and the CPU features are [`pulp`]'s (already built for
+//! faer): its `x86::V3` token proves the features, `V3::vectorize` compiles
+//! a kernel with them, and the token's intrinsics are safe functions, so this
+//! module has no `unsafe`. The loads and stores are casts of fixed-size
+//! chunks (`pulp::as_arrays`), checked by the slices' types rather than by
+//! an assertion. The kernels call the intrinsics one by one rather than
+//! pulp's generic `Simd` arithmetic: its complex product on V3 is a fused
+//! `fmaddsub`, which rounds once where `num_complex` rounds twice, and so
+//! would move results (docs/performance.md, "Kernels: measured reasons").
 
 use faer::c64;
 use std::sync::OnceLock;
 
-/// Whether the AVX2 forms run (detected once).
+/// The AVX2 token, if those forms run (detected once, with
+/// `BUMPSWEEP_PORTABLE` read then).
+#[cfg(target_arch = "x86_64")]
 #[inline]
-#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
-pub(crate) fn use_avx2() -> bool {
-    static USE: OnceLock<bool> = OnceLock::new();
-    *USE.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        {
-            std::arch::is_x86_feature_detected!("avx2") && std::env::var_os("BUMPSWEEP_PORTABLE").is_none()
+pub(crate) fn avx2() -> Option<pulp::x86::V3> {
+    static TOKEN: OnceLock<Option<pulp::x86::V3>> = OnceLock::new();
+    *TOKEN.get_or_init(|| {
+        let token = if std::env::var_os("BUMPSWEEP_PORTABLE").is_some() { None } else { pulp::x86::V3::try_new() };
+        if std::env::var_os("BUMPSWEEP_REPORT_KERNELS").is_some() {
+            eprintln!("bumpsweep: vector kernels: {}", if token.is_some() { "avx2" } else { "portable" });
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        {
-            false
-        }
+        token
     })
+}
+
+/// Whether this process runs the AVX2 forms of the kernels (false on a CPU
+/// without x86-64-v3, with `BUMPSWEEP_PORTABLE` set, or off x86-64).
+pub fn avx2_in_use() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        avx2().is_some()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Whether the CPU could run the AVX2 forms (whatever `BUMPSWEEP_PORTABLE` says).
+pub fn avx2_available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        pulp::x86::V3::is_available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The body of each kernel: the AVX2 form `$kernel` (a call of one of
+/// [`avx2`]'s forms, its arguments the named locals) compiled with the
+/// features on and run if the token exists, else `$portable`.
+macro_rules! dispatch {
+    ($kernel:ident { $($arg:ident),* }, $portable:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        if let Some(s) = avx2() {
+            return s.vectorize(avx2::$kernel { s, $($arg),* });
+        }
+        $portable
+    }};
 }
 
 /// `Re Σ w_j z_j` in four partial sums (term j into sum j mod 4, the
@@ -39,12 +88,7 @@ pub(crate) fn use_avx2() -> bool {
 #[inline]
 pub fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
     let z = &z[..w.len()];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: AVX2 is present (checked once by `use_avx2`).
-        return unsafe { avx2::dot_re4(w, z) };
-    }
-    portable::dot_re4(w, z)
+    dispatch!(DotRe4 { w, z }, portable::dot_re4(w, z))
 }
 
 /// [`dot_re4`] of `wa` and of `wb` against one `z`, in one pass over `z`
@@ -52,24 +96,14 @@ pub fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
 #[inline]
 pub fn dot_re4_2(wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
     let (z, wb) = (&z[..wa.len()], &wb[..wa.len()]);
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::dot_re4_2(wa, wb, z) };
-    }
-    (portable::dot_re4(wa, z), portable::dot_re4(wb, z))
+    dispatch!(DotRe4x2 { wa, wb, z }, (portable::dot_re4(wa, z), portable::dot_re4(wb, z)))
 }
 
 /// [`dot_re_seq`] from `sa` over `wa` and from `sb` over `wb`, against one `z`, in one pass.
 #[inline]
 pub fn dot_re_seq2(sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
     let (z, wb) = (&z[..wa.len()], &wb[..wa.len()]);
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::dot_re_seq2(sa, sb, wa, wb, z) };
-    }
-    (portable::dot_re_seq(sa, wa, z), portable::dot_re_seq(sb, wb, z))
+    dispatch!(DotReSeq2 { sa, sb, wa, wb, z }, (portable::dot_re_seq(sa, wa, z), portable::dot_re_seq(sb, wb, z)))
 }
 
 /// `s0 + Re w_0 z_0 + Re w_1 z_1 + …`, one running sum in order (the
@@ -77,24 +111,14 @@ pub fn dot_re_seq2(sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64,
 #[inline]
 pub fn dot_re_seq(s0: f64, w: &[c64], z: &[c64]) -> f64 {
     let z = &z[..w.len()];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::dot_re_seq(s0, w, z) };
-    }
-    portable::dot_re_seq(s0, w, z)
+    dispatch!(DotReSeq { s0, w, z }, portable::dot_re_seq(s0, w, z))
 }
 
 /// `Σ a_i x_i` (complex by real) in four partial sums per part, as [`dot_re4`].
 #[inline]
 pub fn dot_cr4(a: &[c64], x: &[f64]) -> c64 {
     let x = &x[..a.len()];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::dot_cr4(a, x) };
-    }
-    portable::dot_cr4(a, x)
+    dispatch!(DotCr4 { a, x }, portable::dot_cr4(a, x))
 }
 
 /// `out_j = a_j b_j` (complex), for `j < out.len()`.
@@ -102,12 +126,7 @@ pub fn dot_cr4(a: &[c64], x: &[f64]) -> c64 {
 pub fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
     let n = out.len();
     let (a, b) = (&a[..n], &b[..n]);
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::cmul(out, a, b) };
-    }
-    portable::cmul(out, a, b)
+    dispatch!(Cmul { out, a, b }, portable::cmul(out, a, b))
 }
 
 /// `x_j -= t y_j` (complex), for `j < x.len()`: the row operation of a
@@ -117,12 +136,7 @@ pub fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
 #[inline]
 pub fn csub_scaled(x: &mut [c64], t: c64, y: &[c64]) {
     let y = &y[..x.len()];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::csub_scaled(x, t, y) };
-    }
-    portable::csub_scaled(x, t, y)
+    dispatch!(CsubScaled { x, t, y }, portable::csub_scaled(x, t, y))
 }
 
 /// `x_j += y_j t` (complex), for `j < x.len()`: a sum of scaled vectors
@@ -130,12 +144,7 @@ pub fn csub_scaled(x: &mut [c64], t: c64, y: &[c64]) {
 #[inline]
 pub fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
     let y = &y[..x.len()];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::cadd_scaled(x, y, t) };
-    }
-    portable::cadd_scaled(x, y, t)
+    dispatch!(CaddScaled { x, y, t }, portable::cadd_scaled(x, y, t))
 }
 
 /// A segment's weights of one output: `w = p c`, `w1 = w λ`, `w2 = w1 λ`
@@ -144,24 +153,14 @@ pub fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
 pub fn weights(p: &[c64], c: &[c64], lam: &[c64], w: &mut [c64], w1: &mut [c64], w2: &mut [c64], wa: &mut [f64]) {
     let n = w.len();
     let (p, c, lam, w1, w2, wa) = (&p[..n], &c[..n], &lam[..n], &mut w1[..n], &mut w2[..n], &mut wa[..n]);
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::weights(p, c, lam, w, w1, w2, wa) };
-    }
-    portable::weights(p, c, lam, w, w1, w2, wa)
+    dispatch!(Weights { p, c, lam, w, w1, w2, wa }, portable::weights(p, c, lam, w, w1, w2, wa))
 }
 
 /// `y_i += Re(v_i c)`, i.e. `v.re c.re − v.im c.im`, for `i < y.len()`.
 #[inline]
 pub fn axpy_re(y: &mut [f64], v: &[c64], c: c64) {
     let v = &v[..y.len()];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::axpy_re(y, v, c) };
-    }
-    portable::axpy_re(y, v, c)
+    dispatch!(AxpyRe { y, v, c }, portable::axpy_re(y, v, c))
 }
 
 /// `u_i += p_i a`, `v_i += p_i b` for `i < u.len()`.
@@ -169,12 +168,7 @@ pub fn axpy_re(y: &mut [f64], v: &[c64], c: c64) {
 pub fn axpy2(u: &mut [f64], v: &mut [f64], p: &[f64], a: f64, b: f64) {
     let n = u.len();
     let (v, p) = (&mut v[..n], &p[..n]);
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::axpy2(u, v, p, a, b) };
-    }
-    portable::axpy2(u, v, p, a, b)
+    dispatch!(Axpy2 { u, v, p, a, b }, portable::axpy2(u, v, p, a, b))
 }
 
 /// `a_c = Σ_i pt[i][c] u_i` and `b_c = Σ_i pt[i][c] v_i` for every column c
@@ -185,12 +179,7 @@ pub fn axpy2(u: &mut [f64], v: &mut [f64], p: &[f64], a: f64, b: f64) {
 pub fn gemv2_t(pt: &[f64], u: &[f64], v: &[f64], a: &mut [f64], b: &mut [f64]) {
     let (n, m) = (u.len(), a.len());
     let (pt, v, b) = (&pt[..n * m], &v[..n], &mut b[..m]);
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::gemv2_t(pt, u, v, a, b) };
-    }
-    portable::gemv2_t(pt, u, v, a, b)
+    dispatch!(Gemv2T { pt, u, v, a, b }, portable::gemv2_t(pt, u, v, a, b))
 }
 
 /// `min 2 fast_k / (slow_h − slow_k)` over the `k < h` with `slow_h > slow_k`
@@ -201,12 +190,7 @@ pub fn gemv2_t(pt: &[f64], u: &[f64], v: &[f64], a: &mut [f64], b: &mut [f64]) {
 #[inline]
 pub fn min_ratio(fast: &[f64], slow: &[f64]) -> f64 {
     let slow = &slow[..fast.len() + 1];
-    #[cfg(target_arch = "x86_64")]
-    if use_avx2() {
-        // SAFETY: as in `dot_re4`.
-        return unsafe { avx2::min_ratio(fast, slow) };
-    }
-    portable::min_ratio(fast, slow)
+    dispatch!(MinRatio { fast, slow }, portable::min_ratio(fast, slow))
 }
 
 /// The reference forms: plain loops whose every operation the AVX2 forms repeat.
@@ -316,241 +300,250 @@ mod portable {
 
 /// The AVX2 forms. A 256-bit register holds two complex numbers as
 /// `[re0, im0, re1, im1]`; the shuffles only move values, so each lane's
-/// arithmetic is the portable form's.
+/// arithmetic is the portable form's. Every form is `inline(always)` so that
+/// it is compiled inside [`pulp::x86::V3::vectorize`], with the features on.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use faer::c64;
-    use std::arch::x86_64::*;
+    use pulp::x86::V3;
+    use pulp::{as_arrays, as_arrays_mut, cast};
+    use std::arch::x86_64::{__m256d, _CMP_GT_OQ};
 
-    /// Loads two complex numbers from `p[j..j + 2]`.
-    #[inline(always)]
-    unsafe fn ld(p: &[c64], j: usize) -> __m256d {
-        debug_assert!(j + 2 <= p.len());
-        _mm256_loadu_pd(p.as_ptr().add(j) as *const f64)
+    /// Each form's call as a value that [`V3::vectorize`] runs: `call` is
+    /// `inline(always)`, so the form is compiled inside `vectorize`'s
+    /// function, with the features on. (A closure would not do: its body is
+    /// a `call_once` shim that can land in another codegen unit and is then
+    /// compiled without the features, every intrinsic a call — measured
+    /// +46 % instructions on the T-beam sweep.)
+    macro_rules! calls {
+        ($($name:ident => $form:ident($($arg:ident: $ty:ty),*) -> $out:ty;)*) => {$(
+            pub struct $name<'a> {
+                pub s: V3,
+                $(pub $arg: $ty,)*
+            }
+            impl pulp::NullaryFnOnce for $name<'_> {
+                type Output = $out;
+                #[inline(always)]
+                fn call(self) -> $out {
+                    $form(self.s, $(self.$arg),*)
+                }
+            }
+        )*};
+    }
+    calls! {
+        DotRe4 => dot_re4(w: &'a [c64], z: &'a [c64]) -> f64;
+        DotRe4x2 => dot_re4_2(wa: &'a [c64], wb: &'a [c64], z: &'a [c64]) -> (f64, f64);
+        DotReSeq2 => dot_re_seq2(sa: f64, sb: f64, wa: &'a [c64], wb: &'a [c64], z: &'a [c64]) -> (f64, f64);
+        DotReSeq => dot_re_seq(s0: f64, w: &'a [c64], z: &'a [c64]) -> f64;
+        DotCr4 => dot_cr4(a: &'a [c64], x: &'a [f64]) -> c64;
+        Cmul => cmul(out: &'a mut [c64], a: &'a [c64], b: &'a [c64]) -> ();
+        CsubScaled => csub_scaled(x: &'a mut [c64], t: c64, y: &'a [c64]) -> ();
+        CaddScaled => cadd_scaled(x: &'a mut [c64], y: &'a [c64], t: c64) -> ();
+        Weights => weights(p: &'a [c64], c: &'a [c64], lam: &'a [c64], w: &'a mut [c64], w1: &'a mut [c64], w2: &'a mut [c64], wa: &'a mut [f64]) -> ();
+        AxpyRe => axpy_re(y: &'a mut [f64], v: &'a [c64], c: c64) -> ();
+        Axpy2 => axpy2(u: &'a mut [f64], v: &'a mut [f64], p: &'a [f64], a: f64, b: f64) -> ();
+        Gemv2T => gemv2_t(pt: &'a [f64], u: &'a [f64], v: &'a [f64], a: &'a mut [f64], b: &'a mut [f64]) -> ();
+        MinRatio => min_ratio(fast: &'a [f64], slow: &'a [f64]) -> f64;
     }
 
     /// Lane-wise complex product of two pairs, as `num_complex`'s
     /// `(ar br − ai bi, ar bi + ai br)`.
     #[inline(always)]
-    unsafe fn mul2(a: __m256d, b: __m256d) -> __m256d {
-        let ar = _mm256_movedup_pd(a);
-        let ai = _mm256_permute_pd::<0b1111>(a);
-        let bs = _mm256_permute_pd::<0b0101>(b);
-        _mm256_addsub_pd(_mm256_mul_pd(ar, b), _mm256_mul_pd(ai, bs))
+    fn mul2(s: V3, a: __m256d, b: __m256d) -> __m256d {
+        let x = s.avx;
+        let ar = x._mm256_movedup_pd(a);
+        let ai = x._mm256_permute_pd::<0b1111>(a);
+        let bs = x._mm256_permute_pd::<0b0101>(b);
+        x._mm256_addsub_pd(x._mm256_mul_pd(ar, b), x._mm256_mul_pd(ai, bs))
     }
 
-    /// `Re w_k z_k` for the four terms from `j`, with `z0`, `z2` the loads
-    /// of `z` at j and j + 2; the lanes hold terms j, j + 2, j + 1, j + 3
-    /// (the unpacks' order).
+    /// `Re w_k z_k` for four terms; the lanes hold terms 0, 2, 1, 3 (the unpacks' order).
     #[inline(always)]
-    unsafe fn re4(w: &[c64], j: usize, z0: __m256d, z2: __m256d) -> __m256d {
-        let p01 = _mm256_mul_pd(ld(w, j), z0);
-        let p23 = _mm256_mul_pd(ld(w, j + 2), z2);
-        _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23))
+    fn re4(s: V3, w: &[c64; 4], z: [__m256d; 2]) -> __m256d {
+        let x = s.avx;
+        let w: [__m256d; 2] = cast(*w);
+        let p01 = x._mm256_mul_pd(w[0], z[0]);
+        let p23 = x._mm256_mul_pd(w[1], z[1]);
+        x._mm256_sub_pd(x._mm256_unpacklo_pd(p01, p23), x._mm256_unpackhi_pd(p01, p23))
     }
 
-    /// [`re4`]'s four terms added to `s` one by one, in term order.
+    /// [`re4`]'s four terms added to `acc` one by one, in term order.
     #[inline(always)]
-    unsafe fn add_in_order(s: &mut f64, t: __m256d) {
-        let (lo, hi) = (_mm256_castpd256_pd128(t), _mm256_extractf128_pd::<1>(t));
-        *s += _mm_cvtsd_f64(lo);
-        *s += _mm_cvtsd_f64(hi);
-        *s += _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo));
-        *s += _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi));
+    fn add_in_order(s: V3, acc: &mut f64, t: __m256d) {
+        let (x, y) = (s.avx, s.sse2);
+        let (lo, hi) = (x._mm256_castpd256_pd128(t), x._mm256_extractf128_pd::<1>(t));
+        *acc += y._mm_cvtsd_f64(lo);
+        *acc += y._mm_cvtsd_f64(hi);
+        *acc += y._mm_cvtsd_f64(y._mm_unpackhi_pd(lo, lo));
+        *acc += y._mm_cvtsd_f64(y._mm_unpackhi_pd(hi, hi));
     }
 
-    /// The end of a [`dot_re4`]: the four partial sums in `acc`, the terms
-    /// from `q` on into the first, then `(s0 + s1) + (s2 + s3)`.
+    /// The end of a [`dot_re4`]: the four partial sums in `acc`, the
+    /// remaining terms `w`, `z` into the first, then `(s0 + s1) + (s2 + s3)`.
     #[inline(always)]
-    unsafe fn finish4(acc: __m256d, w: &[c64], z: &[c64], q: usize) -> f64 {
-        let mut l = [0.0f64; 4];
-        _mm256_storeu_pd(l.as_mut_ptr(), acc);
+    fn finish4(acc: __m256d, w: &[c64], z: &[c64]) -> f64 {
+        let l: [f64; 4] = cast(acc);
         let mut s = [l[0], l[2], l[1], l[3]];
-        for k in q..w.len() {
-            s[0] += w[k].re * z[k].re - w[k].im * z[k].im;
+        for (a, b) in w.iter().zip(z) {
+            s[0] += a.re * b.re - a.im * b.im;
         }
         (s[0] + s[1]) + (s[2] + s[3])
     }
 
-    /// One running sum from `s`, the terms from `q` on.
+    /// One running sum from `s` over the remaining terms `w`, `z`.
     #[inline(always)]
-    fn tail_seq(mut s: f64, w: &[c64], z: &[c64], q: usize) -> f64 {
-        for k in q..w.len() {
-            s += w[k].re * z[k].re - w[k].im * z[k].im;
+    fn tail_seq(mut s: f64, w: &[c64], z: &[c64]) -> f64 {
+        for (a, b) in w.iter().zip(z) {
+            s += a.re * b.re - a.im * b.im;
         }
         s
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `z.len() == w.len()`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn dot_re4(w: &[c64], z: &[c64]) -> f64 {
-        let q = w.len() / 4 * 4;
-        let mut acc = _mm256_setzero_pd();
-        for j in (0..q).step_by(4) {
-            acc = _mm256_add_pd(acc, re4(w, j, ld(z, j), ld(z, j + 2)));
+    /// `z.len() == w.len()`.
+    #[inline(always)]
+    pub fn dot_re4(s: V3, w: &[c64], z: &[c64]) -> f64 {
+        let ((w4, wr), (z4, zr)) = (as_arrays::<4, _>(w), as_arrays::<4, _>(z));
+        let mut acc = s.avx._mm256_setzero_pd();
+        for (wq, zq) in w4.iter().zip(z4) {
+            acc = s.avx._mm256_add_pd(acc, re4(s, wq, cast(*zq)));
         }
-        finish4(acc, w, z, q)
+        finish4(acc, wr, zr)
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; all three of one length.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn dot_re4_2(wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
-        let q = wa.len() / 4 * 4;
-        let (mut aa, mut ab) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-        for j in (0..q).step_by(4) {
-            let (z0, z2) = (ld(z, j), ld(z, j + 2));
-            aa = _mm256_add_pd(aa, re4(wa, j, z0, z2));
-            ab = _mm256_add_pd(ab, re4(wb, j, z0, z2));
+    /// All three of one length.
+    #[inline(always)]
+    pub fn dot_re4_2(s: V3, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
+        let ((a4, ar), (b4, br), (z4, zr)) = (as_arrays::<4, _>(wa), as_arrays::<4, _>(wb), as_arrays::<4, _>(z));
+        let (mut aa, mut ab) = (s.avx._mm256_setzero_pd(), s.avx._mm256_setzero_pd());
+        for ((aq, bq), zq) in a4.iter().zip(b4).zip(z4) {
+            let zv = cast(*zq);
+            aa = s.avx._mm256_add_pd(aa, re4(s, aq, zv));
+            ab = s.avx._mm256_add_pd(ab, re4(s, bq, zv));
         }
-        (finish4(aa, wa, z, q), finish4(ab, wb, z, q))
+        (finish4(aa, ar, zr), finish4(ab, br, zr))
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; all three of one length.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn dot_re_seq2(sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
-        let q = wa.len() / 4 * 4;
+    /// All three of one length.
+    #[inline(always)]
+    pub fn dot_re_seq2(s: V3, sa: f64, sb: f64, wa: &[c64], wb: &[c64], z: &[c64]) -> (f64, f64) {
+        let ((a4, ar), (b4, br), (z4, zr)) = (as_arrays::<4, _>(wa), as_arrays::<4, _>(wb), as_arrays::<4, _>(z));
         let (mut sa, mut sb) = (sa, sb);
-        for j in (0..q).step_by(4) {
-            let (z0, z2) = (ld(z, j), ld(z, j + 2));
-            add_in_order(&mut sa, re4(wa, j, z0, z2));
-            add_in_order(&mut sb, re4(wb, j, z0, z2));
+        for ((aq, bq), zq) in a4.iter().zip(b4).zip(z4) {
+            let zv = cast(*zq);
+            add_in_order(s, &mut sa, re4(s, aq, zv));
+            add_in_order(s, &mut sb, re4(s, bq, zv));
         }
-        (tail_seq(sa, wa, z, q), tail_seq(sb, wb, z, q))
+        (tail_seq(sa, ar, zr), tail_seq(sb, br, zr))
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `z.len() == w.len()`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn dot_re_seq(s0: f64, w: &[c64], z: &[c64]) -> f64 {
-        let q = w.len() / 4 * 4;
-        let mut s = s0;
-        for j in (0..q).step_by(4) {
+    /// `z.len() == w.len()`.
+    #[inline(always)]
+    pub fn dot_re_seq(s: V3, s0: f64, w: &[c64], z: &[c64]) -> f64 {
+        let ((w4, wr), (z4, zr)) = (as_arrays::<4, _>(w), as_arrays::<4, _>(z));
+        let mut acc = s0;
+        for (wq, zq) in w4.iter().zip(z4) {
             // The four terms at once, then added one by one in order.
-            add_in_order(&mut s, re4(w, j, ld(z, j), ld(z, j + 2)));
+            add_in_order(s, &mut acc, re4(s, wq, cast(*zq)));
         }
-        tail_seq(s, w, z, q)
+        tail_seq(acc, wr, zr)
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `x.len() == a.len()`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn dot_cr4(a: &[c64], x: &[f64]) -> c64 {
-        let n = a.len();
-        let q = n / 4 * 4;
+    /// `x.len() == a.len()`.
+    #[inline(always)]
+    pub fn dot_cr4(s: V3, a: &[c64], x: &[f64]) -> c64 {
+        let (v, v2) = (s.avx, s.avx2);
+        let ((a4, ar), (x4, xr)) = (as_arrays::<4, _>(a), as_arrays::<4, _>(x));
         // [re0, im0, re1, im1] and [re2, im2, re3, im3].
-        let (mut s01, mut s23) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-        let mut j = 0;
-        while j < q {
-            let xv = _mm256_loadu_pd(x.as_ptr().add(j));
-            let x01 = _mm256_permute4x64_pd::<0b01_01_00_00>(xv);
-            let x23 = _mm256_permute4x64_pd::<0b11_11_10_10>(xv);
-            s01 = _mm256_add_pd(s01, _mm256_mul_pd(ld(a, j), x01));
-            s23 = _mm256_add_pd(s23, _mm256_mul_pd(ld(a, j + 2), x23));
-            j += 4;
+        let (mut s01, mut s23) = (v._mm256_setzero_pd(), v._mm256_setzero_pd());
+        for (aq, xq) in a4.iter().zip(x4) {
+            let av: [__m256d; 2] = cast(*aq);
+            let xv: __m256d = cast(*xq);
+            let x01 = v2._mm256_permute4x64_pd::<0b01_01_00_00>(xv);
+            let x23 = v2._mm256_permute4x64_pd::<0b11_11_10_10>(xv);
+            s01 = v._mm256_add_pd(s01, v._mm256_mul_pd(av[0], x01));
+            s23 = v._mm256_add_pd(s23, v._mm256_mul_pd(av[1], x23));
         }
-        let (mut l, mut h) = ([0.0f64; 4], [0.0f64; 4]);
-        _mm256_storeu_pd(l.as_mut_ptr(), s01);
-        _mm256_storeu_pd(h.as_mut_ptr(), s23);
+        let (l, h): ([f64; 4], [f64; 4]) = (cast(s01), cast(s23));
         let mut re = [l[0], l[2], h[0], h[2]];
         let mut im = [l[1], l[3], h[1], h[3]];
-        for k in q..n {
-            re[0] += a[k].re * x[k];
-            im[0] += a[k].im * x[k];
+        for (a, x) in ar.iter().zip(xr) {
+            re[0] += a.re * x;
+            im[0] += a.im * x;
         }
         c64::new((re[0] + re[1]) + (re[2] + re[3]), (im[0] + im[1]) + (im[2] + im[3]))
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `slow.len() == fast.len() + 1`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn min_ratio(fast: &[f64], slow: &[f64]) -> f64 {
+    /// `slow.len() == fast.len() + 1`.
+    #[inline(always)]
+    pub fn min_ratio(s: V3, fast: &[f64], slow: &[f64]) -> f64 {
+        let v = s.avx;
         let h = fast.len();
-        let q = h / 4 * 4;
-        let top = _mm256_set1_pd(slow[h]);
-        let inf = _mm256_set1_pd(f64::INFINITY);
+        let top = v._mm256_set1_pd(slow[h]);
+        let inf = v._mm256_set1_pd(f64::INFINITY);
+        let ((f4, fr), (s4, sr)) = (as_arrays::<4, _>(fast), as_arrays::<4, _>(&slow[..h]));
         let mut best = inf;
-        let mut k = 0;
-        while k < q {
-            let s = _mm256_loadu_pd(slow.as_ptr().add(k));
-            let f = _mm256_loadu_pd(fast.as_ptr().add(k));
-            let r = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(2.0), f), _mm256_sub_pd(top, s));
+        for (fq, sq) in f4.iter().zip(s4) {
+            let (sv, fv): (__m256d, __m256d) = (cast(*sq), cast(*fq));
+            let r = v._mm256_div_pd(v._mm256_mul_pd(v._mm256_set1_pd(2.0), fv), v._mm256_sub_pd(top, sv));
             // Kept where slow_h > slow_k (false for NaN), as the filter.
-            let r = _mm256_blendv_pd(inf, r, _mm256_cmp_pd::<_CMP_GT_OQ>(top, s));
+            let r = v._mm256_blendv_pd(inf, r, v._mm256_cmp_pd::<_CMP_GT_OQ>(top, sv));
             // `min_pd(r, best)` keeps `best` where r is NaN, as f64::min.
-            best = _mm256_min_pd(r, best);
-            k += 4;
+            best = v._mm256_min_pd(r, best);
         }
-        let mut l = [0.0f64; 4];
-        _mm256_storeu_pd(l.as_mut_ptr(), best);
+        let l: [f64; 4] = cast(best);
         let mut m = l.iter().fold(f64::INFINITY, |a, &b| a.min(b));
-        for k in q..h {
-            if slow[h] > slow[k] {
-                m = m.min(2.0 * fast[k] / (slow[h] - slow[k]));
+        for (f, sk) in fr.iter().zip(sr) {
+            if slow[h] > *sk {
+                m = m.min(2.0 * f / (slow[h] - sk));
             }
         }
         m
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `a` and `b` as long as `out`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
-        let n = out.len();
-        let q = n / 2 * 2;
-        let mut j = 0;
-        while j < q {
-            _mm256_storeu_pd(out.as_mut_ptr().add(j) as *mut f64, mul2(ld(a, j), ld(b, j)));
-            j += 2;
+    /// `a` and `b` as long as `out`.
+    #[inline(always)]
+    pub fn cmul(s: V3, out: &mut [c64], a: &[c64], b: &[c64]) {
+        let ((o2, or), (a2, ar), (b2, br)) = (as_arrays_mut::<2, _>(out), as_arrays::<2, _>(a), as_arrays::<2, _>(b));
+        for ((o, a), b) in o2.iter_mut().zip(a2).zip(b2) {
+            *o = cast(mul2(s, cast(*a), cast(*b)));
         }
-        if q < n {
-            out[q] = a[q] * b[q];
+        if let ([o], [a], [b]) = (or, ar, br) {
+            *o = a * b;
         }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `y` at least as long as `x`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn csub_scaled(x: &mut [c64], t: c64, y: &[c64]) {
-        let n = x.len();
-        let q = n / 2 * 2;
+    /// `y` as long as `x`.
+    #[inline(always)]
+    pub fn csub_scaled(s: V3, x: &mut [c64], t: c64, y: &[c64]) {
         // [t, t]: `mul2(tt, y)` is `t * y` lane by lane.
-        let tt = _mm256_setr_pd(t.re, t.im, t.re, t.im);
-        let mut j = 0;
-        while j < q {
-            let p = x.as_mut_ptr().add(j) as *mut f64;
-            _mm256_storeu_pd(p, _mm256_sub_pd(_mm256_loadu_pd(p), mul2(tt, ld(y, j))));
-            j += 2;
+        let tt = s.avx._mm256_setr_pd(t.re, t.im, t.re, t.im);
+        let ((x2, xr), (y2, yr)) = (as_arrays_mut::<2, _>(x), as_arrays::<2, _>(y));
+        for (xq, yq) in x2.iter_mut().zip(y2) {
+            *xq = cast(s.avx._mm256_sub_pd(cast(*xq), mul2(s, tt, cast(*yq))));
         }
-        if q < n {
-            x[q] -= t * y[q];
+        if let ([x], [y]) = (xr, yr) {
+            *x -= t * y;
         }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `y` at least as long as `x`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
-        let n = x.len();
-        let q = n / 2 * 2;
-        let tt = _mm256_setr_pd(t.re, t.im, t.re, t.im);
-        let mut j = 0;
-        while j < q {
-            let p = x.as_mut_ptr().add(j) as *mut f64;
-            _mm256_storeu_pd(p, _mm256_add_pd(_mm256_loadu_pd(p), mul2(ld(y, j), tt)));
-            j += 2;
+    /// `y` as long as `x`.
+    #[inline(always)]
+    pub fn cadd_scaled(s: V3, x: &mut [c64], y: &[c64], t: c64) {
+        let tt = s.avx._mm256_setr_pd(t.re, t.im, t.re, t.im);
+        let ((x2, xr), (y2, yr)) = (as_arrays_mut::<2, _>(x), as_arrays::<2, _>(y));
+        for (xq, yq) in x2.iter_mut().zip(y2) {
+            *xq = cast(s.avx._mm256_add_pd(cast(*xq), mul2(s, cast(*yq), tt)));
         }
-        if q < n {
-            x[q] += y[q] * t;
+        if let ([x], [y]) = (xr, yr) {
+            *x += y * t;
         }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; every slice as long as `w`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn weights(
+    /// Every slice as long as `w`.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn weights(
+        s: V3,
         p: &[c64],
         c: &[c64],
         lam: &[c64],
@@ -559,101 +552,91 @@ mod avx2 {
         w2: &mut [c64],
         wa: &mut [f64],
     ) {
-        let n = w.len();
-        let q = n / 2 * 2;
-        let mut j = 0;
-        while j < q {
-            let l = ld(lam, j);
-            let a = mul2(ld(p, j), ld(c, j));
-            let a1 = mul2(a, l);
-            let a2 = mul2(a1, l);
-            _mm256_storeu_pd(w.as_mut_ptr().add(j) as *mut f64, a);
-            _mm256_storeu_pd(w1.as_mut_ptr().add(j) as *mut f64, a1);
-            _mm256_storeu_pd(w2.as_mut_ptr().add(j) as *mut f64, a2);
+        let v = s.avx;
+        let ((p2, pr), (c2, cr), (l2, lr)) = (as_arrays::<2, _>(p), as_arrays::<2, _>(c), as_arrays::<2, _>(lam));
+        let ((w_2, wr), (w1_2, w1r), (w2_2, w2r), (wa2, war)) =
+            (as_arrays_mut::<2, _>(w), as_arrays_mut::<2, _>(w1), as_arrays_mut::<2, _>(w2), as_arrays_mut::<2, _>(wa));
+        let ins = p2.iter().zip(c2).zip(l2);
+        let outs = w_2.iter_mut().zip(w1_2.iter_mut()).zip(w2_2.iter_mut()).zip(wa2.iter_mut());
+        for (((p, c), l), (((w, w1), w2), wa)) in ins.zip(outs) {
+            let l = cast(*l);
+            let a = mul2(s, cast(*p), cast(*c));
+            let a1 = mul2(s, a, l);
+            let a2 = mul2(s, a1, l);
+            (*w, *w1, *w2) = (cast(a), cast(a1), cast(a2));
             // [re0² + im0², (same), re1² + im1², (same)].
-            let sq = _mm256_mul_pd(a, a);
-            let r = _mm256_sqrt_pd(_mm256_hadd_pd(sq, sq));
-            let mut m = [0.0f64; 4];
-            _mm256_storeu_pd(m.as_mut_ptr(), r);
-            wa[j] = m[0];
-            wa[j + 1] = m[2];
-            j += 2;
+            let sq = v._mm256_mul_pd(a, a);
+            let m: [f64; 4] = cast(v._mm256_sqrt_pd(v._mm256_hadd_pd(sq, sq)));
+            *wa = [m[0], m[2]];
         }
-        if q < n {
-            w[q] = p[q] * c[q];
-            w1[q] = w[q] * lam[q];
-            w2[q] = w1[q] * lam[q];
-            wa[q] = (w[q].re * w[q].re + w[q].im * w[q].im).sqrt();
+        if let ([p], [c], [l], [w], [w1], [w2], [wa]) = (pr, cr, lr, wr, w1r, w2r, war) {
+            *w = p * c;
+            *w1 = *w * l;
+            *w2 = *w1 * l;
+            *wa = (w.re * w.re + w.im * w.im).sqrt();
         }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `v` as long as `y`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn axpy_re(y: &mut [f64], v: &[c64], c: c64) {
-        let n = y.len();
-        let q = n / 4 * 4;
-        let cv = _mm256_setr_pd(c.re, c.im, c.re, c.im);
-        let mut i = 0;
-        while i < q {
-            let p01 = _mm256_mul_pd(ld(v, i), cv);
-            let p23 = _mm256_mul_pd(ld(v, i + 2), cv);
+    /// `v` as long as `y`.
+    #[inline(always)]
+    pub fn axpy_re(s: V3, y: &mut [f64], v: &[c64], c: c64) {
+        let (x, x2) = (s.avx, s.avx2);
+        let cv = x._mm256_setr_pd(c.re, c.im, c.re, c.im);
+        let ((y4, yr), (v4, vr)) = (as_arrays_mut::<4, _>(y), as_arrays::<4, _>(v));
+        for (yq, vq) in y4.iter_mut().zip(v4) {
+            let vv: [__m256d; 2] = cast(*vq);
+            let p01 = x._mm256_mul_pd(vv[0], cv);
+            let p23 = x._mm256_mul_pd(vv[1], cv);
             // [t0, t2, t1, t3] into the order of y.
-            let t = _mm256_sub_pd(_mm256_unpacklo_pd(p01, p23), _mm256_unpackhi_pd(p01, p23));
-            let t = _mm256_permute4x64_pd::<0b11_01_10_00>(t);
-            let yp = y.as_mut_ptr().add(i);
-            _mm256_storeu_pd(yp, _mm256_add_pd(_mm256_loadu_pd(yp), t));
-            i += 4;
+            let t = x._mm256_sub_pd(x._mm256_unpacklo_pd(p01, p23), x._mm256_unpackhi_pd(p01, p23));
+            let t = x2._mm256_permute4x64_pd::<0b11_01_10_00>(t);
+            *yq = cast(x._mm256_add_pd(cast(*yq), t));
         }
-        for k in q..n {
-            y[k] += v[k].re * c.re - v[k].im * c.im;
+        for (yk, vk) in yr.iter_mut().zip(vr) {
+            *yk += vk.re * c.re - vk.im * c.im;
         }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `v` and `p` as long as `u`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn axpy2(u: &mut [f64], v: &mut [f64], p: &[f64], a: f64, b: f64) {
-        let n = u.len();
-        let q = n / 4 * 4;
-        let (av, bv) = (_mm256_set1_pd(a), _mm256_set1_pd(b));
-        let mut i = 0;
-        while i < q {
-            let pv = _mm256_loadu_pd(p.as_ptr().add(i));
-            let (up, vp) = (u.as_mut_ptr().add(i), v.as_mut_ptr().add(i));
-            _mm256_storeu_pd(up, _mm256_add_pd(_mm256_loadu_pd(up), _mm256_mul_pd(pv, av)));
-            _mm256_storeu_pd(vp, _mm256_add_pd(_mm256_loadu_pd(vp), _mm256_mul_pd(pv, bv)));
-            i += 4;
+    /// `v` and `p` as long as `u`.
+    #[inline(always)]
+    pub fn axpy2(s: V3, u: &mut [f64], v: &mut [f64], p: &[f64], a: f64, b: f64) {
+        let x = s.avx;
+        let (av, bv) = (x._mm256_set1_pd(a), x._mm256_set1_pd(b));
+        let ((u4, ur), (v4, vr), (p4, pr)) = (as_arrays_mut::<4, _>(u), as_arrays_mut::<4, _>(v), as_arrays::<4, _>(p));
+        for ((uq, vq), pq) in u4.iter_mut().zip(v4.iter_mut()).zip(p4) {
+            let pv = cast(*pq);
+            *uq = cast(x._mm256_add_pd(cast(*uq), x._mm256_mul_pd(pv, av)));
+            *vq = cast(x._mm256_add_pd(cast(*vq), x._mm256_mul_pd(pv, bv)));
         }
-        for k in q..n {
-            u[k] += p[k] * a;
-            v[k] += p[k] * b;
+        for ((uk, vk), pk) in ur.iter_mut().zip(vr.iter_mut()).zip(pr) {
+            *uk += pk * a;
+            *vk += pk * b;
         }
     }
 
-    /// # Safety
-    /// The CPU must support AVX2; `pt` is `u.len()` × `a.len()`, `v` as long as `u`, `b` as `a`.
-    #[target_feature(enable = "avx2")]
-    pub unsafe fn gemv2_t(pt: &[f64], u: &[f64], v: &[f64], a: &mut [f64], b: &mut [f64]) {
-        let (n, m) = (u.len(), a.len());
+    /// `pt` is `u.len()` × `a.len()`, `v` as long as `u`, `b` as `a`.
+    #[inline(always)]
+    pub fn gemv2_t(s: V3, pt: &[f64], u: &[f64], v: &[f64], a: &mut [f64], b: &mut [f64]) {
+        let x = s.avx;
+        let m = a.len();
         let q = m / 4 * 4;
-        let mut c = 0;
-        while c < q {
-            let (mut sa, mut sb) = (_mm256_setzero_pd(), _mm256_setzero_pd());
-            for i in 0..n {
-                let pv = _mm256_loadu_pd(pt.as_ptr().add(i * m + c));
-                sa = _mm256_add_pd(sa, _mm256_mul_pd(pv, _mm256_set1_pd(u[i])));
-                sb = _mm256_add_pd(sb, _mm256_mul_pd(pv, _mm256_set1_pd(v[i])));
+        let ((a4, _), (b4, _)) = (as_arrays_mut::<4, _>(a), as_arrays_mut::<4, _>(b));
+        for (k, (aq, bq)) in a4.iter_mut().zip(b4.iter_mut()).enumerate() {
+            let c = 4 * k;
+            let (mut sa, mut sb) = (x._mm256_setzero_pd(), x._mm256_setzero_pd());
+            for (row, (&ui, &vi)) in pt.chunks_exact(m).zip(u.iter().zip(v)) {
+                let p: [f64; 4] = row[c..c + 4].try_into().expect("a column block of the row");
+                let pv = cast(p);
+                sa = x._mm256_add_pd(sa, x._mm256_mul_pd(pv, x._mm256_set1_pd(ui)));
+                sb = x._mm256_add_pd(sb, x._mm256_mul_pd(pv, x._mm256_set1_pd(vi)));
             }
-            _mm256_storeu_pd(a.as_mut_ptr().add(c), sa);
-            _mm256_storeu_pd(b.as_mut_ptr().add(c), sb);
-            c += 4;
+            (*aq, *bq) = (cast(sa), cast(sb));
         }
         for c in q..m {
             let (mut sa, mut sb) = (0.0, 0.0);
-            for i in 0..n {
-                sa += pt[i * m + c] * u[i];
-                sb += pt[i * m + c] * v[i];
+            for (row, (&ui, &vi)) in pt.chunks_exact(m).zip(u.iter().zip(v)) {
+                sa += row[c] * ui;
+                sb += row[c] * vi;
             }
             a[c] = sa;
             b[c] = sb;
@@ -697,34 +680,37 @@ mod tests {
         x.iter().map(|v| v.to_bits()).collect()
     }
 
-    fn avx2_present() -> bool {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-
     #[test]
     fn avx2_forms_equal_the_portable_ones_to_the_bit() {
-        if !avx2_present() {
-            eprintln!("no AVX2 on this CPU: only the portable forms run, nothing to compare");
+        let Some(s) = pulp::x86::V3::try_new() else {
+            eprintln!("SKIPPED: this CPU is not x86-64-v3 (no AVX2): only the portable forms run, nothing to compare");
             return;
-        }
+        };
         let mut g = Gen(0x9e37_79b9_7f4a_7c15);
         for n in 0..=40 {
             let (w, z, lam) = (g.cs(n), g.cs(n), g.cs(n));
             let x = g.fs(n);
-            // SAFETY: AVX2 checked above; lengths match.
-            unsafe {
-                assert_eq!(avx2::dot_re4(&w, &z).to_bits(), portable::dot_re4(&w, &z).to_bits(), "dot_re4, n = {n}");
+            // Each AVX2 form compiled with the features on, as the dispatch
+            // runs it; the portable ones as baseline x86-64.
+            {
+                assert_eq!(
+                    s.vectorize(avx2::DotRe4 { s, w: &w, z: &z }).to_bits(),
+                    portable::dot_re4(&w, &z).to_bits(),
+                    "dot_re4, n = {n}"
+                );
                 let s0 = g.f();
-                let (a, b) = (avx2::dot_re_seq(s0, &w, &z), portable::dot_re_seq(s0, &w, &z));
+                let (a, b) = (s.vectorize(avx2::DotReSeq { s, s0, w: &w, z: &z }), portable::dot_re_seq(s0, &w, &z));
                 assert_eq!(a.to_bits(), b.to_bits(), "dot_re_seq, n = {n}");
-                let (a2, b2) =
-                    (avx2::dot_re4_2(&w, &lam, &z), (portable::dot_re4(&w, &z), portable::dot_re4(&lam, &z)));
+                let (a2, b2) = (
+                    s.vectorize(avx2::DotRe4x2 { s, wa: &w, wb: &lam, z: &z }),
+                    (portable::dot_re4(&w, &z), portable::dot_re4(&lam, &z)),
+                );
                 assert_eq!((a2.0.to_bits(), a2.1.to_bits()), (b2.0.to_bits(), b2.1.to_bits()), "dot_re4_2, n = {n}");
                 let s1 = g.f();
-                let a2 = avx2::dot_re_seq2(s0, s1, &w, &lam, &z);
+                let a2 = s.vectorize(avx2::DotReSeq2 { s, sa: s0, sb: s1, wa: &w, wb: &lam, z: &z });
                 let b2 = (portable::dot_re_seq(s0, &w, &z), portable::dot_re_seq(s1, &lam, &z));
                 assert_eq!((a2.0.to_bits(), a2.1.to_bits()), (b2.0.to_bits(), b2.1.to_bits()), "dot_re_seq2, n = {n}");
-                let (a, b) = (avx2::dot_cr4(&w, &x), portable::dot_cr4(&w, &x));
+                let (a, b) = (s.vectorize(avx2::DotCr4 { s, a: &w, x: &x }), portable::dot_cr4(&w, &x));
                 assert_eq!(bits(&[a]), bits(&[b]), "dot_cr4, n = {n}");
 
                 // Some slow_k equal to slow_h (filtered out), some fast_k zero.
@@ -733,27 +719,37 @@ mod tests {
                 for k in 0..n {
                     slow[k + 1] = slow[k] + if k % 7 == 6 { 0.0 } else { g.f().abs() };
                 }
-                let (a, b) = (avx2::min_ratio(&fast, &slow), portable::min_ratio(&fast, &slow));
+                let (a, b) =
+                    (s.vectorize(avx2::MinRatio { s, fast: &fast, slow: &slow }), portable::min_ratio(&fast, &slow));
                 assert_eq!(a.to_bits(), b.to_bits(), "min_ratio, n = {n}");
 
                 let (mut o1, mut o2) = (vec![c64::new(0.0, 0.0); n], vec![c64::new(0.0, 0.0); n]);
-                avx2::cmul(&mut o1, &w, &z);
+                s.vectorize(avx2::Cmul { s, out: &mut o1, a: &w, b: &z });
                 portable::cmul(&mut o2, &w, &z);
                 assert_eq!(bits(&o1), bits(&o2), "cmul, n = {n}");
 
                 let t = g.c();
                 let (mut x1, mut x2) = (lam.clone(), lam.clone());
-                avx2::csub_scaled(&mut x1, t, &w);
+                s.vectorize(avx2::CsubScaled { s, x: &mut x1, t, y: &w });
                 portable::csub_scaled(&mut x2, t, &w);
                 assert_eq!(bits(&x1), bits(&x2), "csub_scaled, n = {n}");
-                avx2::cadd_scaled(&mut x1, &z, t);
+                s.vectorize(avx2::CaddScaled { s, x: &mut x1, y: &z, t });
                 portable::cadd_scaled(&mut x2, &z, t);
                 assert_eq!(bits(&x1), bits(&x2), "cadd_scaled, n = {n}");
 
                 let zero = vec![c64::new(0.0, 0.0); n];
                 let (mut a0, mut a1, mut a2, mut aa) = (zero.clone(), zero.clone(), zero.clone(), vec![0.0; n]);
                 let (mut b0, mut b1, mut b2, mut ba) = (zero.clone(), zero.clone(), zero, vec![0.0; n]);
-                avx2::weights(&w, &z, &lam, &mut a0, &mut a1, &mut a2, &mut aa);
+                s.vectorize(avx2::Weights {
+                    s,
+                    p: &w,
+                    c: &z,
+                    lam: &lam,
+                    w: &mut a0,
+                    w1: &mut a1,
+                    w2: &mut a2,
+                    wa: &mut aa,
+                });
                 portable::weights(&w, &z, &lam, &mut b0, &mut b1, &mut b2, &mut ba);
                 assert_eq!((bits(&a0), bits(&a1), bits(&a2)), (bits(&b0), bits(&b1), bits(&b2)), "weights, n = {n}");
                 assert_eq!(fbits(&aa), fbits(&ba), "|w|, n = {n}");
@@ -761,14 +757,14 @@ mod tests {
                 let c = g.c();
                 let y0 = g.fs(n);
                 let (mut y1, mut y2) = (y0.clone(), y0);
-                avx2::axpy_re(&mut y1, &w, c);
+                s.vectorize(avx2::AxpyRe { s, y: &mut y1, v: &w, c });
                 portable::axpy_re(&mut y2, &w, c);
                 assert_eq!(fbits(&y1), fbits(&y2), "axpy_re, n = {n}");
 
                 let (p, (a, b)) = (g.fs(n), (g.f(), g.f()));
                 let (u0, v0) = (g.fs(n), g.fs(n));
                 let (mut u1, mut v1, mut u2, mut v2) = (u0.clone(), v0.clone(), u0, v0);
-                avx2::axpy2(&mut u1, &mut v1, &p, a, b);
+                s.vectorize(avx2::Axpy2 { s, u: &mut u1, v: &mut v1, p: &p, a, b });
                 portable::axpy2(&mut u2, &mut v2, &p, a, b);
                 assert_eq!((fbits(&u1), fbits(&v1)), (fbits(&u2), fbits(&v2)), "axpy2, n = {n}");
 
@@ -776,7 +772,7 @@ mod tests {
                     let pt = g.fs(n * m);
                     let (u, v) = (g.fs(n), g.fs(n));
                     let (mut a1, mut b1, mut a2, mut b2) = (vec![0.0; m], vec![0.0; m], vec![1.0; m], vec![1.0; m]);
-                    avx2::gemv2_t(&pt, &u, &v, &mut a1, &mut b1);
+                    s.vectorize(avx2::Gemv2T { s, pt: &pt, u: &u, v: &v, a: &mut a1, b: &mut b1 });
                     portable::gemv2_t(&pt, &u, &v, &mut a2, &mut b2);
                     assert_eq!((fbits(&a1), fbits(&b1)), (fbits(&a2), fbits(&b2)), "gemv2_t, n = {n}, m = {m}");
                 }

@@ -1,0 +1,133 @@
+//! The real Cholesky factor `A = L Lᵀ` of a small symmetric positive-definite
+//! matrix (row-major), and the triangular solves with it: the deck's
+//! per-harmonic mass and stiffness systems (`model/deck.rs`).
+//!
+//! faer's `llt` is the one the model and the solver use for their static
+//! solves (`model/mod.rs`, `solver/lti.rs`). This one is written out
+//! because the two do not give the same bits (measured, see the test
+//! `faer_llt_differs_in_the_last_bits` below and docs/performance.md,
+//! "Kernels: measured reasons"): faer's factor on an x86-64-v3 CPU forms
+//! its inner products with fused multiply-adds and in blocks, this one
+//! subtracts `a_ik a_jk` one product at a time in `k` order, so either in
+//! place of the other would move the deck's results in their last digits.
+//! It also costs no set-up: the deck factors one `nc × nc` system per
+//! harmonic, for up to hundreds of thousands of harmonics in its static
+//! influence sums.
+
+/// Cholesky factor (lower triangle, row-major) of a small symmetric
+/// positive-definite matrix; `None` when a pivot is not positive. The upper
+/// triangle holds the input's and is never read by the solves below.
+pub fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
+    let mut l = a.to_vec();
+    cholesky_in_place(&mut l, n).then_some(l)
+}
+
+/// [`cholesky`] in place; false when a pivot is not positive.
+pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    for i in 0..n {
+        for j in 0..=i {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            if i == j {
+                if s.is_nan() || s <= 0.0 {
+                    return false;
+                }
+                a[i * n + i] = s.sqrt();
+            } else {
+                a[i * n + j] = s / a[j * n + j];
+            }
+        }
+    }
+    true
+}
+
+/// Solves `L y = b` in place with the factor of [`cholesky`].
+pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i * n + k] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Solves `Lᵀ x = y` in place with the factor of [`cholesky`].
+pub fn backward_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * b[k];
+        }
+        b[i] = s / l[i * n + i];
+    }
+}
+
+/// Solves `L Lᵀ x = b` in place with the factor of [`cholesky`].
+pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    forward_solve(l, n, b);
+    backward_solve(l, n, b);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::clear_avx_state;
+    use super::super::tests::Lcg;
+    use super::*;
+
+    /// A random symmetric positive-definite `B Bᵀ + n I` (row-major n × n).
+    fn spd(n: usize, rng: &mut Lcg) -> Vec<f64> {
+        let b: Vec<f64> = (0..n * n).map(|_| rng.next()).collect();
+        let mut a = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                a[i * n + j] =
+                    (0..n).map(|k| b[i * n + k] * b[j * n + k]).sum::<f64>() + if i == j { n as f64 } else { 0.0 };
+            }
+        }
+        a
+    }
+
+    /// The factor and the solve against faer's `llt` (an independent
+    /// implementation): equal to rounding, and not to the bit (the count of
+    /// entries that differ is printed: the measured reason in the module doc).
+    #[test]
+    fn agrees_with_faer_llt_to_rounding() {
+        let mut rng = Lcg(13);
+        let (mut entries, mut differ, mut sol, mut sol_differ) = (0, 0, 0, 0);
+        for n in 1..=16 {
+            for _ in 0..20 {
+                let a = spd(n, &mut rng);
+                let l = cholesky(&a, n).expect("positive definite");
+                let llt = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i * n + j]).llt(faer::Side::Lower).unwrap();
+                let b: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+                let fx = faer::linalg::solvers::Solve::solve(&llt, &faer::Mat::<f64>::from_fn(n, 1, |i, _| b[i]));
+                let fl = llt.L();
+                clear_avx_state();
+                let scale = (0..n).map(|i| a[i * n + i]).fold(0.0, f64::max).sqrt();
+                for i in 0..n {
+                    for j in 0..=i {
+                        let (x, y) = (l[i * n + j], fl[(i, j)]);
+                        assert!((x - y).abs() <= 1e-14 * scale, "n = {n}, L[{i}][{j}]: {x} vs {y}");
+                        entries += 1;
+                        differ += usize::from(x.to_bits() != y.to_bits());
+                    }
+                }
+                let mut x = b.clone();
+                cholesky_solve(&l, n, &mut x);
+                let xn = x.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                for i in 0..n {
+                    assert!((x[i] - fx[(i, 0)]).abs() <= 1e-13 * xn, "n = {n}, x[{i}]: {} vs {}", x[i], fx[(i, 0)]);
+                    sol += 1;
+                    sol_differ += usize::from(x[i].to_bits() != fx[(i, 0)].to_bits());
+                }
+            }
+        }
+        eprintln!(
+            "cholesky against faer's llt, n = 1..=16: {differ} of {entries} factor entries and \
+             {sol_differ} of {sol} solution entries differ in their bits"
+        );
+    }
+}

@@ -1,0 +1,67 @@
+//! LU factorisation with partial pivoting of a small dense complex matrix,
+//! and the solve with it: the inverse iteration of the quadratic
+//! eigenproblem `(λ² + λ C + K) v = 0` (`solver/lti.rs`, `quadratic_eigen`),
+//! 14 of them per fresh system.
+//!
+//! Written out because faer's general LU and its matrix set-up cost ~5× the
+//! arithmetic at these sizes (n ≤ 40, `lti::QUADRATIC_MAX`). The row
+//! operation is the vector kernel [`crate::simd::csub_scaled`], the same
+//! products and subtractions as the plain loop.
+
+use faer::c64;
+
+/// LU factorisation with partial pivoting of a small dense complex matrix
+/// (row-major n × n) in place, the row exchanges in `piv`; false if a pivot
+/// is exactly zero or not finite. Written out because faer's general LU costs
+/// more in set-up than in arithmetic at the sizes of one contact set (n ≤ 40).
+pub fn clu_in_place(a: &mut [c64], n: usize, piv: &mut [usize]) -> bool {
+    for k in 0..n {
+        let (mut p, mut best) = (k, -1.0);
+        for i in k..n {
+            let v = a[i * n + k].norm_sqr();
+            if v > best {
+                (p, best) = (i, v);
+            }
+        }
+        piv[k] = p;
+        if !(best > 0.0 && best.is_finite()) {
+            return false;
+        }
+        if p != k {
+            for j in 0..n {
+                a.swap(k * n + j, p * n + j);
+            }
+        }
+        let inv = c64::new(1.0, 0.0) / a[k * n + k];
+        for i in k + 1..n {
+            let f = a[i * n + k] * inv;
+            a[i * n + k] = f;
+            if f != c64::new(0.0, 0.0) {
+                let (top, rest) = a.split_at_mut(i * n);
+                crate::simd::csub_scaled(&mut rest[k + 1..n], f, &top[k * n + k + 1..k * n + n]);
+            }
+        }
+    }
+    true
+}
+
+/// Solves `A x = b` in place with the factor of [`clu_in_place`].
+pub fn clu_solve(lu: &[c64], n: usize, piv: &[usize], b: &mut [c64]) {
+    for k in 0..n {
+        b.swap(k, piv[k]);
+    }
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= lu[i * n + k] * b[k];
+        }
+        b[i] = s;
+    }
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in i + 1..n {
+            s -= lu[i * n + k] * b[k];
+        }
+        b[i] = s / lu[i * n + i];
+    }
+}
