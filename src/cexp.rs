@@ -2,8 +2,8 @@
 //! out: a scenario evaluates it for every eigenvalue at ~700 times τ
 //! (polishing peaks, event roots, segment ends), and glibc's `sincos` takes
 //! ~137 instructions per call at the arguments we meet (|ωτ| of 10 to 10⁵ rad
-//! go through its slow reduction path), its `exp` ~51; together they were
-//! 12 % of a sweep's instructions.
+//! go through its slow reduction path), its `exp` ~51 (the measured gain is
+//! in docs/performance.md, "Kernels: measured reasons").
 //!
 //! Both use the textbook reduction (Muller, *Elementary Functions*, 3rd ed.,
 //! ch. 11): `exp` by `x = k ln 2 + r`, `|r| ≤ ln 2 / 2`, and `sin`/`cos` by

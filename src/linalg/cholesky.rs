@@ -3,16 +3,18 @@
 //! per-harmonic mass and stiffness systems (`model/deck.rs`).
 //!
 //! faer's `llt` is the one the model and the solver use for their static
-//! solves (`model/mod.rs`, `solver/lti.rs`). This one is written out
-//! because the two do not give the same bits (measured, see the test
-//! `faer_llt_differs_in_the_last_bits` below and docs/performance.md,
-//! "Kernels: measured reasons"): faer's factor on an x86-64-v3 CPU forms
-//! its inner products with fused multiply-adds and in blocks, this one
-//! subtracts `a_ik a_jk` one product at a time in `k` order, so either in
-//! place of the other would move the deck's results in their last digits.
-//! It also costs no set-up: the deck factors one `nc × nc` system per
-//! harmonic, for up to hundreds of thousands of harmonics in its static
-//! influence sums.
+//! solves (`model/mod.rs`, `solver/lti.rs`). The two cannot replace each
+//! other without moving results: faer's factor is blocked and vectorised
+//! (its products summed in another order, and fused where the CPU has
+//! FMA), this one subtracts `a_ik a_jk` one product at a time in `k` order. Measured by the test
+//! below on 320 random positive-definite matrices of n = 1..=16: 6,571 of
+//! 16,320 factor entries and 2,245 of 2,720 solution entries differ in
+//! their bits (all within rounding: 1e-14 of the scale for the factor,
+//! 1e-13 for the solution). So the deck keeps this one
+//! and the model and solver keep faer's; either change would move the
+//! results of the deck or of every model in their last digits. This one
+//! also has no set-up, where the deck factors one small `nc × nc` system
+//! per harmonic of its static influence sums.
 
 /// Cholesky factor (lower triangle, row-major) of a small symmetric
 /// positive-definite matrix; `None` when a pivot is not positive. The upper
