@@ -933,11 +933,163 @@ fn status(dir: &std::path::Path, json: bool) -> Result<(), Failure> {
 }
 
 fn report(dir: &std::path::Path, out: Option<PathBuf>, by: Option<&str>) -> Result<(), Failure> {
-    let html = io::report::build(dir, by)?;
+    let (file, sweep) = find_sweep(dir, &io::report::SweepNamed::read(dir));
+    let html = io::report::build(dir, by, file, &ReportUpstream { sweep })?;
     let out = out.unwrap_or_else(|| dir.join("report.html"));
     io::atomic::write_bytes(&out, html.as_bytes())?;
     println!("report      {} ({} KiB)", out.display(), html.len() / 1024);
     Ok(())
+}
+
+/// What the report asks of the sweep file (when unchanged since the run) and of the solver.
+struct ReportUpstream {
+    sweep: Option<Sweep>,
+}
+
+impl io::report::Upstream for ReportUpstream {
+    fn dead_load_moment(&self, scenario_id: u64, member: usize) -> Option<f64> {
+        let sc = self.sweep.as_ref()?.scenario(scenario_id).ok()?;
+        Some(sc.member_dead_load_moment(member))
+    }
+
+    fn history(&self, wanted: &io::report::Wanted) -> Option<(bumpsweep::Model, bumpsweep::solver::History)> {
+        let s = self.sweep.as_ref()?;
+        let n = s.group_len();
+        let group = match wanted.scenario_id {
+            Some(id) => id / n,
+            None => (0..s.groups()).find(|g| same_configuration(s, g * n, &wanted.values))?,
+        };
+        let mut sc = s.scenario(group * n).ok()?;
+        sc.bump.height = wanted.height;
+        let (model, r) = run_scenario(&sc, &s.file, true).ok()?;
+        Some((model, r.history?))
+    }
+
+    fn failure_kinds(&self, statuses: &mut dyn Iterator<Item = &str>, shown: usize) -> (Vec<(u64, String)>, usize, u64) {
+        let mut fails = runner::Failures::default();
+        for s in statuses {
+            fails.add(s);
+        }
+        fails.summary(shown)
+    }
+}
+
+/// Whether scenario `id` of `s` has the swept `values` (as limits.parquet holds them; the height aside).
+fn same_configuration(s: &Sweep, id: u64, values: &[(String, io::report::Swept)]) -> bool {
+    use io::report::Swept;
+    s.overrides(id).into_iter().filter(|(k, _)| *k != "bump.height").all(|(k, v)| {
+        values.iter().find(|(key, _)| key == k).is_none_or(|(_, want)| match (want, v) {
+            (Swept::Number(x), toml::Value::Float(f)) => x == f,
+            (Swept::Number(x), toml::Value::Integer(i)) => *x == *i as f64,
+            (Swept::Text(t), toml::Value::String(s)) => t == s,
+            (Swept::Text(t), other) => *t == other.to_string(),
+            _ => false,
+        })
+    })
+}
+
+/// Finds the sweep file the directory names (as the manifest or
+/// limits.parquet stores it, often relative to where `run` was started): at
+/// the manifest's absolute path, as given (relative to the current
+/// directory), and relative to `dir` and each of its parents; the first
+/// whose meaning hashes as the results' wins. With the sweep, when found unchanged.
+fn find_sweep(dir: &std::path::Path, n: &io::report::SweepNamed) -> (io::report::SweepFile, Option<Sweep>) {
+    use io::report::SweepFile;
+    let Some(named) = n.named.as_deref() else { return (SweepFile::Unnamed, None) };
+    let rel = PathBuf::from(named);
+    let mut tried: Vec<PathBuf> = n.abs.iter().map(PathBuf::from).collect();
+    tried.push(rel.clone());
+    if rel.is_relative() {
+        let base = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
+        let name = rel.file_name().map(PathBuf::from);
+        for anc in base.ancestors() {
+            tried.push(anc.join(&rel));
+            if let Some(n) = &name {
+                tried.push(anc.join(n));
+            }
+        }
+    }
+    let mut seen = Vec::new();
+    let mut first_problem = None;
+    for p in &tried {
+        let Ok(c) = std::fs::canonicalize(p) else { continue };
+        if !c.is_file() || seen.contains(&c) {
+            continue;
+        }
+        seen.push(c.clone());
+        match Sweep::from_file(&c) {
+            Ok(s) => {
+                let h = runner::sweep_hash(&s);
+                if n.hash.as_deref().is_none_or(|x| x == h) {
+                    let facts = Box::new(sweep_facts(&s, h));
+                    return (SweepFile::Same { path: c, facts }, Some(s));
+                }
+                if first_problem.is_none() {
+                    let changes = format!("its hash is {h}, the run's {}{}", n.hash.as_deref().unwrap_or("—"), changes(&n.old, &s));
+                    first_problem = Some(SweepFile::Changed { path: c, changes });
+                }
+            }
+            Err(e) => {
+                if first_problem.is_none() {
+                    first_problem = Some(SweepFile::Invalid { path: c, error: e.to_string() });
+                }
+            }
+        }
+    }
+    (first_problem.unwrap_or(SweepFile::Missing { tried }), None)
+}
+
+/// What changed in `s` against the manifest's record `old` of the run's sweep: ": a: x → y; …" (the first four), or nothing.
+fn changes(old: &std::collections::BTreeMap<String, String>, s: &Sweep) -> String {
+    let new = s.describe();
+    let mut ch: Vec<String> = Vec::new();
+    for (k, v) in &new {
+        match old.get(k) {
+            None if !old.is_empty() => ch.push(format!("{k} added ({v})")),
+            Some(o) if o != v => ch.push(format!("{k}: {o} → {v}")),
+            _ => {}
+        }
+    }
+    ch.extend(old.keys().filter(|k| !new.contains_key(*k)).map(|k| format!("{k} removed")));
+    let n = ch.len();
+    ch.truncate(4);
+    if n > 4 {
+        ch.push(format!("… and {} more", n - 4));
+    }
+    if ch.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", ch.join("; "))
+    }
+}
+
+/// What the report shows of an unchanged sweep file `s` of hash `hash`.
+fn sweep_facts(s: &Sweep, hash: String) -> io::report::SweepFacts {
+    use bumpsweep::sweep::{LimitGirder, Signal};
+    let (sc, o) = (&s.base_scenario, &s.base_scenario.solver);
+    let limit = s.limit.as_ref().map(|l| io::report::LimitFacts {
+        threshold: l.min_signal.map(|t| match t {
+            Signal::Strain(x) => io::report::Threshold::Strain(x),
+            Signal::Accel(x) => io::report::Threshold::Accel(x),
+        }),
+        signal_margin: l.signal_margin,
+        moment_basis: l.moment_basis.name().to_string(),
+        girder: l.girder.map(|g| match g {
+            LimitGirder::Governing => "governing (the member that reaches its target first)".into(),
+            LimitGirder::Member(j) => format!("{}", j + 1),
+        }),
+        target: l.target,
+        written: format!("{l:?}"),
+    });
+    io::report::SweepFacts {
+        hash,
+        described: s.describe(),
+        options: format!(
+            "method={:?} contact={:?} moment={:?} modes={} t_end={} accel_cutoff_hz={}",
+            o.method, o.contact, o.moment, sc.bridge.modes, o.t_end, sc.output.accel_cutoff_hz
+        ),
+        limit,
+    }
 }
 
 fn plot(

@@ -26,7 +26,8 @@
 
 use super::plot::{self, Band, Dash, Figure, Level, Marker, Series};
 use crate::error::{Error, Result};
-use crate::sweep::{Signal, Sweep};
+use crate::model::Model;
+use crate::solver::History;
 use arrow_array::{Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
@@ -281,10 +282,37 @@ fn input_word(debug: &str) -> String {
     out
 }
 
-/// The sweep file named by the directory, as found.
-enum SweepFile {
+/// What the directory says of its sweep file (the manifest, else
+/// limits.parquet), for the command layer to find it.
+pub struct SweepNamed {
+    /// The file as named (often relative to where `run` was started).
+    pub named: Option<String>,
+    /// The manifest's absolute path of it.
+    pub abs: Option<String>,
+    /// The results' `sweep_hash`.
+    pub hash: Option<String>,
+    /// The manifest's record of the sweep's parameters (empty without one).
+    pub old: BTreeMap<String, String>,
+}
+
+impl SweepNamed {
+    /// Reads what `dir`'s manifest (else its limits.parquet) names.
+    pub fn read(dir: &Path) -> SweepNamed {
+        let (manifest, _) = read_manifest(dir);
+        let lim_kv = key_values(&dir.join("limits.parquet"));
+        SweepNamed {
+            named: manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned()),
+            abs: manifest["sweep_file_abs"].as_str().map(str::to_string),
+            hash: manifest["sweep_hash"].as_str().map(str::to_string).or(lim_kv.get("sweep_hash").cloned()),
+            old: serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default(),
+        }
+    }
+}
+
+/// The sweep file named by the directory, as the command layer found it.
+pub enum SweepFile {
     /// Found, and its meaning hashes as the run's.
-    Same { path: PathBuf, sweep: Box<Sweep> },
+    Same { path: PathBuf, facts: Box<SweepFacts> },
     /// Found, but edited since the run: what changed.
     Changed { path: PathBuf, changes: String },
     /// Found, but no longer a valid sweep.
@@ -295,86 +323,83 @@ enum SweepFile {
     Unnamed,
 }
 
-/// Finds the sweep file `named` (as the manifest or limits.parquet stores
-/// it, often relative to where `run` was started): at `abs` (the manifest's
-/// absolute path), as given (relative to the current directory), and
-/// relative to `dir` and each of its parents; the first whose meaning
-/// hashes to `hash` wins.
-fn resolve(
-    dir: &Path,
-    named: Option<&str>,
-    abs: Option<&str>,
-    hash: Option<&str>,
-    old: &BTreeMap<String, String>,
-) -> SweepFile {
-    let Some(named) = named else { return SweepFile::Unnamed };
-    let rel = PathBuf::from(named);
-    let mut tried: Vec<PathBuf> = Vec::new();
-    if let Some(a) = abs {
-        tried.push(PathBuf::from(a));
-    }
-    tried.push(rel.clone());
-    if rel.is_relative() {
-        let base = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        let name = rel.file_name().map(PathBuf::from);
-        for anc in base.ancestors() {
-            tried.push(anc.join(&rel));
-            if let Some(n) = &name {
-                tried.push(anc.join(n));
-            }
-        }
-    }
-    let mut seen = Vec::new();
-    let mut first_problem = None;
-    for p in &tried {
-        let Ok(c) = std::fs::canonicalize(p) else { continue };
-        if !c.is_file() || seen.contains(&c) {
-            continue;
-        }
-        seen.push(c.clone());
-        match Sweep::from_file(&c) {
-            Ok(s) => {
-                let h = crate::sweep::run::sweep_hash(&s);
-                if hash.is_none_or(|x| x == h) {
-                    return SweepFile::Same { path: c, sweep: Box::new(s) };
-                }
-                if first_problem.is_none() {
-                    let new = s.describe();
-                    let mut ch: Vec<String> = Vec::new();
-                    for (k, v) in &new {
-                        match old.get(k) {
-                            None if !old.is_empty() => ch.push(format!("{k} added ({v})")),
-                            Some(o) if o != v => ch.push(format!("{k}: {o} → {v}")),
-                            _ => {}
-                        }
-                    }
-                    ch.extend(old.keys().filter(|k| !new.contains_key(*k)).map(|k| format!("{k} removed")));
-                    let n = ch.len();
-                    ch.truncate(4);
-                    if n > 4 {
-                        ch.push(format!("… and {} more", n - 4));
-                    }
-                    let what = if ch.is_empty() { String::new() } else { format!(": {}", ch.join("; ")) };
-                    first_problem = Some(SweepFile::Changed {
-                        path: c,
-                        changes: format!("its hash is {h}, the run's {}{what}", hash.unwrap_or("—")),
-                    });
-                }
-            }
-            Err(e) => {
-                if first_problem.is_none() {
-                    first_problem = Some(SweepFile::Invalid { path: c, error: e.to_string() });
-                }
-            }
-        }
-    }
-    first_problem.unwrap_or(SweepFile::Missing { tried })
+/// What the report shows of an unchanged sweep file.
+pub struct SweepFacts {
+    /// Its `sweep_hash` (to tell whether limits.parquet came from it).
+    pub hash: String,
+    /// Its parameters in the input's words (dotted key → value), as a manifest records them.
+    pub described: BTreeMap<String, String>,
+    /// Its solver options as a manifest's `model_options` spells them
+    /// (`method=… contact=… moment=… modes=… t_end=… accel_cutoff_hz=…`).
+    pub options: String,
+    /// Its `[limit]` table, when it has one.
+    pub limit: Option<LimitFacts>,
+}
+
+/// The limit search's settings, as the sweep file gives them.
+#[derive(Clone)]
+pub struct LimitFacts {
+    /// The sensor threshold (`min_signal`), if asked.
+    pub threshold: Option<Threshold>,
+    /// The recommended height's factor over the threshold.
+    pub signal_margin: f64,
+    /// "total" or "vehicle".
+    pub moment_basis: String,
+    /// `limit.girder` in words (space model), if given.
+    pub girder: Option<String>,
+    /// The target given as a number (the criterion's unit), if any.
+    pub target: Option<f64>,
+    /// The specification as written, in the form limits.parquet records it (its `limit` entry).
+    pub written: String,
+}
+
+/// A sensor threshold.
+#[derive(Clone, Copy)]
+pub enum Threshold {
+    /// Strain, dimensionless.
+    Strain(f64),
+    /// Acceleration, m/s².
+    Accel(f64),
+}
+
+/// A swept value of a configuration, as limits.parquet or the summary holds it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Swept {
+    /// A number (integers too).
+    Number(f64),
+    /// Text.
+    Text(String),
+}
+
+/// A configuration whose time history the report asks for, at one height.
+pub struct Wanted {
+    /// A scenario of it in the run (its first summary row), when the directory has summary rows.
+    pub scenario_id: Option<u64>,
+    /// Its swept values but the height (key, value), as limits.parquet holds them.
+    pub values: Vec<(String, Swept)>,
+    /// The obstacle height, m.
+    pub height: f64,
+}
+
+/// What the report needs of the layers above `io` — the sweep file's plan
+/// and the solver — answered by the command layer (`main.rs`): the report
+/// itself reads no sweep file and solves nothing.
+pub trait Upstream {
+    /// The dead-load moment (N·m) of member `member` (0-based) in scenario
+    /// `scenario_id` of the unchanged sweep file, if at hand.
+    fn dead_load_moment(&self, scenario_id: u64, member: usize) -> Option<f64>;
+    /// The model and time history of `wanted`, solved again from the
+    /// unchanged sweep file; `None` when it cannot be had.
+    fn history(&self, wanted: &Wanted) -> Option<(Model, History)>;
+    /// The failure kinds of `statuses`, as `run` prints them: the `shown`
+    /// largest (count, message), how many more kinds and how many scenarios in them.
+    fn failure_kinds(&self, statuses: &mut dyn Iterator<Item = &str>, shown: usize) -> (Vec<(u64, String)>, usize, u64);
 }
 
 /// The sensor threshold and margin the limit search used, and where they were read.
 struct SignalSpec {
     /// Strain (dimensionless) or acceleration (m/s²).
-    threshold: Signal,
+    threshold: Threshold,
     /// The recommended height's factor over the threshold.
     margin: f64,
 }
@@ -382,11 +407,11 @@ struct SignalSpec {
 impl SignalSpec {
     fn value(&self) -> f64 {
         match self.threshold {
-            Signal::Strain(x) | Signal::Accel(x) => x,
+            Threshold::Strain(x) | Threshold::Accel(x) => x,
         }
     }
     fn is_strain(&self) -> bool {
-        matches!(self.threshold, Signal::Strain(_))
+        matches!(self.threshold, Threshold::Strain(_))
     }
 }
 
@@ -402,9 +427,9 @@ fn number_after(text: &str, after: &str) -> Option<f64> {
 fn signal_from_metadata(limit: &str) -> Option<SignalSpec> {
     let number = |after: &str| number_after(limit, after);
     let threshold = if let Some(x) = number("min_signal: Some(Strain(") {
-        Signal::Strain(x)
+        Threshold::Strain(x)
     } else {
-        Signal::Accel(number("min_signal: Some(Accel(")?)
+        Threshold::Accel(number("min_signal: Some(Accel(")?)
     };
     Some(SignalSpec { threshold, margin: number("signal_margin: ").unwrap_or(2.0) })
 }
@@ -501,9 +526,11 @@ fn marker_legend(marks: bool, levels: &[(&str, (u8, u8, u8), Dash)]) -> String {
     s
 }
 
-/// Builds the report of `dir` and prints its warnings on stderr; `by` groups the panels.
-pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
-    let r = render(dir, by)?;
+/// Builds the report of `dir` and prints its warnings on stderr; `by` groups
+/// the panels; `file` is the directory's sweep file as found, `upstream`
+/// answers for the layers above (see [`render`]).
+pub fn build(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &dyn Upstream) -> Result<String> {
+    let r = render(dir, by, file, upstream)?;
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
@@ -555,8 +582,9 @@ struct Trace {
     cols: Vec<(String, Vec<f64>)>,
 }
 
-/// Everything the report reads of a directory, joined by configuration.
-struct Run {
+/// Everything the report reads of a directory, joined by configuration, with
+/// the sweep file as the command layer found it and its answers.
+struct ReportData<'a> {
     dir: PathBuf,
     manifest: serde_json::Value,
     manifest_found: bool,
@@ -571,6 +599,8 @@ struct Run {
     /// Every swept parameter but the height, and those shown (zipped duplicates left out).
     all_axes: Vec<String>,
     axes: Vec<String>,
+    /// The configuration columns: the primary source's swept parameters but the height.
+    cfg_cols: Vec<String>,
     /// The axis that groups the panels.
     by: Option<String>,
     configs: Vec<Config>,
@@ -581,7 +611,8 @@ struct Run {
     file_note: Option<String>,
     /// Whether the limits and the run come from the same sweep.
     inputs_agree: bool,
-    spec: Option<crate::sweep::LimitSpec>,
+    /// The sweep file's limit settings, when limits.parquet came from it.
+    spec: Option<LimitFacts>,
     signal: Option<SignalSpec>,
     /// The limit search judged the bridge-mode signal, not the free-decay excursion.
     bridge_mode: bool,
@@ -590,11 +621,107 @@ struct Run {
     criterion: String,
     space: bool,
     warnings: Vec<String>,
+    upstream: &'a dyn Upstream,
 }
 
-impl Run {
-    /// Reads `dir`; `by` must be one of its swept parameters.
-    fn load(dir: &Path, by: Option<&str>) -> Result<Run> {
+/// The parameter columns of a summary or limits file (dotted keys but the height).
+fn swept_keys(c: &Cols) -> impl Iterator<Item = &String> {
+    c.num.keys().chain(c.text.keys()).filter(|k| k.contains('.') && *k != "bump.height")
+}
+
+/// The axes shown, from the configuration columns `cfg_cols` of `src`: the
+/// parameters an engineer reads first lead; a zipped parameter one-to-one
+/// with an earlier one (EI with the span) is left out unless it is `by`.
+/// With the axis that groups the panels (`by`, else the first that varies).
+fn shown_axes(src: &Cols, cfg_cols: &[String], by: Option<&str>) -> (Vec<String>, Option<String>) {
+    let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
+    let mut axes = cfg_cols.to_vec();
+    let rank = |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
+    axes.sort_by_key(|k| rank(k));
+    let one_to_one = |a: &[String], b: &[String]| {
+        let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
+        a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
+    };
+    let mut kept: Vec<(String, Vec<String>)> = Vec::new();
+    for a in &axes {
+        let c = column(a);
+        if by == Some(a.as_str()) || !kept.iter().any(|(_, k)| one_to_one(k, &c)) {
+            kept.push((a.clone(), c));
+        }
+    }
+    let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
+    let by = by.map(str::to_string).or_else(|| {
+        axes.iter()
+            .find(|a| {
+                let mut v = column(a);
+                v.sort();
+                v.dedup();
+                v.len() > 1
+            })
+            .cloned()
+    });
+    (axes, by)
+}
+
+/// Why the sweep file is not the run's, in words (`None` when it is, or when none is named).
+fn file_note(file: &SweepFile, named: Option<&str>, manifest_found: bool) -> Option<String> {
+    match file {
+        SweepFile::Same { .. } | SweepFile::Unnamed => None,
+        SweepFile::Changed { path, changes } => {
+            Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
+        }
+        SweepFile::Invalid { path, error } => {
+            Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
+        }
+        SweepFile::Missing { tried } => Some(format!(
+            "the sweep file `{}` named in the {} was not found (tried {})",
+            named.unwrap_or(""),
+            if manifest_found { "manifest" } else { "limits.parquet" },
+            tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        )),
+    }
+}
+
+/// The limit search's settings: the sweep file's (when limits.parquet came
+/// from it), else the limits file's own record of them.
+struct Settings {
+    spec: Option<LimitFacts>,
+    signal: Option<SignalSpec>,
+    bridge_mode: bool,
+    basis: String,
+    criterion: String,
+}
+
+impl Settings {
+    fn read(file: &SweepFile, lim: &Cols, lim_kv: &BTreeMap<String, String>) -> Settings {
+        let lim_hash = lim_kv.get("sweep_hash");
+        let spec = match file {
+            SweepFile::Same { facts, .. } if lim_hash.is_none_or(|h| *h == facts.hash) => facts.limit.clone(),
+            _ => None,
+        };
+        let signal = match &spec {
+            Some(s) => s.threshold.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
+            None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
+        };
+        // The limit specification as written (from the sweep file, or as limits.parquet recorded it): its `signal` choice.
+        let written = spec.as_ref().map(|s| s.written.clone()).or(lim_kv.get("limit").cloned()).unwrap_or_default();
+        let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
+            input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
+        });
+        let first = |k: &str| lim.text.get(k).filter(|v| !v.rows.is_empty()).map(|v| v.get(0).to_string());
+        let basis = first("moment_basis")
+            .or(spec.as_ref().map(|s| s.moment_basis.clone()))
+            .unwrap_or_else(|| "total".to_string());
+        let criterion = first("criterion").unwrap_or_else(|| "moment".into());
+        Settings { spec, signal, bridge_mode, basis, criterion }
+    }
+}
+
+impl<'a> ReportData<'a> {
+    /// Reads `dir`; `by` must be one of its swept parameters. `file` is the
+    /// sweep file as the command layer found it, `upstream` answers what the
+    /// report cannot (dead loads of other members, recomputed histories).
+    fn read(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &'a dyn Upstream) -> Result<ReportData<'a>> {
         let (manifest, manifest_found) = read_manifest(dir);
         let parts = files(&dir.join("summary"));
         let girder_parts = files(&dir.join("girders"));
@@ -605,7 +732,6 @@ impl Run {
                 message: "no summary parts and no limits.parquet: run `bumpsweep run` or `limit` into it first".into(),
             });
         }
-        let swept = |k: &str| k.contains('.') && k != "bump.height";
         let sum = read(&parts, &|n| SUMMARY_COLS.contains(&n) || n.contains('.'))?;
         let (lim, lim_kv) = if limits_path.exists() {
             (read(std::slice::from_ref(&limits_path), &|_| true)?, key_values(&limits_path))
@@ -615,47 +741,16 @@ impl Run {
         let gir = read(&girder_parts, &|n| GIRDER_COLS.contains(&n))?;
 
         // Every swept parameter (the `--by` axes), checked before anything else.
-        let mut all_axes: Vec<String> =
-            [&sum, &lim].iter().flat_map(|c| c.num.keys().chain(c.text.keys())).filter(|k| swept(k)).cloned().collect();
+        let mut all_axes: Vec<String> = swept_keys(&sum).chain(swept_keys(&lim)).cloned().collect();
         all_axes.sort();
         all_axes.dedup();
         if let Some(b) = by {
             plot::check_by(b, &all_axes, &[], dir)?;
         }
         let mut warnings = Vec::new();
-
-        // The configuration columns: the primary source's swept parameters.
         let src = if lim.rows > 0 { &lim } else { &sum };
-        let cfg_cols: Vec<String> = src.num.keys().chain(src.text.keys()).filter(|k| swept(k)).cloned().collect();
-        let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
-        // Shown axes: the parameters an engineer reads first lead; a zipped
-        // parameter one-to-one with an earlier one (EI with the span) is left out.
-        let mut axes = cfg_cols.clone();
-        let rank =
-            |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
-        axes.sort_by_key(|k| rank(k));
-        let one_to_one = |a: &[String], b: &[String]| {
-            let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
-            a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
-        };
-        let mut kept: Vec<(String, Vec<String>)> = Vec::new();
-        for a in &axes {
-            let c = column(a);
-            if by == Some(a.as_str()) || !kept.iter().any(|(_, k)| one_to_one(k, &c)) {
-                kept.push((a.clone(), c));
-            }
-        }
-        let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
-        let by = by.map(str::to_string).or_else(|| {
-            axes.iter()
-                .find(|a| {
-                    let mut v = column(a);
-                    v.sort();
-                    v.dedup();
-                    v.len() > 1
-                })
-                .cloned()
-        });
+        let cfg_cols: Vec<String> = swept_keys(src).cloned().collect();
+        let (axes, by) = shown_axes(src, &cfg_cols, by);
         let (configs, unmatched) = configurations(&sum, &lim, &cfg_cols, &axes);
         if unmatched > 0 {
             warnings.push(format!(
@@ -669,8 +764,6 @@ impl Run {
         let lim_hash = lim_kv.get("sweep_hash").cloned();
         let hash = run_hash.clone().or(lim_hash.clone());
         let named = manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned());
-        let old: BTreeMap<String, String> = serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default();
-        let file = resolve(dir, named.as_deref(), manifest["sweep_file_abs"].as_str(), hash.as_deref(), &old);
         let inputs_agree = match (&run_hash, &lim_hash) {
             (Some(a), Some(b)) if a != b => {
                 warnings.push(format!(
@@ -682,21 +775,7 @@ impl Run {
             _ => true,
         };
         let history_parts = files(&dir.join("histories"));
-        let file_note = match &file {
-            SweepFile::Same { .. } | SweepFile::Unnamed => None,
-            SweepFile::Changed { path, changes } => {
-                Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
-            }
-            SweepFile::Invalid { path, error } => {
-                Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
-            }
-            SweepFile::Missing { tried } => Some(format!(
-                "the sweep file `{}` named in the {} was not found (tried {})",
-                named.as_deref().unwrap_or(""),
-                if manifest_found { "manifest" } else { "limits.parquet" },
-                tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-            )),
-        };
+        let file_note = file_note(&file, named.as_deref(), manifest_found);
         if let Some(n) = &file_note {
             warnings.push(if history_parts.is_empty() {
                 format!(
@@ -706,34 +785,10 @@ impl Run {
                 format!("{n}; the time histories shown are the run's own (DIR/histories)")
             });
         }
-
-        // The limit search's settings: the sweep file (when it is the one the
-        // limits came from), else the limits file's own record of them.
-        let spec = match &file {
-            SweepFile::Same { sweep, .. }
-                if lim_hash.as_deref().is_none_or(|h| h == crate::sweep::run::sweep_hash(sweep)) =>
-            {
-                sweep.limit.clone()
-            }
-            _ => None,
-        };
-        let signal = match &spec {
-            Some(s) => s.min_signal.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
-            None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
-        };
-        // The limit specification as written (typed, or as limits.parquet recorded it): its `signal` choice.
-        let written = spec.as_ref().map(|s| format!("{s:?}")).or(lim_kv.get("limit").cloned()).unwrap_or_default();
-        let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
-            input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
-        });
-        let first = |k: &str| lim.text.get(k).filter(|v| !v.rows.is_empty()).map(|v| v.get(0).to_string());
-        let basis = first("moment_basis")
-            .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
-            .unwrap_or_else(|| "total".to_string());
-        let criterion = first("criterion").unwrap_or_else(|| "moment".into());
+        let Settings { spec, signal, bridge_mode, basis, criterion } = Settings::read(&file, &lim, &lim_kv);
         let space = !girder_parts.is_empty() || sum.has("governing_girder") || lim.has("governing_girder");
         let grow = (0..gir.rows).map(|i| ((gir.f("scenario_id", i) as u64, gir.f("girder", i) as u32), i)).collect();
-        Ok(Run {
+        Ok(ReportData {
             dir: dir.to_path_buf(),
             manifest,
             manifest_found,
@@ -745,6 +800,7 @@ impl Run {
             history_parts,
             all_axes,
             axes,
+            cfg_cols,
             by,
             configs,
             named,
@@ -759,6 +815,7 @@ impl Run {
             criterion,
             space,
             warnings,
+            upstream,
         })
     }
 
@@ -766,9 +823,10 @@ impl Run {
         self.basis == "total"
     }
 
-    fn sweep(&self) -> Option<&Sweep> {
+    /// The sweep file's facts, when it is unchanged since the run.
+    fn facts(&self) -> Option<&SweepFacts> {
         match &self.file {
-            SweepFile::Same { sweep, .. } => Some(sweep),
+            SweepFile::Same { facts, .. } => Some(facts),
             _ => None,
         }
     }
@@ -819,8 +877,8 @@ impl Run {
                 {
                     return (v, false);
                 }
-                if let Some(sc) = self.sweep().and_then(|s| s.scenario(self.sum.f("scenario_id", r) as u64).ok()) {
-                    return (sc.member_dead_load_moment(g as usize - 1), false);
+                if let Some(v) = self.upstream.dead_load_moment(self.sum.f("scenario_id", r) as u64, g as usize - 1) {
+                    return (v, false);
                 }
                 (own, true)
             }
@@ -982,20 +1040,40 @@ impl Run {
             return Ok(read_history(&self.history_parts, id)?
                 .map(|t| (t, self.sum.f("bump_height_m", r), "as the run wrote it")));
         }
-        let Some(s) = self.sweep() else { return Ok(None) };
-        let group =
-            c.rows.first().map_or(c.lim.unwrap_or(0) as u64, |&r| self.sum.f("scenario_id", r) as u64 / s.group_len());
-        let Ok(mut sc) = s.scenario(group * s.group_len()) else { return Ok(None) };
-        sc.bump.height = rec;
-        let Ok((model, r)) = crate::run_scenario(&sc, &s.file, true) else { return Ok(None) };
-        Ok(r.history.as_ref().map(|hist| {
-            let trace = Trace {
-                t: hist.t.clone(),
-                stage: hist.stage.iter().map(|x| *x as f64).collect(),
-                cols: super::history::columns(&model, hist),
-            };
-            (trace, rec, "recomputed")
-        }))
+        if self.facts().is_none() {
+            return Ok(None);
+        }
+        // The configuration by its swept values (limits.parquet has no
+        // scenario ids), or by a scenario of it when the run has one.
+        let values = match (c.lim, c.rows.first()) {
+            (Some(i), _) => self.swept_values(&self.lim, i),
+            (None, Some(&r)) => self.swept_values(&self.sum, r),
+            (None, None) => Vec::new(),
+        };
+        let scenario_id = c.rows.first().map(|&r| self.sum.f("scenario_id", r) as u64);
+        let Some((model, hist)) = self.upstream.history(&Wanted { scenario_id, values, height: rec }) else {
+            return Ok(None);
+        };
+        let trace = Trace {
+            t: hist.t.clone(),
+            stage: hist.stage.iter().map(|x| *x as f64).collect(),
+            cols: super::history::columns(&model, &hist),
+        };
+        Ok(Some((trace, rec, "recomputed")))
+    }
+
+    /// Row `i`'s values of the configuration columns in `c`.
+    fn swept_values(&self, c: &Cols, i: usize) -> Vec<(String, Swept)> {
+        self.cfg_cols
+            .iter()
+            .map(|k| {
+                let v = match c.num.get(k) {
+                    Some(v) => Swept::Number(v[i]),
+                    None => Swept::Text(c.s(k, i).to_string()),
+                };
+                (k.clone(), v)
+            })
+            .collect()
     }
 }
 
@@ -1160,9 +1238,12 @@ impl Page {
 }
 
 /// Builds the report of `dir`: the page and its warnings. `by` (a swept
-/// parameter, checked like `plot --by`) groups the small multiples.
-pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
-    let run = Run::load(dir, by)?;
+/// parameter, checked like `plot --by`) groups the small multiples. `file`
+/// is the sweep file the directory names ([`SweepNamed`]) as the command
+/// layer found it; `upstream` gives what only the sweep file and the solver
+/// know: the report reads no sweep file and solves nothing.
+pub fn render(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &dyn Upstream) -> Result<Report> {
+    let run = ReportData::read(dir, by, file, upstream)?;
     let drawn = run.configs.iter().filter(|c| !c.rows.is_empty()).count();
     let mut page = Page {
         html: String::new(),
@@ -1188,7 +1269,7 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
 }
 
 /// The page's head, title and warnings.
-fn head(run: &Run, h: &mut String) {
+fn head(run: &ReportData, h: &mut String) {
     let _ = write!(
         h,
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Bump test height selection — {}</title>\
@@ -1207,7 +1288,7 @@ fn head(run: &Run, h: &mut String) {
 }
 
 /// Section 1: what was run, in the input's words.
-fn provenance(run: &Run, h: &mut String) {
+fn provenance(run: &ReportData, h: &mut String) {
     let (sum, lim, manifest) = (&run.sum, &run.lim, &run.manifest);
     let mut prov: Vec<(String, String)> = Vec::new();
     prov.push(("sweep file".into(), run.named.clone().unwrap_or_else(|| "—".into())));
@@ -1240,13 +1321,7 @@ fn provenance(run: &Run, h: &mut String) {
         (!d.is_empty()).then(|| d.join(", "))
     };
     // Without a manifest (a `limit` directory), the sweep file's own options.
-    let from_file = run.sweep().map(|s| {
-        let (sc, o) = (&s.base_scenario, &s.base_scenario.solver);
-        format!(
-            "method={:?} contact={:?} moment={:?} modes={} t_end={} accel_cutoff_hz={}",
-            o.method, o.contact, o.moment, sc.bridge.modes, o.t_end, sc.output.accel_cutoff_hz
-        )
-    });
+    let from_file = run.facts().map(|f| f.options.clone());
     let options: BTreeMap<String, String> = kv("model_options")
         .map(str::to_string)
         .or(from_file)
@@ -1276,7 +1351,7 @@ fn provenance(run: &Run, h: &mut String) {
     if !model.is_empty() {
         prov.push(("model".into(), model.join(" · ")));
     }
-    let described = if run.manifest_found { None } else { run.sweep().map(|s| s.describe()) };
+    let described = if run.manifest_found { None } else { run.facts().map(|f| f.described.clone()) };
     let word = |k: &str| {
         manifest["sweep"][k]
             .as_str()
@@ -1298,12 +1373,8 @@ fn provenance(run: &Run, h: &mut String) {
         let what = if run.space { format!("{v} (the member under the summary's single-girder names)") } else { v };
         prov.push(("deck.girder".into(), what));
     }
-    if let Some(g) = run.spec.as_ref().and_then(|s| s.girder) {
-        let what = match g {
-            crate::sweep::LimitGirder::Governing => "governing (the member that reaches its target first)".into(),
-            crate::sweep::LimitGirder::Member(j) => format!("{}", j + 1),
-        };
-        prov.push(("limit.girder".into(), what));
+    if let Some(g) = run.spec.as_ref().and_then(|s| s.girder.clone()) {
+        prov.push(("limit.girder".into(), g));
     }
     // The gauged girders whose signal the useful height needs (`[limit] gauges`).
     let gauges: Vec<&str> = lim.text.get("gauges").map_or(Vec::new(), |v| v.distinct());
@@ -1369,11 +1440,8 @@ fn provenance(run: &Run, h: &mut String) {
         prov.push(("swept: bump.height".into(), format!("{} … {} cm", cm(lo), cm(hi))));
     }
     // By kind, as `run` prints them: the five largest and what is left out.
-    let mut fails = crate::sweep::run::Failures::default();
-    for s in sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok") {
-        fails.add(s);
-    }
-    let (kinds, more, in_more) = fails.summary(5);
+    let mut failed = sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok");
+    let (kinds, more, in_more) = run.upstream.failure_kinds(&mut failed, 5);
     for (n, m) in kinds {
         prov.push(("failed".into(), format!("{n} × {m}")));
     }
@@ -1391,7 +1459,7 @@ fn provenance(run: &Run, h: &mut String) {
 }
 
 /// Section 2: the height-selection table.
-fn selection(run: &Run, h: &mut String) {
+fn selection(run: &ReportData, h: &mut String) {
     let lim = &run.lim;
     if lim.rows == 0 {
         return;
@@ -1462,7 +1530,7 @@ fn selection(run: &Run, h: &mut String) {
 }
 
 /// Section 3: the signal against the height: the figure that decides most answers.
-fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
+fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
     let (col, _, unit) = run.signal_column();
     if run.sum.rows == 0 || !(run.sum.has(col) || run.gir.has(col)) {
         return Ok(());
@@ -1537,7 +1605,7 @@ fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
 }
 
 /// Section 4: the peak moment on the limit's basis against the height.
-fn moment_section(run: &Run, page: &mut Page) -> Result<()> {
+fn moment_section(run: &ReportData, page: &mut Page) -> Result<()> {
     if run.sum.rows == 0 {
         return Ok(());
     }
@@ -1609,7 +1677,7 @@ fn moment_section(run: &Run, page: &mut Page) -> Result<()> {
 }
 
 /// Section 5, the space model: every girder's utilisation and signal, and the governing girder.
-fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
+fn girders_section(run: &ReportData, page: &mut Page) -> Result<()> {
     if !(run.space && run.gir.rows > 0 && run.sum.rows > 0) {
         return Ok(());
     }
@@ -1756,7 +1824,7 @@ fn swatch(c: (u8, u8, u8), dash: Dash) -> String {
 }
 
 /// Section 6: the limit-height map over the first two varying axes.
-fn map_section(run: &Run, page: &mut Page) {
+fn map_section(run: &ReportData, page: &mut Page) {
     let lim = &run.lim;
     if lim.rows == 0 || run.axes.len() < 2 {
         return;
@@ -1856,7 +1924,7 @@ fn map_section(run: &Run, page: &mut Page) {
 
 /// Section 7, the time histories at the recommended heights: the run's own,
 /// else recomputed from the sweep file only when it still hashes as the run's.
-fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
+fn histories_section(run: &ReportData, page: &mut Page) -> Result<()> {
     let lim = &run.lim;
     let with_rec: Vec<&Config> =
         run.configs.iter().filter(|c| c.lim.is_some_and(|i| lim.f("recommended_height_m", i).is_finite())).collect();
@@ -1865,7 +1933,7 @@ fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
     }
     let _ = write!(page.html, "<h2 id=\"histories\">Time histories at the recommended heights</h2>");
     let own = !run.history_parts.is_empty();
-    let recompute = run.sweep().is_some() && run.inputs_agree;
+    let recompute = run.facts().is_some() && run.inputs_agree;
     if !(own || recompute) {
         let why = run
             .file_note
