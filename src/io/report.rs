@@ -1287,10 +1287,55 @@ fn head(run: &ReportData, h: &mut String) {
     }
 }
 
+/// Rows of the provenance table: (what, value), in the input's words.
+type Rows = Vec<(String, String)>;
+
 /// Section 1: what was run, in the input's words.
 fn provenance(run: &ReportData, h: &mut String) {
-    let (sum, lim, manifest) = (&run.sum, &run.lim, &run.manifest);
-    let mut prov: Vec<(String, String)> = Vec::new();
+    let mut prov: Rows = Vec::new();
+    source_rows(run, &mut prov);
+    model_row(run, &mut prov);
+    member_rows(run, &mut prov);
+    limit_row(run, &mut prov);
+    swept_rows(run, &mut prov);
+    failure_rows(run, &mut prov);
+    let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
+    for (k, v) in &prov {
+        let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(v));
+    }
+    let _ = write!(h, "</table>");
+}
+
+impl ReportData<'_> {
+    /// The manifest's (else limits.parquet's) entry `k`.
+    fn recorded(&self, k: &str) -> Option<&str> {
+        self.manifest[k].as_str().or(self.lim_kv.get(k).map(|s| s.as_str()))
+    }
+
+    /// The sweep's value of dotted key `k` as the input spells it: the
+    /// manifest's record, else (a `limit` directory) the sweep file's.
+    fn sweep_word(&self, k: &str) -> Option<String> {
+        let described = if self.manifest_found { None } else { self.facts().map(|f| &f.described) };
+        self.manifest["sweep"][k]
+            .as_str()
+            .map(str::to_string)
+            .or_else(|| described.and_then(|d| d.get(k).cloned()))
+            .map(|v| v.trim_matches('"').to_string())
+    }
+
+    /// The summary if it has rows, else the limits.
+    fn primary(&self) -> &Cols {
+        if self.sum.rows > 0 {
+            &self.sum
+        } else {
+            &self.lim
+        }
+    }
+}
+
+/// The sweep file, its hash, the program's version and the run's dates.
+fn source_rows(run: &ReportData, prov: &mut Rows) {
+    let manifest = &run.manifest;
     prov.push(("sweep file".into(), run.named.clone().unwrap_or_else(|| "—".into())));
     prov.push((
         "sweep file now".into(),
@@ -1302,8 +1347,7 @@ fn provenance(run: &ReportData, h: &mut String) {
         },
     ));
     prov.push(("sweep hash".into(), run.hash.clone().unwrap_or_else(|| "—".into())));
-    let kv = |k: &str| manifest[k].as_str().or(run.lim_kv.get(k).map(|s| s.as_str()));
-    prov.push(("bumpsweep version".into(), kv("bumpsweep_version").unwrap_or("—").into()));
+    prov.push(("bumpsweep version".into(), run.recorded("bumpsweep_version").unwrap_or("—").into()));
     if run.manifest_found {
         prov.push((
             "run".into(),
@@ -1315,14 +1359,18 @@ fn provenance(run: &ReportData, h: &mut String) {
             ),
         ));
     }
-    // The solver options: the summary's own words, else the manifest's record of them as the input spells them.
+}
+
+/// The solver options: the summary's own words, else the manifest's record
+/// of them (without a manifest, the sweep file's) as the input spells them.
+fn model_row(run: &ReportData, prov: &mut Rows) {
     let distinct_text = |k: &str| -> Option<String> {
-        let d = sum.text.get(k)?.distinct();
+        let d = run.sum.text.get(k)?.distinct();
         (!d.is_empty()).then(|| d.join(", "))
     };
-    // Without a manifest (a `limit` directory), the sweep file's own options.
     let from_file = run.facts().map(|f| f.options.clone());
-    let options: BTreeMap<String, String> = kv("model_options")
+    let options: BTreeMap<String, String> = run
+        .recorded("model_options")
         .map(str::to_string)
         .or(from_file)
         .unwrap_or_default()
@@ -1351,25 +1399,21 @@ fn provenance(run: &ReportData, h: &mut String) {
     if !model.is_empty() {
         prov.push(("model".into(), model.join(" · ")));
     }
-    let described = if run.manifest_found { None } else { run.facts().map(|f| f.described.clone()) };
-    let word = |k: &str| {
-        manifest["sweep"][k]
-            .as_str()
-            .map(str::to_string)
-            .or_else(|| described.as_ref().and_then(|d| d.get(k).cloned()))
-            .map(|v| v.trim_matches('"').to_string())
-    };
-    if let Some(v) = word("deck.method") {
+}
+
+/// The deck and the reported, followed and gauged members, and the vehicle.
+fn member_rows(run: &ReportData, prov: &mut Rows) {
+    if let Some(v) = run.sweep_word("deck.method") {
         prov.push(("deck.method (transverse distribution)".into(), v));
     }
     // The reported member: its swept values when `deck.girder` is an axis.
-    let c = if sum.rows > 0 { sum } else { lim };
+    let c = run.primary();
     if run.all_axes.iter().any(|a| a == "deck.girder") {
         let mut d: Vec<String> = (0..c.rows).map(|i| c.value("deck.girder", i)).collect();
         d.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
         d.dedup();
         prov.push(("deck.girder (swept)".into(), d.join(", ")));
-    } else if let Some(v) = word("deck.girder") {
+    } else if let Some(v) = run.sweep_word("deck.girder") {
         let what = if run.space { format!("{v} (the member under the summary's single-girder names)") } else { v };
         prov.push(("deck.girder".into(), what));
     }
@@ -1377,7 +1421,7 @@ fn provenance(run: &ReportData, h: &mut String) {
         prov.push(("limit.girder".into(), g));
     }
     // The gauged girders whose signal the useful height needs (`[limit] gauges`).
-    let gauges: Vec<&str> = lim.text.get("gauges").map_or(Vec::new(), |v| v.distinct());
+    let gauges: Vec<&str> = run.lim.text.get("gauges").map_or(Vec::new(), |v| v.distinct());
     match gauges.len() {
         0 => {}
         1 => prov.push(("limit.gauges".into(), format!("[{}]", gauges[0].replace(',', ", ")))),
@@ -1390,35 +1434,42 @@ fn provenance(run: &ReportData, h: &mut String) {
         )),
     }
     for (k, label) in [("vehicle.preset", "vehicle.preset"), ("bump.axles", "bump.axles (bumped)")] {
-        if let Some(v) = word(k) {
+        if let Some(v) = run.sweep_word(k) {
             prov.push((label.into(), v));
         }
     }
-    if lim.rows > 0 {
-        let mut l = format!(
-            "criterion = {}, moment_basis = {} ({})",
-            run.criterion,
-            run.basis,
-            if run.total() {
-                "dead load + vehicle"
-            } else {
-                "the vehicle-induced moment alone, dead load not included"
-            }
-        );
-        if let Some(sg) = &run.signal {
-            let thr = if sg.is_strain() {
-                format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
-            } else {
-                format!("{{ accel = {} }} (m/s²)", sg.value())
-            };
-            let _ = write!(l, ", min_signal = {thr}, signal_margin = {}", sg.margin);
-        }
-        prov.push(("limit".into(), l));
+}
+
+/// The limit search's criterion, basis and sensor threshold.
+fn limit_row(run: &ReportData, prov: &mut Rows) {
+    if run.lim.rows == 0 {
+        return;
     }
+    let mut l = format!(
+        "criterion = {}, moment_basis = {} ({})",
+        run.criterion,
+        run.basis,
+        if run.total() { "dead load + vehicle" } else { "the vehicle-induced moment alone, dead load not included" }
+    );
+    if let Some(sg) = &run.signal {
+        let thr = if sg.is_strain() {
+            format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
+        } else {
+            format!("{{ accel = {} }} (m/s²)", sg.value())
+        };
+        let _ = write!(l, ", min_signal = {thr}, signal_margin = {}", sg.margin);
+    }
+    prov.push(("limit".into(), l));
+}
+
+/// How many scenarios, and the values of every swept parameter.
+fn swept_rows(run: &ReportData, prov: &mut Rows) {
+    let sum = &run.sum;
     if sum.rows > 0 {
         let ok = sum.text.get("status").map_or(0, |s| s.iter().filter(|x| *x == "ok").count());
         prov.push(("scenarios".into(), format!("{} in the results, {ok} solved, {} failed", sum.rows, sum.rows - ok)));
     }
+    let c = run.primary();
     for a in &run.all_axes {
         let shown = match c.num.get(a) {
             Some(v) => {
@@ -1439,8 +1490,11 @@ fn provenance(run: &ReportData, h: &mut String) {
         let (lo, hi) = hs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(*x), b.1.max(*x)));
         prov.push(("swept: bump.height".into(), format!("{} … {} cm", cm(lo), cm(hi))));
     }
-    // By kind, as `run` prints them: the five largest and what is left out.
-    let mut failed = sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok");
+}
+
+/// The failures by kind, as `run` prints them: the five largest and what is left out.
+fn failure_rows(run: &ReportData, prov: &mut Rows) {
+    let mut failed = run.sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok");
     let (kinds, more, in_more) = run.upstream.failure_kinds(&mut failed, 5);
     for (n, m) in kinds {
         prov.push(("failed".into(), format!("{n} × {m}")));
@@ -1451,11 +1505,6 @@ fn provenance(run: &ReportData, h: &mut String) {
             format!("… and {more} more kind(s) ({in_more} scenario(s)); every message is in `status`"),
         ));
     }
-    let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
-    for (k, v) in &prov {
-        let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(v));
-    }
-    let _ = write!(h, "</table>");
 }
 
 /// Section 2: the height-selection table.
@@ -1703,16 +1752,21 @@ fn girders_section(run: &ReportData, page: &mut Page) -> Result<()> {
         let _ = write!(page.html, "<span>{} girder {g}</span>", swatch(c, d));
     }
     let _ = write!(page.html, "</div>");
+    girder_utilisations(run, page, &members)?;
+    girder_signals(run, page, &members)
+}
+
+/// Every girder's utilisation against the height (a panel per configuration) and at the recommended height (a table).
+fn girder_utilisations(run: &ReportData, page: &mut Page, members: &[u32]) -> Result<()> {
     let mut table = String::from("<table id=\"girder-table\"><thead><tr>");
     for a in &run.axes {
         let _ = write!(table, "<th>{}</th>", esc(a));
     }
     let _ = write!(table, "<th>governing girder</th><th>at h cm</th>");
-    for g in &members {
+    for g in members {
         let _ = write!(table, "<th>girder {g}</th>");
     }
     let _ = write!(table, "</tr></thead><tbody>");
-    let target = || vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
     page.grid("girders-grid");
     let mut rows = 0;
     'groups: for (gname, cs) in run.groups() {
@@ -1722,46 +1776,10 @@ fn girders_section(run: &ReportData, page: &mut Page) -> Result<()> {
                 break 'groups;
             }
             rows += 1;
-            let gov = run.moment_girder(c);
-            let xs = run.heights(c);
-            let m = run.marks(c);
-            let at = if m.recommended.is_finite() { 100.0 * m.recommended } else { f64::NAN };
-            let mut series = Vec::new();
-            let mut utilisation = Vec::new();
-            for g in &members {
-                let (ys, d, _) = run.on_basis(c, Some(*g));
-                let pts = curve(&xs, ys.into_iter().map(|y| y / d).collect());
-                utilisation.push(plot::interpolate(&pts, at).unwrap_or(f64::NAN));
-                series.push(Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
-                    3
-                } else {
-                    1
-                }));
+            let fig = girder_row(run, c, members, &mut table);
+            if !page.many {
+                page.panel(fig, &run.marks(c), &run.panel_title(c))?;
             }
-            let _ = write!(table, "<tr class=\"girder-row\">");
-            for (_, v) in &c.label {
-                let _ = write!(table, "<td>{}</td>", esc(v));
-            }
-            let best = utilisation.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
-            let _ = write!(table, "<td>{}</td><td>{}</td>", gov.map_or("—".into(), |g| g.to_string()), cm(at / 100.0));
-            for v in &utilisation {
-                let _ = match (v.is_finite(), *v == best) {
-                    (true, true) => write!(table, "<td><b>{v:.2}</b></td>"),
-                    (true, false) => write!(table, "<td>{v:.2}</td>"),
-                    _ => write!(table, "<td>—</td>"),
-                };
-            }
-            let _ = write!(table, "</tr>");
-            if page.many {
-                continue;
-            }
-            let title =
-                format!("{} — girder {} governs", run.panel_title(c), gov.map_or("—".into(), |g| g.to_string()));
-            let mut fig = Figure::new(title, "obstacle height (cm)", "moment / design", series);
-            if run.criterion == "moment" {
-                fig.levels = target();
-            }
-            page.panel(fig, &m, &run.panel_title(c))?;
         }
     }
     let _ = write!(page.html, "</div>");
@@ -1773,6 +1791,51 @@ fn girders_section(run: &ReportData, page: &mut Page) -> Result<()> {
     }
     let _ = write!(table, "</tbody></table>");
     page.html.push_str(&table);
+    Ok(())
+}
+
+/// Configuration `c`'s row of the girder table, and its panel: each member's utilisation against the height.
+fn girder_row(run: &ReportData, c: &Config, members: &[u32], table: &mut String) -> Figure {
+    let gov = run.moment_girder(c);
+    let xs = run.heights(c);
+    let m = run.marks(c);
+    let at = if m.recommended.is_finite() { 100.0 * m.recommended } else { f64::NAN };
+    let mut series = Vec::new();
+    let mut utilisation = Vec::new();
+    for g in members {
+        let (ys, d, _) = run.on_basis(c, Some(*g));
+        let pts = curve(&xs, ys.into_iter().map(|y| y / d).collect());
+        utilisation.push(plot::interpolate(&pts, at).unwrap_or(f64::NAN));
+        series.push(Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
+            3
+        } else {
+            1
+        }));
+    }
+    let _ = write!(table, "<tr class=\"girder-row\">");
+    for (_, v) in &c.label {
+        let _ = write!(table, "<td>{}</td>", esc(v));
+    }
+    let best = utilisation.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    let _ = write!(table, "<td>{}</td><td>{}</td>", gov.map_or("—".into(), |g| g.to_string()), cm(at / 100.0));
+    for v in &utilisation {
+        let _ = match (v.is_finite(), *v == best) {
+            (true, true) => write!(table, "<td><b>{v:.2}</b></td>"),
+            (true, false) => write!(table, "<td>{v:.2}</td>"),
+            _ => write!(table, "<td>—</td>"),
+        };
+    }
+    let _ = write!(table, "</tr>");
+    let title = format!("{} — girder {} governs", run.panel_title(c), gov.map_or("—".into(), |g| g.to_string()));
+    let mut fig = Figure::new(title, "obstacle height (cm)", "moment / design", series);
+    if run.criterion == "moment" {
+        fig.levels = vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
+    }
+    fig
+}
+
+/// Every girder's signal against the height, a panel per configuration (not for envelopes).
+fn girder_signals(run: &ReportData, page: &mut Page, members: &[u32]) -> Result<()> {
     let (col, scale, unit) = run.signal_column();
     if !run.gir.has(col) || page.many {
         return Ok(());
