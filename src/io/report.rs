@@ -2020,55 +2020,8 @@ fn histories_section(run: &ReportData, page: &mut Page) -> Result<()> {
             "Recomputed at each recommended height from the sweep file, which hashes as the run's (unchanged)."
         }
     );
-    let fig_err = |m: String| Error::Output { path: run.dir.clone(), message: m };
     for c in with_rec.iter().take(MAX_HISTORIES) {
-        let rec = c.lim.map_or(f64::NAN, |i| lim.f("recommended_height_m", i));
-        let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-        let Some((trace, at, how)) = run.history(c, rec)? else {
-            let _ = write!(page.html, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
-            continue;
-        };
-        // The governing girder's moment where the history has it (the space model), else the section's.
-        let gn = run.moment_girder(c).filter(|_| run.space);
-        let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| trace.cols.iter().any(|(k, _)| k == n));
-        let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
-        let Some((_, m)) = trace.cols.iter().find(|(k, _)| *k == name) else { continue };
-        let points: Vec<(f64, f64)> = trace.t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
-        let who = match (&col, gn) {
-            (Some(_), Some(g)) => format!("girder {g} (governing)"),
-            _ => run.summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
-        };
-        let bands: Vec<Band> = plot::stage_bands(&trace.t, &trace.stage);
-        let touchdown = trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
-        let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
-        let title = if label.is_empty() {
-            format!("h = {} cm ({how})", cm(at))
-        } else {
-            format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
-        };
-        let curve = vec![Series::new("moment", points).colour(CURVE)];
-        let mut whole = Figure::new(format!("{who}: {title}"), "t (s)", "vehicle moment (kN·m)", curve.clone());
-        whole.bands = bands.clone();
-        whole.legend = false;
-        whole.size = (760, 420);
-        // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
-        let zoom = (touchdown + 0.4).max(0.5).min(trace.t.last().copied().unwrap_or(1.0));
-        let mut near = Figure::new(format!("the first {zoom:.2} s"), "t (s)", "kN·m", curve);
-        near.bands = bands;
-        near.x_range = Some((0.0, zoom));
-        near.legend = false;
-        near.size = (440, 420);
-        let svg = whole.svg().map_err(fig_err)? + &near.svg().map_err(fig_err)?;
-        page.figures += 1;
-        let _ = write!(
-            page.html,
-            "<figure class=\"fig history\">{svg}<figcaption>Vehicle-induced moment of {who} at the section (what the \
-             gauges record), {how} at h = {} cm (recommended {} cm): peak {peak:.1} kN·m, touchdown {touchdown:.3} \
-             s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
-            cm(at),
-            cm(rec),
-            if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
-        );
+        history_figure(run, page, c)?;
     }
     if with_rec.len() > MAX_HISTORIES {
         let _ = write!(
@@ -2077,6 +2030,60 @@ fn histories_section(run: &ReportData, page: &mut Page) -> Result<()> {
             with_rec.len()
         );
     }
+    Ok(())
+}
+
+/// The time history of configuration `c` at its recommended height: the vehicle moment, whole and its first seconds.
+fn history_figure(run: &ReportData, page: &mut Page, c: &Config) -> Result<()> {
+    let fig_err = |m: String| Error::Output { path: run.dir.clone(), message: m };
+    let lim = &run.lim;
+    let rec = c.lim.map_or(f64::NAN, |i| lim.f("recommended_height_m", i));
+    let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+    let Some((trace, at, how)) = run.history(c, rec)? else {
+        let _ = write!(page.html, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
+        return Ok(());
+    };
+    // The governing girder's moment where the history has it (the space model), else the section's.
+    let gn = run.moment_girder(c).filter(|_| run.space);
+    let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| trace.cols.iter().any(|(k, _)| k == n));
+    let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
+    let Some((_, m)) = trace.cols.iter().find(|(k, _)| *k == name) else { return Ok(()) };
+    let points: Vec<(f64, f64)> = trace.t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
+    let who = match (&col, gn) {
+        (Some(_), Some(g)) => format!("girder {g} (governing)"),
+        _ => run.summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
+    };
+    let bands: Vec<Band> = plot::stage_bands(&trace.t, &trace.stage);
+    let touchdown = trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
+    let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let title = if label.is_empty() {
+        format!("h = {} cm ({how})", cm(at))
+    } else {
+        format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
+    };
+    let curve = vec![Series::new("moment", points).colour(CURVE)];
+    let mut whole = Figure::new(format!("{who}: {title}"), "t (s)", "vehicle moment (kN·m)", curve.clone());
+    whole.bands = bands.clone();
+    whole.legend = false;
+    whole.size = (760, 420);
+    // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
+    let zoom = (touchdown + 0.4).max(0.5).min(trace.t.last().copied().unwrap_or(1.0));
+    let mut near = Figure::new(format!("the first {zoom:.2} s"), "t (s)", "kN·m", curve);
+    near.bands = bands;
+    near.x_range = Some((0.0, zoom));
+    near.legend = false;
+    near.size = (440, 420);
+    let svg = whole.svg().map_err(fig_err)? + &near.svg().map_err(fig_err)?;
+    page.figures += 1;
+    let _ = write!(
+        page.html,
+        "<figure class=\"fig history\">{svg}<figcaption>Vehicle-induced moment of {who} at the section (what the \
+         gauges record), {how} at h = {} cm (recommended {} cm): peak {peak:.1} kN·m, touchdown {touchdown:.3} \
+         s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
+        cm(at),
+        cm(rec),
+        if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
+    );
     Ok(())
 }
 
