@@ -490,11 +490,54 @@ pub fn interpolate(points: &[(f64, f64)], x: f64) -> Option<f64> {
     Some(if xb > xa { ya + (yb - ya) * (x - xa) / (xb - xa) } else { ya })
 }
 
+/// A plot's frame: the axes' ranges and the sizes that follow from its width.
+#[derive(Clone, Copy)]
+struct Frame {
+    /// Plot width, px.
+    w: u32,
+    /// Narrower than 600 px: smaller margins, fewer ticks, no marker labels.
+    small: bool,
+    x: (f64, f64),
+    y: (f64, f64),
+    /// One pixel of the plotting area, in x units.
+    px: f64,
+}
+
+impl Frame {
+    /// A font size of `base` px at 900 px wide, shrunk with the plot down to what stays legible.
+    fn fs(&self, base: u32) -> u32 {
+        ((base as f64 * (self.w as f64 / 900.0).clamp(0.7, 1.0)).round() as u32).max(10)
+    }
+
+    /// The y of text row `k` from the top of the plotting area (band and marker labels).
+    fn row(&self, k: usize) -> f64 {
+        let (y0, y1) = self.y;
+        y1 - (0.015 + 0.055 * k as f64 * if self.small { 1.3 } else { 1.0 }) * (y1 - y0)
+    }
+}
+
+/// A plotters chart on f64 axes.
+type Chart<'a, 'b, DB> = plotters::prelude::ChartContext<
+    'a,
+    DB,
+    plotters::prelude::Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A drawing error in words.
+fn err(x: &dyn std::fmt::Display) -> String {
+    x.to_string()
+}
+
+fn rgb(c: (u8, u8, u8)) -> plotters::style::RGBColor {
+    plotters::style::RGBColor(c.0, c.1, c.2)
+}
+
 /// Draws `f` on `root` with plotters.
 fn draw<DB: plotters::prelude::DrawingBackend>(
     root: plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
     f: &Figure,
 ) -> std::result::Result<(), String> {
+    use plotters::prelude::*;
     let log_y = f.log_y;
     let logged;
     let f = if log_y {
@@ -503,47 +546,12 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
     } else {
         f
     };
-    use plotters::element::DashedPathElement;
-    use plotters::prelude::*;
-    use plotters::style::text_anchor::{HPos, Pos, VPos};
-    let e = |x: &dyn std::fmt::Display| x.to_string();
-    let rgb = |c: (u8, u8, u8)| RGBColor(c.0, c.1, c.2);
-    root.fill(&WHITE).map_err(|x| e(&x))?;
+    root.fill(&WHITE).map_err(|x| err(&x))?;
     let (w, _) = root.dim_in_pixel();
-    let small = w < 600;
-    // Font sizes shrink with the plot, down to what stays legible.
-    let fs = |base: u32| ((base as f64 * (w as f64 / 900.0).clamp(0.7, 1.0)).round() as u32).max(10);
-    let chars = ((w as f64 / (0.55 * fs(17) as f64)) as usize).max(20);
-    // A long title (the held parameters of a slice) goes on two lines, at ", with ".
-    let (head, tail) = if !f.subtitle.is_empty() {
-        (clip(&f.title, chars), Some(clip(&f.subtitle, chars + chars / 3)))
-    } else {
-        match f.title.split_once(", with ") {
-            Some((h, t)) => (clip(h, chars), Some(format!("with {}", clip(t, chars + chars / 3)))),
-            None => (clip(&f.title, chars), None),
-        }
-    };
-    let title_px = fs(17) as i32;
-    root.draw(&Text::new(
-        head,
-        ((w as i32) / 2, 6),
-        TextStyle::from(("sans-serif", title_px).into_font()).pos(Pos::new(HPos::Center, VPos::Top)),
-    ))
-    .map_err(|x| e(&x))?;
-    let sub_px = fs(13) as i32;
-    if let Some(t) = &tail {
-        root.draw(&Text::new(
-            t.clone(),
-            ((w as i32) / 2, 10 + title_px),
-            ("sans-serif", sub_px)
-                .into_font()
-                .color(&RGBColor(0x44, 0x44, 0x44))
-                .pos(Pos::new(HPos::Center, VPos::Top)),
-        ))
-        .map_err(|x| e(&x))?;
-    }
-    let top = if tail.is_some() { 16 + title_px + sub_px } else { 14 + title_px };
     let ((x0, x1), (y0, y1)) = ranges(f);
+    let mut fr = Frame { w, small: w < 600, x: (x0, x1), y: (y0, y1), px: 0.0 };
+    let top = heading(&root, f, &fr)?;
+    let small = fr.small;
     let mut chart = ChartBuilder::on(&root)
         .margin_top(top as u32)
         .margin_right(if small { 12 } else { 24 })
@@ -552,7 +560,7 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
         .x_label_area_size(if small { 34 } else { 44 })
         .y_label_area_size(if small { 52 } else { 80 })
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|x| e(&x))?;
+        .map_err(|x| err(&x))?;
     chart
         .configure_mesh()
         .light_line_style(WHITE.mix(0.0))
@@ -563,14 +571,96 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
         .y_desc(f.ylabel.as_str())
         .x_label_formatter(&|v| fmt_tick(*v))
         .y_label_formatter(&|v| if log_y { fmt_sig(10f64.powf(*v)) } else { fmt_tick(*v) })
-        .label_style(("sans-serif", fs(13)))
-        .axis_desc_style(("sans-serif", fs(14)))
+        .label_style(("sans-serif", fr.fs(13)))
+        .axis_desc_style(("sans-serif", fr.fs(14)))
         .draw()
-        .map_err(|x| e(&x))?;
-    let plot_w = chart.plotting_area().dim_in_pixel().0.max(1) as f64;
-    let px = (x1 - x0) / plot_w;
-    let row = |k: usize| y1 - (0.015 + 0.055 * k as f64 * if small { 1.3 } else { 1.0 }) * (y1 - y0);
-    // The shaded bands first, then their labels (a later band must not cover an earlier one's label).
+        .map_err(|x| err(&x))?;
+    fr.px = (x1 - x0) / chart.plotting_area().dim_in_pixel().0.max(1) as f64;
+    draw_bands(&mut chart, f, &fr)?;
+    draw_levels(&mut chart, f, &fr)?;
+    draw_series(&mut chart, f, &fr)?;
+    draw_markers(&mut chart, f, &fr)?;
+    if f.legend && f.series.len() > 1 {
+        // The legend goes over the lines, on a translucent box.
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(0xcc, 0xcc, 0xcc))
+            .label_font(("sans-serif", fr.fs(13)))
+            .draw()
+            .map_err(|x| err(&x))?;
+    }
+    root.present().map_err(|x| err(&x))
+}
+
+/// The title (and subtitle) above the chart; the height they take, px.
+fn heading<DB: plotters::prelude::DrawingBackend>(
+    root: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    f: &Figure,
+    fr: &Frame,
+) -> std::result::Result<i32, String> {
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let w = fr.w;
+    let chars = ((w as f64 / (0.55 * fr.fs(17) as f64)) as usize).max(20);
+    // A long title (the held parameters of a slice) goes on two lines, at ", with ".
+    let (head, tail) = if !f.subtitle.is_empty() {
+        (clip(&f.title, chars), Some(clip(&f.subtitle, chars + chars / 3)))
+    } else {
+        match f.title.split_once(", with ") {
+            Some((h, t)) => (clip(h, chars), Some(format!("with {}", clip(t, chars + chars / 3)))),
+            None => (clip(&f.title, chars), None),
+        }
+    };
+    let title_px = fr.fs(17) as i32;
+    root.draw(&Text::new(
+        head,
+        ((w as i32) / 2, 6),
+        TextStyle::from(("sans-serif", title_px).into_font()).pos(Pos::new(HPos::Center, VPos::Top)),
+    ))
+    .map_err(|x| err(&x))?;
+    let sub_px = fr.fs(13) as i32;
+    if let Some(t) = &tail {
+        root.draw(&Text::new(
+            t.clone(),
+            ((w as i32) / 2, 10 + title_px),
+            ("sans-serif", sub_px)
+                .into_font()
+                .color(&RGBColor(0x44, 0x44, 0x44))
+                .pos(Pos::new(HPos::Center, VPos::Top)),
+        ))
+        .map_err(|x| err(&x))?;
+    }
+    Ok(if tail.is_some() { 16 + title_px + sub_px } else { 14 + title_px })
+}
+
+/// A straight or broken line through `pts`, with `dash` as (dash, gap) px for a dashed stroke.
+fn stroke<DB: plotters::prelude::DrawingBackend>(
+    chart: &mut Chart<'_, '_, DB>,
+    pts: Vec<(f64, f64)>,
+    dash: Dash,
+    dashed: (u32, u32),
+    style: plotters::style::ShapeStyle,
+) -> std::result::Result<(), String> {
+    use plotters::prelude::*;
+    match dash {
+        Dash::Solid => chart.draw_series(std::iter::once(PathElement::new(pts, style))),
+        Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, dashed.0, dashed.1, style)),
+        Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
+    }
+    .map(|_| ())
+    .map_err(|x| err(&x))
+}
+
+/// The shaded bands first, then their labels (a later band must not cover an earlier one's label).
+fn draw_bands<DB: plotters::prelude::DrawingBackend>(
+    chart: &mut Chart<'_, '_, DB>,
+    f: &Figure,
+    fr: &Frame,
+) -> std::result::Result<(), String> {
+    use plotters::prelude::*;
+    let ((x0, x1), (y0, y1), px) = (fr.x, fr.y, fr.px);
     let mut labels = Vec::new();
     for (i, b) in f.bands.iter().enumerate() {
         let (mut a, mut z) = (b.from.max(x0), b.to.min(x1));
@@ -588,47 +678,68 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
         let fill = if i % 2 == 0 { RGBColor(0xd4, 0xe3, 0xf3) } else { RGBColor(0xf0, 0xf0, 0xf0) };
         chart
             .draw_series(std::iter::once(Rectangle::new([(a, y0), (z, y1)], fill.mix(0.75).filled())))
-            .map_err(|x| e(&x))?;
+            .map_err(|x| err(&x))?;
         if narrow {
             chart
                 .draw_series(std::iter::once(PathElement::new(
                     vec![(z, y0), (z, y1)],
                     RGBColor(0x6a, 0x8c, 0xb8).stroke_width(1),
                 )))
-                .map_err(|x| e(&x))?;
+                .map_err(|x| err(&x))?;
         }
         // Every band is named in the plot, next to it: a narrow one to its right, with an arrow.
         let label = if narrow { format!("← {}", b.label) } else { b.label.clone() };
-        labels.push((label, (if narrow { z + 3.0 * px } else { a + 4.0 * px }, row(labels.len()))));
+        labels.push((label, (if narrow { z + 3.0 * px } else { a + 4.0 * px }, fr.row(labels.len()))));
     }
     for (label, at) in labels {
         chart
             .draw_series(std::iter::once(Text::new(
                 label,
                 at,
-                ("sans-serif", fs(12)).into_font().color(&RGBColor(0x33, 0x4d, 0x70)),
+                ("sans-serif", fr.fs(12)).into_font().color(&RGBColor(0x33, 0x4d, 0x70)),
             )))
-            .map_err(|x| e(&x))?;
+            .map_err(|x| err(&x))?;
     }
+    Ok(())
+}
+
+/// The horizontal reference lines, each labelled above its right end.
+fn draw_levels<DB: plotters::prelude::DrawingBackend>(
+    chart: &mut Chart<'_, '_, DB>,
+    f: &Figure,
+    fr: &Frame,
+) -> std::result::Result<(), String> {
+    use plotters::prelude::*;
+    use plotters::style::text_anchor::{HPos, Pos, VPos};
+    let ((x0, x1), (y0, y1)) = (fr.x, fr.y);
     for l in f.levels.iter().filter(|l| l.y.is_finite()) {
-        let style = rgb(l.colour).stroke_width(if small { 1 } else { 2 });
-        let pts = vec![(x0, l.y), (x1, l.y)];
-        match l.dash {
-            Dash::Solid => chart.draw_series(std::iter::once(PathElement::new(pts, style))),
-            Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)),
-            Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
-        }
-        .map_err(|x| e(&x))?;
+        let style = rgb(l.colour).stroke_width(if fr.small { 1 } else { 2 });
+        stroke(chart, vec![(x0, l.y), (x1, l.y)], l.dash, (6, 4), style)?;
         if !l.label.is_empty() {
             chart
                 .draw_series(std::iter::once(Text::new(
                     l.label.clone(),
-                    (x1 - 4.0 * px, l.y + 0.012 * (y1 - y0)),
-                    ("sans-serif", fs(11)).into_font().color(&rgb(l.colour)).pos(Pos::new(HPos::Right, VPos::Bottom)),
+                    (x1 - 4.0 * fr.px, l.y + 0.012 * (y1 - y0)),
+                    ("sans-serif", fr.fs(11))
+                        .into_font()
+                        .color(&rgb(l.colour))
+                        .pos(Pos::new(HPos::Right, VPos::Bottom)),
                 )))
-                .map_err(|x| e(&x))?;
+                .map_err(|x| err(&x))?;
         }
     }
+    Ok(())
+}
+
+/// The lines, each with its legend entry (at most 16, when the legend is drawn).
+fn draw_series<DB: plotters::prelude::DrawingBackend>(
+    chart: &mut Chart<'_, '_, DB>,
+    f: &Figure,
+    fr: &Frame,
+) -> std::result::Result<(), String> {
+    use plotters::element::DashedPathElement;
+    use plotters::prelude::*;
+    let (x0, x1) = fr.x;
     for (i, s) in f.series.iter().enumerate() {
         let (c, dash) = style_of(s.slot.unwrap_or(i));
         let colour = rgb(s.colour.unwrap_or(c));
@@ -640,7 +751,7 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
             Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, 7, 4, style)),
             Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
         }
-        .map_err(|x| e(&x))?;
+        .map_err(|x| err(&x))?;
         if f.legend && f.series.len() > 1 && i < 16 && !s.label.is_empty() {
             let label = drawn.label(s.label.clone());
             match dash {
@@ -654,48 +765,41 @@ fn draw<DB: plotters::prelude::DrawingBackend>(
             };
         }
     }
+    Ok(())
+}
+
+/// The vertical marker lines, with a dot where each series crosses them and staggered labels (large plots).
+fn draw_markers<DB: plotters::prelude::DrawingBackend>(
+    chart: &mut Chart<'_, '_, DB>,
+    f: &Figure,
+    fr: &Frame,
+) -> std::result::Result<(), String> {
+    use plotters::prelude::*;
+    let ((x0, x1), (y0, y1)) = (fr.x, fr.y);
     let mut k = 0;
     for m in f.markers.iter().filter(|m| m.x.is_finite() && m.x >= x0 && m.x <= x1) {
-        let style = rgb(m.colour).stroke_width(2);
-        let pts = vec![(m.x, y0), (m.x, y1)];
-        match m.dash {
-            Dash::Solid => chart.draw_series(std::iter::once(PathElement::new(pts, style))),
-            Dash::Dashed => chart.draw_series(DashedLineSeries::new(pts, 6, 4, style)),
-            Dash::Dotted => chart.draw_series(DashedLineSeries::new(pts, 2, 3, style)),
-        }
-        .map_err(|x| e(&x))?;
+        stroke(chart, vec![(m.x, y0), (m.x, y1)], m.dash, (6, 4), rgb(m.colour).stroke_width(2))?;
         if m.dots {
-            let r = if small { 3 } else { 4 };
+            let r = if fr.small { 3 } else { 4 };
             let dots: Vec<(f64, f64)> =
                 f.series.iter().filter_map(|s| Some((m.x, interpolate(&s.points, m.x)?))).collect();
             chart
                 .draw_series(dots.into_iter().map(|p| Circle::new(p, r, rgb(m.colour).filled())))
-                .map_err(|x| e(&x))?;
+                .map_err(|x| err(&x))?;
         }
-        if !small && !m.label.is_empty() {
+        if !fr.small && !m.label.is_empty() {
             // Staggered, so that close markers keep readable labels.
             chart
                 .draw_series(std::iter::once(Text::new(
                     m.label.clone(),
-                    (m.x + 3.0 * px, row(f.bands.len() + k)),
-                    ("sans-serif", fs(12)).into_font().color(&rgb(m.colour)),
+                    (m.x + 3.0 * fr.px, fr.row(f.bands.len() + k)),
+                    ("sans-serif", fr.fs(12)).into_font().color(&rgb(m.colour)),
                 )))
-                .map_err(|x| e(&x))?;
+                .map_err(|x| err(&x))?;
             k += 1;
         }
     }
-    if f.legend && f.series.len() > 1 {
-        // The legend goes over the lines, on a translucent box.
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(0xcc, 0xcc, 0xcc))
-            .label_font(("sans-serif", fs(13)))
-            .draw()
-            .map_err(|x| e(&x))?;
-    }
-    root.present().map_err(|x| e(&x))
+    Ok(())
 }
 
 /// Stage intervals of a history (from its `stage` column), for shading; each
