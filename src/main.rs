@@ -965,7 +965,11 @@ impl io::report::Upstream for ReportUpstream {
         Some((model, r.history?))
     }
 
-    fn failure_kinds(&self, statuses: &mut dyn Iterator<Item = &str>, shown: usize) -> (Vec<(u64, String)>, usize, u64) {
+    fn failure_kinds(
+        &self,
+        statuses: &mut dyn Iterator<Item = &str>,
+        shown: usize,
+    ) -> (Vec<(u64, String)>, usize, u64) {
         let mut fails = runner::Failures::default();
         for s in statuses {
             fails.add(s);
@@ -1025,7 +1029,11 @@ fn find_sweep(dir: &std::path::Path, n: &io::report::SweepNamed) -> (io::report:
                     return (SweepFile::Same { path: c, facts }, Some(s));
                 }
                 if first_problem.is_none() {
-                    let changes = format!("its hash is {h}, the run's {}{}", n.hash.as_deref().unwrap_or("—"), changes(&n.old, &s));
+                    let changes = format!(
+                        "its hash is {h}, the run's {}{}",
+                        n.hash.as_deref().unwrap_or("—"),
+                        changes(&n.old, &s)
+                    );
                     first_problem = Some(SweepFile::Changed { path: c, changes });
                 }
             }

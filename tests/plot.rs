@@ -109,3 +109,24 @@ fn eleven_girders_are_eleven_different_lines() {
     assert!(dashes > 50, "girder 11 dashed: {dashes} segments");
     assert!(svg.lines().any(|l| l == "girder 1") && svg.lines().any(|l| l == "girder 11"), "both in the legend");
 }
+
+#[test]
+fn a_csv_field_in_quotes_may_hold_commas() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    // Three samples; the quoted note holds a comma, which must not shift `moment_Nm`.
+    let csv =
+        "t_s,stage,note,moment_Nm\n0,1,\"drop, left\",1000\n0.5,2,\"fall, left\",3000\n1,3,\"decay, left\",2000\n";
+    std::fs::write(d("h.csv"), csv).unwrap();
+    let o = bs(&["plot", &d("h.csv"), "--out", &d("h.svg")]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("(1 line(s), 3 points)"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let svg = std::fs::read_to_string(d("h.svg")).unwrap();
+    // The y axis is labelled over the moments' 1–3 kN·m (the naive reader took " left" for the moment: no points).
+    let labels: Vec<&str> = svg.lines().map(str::trim).collect();
+    assert!(labels.contains(&"1.5") && labels.contains(&"2.5"), "the moments' range is on the axis");
+}

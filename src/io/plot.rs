@@ -58,6 +58,28 @@ fn parquet_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     Ok(())
 }
 
+/// The numeric columns of a CSV file with a header row (a quoted field may
+/// hold commas; a field that is not a number, or a missing one, reads as NaN).
+fn read_csv(path: &Path) -> Result<Table> {
+    let bad = |e: csv::Error| {
+        let message = e.to_string();
+        match e.into_kind() {
+            csv::ErrorKind::Io(e) => Error::Io { path: path.to_path_buf(), source: e },
+            _ => Error::Output { path: path.to_path_buf(), message },
+        }
+    };
+    let mut r = csv::ReaderBuilder::new().flexible(true).trim(csv::Trim::All).from_path(path).map_err(bad)?;
+    let head: Vec<String> = r.headers().map_err(bad)?.iter().map(str::to_string).collect();
+    let mut cols = vec![Vec::new(); head.len()];
+    for rec in r.records() {
+        let rec = rec.map_err(bad)?;
+        for (i, c) in cols.iter_mut().enumerate() {
+            c.push(rec.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN));
+        }
+    }
+    Ok(Table { cols: head.into_iter().zip(cols).collect(), ..Table::default() })
+}
+
 impl Table {
     /// Reads a Parquet file, a CSV file, or every Parquet file below a directory.
     pub fn read(path: &Path) -> Result<Self> {
@@ -65,17 +87,7 @@ impl Table {
         let bad = |m: String| Error::Output { path: path.to_path_buf(), message: m };
         let mut t = Table::default();
         if path.extension().is_some_and(|e| e == "csv") {
-            let text = std::fs::read_to_string(path).map_err(io)?;
-            let mut lines = text.lines();
-            let head: Vec<String> = lines.next().unwrap_or("").split(',').map(|s| s.trim().to_string()).collect();
-            let mut cols = vec![Vec::new(); head.len()];
-            for l in lines {
-                for (c, v) in cols.iter_mut().zip(l.split(',')) {
-                    c.push(v.trim().parse::<f64>().unwrap_or(f64::NAN));
-                }
-            }
-            t.cols = head.into_iter().zip(cols).collect();
-            return Ok(t);
+            return read_csv(path);
         }
         let mut files = Vec::new();
         if path.is_dir() {

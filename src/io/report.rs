@@ -393,7 +393,8 @@ pub trait Upstream {
     fn history(&self, wanted: &Wanted) -> Option<(Model, History)>;
     /// The failure kinds of `statuses`, as `run` prints them: the `shown`
     /// largest (count, message), how many more kinds and how many scenarios in them.
-    fn failure_kinds(&self, statuses: &mut dyn Iterator<Item = &str>, shown: usize) -> (Vec<(u64, String)>, usize, u64);
+    fn failure_kinds(&self, statuses: &mut dyn Iterator<Item = &str>, shown: usize)
+        -> (Vec<(u64, String)>, usize, u64);
 }
 
 /// The sensor threshold and margin the limit search used, and where they were read.
