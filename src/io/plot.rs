@@ -8,6 +8,8 @@
 //! Drawn with plotters: SVG (renders in any browser, embeds in reports) or
 //! PNG (with a shipped font, so no system font packages are needed). Line
 //! colours repeat after ten, dashed, then dotted ([`style_of`]).
+//!
+//! A CSV history is read with the `csv` crate (quoted fields may hold commas).
 
 use crate::error::{Error, Result};
 use arrow_array::{Array, Float64Array, RecordBatch, UInt32Array, UInt64Array, UInt8Array};

@@ -23,6 +23,28 @@
 //! the columns drawn), more than [`MAX_PANELS`] configurations are drawn as
 //! envelopes per value of `--by`, and histories are limited to the first few
 //! configurations.
+//!
+//! The report reads the run directory (`ReportData`) and writes the page,
+//! one function per section; it reads no sweep file and solves nothing. The
+//! command layer finds the sweep file the directory names ([`SweepNamed`]),
+//! hands in what the page shows of it ([`SweepFile`], [`SweepFacts`]) and
+//! answers through [`Upstream`] what only the sweep's plan and the solver
+//! know: another member's dead load, a history solved again, the failure
+//! kinds as `run` prints them. So `io` imports nothing from `sweep`.
+//!
+//! Hand-written, kept for now (issue 22 asked to judge them):
+//! - the HTML, `write!` into a `String` with `esc` at each interpolated
+//!   text (22 places). A template (maud, askama) would make the escaping
+//!   automatic; its compile cost was not measured in this round, and the
+//!   page was kept byte for byte what the binary before the split wrote
+//!   (checked on six run and limit directories), which a port to a template
+//!   cannot keep. Left for its own change.
+//! - the limit-height map (`map_section`): hand-written `<rect>` cells with
+//!   their value in text, on categorical axes (the swept values as text,
+//!   `bump.sides` as well as spans). plotters draws rectangles but has no
+//!   heat-map series nor text-valued axes, and the page's checks
+//!   (`scripts/check_report.py`) find the map by its `class="cell"` cells;
+//!   a plotters map was not tried in this round.
 
 use super::plot::{self, Band, Dash, Figure, Level, Marker, Series};
 use crate::error::{Error, Result};
@@ -1915,6 +1937,20 @@ fn map_section(run: &ReportData, page: &mut Page) {
             *e = e.min(v);
         }
     }
+    let s = map_svg(ax, ay, &cell);
+    page.figures += 1;
+    let _ = write!(
+        page.html,
+        "<h2 id=\"map\">Limit height map</h2><figure class=\"fig\">{s}<figcaption>Limit height (cm) over {} and {}; \
+         where other axes vary too, each cell shows the least limit over them (the governing case). Grey: not \
+         reached in the searched heights.</figcaption></figure>",
+        esc(ax),
+        esc(ay)
+    );
+}
+
+/// The map as SVG: a cell per (x, y) value pair coloured by its limit height (m), labelled in cm.
+fn map_svg(ax: &str, ay: &str, cell: &BTreeMap<(String, String), f64>) -> String {
     // Numbers in numeric order, text in the letters' (and each value once).
     let ordered = |mut v: Vec<String>| {
         if v.iter().all(|s| s.parse::<f64>().is_ok()) {
@@ -1975,15 +2011,7 @@ fn map_section(run: &ReportData, page: &mut Page) {
         t + ch * ys.len() as f64 + 30.0,
         esc(ay)
     );
-    page.figures += 1;
-    let _ = write!(
-        page.html,
-        "<h2 id=\"map\">Limit height map</h2><figure class=\"fig\">{s}<figcaption>Limit height (cm) over {} and {}; \
-         where other axes vary too, each cell shows the least limit over them (the governing case). Grey: not \
-         reached in the searched heights.</figcaption></figure>",
-        esc(ax),
-        esc(ay)
-    );
+    s
 }
 
 /// Section 7, the time histories at the recommended heights: the run's own,
