@@ -23,10 +23,33 @@
 //! the columns drawn), more than [`MAX_PANELS`] configurations are drawn as
 //! envelopes per value of `--by`, and histories are limited to the first few
 //! configurations.
+//!
+//! The report reads the run directory (`ReportData`) and writes the page,
+//! one function per section; it reads no sweep file and solves nothing. The
+//! command layer finds the sweep file the directory names ([`SweepNamed`]),
+//! hands in what the page shows of it ([`SweepFile`], [`SweepFacts`]) and
+//! answers through [`Upstream`] what only the sweep's plan and the solver
+//! know: another member's dead load, a history solved again, the failure
+//! kinds as `run` prints them. So `io` imports nothing from `sweep`.
+//!
+//! Hand-written, kept for now (issue 22 asked to judge them):
+//! - the HTML, `write!` into a `String` with `esc` at each interpolated
+//!   text (22 places). A template (maud, askama) would make the escaping
+//!   automatic; its compile cost was not measured in this round, and the
+//!   page was kept byte for byte what the binary before the split wrote
+//!   (checked on six run and limit directories), which a port to a template
+//!   cannot keep. Left for its own change.
+//! - the limit-height map (`map_section`): hand-written `<rect>` cells with
+//!   their value in text, on categorical axes (the swept values as text,
+//!   `bump.sides` as well as spans). plotters draws rectangles but has no
+//!   heat-map series nor text-valued axes, and the page's checks
+//!   (`scripts/check_report.py`) find the map by its `class="cell"` cells;
+//!   a plotters map was not tried in this round.
 
 use super::plot::{self, Band, Dash, Figure, Level, Marker, Series};
 use crate::error::{Error, Result};
-use crate::sweep::{Signal, Sweep};
+use crate::model::Model;
+use crate::solver::History;
 use arrow_array::{Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
@@ -281,10 +304,37 @@ fn input_word(debug: &str) -> String {
     out
 }
 
-/// The sweep file named by the directory, as found.
-enum SweepFile {
+/// What the directory says of its sweep file (the manifest, else
+/// limits.parquet), for the command layer to find it.
+pub struct SweepNamed {
+    /// The file as named (often relative to where `run` was started).
+    pub named: Option<String>,
+    /// The manifest's absolute path of it.
+    pub abs: Option<String>,
+    /// The results' `sweep_hash`.
+    pub hash: Option<String>,
+    /// The manifest's record of the sweep's parameters (empty without one).
+    pub old: BTreeMap<String, String>,
+}
+
+impl SweepNamed {
+    /// Reads what `dir`'s manifest (else its limits.parquet) names.
+    pub fn read(dir: &Path) -> SweepNamed {
+        let (manifest, _) = read_manifest(dir);
+        let lim_kv = key_values(&dir.join("limits.parquet"));
+        SweepNamed {
+            named: manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned()),
+            abs: manifest["sweep_file_abs"].as_str().map(str::to_string),
+            hash: manifest["sweep_hash"].as_str().map(str::to_string).or(lim_kv.get("sweep_hash").cloned()),
+            old: serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default(),
+        }
+    }
+}
+
+/// The sweep file named by the directory, as the command layer found it.
+pub enum SweepFile {
     /// Found, and its meaning hashes as the run's.
-    Same { path: PathBuf, sweep: Box<Sweep> },
+    Same { path: PathBuf, facts: Box<SweepFacts> },
     /// Found, but edited since the run: what changed.
     Changed { path: PathBuf, changes: String },
     /// Found, but no longer a valid sweep.
@@ -295,86 +345,84 @@ enum SweepFile {
     Unnamed,
 }
 
-/// Finds the sweep file `named` (as the manifest or limits.parquet stores
-/// it, often relative to where `run` was started): at `abs` (the manifest's
-/// absolute path), as given (relative to the current directory), and
-/// relative to `dir` and each of its parents; the first whose meaning
-/// hashes to `hash` wins.
-fn resolve(
-    dir: &Path,
-    named: Option<&str>,
-    abs: Option<&str>,
-    hash: Option<&str>,
-    old: &BTreeMap<String, String>,
-) -> SweepFile {
-    let Some(named) = named else { return SweepFile::Unnamed };
-    let rel = PathBuf::from(named);
-    let mut tried: Vec<PathBuf> = Vec::new();
-    if let Some(a) = abs {
-        tried.push(PathBuf::from(a));
-    }
-    tried.push(rel.clone());
-    if rel.is_relative() {
-        let base = std::fs::canonicalize(dir).unwrap_or_else(|_| dir.to_path_buf());
-        let name = rel.file_name().map(PathBuf::from);
-        for anc in base.ancestors() {
-            tried.push(anc.join(&rel));
-            if let Some(n) = &name {
-                tried.push(anc.join(n));
-            }
-        }
-    }
-    let mut seen = Vec::new();
-    let mut first_problem = None;
-    for p in &tried {
-        let Ok(c) = std::fs::canonicalize(p) else { continue };
-        if !c.is_file() || seen.contains(&c) {
-            continue;
-        }
-        seen.push(c.clone());
-        match Sweep::from_file(&c) {
-            Ok(s) => {
-                let h = crate::sweep::run::sweep_hash(&s);
-                if hash.is_none_or(|x| x == h) {
-                    return SweepFile::Same { path: c, sweep: Box::new(s) };
-                }
-                if first_problem.is_none() {
-                    let new = s.describe();
-                    let mut ch: Vec<String> = Vec::new();
-                    for (k, v) in &new {
-                        match old.get(k) {
-                            None if !old.is_empty() => ch.push(format!("{k} added ({v})")),
-                            Some(o) if o != v => ch.push(format!("{k}: {o} → {v}")),
-                            _ => {}
-                        }
-                    }
-                    ch.extend(old.keys().filter(|k| !new.contains_key(*k)).map(|k| format!("{k} removed")));
-                    let n = ch.len();
-                    ch.truncate(4);
-                    if n > 4 {
-                        ch.push(format!("… and {} more", n - 4));
-                    }
-                    let what = if ch.is_empty() { String::new() } else { format!(": {}", ch.join("; ")) };
-                    first_problem = Some(SweepFile::Changed {
-                        path: c,
-                        changes: format!("its hash is {h}, the run's {}{what}", hash.unwrap_or("—")),
-                    });
-                }
-            }
-            Err(e) => {
-                if first_problem.is_none() {
-                    first_problem = Some(SweepFile::Invalid { path: c, error: e.to_string() });
-                }
-            }
-        }
-    }
-    first_problem.unwrap_or(SweepFile::Missing { tried })
+/// What the report shows of an unchanged sweep file.
+pub struct SweepFacts {
+    /// Its `sweep_hash` (to tell whether limits.parquet came from it).
+    pub hash: String,
+    /// Its parameters in the input's words (dotted key → value), as a manifest records them.
+    pub described: BTreeMap<String, String>,
+    /// Its solver options as a manifest's `model_options` spells them
+    /// (`method=… contact=… moment=… modes=… t_end=… accel_cutoff_hz=…`).
+    pub options: String,
+    /// Its `[limit]` table, when it has one.
+    pub limit: Option<LimitFacts>,
+}
+
+/// The limit search's settings, as the sweep file gives them.
+#[derive(Clone)]
+pub struct LimitFacts {
+    /// The sensor threshold (`min_signal`), if asked.
+    pub threshold: Option<Threshold>,
+    /// The recommended height's factor over the threshold.
+    pub signal_margin: f64,
+    /// "total" or "vehicle".
+    pub moment_basis: String,
+    /// `limit.girder` in words (space model), if given.
+    pub girder: Option<String>,
+    /// The target given as a number (the criterion's unit), if any.
+    pub target: Option<f64>,
+    /// The specification as written, in the form limits.parquet records it (its `limit` entry).
+    pub written: String,
+}
+
+/// A sensor threshold.
+#[derive(Clone, Copy)]
+pub enum Threshold {
+    /// Strain, dimensionless.
+    Strain(f64),
+    /// Acceleration, m/s².
+    Accel(f64),
+}
+
+/// A swept value of a configuration, as limits.parquet or the summary holds it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Swept {
+    /// A number (integers too).
+    Number(f64),
+    /// Text.
+    Text(String),
+}
+
+/// A configuration whose time history the report asks for, at one height.
+pub struct Wanted {
+    /// A scenario of it in the run (its first summary row), when the directory has summary rows.
+    pub scenario_id: Option<u64>,
+    /// Its swept values but the height (key, value), as limits.parquet holds them.
+    pub values: Vec<(String, Swept)>,
+    /// The obstacle height, m.
+    pub height: f64,
+}
+
+/// What the report needs of the layers above `io` — the sweep file's plan
+/// and the solver — answered by the command layer (`main.rs`): the report
+/// itself reads no sweep file and solves nothing.
+pub trait Upstream {
+    /// The dead-load moment (N·m) of member `member` (0-based) in scenario
+    /// `scenario_id` of the unchanged sweep file, if at hand.
+    fn dead_load_moment(&self, scenario_id: u64, member: usize) -> Option<f64>;
+    /// The model and time history of `wanted`, solved again from the
+    /// unchanged sweep file; `None` when it cannot be had.
+    fn history(&self, wanted: &Wanted) -> Option<(Model, History)>;
+    /// The failure kinds of `statuses`, as `run` prints them: the `shown`
+    /// largest (count, message), how many more kinds and how many scenarios in them.
+    fn failure_kinds(&self, statuses: &mut dyn Iterator<Item = &str>, shown: usize)
+        -> (Vec<(u64, String)>, usize, u64);
 }
 
 /// The sensor threshold and margin the limit search used, and where they were read.
 struct SignalSpec {
     /// Strain (dimensionless) or acceleration (m/s²).
-    threshold: Signal,
+    threshold: Threshold,
     /// The recommended height's factor over the threshold.
     margin: f64,
 }
@@ -382,11 +430,11 @@ struct SignalSpec {
 impl SignalSpec {
     fn value(&self) -> f64 {
         match self.threshold {
-            Signal::Strain(x) | Signal::Accel(x) => x,
+            Threshold::Strain(x) | Threshold::Accel(x) => x,
         }
     }
     fn is_strain(&self) -> bool {
-        matches!(self.threshold, Signal::Strain(_))
+        matches!(self.threshold, Threshold::Strain(_))
     }
 }
 
@@ -402,9 +450,9 @@ fn number_after(text: &str, after: &str) -> Option<f64> {
 fn signal_from_metadata(limit: &str) -> Option<SignalSpec> {
     let number = |after: &str| number_after(limit, after);
     let threshold = if let Some(x) = number("min_signal: Some(Strain(") {
-        Signal::Strain(x)
+        Threshold::Strain(x)
     } else {
-        Signal::Accel(number("min_signal: Some(Accel(")?)
+        Threshold::Accel(number("min_signal: Some(Accel(")?)
     };
     Some(SignalSpec { threshold, margin: number("signal_margin: ").unwrap_or(2.0) })
 }
@@ -501,9 +549,11 @@ fn marker_legend(marks: bool, levels: &[(&str, (u8, u8, u8), Dash)]) -> String {
     s
 }
 
-/// Builds the report of `dir` and prints its warnings on stderr; `by` groups the panels.
-pub fn build(dir: &Path, by: Option<&str>) -> Result<String> {
-    let r = render(dir, by)?;
+/// Builds the report of `dir` and prints its warnings on stderr; `by` groups
+/// the panels; `file` is the directory's sweep file as found, `upstream`
+/// answers for the layers above (see [`render`]).
+pub fn build(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &dyn Upstream) -> Result<String> {
+    let r = render(dir, by, file, upstream)?;
     for w in &r.warnings {
         eprintln!("warning: {w}");
     }
@@ -555,8 +605,9 @@ struct Trace {
     cols: Vec<(String, Vec<f64>)>,
 }
 
-/// Everything the report reads of a directory, joined by configuration.
-struct Run {
+/// Everything the report reads of a directory, joined by configuration, with
+/// the sweep file as the command layer found it and its answers.
+struct ReportData<'a> {
     dir: PathBuf,
     manifest: serde_json::Value,
     manifest_found: bool,
@@ -571,6 +622,8 @@ struct Run {
     /// Every swept parameter but the height, and those shown (zipped duplicates left out).
     all_axes: Vec<String>,
     axes: Vec<String>,
+    /// The configuration columns: the primary source's swept parameters but the height.
+    cfg_cols: Vec<String>,
     /// The axis that groups the panels.
     by: Option<String>,
     configs: Vec<Config>,
@@ -581,7 +634,8 @@ struct Run {
     file_note: Option<String>,
     /// Whether the limits and the run come from the same sweep.
     inputs_agree: bool,
-    spec: Option<crate::sweep::LimitSpec>,
+    /// The sweep file's limit settings, when limits.parquet came from it.
+    spec: Option<LimitFacts>,
     signal: Option<SignalSpec>,
     /// The limit search judged the bridge-mode signal, not the free-decay excursion.
     bridge_mode: bool,
@@ -590,11 +644,107 @@ struct Run {
     criterion: String,
     space: bool,
     warnings: Vec<String>,
+    upstream: &'a dyn Upstream,
 }
 
-impl Run {
-    /// Reads `dir`; `by` must be one of its swept parameters.
-    fn load(dir: &Path, by: Option<&str>) -> Result<Run> {
+/// The parameter columns of a summary or limits file (dotted keys but the height).
+fn swept_keys(c: &Cols) -> impl Iterator<Item = &String> {
+    c.num.keys().chain(c.text.keys()).filter(|k| k.contains('.') && *k != "bump.height")
+}
+
+/// The axes shown, from the configuration columns `cfg_cols` of `src`: the
+/// parameters an engineer reads first lead; a zipped parameter one-to-one
+/// with an earlier one (EI with the span) is left out unless it is `by`.
+/// With the axis that groups the panels (`by`, else the first that varies).
+fn shown_axes(src: &Cols, cfg_cols: &[String], by: Option<&str>) -> (Vec<String>, Option<String>) {
+    let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
+    let mut axes = cfg_cols.to_vec();
+    let rank = |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
+    axes.sort_by_key(|k| rank(k));
+    let one_to_one = |a: &[String], b: &[String]| {
+        let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
+        a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
+    };
+    let mut kept: Vec<(String, Vec<String>)> = Vec::new();
+    for a in &axes {
+        let c = column(a);
+        if by == Some(a.as_str()) || !kept.iter().any(|(_, k)| one_to_one(k, &c)) {
+            kept.push((a.clone(), c));
+        }
+    }
+    let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
+    let by = by.map(str::to_string).or_else(|| {
+        axes.iter()
+            .find(|a| {
+                let mut v = column(a);
+                v.sort();
+                v.dedup();
+                v.len() > 1
+            })
+            .cloned()
+    });
+    (axes, by)
+}
+
+/// Why the sweep file is not the run's, in words (`None` when it is, or when none is named).
+fn file_note(file: &SweepFile, named: Option<&str>, manifest_found: bool) -> Option<String> {
+    match file {
+        SweepFile::Same { .. } | SweepFile::Unnamed => None,
+        SweepFile::Changed { path, changes } => {
+            Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
+        }
+        SweepFile::Invalid { path, error } => {
+            Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
+        }
+        SweepFile::Missing { tried } => Some(format!(
+            "the sweep file `{}` named in the {} was not found (tried {})",
+            named.unwrap_or(""),
+            if manifest_found { "manifest" } else { "limits.parquet" },
+            tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
+        )),
+    }
+}
+
+/// The limit search's settings: the sweep file's (when limits.parquet came
+/// from it), else the limits file's own record of them.
+struct Settings {
+    spec: Option<LimitFacts>,
+    signal: Option<SignalSpec>,
+    bridge_mode: bool,
+    basis: String,
+    criterion: String,
+}
+
+impl Settings {
+    fn read(file: &SweepFile, lim: &Cols, lim_kv: &BTreeMap<String, String>) -> Settings {
+        let lim_hash = lim_kv.get("sweep_hash");
+        let spec = match file {
+            SweepFile::Same { facts, .. } if lim_hash.is_none_or(|h| *h == facts.hash) => facts.limit.clone(),
+            _ => None,
+        };
+        let signal = match &spec {
+            Some(s) => s.threshold.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
+            None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
+        };
+        // The limit specification as written (from the sweep file, or as limits.parquet recorded it): its `signal` choice.
+        let written = spec.as_ref().map(|s| s.written.clone()).or(lim_kv.get("limit").cloned()).unwrap_or_default();
+        let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
+            input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
+        });
+        let first = |k: &str| lim.text.get(k).filter(|v| !v.rows.is_empty()).map(|v| v.get(0).to_string());
+        let basis = first("moment_basis")
+            .or(spec.as_ref().map(|s| s.moment_basis.clone()))
+            .unwrap_or_else(|| "total".to_string());
+        let criterion = first("criterion").unwrap_or_else(|| "moment".into());
+        Settings { spec, signal, bridge_mode, basis, criterion }
+    }
+}
+
+impl<'a> ReportData<'a> {
+    /// Reads `dir`; `by` must be one of its swept parameters. `file` is the
+    /// sweep file as the command layer found it, `upstream` answers what the
+    /// report cannot (dead loads of other members, recomputed histories).
+    fn read(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &'a dyn Upstream) -> Result<ReportData<'a>> {
         let (manifest, manifest_found) = read_manifest(dir);
         let parts = files(&dir.join("summary"));
         let girder_parts = files(&dir.join("girders"));
@@ -605,7 +755,6 @@ impl Run {
                 message: "no summary parts and no limits.parquet: run `bumpsweep run` or `limit` into it first".into(),
             });
         }
-        let swept = |k: &str| k.contains('.') && k != "bump.height";
         let sum = read(&parts, &|n| SUMMARY_COLS.contains(&n) || n.contains('.'))?;
         let (lim, lim_kv) = if limits_path.exists() {
             (read(std::slice::from_ref(&limits_path), &|_| true)?, key_values(&limits_path))
@@ -615,47 +764,16 @@ impl Run {
         let gir = read(&girder_parts, &|n| GIRDER_COLS.contains(&n))?;
 
         // Every swept parameter (the `--by` axes), checked before anything else.
-        let mut all_axes: Vec<String> =
-            [&sum, &lim].iter().flat_map(|c| c.num.keys().chain(c.text.keys())).filter(|k| swept(k)).cloned().collect();
+        let mut all_axes: Vec<String> = swept_keys(&sum).chain(swept_keys(&lim)).cloned().collect();
         all_axes.sort();
         all_axes.dedup();
         if let Some(b) = by {
             plot::check_by(b, &all_axes, &[], dir)?;
         }
         let mut warnings = Vec::new();
-
-        // The configuration columns: the primary source's swept parameters.
         let src = if lim.rows > 0 { &lim } else { &sum };
-        let cfg_cols: Vec<String> = src.num.keys().chain(src.text.keys()).filter(|k| swept(k)).cloned().collect();
-        let column = |k: &str| -> Vec<String> { (0..src.rows).map(|i| src.key(k, i)).collect() };
-        // Shown axes: the parameters an engineer reads first lead; a zipped
-        // parameter one-to-one with an earlier one (EI with the span) is left out.
-        let mut axes = cfg_cols.clone();
-        let rank =
-            |k: &str| ["bump.lateral", "vehicle.body_mass", "bridge.span"].iter().position(|p| *p == k).unwrap_or(9);
-        axes.sort_by_key(|k| rank(k));
-        let one_to_one = |a: &[String], b: &[String]| {
-            let (mut f, mut g) = (BTreeMap::new(), BTreeMap::new());
-            a.iter().zip(b).all(|(x, y)| f.entry(x).or_insert(y) == &y && g.entry(y).or_insert(x) == &x)
-        };
-        let mut kept: Vec<(String, Vec<String>)> = Vec::new();
-        for a in &axes {
-            let c = column(a);
-            if by == Some(a.as_str()) || !kept.iter().any(|(_, k)| one_to_one(k, &c)) {
-                kept.push((a.clone(), c));
-            }
-        }
-        let axes: Vec<String> = kept.into_iter().map(|(k, _)| k).collect();
-        let by = by.map(str::to_string).or_else(|| {
-            axes.iter()
-                .find(|a| {
-                    let mut v = column(a);
-                    v.sort();
-                    v.dedup();
-                    v.len() > 1
-                })
-                .cloned()
-        });
+        let cfg_cols: Vec<String> = swept_keys(src).cloned().collect();
+        let (axes, by) = shown_axes(src, &cfg_cols, by);
         let (configs, unmatched) = configurations(&sum, &lim, &cfg_cols, &axes);
         if unmatched > 0 {
             warnings.push(format!(
@@ -669,8 +787,6 @@ impl Run {
         let lim_hash = lim_kv.get("sweep_hash").cloned();
         let hash = run_hash.clone().or(lim_hash.clone());
         let named = manifest["sweep_file"].as_str().map(str::to_string).or(lim_kv.get("sweep_file").cloned());
-        let old: BTreeMap<String, String> = serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default();
-        let file = resolve(dir, named.as_deref(), manifest["sweep_file_abs"].as_str(), hash.as_deref(), &old);
         let inputs_agree = match (&run_hash, &lim_hash) {
             (Some(a), Some(b)) if a != b => {
                 warnings.push(format!(
@@ -682,21 +798,7 @@ impl Run {
             _ => true,
         };
         let history_parts = files(&dir.join("histories"));
-        let file_note = match &file {
-            SweepFile::Same { .. } | SweepFile::Unnamed => None,
-            SweepFile::Changed { path, changes } => {
-                Some(format!("the sweep file {} was edited after the run ({changes})", path.display()))
-            }
-            SweepFile::Invalid { path, error } => {
-                Some(format!("the sweep file {} is no longer a valid sweep ({error})", path.display()))
-            }
-            SweepFile::Missing { tried } => Some(format!(
-                "the sweep file `{}` named in the {} was not found (tried {})",
-                named.as_deref().unwrap_or(""),
-                if manifest_found { "manifest" } else { "limits.parquet" },
-                tried.iter().take(6).map(|p| p.display().to_string()).collect::<Vec<_>>().join(", ")
-            )),
-        };
+        let file_note = file_note(&file, named.as_deref(), manifest_found);
         if let Some(n) = &file_note {
             warnings.push(if history_parts.is_empty() {
                 format!(
@@ -706,34 +808,10 @@ impl Run {
                 format!("{n}; the time histories shown are the run's own (DIR/histories)")
             });
         }
-
-        // The limit search's settings: the sweep file (when it is the one the
-        // limits came from), else the limits file's own record of them.
-        let spec = match &file {
-            SweepFile::Same { sweep, .. }
-                if lim_hash.as_deref().is_none_or(|h| h == crate::sweep::run::sweep_hash(sweep)) =>
-            {
-                sweep.limit.clone()
-            }
-            _ => None,
-        };
-        let signal = match &spec {
-            Some(s) => s.min_signal.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
-            None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
-        };
-        // The limit specification as written (typed, or as limits.parquet recorded it): its `signal` choice.
-        let written = spec.as_ref().map(|s| format!("{s:?}")).or(lim_kv.get("limit").cloned()).unwrap_or_default();
-        let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
-            input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
-        });
-        let first = |k: &str| lim.text.get(k).filter(|v| !v.rows.is_empty()).map(|v| v.get(0).to_string());
-        let basis = first("moment_basis")
-            .or(spec.as_ref().map(|s| s.moment_basis.name().to_string()))
-            .unwrap_or_else(|| "total".to_string());
-        let criterion = first("criterion").unwrap_or_else(|| "moment".into());
+        let Settings { spec, signal, bridge_mode, basis, criterion } = Settings::read(&file, &lim, &lim_kv);
         let space = !girder_parts.is_empty() || sum.has("governing_girder") || lim.has("governing_girder");
         let grow = (0..gir.rows).map(|i| ((gir.f("scenario_id", i) as u64, gir.f("girder", i) as u32), i)).collect();
-        Ok(Run {
+        Ok(ReportData {
             dir: dir.to_path_buf(),
             manifest,
             manifest_found,
@@ -745,6 +823,7 @@ impl Run {
             history_parts,
             all_axes,
             axes,
+            cfg_cols,
             by,
             configs,
             named,
@@ -759,6 +838,7 @@ impl Run {
             criterion,
             space,
             warnings,
+            upstream,
         })
     }
 
@@ -766,9 +846,10 @@ impl Run {
         self.basis == "total"
     }
 
-    fn sweep(&self) -> Option<&Sweep> {
+    /// The sweep file's facts, when it is unchanged since the run.
+    fn facts(&self) -> Option<&SweepFacts> {
         match &self.file {
-            SweepFile::Same { sweep, .. } => Some(sweep),
+            SweepFile::Same { facts, .. } => Some(facts),
             _ => None,
         }
     }
@@ -819,10 +900,8 @@ impl Run {
                 {
                     return (v, false);
                 }
-                if let Some(sc) = self.sweep().and_then(|s| s.scenario(self.sum.f("scenario_id", r) as u64).ok()) {
-                    if let Ok(m) = crate::Model::build(&sc) {
-                        return (m.bridge.dead_load_moment(g as usize - 1, m.gravity), false);
-                    }
+                if let Some(v) = self.upstream.dead_load_moment(self.sum.f("scenario_id", r) as u64, g as usize - 1) {
+                    return (v, false);
                 }
                 (own, true)
             }
@@ -985,20 +1064,40 @@ impl Run {
             return Ok(read_history(&self.history_parts, id)?
                 .map(|t| (t, self.sum.f("bump_height_m", r), "as the run wrote it")));
         }
-        let Some(s) = self.sweep() else { return Ok(None) };
-        let group =
-            c.rows.first().map_or(c.lim.unwrap_or(0) as u64, |&r| self.sum.f("scenario_id", r) as u64 / s.group_len());
-        let Ok(mut sc) = s.scenario(group * s.group_len()) else { return Ok(None) };
-        sc.bump.height = rec;
-        let Ok((model, r)) = crate::run_scenario(&sc, &s.file, true) else { return Ok(None) };
-        Ok(r.history.as_ref().map(|hist| {
-            let trace = Trace {
-                t: hist.t.clone(),
-                stage: hist.stage.iter().map(|x| *x as f64).collect(),
-                cols: super::history::columns(&model, hist),
-            };
-            (trace, rec, "recomputed")
-        }))
+        if self.facts().is_none() {
+            return Ok(None);
+        }
+        // The configuration by its swept values (limits.parquet has no
+        // scenario ids), or by a scenario of it when the run has one.
+        let values = match (c.lim, c.rows.first()) {
+            (Some(i), _) => self.swept_values(&self.lim, i),
+            (None, Some(&r)) => self.swept_values(&self.sum, r),
+            (None, None) => Vec::new(),
+        };
+        let scenario_id = c.rows.first().map(|&r| self.sum.f("scenario_id", r) as u64);
+        let Some((model, hist)) = self.upstream.history(&Wanted { scenario_id, values, height: rec }) else {
+            return Ok(None);
+        };
+        let trace = Trace {
+            t: hist.t.clone(),
+            stage: hist.stage.iter().map(|x| *x as f64).collect(),
+            cols: super::history::columns(&model, &hist),
+        };
+        Ok(Some((trace, rec, "recomputed")))
+    }
+
+    /// Row `i`'s values of the configuration columns in `c`.
+    fn swept_values(&self, c: &Cols, i: usize) -> Vec<(String, Swept)> {
+        self.cfg_cols
+            .iter()
+            .map(|k| {
+                let v = match c.num.get(k) {
+                    Some(v) => Swept::Number(v[i]),
+                    None => Swept::Text(c.s(k, i).to_string()),
+                };
+                (k.clone(), v)
+            })
+            .collect()
     }
 }
 
@@ -1163,9 +1262,12 @@ impl Page {
 }
 
 /// Builds the report of `dir`: the page and its warnings. `by` (a swept
-/// parameter, checked like `plot --by`) groups the small multiples.
-pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
-    let run = Run::load(dir, by)?;
+/// parameter, checked like `plot --by`) groups the small multiples. `file`
+/// is the sweep file the directory names ([`SweepNamed`]) as the command
+/// layer found it; `upstream` gives what only the sweep file and the solver
+/// know: the report reads no sweep file and solves nothing.
+pub fn render(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &dyn Upstream) -> Result<Report> {
+    let run = ReportData::read(dir, by, file, upstream)?;
     let drawn = run.configs.iter().filter(|c| !c.rows.is_empty()).count();
     let mut page = Page {
         html: String::new(),
@@ -1191,7 +1293,7 @@ pub fn render(dir: &Path, by: Option<&str>) -> Result<Report> {
 }
 
 /// The page's head, title and warnings.
-fn head(run: &Run, h: &mut String) {
+fn head(run: &ReportData, h: &mut String) {
     let _ = write!(
         h,
         "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>Bump test height selection — {}</title>\
@@ -1209,10 +1311,55 @@ fn head(run: &Run, h: &mut String) {
     }
 }
 
+/// Rows of the provenance table: (what, value), in the input's words.
+type Rows = Vec<(String, String)>;
+
 /// Section 1: what was run, in the input's words.
-fn provenance(run: &Run, h: &mut String) {
-    let (sum, lim, manifest) = (&run.sum, &run.lim, &run.manifest);
-    let mut prov: Vec<(String, String)> = Vec::new();
+fn provenance(run: &ReportData, h: &mut String) {
+    let mut prov: Rows = Vec::new();
+    source_rows(run, &mut prov);
+    model_row(run, &mut prov);
+    member_rows(run, &mut prov);
+    limit_row(run, &mut prov);
+    swept_rows(run, &mut prov);
+    failure_rows(run, &mut prov);
+    let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
+    for (k, v) in &prov {
+        let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(v));
+    }
+    let _ = write!(h, "</table>");
+}
+
+impl ReportData<'_> {
+    /// The manifest's (else limits.parquet's) entry `k`.
+    fn recorded(&self, k: &str) -> Option<&str> {
+        self.manifest[k].as_str().or(self.lim_kv.get(k).map(|s| s.as_str()))
+    }
+
+    /// The sweep's value of dotted key `k` as the input spells it: the
+    /// manifest's record, else (a `limit` directory) the sweep file's.
+    fn sweep_word(&self, k: &str) -> Option<String> {
+        let described = if self.manifest_found { None } else { self.facts().map(|f| &f.described) };
+        self.manifest["sweep"][k]
+            .as_str()
+            .map(str::to_string)
+            .or_else(|| described.and_then(|d| d.get(k).cloned()))
+            .map(|v| v.trim_matches('"').to_string())
+    }
+
+    /// The summary if it has rows, else the limits.
+    fn primary(&self) -> &Cols {
+        if self.sum.rows > 0 {
+            &self.sum
+        } else {
+            &self.lim
+        }
+    }
+}
+
+/// The sweep file, its hash, the program's version and the run's dates.
+fn source_rows(run: &ReportData, prov: &mut Rows) {
+    let manifest = &run.manifest;
     prov.push(("sweep file".into(), run.named.clone().unwrap_or_else(|| "—".into())));
     prov.push((
         "sweep file now".into(),
@@ -1224,8 +1371,7 @@ fn provenance(run: &Run, h: &mut String) {
         },
     ));
     prov.push(("sweep hash".into(), run.hash.clone().unwrap_or_else(|| "—".into())));
-    let kv = |k: &str| manifest[k].as_str().or(run.lim_kv.get(k).map(|s| s.as_str()));
-    prov.push(("bumpsweep version".into(), kv("bumpsweep_version").unwrap_or("—").into()));
+    prov.push(("bumpsweep version".into(), run.recorded("bumpsweep_version").unwrap_or("—").into()));
     if run.manifest_found {
         prov.push((
             "run".into(),
@@ -1237,20 +1383,18 @@ fn provenance(run: &Run, h: &mut String) {
             ),
         ));
     }
-    // The solver options: the summary's own words, else the manifest's record of them as the input spells them.
+}
+
+/// The solver options: the summary's own words, else the manifest's record
+/// of them (without a manifest, the sweep file's) as the input spells them.
+fn model_row(run: &ReportData, prov: &mut Rows) {
     let distinct_text = |k: &str| -> Option<String> {
-        let d = sum.text.get(k)?.distinct();
+        let d = run.sum.text.get(k)?.distinct();
         (!d.is_empty()).then(|| d.join(", "))
     };
-    // Without a manifest (a `limit` directory), the sweep file's own options.
-    let from_file = run.sweep().map(|s| {
-        let (sc, o) = (&s.base_scenario, &s.base_scenario.solver);
-        format!(
-            "method={:?} contact={:?} moment={:?} modes={} t_end={} accel_cutoff_hz={}",
-            o.method, o.contact, o.moment, sc.bridge.modes, o.t_end, sc.output.accel_cutoff_hz
-        )
-    });
-    let options: BTreeMap<String, String> = kv("model_options")
+    let from_file = run.facts().map(|f| f.options.clone());
+    let options: BTreeMap<String, String> = run
+        .recorded("model_options")
         .map(str::to_string)
         .or(from_file)
         .unwrap_or_default()
@@ -1279,37 +1423,29 @@ fn provenance(run: &Run, h: &mut String) {
     if !model.is_empty() {
         prov.push(("model".into(), model.join(" · ")));
     }
-    let described = if run.manifest_found { None } else { run.sweep().map(|s| s.describe()) };
-    let word = |k: &str| {
-        manifest["sweep"][k]
-            .as_str()
-            .map(str::to_string)
-            .or_else(|| described.as_ref().and_then(|d| d.get(k).cloned()))
-            .map(|v| v.trim_matches('"').to_string())
-    };
-    if let Some(v) = word("deck.method") {
+}
+
+/// The deck and the reported, followed and gauged members, and the vehicle.
+fn member_rows(run: &ReportData, prov: &mut Rows) {
+    if let Some(v) = run.sweep_word("deck.method") {
         prov.push(("deck.method (transverse distribution)".into(), v));
     }
     // The reported member: its swept values when `deck.girder` is an axis.
-    let c = if sum.rows > 0 { sum } else { lim };
+    let c = run.primary();
     if run.all_axes.iter().any(|a| a == "deck.girder") {
         let mut d: Vec<String> = (0..c.rows).map(|i| c.value("deck.girder", i)).collect();
         d.sort_by(|a, b| a.parse::<f64>().unwrap_or(0.0).total_cmp(&b.parse::<f64>().unwrap_or(0.0)));
         d.dedup();
         prov.push(("deck.girder (swept)".into(), d.join(", ")));
-    } else if let Some(v) = word("deck.girder") {
+    } else if let Some(v) = run.sweep_word("deck.girder") {
         let what = if run.space { format!("{v} (the member under the summary's single-girder names)") } else { v };
         prov.push(("deck.girder".into(), what));
     }
-    if let Some(g) = run.spec.as_ref().and_then(|s| s.girder) {
-        let what = match g {
-            crate::sweep::LimitGirder::Governing => "governing (the member that reaches its target first)".into(),
-            crate::sweep::LimitGirder::Member(j) => format!("{}", j + 1),
-        };
-        prov.push(("limit.girder".into(), what));
+    if let Some(g) = run.spec.as_ref().and_then(|s| s.girder.clone()) {
+        prov.push(("limit.girder".into(), g));
     }
     // The gauged girders whose signal the useful height needs (`[limit] gauges`).
-    let gauges: Vec<&str> = lim.text.get("gauges").map_or(Vec::new(), |v| v.distinct());
+    let gauges: Vec<&str> = run.lim.text.get("gauges").map_or(Vec::new(), |v| v.distinct());
     match gauges.len() {
         0 => {}
         1 => prov.push(("limit.gauges".into(), format!("[{}]", gauges[0].replace(',', ", ")))),
@@ -1322,35 +1458,42 @@ fn provenance(run: &Run, h: &mut String) {
         )),
     }
     for (k, label) in [("vehicle.preset", "vehicle.preset"), ("bump.axles", "bump.axles (bumped)")] {
-        if let Some(v) = word(k) {
+        if let Some(v) = run.sweep_word(k) {
             prov.push((label.into(), v));
         }
     }
-    if lim.rows > 0 {
-        let mut l = format!(
-            "criterion = {}, moment_basis = {} ({})",
-            run.criterion,
-            run.basis,
-            if run.total() {
-                "dead load + vehicle"
-            } else {
-                "the vehicle-induced moment alone, dead load not included"
-            }
-        );
-        if let Some(sg) = &run.signal {
-            let thr = if sg.is_strain() {
-                format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
-            } else {
-                format!("{{ accel = {} }} (m/s²)", sg.value())
-            };
-            let _ = write!(l, ", min_signal = {thr}, signal_margin = {}", sg.margin);
-        }
-        prov.push(("limit".into(), l));
+}
+
+/// The limit search's criterion, basis and sensor threshold.
+fn limit_row(run: &ReportData, prov: &mut Rows) {
+    if run.lim.rows == 0 {
+        return;
     }
+    let mut l = format!(
+        "criterion = {}, moment_basis = {} ({})",
+        run.criterion,
+        run.basis,
+        if run.total() { "dead load + vehicle" } else { "the vehicle-induced moment alone, dead load not included" }
+    );
+    if let Some(sg) = &run.signal {
+        let thr = if sg.is_strain() {
+            format!("{{ strain = {:e} }} ({:.1} µε)", sg.value(), 1e6 * sg.value())
+        } else {
+            format!("{{ accel = {} }} (m/s²)", sg.value())
+        };
+        let _ = write!(l, ", min_signal = {thr}, signal_margin = {}", sg.margin);
+    }
+    prov.push(("limit".into(), l));
+}
+
+/// How many scenarios, and the values of every swept parameter.
+fn swept_rows(run: &ReportData, prov: &mut Rows) {
+    let sum = &run.sum;
     if sum.rows > 0 {
         let ok = sum.text.get("status").map_or(0, |s| s.iter().filter(|x| *x == "ok").count());
         prov.push(("scenarios".into(), format!("{} in the results, {ok} solved, {} failed", sum.rows, sum.rows - ok)));
     }
+    let c = run.primary();
     for a in &run.all_axes {
         let shown = match c.num.get(a) {
             Some(v) => {
@@ -1371,12 +1514,12 @@ fn provenance(run: &Run, h: &mut String) {
         let (lo, hi) = hs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(*x), b.1.max(*x)));
         prov.push(("swept: bump.height".into(), format!("{} … {} cm", cm(lo), cm(hi))));
     }
-    // By kind, as `run` prints them: the five largest and what is left out.
-    let mut fails = crate::sweep::run::Failures::default();
-    for s in sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok") {
-        fails.add(s);
-    }
-    let (kinds, more, in_more) = fails.summary(5);
+}
+
+/// The failures by kind, as `run` prints them: the five largest and what is left out.
+fn failure_rows(run: &ReportData, prov: &mut Rows) {
+    let mut failed = run.sum.text.get("status").into_iter().flat_map(|v| v.iter()).filter(|s| *s != "ok");
+    let (kinds, more, in_more) = run.upstream.failure_kinds(&mut failed, 5);
     for (n, m) in kinds {
         prov.push(("failed".into(), format!("{n} × {m}")));
     }
@@ -1386,15 +1529,10 @@ fn provenance(run: &Run, h: &mut String) {
             format!("… and {more} more kind(s) ({in_more} scenario(s)); every message is in `status`"),
         ));
     }
-    let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
-    for (k, v) in &prov {
-        let _ = write!(h, "<tr><th class=\"l\">{}</th><td class=\"l\">{}</td></tr>", esc(k), esc(v));
-    }
-    let _ = write!(h, "</table>");
 }
 
 /// Section 2: the height-selection table.
-fn selection(run: &Run, h: &mut String) {
+fn selection(run: &ReportData, h: &mut String) {
     let lim = &run.lim;
     if lim.rows == 0 {
         return;
@@ -1465,7 +1603,7 @@ fn selection(run: &Run, h: &mut String) {
 }
 
 /// Section 3: the signal against the height: the figure that decides most answers.
-fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
+fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
     let (col, _, unit) = run.signal_column();
     if run.sum.rows == 0 || !(run.sum.has(col) || run.gir.has(col)) {
         return Ok(());
@@ -1540,7 +1678,7 @@ fn signal_section(run: &Run, page: &mut Page) -> Result<()> {
 }
 
 /// Section 4: the peak moment on the limit's basis against the height.
-fn moment_section(run: &Run, page: &mut Page) -> Result<()> {
+fn moment_section(run: &ReportData, page: &mut Page) -> Result<()> {
     if run.sum.rows == 0 {
         return Ok(());
     }
@@ -1612,7 +1750,7 @@ fn moment_section(run: &Run, page: &mut Page) -> Result<()> {
 }
 
 /// Section 5, the space model: every girder's utilisation and signal, and the governing girder.
-fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
+fn girders_section(run: &ReportData, page: &mut Page) -> Result<()> {
     if !(run.space && run.gir.rows > 0 && run.sum.rows > 0) {
         return Ok(());
     }
@@ -1638,16 +1776,21 @@ fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
         let _ = write!(page.html, "<span>{} girder {g}</span>", swatch(c, d));
     }
     let _ = write!(page.html, "</div>");
+    girder_utilisations(run, page, &members)?;
+    girder_signals(run, page, &members)
+}
+
+/// Every girder's utilisation against the height (a panel per configuration) and at the recommended height (a table).
+fn girder_utilisations(run: &ReportData, page: &mut Page, members: &[u32]) -> Result<()> {
     let mut table = String::from("<table id=\"girder-table\"><thead><tr>");
     for a in &run.axes {
         let _ = write!(table, "<th>{}</th>", esc(a));
     }
     let _ = write!(table, "<th>governing girder</th><th>at h cm</th>");
-    for g in &members {
+    for g in members {
         let _ = write!(table, "<th>girder {g}</th>");
     }
     let _ = write!(table, "</tr></thead><tbody>");
-    let target = || vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
     page.grid("girders-grid");
     let mut rows = 0;
     'groups: for (gname, cs) in run.groups() {
@@ -1657,46 +1800,10 @@ fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
                 break 'groups;
             }
             rows += 1;
-            let gov = run.moment_girder(c);
-            let xs = run.heights(c);
-            let m = run.marks(c);
-            let at = if m.recommended.is_finite() { 100.0 * m.recommended } else { f64::NAN };
-            let mut series = Vec::new();
-            let mut utilisation = Vec::new();
-            for g in &members {
-                let (ys, d, _) = run.on_basis(c, Some(*g));
-                let pts = curve(&xs, ys.into_iter().map(|y| y / d).collect());
-                utilisation.push(plot::interpolate(&pts, at).unwrap_or(f64::NAN));
-                series.push(Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
-                    3
-                } else {
-                    1
-                }));
+            let fig = girder_row(run, c, members, &mut table);
+            if !page.many {
+                page.panel(fig, &run.marks(c), &run.panel_title(c))?;
             }
-            let _ = write!(table, "<tr class=\"girder-row\">");
-            for (_, v) in &c.label {
-                let _ = write!(table, "<td>{}</td>", esc(v));
-            }
-            let best = utilisation.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
-            let _ = write!(table, "<td>{}</td><td>{}</td>", gov.map_or("—".into(), |g| g.to_string()), cm(at / 100.0));
-            for v in &utilisation {
-                let _ = match (v.is_finite(), *v == best) {
-                    (true, true) => write!(table, "<td><b>{v:.2}</b></td>"),
-                    (true, false) => write!(table, "<td>{v:.2}</td>"),
-                    _ => write!(table, "<td>—</td>"),
-                };
-            }
-            let _ = write!(table, "</tr>");
-            if page.many {
-                continue;
-            }
-            let title =
-                format!("{} — girder {} governs", run.panel_title(c), gov.map_or("—".into(), |g| g.to_string()));
-            let mut fig = Figure::new(title, "obstacle height (cm)", "moment / design", series);
-            if run.criterion == "moment" {
-                fig.levels = target();
-            }
-            page.panel(fig, &m, &run.panel_title(c))?;
         }
     }
     let _ = write!(page.html, "</div>");
@@ -1708,6 +1815,51 @@ fn girders_section(run: &Run, page: &mut Page) -> Result<()> {
     }
     let _ = write!(table, "</tbody></table>");
     page.html.push_str(&table);
+    Ok(())
+}
+
+/// Configuration `c`'s row of the girder table, and its panel: each member's utilisation against the height.
+fn girder_row(run: &ReportData, c: &Config, members: &[u32], table: &mut String) -> Figure {
+    let gov = run.moment_girder(c);
+    let xs = run.heights(c);
+    let m = run.marks(c);
+    let at = if m.recommended.is_finite() { 100.0 * m.recommended } else { f64::NAN };
+    let mut series = Vec::new();
+    let mut utilisation = Vec::new();
+    for g in members {
+        let (ys, d, _) = run.on_basis(c, Some(*g));
+        let pts = curve(&xs, ys.into_iter().map(|y| y / d).collect());
+        utilisation.push(plot::interpolate(&pts, at).unwrap_or(f64::NAN));
+        series.push(Series::new(format!("girder {g}"), pts).slot(*g as usize - 1).width(if Some(*g) == gov {
+            3
+        } else {
+            1
+        }));
+    }
+    let _ = write!(table, "<tr class=\"girder-row\">");
+    for (_, v) in &c.label {
+        let _ = write!(table, "<td>{}</td>", esc(v));
+    }
+    let best = utilisation.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    let _ = write!(table, "<td>{}</td><td>{}</td>", gov.map_or("—".into(), |g| g.to_string()), cm(at / 100.0));
+    for v in &utilisation {
+        let _ = match (v.is_finite(), *v == best) {
+            (true, true) => write!(table, "<td><b>{v:.2}</b></td>"),
+            (true, false) => write!(table, "<td>{v:.2}</td>"),
+            _ => write!(table, "<td>—</td>"),
+        };
+    }
+    let _ = write!(table, "</tr>");
+    let title = format!("{} — girder {} governs", run.panel_title(c), gov.map_or("—".into(), |g| g.to_string()));
+    let mut fig = Figure::new(title, "obstacle height (cm)", "moment / design", series);
+    if run.criterion == "moment" {
+        fig.levels = vec![Level { y: 1.0, label: "target".into(), colour: LIMIT, dash: Dash::Solid }];
+    }
+    fig
+}
+
+/// Every girder's signal against the height, a panel per configuration (not for envelopes).
+fn girder_signals(run: &ReportData, page: &mut Page, members: &[u32]) -> Result<()> {
     let (col, scale, unit) = run.signal_column();
     if !run.gir.has(col) || page.many {
         return Ok(());
@@ -1759,7 +1911,7 @@ fn swatch(c: (u8, u8, u8), dash: Dash) -> String {
 }
 
 /// Section 6: the limit-height map over the first two varying axes.
-fn map_section(run: &Run, page: &mut Page) {
+fn map_section(run: &ReportData, page: &mut Page) {
     let lim = &run.lim;
     if lim.rows == 0 || run.axes.len() < 2 {
         return;
@@ -1786,6 +1938,20 @@ fn map_section(run: &Run, page: &mut Page) {
             *e = e.min(v);
         }
     }
+    let s = map_svg(ax, ay, &cell);
+    page.figures += 1;
+    let _ = write!(
+        page.html,
+        "<h2 id=\"map\">Limit height map</h2><figure class=\"fig\">{s}<figcaption>Limit height (cm) over {} and {}; \
+         where other axes vary too, each cell shows the least limit over them (the governing case). Grey: not \
+         reached in the searched heights.</figcaption></figure>",
+        esc(ax),
+        esc(ay)
+    );
+}
+
+/// The map as SVG: a cell per (x, y) value pair coloured by its limit height (m), labelled in cm.
+fn map_svg(ax: &str, ay: &str, cell: &BTreeMap<(String, String), f64>) -> String {
     // Numbers in numeric order, text in the letters' (and each value once).
     let ordered = |mut v: Vec<String>| {
         if v.iter().all(|s| s.parse::<f64>().is_ok()) {
@@ -1846,20 +2012,12 @@ fn map_section(run: &Run, page: &mut Page) {
         t + ch * ys.len() as f64 + 30.0,
         esc(ay)
     );
-    page.figures += 1;
-    let _ = write!(
-        page.html,
-        "<h2 id=\"map\">Limit height map</h2><figure class=\"fig\">{s}<figcaption>Limit height (cm) over {} and {}; \
-         where other axes vary too, each cell shows the least limit over them (the governing case). Grey: not \
-         reached in the searched heights.</figcaption></figure>",
-        esc(ax),
-        esc(ay)
-    );
+    s
 }
 
 /// Section 7, the time histories at the recommended heights: the run's own,
 /// else recomputed from the sweep file only when it still hashes as the run's.
-fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
+fn histories_section(run: &ReportData, page: &mut Page) -> Result<()> {
     let lim = &run.lim;
     let with_rec: Vec<&Config> =
         run.configs.iter().filter(|c| c.lim.is_some_and(|i| lim.f("recommended_height_m", i).is_finite())).collect();
@@ -1868,7 +2026,7 @@ fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
     }
     let _ = write!(page.html, "<h2 id=\"histories\">Time histories at the recommended heights</h2>");
     let own = !run.history_parts.is_empty();
-    let recompute = run.sweep().is_some() && run.inputs_agree;
+    let recompute = run.facts().is_some() && run.inputs_agree;
     if !(own || recompute) {
         let why = run
             .file_note
@@ -1892,55 +2050,8 @@ fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
             "Recomputed at each recommended height from the sweep file, which hashes as the run's (unchanged)."
         }
     );
-    let fig_err = |m: String| Error::Output { path: run.dir.clone(), message: m };
     for c in with_rec.iter().take(MAX_HISTORIES) {
-        let rec = c.lim.map_or(f64::NAN, |i| lim.f("recommended_height_m", i));
-        let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-        let Some((trace, at, how)) = run.history(c, rec)? else {
-            let _ = write!(page.html, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
-            continue;
-        };
-        // The governing girder's moment where the history has it (the space model), else the section's.
-        let gn = run.moment_girder(c).filter(|_| run.space);
-        let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| trace.cols.iter().any(|(k, _)| k == n));
-        let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
-        let Some((_, m)) = trace.cols.iter().find(|(k, _)| *k == name) else { continue };
-        let points: Vec<(f64, f64)> = trace.t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
-        let who = match (&col, gn) {
-            (Some(_), Some(g)) => format!("girder {g} (governing)"),
-            _ => run.summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
-        };
-        let bands: Vec<Band> = plot::stage_bands(&trace.t, &trace.stage);
-        let touchdown = trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
-        let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
-        let title = if label.is_empty() {
-            format!("h = {} cm ({how})", cm(at))
-        } else {
-            format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
-        };
-        let curve = vec![Series::new("moment", points).colour(CURVE)];
-        let mut whole = Figure::new(format!("{who}: {title}"), "t (s)", "vehicle moment (kN·m)", curve.clone());
-        whole.bands = bands.clone();
-        whole.legend = false;
-        whole.size = (760, 420);
-        // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
-        let zoom = (touchdown + 0.4).max(0.5).min(trace.t.last().copied().unwrap_or(1.0));
-        let mut near = Figure::new(format!("the first {zoom:.2} s"), "t (s)", "kN·m", curve);
-        near.bands = bands;
-        near.x_range = Some((0.0, zoom));
-        near.legend = false;
-        near.size = (440, 420);
-        let svg = whole.svg().map_err(fig_err)? + &near.svg().map_err(fig_err)?;
-        page.figures += 1;
-        let _ = write!(
-            page.html,
-            "<figure class=\"fig history\">{svg}<figcaption>Vehicle-induced moment of {who} at the section (what the \
-             gauges record), {how} at h = {} cm (recommended {} cm): peak {peak:.1} kN·m, touchdown {touchdown:.3} \
-             s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
-            cm(at),
-            cm(rec),
-            if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
-        );
+        history_figure(run, page, c)?;
     }
     if with_rec.len() > MAX_HISTORIES {
         let _ = write!(
@@ -1949,6 +2060,60 @@ fn histories_section(run: &Run, page: &mut Page) -> Result<()> {
             with_rec.len()
         );
     }
+    Ok(())
+}
+
+/// The time history of configuration `c` at its recommended height: the vehicle moment, whole and its first seconds.
+fn history_figure(run: &ReportData, page: &mut Page, c: &Config) -> Result<()> {
+    let fig_err = |m: String| Error::Output { path: run.dir.clone(), message: m };
+    let lim = &run.lim;
+    let rec = c.lim.map_or(f64::NAN, |i| lim.f("recommended_height_m", i));
+    let label: Vec<String> = c.label.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+    let Some((trace, at, how)) = run.history(c, rec)? else {
+        let _ = write!(page.html, "<p class=\"note\">No history for {}.</p>", esc(&label.join(", ")));
+        return Ok(());
+    };
+    // The governing girder's moment where the history has it (the space model), else the section's.
+    let gn = run.moment_girder(c).filter(|_| run.space);
+    let col = gn.map(|g| format!("moment_{g}_Nm")).filter(|n| trace.cols.iter().any(|(k, _)| k == n));
+    let name = col.clone().unwrap_or_else(|| "moment_Nm".into());
+    let Some((_, m)) = trace.cols.iter().find(|(k, _)| *k == name) else { return Ok(()) };
+    let points: Vec<(f64, f64)> = trace.t.iter().zip(m).map(|(t, m)| (*t, m / 1e3)).collect();
+    let who = match (&col, gn) {
+        (Some(_), Some(g)) => format!("girder {g} (governing)"),
+        _ => run.summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
+    };
+    let bands: Vec<Band> = plot::stage_bands(&trace.t, &trace.stage);
+    let touchdown = trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
+    let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+    let title = if label.is_empty() {
+        format!("h = {} cm ({how})", cm(at))
+    } else {
+        format!("h = {} cm ({how}), with {}", cm(at), label.join(", "))
+    };
+    let curve = vec![Series::new("moment", points).colour(CURVE)];
+    let mut whole = Figure::new(format!("{who}: {title}"), "t (s)", "vehicle moment (kN·m)", curve.clone());
+    whole.bands = bands.clone();
+    whole.legend = false;
+    whole.size = (760, 420);
+    // The drop and the first rebounds, magnified: at a 5 s scale Stage II is a few pixels wide.
+    let zoom = (touchdown + 0.4).max(0.5).min(trace.t.last().copied().unwrap_or(1.0));
+    let mut near = Figure::new(format!("the first {zoom:.2} s"), "t (s)", "kN·m", curve);
+    near.bands = bands;
+    near.x_range = Some((0.0, zoom));
+    near.legend = false;
+    near.size = (440, 420);
+    let svg = whole.svg().map_err(fig_err)? + &near.svg().map_err(fig_err)?;
+    page.figures += 1;
+    let _ = write!(
+        page.html,
+        "<figure class=\"fig history\">{svg}<figcaption>Vehicle-induced moment of {who} at the section (what the \
+         gauges record), {how} at h = {} cm (recommended {} cm): peak {peak:.1} kN·m, touchdown {touchdown:.3} \
+         s{}. Shaded: Stage II (wheel falling) and Stage III (coupled free decay).</figcaption></figure>",
+        cm(at),
+        cm(rec),
+        if touchdown == 0.0 { " (the tire never left the deck: no Stage II)" } else { "" }
+    );
     Ok(())
 }
 
