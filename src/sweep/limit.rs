@@ -42,6 +42,9 @@ pub const KEYS: &[&str] = &[
     "gauges",
 ];
 
+/// The error on key `limit.KEY` of the sweep file.
+type KeyError<'a> = dyn Fn(&str, String) -> InputError + 'a;
+
 pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSpec, InputError> {
     let e = |k: &str, m: String| InputError::new(file, format!("limit.{k}"), m);
     let Value::Table(t) = v else {
@@ -52,6 +55,30 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
             return Err(e(k, format!("unknown key (expected one of: {})", KEYS.join(", "))));
         }
     }
+    let (criterion, target) = criterion_and_target(t, sweep, &e)?;
+    let (bracket, tolerance, margin) = search_numbers(t, &e)?;
+    let min_signal = min_signal(t, sweep, &e)?;
+    let moment_basis = moment_basis(t, criterion, &e)?;
+    let (signal_margin, avoid_liftoff, max_height) = recommendation_numbers(t, &e)?;
+    let (girder, gauges) = members_followed(t, sweep, min_signal.is_some(), &e)?;
+    Ok(LimitSpec {
+        gauges,
+        girder,
+        criterion,
+        target,
+        bracket,
+        tolerance,
+        min_signal,
+        margin,
+        moment_basis,
+        signal_margin,
+        avoid_liftoff,
+        max_height,
+    })
+}
+
+/// `limit.criterion` and `limit.target` (None: the design moment, or lift-off).
+fn criterion_and_target(t: &toml::Table, sweep: &Sweep, e: &KeyError) -> Result<(Criterion, Option<f64>), InputError> {
     let criterion = match t.get("criterion") {
         None => Criterion::Moment,
         Some(Value::String(s)) => match s.as_str() {
@@ -96,6 +123,11 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     if criterion == Criterion::Strain && sweep.base_scenario.bridge.y_bottom.is_none() {
         return Err(e("criterion", "\"strain\" needs bridge.y_bottom".into()));
     }
+    Ok((criterion, target))
+}
+
+/// `limit.bracket` (m), `limit.tolerance` (m) and `limit.margin`.
+fn search_numbers(t: &toml::Table, e: &KeyError) -> Result<((f64, f64), f64, f64), InputError> {
     let bracket = match t.get("bracket") {
         None => (0.0, 0.6),
         Some(Value::Array(a)) if a.len() == 2 => match (num(&a[0]), num(&a[1])) {
@@ -114,6 +146,11 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         Some(Some(x)) if (0.0..1.0).contains(&x) => x,
         Some(_) => return Err(e("margin", "must be in [0, 1)".into())),
     };
+    Ok((bracket, tolerance, margin))
+}
+
+/// `limit.min_signal`: the sensor threshold, strain or acceleration.
+fn min_signal(t: &toml::Table, sweep: &Sweep, e: &KeyError) -> Result<Option<Signal>, InputError> {
     let min_signal = match t.get("min_signal") {
         None => None,
         Some(Value::Table(s)) if s.len() == 1 => {
@@ -139,6 +176,11 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         }
         Some(_) => return Err(e("min_signal", "expected { strain = ... } or { accel = ... }".into())),
     };
+    Ok(min_signal)
+}
+
+/// `limit.moment_basis` (default: total for the moment and strain criteria).
+fn moment_basis(t: &toml::Table, criterion: Criterion, e: &KeyError) -> Result<MomentBasis, InputError> {
     // The dead load counts unless the user says otherwise: comparing the
     // vehicle's part alone with the design moment is the unconservative
     // reading (sweeps/tbeam-height.toml: 25.5 cm on the vehicle basis and
@@ -157,6 +199,11 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
             format!("\"total\" applies to the moment and strain criteria, not \"{}\"", criterion.name()),
         ));
     }
+    Ok(moment_basis)
+}
+
+/// `limit.signal_margin`, `limit.avoid_liftoff` and `limit.max_height` (m).
+fn recommendation_numbers(t: &toml::Table, e: &KeyError) -> Result<(f64, bool, f64), InputError> {
     let signal_margin = match t.get("signal_margin").map(num) {
         None => 2.0,
         Some(Some(x)) if (1.0..=100.0).contains(&x) => x,
@@ -172,6 +219,17 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
         Some(Some(x)) if x > 0.0 && x.is_finite() => x,
         Some(_) => return Err(e("max_height", "must be a positive height in m".into())),
     };
+    Ok((signal_margin, avoid_liftoff, max_height))
+}
+
+/// `limit.girder` and `limit.gauges` (the space model only); `signal`: a
+/// `min_signal` is given (the gauges judge it).
+fn members_followed(
+    t: &toml::Table,
+    sweep: &Sweep,
+    signal: bool,
+    e: &KeyError,
+) -> Result<(Option<LimitGirder>, Option<Vec<usize>>), InputError> {
     let space = sweep.base_scenario.is_space();
     let girder = match (t.get("girder"), space) {
         (None, false) => None,
@@ -210,27 +268,14 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
             }
             out.sort_unstable();
             out.dedup();
-            if min_signal.is_none() {
+            if !signal {
                 return Err(e("gauges", "the gauges judge the signal: give min_signal too".into()));
             }
             Some(out)
         }
         (Some(_), true) => return Err(e("gauges", "expected a list of member numbers, e.g. [1, 3]".into())),
     };
-    Ok(LimitSpec {
-        gauges,
-        girder,
-        criterion,
-        target,
-        bracket,
-        tolerance,
-        min_signal,
-        margin,
-        moment_basis,
-        signal_margin,
-        avoid_liftoff,
-        max_height,
-    })
+    Ok((girder, gauges))
 }
 
 pub use crate::io::limits::LimitResult;
