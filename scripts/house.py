@@ -3,7 +3,7 @@
 modules (the floors of docs/dev/architecture.md), with any circle and any
 import that runs up the floors.
 
-    python3 scripts/house.py [--max-fn 150] [--top 15]
+    python3 scripts/house.py [--max-fn 150] [--top 15] [--src DIR]
 
 A function's length is counted from its `fn` line to its closing brace
 (braces inside strings, chars and comments are skipped). An import is a
@@ -108,6 +108,9 @@ def module_of(rel):
 
 
 def main():
+    global SRC
+    if "--src" in sys.argv:
+        SRC = sys.argv[sys.argv.index("--src") + 1]
     max_fn = int(sys.argv[sys.argv.index("--max-fn") + 1]) if "--max-fn" in sys.argv else 150
     top = int(sys.argv[sys.argv.index("--top") + 1]) if "--top" in sys.argv else 15
     fns, edges = [], {}

@@ -38,14 +38,14 @@ eta = 1.0
 [vehicle]
 body_mass = 2800.0
 pitch_inertia = 4000.0
-[[vehicle.tires]]
+[[vehicle.axles]]
 offset = 1.0
 mass = 100.0
 suspension_stiffness = 1.0e12
 suspension_damping = 1.0e7
 tire_stiffness = 1.0e6
 tire_damping = 2.0e4
-[[vehicle.tires]]
+[[vehicle.axles]]
 offset = -1.0
 mass = 100.0
 suspension_stiffness = 1.0e12
@@ -151,8 +151,8 @@ fn undamped_tire_needs_negative_penetration_and_gets_it() {
     let sc = scenario(
         RIGID_DROP,
         &[
-            ("vehicle.tires.1.tire_damping", "0.0"),
-            ("vehicle.tires.2.tire_damping", "0.0"),
+            ("vehicle.axles.1.tire_damping", "0.0"),
+            ("vehicle.axles.2.tire_damping", "0.0"),
             ("bump.height", "0.2"),
             ("solver.t_end", "1.0"),
         ],

@@ -19,8 +19,9 @@ use crate::scenario::{Method, Scenario};
 
 /// The integrator of a prepared model, with what it keeps between solves.
 enum Integrator {
-    /// The closed form, with its cache of diagonalised configurations.
-    Exact(SystemCache),
+    /// The closed form, with its cache of diagonalised configurations
+    /// (boxed: it is 90 words of buffers beside RK4's few).
+    Exact(Box<SystemCache>),
     /// Fixed-step RK4 with step `dt` (s), with its dense systems.
     Rk4 { dt: f64, cache: Rk4Cache },
 }
@@ -43,7 +44,7 @@ impl Prepared {
     pub fn new(sc: &Scenario, file: &str) -> Result<Self, Error> {
         let model = Model::build(sc)?;
         let integrator = match sc.solver.method {
-            Method::Exact => Integrator::Exact(SystemCache::default()),
+            Method::Exact => Integrator::Exact(Box::default()),
             Method::Rk4 => {
                 let max = rk4::max_stable_step(&model)?;
                 if sc.solver.dt >= max {
@@ -102,7 +103,7 @@ impl Prepared {
     /// measures the cost of a configuration's first solve.
     pub fn forget(&mut self) {
         match &mut self.integrator {
-            Integrator::Exact(cache) => *cache = SystemCache::default(),
+            Integrator::Exact(cache) => **cache = SystemCache::default(),
             Integrator::Rk4 { cache, .. } => *cache = Rk4Cache::default(),
         }
     }
