@@ -534,6 +534,114 @@ struct Shape<'a> {
     tol: f64,
 }
 
+/// What one segment's scan runs over, fixed for the segment.
+#[derive(Clone, Copy)]
+struct Scanned<'a> {
+    seg: &'a Segment,
+    sys: &'a ModalSystem,
+    tracks: &'a [Track],
+    evs: &'a [EventFn],
+    /// Per event, its root tolerance, s.
+    ev_tol: &'a [f64],
+    /// `e^{λ Δ}`: one grid step's factor, per mode.
+    step: &'a [c64],
+    /// Start of the segment in the process, s.
+    t0: f64,
+    /// End of the segment's window, s (in the segment).
+    horizon: f64,
+    /// Grid step Δ, s.
+    dt: f64,
+    /// Whether the segment may stop early ([`Run::stoppable`]).
+    stoppable: bool,
+}
+
+/// One segment's scan over the grid: the grid step [a, b] it is at and its
+/// per-channel state, in the vectors of [`ScanBufs`] (lent by the run's
+/// scratch). The values at `a` and at `b` are swapped by reference from one
+/// step to the next.
+struct Scan<'a> {
+    of: Scanned<'a>,
+    /// The grid step, s (in the segment): `b` is the next grid point, the
+    /// horizon or the first event root, whichever comes first.
+    a: f64,
+    b: f64,
+    /// Grid steps taken.
+    steps: usize,
+    /// `e^{λ a}`, `e^{λ b}`, `|e^{λ a}|`, `|e^{λ Δ}|`, per mode.
+    z: &'a mut [c64],
+    zb: &'a mut [c64],
+    za: &'a mut [f64],
+    step_abs: &'a [f64],
+    /// The tracks' and the events' signed values at `a` and at `b`.
+    fa_tr: &'a mut [f64],
+    fb_tr: &'a mut [f64],
+    fa_ev: &'a mut [f64],
+    fb_ev: &'a mut [f64],
+    /// Per track, its tolerance on beating the best.
+    tr_tol: &'a [f64],
+    /// Per track and per event, its chord slack over one grid step.
+    tr_slack: &'a mut [f64],
+    ev_slack: &'a mut [f64],
+    /// Whether each track and each event is still scanned.
+    live_tr: &'a mut [bool],
+    live_ev: &'a mut [bool],
+    /// See [`Run::scan_start`].
+    slot: &'a [usize],
+    raw: &'a mut [f64],
+    env: &'a mut [f64],
+}
+
+impl Scan<'_> {
+    /// The events' values at `b`, and the earliest event root in (a, b]
+    /// with its event's index. `full`: whether [a, b] is a whole grid step
+    /// (the halving table then serves its bisection).
+    #[inline(always)]
+    fn first_event(&mut self, full: bool, buf: &mut Vec<f64>) -> Option<(f64, usize)> {
+        let Scanned { seg, sys, evs, ev_tol, .. } = self.of;
+        let (a, b) = (self.a, self.b);
+        for (i, e) in evs.iter().enumerate() {
+            if self.live_ev[i] {
+                self.fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, self.zb);
+            }
+        }
+        let mut first: Option<(f64, usize)> = None;
+        for (i, e) in evs.iter().enumerate() {
+            if !self.live_ev[i] || self.fa_ev[i].min(self.fb_ev[i]) - self.ev_slack[i] > 0.0 {
+                continue;
+            }
+            let table = full.then_some(&sys.halving);
+            if let Some((lo, hi)) = first_bracket(
+                seg,
+                e,
+                table,
+                (a, self.fa_ev[i], self.z),
+                (b, self.fb_ev[i], self.zb),
+                self.za,
+                ev_tol[i],
+                0,
+                buf,
+            ) {
+                let (lo, hi) =
+                    if lo == 0.0 { clear_start(seg, e, (lo, self.fa_ev[i]), hi, ev_tol[i]) } else { (lo, hi) };
+                let root = refine_root(seg, e, lo, hi);
+                if first.is_none_or(|f| root < f.0) {
+                    first = Some((root, i));
+                }
+            }
+        }
+        first
+    }
+
+    /// Moves on to the next grid step, from `b`.
+    #[inline(always)]
+    fn advance(&mut self) {
+        self.a = self.b;
+        std::mem::swap(&mut self.z, &mut self.zb);
+        std::mem::swap(&mut self.fa_tr, &mut self.fb_tr);
+        std::mem::swap(&mut self.fa_ev, &mut self.fb_ev);
+    }
+}
+
 impl Run<'_> {
     /// Whether a segment may stop early, once no channel can reach its best
     /// or zero.
@@ -605,8 +713,45 @@ impl Run<'_> {
             seg.exps(dt, &mut own);
             &own
         };
+        let stoppable = self.stoppable(sys, contact, evs);
+        let of = Scanned { seg, sys, tracks: &tracks, evs, ev_tol, step, t0, horizon, dt, stoppable };
         let mut sc = std::mem::take(&mut self.scratch);
         let mut bufs = std::mem::take(&mut sc.scan);
+        let mut s = self.scan_start(&mut sc, &mut bufs, of);
+        let end = loop {
+            if let Some(end) = self.scan_step(&mut sc, &mut s) {
+                break end;
+            }
+            if s.steps % DROP_CHECK == 0 {
+                if let Some(end) = self.check_drops(&mut sc, &mut s, (done, systems)) {
+                    break end;
+                }
+            }
+            s.advance();
+        };
+
+        // The candidates wait for `resolve`; each track's polished
+        // stationary point (found by `refine` on the first concave interval
+        // that holds one, used by the final polish) starts unknown.
+        let off = self.peaks.len();
+        self.peaks.resize(off + tracks.len(), (f64::NAN, 0.0, 0.0));
+        self.tols.extend_from_slice(&bufs.tr_tol);
+        self.pending.push(Pending { sys: sys_index, t0, end: end.tau, tracks, off });
+        sc.scan = bufs;
+        self.scratch = sc;
+        if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
+            self.sample(sys, seg, contact, t0, end.tau, dt_out);
+        }
+        end
+    }
+
+    /// Starts the scan of a segment at τ = 0: fills `bufs` (the tracks'
+    /// tolerances, the chord slacks of the first grid step, the channels'
+    /// values at 0, offered to the best) and lends them to the scan.
+    #[inline(always)]
+    fn scan_start<'a>(&mut self, sc: &mut Scratch, bufs: &'a mut ScanBufs, of: Scanned<'a>) -> Scan<'a> {
+        let Scanned { seg, tracks, evs, step, t0, dt, .. } = of;
+        let h = seg.h;
         let ScanBufs {
             step_abs,
             z,
@@ -624,7 +769,7 @@ impl Run<'_> {
             slot,
             raw,
             env,
-        } = &mut bufs;
+        } = bufs;
         refill(step_abs, step.iter().map(|s| s.norm()));
         refill(z, std::iter::repeat_n(c64::new(1.0, 0.0), h));
         refill(za, std::iter::repeat_n(1.0, h));
@@ -640,7 +785,6 @@ impl Run<'_> {
         }
         refill(fb_tr, fa_tr.iter().copied());
         refill(fb_ev, fa_ev.iter().copied());
-        let stoppable = self.stoppable(sys, contact, evs);
         refill(live_tr, std::iter::repeat_n(true, tracks.len()));
         // Tracks of one output (a maximum and a minimum, or two windows)
         // share one evaluation per grid point: `slot[i]` is the first track
@@ -655,163 +799,167 @@ impl Run<'_> {
             tr_slack[i] = if j < i { tr_slack[j] } else { seg.slack(tr.q, 0, za, dt, &mut sc.slack) };
         }
         refill(live_ev, std::iter::repeat_n(true, evs.len()));
-        // Plain slices in the loop (the swaps below exchange the references).
-        let (mut z, mut zb, za, step_abs) = (&mut z[..], &mut zb[..], &mut za[..], &step_abs[..]);
-        let (mut fa_tr, mut fb_tr, mut fa_ev, mut fb_ev) =
-            (&mut fa_tr[..], &mut fb_tr[..], &mut fa_ev[..], &mut fb_ev[..]);
-        let (tr_tol, tr_slack, ev_slack) = (&tr_tol[..], &mut tr_slack[..], &mut ev_slack[..]);
-        let (live_tr, live_ev, slot, raw, env) =
-            (&mut live_tr[..], &mut live_ev[..], &slot[..], &mut raw[..], &mut env[..]);
-        let mut a = 0.0;
-        let mut steps = 0usize;
-        let end = loop {
-            steps += 1;
-            let full = a + dt < horizon;
-            let mut b = if full { a + dt } else { horizon };
-            if full {
-                crate::simd::cmul(zb, z, step);
-            } else {
-                seg.exps_into(b, zb);
-            }
-            for (i, e) in evs.iter().enumerate() {
-                if live_ev[i] {
-                    fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, zb);
-                }
-            }
-            // Earliest event in (a, b].
-            let mut first: Option<(f64, usize)> = None;
-            for (i, e) in evs.iter().enumerate() {
-                if !live_ev[i] || fa_ev[i].min(fb_ev[i]) - ev_slack[i] > 0.0 {
-                    continue;
-                }
-                let table = full.then_some(&sys.halving);
-                if let Some((lo, hi)) =
-                    first_bracket(seg, e, table, (a, fa_ev[i], z), (b, fb_ev[i], zb), za, ev_tol[i], 0, &mut sc.slack)
-                {
-                    let (lo, hi) =
-                        if lo == 0.0 { clear_start(seg, e, (lo, fa_ev[i]), hi, ev_tol[i]) } else { (lo, hi) };
-                    let root = refine_root(seg, e, lo, hi);
-                    if first.is_none_or(|f| root < f.0) {
-                        first = Some((root, i));
-                    }
-                }
-            }
-            if let Some((te, _)) = first {
-                b = te;
-                seg.exps_into(b, zb);
-            }
-            raw.iter_mut().for_each(|r| *r = f64::NAN);
-            let mut saved: Option<usize> = None;
-            for (i, tr) in tracks.iter().enumerate() {
-                if !live_tr[i] {
-                    continue;
-                }
-                if raw[slot[i]].is_nan() {
-                    raw[slot[i]] = seg.eval(tr.q, 0, b, zb);
-                }
-                fb_tr[i] = tr.sign * raw[slot[i]];
-                for g in tr.slots() {
-                    self.best.offer(g, fb_tr[i], t0 + b, tr.q);
-                }
-                let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
-                if ub > self.best.get(tr.slot).value + tr_tol[i] {
-                    let at = *saved.get_or_insert_with(|| {
-                        sc.zs.extend_from_slice(z);
-                        sc.zas.extend_from_slice(za);
-                        sc.zs.len() - h
-                    });
-                    self.cands.push(Cand {
-                        seg: self.pending.len(),
-                        track: i,
-                        a,
-                        fa: fa_tr[i],
-                        b,
-                        fb: fb_tr[i],
-                        at,
-                        slack: tr_slack[i],
-                        full: a + dt < horizon,
-                    });
-                }
-            }
-            if let Some((te, i)) = first {
-                break ClosedEnd { tau: te, event: Some(evs[i]), stopped: false };
-            }
-            if !full {
-                break ClosedEnd { tau: b, event: None, stopped: false };
-            }
-            for (a, s) in za.iter_mut().zip(step_abs) {
-                *a *= s;
-            }
-            let refresh = steps % SLACK_REFRESH == 0;
-            if steps % DROP_CHECK == 0 {
-                // Each output's envelope once (its tracks share it).
-                for (i, tr) in tracks.iter().enumerate() {
-                    if live_tr[i] {
-                        let j = slot[i];
-                        env[i] = if j < i && live_tr[j] { env[j] } else { seg.envelope(tr.q, 0, za) };
-                    }
-                }
-                if stoppable && !self.pending.is_empty() && self.undecided(seg, &tracks, live_tr, tr_tol, env) {
-                    // Whether a channel is dropped here now depends on
-                    // peaks still pending: resolve them, so the stop comes
-                    // where it would with every earlier segment resolved.
-                    self.resolve_in(&mut sc, done, systems);
-                }
-                // A channel whose envelope can no longer reach its best (a
-                // track) or zero (an event) is dropped for the rest of the
-                // segment; when all are, the summary is final.
-                for (i, tr) in tracks.iter().enumerate() {
-                    if live_tr[i] {
-                        // The tracks of one output share its slack: the first
-                        // one's, when it was refreshed in this pass.
-                        let j = slot[i];
-                        if refresh {
-                            tr_slack[i] = if j < i && live_tr[j] {
-                                tr_slack[j]
-                            } else {
-                                seg.slack(tr.q, 0, za, dt, &mut sc.slack)
-                            };
-                        }
-                        let reach = tr.sign * seg.konst[tr.q] + env[i];
-                        if !seg.has_poly(tr.q) && reach <= self.best.get(tr.slot).value + tr_tol[i] {
-                            live_tr[i] = false;
-                        }
-                    }
-                }
-                for (i, e) in evs.iter().enumerate() {
-                    if live_ev[i] {
-                        if refresh {
-                            ev_slack[i] = seg.slack(e.q, e.d, za, dt, &mut sc.slack);
-                        }
-                        let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, za);
-                        if e.d == 0 && !seg.has_poly(e.q) && low > 0.0 {
-                            live_ev[i] = false;
-                        }
-                    }
-                }
-                if stoppable && !live_tr.iter().chain(live_ev.iter()).any(|l| *l) {
-                    break ClosedEnd { tau: b, event: None, stopped: true };
-                }
-            }
-            a = b;
-            std::mem::swap(&mut z, &mut zb);
-            std::mem::swap(&mut fa_tr, &mut fb_tr);
-            std::mem::swap(&mut fa_ev, &mut fb_ev);
-        };
-
-        // The candidates wait for `resolve`; each track's polished
-        // stationary point (found by `refine` on the first concave interval
-        // that holds one, used by the final polish) starts unknown.
-        let off = self.peaks.len();
-        self.peaks.resize(off + tracks.len(), (f64::NAN, 0.0, 0.0));
-        self.tols.extend_from_slice(tr_tol);
-        self.pending.push(Pending { sys: sys_index, t0, end: end.tau, tracks, off });
-        sc.scan = bufs;
-        self.scratch = sc;
-        if let (Some(dt_out), Some(_)) = (self.opts.history, self.history.as_ref()) {
-            self.sample(sys, seg, contact, t0, end.tau, dt_out);
+        // Plain slices in the scan (its steps swap the references).
+        Scan {
+            of,
+            a: 0.0,
+            b: 0.0,
+            steps: 0,
+            z,
+            zb,
+            za,
+            step_abs,
+            fa_tr,
+            fb_tr,
+            fa_ev,
+            fb_ev,
+            tr_tol,
+            tr_slack,
+            ev_slack,
+            live_tr,
+            live_ev,
+            slot,
+            raw,
+            env,
         }
-        end
+    }
+
+    /// One grid step of the scan, from `a` to the next grid point (or the
+    /// horizon, or the first event root before either): its end's values
+    /// offered to the best, its candidate intervals recorded. Returns the
+    /// segment's end when it ends in this step.
+    #[inline(always)]
+    fn scan_step(&mut self, sc: &mut Scratch, s: &mut Scan) -> Option<ClosedEnd> {
+        let Scanned { seg, evs, step, horizon, dt, .. } = s.of;
+        s.steps += 1;
+        let full = s.a + dt < horizon;
+        s.b = if full { s.a + dt } else { horizon };
+        if full {
+            crate::simd::cmul(s.zb, s.z, step);
+        } else {
+            seg.exps_into(s.b, s.zb);
+        }
+        let first = s.first_event(full, &mut sc.slack);
+        if let Some((te, _)) = first {
+            s.b = te;
+            seg.exps_into(s.b, s.zb);
+        }
+        self.scan_tracks(sc, s);
+        if let Some((te, i)) = first {
+            return Some(ClosedEnd { tau: te, event: Some(evs[i]), stopped: false });
+        }
+        if !full {
+            return Some(ClosedEnd { tau: s.b, event: None, stopped: false });
+        }
+        for (a, s) in s.za.iter_mut().zip(s.step_abs) {
+            *a *= s;
+        }
+        None
+    }
+
+    /// Offers each live track's value at the step's end `b` to the best, and
+    /// records the step as a candidate interval of each track whose chord
+    /// bound could still beat its best (saving `e^{λ a}` for it once).
+    #[inline(always)]
+    fn scan_tracks(&mut self, sc: &mut Scratch, s: &mut Scan) {
+        let Scanned { seg, tracks, t0, horizon, dt, .. } = s.of;
+        let (a, b, h) = (s.a, s.b, seg.h);
+        s.raw.iter_mut().for_each(|r| *r = f64::NAN);
+        let mut saved: Option<usize> = None;
+        for (i, tr) in tracks.iter().enumerate() {
+            if !s.live_tr[i] {
+                continue;
+            }
+            if s.raw[s.slot[i]].is_nan() {
+                s.raw[s.slot[i]] = seg.eval(tr.q, 0, b, s.zb);
+            }
+            s.fb_tr[i] = tr.sign * s.raw[s.slot[i]];
+            for g in tr.slots() {
+                self.best.offer(g, s.fb_tr[i], t0 + b, tr.q);
+            }
+            let ub = s.fa_tr[i].max(s.fb_tr[i]) + s.tr_slack[i];
+            if ub > self.best.get(tr.slot).value + s.tr_tol[i] {
+                let at = *saved.get_or_insert_with(|| {
+                    sc.zs.extend_from_slice(s.z);
+                    sc.zas.extend_from_slice(s.za);
+                    sc.zs.len() - h
+                });
+                self.cands.push(Cand {
+                    seg: self.pending.len(),
+                    track: i,
+                    a,
+                    fa: s.fa_tr[i],
+                    b,
+                    fb: s.fb_tr[i],
+                    at,
+                    slack: s.tr_slack[i],
+                    full: a + dt < horizon,
+                });
+            }
+        }
+    }
+
+    /// The drop check, every [`DROP_CHECK`] grid steps: drops the channels
+    /// that can no longer reach their best (a track) or zero (an event),
+    /// refreshing the slacks every [`SLACK_REFRESH`] steps. Returns the
+    /// segment's end when it may stop early and no channel is left.
+    fn check_drops(
+        &mut self,
+        sc: &mut Scratch,
+        s: &mut Scan,
+        (done, systems): (&[Segment], &[ModalSystem]),
+    ) -> Option<ClosedEnd> {
+        let Scanned { seg, tracks, evs, dt, stoppable, .. } = s.of;
+        let refresh = s.steps % SLACK_REFRESH == 0;
+        // Each output's envelope once (its tracks share it).
+        for (i, tr) in tracks.iter().enumerate() {
+            if s.live_tr[i] {
+                let j = s.slot[i];
+                s.env[i] = if j < i && s.live_tr[j] { s.env[j] } else { seg.envelope(tr.q, 0, s.za) };
+            }
+        }
+        if stoppable && !self.pending.is_empty() && self.undecided(seg, tracks, s.live_tr, s.tr_tol, s.env) {
+            // Whether a channel is dropped here now depends on
+            // peaks still pending: resolve them, so the stop comes
+            // where it would with every earlier segment resolved.
+            self.resolve_in(sc, done, systems);
+        }
+        // A channel whose envelope can no longer reach its best (a
+        // track) or zero (an event) is dropped for the rest of the
+        // segment; when all are, the summary is final.
+        for (i, tr) in tracks.iter().enumerate() {
+            if s.live_tr[i] {
+                // The tracks of one output share its slack: the first
+                // one's, when it was refreshed in this pass.
+                let j = s.slot[i];
+                if refresh {
+                    s.tr_slack[i] = if j < i && s.live_tr[j] {
+                        s.tr_slack[j]
+                    } else {
+                        seg.slack(tr.q, 0, s.za, dt, &mut sc.slack)
+                    };
+                }
+                let reach = tr.sign * seg.konst[tr.q] + s.env[i];
+                if !seg.has_poly(tr.q) && reach <= self.best.get(tr.slot).value + s.tr_tol[i] {
+                    s.live_tr[i] = false;
+                }
+            }
+        }
+        for (i, e) in evs.iter().enumerate() {
+            if s.live_ev[i] {
+                if refresh {
+                    s.ev_slack[i] = seg.slack(e.q, e.d, s.za, dt, &mut sc.slack);
+                }
+                let low = e.sign * seg.konst[e.q] - seg.envelope(e.q, 0, s.za);
+                if e.d == 0 && !seg.has_poly(e.q) && low > 0.0 {
+                    s.live_ev[i] = false;
+                }
+            }
+        }
+        if stoppable && !s.live_tr.iter().chain(s.live_ev.iter()).any(|l| *l) {
+            return Some(ClosedEnd { tau: s.b, event: None, stopped: true });
+        }
+        None
     }
 
     /// Resolves the pending segments' candidate intervals, most promising
