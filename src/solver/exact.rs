@@ -933,11 +933,8 @@ impl Run<'_> {
                 // one's, when it was refreshed in this pass.
                 let j = s.slot[i];
                 if refresh {
-                    s.tr_slack[i] = if j < i && s.live_tr[j] {
-                        s.tr_slack[j]
-                    } else {
-                        seg.slack(tr.q, 0, s.za, dt, &mut sc.slack)
-                    };
+                    s.tr_slack[i] =
+                        if j < i && s.live_tr[j] { s.tr_slack[j] } else { seg.slack(tr.q, 0, s.za, dt, &mut sc.slack) };
                 }
                 let reach = tr.sign * seg.konst[tr.q] + s.env[i];
                 if !seg.has_poly(tr.q) && reach <= self.best.get(tr.slot).value + s.tr_tol[i] {
