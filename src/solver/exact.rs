@@ -903,6 +903,7 @@ impl Run<'_> {
     /// that can no longer reach their best (a track) or zero (an event),
     /// refreshing the slacks every [`SLACK_REFRESH`] steps. Returns the
     /// segment's end when it may stop early and no channel is left.
+    #[inline(always)]
     fn check_drops(
         &mut self,
         sc: &mut Scratch,
