@@ -599,30 +599,24 @@ impl Scan<'_> {
     fn first_event(&mut self, full: bool, buf: &mut Vec<f64>) -> Option<(f64, usize)> {
         let Scanned { seg, sys, evs, ev_tol, .. } = self.of;
         let (a, b) = (self.a, self.b);
+        // The slices as locals: their addresses loaded once, not per use.
+        let (z, za, zb) = (&*self.z, &*self.za, &*self.zb);
+        let (fa_ev, fb_ev, ev_slack, live_ev) = (&*self.fa_ev, &mut *self.fb_ev, &*self.ev_slack, &*self.live_ev);
         for (i, e) in evs.iter().enumerate() {
-            if self.live_ev[i] {
-                self.fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, self.zb);
+            if live_ev[i] {
+                fb_ev[i] = e.sign * seg.eval(e.q, e.d, b, zb);
             }
         }
         let mut first: Option<(f64, usize)> = None;
         for (i, e) in evs.iter().enumerate() {
-            if !self.live_ev[i] || self.fa_ev[i].min(self.fb_ev[i]) - self.ev_slack[i] > 0.0 {
+            if !live_ev[i] || fa_ev[i].min(fb_ev[i]) - ev_slack[i] > 0.0 {
                 continue;
             }
             let table = full.then_some(&sys.halving);
-            if let Some((lo, hi)) = first_bracket(
-                seg,
-                e,
-                table,
-                (a, self.fa_ev[i], self.z),
-                (b, self.fb_ev[i], self.zb),
-                self.za,
-                ev_tol[i],
-                0,
-                buf,
-            ) {
-                let (lo, hi) =
-                    if lo == 0.0 { clear_start(seg, e, (lo, self.fa_ev[i]), hi, ev_tol[i]) } else { (lo, hi) };
+            if let Some((lo, hi)) =
+                first_bracket(seg, e, table, (a, fa_ev[i], z), (b, fb_ev[i], zb), za, ev_tol[i], 0, buf)
+            {
+                let (lo, hi) = if lo == 0.0 { clear_start(seg, e, (lo, fa_ev[i]), hi, ev_tol[i]) } else { (lo, hi) };
                 let root = refine_root(seg, e, lo, hi);
                 if first.is_none_or(|f| root < f.0) {
                     first = Some((root, i));
@@ -864,35 +858,39 @@ impl Run<'_> {
     fn scan_tracks(&mut self, sc: &mut Scratch, s: &mut Scan) {
         let Scanned { seg, tracks, t0, horizon, dt, .. } = s.of;
         let (a, b, h) = (s.a, s.b, seg.h);
-        s.raw.iter_mut().for_each(|r| *r = f64::NAN);
+        // The slices as locals: their addresses loaded once, not per use.
+        let (z, za, zb) = (&*s.z, &*s.za, &*s.zb);
+        let (fa_tr, fb_tr, raw) = (&*s.fa_tr, &mut *s.fb_tr, &mut *s.raw);
+        let (tr_slack, tr_tol, live_tr, slot) = (&*s.tr_slack, s.tr_tol, &*s.live_tr, s.slot);
+        raw.iter_mut().for_each(|r| *r = f64::NAN);
         let mut saved: Option<usize> = None;
         for (i, tr) in tracks.iter().enumerate() {
-            if !s.live_tr[i] {
+            if !live_tr[i] {
                 continue;
             }
-            if s.raw[s.slot[i]].is_nan() {
-                s.raw[s.slot[i]] = seg.eval(tr.q, 0, b, s.zb);
+            if raw[slot[i]].is_nan() {
+                raw[slot[i]] = seg.eval(tr.q, 0, b, zb);
             }
-            s.fb_tr[i] = tr.sign * s.raw[s.slot[i]];
+            fb_tr[i] = tr.sign * raw[slot[i]];
             for g in tr.slots() {
-                self.best.offer(g, s.fb_tr[i], t0 + b, tr.q);
+                self.best.offer(g, fb_tr[i], t0 + b, tr.q);
             }
-            let ub = s.fa_tr[i].max(s.fb_tr[i]) + s.tr_slack[i];
-            if ub > self.best.get(tr.slot).value + s.tr_tol[i] {
+            let ub = fa_tr[i].max(fb_tr[i]) + tr_slack[i];
+            if ub > self.best.get(tr.slot).value + tr_tol[i] {
                 let at = *saved.get_or_insert_with(|| {
-                    sc.zs.extend_from_slice(s.z);
-                    sc.zas.extend_from_slice(s.za);
+                    sc.zs.extend_from_slice(z);
+                    sc.zas.extend_from_slice(za);
                     sc.zs.len() - h
                 });
                 self.cands.push(Cand {
                     seg: self.pending.len(),
                     track: i,
                     a,
-                    fa: s.fa_tr[i],
+                    fa: fa_tr[i],
                     b,
-                    fb: s.fb_tr[i],
+                    fb: fb_tr[i],
                     at,
-                    slack: s.tr_slack[i],
+                    slack: tr_slack[i],
                     full: a + dt < horizon,
                 });
             }
