@@ -172,6 +172,13 @@ pub fn static_moment_influence(l: f64, x: f64, a: f64) -> f64 {
     }
 }
 
+/// The mass per length of `bridge.superimposed_dead_load` (N/m) under the
+/// scenario's gravity, kg/m: it vibrates with each member it loads (0 when
+/// none is given, so nothing else changes).
+pub fn pavement_mass(sc: &Scenario) -> f64 {
+    sc.bridge.superimposed_dead_load / sc.solver.gravity
+}
+
 impl SineGirder {
     /// The studied girder of scenario `sc` with its coefficient `eta`.
     pub fn new(sc: &Scenario, eta: f64) -> Self {
@@ -179,9 +186,12 @@ impl SineGirder {
         let l = sc.bridge.span;
         let ei = sc.bridge.ei;
         let mbar = sc.bridge.mass_per_length;
-        let omega: Vec<f64> = (1..=nm).map(|j| (j as f64 * PI / l).powi(2) * (ei / mbar).sqrt()).collect();
+        // The superimposed dead load (surfacing, kerbs) moves with the deck:
+        // its mass load / g vibrates with the girder's own (docs/model.md#dead-load).
+        let vibrating = mbar + pavement_mass(sc);
+        let omega: Vec<f64> = (1..=nm).map(|j| (j as f64 * PI / l).powi(2) * (ei / vibrating).sqrt()).collect();
         let xi: Vec<f64> = omega.iter().map(|w| sc.bridge.damping.ratio(*w)).collect();
-        let gen_mass = mbar * l / (2.0 * eta);
+        let gen_mass = vibrating * l / (2.0 * eta);
         let mut g = SineGirder {
             span: l,
             ei,

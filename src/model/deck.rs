@@ -195,8 +195,21 @@ impl HarmonicDeck {
         let BridgeSpec::Deck(d) = &sc.bridge_model else {
             return Err(model_error("the harmonic deck needs deck.method = \"harmonic\""));
         };
+        // The superimposed dead load vibrates with every member it loads
+        // (its mass load / g beside the member's own); the dead-load
+        // moment keeps counting it as a load, from the members' own mass.
+        let pavement = super::bridge::pavement_mass(sc);
+        let with_pavement;
+        let vibrating = if pavement == 0.0 {
+            d.as_ref()
+        } else {
+            let mut p = d.as_ref().clone();
+            p.mass.iter_mut().for_each(|m| *m += pavement);
+            with_pavement = p;
+            &with_pavement
+        };
         let mut deck = Self::build(
-            d,
+            vibrating,
             &sc.deck.positions,
             sc.deck.girder,
             sc.bridge.span,
@@ -206,6 +219,7 @@ impl HarmonicDeck {
             sc.bridge.max_frequency_hz,
         )?;
         deck.dead_load = DeadLoad::of(sc);
+        deck.member_mass.clone_from(&d.mass);
         Ok(deck)
     }
 
