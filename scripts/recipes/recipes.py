@@ -47,15 +47,22 @@ def basis(d):
     return b, ("moment_utilisation" if b == "vehicle" else "total_moment_utilisation")
 
 
+def cm(column):
+    """A height (m, never negative) in cm to 0.1 cm, a tie rounded away from
+    zero as DuckDB's round() does (Polars' round() takes a tie to even: a
+    bisected 4.25 cm would read 4.2 in one recipe and 4.3 in the other)."""
+    return ((100 * pl.col(column)) * 10 + 0.5).floor() / 10
+
+
 def height_selection(d):
     t = limits(d)
     cols = swept_axes(t.columns) + ["criterion"]
     out = t.select(
         *cols,
         "moment_basis",
-        (100 * pl.col("limit_height_m")).round(1).alias("limit_cm"),
-        (100 * pl.col("min_useful_height_m")).round(1).alias("useful_cm"),
-        (100 * pl.col("recommended_height_m")).round(1).alias("recommended_cm"),
+        cm("limit_height_m").alias("limit_cm"),
+        cm("min_useful_height_m").alias("useful_cm"),
+        cm("recommended_height_m").alias("recommended_cm"),
         "recommended_by",
         "status",
     )
