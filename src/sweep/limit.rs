@@ -710,7 +710,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
     };
     let model = prepared.model();
     res.dead_load_moment = model.bridge.dead_load_moment(sc.deck.girder, model.gravity);
-    let mut setup = match set_up(spec, &sc, prepared, &mut res.target) {
+    let mut setup = match set_up(spec, &sc, prepared, res.dead_load_moment, &mut res.target) {
         Ok(s) => s,
         Err(r) => return refuse(res, r),
     };
@@ -731,10 +731,16 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
 }
 
 /// The target and the per-member targets of scenario `sc` with its
-/// prepared model; `target_out` (the row's) is set as soon as it is known.
-fn set_up(spec: &LimitSpec, sc: &Scenario, prepared: Prepared, target_out: &mut f64) -> Result<Setup, Refusal> {
+/// prepared model and `deck.girder`'s dead-load moment `dead` (N·m);
+/// `target_out` (the row's) is set as soon as it is known.
+fn set_up(
+    spec: &LimitSpec,
+    sc: &Scenario,
+    prepared: Prepared,
+    dead: f64,
+    target_out: &mut f64,
+) -> Result<Setup, Refusal> {
     let model = prepared.model();
-    let dead = model.bridge.dead_load_moment(sc.deck.girder, model.gravity);
     let target = match (spec.criterion, spec.target) {
         (Criterion::Liftoff, _) => 0.5,
         (_, Some(t)) => t,
