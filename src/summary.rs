@@ -26,6 +26,8 @@ pub struct Summary {
     pub eta: f64,
     /// Start of Stage III, s.
     pub t_touchdown_s: f64,
+    /// End of the roll-off arc `t_e` (0 for the instant release), s.
+    pub release_end_s: f64,
     /// Peak deflection at the section (Stage I included), m.
     pub peak_deflection_m: f64,
     /// Its time, s.
@@ -256,6 +258,10 @@ impl Summary {
             girder: sc.deck.girder as u32 + 1,
             eta: eta_static.unwrap_or(model.eta),
             t_touchdown_s: r.t_touchdown,
+            release_end_s: match sc.bump.release {
+                crate::scenario::Release::RollOff(law) => law.end(sc.bump.height),
+                crate::scenario::Release::Instant => 0.0,
+            },
             peak_deflection_m: r.peak_deflection.value,
             t_peak_deflection_s: r.peak_deflection.t,
             peak_moment_nm: r.peak_moment.value,

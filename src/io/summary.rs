@@ -86,6 +86,7 @@ fn result_columns() -> Vec<(&'static str, Col)> {
         ("governing_utilisation", F64(|s| s.governing_utilisation)),
         ("eta_static", F64(|s| s.eta_static)),
         ("peak_roll_rad", F64(|s| s.peak_roll_rad)),
+        ("release_end_s", F64(|s| Some(s.release_end_s))),
     ]
 }
 

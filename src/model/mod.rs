@@ -118,6 +118,8 @@ pub struct Model {
     b_tire: Vec<Vec<f64>>,
     /// Tires under the obstacle in Stage I, 0-based.
     pub bumped: Vec<usize>,
+    /// How the obstacle releases the bumped tires.
+    pub release: crate::scenario::Release,
     /// Moment recovery method.
     pub moment_method: MomentMethod,
     /// Contact law.
@@ -223,6 +225,7 @@ impl Model {
             mass,
             axle_x: tires.iter().map(|t| t.x).collect(),
             bumped: (0..tires.len()).filter(|&k| tires[k].bumped).collect(),
+            release: sc.bump.release,
             tires,
             b_tire,
             moment_method: sc.solver.moment,
@@ -381,11 +384,47 @@ impl Model {
 
     /// The output functionals of configuration `mask` (obstacle gone, r = 0).
     pub fn outputs(&self, mask: ContactSet) -> Outputs {
+        self.output_rows(mask, &self.force(0.0), None)
+    }
+
+    /// The generalised force `e_z z(t) + e_ż ż(t)` (N per m and per m/s of
+    /// the support) that a roll-off arc's support `z(t)` under the bumped
+    /// tires in contact (`mask`) adds to the DOFs: `(e_z, e_ż)`, each of
+    /// length `ndof` (docs/model.md#roll-off).
+    pub fn arc_forcing(&self, mask: ContactSet) -> (Vec<f64>, Vec<f64>) {
+        let n = self.ndof;
+        let (mut ez, mut ezd) = (vec![0.0; n], vec![0.0; n]);
+        for &k in self.bumped.iter().filter(|&&k| mask & (1 << k) != 0) {
+            let b = self.tire_vector(k);
+            for j in 0..n {
+                ez[j] -= self.tires[k].stiffness * b[j];
+                ezd[j] -= self.tires[k].damping * b[j];
+            }
+        }
+        (ez, ezd)
+    }
+
+    /// How each output row of configuration `mask` depends directly on the
+    /// roll-off support: output `q` gains `d_z[q] z(t) + d_ż[q] ż(t)` on the
+    /// arc (the bumped tires' penetration is `b·u + z`, their force law
+    /// `kt δ + ct δ'`, and through the arc's force the bridge's modal
+    /// accelerations): `(d_z, d_ż)`, one entry per output.
+    pub fn arc_feedthrough(&self, mask: ContactSet) -> (Vec<f64>, Vec<f64>) {
+        let (ez, ezd) = self.arc_forcing(mask);
+        let dz = self.output_rows(mask, &ez, Some((1.0, 0.0))).rows.iter().map(|r| r.constant).collect();
+        let dzd = self.output_rows(mask, &ezd, Some((0.0, 1.0))).rows.iter().map(|r| r.constant).collect();
+        (dz, dzd)
+    }
+
+    /// The output rows of configuration `mask` under the generalised force
+    /// `f`; `arc = Some((o, ȯ))` adds an offset `o` to the bumped tires'
+    /// penetration and `ȯ` to its rate (with `f` the force the offset causes,
+    /// the rows' constants are then the arc's feedthrough alone).
+    fn output_rows(&self, mask: ContactSet, f: &[f64], arc: Option<(f64, f64)>) -> Outputs {
         let n = self.ndof;
         let nm = self.n_modes;
         let kmat = self.stiffness(mask);
         let cmat = self.damping(mask);
-        let f = self.force(0.0);
         let zero = || Affine { row: vec![0.0; 2 * n], constant: 0.0 };
         // Modal acceleration q_j'' = (F_j - C_j·v - K_j·u) / M_j (F_j = 0 for bridge modes).
         let accel_row = |j: usize| -> Affine {
@@ -407,6 +446,9 @@ impl Model {
                         t.row[j] = self.tires[k].stiffness * b[j];
                         t.row[n + j] = self.tires[k].damping * b[j];
                     }
+                    if let Some((o, od)) = arc.filter(|_| self.bumped.contains(&k)) {
+                        t.constant = self.tires[k].stiffness * o + self.tires[k].damping * od;
+                    }
                 }
                 t
             })
@@ -427,6 +469,9 @@ impl Model {
                         if s != 0.0 {
                             for c in 0..2 * n {
                                 moment.row[c] += s * t.row[c];
+                            }
+                            if arc.is_some() {
+                                moment.constant += s * t.constant;
                             }
                         }
                     }
@@ -457,9 +502,13 @@ impl Model {
             rows.push(acc);
         }
         rows.extend(tires);
+        let offset = |k: usize| arc.filter(|_| self.bumped.contains(&k));
         for k in 0..self.n_tires {
             let mut p = zero();
             p.row[..n].copy_from_slice(self.tire_vector(k));
+            if let Some((o, _)) = offset(k) {
+                p.constant = o;
+            }
             rows.push(p);
         }
         for k in 0..self.n_tires {
@@ -468,6 +517,9 @@ impl Model {
             for j in 0..n {
                 law.row[j] = self.tires[k].stiffness * b[j];
                 law.row[n + j] = self.tires[k].damping * b[j];
+            }
+            if let Some((o, od)) = offset(k) {
+                law.constant = self.tires[k].stiffness * o + self.tires[k].damping * od;
             }
             rows.push(law);
         }

@@ -278,6 +278,48 @@ pub struct Bump {
     pub facing: Facing,
     /// Which wheel lines of the bumped axles are on the obstacle (space model).
     pub sides: Sides,
+    /// How the obstacle's support leaves the bumped tires (docs/model.md#roll-off).
+    pub release: Release,
+}
+
+/// How the bumped tires lose the obstacle's support (docs/model.md#roll-off).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Release {
+    /// The obstacle vanishes at t = 0+ (the paper's model).
+    Instant,
+    /// The bumped wheel rolls over the obstacle's back edge: the tire's
+    /// support follows the arc `z(t) = h − R + √(R² − (v t)²)` down to the deck.
+    RollOff(RollOff),
+}
+
+/// The roll-off release's wheel: its rolling speed and radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollOff {
+    /// Rolling speed v of the truck over the edge, m/s (> 0).
+    pub speed: f64,
+    /// Wheel radius R, m (> the obstacle height).
+    pub tire_radius: f64,
+}
+
+impl RollOff {
+    /// End of the arc `t_e = √(h (2R − h)) / v` for an obstacle of height `h` (m), s.
+    pub fn end(&self, h: f64) -> f64 {
+        (h * (2.0 * self.tire_radius - h)).sqrt() / self.speed
+    }
+
+    /// The support's height above the deck `z(t)` (m) and its rate `z'(t)`
+    /// (m/s) at time `t` (s) for an obstacle of height `h` (m): on the arc for
+    /// `t < t_e`, zero after.
+    pub fn support(&self, h: f64, t: f64) -> (f64, f64) {
+        let (r, v) = (self.tire_radius, self.speed);
+        if t >= self.end(h) {
+            return (0.0, 0.0);
+        }
+        let x = v * t;
+        let s = ((r - x) * (r + x)).sqrt();
+        // h − R + s written without the cancellation of R against s near t = 0.
+        (h - x * x / (r + s), -v * x / s)
+    }
 }
 
 /// Integrator choice.

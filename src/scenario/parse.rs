@@ -238,7 +238,7 @@ const AXLE: &[&str] = &[
     "tire_damping",
     "roll_inertia",
 ];
-const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing", "sides"];
+const BUMP: &[&str] = &["height", "axles", "x", "lateral", "facing", "sides", "release", "speed", "tire_radius"];
 const SOLVER: &[&str] = &["method", "dt", "output_dt", "t_end", "contact", "moment", "gravity"];
 const OUTPUT: &[&str] = &["x", "accel_cutoff_hz"];
 
@@ -1039,7 +1039,50 @@ fn bump(n: &Node, bridge: &Bridge, vehicle: &Vehicle) -> Result<Bump, InputError
         "right" => Sides::Right,
         other => return Err(n.err("sides", format!("expected \"both\", \"left\" or \"right\", got \"{other}\""))),
     };
-    Ok(Bump { height, axles, x, lateral, facing, sides })
+    let release = release(n, height, &axles)?;
+    Ok(Bump { height, axles, x, lateral, facing, sides, release })
+}
+
+/// `bump.release`, with `bump.speed` and `bump.tire_radius` for the roll-off.
+fn release(n: &Node, height: f64, axles: &[usize]) -> Result<Release, InputError> {
+    match n.str("release")?.unwrap_or("instant") {
+        "instant" => {
+            for k in ["speed", "tire_radius"] {
+                if n.has(k) {
+                    return Err(n.err(k, "only used with bump.release = \"roll-off\"".to_string()));
+                }
+            }
+            Ok(Release::Instant)
+        }
+        "roll-off" => {
+            let speed = match n.f64("speed")? {
+                None => return Err(n.err("speed", "required with bump.release = \"roll-off\" (m/s)".to_string())),
+                Some(v) if v > 0.0 && v.is_finite() => v,
+                Some(v) => return Err(n.err("speed", format!("must be a positive speed in m/s, got {v}"))),
+            };
+            let tire_radius = match n.f64("tire_radius")? {
+                None => 0.5,
+                Some(r) if r > 0.0 && r.is_finite() => r,
+                Some(r) => return Err(n.err("tire_radius", format!("must be a positive radius in m, got {r}"))),
+            };
+            if height >= tire_radius {
+                return Err(n.err(
+                    "tire_radius",
+                    format!("must exceed bump.height ({height} m): the wheel rolls over the obstacle's edge"),
+                ));
+            }
+            if axles.len() != 1 {
+                return Err(n.err(
+                    "release",
+                    "roll-off needs exactly one bumped axle (a second one would reach the edge later, while the \
+                     model keeps the truck in place)"
+                        .to_string(),
+                ));
+            }
+            Ok(Release::RollOff(RollOff { speed, tire_radius }))
+        }
+        other => Err(n.err("release", format!("expected \"instant\" or \"roll-off\", got \"{other}\""))),
+    }
 }
 
 fn check_axles_on_deck(sc: &Scenario, n: &Node) -> Result<(), InputError> {

@@ -4,7 +4,7 @@
 //! (docs/output.md#summary).
 
 use crate::model::{ContactSet, Model, Probe};
-use crate::scenario::ContactLaw;
+use crate::scenario::{ContactLaw, Release};
 
 /// State of one tire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -88,6 +88,10 @@ pub struct Contact {
     pub tire_window_from: Option<f64>,
     /// Every landing and lift-off after t = 0+, in time order.
     pub log: Vec<ContactEvent>,
+    /// While the roll-off arc supports the bumped tires: its end `t_e`, s
+    /// (docs/model.md#roll-off). On the arc the bumped tires' contact is
+    /// unilateral whatever the law, and landing on it is not touchdown.
+    pub arc_until: Option<f64>,
 }
 
 impl Contact {
@@ -98,9 +102,21 @@ impl Contact {
         let mut tires = vec![TireState::Contact; k_ax];
         let mut waiting = vec![false; k_ax];
         let mut released = Vec::new();
+        let arc_until = match model.release {
+            Release::RollOff(r) if r.end(height) > 0.0 => Some(r.end(height)),
+            _ => None,
+        };
         for k in 0..k_ax {
             let kt = model.tires[k].stiffness;
-            if model.bumped.contains(&k) {
+            if arc_until.is_some() && model.bumped.contains(&k) {
+                // The support comes down from the obstacle's height continuously:
+                // the tire keeps its Stage I contact, and touchdown waits for
+                // the end of the arc.
+                waiting[k] = true;
+                if t1[k] <= 0.0 {
+                    tires[k] = TireState::Off { compressed: false };
+                }
+            } else if model.bumped.contains(&k) {
                 // Gap with the obstacle gone: -h + T_static / kt.
                 if t1[k] / kt - height < 0.0 {
                     tires[k] = TireState::Off { compressed: false };
@@ -125,7 +141,25 @@ impl Contact {
             released_in_tension: released,
             tire_window_from: if none_left { Some(0.0) } else { None },
             log: Vec::new(),
+            arc_until,
         }
+    }
+
+    /// The roll-off arc ends at `t` (its `t_e`): the support is the deck from
+    /// now on, and the bumped tires then in contact have touched down.
+    pub fn end_arc(&mut self, t: f64) {
+        self.arc_until = None;
+        for k in 0..self.tires.len() {
+            if self.waiting[k] && self.tires[k] == TireState::Contact {
+                self.waiting[k] = false;
+                self.first_max_pending[k] = true;
+                self.first_landing.get_or_insert(t);
+            }
+        }
+        if self.touchdown.is_none() && !self.waiting.iter().any(|w| *w) {
+            self.touchdown = Some(t);
+        }
+        self.open_tire_window(t);
     }
 
     /// Contact mask (bit k: tire k down).
@@ -144,7 +178,7 @@ impl Contact {
         for (k, t) in self.tires.iter().enumerate() {
             match t {
                 TireState::Contact => {
-                    if self.law == ContactLaw::Unilateral {
+                    if self.law == ContactLaw::Unilateral || (self.arc_until.is_some() && self.waiting[k]) {
                         v.push(EventFn {
                             kind: EventKind::Leave(k),
                             q: model.output(Probe::TireForce(k)),
@@ -203,7 +237,7 @@ impl Contact {
                 self.log.push(ContactEvent { t, tire: k, landing: true });
                 self.tires[k] = TireState::Contact;
                 self.switches += 1;
-                if self.waiting[k] {
+                if self.waiting[k] && self.arc_until.is_none() {
                     self.waiting[k] = false;
                     self.first_max_pending[k] = true;
                     self.first_landing.get_or_insert(t);
@@ -217,6 +251,12 @@ impl Contact {
                 self.first_max_pending[k] = false;
             }
         }
+        self.open_tire_window(t);
+    }
+
+    /// Opens the minimum-tire-force window at `t` once Stage III has begun
+    /// and every landed tire has passed its first force maximum.
+    fn open_tire_window(&mut self, t: f64) {
         if self.tire_window_from.is_none() && self.touchdown.is_some() && !self.first_max_pending.iter().any(|p| *p) {
             self.tire_window_from = Some(t);
         }

@@ -10,6 +10,7 @@ use super::contact::{Contact, EventFn, EventKind, TireState};
 use super::{finish, start, Extrema, History, Response, Slot};
 use crate::error::SolveError;
 use crate::model::{ContactSet, Model};
+use crate::scenario::{Release, RollOff};
 
 /// Most contact switches accepted before the contact is declared chattering.
 pub const MAX_SWITCHES: usize = 10_000;
@@ -32,11 +33,45 @@ pub(crate) struct SegEnd {
     pub stopped: bool,
 }
 
+/// The roll-off arc under the bumped tires during one segment
+/// (docs/model.md#roll-off): the support `z(t)` of `law` for an obstacle of
+/// height `h` (m), the segment entered at `t0` and the arc ending at `t_e` (s).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct OnArc {
+    pub law: RollOff,
+    pub h: f64,
+    pub t0: f64,
+    pub t_e: f64,
+}
+
+impl OnArc {
+    /// The support `(z, ż, z̈)` at time `t` (s) on the arc: m, m/s, m/s².
+    pub fn support(&self, t: f64) -> (f64, f64, f64) {
+        let (z, zd) = self.law.support(self.h, t);
+        let (r, x) = (self.law.tire_radius, self.law.speed * t);
+        let s = ((r - x) * (r + x)).sqrt();
+        let zdd = if t < self.t_e { -self.law.speed * self.law.speed * r * r / (s * s * s) } else { 0.0 };
+        (z, zd, zdd)
+    }
+}
+
 /// One integrator's side of the solve: propagate a linear contact
 /// configuration, follow the extrema and sample the history on the way.
 pub(crate) trait Propagator {
-    /// Enters configuration `mask` at state `(u, v)`.
-    fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError>;
+    /// Enters configuration `mask` at state `(u, v)`; `arc`: the bumped
+    /// tires' support is the roll-off arc during this segment.
+    fn enter(
+        &mut self,
+        model: &Model,
+        mask: ContactSet,
+        u: &[f64],
+        v: &[f64],
+        arc: Option<OnArc>,
+    ) -> Result<(), SolveError>;
+    /// Longest segment (s) this integrator takes on the arc from `arc.t0`.
+    fn arc_step(&self, _arc: &OnArc) -> f64 {
+        f64::INFINITY
+    }
     /// The first event of `evs` due at once in the entered state.
     fn immediate(&mut self, model: &Model, evs: &[EventFn], ref_force: &[f64]) -> Option<EventFn>;
     /// Advances from time `t0` until the first event of `evs` or `t_end`.
@@ -86,11 +121,16 @@ pub(crate) fn drive<P: Propagator>(
     let mut v = vec![0.0; model.ndof];
     let mut t = 0.0;
     let mut t_followed = t_end;
+    let arc_law = match model.release {
+        Release::RollOff(law) => Some(law),
+        Release::Instant => None,
+    };
     loop {
         if contact.switches > MAX_SWITCHES {
             return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
         }
-        prop.enter(model, contact.mask(), &u, &v)?;
+        let on_arc = arc_law.and_then(|law| contact.arc_until.map(|t_e| OnArc { law, h: height, t0: t, t_e }));
+        prop.enter(model, contact.mask(), &u, &v, on_arc)?;
         let evs = contact.event_fns(model);
         if let Some(ev) = prop.immediate(model, &evs, &st.static_tires) {
             let compressed = leaves_compressed(model, ev.kind, |k| prop.penetration(model, k, false));
@@ -105,13 +145,22 @@ pub(crate) fn drive<P: Propagator>(
             // from the start of the segment on.
             prop.extrema().offer(Slot::TIRE_MIN, 0.0, t, usize::MAX);
         }
-        let end = prop.advance(model, &contact, &evs, &st.static_tires, t, t_end)?;
+        // On the arc a segment ends at the arc's end (the support's slope
+        // jumps there) or where the integrator wants a new one.
+        let stop = on_arc.map_or(t_end, |a| t_end.min(a.t_e).min(t + prop.arc_step(&a)));
+        let end = prop.advance(model, &contact, &evs, &st.static_tires, t, stop)?;
         let event = end.event.map(|e| (e, leaves_compressed(model, e.kind, |k| prop.penetration(model, k, true))));
         (u, v) = prop.state();
         t = end.t;
         st.sanity.check(model, &u, t)?;
         match event {
             Some((e, compressed)) => contact.apply(e.kind, t, compressed),
+            None if on_arc.is_some() && !end.stopped && stop < t_end => {
+                t = stop;
+                if contact.arc_until.is_some_and(|t_e| stop >= t_e) {
+                    contact.end_arc(stop);
+                }
+            }
             None => {
                 if end.stopped {
                     t_followed = t;

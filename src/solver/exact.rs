@@ -17,7 +17,7 @@
 //! so that a local peak a later segment beats costs no bisection.
 
 use super::contact::{Contact, EventFn, EventKind};
-use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
+use super::driver::{drive, OnArc, Propagator, SegEnd, IMMEDIATE_BAND};
 use super::lti::{Halving, ModalSystem, Segment, Slack};
 use super::{coupled_first, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
@@ -207,7 +207,14 @@ struct Closed<'a, 'm> {
 }
 
 impl Propagator for Closed<'_, '_> {
-    fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
+    fn enter(
+        &mut self,
+        model: &Model,
+        mask: ContactSet,
+        u: &[f64],
+        v: &[f64],
+        arc: Option<OnArc>,
+    ) -> Result<(), SolveError> {
         self.mask = mask;
         if self.run.pending.len() >= self.run.opts.batch.max(1) {
             self.run.resolve(&self.segs, &self.cache.systems);
@@ -216,7 +223,11 @@ impl Propagator for Closed<'_, '_> {
         if self.cur == self.segs.len() {
             self.segs.push(Segment::default());
         }
-        self.cache.get(model, mask, self.grid)?.start(u, v, &mut self.segs[self.cur]);
+        let sys = self.cache.get(model, mask, self.grid)?;
+        match arc {
+            Some(a) => sys.start_arc(model, &a, u, v, &mut self.segs[self.cur]),
+            None => sys.start(u, v, &mut self.segs[self.cur]),
+        }
         self.u.clear();
         self.u.extend_from_slice(u);
         self.v.clear();
@@ -226,6 +237,10 @@ impl Propagator for Closed<'_, '_> {
 
     fn immediate(&mut self, model: &Model, evs: &[EventFn], ref_force: &[f64]) -> Option<EventFn> {
         immediate(&self.segs[self.cur], evs, model, (&self.u, &self.v), ref_force)
+    }
+
+    fn arc_step(&self, arc: &OnArc) -> f64 {
+        super::lti::arc_step(arc.law.tire_radius, arc.law.speed, arc.t0)
     }
 
     fn advance(
@@ -287,6 +302,9 @@ impl Propagator for Closed<'_, '_> {
 
 fn scale_of(seg: &Segment, q: usize, d: u32) -> f64 {
     let base = if d == 0 { seg.konst[q].abs() + seg.poly[q][0].abs() } else { seg.poly[q][1].abs() };
+    if seg.arc_terms > 0 {
+        return base + seg.arc_scale(q, d) + seg.envelope_unit(q, d);
+    }
     base + seg.envelope_unit(q, d)
 }
 
@@ -1020,7 +1038,7 @@ impl Run<'_> {
                     seg.slack_table_into(tr.q, 0, za, &mut t.slack);
                     // Bound on the third derivative over the grid step (|z| only decays from a).
                     (t.seg, t.q, t.at, t.a) = (c.seg, tr.q, c.at, c.a);
-                    t.m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9);
+                    t.m3 = seg.envelope(tr.q, 3, za) * (1.0 + 1e-9) + seg.arc_bound(tr.q, 3);
                     n_tables += 1;
                     n_tables - 1
                 }
@@ -1338,7 +1356,7 @@ fn first_bracket(
         return None;
     }
     // Derivative tests at the ends, with the curvature bound of the whole interval.
-    let b2 = seg.envelope(e.q, e.d + 2, zabs) + if e.d == 0 { 2.0 * seg.poly[e.q][2].abs() } else { 0.0 };
+    let b2 = seg.envelope(e.q, e.d + 2, zabs) + seg.poly_curv(e.q, e.d);
     let da = e.sign * seg.eval(e.q, e.d + 1, a, za);
     if fa >= -tol && da - 0.5 * b2 * w > 0.0 {
         return None; // rising away from a

@@ -15,6 +15,7 @@
 //! conjugate folded in). Events, peaks and bounds are all evaluated on this
 //! expression: no time stepping is involved.
 
+use super::driver::OnArc;
 use crate::error::SolveError;
 use crate::model::ContactSet;
 use crate::model::Model;
@@ -73,6 +74,77 @@ pub struct ModalSystem {
     /// counted) taken over unchanged from the base: modes the lifted tire
     /// does not move, to rounding.
     pub carried: usize,
+    /// The configuration's response to a roll-off support, built on first use.
+    arc: std::sync::OnceLock<ArcModal>,
+}
+
+/// How a configuration responds to the roll-off arc's support `z(t)`
+/// (docs/model.md#roll-off): the modal forcing per unit `z` and `ż`
+/// (conjugate factor folded in), the rigid-body forcing, and the outputs'
+/// direct feedthrough.
+#[derive(Debug, Clone)]
+struct ArcModal {
+    bz: Vec<c64>,
+    bzd: Vec<c64>,
+    rz: Vec<f64>,
+    rzd: Vec<f64>,
+    dz: Vec<f64>,
+    dzd: Vec<f64>,
+}
+
+/// Degree of the Taylor polynomial of the arc's support on one segment.
+/// With the segment at most 1/8 of the distance ρ to the support's branch
+/// point and Cauchy's estimate on the circle of radius ρ/2, the neglected
+/// tail is below `√3 R (1/4)^25 / (3/4) < 3e-15 R` (see [`arc_step`]).
+pub const ARC_DEGREE: usize = 24;
+
+/// Degree of a slow mode's Taylor polynomial on an arc segment
+/// (`|λ| L < ARC_FAST / 8 = 3`: the tail is below `3^29 / 29!` ≈ 1e-17 of
+/// the mode's size).
+const ARC_SLOW_DEGREE: usize = 28;
+
+/// A mode with `|λ| ρ ≥ ARC_FAST` is written as its exponential plus a
+/// polynomial particular solution (whose coefficients `~ m! / (|λ| ρ)^m`
+/// then stay below those of the forcing); a slower one as a Taylor polynomial.
+const ARC_FAST: f64 = 24.0;
+
+/// Number of polynomial coefficients an arc segment carries per output.
+pub const ARC_TERMS: usize = ARC_SLOW_DEGREE + 1;
+
+/// Longest segment on the roll-off arc from time `t0` (s) for a wheel of
+/// radius `r` (m) rolling at `v` (m/s): 1/8 of the time `ρ = r/v − t0` left
+/// to the branch point of `√(r² − (v t)²)`, which bounds the convergence of
+/// the support's Taylor series about `t0`.
+pub fn arc_step(r: f64, v: f64, t0: f64) -> f64 {
+    (r / v - t0) / 8.0
+}
+
+/// Taylor coefficients `a_0..=a_ARC_DEGREE` of the arc's support
+/// `z(t0 + τ) = h − R + √(R² − v² (t0 + τ)²)` in τ, by the recurrence of
+/// the square root of a quadratic.
+pub fn arc_taylor(h: f64, r: f64, v: f64, t0: f64) -> [f64; ARC_DEGREE + 1] {
+    let x0 = v * t0;
+    // P(τ) = p0 + p1 τ + p2 τ², P = S², S = Σ s_k τ^k.
+    let p0 = (r - x0) * (r + x0);
+    let (p1, p2) = (-2.0 * v * x0, -v * v);
+    let mut sk = [0.0; ARC_DEGREE + 1];
+    sk[0] = p0.sqrt();
+    for k in 1..=ARC_DEGREE {
+        let pk = match k {
+            1 => p1,
+            2 => p2,
+            _ => 0.0,
+        };
+        let mut acc = pk;
+        for i in 1..k {
+            acc -= sk[i] * sk[k - i];
+        }
+        sk[k] = acc / (2.0 * sk[0]);
+    }
+    let mut a = sk;
+    // h − R + s0 without the cancellation of R against s0 near t0 = 0.
+    a[0] = h - x0 * x0 / (r + sk[0]);
+    a
 }
 
 /// The eigensolver behind a [`ModalSystem`].
@@ -222,6 +294,7 @@ impl ModalSystem {
             grid: 0.0,
             eigensolver,
             carried,
+            arc: std::sync::OnceLock::new(),
         })
     }
 
@@ -310,7 +383,7 @@ impl ModalSystem {
 
     /// Prepares the closed-form response from displacements `u0` and velocities `v0`.
     pub fn start(&self, u0: &[f64], v0: &[f64], seg: &mut Segment) {
-        let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
+        let (n, m, h) = (self.n, self.m, self.lam.len());
         seg.x0.clear();
         seg.x0.resize(2 * m, 0.0);
         if let Some((_, pm)) = &self.diag {
@@ -341,6 +414,14 @@ impl ModalSystem {
             };
             seg.c.push(acc * self.fac[j]);
         }
+        self.start_rest(u0, v0, seg);
+        seg.arc_terms = 0;
+        self.weights(seg);
+    }
+
+    /// [`Self::start`]'s rigid-body coordinates and bookkeeping, after the modal ones.
+    fn start_rest(&self, u0: &[f64], v0: &[f64], seg: &mut Segment) {
+        let (n, r, h) = (self.n, self.r, self.lam.len());
         seg.er0.clear();
         seg.er1.clear();
         for c in 0..r {
@@ -359,6 +440,12 @@ impl ModalSystem {
         seg.lsort.clear();
         seg.lsort.extend_from_slice(&self.lsort);
         seg.ordered = self.ordered;
+    }
+
+    /// The segment's weights by output and its rigid-body polynomial, from
+    /// its modal and rigid coordinates.
+    fn weights(&self, seg: &mut Segment) {
+        let (r, h) = (self.r, self.lam.len());
         seg.poly.clear();
         seg.konst.clear();
         // The weights by output, each a plain map over the modes (vectorised).
@@ -386,13 +473,113 @@ impl ModalSystem {
         }
     }
 
+    /// As [`Self::start`], on the roll-off arc: the bumped tires in contact
+    /// follow the support `z(t0 + τ)` of `arc` (docs/model.md#roll-off),
+    /// written as its Taylor polynomial about `arc.t0` ([`arc_taylor`]; the
+    /// segment must not be longer than [`arc_step`]). The response is then
+    /// exact for that polynomial forcing: a fast mode is its exponential
+    /// plus a polynomial particular solution, a slow one (`|λ| ρ < ARC_FAST`)
+    /// a Taylor polynomial, and the rigid-body modes integrate the forcing
+    /// twice; every output gains the polynomial `arc_terms` coefficients.
+    pub(crate) fn start_arc(&self, model: &Model, arc: &OnArc, u0: &[f64], v0: &[f64], seg: &mut Segment) {
+        self.start(u0, v0, seg);
+        let (r, h, nt) = (self.r, self.lam.len(), ARC_TERMS);
+        let am = self.arc.get_or_init(|| self.arc_modal(model));
+        let (rad, v) = (arc.law.tire_radius, arc.law.speed);
+        let a = arc_taylor(arc.h, rad, v, arc.t0);
+        let rho = rad / v - arc.t0;
+        // The support's rate, term by term: ż_k = (k + 1) a_{k+1}.
+        let ad = |k: usize| if k < ARC_DEGREE { (k + 1) as f64 * a[k + 1] } else { 0.0 };
+        let zero = c64::new(0.0, 0.0);
+        seg.mp.clear();
+        seg.mp.resize(h * nt, zero);
+        for j in 0..h {
+            let lam = self.lam[j];
+            let gam = |k: usize| if k <= ARC_DEGREE { am.bz[j] * a[k] + am.bzd[j] * ad(k) } else { zero };
+            let mp = &mut seg.mp[j * nt..(j + 1) * nt];
+            if lam.norm() * rho >= ARC_FAST {
+                let mut next = zero;
+                for k in (0..=ARC_DEGREE).rev() {
+                    next = (next * (k + 1) as f64 - gam(k)) / lam;
+                    mp[k] = next;
+                }
+                seg.c[j] -= mp[0];
+            } else {
+                mp[0] = seg.c[j];
+                for k in 0..ARC_SLOW_DEGREE {
+                    mp[k + 1] = (lam * mp[k] + gam(k)) / (k + 1) as f64;
+                }
+                seg.c[j] = zero;
+            }
+        }
+        seg.rp.clear();
+        seg.rp.resize(r * nt, 0.0);
+        for c in 0..r {
+            for k in 0..=ARC_DEGREE {
+                let f = am.rz[c] * a[k] + am.rzd[c] * ad(k);
+                seg.rp[c * nt + k + 2] = f / ((k + 1) * (k + 2)) as f64;
+            }
+        }
+        seg.hp.clear();
+        seg.hp.resize(self.n_out * nt, 0.0);
+        for q in 0..self.n_out {
+            let pq = &self.p[q * h..(q + 1) * h];
+            let hq = &mut seg.hp[q * nt..(q + 1) * nt];
+            for (k, hk) in hq.iter_mut().enumerate() {
+                let mut acc = 0.0;
+                for j in 0..h {
+                    acc += (pq[j] * seg.mp[j * nt + k]).re;
+                }
+                for c in 0..r {
+                    let rd = if k + 1 < nt { (k + 1) as f64 * seg.rp[c * nt + k + 1] } else { 0.0 };
+                    acc += self.ru[q * r + c] * seg.rp[c * nt + k] + self.rv[q * r + c] * rd;
+                }
+                if k <= ARC_DEGREE {
+                    acc += am.dz[q] * a[k] + am.dzd[q] * ad(k);
+                }
+                *hk = acc;
+            }
+        }
+        self.weights(seg);
+        seg.arc_terms = nt;
+        seg.arc_len = arc_step(rad, v, arc.t0);
+    }
+
+    /// The configuration's [`ArcModal`].
+    fn arc_modal(&self, model: &Model) -> ArcModal {
+        let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
+        let (ez, ezd) = model.arc_forcing(self.mask);
+        let project = |e: &[f64]| -> (Vec<c64>, Vec<f64>) {
+            let ff: Vec<f64> = (0..m).map(|c| (0..n).map(|i| self.phi_f[c * n + i] * e[i]).sum()).collect();
+            let b = (0..h)
+                .map(|j| {
+                    let row = &self.vinv_half[j * 2 * m..(j + 1) * 2 * m];
+                    let mut acc = c64::new(0.0, 0.0);
+                    for i in 0..m {
+                        acc += row[m + i] * ff[i];
+                    }
+                    acc * self.fac[j]
+                })
+                .collect();
+            let rr = (0..r).map(|c| (0..n).map(|i| self.phi_r[c * n + i] * e[i]).sum()).collect();
+            (b, rr)
+        };
+        let ((bz, rz), (bzd, rzd)) = (project(&ez), project(&ezd));
+        let (dz, dzd) = model.arc_feedthrough(self.mask);
+        ArcModal { bz, bzd, rz, rzd, dz, dzd }
+    }
+
     /// Displacements and velocities at time `tau` of segment `seg`, with `z_j = e^{λ_j τ}`.
     pub fn state(&self, seg: &Segment, tau: f64, z: &[c64], u: &mut [f64], v: &mut [f64]) {
         let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
         let mut y = self.xp.clone();
         // Zipped slices, no bounds checks: the loops vectorise (same sums, same order).
-        for ((c, zj), col) in seg.c.iter().zip(&z[..h]).zip(self.v_half.chunks_exact(2 * m)) {
-            simd::axpy_re(&mut y, col, c * zj);
+        for (j, ((c, zj), col)) in seg.c.iter().zip(&z[..h]).zip(self.v_half.chunks_exact(2 * m)).enumerate() {
+            let mut coef = c * zj;
+            if seg.arc_terms > 0 {
+                coef += horner_c(&seg.mp[j * seg.arc_terms..(j + 1) * seg.arc_terms], tau);
+            }
+            simd::axpy_re(&mut y, col, coef);
         }
         u.fill(0.0);
         v.fill(0.0);
@@ -409,8 +596,13 @@ impl ModalSystem {
         }
         for c in 0..r {
             let ph = &self.phi_r[c * n..(c + 1) * n];
-            let e = seg.er0[c] + seg.er1[c] * tau + 0.5 * self.f_r[c] * tau * tau;
-            let ed = seg.er1[c] + self.f_r[c] * tau;
+            let mut e = seg.er0[c] + seg.er1[c] * tau + 0.5 * self.f_r[c] * tau * tau;
+            let mut ed = seg.er1[c] + self.f_r[c] * tau;
+            if seg.arc_terms > 0 {
+                let rp = &seg.rp[c * seg.arc_terms..(c + 1) * seg.arc_terms];
+                e += horner_d(rp, 0, tau);
+                ed += horner_d(rp, 1, tau);
+            }
             for i in 0..n {
                 u[i] += ph[i] * e;
                 v[i] += ph[i] * ed;
@@ -992,6 +1184,35 @@ pub struct Segment {
     pub poly: Vec<[f64; 3]>,
     /// Constant (static) part per output.
     pub konst: Vec<f64>,
+    /// On the roll-off arc ([`ModalSystem::start_arc`]): polynomial
+    /// coefficients per output (0 elsewhere), the output's part that the
+    /// exponentials do not carry, `hp[q·arc_terms + k]` of `τ^k`; the
+    /// segment's longest length, s; the modes' polynomials `mp` (h × terms)
+    /// and the rigid-body modes' `rp` (r × terms) for the state.
+    pub arc_terms: usize,
+    pub arc_len: f64,
+    hp: Vec<f64>,
+    mp: Vec<c64>,
+    rp: Vec<f64>,
+}
+
+/// `Σ_k c_k τ^k` (complex coefficients), by Horner's rule.
+fn horner_c(c: &[c64], tau: f64) -> c64 {
+    c.iter().rev().fold(c64::new(0.0, 0.0), |acc, x| acc * tau + x)
+}
+
+/// The `d`-th derivative at `tau` of `Σ_k c_k τ^k`, by Horner's rule.
+fn horner_d(c: &[f64], d: u32, tau: f64) -> f64 {
+    let d = d as usize;
+    let mut acc = 0.0;
+    for k in (d..c.len()).rev() {
+        let mut f = 1.0;
+        for i in 0..d {
+            f *= (k - i) as f64;
+        }
+        acc = acc * tau + f * c[k];
+    }
+    acc
 }
 
 impl Segment {
@@ -1012,12 +1233,57 @@ impl Segment {
     #[inline]
     fn poly_part(&self, q: usize, d: u32, tau: f64) -> f64 {
         let [p0, p1, p2] = self.poly[q];
-        match d {
+        let rigid = match d {
             0 => self.konst[q] + p0 + tau * (p1 + tau * p2),
             1 => p1 + 2.0 * p2 * tau,
             2 => 2.0 * p2,
             _ => 0.0, // the rigid-body part is quadratic in τ
+        };
+        if self.arc_terms == 0 {
+            rigid
+        } else {
+            rigid + horner_d(&self.hp[q * self.arc_terms..(q + 1) * self.arc_terms], d, tau)
         }
+    }
+
+    /// Bound on `|P^{(order)}(τ)|` of output `q`'s arc polynomial over the
+    /// segment `0 ≤ τ ≤ arc_len` (0 off the arc).
+    pub fn arc_bound(&self, q: usize, order: u32) -> f64 {
+        if self.arc_terms == 0 {
+            return 0.0;
+        }
+        let c = &self.hp[q * self.arc_terms..(q + 1) * self.arc_terms];
+        let o = order as usize;
+        let mut acc = 0.0;
+        for k in (o..c.len()).rev() {
+            let mut f = 1.0;
+            for i in 0..o {
+                f *= (k - i) as f64;
+            }
+            acc = acc * self.arc_len + f * c[k].abs();
+        }
+        acc
+    }
+
+    /// Bound on the second derivative of output `q`'s `d`-th derivative's
+    /// polynomial part over the segment (the curvature term of the chord
+    /// bound): `2|p2|` of the rigid-body part for d = 0, plus the arc's.
+    #[inline]
+    pub fn poly_curv(&self, q: usize, d: u32) -> f64 {
+        let rigid = if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 };
+        if self.arc_terms == 0 {
+            rigid
+        } else {
+            rigid + self.arc_bound(q, d + 2)
+        }
+    }
+
+    /// The size of output `q`'s arc polynomial's `d`-th derivative at τ = 0 (0 off the arc).
+    pub fn arc_scale(&self, q: usize, d: u32) -> f64 {
+        if self.arc_terms == 0 {
+            return 0.0;
+        }
+        horner_d(&self.hp[q * self.arc_terms..(q + 1) * self.arc_terms], d, 0.0).abs()
     }
 
     /// The `d`-th time derivative of output `q` at `tau`, with `z = e^{λ τ}`.
@@ -1111,7 +1377,7 @@ impl Segment {
             slow += curv[k];
         }
         best = best.min(2.0 * fast[h] + c2 * slow);
-        best + c2 * if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 }
+        best + c2 * self.poly_curv(q, d)
     }
 
     /// `buf = [amp_0 .. amp_{h-1}, 0, amp_0 |λ_0|², ..]` in |λ| order, with
@@ -1168,7 +1434,7 @@ impl Segment {
         for k in (0..h).rev() {
             fast[k] += fast[k + 1];
         }
-        out.poly = if d == 0 { 2.0 * self.poly[q][2].abs() } else { 0.0 };
+        out.poly = self.poly_curv(q, d);
         // Split k beats the last one while 2 fast[k] + c2 slow[k] < c2 slow[h].
         out.all_slow = simd::min_ratio(&fast[..h], slow) * (1.0 - 1e-9);
         if out.all_slow.is_nan() || out.all_slow < 0.0 {
@@ -1179,6 +1445,6 @@ impl Segment {
     /// Whether the response has a rigid-body (polynomial) part for output `q`.
     pub fn has_poly(&self, q: usize) -> bool {
         let p = self.poly[q];
-        p[1] != 0.0 || p[2] != 0.0
+        p[1] != 0.0 || p[2] != 0.0 || self.arc_terms > 0
     }
 }

@@ -5,7 +5,7 @@
 //! refined by a parabola through the three samples around a discrete maximum.
 
 use super::contact::{Contact, EventFn};
-use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
+use super::driver::{drive, OnArc, Propagator, SegEnd, IMMEDIATE_BAND};
 use super::{coupled_first, tracks, Extrema, Response};
 use crate::error::SolveError;
 use crate::model::{Affine, ContactSet, Model, Probe};
@@ -19,6 +19,16 @@ struct Dense {
     ac: Vec<f64>,
     g: Vec<f64>,
     rows: Vec<Affine>,
+    /// The roll-off arc's force per unit support and support rate, over
+    /// the masses (`e_z / M`, `e_ż / M`), and the outputs' feedthrough of
+    /// the support (docs/model.md#roll-off); empty for the instant release.
+    arc_g: (Vec<f64>, Vec<f64>),
+    arc_d: (Vec<f64>, Vec<f64>),
+}
+
+/// The support `(z, ż, z̈)` at time `t` of an arc, if one is under the tires then.
+fn support(arc: Option<&OnArc>, t: f64) -> Option<(f64, f64, f64)> {
+    arc.map(|a| a.support(t))
 }
 
 impl Dense {
@@ -30,10 +40,19 @@ impl Dense {
         let ak = (0..n * n).map(|i| -k[i] / model.mass[i / n]).collect();
         let ac = (0..n * n).map(|i| -c[i] / model.mass[i / n]).collect();
         let g = (0..n).map(|i| f[i] / model.mass[i]).collect();
-        Dense { mask, n, ak, ac, g, rows: model.outputs(mask).rows }
+        let (arc_g, arc_d) = match model.release {
+            crate::scenario::Release::RollOff(_) => {
+                let (ez, ezd) = model.arc_forcing(mask);
+                let over = |e: Vec<f64>| e.iter().zip(&model.mass).map(|(e, m)| e / m).collect();
+                ((over(ez), over(ezd)), model.arc_feedthrough(mask))
+            }
+            crate::scenario::Release::Instant => Default::default(),
+        };
+        Dense { mask, n, ak, ac, g, rows: model.outputs(mask).rows, arc_g, arc_d }
     }
 
-    fn deriv(&self, y: &[f64], dy: &mut [f64]) {
+    /// `y' = f(y)` with the arc's support `sup = (z, ż, ·)` under the bumped tires, if any.
+    fn deriv(&self, y: &[f64], dy: &mut [f64], sup: Option<(f64, f64, f64)>) {
         let n = self.n;
         let (u, v) = y.split_at(n);
         dy[..n].copy_from_slice(v);
@@ -41,6 +60,9 @@ impl Dense {
             let rk = &self.ak[i * n..(i + 1) * n];
             let rc = &self.ac[i * n..(i + 1) * n];
             let mut s = self.g[i];
+            if let Some((z, zd, _)) = sup {
+                s += self.arc_g.0[i] * z + self.arc_g.1[i] * zd;
+            }
             for j in 0..n {
                 s += rk[j] * u[j] + rc[j] * v[j];
             }
@@ -48,32 +70,43 @@ impl Dense {
         }
     }
 
-    fn step(&self, y: &[f64], h: f64, w: &mut Work, out: &mut [f64]) {
+    /// One RK4 step of length `h` from `y` at time `t`, the arc's support
+    /// (if any) evaluated at the stages' times.
+    #[allow(clippy::too_many_arguments)]
+    fn step(&self, y: &[f64], t: f64, h: f64, arc: Option<&OnArc>, w: &mut Work, out: &mut [f64]) {
         let m = y.len();
-        self.deriv(y, &mut w.k1);
+        self.deriv(y, &mut w.k1, support(arc, t));
         for i in 0..m {
             w.tmp[i] = y[i] + 0.5 * h * w.k1[i];
         }
-        self.deriv(&w.tmp, &mut w.k2);
+        self.deriv(&w.tmp, &mut w.k2, support(arc, t + 0.5 * h));
         for i in 0..m {
             w.tmp[i] = y[i] + 0.5 * h * w.k2[i];
         }
-        self.deriv(&w.tmp, &mut w.k3);
+        self.deriv(&w.tmp, &mut w.k3, support(arc, t + 0.5 * h));
         for i in 0..m {
             w.tmp[i] = y[i] + h * w.k3[i];
         }
-        self.deriv(&w.tmp, &mut w.k4);
+        self.deriv(&w.tmp, &mut w.k4, support(arc, t + h));
         for i in 0..m {
             out[i] = y[i] + h / 6.0 * (w.k1[i] + 2.0 * (w.k2[i] + w.k3[i]) + w.k4[i]);
         }
     }
 
-    /// `d`-th derivative (0 or 1) of output `q` at state `y` with derivative `dy`.
-    fn eval(&self, q: usize, d: u32, y: &[f64], dy: &[f64]) -> f64 {
+    /// `d`-th derivative (0 or 1) of output `q` at state `y` with derivative
+    /// `dy`, with the arc's support `sup = (z, ż, z̈)` if any.
+    fn eval(&self, q: usize, d: u32, y: &[f64], dy: &[f64], sup: Option<(f64, f64, f64)>) -> f64 {
         let r = &self.rows[q];
-        match d {
+        let base = match d {
             0 => r.constant + dot(&r.row, y),
             _ => dot(&r.row, dy),
+        };
+        match sup {
+            None => base,
+            Some((z, zd, zdd)) => {
+                let (dz, dzd) = (self.arc_d.0[q], self.arc_d.1[q]);
+                base + if d == 0 { dz * z + dzd * zd } else { dz * zd + dzd * zdd }
+            }
         }
     }
 }
@@ -239,6 +272,8 @@ pub fn solve_with(
         y: vec![0.0; 2 * n],
         dy: vec![0.0; 2 * n],
         next_sample: 1,
+        arc: None,
+        t: 0.0,
     })?)
 }
 
@@ -255,10 +290,25 @@ struct Stepper<'c> {
     y: Vec<f64>,
     dy: Vec<f64>,
     next_sample: i64,
+    /// The arc under the bumped tires in the entered segment, if any, and
+    /// the time of the state `y`, s.
+    arc: Option<OnArc>,
+    t: f64,
 }
 
 impl Propagator for Stepper<'_> {
-    fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
+    fn enter(
+        &mut self,
+        model: &Model,
+        mask: ContactSet,
+        u: &[f64],
+        v: &[f64],
+        arc: Option<OnArc>,
+    ) -> Result<(), SolveError> {
+        self.arc = arc;
+        if let Some(a) = arc {
+            self.t = a.t0;
+        }
         self.current = match self.systems.iter().position(|s| s.mask == mask) {
             Some(i) => i,
             None => {
@@ -269,7 +319,7 @@ impl Propagator for Stepper<'_> {
         let n = model.ndof;
         self.y[..n].copy_from_slice(u);
         self.y[n..].copy_from_slice(v);
-        self.systems[self.current].deriv(&self.y, &mut self.dy);
+        self.systems[self.current].deriv(&self.y, &mut self.dy, support(arc.as_ref(), self.t));
         Ok(())
     }
 
@@ -277,10 +327,11 @@ impl Propagator for Stepper<'_> {
         // Events due at once (the state sits on a switching surface moving the wrong way).
         let sys = &self.systems[self.current];
         let (y, dy, dt) = (&self.y, &self.dy, self.dt);
+        let (arc, t) = (self.arc.as_ref(), self.t);
         let mut ytry = y.clone();
         let mut dy1 = dy.clone();
         for e in evs {
-            let f0 = e.sign * sys.eval(e.q, e.d, y, dy);
+            let f0 = e.sign * sys.eval(e.q, e.d, y, dy, support(arc, t));
             let scale =
                 sys.rows[e.q].row.iter().zip(y).map(|(a, b)| (a * b).abs()).sum::<f64>() + sys.rows[e.q].constant.abs();
             let tol = 1e-10 * if e.d == 0 { scale } else { scale / dt };
@@ -288,9 +339,10 @@ impl Propagator for Stepper<'_> {
                 true
             } else if f0 <= tol {
                 // Direction from one tiny step.
-                sys.step(y, dt * 1e-3, &mut self.work, &mut ytry);
-                sys.deriv(&ytry, &mut dy1);
-                e.sign * sys.eval(e.q, e.d, &ytry, &dy1) <= f0
+                let t1 = t + dt * 1e-3;
+                sys.step(y, t, dt * 1e-3, arc, &mut self.work, &mut ytry);
+                sys.deriv(&ytry, &mut dy1, support(arc, t1));
+                e.sign * sys.eval(e.q, e.d, &ytry, &dy1, support(arc, t1)) <= f0
             } else {
                 false
             };
@@ -313,6 +365,8 @@ impl Propagator for Stepper<'_> {
         let sys = &self.systems[self.current];
         let (dt, history, n) = (self.dt, self.history, model.ndof);
         let (best, work) = (&mut self.best, &mut self.work);
+        let arc = self.arc;
+        let arc = arc.as_ref();
         let mut y = std::mem::take(&mut self.y);
         let mut dy = std::mem::take(&mut self.dy);
         let mut y1 = y.clone();
@@ -322,7 +376,7 @@ impl Propagator for Stepper<'_> {
         let tracks = tracks(model, contact);
         let mut tri = vec![Tri::default(); tracks.len()];
         for (i, tr) in tracks.iter().enumerate() {
-            let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
+            let f = tr.sign * sys.eval(tr.q, 0, &y, &dy, support(arc, t));
             for g in tr.slots() {
                 best.offer(g, f, t, tr.q);
             }
@@ -330,20 +384,20 @@ impl Propagator for Stepper<'_> {
         }
         let end = loop {
             let h = dt.min(t_end - t);
-            sys.step(&y, h, work, &mut y1);
-            sys.deriv(&y1, &mut dy1);
+            sys.step(&y, t, h, arc, work, &mut y1);
+            sys.deriv(&y1, &mut dy1, support(arc, t + h));
             // Earliest event inside the step.
             let mut first: Option<(f64, EventFn)> = None;
             for e in evs {
-                let fb = e.sign * sys.eval(e.q, e.d, &y1, &dy1);
+                let fb = e.sign * sys.eval(e.q, e.d, &y1, &dy1, support(arc, t + h));
                 if fb > 0.0 {
                     continue;
                 }
-                let fa = e.sign * sys.eval(e.q, e.d, &y, &dy);
+                let fa = e.sign * sys.eval(e.q, e.d, &y, &dy, support(arc, t));
                 let g = |tau: f64, w: &mut Work, yt: &mut Vec<f64>, dyt: &mut Vec<f64>| {
-                    sys.step(&y, tau, w, yt);
-                    sys.deriv(yt, dyt);
-                    e.sign * sys.eval(e.q, e.d, yt, dyt)
+                    sys.step(&y, t, tau, arc, w, yt);
+                    sys.deriv(yt, dyt, support(arc, t + tau));
+                    e.sign * sys.eval(e.q, e.d, yt, dyt, support(arc, t + tau))
                 };
                 let tau = illinois(|x| g(x, work, &mut ytry, &mut dy1.clone()), 0.0, fa, h, fb);
                 if first.is_none_or(|f| tau < f.0) {
@@ -352,8 +406,8 @@ impl Propagator for Stepper<'_> {
             }
             let h_used = first.map_or(h, |f| f.0);
             if first.is_some() {
-                sys.step(&y, h_used, work, &mut y1);
-                sys.deriv(&y1, &mut dy1);
+                sys.step(&y, t, h_used, arc, work, &mut y1);
+                sys.deriv(&y1, &mut dy1, support(arc, t + h_used));
             }
             // History samples inside (t, t + h_used], by cubic Hermite interpolation.
             if let (Some(dto), Some(hh)) = (history, self.hist.as_mut()) {
@@ -371,7 +425,8 @@ impl Propagator for Stepper<'_> {
                     let yi: Vec<f64> = (0..2 * n)
                         .map(|i| h00 * y[i] + h10 * h_used * dy[i] + h01 * y1[i] + h11 * h_used * dy1[i])
                         .collect();
-                    let vals: Vec<f64> = (0..sys.rows.len()).map(|q| sys.eval(q, 0, &yi, &dy)).collect();
+                    let vals: Vec<f64> =
+                        (0..sys.rows.len()).map(|q| sys.eval(q, 0, &yi, &dy, support(arc, ts))).collect();
                     hh.push(model, ts, if contact.in_stage3() { 3 } else { 2 }, &vals, &yi);
                     self.next_sample += 1;
                 }
@@ -380,7 +435,7 @@ impl Propagator for Stepper<'_> {
             std::mem::swap(&mut y, &mut y1);
             std::mem::swap(&mut dy, &mut dy1);
             for (i, tr) in tracks.iter().enumerate() {
-                let f = tr.sign * sys.eval(tr.q, 0, &y, &dy);
+                let f = tr.sign * sys.eval(tr.q, 0, &y, &dy, support(arc, t));
                 tri[i].push(t, f);
                 for g in tr.slots() {
                     best.offer(g, f, t, tr.q);
@@ -398,11 +453,13 @@ impl Propagator for Stepper<'_> {
         };
         self.y = y;
         self.dy = dy;
+        self.t = end.t;
         Ok(end)
     }
 
     fn penetration(&self, model: &Model, k: usize, _at_end: bool) -> f64 {
-        self.systems[self.current].eval(model.output(Probe::Penetration(k)), 0, &self.y, &self.y)
+        let sup = support(self.arc.as_ref(), self.t);
+        self.systems[self.current].eval(model.output(Probe::Penetration(k)), 0, &self.y, &self.y, sup)
     }
 
     fn state(&self) -> (Vec<f64>, Vec<f64>) {
