@@ -10,6 +10,8 @@
 #            (here once per lateral): the cost of fresh diagonalisations, not of assembly
 #   rk4      100 scenarios with rk4 at dt = 1e-4 s
 #   deck     sweeps/bench-deck-heights.toml: the space model, 2 x 1,000 heights
+#   rolloff  the tbeam benchmark with bump.release = "roll-off" at 1 m/s (compare with tbeam)
+#   deckroll the deck benchmark with bump.release = "roll-off" at 1 m/s (compare with deck)
 #
 #   scripts/bench-sweep.sh                      this checkout, 2 threads
 #   BASE=/path/to/old/bumpsweep scripts/bench-sweep.sh
@@ -24,7 +26,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}
 rounds=${ROUNDS:-3}
-only=${ONLY:-"tbeam mixed fresh rk4 deck"}
+only=${ONLY:-"tbeam rolloff mixed fresh rk4 deck deckroll"}
 cargo build --release -q
 bins=(target/release/bumpsweep)
 if [ -n "${BASE:-}" ]; then
@@ -36,6 +38,10 @@ sed -e 's/count = 2000 }/count = 200 }/' sweeps/bench-tbeam-heights.toml > "$tmp
 sed -e 's/"bump.height" = { from = 0.0, to = 0.25, count = 2000 }/"bump.height" = { from = 0.0, to = 0.25, count = 20 }/' \
     -e 's/^method = "exact"/method = "rk4"\ndt = 1.0e-4/' sweeps/bench-tbeam-heights.toml > "$tmp/rk4.toml"
 
+roll='s/^axles = \[2\] .*/axles = [2]\nrelease = "roll-off"\nspeed = 1.0/; s/^axles = \[2\]$/axles = [2]\nrelease = "roll-off"\nspeed = 1.0/'
+sed -e "$roll" sweeps/bench-tbeam-heights.toml > "$tmp/rolloff.toml"
+sed -e "$roll" sweeps/bench-deck-heights.toml > "$tmp/deckroll.toml"
+grep -q 'release = "roll-off"' "$tmp/rolloff.toml" "$tmp/deckroll.toml"
 # One run's throughput, read from the first line of its report (the whole
 # output is read: `| head -1` under pipefail killed the run and the script).
 rate() {
@@ -63,6 +69,8 @@ for b in $only; do
         fresh) bench "fresh " "$tmp/fresh.toml" --no-reuse ;;
         rk4) bench "rk4   " "$tmp/rk4.toml" ;;
         deck) bench "deck  " sweeps/bench-deck-heights.toml ;;
+        rolloff) bench "rolloff" "$tmp/rolloff.toml" ;;
+        deckroll) bench "deckroll" "$tmp/deckroll.toml" ;;
         *) echo "unknown benchmark $b" >&2; exit 2 ;;
     esac
 done

@@ -93,30 +93,33 @@ struct ArcModal {
 }
 
 /// Degree of the Taylor polynomial of the arc's support on one segment.
-/// With the segment at most 1/8 of the distance ρ to the support's branch
-/// point and Cauchy's estimate on the circle of radius ρ/2, the neglected
-/// tail is below `√3 R (1/4)^25 / (3/4) < 3e-15 R` (see [`arc_step`]).
-pub const ARC_DEGREE: usize = 24;
+/// With the segment at most 1/4 of the distance ρ to the support's branch
+/// point and Cauchy's estimate on the circle of radius 3ρ/4 (where
+/// `|√(R² − v² t²)| ≤ √3.5 R`), the neglected tail is below
+/// `√3.5 R (1/3)^33 / (2/3) < 6e-16 R` (see [`arc_step`]).
+pub const ARC_DEGREE: usize = 32;
 
 /// Degree of a slow mode's Taylor polynomial on an arc segment
-/// (`|λ| L < ARC_FAST / 8 = 3`: the tail is below `3^29 / 29!` ≈ 1e-17 of
-/// the mode's size).
-const ARC_SLOW_DEGREE: usize = 28;
+/// (`|λ| L < ARC_FAST / 4 = 4`: the tail is below `4^34 / 34!` ≈ 1e-18 of
+/// the mode's size, the sum's terms at most `e^4` ≈ 55 times it).
+const ARC_SLOW_DEGREE: usize = 33;
 
 /// A mode with `|λ| ρ ≥ ARC_FAST` is written as its exponential plus a
-/// polynomial particular solution (whose coefficients `~ m! / (|λ| ρ)^m`
-/// then stay below those of the forcing); a slower one as a Taylor polynomial.
-const ARC_FAST: f64 = 24.0;
+/// polynomial particular solution, whose terms `C(k+m, m) m! / ((|λ| ρ)^m 4^k)`
+/// (relative to the forcing's) then stay at most 1; a slower one as a
+/// Taylor polynomial.
+const ARC_FAST: f64 = 16.0;
 
-/// Number of polynomial coefficients an arc segment carries per output.
-pub const ARC_TERMS: usize = ARC_SLOW_DEGREE + 1;
+/// Number of polynomial coefficients an arc segment carries per output:
+/// the slow modes' and the rigid-body modes' (the forcing integrated twice).
+pub const ARC_TERMS: usize = 1 + if ARC_SLOW_DEGREE > ARC_DEGREE + 2 { ARC_SLOW_DEGREE } else { ARC_DEGREE + 2 };
 
 /// Longest segment on the roll-off arc from time `t0` (s) for a wheel of
-/// radius `r` (m) rolling at `v` (m/s): 1/8 of the time `ρ = r/v − t0` left
+/// radius `r` (m) rolling at `v` (m/s): 1/4 of the time `ρ = r/v − t0` left
 /// to the branch point of `√(r² − (v t)²)`, which bounds the convergence of
 /// the support's Taylor series about `t0`.
 pub fn arc_step(r: f64, v: f64, t0: f64) -> f64 {
-    (r / v - t0) / 8.0
+    (r / v - t0) / 4.0
 }
 
 /// Taylor coefficients `a_0..=a_ARC_DEGREE` of the arc's support
@@ -491,27 +494,39 @@ impl ModalSystem {
         // The support's rate, term by term: ż_k = (k + 1) a_{k+1}.
         let ad = |k: usize| if k < ARC_DEGREE { (k + 1) as f64 * a[k + 1] } else { 0.0 };
         let zero = c64::new(0.0, 0.0);
-        seg.mp.clear();
+        // Every coefficient is written below: the buffers are only resized.
         seg.mp.resize(h * nt, zero);
-        for j in 0..h {
+        seg.mlen.resize(h, 0);
+        let adk: [f64; ARC_DEGREE + 1] = std::array::from_fn(ad);
+        for (j, mp) in seg.mp.chunks_exact_mut(nt).enumerate() {
             let lam = self.lam[j];
-            let gam = |k: usize| if k <= ARC_DEGREE { am.bz[j] * a[k] + am.bzd[j] * ad(k) } else { zero };
-            let mp = &mut seg.mp[j * nt..(j + 1) * nt];
+            let (bz, bzd) = (am.bz[j], am.bzd[j]);
             if lam.norm() * rho >= ARC_FAST {
+                let inv = c64::new(1.0, 0.0) / lam;
                 let mut next = zero;
                 for k in (0..=ARC_DEGREE).rev() {
-                    next = (next * (k + 1) as f64 - gam(k)) / lam;
+                    next = (next * (k + 1) as f64 - (bz * a[k] + bzd * adk[k])) * inv;
                     mp[k] = next;
                 }
+                mp[ARC_DEGREE + 1..].fill(zero);
+                seg.mlen[j] = ARC_DEGREE + 1;
                 seg.c[j] -= mp[0];
             } else {
                 mp[0] = seg.c[j];
                 for k in 0..ARC_SLOW_DEGREE {
-                    mp[k + 1] = (lam * mp[k] + gam(k)) / (k + 1) as f64;
+                    let g = if k <= ARC_DEGREE { bz * a[k] + bzd * adk[k] } else { zero };
+                    mp[k + 1] = (lam * mp[k] + g) * (1.0 / (k + 1) as f64);
                 }
+                mp[ARC_SLOW_DEGREE + 1..].fill(zero);
+                seg.mlen[j] = ARC_SLOW_DEGREE + 1;
                 seg.c[j] = zero;
             }
         }
+        // Real and imaginary parts apart, so that the sums over the modes below vectorise.
+        seg.mp_re.clear();
+        seg.mp_re.extend(seg.mp.iter().map(|x| x.re));
+        seg.mp_im.clear();
+        seg.mp_im.extend(seg.mp.iter().map(|x| x.im));
         seg.rp.clear();
         seg.rp.resize(r * nt, 0.0);
         for c in 0..r {
@@ -520,29 +535,36 @@ impl ModalSystem {
                 seg.rp[c * nt + k + 2] = f / ((k + 1) * (k + 2)) as f64;
             }
         }
-        seg.hp.clear();
         seg.hp.resize(self.n_out * nt, 0.0);
-        for q in 0..self.n_out {
-            let pq = &self.p[q * h..(q + 1) * h];
-            let hq = &mut seg.hp[q * nt..(q + 1) * nt];
-            for (k, hk) in hq.iter_mut().enumerate() {
-                let mut acc = 0.0;
-                for j in 0..h {
-                    acc += (pq[j] * seg.mp[j * nt + k]).re;
+        seg.hb.clear();
+        let len = arc_step(rad, v, arc.t0);
+        for (q, hq) in seg.hp.chunks_exact_mut(nt).enumerate() {
+            hq.fill(0.0);
+            // Re(p_qj m_jk) summed over the modes, a mode's row at a time (contiguous).
+            for (j, pq) in self.p[q * h..(q + 1) * h].iter().enumerate() {
+                let l = seg.mlen[j];
+                let (mr, mi) = (&seg.mp_re[j * nt..j * nt + l], &seg.mp_im[j * nt..j * nt + l]);
+                for ((hk, r), i) in hq[..l].iter_mut().zip(mr).zip(mi) {
+                    *hk += pq.re * r - pq.im * i;
                 }
-                for c in 0..r {
-                    let rd = if k + 1 < nt { (k + 1) as f64 * seg.rp[c * nt + k + 1] } else { 0.0 };
-                    acc += self.ru[q * r + c] * seg.rp[c * nt + k] + self.rv[q * r + c] * rd;
+            }
+            for c in 0..r {
+                let (gu, gv, rp) = (self.ru[q * r + c], self.rv[q * r + c], &seg.rp[c * nt..(c + 1) * nt]);
+                for k in 0..nt {
+                    let rd = if k + 1 < nt { (k + 1) as f64 * rp[k + 1] } else { 0.0 };
+                    hq[k] += gu * rp[k] + gv * rd;
                 }
-                if k <= ARC_DEGREE {
-                    acc += am.dz[q] * a[k] + am.dzd[q] * ad(k);
-                }
-                *hk = acc;
+            }
+            for k in 0..=ARC_DEGREE {
+                hq[k] += am.dz[q] * a[k] + am.dzd[q] * adk[k];
+            }
+            for order in 2..=4 {
+                seg.hb.push(poly_bound(hq, order, len));
             }
         }
         self.weights(seg);
         seg.arc_terms = nt;
-        seg.arc_len = arc_step(rad, v, arc.t0);
+        seg.arc_len = len;
     }
 
     /// The configuration's [`ArcModal`].
@@ -1192,9 +1214,53 @@ pub struct Segment {
     pub arc_terms: usize,
     pub arc_len: f64,
     hp: Vec<f64>,
+    /// [`Segment::arc_bound`]s of orders 2, 3, 4 per output.
+    hb: Vec<f64>,
     mp: Vec<c64>,
+    mp_re: Vec<f64>,
+    mp_im: Vec<f64>,
+    /// Number of coefficients of each mode's polynomial that can be nonzero.
+    mlen: Vec<usize>,
     rp: Vec<f64>,
 }
+
+/// `Σ_k |c_k| k!/(k − order)! len^(k − order)`: a bound on the `order`-th
+/// derivative of `Σ_k c_k τ^k` over `0 ≤ τ ≤ len`.
+fn poly_bound(c: &[f64], order: usize, len: f64) -> f64 {
+    let mut acc = 0.0;
+    for k in (order..c.len()).rev() {
+        acc = acc * len + falling(k, order) * c[k].abs();
+    }
+    acc
+}
+
+/// The falling factorial `k (k − 1) ⋯ (k − d + 1)` (1 for d = 0), from a
+/// table for the polynomials of an arc segment.
+#[inline]
+fn falling(k: usize, d: usize) -> f64 {
+    FALLING[d][k]
+}
+
+/// [`falling`] for d ≤ 4 and k < [`ARC_TERMS`].
+const FALLING: [[f64; ARC_TERMS]; 5] = {
+    let mut t = [[0.0; ARC_TERMS]; 5];
+    let mut d = 0;
+    while d < 5 {
+        let mut k = 0;
+        while k < ARC_TERMS {
+            let mut f = 1.0;
+            let mut i = 0;
+            while i < d {
+                f *= if k >= i { (k - i) as f64 } else { 0.0 };
+                i += 1;
+            }
+            t[d][k] = f;
+            k += 1;
+        }
+        d += 1;
+    }
+    t
+};
 
 /// `Σ_k c_k τ^k` (complex coefficients), by Horner's rule.
 fn horner_c(c: &[c64], tau: f64) -> c64 {
@@ -1203,13 +1269,13 @@ fn horner_c(c: &[c64], tau: f64) -> c64 {
 
 /// The `d`-th derivative at `tau` of `Σ_k c_k τ^k`, by Horner's rule.
 fn horner_d(c: &[f64], d: u32, tau: f64) -> f64 {
+    if d == 0 {
+        return c.iter().rev().fold(0.0, |acc, x| acc * tau + x);
+    }
     let d = d as usize;
     let mut acc = 0.0;
     for k in (d..c.len()).rev() {
-        let mut f = 1.0;
-        for i in 0..d {
-            f *= (k - i) as f64;
-        }
+        let f = if d < 5 && k < ARC_TERMS { falling(k, d) } else { (0..d).map(|i| (k - i) as f64).product() };
         acc = acc * tau + f * c[k];
     }
     acc
@@ -1246,23 +1312,14 @@ impl Segment {
         }
     }
 
-    /// Bound on `|P^{(order)}(τ)|` of output `q`'s arc polynomial over the
-    /// segment `0 ≤ τ ≤ arc_len` (0 off the arc).
+    /// Bound on `|P^{(order)}(τ)|` (order 2 to 4) of output `q`'s arc
+    /// polynomial over the segment `0 ≤ τ ≤ arc_len` (0 off the arc).
+    #[inline]
     pub fn arc_bound(&self, q: usize, order: u32) -> f64 {
         if self.arc_terms == 0 {
             return 0.0;
         }
-        let c = &self.hp[q * self.arc_terms..(q + 1) * self.arc_terms];
-        let o = order as usize;
-        let mut acc = 0.0;
-        for k in (o..c.len()).rev() {
-            let mut f = 1.0;
-            for i in 0..o {
-                f *= (k - i) as f64;
-            }
-            acc = acc * self.arc_len + f * c[k].abs();
-        }
-        acc
+        self.hb[q * 3 + order as usize - 2]
     }
 
     /// Bound on the second derivative of output `q`'s `d`-th derivative's
