@@ -4,9 +4,11 @@
 # --history`, with two bumpsweep binaries, and requires every result to be
 # the same bit for bit: every column of summary/, girders/ and
 # limits.parquet (scripts/compare_runs.py --tol 0, with no column listed as
-# differing), the JSON text and the history files. How a change that must
-# not move results (a refactor, a new crate) is checked against the binary
-# before it.
+# differing), every key of the old binary's JSON (the new one may add
+# keys: new columns) and the history files. How a change that must not move
+# results (a refactor, a new crate) is checked against the binary before it.
+# A file the old binary refuses and the new one runs (a new input key) is
+# skipped, and said so.
 #
 #     scripts/compare-binaries.sh OLD_BINARY NEW_BINARY [WORK_DIR]
 #
@@ -37,7 +39,30 @@ for f in sweeps/*.toml; do
             fi
         fi
     done
-    cmp -s "$work/$name.old.json" "$work/$name.new.json" || fail "simulate --json $f"
+    if [[ $(tail -1 "$work/$name.old.json") != 0 && $(tail -1 "$work/$name.new.json") == 0 ]]; then
+        echo "$name: new input the old binary refuses: skipped"
+        continue
+    fi
+    # The new binary may add keys (new columns); every key of the old must be equal.
+    python3 - "$work/$name.old.json" "$work/$name.new.json" <<'EOF' || fail "simulate --json $f"
+import json, sys
+def rows(path):
+    text, dec, i, out = open(path).read(), json.JSONDecoder(), 0, []
+    while True:
+        while i < len(text) and text[i].isspace():
+            i += 1
+        if i == len(text):
+            return out
+        o, i = dec.raw_decode(text, i)
+        out.append(o)
+def same(a, b):
+    if isinstance(a, dict):
+        return isinstance(b, dict) and all(k in b and same(v, b[k]) for k, v in a.items())
+    if isinstance(a, list):
+        return isinstance(b, list) and len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+    return a == b
+sys.exit(0 if same(rows(sys.argv[1]), rows(sys.argv[2])) else 1)
+EOF
     if [[ -e $work/$name.old.history.parquet || -e $work/$name.new.history.parquet ]]; then
         python3 - "$work/$name.old.history.parquet" "$work/$name.new.history.parquet" <<'EOF' || fail "simulate --history $f"
 import sys, pyarrow.parquet as pq

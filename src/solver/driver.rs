@@ -125,6 +125,15 @@ pub(crate) fn drive<P: Propagator>(
         Release::RollOff(law) => Some(law),
         Release::Instant => None,
     };
+    if let Some(law) = arc_law.filter(|l| !(height < l.tire_radius)) {
+        // The arc would reach (or pass) the wheel's side: no edge to roll over.
+        return Err(SolveError::Model {
+            what: format!(
+                "bump.height = {height} m is not below bump.tire_radius = {} m (the roll-off release)",
+                law.tire_radius
+            ),
+        });
+    }
     loop {
         if contact.switches > MAX_SWITCHES {
             return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
