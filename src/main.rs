@@ -430,8 +430,16 @@ fn print_human(name: &str, sc: &Scenario, model: &bumpsweep::Model, s: &Summary,
     print_truck(sc, model, s, r);
     println!();
     println!("Stage I     static moment {:>12.3} kN·m  (obstacle in place)", s.stage1_moment_nm / 1e3);
-    if s.t_touchdown_s > 0.0 {
+    if let bumpsweep::scenario::Release::RollOff(law) = sc.bump.release {
+        println!(
+            "release     roll-off at {} m/s over the edge (wheel radius {} m): the support reaches the deck at t_e = {:.6} s",
+            law.speed, law.tire_radius, s.release_end_s
+        );
+    }
+    if s.t_touchdown_s > s.release_end_s {
         println!("Stage II    wheel falls; touchdown at t = {:.6} s", s.t_touchdown_s);
+    } else if s.release_end_s > 0.0 {
+        println!("Stage II    none: the tire follows the arc down to the deck; touchdown at t_e");
     } else {
         println!("Stage II    none: the obstacle is lower than the static tire compression");
     }
