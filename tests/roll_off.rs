@@ -351,3 +351,160 @@ fn roll_off_input_errors_name_the_key_and_the_file() {
     let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", file.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// Gauss–Legendre nodes and weights on [−1, 1] (Newton on P_n).
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+            let mut dp = 0.0;
+            for _ in 0..100 {
+                // P_n(x) and P_n'(x) by the three-term recurrence.
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                    (p0, p1) = (p1, p2);
+                }
+                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            (x, 2.0 / ((1.0 - x * x) * dp * dp))
+        })
+        .collect()
+}
+
+/// The state `[u; v]` at each of `times` (increasing, all ≤ t_e) of the
+/// roll-off from Stage I with every tire on its support, by an independent
+/// route: the dense first-order system `y' = A y + g + [0; M⁻¹ (e_z z(t) +
+/// e_ż ż(t))]` from `Model::stiffness/damping/mass/force` and the tire law
+/// (`e_z = −Σ kt b`, `e_ż = −Σ ct b` over the bumped tires), faer's full
+/// eigendecomposition `A = U Λ U⁻¹` (balanced), and per mode the Duhamel
+/// integral `c_j(t) = e^{λ_j t} c_j(0) + ∫₀ᵗ e^{λ_j (t−s)} (w_j z(s) + ẇ_j
+/// ż(s)) ds` by 20-point Gauss–Legendre on panels with `|λ_j| · panel ≤
+/// 1/2` (z is analytic within 0.28 s of [0, t_e]: the rule's error is far
+/// below rounding).
+fn duhamel(model: &Model, h: f64, v: f64, times: &[f64]) -> Vec<Vec<f64>> {
+    let n = model.ndof;
+    let mask = model.all_contact();
+    let (k, c) = (model.stiffness(mask), model.damping(mask));
+    let (mut ez, mut ezd) = (vec![0.0; n], vec![0.0; n]);
+    for &t in &model.bumped {
+        let b = model.tire_vector(t);
+        for i in 0..n {
+            ez[i] -= model.tires[t].stiffness * b[i];
+            ezd[i] -= model.tires[t].damping * b[i];
+        }
+    }
+    // Balanced: in the coordinates `D y` with `D = diag(√K_ii, √m_i)` the
+    // entries are ~ω rather than ~ω², so the eigensolver's backward error
+    // (~ε‖A‖) does not smear the slow modes' eigenvectors into the fast
+    // modes' coordinates (unbalanced: 1e-9 of the response in the highest
+    // modes' velocities).
+    let d: Vec<f64> = (0..2 * n).map(|i| if i < n { k[i * n + i].sqrt() } else { model.mass[i - n].sqrt() }).collect();
+    let a = Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| {
+        let aij = match (i < n, j < n) {
+            (true, true) => 0.0,
+            (true, false) => f64::from(j - n == i),
+            (false, true) => -k[(i - n) * n + j] / model.mass[i - n],
+            (false, false) => -c[(i - n) * n + j - n] / model.mass[i - n],
+        };
+        d[i] * aij / d[j]
+    });
+    let eig = a.eigen().expect("eigendecomposition");
+    let (uu, lam) = (eig.U(), eig.S().column_vector());
+    let ulu = uu.to_owned().partial_piv_lu();
+    let modal = |e: &[f64]| -> Vec<c64> {
+        let rhs = Mat::<c64>::from_fn(2 * n, 1, |i, _| {
+            c64::new(if i < n { 0.0 } else { d[i] * e[i - n] / model.mass[i - n] }, 0.0)
+        });
+        let x = faer::linalg::solvers::Solve::solve(&ulu, rhs);
+        (0..2 * n).map(|i| x[(i, 0)]).collect()
+    };
+    let (w, wd) = (modal(&ez), modal(&ezd));
+    // Stage I (the obstacle's height h under the bumped tires: the load
+    // f + h e_z) about the static state with the support on the deck (f).
+    let f = model.force(0.0);
+    let lu = Mat::<f64>::from_fn(n, n, |i, j| k[i * n + j]).partial_piv_lu();
+    let u_p = faer::linalg::solvers::Solve::solve(&lu, Mat::<f64>::from_fn(n, 1, |i, _| f[i]));
+    let du0 = faer::linalg::solvers::Solve::solve(&lu, Mat::<f64>::from_fn(n, 1, |i, _| h * ez[i]));
+    let y0 = Mat::<c64>::from_fn(2 * n, 1, |i, _| c64::new(if i < n { d[i] * du0[(i, 0)] } else { 0.0 }, 0.0));
+    let c0 = faer::linalg::solvers::Solve::solve(&ulu, y0);
+    let mut cj: Vec<c64> = (0..2 * n).map(|j| c0[(j, 0)]).collect();
+    let gl = gauss_legendre(20);
+    let mut out = Vec::new();
+    let mut t0 = 0.0;
+    for &t1 in times {
+        let dt = t1 - t0;
+        for j in 0..2 * n {
+            let l = lam[j];
+            let panels = ((l.norm() * dt) * 2.0).ceil().max(1.0) as usize;
+            let mut acc = c64::new(0.0, 0.0);
+            for p in 0..panels {
+                let (a0, a1) = (t0 + dt * p as f64 / panels as f64, t0 + dt * (p + 1) as f64 / panels as f64);
+                for &(x, wt) in &gl {
+                    let s = 0.5 * (a0 + a1) + 0.5 * (a1 - a0) * x;
+                    let (z, zd) = support(h, R, v, s);
+                    acc += (l * (t1 - s)).exp() * (w[j] * z + wd[j] * zd) * (0.5 * (a1 - a0) * wt);
+                }
+            }
+            cj[j] = (l * dt).exp() * cj[j] + acc;
+        }
+        let y = (0..2 * n).map(|i| {
+            let offset = if i < n { u_p[(i, 0)] } else { 0.0 };
+            offset + (0..2 * n).map(|j| (uu[(i, j)] * cj[j]).re).sum::<f64>() / d[i]
+        });
+        out.push(y.collect());
+        t0 = t1;
+    }
+    out
+}
+
+/// The arc phase against its Duhamel integral ([`duhamel`]): while every
+/// tire rides its support (5 cm at 1 m/s on the girder: above the static
+/// compression, where the instant release lifts the wheel, yet the rolling
+/// one never leaves; 2 cm at 3 m/s on the deck), the exact integrator's
+/// state at its history samples inside `(0, t_e)` in the energy norm
+/// `√(vᵀMv + uᵀKu)`, relative to that of the motion about the final static
+/// state, and the bumped tires' force against `kt (b·u + z) + ct (b·v + ż)`
+/// from the oracle's state, relative to the Stage I force. The issue asks
+/// ~1e-9; asserted 1e-11. Measured: state 2e-14 (girder) and 1e-13
+/// (deck), force 1e-14.
+#[test]
+fn the_arc_phase_is_its_duhamel_integral() {
+    for (name, base, h, v) in [("girder", TBEAM, 0.05, 1.0), ("deck", DECK, 0.02, 3.0)] {
+        let t_e = arc_end(h, R, v);
+        let (model, r) = solve_history(&roll(base, h, v, &[("solver.t_end", "0.4"), ("solver.output_dt", "2e-3")]));
+        assert_eq!(r.switches, 0, "{name}: the tires must stay on the arc");
+        let hist = r.history.as_ref().unwrap();
+        let idx: Vec<usize> = (0..hist.t.len()).filter(|&i| hist.t[i] > 0.0 && hist.t[i] < t_e).collect();
+        assert!(idx.len() >= 20, "{name}: {} samples on the arc", idx.len());
+        let times: Vec<f64> = idx.iter().map(|&i| hist.t[i]).collect();
+        let want = duhamel(&model, h, v, &times);
+        let n = model.ndof;
+        let k = model.stiffness(model.all_contact());
+        let u_p = model.static_solution(model.all_contact(), 0.0).unwrap();
+        let norm = |d: &[f64], u0: &[f64]| {
+            let du: Vec<f64> = (0..n).map(|i| d[i] - u0[i]).collect();
+            (quad(&k, &du) + (0..n).map(|i| model.mass[i] * d[n + i] * d[n + i]).sum::<f64>()).sqrt()
+        };
+        let scale = want.iter().map(|y| norm(y, &u_p)).fold(0.0, f64::max);
+        let (mut worst_state, mut worst_force) = (0.0f64, 0.0f64);
+        for (&i, y) in idx.iter().zip(&want) {
+            let diff: Vec<f64> = (0..2 * n).map(|c| hist.state[i][c] - y[c]).collect();
+            worst_state = worst_state.max(norm(&diff, &vec![0.0; n]) / scale);
+            let (z, zd) = support(h, R, v, hist.t[i]);
+            for &t in &model.bumped {
+                let (b, tire) = (model.tire_vector(t), &model.tires[t]);
+                let f = tire.stiffness * (dot(b, &y[..n]) + z) + tire.damping * (dot(b, &y[n..]) + zd);
+                worst_force = worst_force.max((hist.tire[t][i] - f).abs() / r.stage1_tire_forces[t]);
+            }
+        }
+        eprintln!("{name}: Duhamel vs exact over {} samples: state {worst_state:.1e}, tire force {worst_force:.1e}", idx.len());
+        assert!(worst_state < 1e-11, "{name}: state {worst_state:e}");
+        assert!(worst_force < 1e-11, "{name}: tire force {worst_force:e}");
+    }
+}
