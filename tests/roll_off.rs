@@ -28,8 +28,7 @@ const R: f64 = 0.5;
 /// height `h` (m), then `extra` overrides.
 fn roll(base: &str, h: f64, v: f64, extra: &[(&str, &str)]) -> Scenario {
     let (hs, vs) = (format!("{h}"), format!("{v}"));
-    let mut keys: Vec<(&str, &str)> =
-        vec![("bump.height", &hs), ("bump.release", "\"roll-off\""), ("bump.speed", &vs)];
+    let mut keys: Vec<(&str, &str)> = vec![("bump.height", &hs), ("bump.release", "\"roll-off\""), ("bump.speed", &vs)];
     keys.extend_from_slice(extra);
     scenario(base, &keys)
 }
@@ -63,11 +62,7 @@ fn quad(a: &[f64], x: &[f64]) -> f64 {
 
 /// The bumped tires' first times of leaving the support (the contact log's first lift-off of each).
 fn first_leave(r: &Response, model: &Model) -> Vec<f64> {
-    model
-        .bumped
-        .iter()
-        .filter_map(|&k| r.contact_log.iter().find(|e| e.tire == k && !e.landing).map(|e| e.t))
-        .collect()
+    model.bumped.iter().filter_map(|&k| r.contact_log.iter().find(|e| e.tire == k && !e.landing).map(|e| e.t)).collect()
 }
 
 /// The instant release delayed by the arc's impulse: a tire of static
@@ -196,7 +191,8 @@ fn on_the_arc_no_tire_pulls_even_under_the_bilateral_law() {
         }
         let hist = r.history.as_ref().unwrap();
         for &k in &model.bumped {
-            let least = hist.t.iter().zip(&hist.tire[k]).filter(|(t, _)| **t < t_e).map(|(_, f)| *f).fold(0.0, f64::min);
+            let least =
+                hist.t.iter().zip(&hist.tire[k]).filter(|(t, _)| **t < t_e).map(|(_, f)| *f).fold(0.0, f64::min);
             assert!(least >= 0.0, "{name}: tire {k} pulls on the arc: {least} N");
         }
         let tension = hist.tire.iter().flat_map(|c| c.iter()).cloned().fold(0.0, f64::min);
@@ -337,7 +333,8 @@ fn roll_off_input_errors_name_the_key_and_the_file() {
     for (key, keys) in cases {
         let dir = tempfile::tempdir().unwrap();
         let file = write_scenario(dir.path(), &tbeam_with(&keys));
-        let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", file.to_str().unwrap()]).output().unwrap();
+        let out =
+            Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", file.to_str().unwrap()]).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr).to_string();
         assert!(!out.status.success(), "{keys:?} must fail");
         assert_ne!(out.status.code(), Some(101), "panicked: {err}");
@@ -347,8 +344,10 @@ fn roll_off_input_errors_name_the_key_and_the_file() {
     }
     // And the valid file runs.
     let dir = tempfile::tempdir().unwrap();
-    let file = write_scenario(dir.path(), &tbeam_with(&[("bump.release", Some("\"roll-off\"")), ("bump.speed", Some("1.0"))]));
-    let out = Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", file.to_str().unwrap()]).output().unwrap();
+    let file =
+        write_scenario(dir.path(), &tbeam_with(&[("bump.release", Some("\"roll-off\"")), ("bump.speed", Some("1.0"))]));
+    let out =
+        Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", file.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
@@ -503,8 +502,95 @@ fn the_arc_phase_is_its_duhamel_integral() {
                 worst_force = worst_force.max((hist.tire[t][i] - f).abs() / r.stage1_tire_forces[t]);
             }
         }
-        eprintln!("{name}: Duhamel vs exact over {} samples: state {worst_state:.1e}, tire force {worst_force:.1e}", idx.len());
+        eprintln!(
+            "{name}: Duhamel vs exact over {} samples: state {worst_state:.1e}, tire force {worst_force:.1e}",
+            idx.len()
+        );
         assert!(worst_state < 1e-11, "{name}: state {worst_state:e}");
         assert!(worst_force < 1e-11, "{name}: tire force {worst_force:e}");
+    }
+}
+
+/// Energy balance with the work of the moving support. With `M ü + C ẋ +
+/// K x = f − Σ_k F_k b_k` (the tires' forces `F_k = kt δ_k + ct δ̇_k`,
+/// compression `δ_k = b_k·u + r_k`, `r_k = z(t)` under the bumped tires on
+/// the arc and 0 otherwise; K and C without the tires) the energy
+/// `E = ½ vᵀMv + ½ uᵀKu − fᵀu + Σ_{k in contact} ½ kt δ_k²` (kinetic,
+/// bridge and suspension springs, gravity, tire springs) changes at the rate
+/// `dE/dt = −vᵀCv − Σ ct δ̇_k² + Σ F_k ṙ_k`: the dampers dissipate, and the
+/// support does the work `W = ∫ Σ F_k ż dt` on the bumped tires (negative:
+/// the arc retreats under a compressed tire). So `E + D − W`, with
+/// `D = ∫ (vᵀCv + Σ ct δ̇²) dt ≥ 0`, is constant; a contact switch of the
+/// undamped tires happens at δ = 0 and leaves E continuous. Oracle: the
+/// exact history's states every 1e-5 s, D and W by the trapezoidal rule
+/// (W's integrand jumps to 0 at t_e: the last interval ends there, its
+/// integrand extrapolated from the two samples before). Cases: 5 cm at
+/// 1 m/s on the girder (the tire rides the arc to its end: W = −10.3 kJ),
+/// 23 cm at 3 m/s on the girder and the deck (it leaves the arc at 0.095 s
+/// and lands on the deck at 0.2 s: W = −9.8 kJ, D = 22 kJ). Tolerance 1e-7
+/// of the energy moved, from the trapezoid's error, ~ (ω dt)²/12 = 6e-8 of
+/// the damper power at the axle hop (13.7 Hz). Measured: 4e-10 (5 cm) and
+/// 3.5e-9 (23 cm, girder and deck); with the support's work left out the
+/// balance would miss by 30 % of the energy moved.
+#[test]
+fn energy_balances_with_the_work_of_the_support() {
+    for (name, base, h, v) in [("girder", TBEAM, 0.05, 1.0), ("girder", TBEAM, 0.23, 3.0), ("deck", DECK, 0.23, 3.0)] {
+        let t_e = arc_end(h, R, v);
+        let (model, r) = solve_history(&roll(base, h, v, &[("solver.t_end", "0.6"), ("solver.output_dt", "1e-5")]));
+        let hist = r.history.as_ref().unwrap();
+        let n = model.ndof;
+        let (k0, c0, f) = (model.stiffness(0), model.damping(0), model.force(0.0));
+        // Energy, dissipated power and the support's power at sample i.
+        let at = |i: usize| -> (f64, f64, f64) {
+            let (u, vel) = hist.state[i].split_at(n);
+            let t = hist.t[i];
+            let (z, zd) = support(h, R, v, t);
+            let mut e =
+                0.5 * (0..n).map(|j| model.mass[j] * vel[j] * vel[j]).sum::<f64>() + 0.5 * quad(&k0, u) - dot(&f, u);
+            let mut p = quad(&c0, vel);
+            let mut w = 0.0;
+            for (kk, tire) in model.tires.iter().enumerate() {
+                let bumped = model.bumped.contains(&kk);
+                let (rr, rd) = if bumped { (z, zd) } else { (0.0, 0.0) };
+                let b = model.tire_vector(kk);
+                let d = dot(b, u) + rr;
+                if d > 0.0 {
+                    e += 0.5 * tire.stiffness * d * d;
+                    p += tire.damping * (dot(b, vel) + rd).powi(2);
+                }
+                if bumped {
+                    w += hist.tire[kk][i] * zd;
+                }
+            }
+            (e, p, w)
+        };
+        let (e0, p0, w0) = at(0);
+        let (mut d, mut work, mut prev) = (0.0, 0.0, (p0, w0));
+        let (mut worst, mut moved) = (0.0f64, 0.0f64);
+        let mut wp = (0.0, w0); // the support's power at the sample before the previous one
+        for i in 1..hist.t.len() {
+            let (e, p, w) = at(i);
+            let (ta, tb) = (hist.t[i - 1], hist.t[i]);
+            d += 0.5 * (tb - ta) * (prev.0 + p);
+            if tb <= t_e {
+                work += 0.5 * (tb - ta) * (prev.1 + w);
+            } else if ta < t_e {
+                // Up to t_e only, the integrand's left limit extrapolated.
+                let slope = (prev.1 - wp.1) / (ta - wp.0);
+                let we = prev.1 + slope * (t_e - ta);
+                work += 0.5 * (t_e - ta) * (prev.1 + we);
+            }
+            wp = (ta, prev.1);
+            prev = (p, w);
+            let balance = e + d - work - e0;
+            worst = worst.max(balance.abs());
+            moved = moved.max((e - e0).abs()).max(d).max(work.abs());
+        }
+        eprintln!(
+            "{name} {h} m at {v} m/s: energy moved {moved:.1} J, support's work {work:.2} J, dissipated {d:.2} J, balance within {worst:.2e} J = {:.1e}",
+            worst / moved
+        );
+        assert!(work < 0.0, "{name}: the retreating support takes energy out ({work} J)");
+        assert!(worst < 1e-7 * moved, "{name}: the balance drifts by {worst:e} J of {moved} J");
     }
 }
