@@ -299,8 +299,11 @@ fn write_scenario(dir: &Path, text: &str) -> std::path::PathBuf {
     p
 }
 
-/// The T-beam file with `bump` keys set (TOML value text) or removed (`None`).
-fn tbeam_with(keys: &[(&str, Option<&str>)]) -> String {
+/// A dotted key and its TOML value text, or `None` to remove it.
+type Key<'a> = (&'a str, Option<&'a str>);
+
+/// The T-beam file with `bump` keys set or removed.
+fn tbeam_with(keys: &[Key]) -> String {
     let mut t: toml::Table = TBEAM.parse().unwrap();
     for (k, v) in keys {
         match v {
@@ -321,7 +324,7 @@ fn tbeam_with(keys: &[(&str, Option<&str>)]) -> String {
 #[test]
 fn roll_off_input_errors_name_the_key_and_the_file() {
     let roll_off = ("bump.release", Some("\"roll-off\""));
-    let cases: [(&str, Vec<(&str, Option<&str>)>); 7] = [
+    let cases: [(&str, Vec<Key>); 7] = [
         ("bump.speed", vec![roll_off]),
         ("bump.speed", vec![roll_off, ("bump.speed", Some("0.0"))]),
         ("bump.speed", vec![roll_off, ("bump.speed", Some("-2.0"))]),
