@@ -89,7 +89,7 @@ fn impulse_delay(d0: f64, r: f64, v: f64) -> f64 {
 /// `F₀ t₁² / (36 · mL/2) ≈ 2e-10` of modal coordinate, and the moment
 /// weighs mode j by j²: the least moment (the girder's rebound at ~0.06 s,
 /// its high modes still ringing) moves most. Measured: peak moment,
-/// deflection and tire force within 1.5e-8 (3e-8 asserted), the least
+/// deflection and tire force within 1.6e-8 (3e-8 asserted), the least
 /// moment within 9.5e-8 of the peak moment (2e-7), the touchdown within
 /// 3.1e-10 s of the delayed instant one (girder; 3e-9 asserted; the deck's
 /// two wheels have delays 1.3e-8 s apart and its shift lies between them).
@@ -248,10 +248,15 @@ fn one_member_deck_rolls_off_as_the_single_girder() {
 /// issue asks 1e-6; asserted 1e-9 of each quantity's scale. Measured
 /// (`cargo test --release --test roll_off -- --nocapture`): the peak
 /// moment within 2.2e-12, the worst quantity 3.4e-11 (the least moment, of
-/// the peak moment), contact events within 1e-9 s; what is left is rk4's error (tests/agreement.rs: its
-/// phase error ~ (ω dt)⁴ ω t in the highest modes). The cases: the tire
-/// rides the arc (1 m/s), leaves it and lands on the deck (3, 5, 10 m/s),
-/// and the five-girder deck, whose two wheels leave and land 1e-3 s apart.
+/// the peak moment); what is left is rk4's error (tests/agreement.rs: its
+/// phase error ~ (ω dt)⁴ ω t in the highest modes). Every contact event
+/// in the same order, within 1e-9 s. The cases: the tire rides the arc
+/// (1 m/s), leaves it and lands on the deck (3, 5, 10 m/s), and the
+/// five-girder deck, whose two wheels leave and land at instants up to
+/// 4e-3 s apart. (No landing back on the arc occurs with this truck: the
+/// arc's downward acceleration only grows, and an axle that fell behind it
+/// does not catch up — a scan of tire damping 0–1e5 N·s/m, 2–20 m/s and
+/// R = 0.5–2 m at 15 cm found none.)
 #[test]
 fn exact_agrees_with_rk4_on_the_arc() {
     let cases = [
@@ -293,28 +298,19 @@ fn exact_agrees_with_rk4_on_the_arc() {
     }
 }
 
+/// Writes `text` as `bad.toml` in `dir`.
 fn write_scenario(dir: &Path, text: &str) -> std::path::PathBuf {
     let p = dir.join("bad.toml");
     std::fs::write(&p, text).unwrap();
     p
 }
 
-/// A dotted key and its TOML value text, or `None` to remove it.
-type Key<'a> = (&'a str, Option<&'a str>);
-
-/// The T-beam file with `bump` keys set or removed.
-fn tbeam_with(keys: &[Key]) -> String {
+/// The T-beam file with dotted keys set (TOML value text).
+fn tbeam_with(keys: &[(&str, &str)]) -> String {
     let mut t: toml::Table = TBEAM.parse().unwrap();
     for (k, v) in keys {
-        match v {
-            Some(v) => {
-                let val: toml::Table = format!("x = {v}").parse().unwrap();
-                bumpsweep::scenario::set_dotted(&mut t, k, val["x"].clone()).unwrap();
-            }
-            None => {
-                t["bump"].as_table_mut().unwrap().remove(k.trim_start_matches("bump."));
-            }
-        }
+        let val: toml::Table = format!("x = {v}").parse().unwrap();
+        bumpsweep::scenario::set_dotted(&mut t, k, val["x"].clone()).unwrap();
     }
     toml::to_string(&t).unwrap()
 }
@@ -323,15 +319,16 @@ fn tbeam_with(keys: &[Key]) -> String {
 /// non-zero (no panic) with one message naming the file and the key.
 #[test]
 fn roll_off_input_errors_name_the_key_and_the_file() {
-    let roll_off = ("bump.release", Some("\"roll-off\""));
-    let cases: [(&str, Vec<Key>); 7] = [
+    let roll_off = ("bump.release", "\"roll-off\"");
+    // The T-beam file has no bump.speed: the first case leaves it out.
+    let cases: [(&str, Vec<(&str, &str)>); 7] = [
         ("bump.speed", vec![roll_off]),
-        ("bump.speed", vec![roll_off, ("bump.speed", Some("0.0"))]),
-        ("bump.speed", vec![roll_off, ("bump.speed", Some("-2.0"))]),
-        ("bump.tire_radius", vec![roll_off, ("bump.speed", Some("1.0")), ("bump.tire_radius", Some("0.23"))]),
-        ("bump.tire_radius", vec![roll_off, ("bump.speed", Some("1.0")), ("bump.tire_radius", Some("0.1"))]),
-        ("bump.speed", vec![("bump.speed", Some("1.0"))]),
-        ("bump.release", vec![roll_off, ("bump.speed", Some("1.0")), ("bump.axles", Some("[1, 2]"))]),
+        ("bump.speed", vec![roll_off, ("bump.speed", "0.0")]),
+        ("bump.speed", vec![roll_off, ("bump.speed", "-2.0")]),
+        ("bump.tire_radius", vec![roll_off, ("bump.speed", "1.0"), ("bump.tire_radius", "0.23")]),
+        ("bump.tire_radius", vec![roll_off, ("bump.speed", "1.0"), ("bump.tire_radius", "0.1")]),
+        ("bump.speed", vec![("bump.speed", "1.0")]),
+        ("bump.release", vec![roll_off, ("bump.speed", "1.0"), ("bump.axles", "[1, 2]")]),
     ];
     for (key, keys) in cases {
         let dir = tempfile::tempdir().unwrap();
@@ -347,8 +344,7 @@ fn roll_off_input_errors_name_the_key_and_the_file() {
     }
     // And the valid file runs.
     let dir = tempfile::tempdir().unwrap();
-    let file =
-        write_scenario(dir.path(), &tbeam_with(&[("bump.release", Some("\"roll-off\"")), ("bump.speed", Some("1.0"))]));
+    let file = write_scenario(dir.path(), &tbeam_with(&[roll_off, ("bump.speed", "1.0")]));
     let out =
         Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(["simulate", file.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
