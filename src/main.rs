@@ -480,6 +480,14 @@ fn print_human(name: &str, sc: &Scenario, model: &bumpsweep::Model, s: &Summary,
         s.decay_moment_amplitude_nm / 1e3,
         s.decay_strain_amplitude.map_or(String::new(), |e| format!("; {:.2} µε", e * 1e6))
     );
+    match (s.bridge_mode_moment_amplitude_nm, s.bridge_mode_hz) {
+        (Some(a), Some(f)) => println!(
+            "bridge mode     {:>12.3} kN·m  ({f:.3} Hz pair's amplitude at touchdown{})",
+            a / 1e3,
+            s.bridge_mode_strain_amplitude.map_or(String::new(), |e| format!("; {:.2} µε", e * 1e6))
+        ),
+        _ => println!("bridge mode     (no girder-dominated pair in the contact set at touchdown)"),
+    }
     match s.peak_strain {
         Some(e) => println!("peak strain     {:>12.3} µε", e * 1e6),
         None => println!("peak strain     (give bridge.y_bottom)"),

@@ -128,6 +128,15 @@ pub struct Summary {
     pub eta_static: Option<f64>,
     /// Largest |body roll| over the whole process, rad.
     pub peak_roll_rad: Option<f64>,
+    // ---- the bridge-mode signal (docs/model.md#bridge-mode) ----
+    /// Damped frequency of the bridge pair of the contact set at touchdown, Hz (null: no such pair).
+    pub bridge_mode_hz: Option<f64>,
+    /// The bridge pair's moment amplitude at the section at touchdown, N·m:
+    /// what the gauges' record carries of the loaded bridge's first mode.
+    #[serde(rename = "bridge_mode_moment_amplitude_Nm")]
+    pub bridge_mode_moment_amplitude_nm: Option<f64>,
+    /// That amplitude as bottom-fibre strain (null without `bridge.y_bottom`).
+    pub bridge_mode_strain_amplitude: Option<f64>,
     /// Every member's results (`DIR/girders/`, and the `girders` array of `simulate --json`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub girders: Vec<GirderRow>,
@@ -174,6 +183,11 @@ pub struct GirderRow {
     pub dead_load_moment_nm: f64,
     /// (Dead load + peak moment) over the member's design moment (null without one).
     pub total_moment_utilisation: Option<f64>,
+    /// The bridge pair's moment amplitude at the member's section at touchdown, N·m.
+    #[serde(rename = "bridge_mode_moment_amplitude_Nm")]
+    pub bridge_mode_moment_amplitude_nm: Option<f64>,
+    /// That amplitude as bottom-fibre strain (null without the member's `y_bottom`).
+    pub bridge_mode_strain_amplitude: Option<f64>,
 }
 
 /// The member rows of a space-model response and the index of the
@@ -212,6 +226,10 @@ pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow
                 total_moment_utilisation: bridge
                     .design_moment(j)
                     .map(|dm| (bridge.dead_load_moment(j, model.gravity) + m.peak_moment.value) / dm),
+                bridge_mode_moment_amplitude_nm: finite(m.bridge_mode_moment),
+                bridge_mode_strain_amplitude: bridge
+                    .y_bottom(j)
+                    .and_then(|y| finite(m.bridge_mode_moment * y / bridge.flexural_rigidity(rank))),
             }
         })
         .collect();
@@ -313,6 +331,9 @@ impl Summary {
             governing_utilisation: gov.and_then(|i| girders[i].moment_utilisation),
             eta_static,
             peak_roll_rad: space.then_some(r.peak_roll.value),
+            bridge_mode_hz: finite(r.bridge_mode_hz),
+            bridge_mode_moment_amplitude_nm: finite(r.members[0].bridge_mode_moment),
+            bridge_mode_strain_amplitude: model.strain(r.members[0].bridge_mode_moment).and_then(finite),
             girders,
         }
     }

@@ -86,6 +86,9 @@ fn result_columns() -> Vec<(&'static str, Col)> {
         ("governing_utilisation", F64(|s| s.governing_utilisation)),
         ("eta_static", F64(|s| s.eta_static)),
         ("peak_roll_rad", F64(|s| s.peak_roll_rad)),
+        ("bridge_mode_hz", F64(|s| s.bridge_mode_hz)),
+        ("bridge_mode_moment_amplitude_Nm", F64(|s| s.bridge_mode_moment_amplitude_nm)),
+        ("bridge_mode_strain_amplitude", F64(|s| s.bridge_mode_strain_amplitude)),
     ]
 }
 
@@ -342,7 +345,7 @@ pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowErr
 /// Each member's result columns of `DIR/girders/` after `scenario_id` and
 /// `girder`, in order: name and value (Float64, null when absent or not finite).
 #[allow(clippy::type_complexity)]
-const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 14] = [
+const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 16] = [
     ("peak_moment_Nm", |g| Some(g.peak_moment_nm)),
     ("t_peak_moment_s", |g| Some(g.t_peak_moment_s)),
     ("min_moment_Nm", |g| Some(g.min_moment_nm)),
@@ -357,6 +360,8 @@ const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 14]
     ("decay_strain_amplitude", |g| g.decay_strain_amplitude),
     ("dead_load_moment_Nm", |g| Some(g.dead_load_moment_nm)),
     ("total_moment_utilisation", |g| g.total_moment_utilisation),
+    ("bridge_mode_moment_amplitude_Nm", |g| g.bridge_mode_moment_amplitude_nm),
+    ("bridge_mode_strain_amplitude", |g| g.bridge_mode_strain_amplitude),
 ];
 
 /// The columns of one `DIR/girders/` part, filled a scenario at a time

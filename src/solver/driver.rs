@@ -6,6 +6,7 @@
 //! the fixed-step Runge–Kutta of [`super::rk4`]. A third integrator is one
 //! more `impl Propagator`.
 
+use super::bridge_mode::{BridgeMode, Stage3Start};
 use super::contact::{Contact, EventFn, EventKind, TireState};
 use super::{finish, start, Extrema, History, Response, Slot};
 use crate::error::SolveError;
@@ -54,6 +55,9 @@ pub(crate) trait Propagator {
     fn penetration(&self, model: &Model, k: usize, at_end: bool) -> f64;
     /// Displacements and velocities at the end of the last advance.
     fn state(&self) -> (Vec<f64>, Vec<f64>);
+    /// The bridge pair's amplitudes in state `(u, v)` of configuration `mask`
+    /// (the start of Stage III): its diagonalised system, kept with the others.
+    fn bridge_mode(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<BridgeMode, SolveError>;
     /// The followed extrema so far (what the driver offers itself).
     fn extrema(&mut self) -> &mut Extrema;
     /// The followed extrema and the history, when the solve is over.
@@ -86,7 +90,10 @@ pub(crate) fn drive<P: Propagator>(
     let mut v = vec![0.0; model.ndof];
     let mut t = 0.0;
     let mut t_followed = t_end;
+    let mut stage3 = Stage3Start::default();
     loop {
+        // Here after every contact change (and at t = 0+): the touchdown's state.
+        stage3.see(&contact, &u, &v, t);
         if contact.switches > MAX_SWITCHES {
             return Err(SolveError::TooManyEvents { limit: MAX_SWITCHES, time: t });
         }
@@ -120,6 +127,12 @@ pub(crate) fn drive<P: Propagator>(
             }
         }
     }
+    let bridge = match stage3.state() {
+        Some((mask, u3, v3, _)) => prop.bridge_mode(model, mask, u3, v3)?,
+        None => BridgeMode::none(model),
+    };
     let (best, hist) = prop.results();
-    finish(model, st, &contact, best, coupled, t_end, t_followed, hist)
+    let mut r = finish(model, st, &contact, best, coupled, t_end, t_followed, hist)?;
+    bridge.fill(&mut r);
+    Ok(r)
 }

@@ -16,6 +16,7 @@
 //! them are then resolved together, most promising first (`Run::resolve`),
 //! so that a local peak a later segment beats costs no bisection.
 
+use super::bridge_mode::BridgeMode;
 use super::contact::{Contact, EventFn, EventKind};
 use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
 use super::lti::{Halving, ModalSystem, Segment, Slack};
@@ -270,6 +271,10 @@ impl Propagator for Closed<'_, '_> {
 
     fn state(&self) -> (Vec<f64>, Vec<f64>) {
         (self.u.clone(), self.v.clone())
+    }
+
+    fn bridge_mode(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<BridgeMode, SolveError> {
+        Ok(BridgeMode::of_state(model, self.cache.get(model, mask, self.grid)?, u, v))
     }
 
     fn extrema(&mut self) -> &mut Extrema {

@@ -6,6 +6,7 @@
 //! the paper's fixed-step Runge–Kutta, kept as an independent check. Both
 //! share the contact state machine ([`contact`]) and produce a [`Response`].
 
+pub mod bridge_mode;
 pub mod contact;
 pub mod driver;
 pub mod exact;
@@ -132,6 +133,9 @@ pub struct Response {
     pub f1_coupled_hz: f64,
     /// Damping ratio of that eigenpair.
     pub zeta1_coupled: f64,
+    /// Damped frequency of the bridge pair of the contact set at touchdown
+    /// (docs/model.md#bridge-mode), Hz (NaN: none).
+    pub bridge_mode_hz: f64,
     /// Time up to which the response was followed, s (the exact solver stops
     /// early once a bound proves nothing later can change the summary).
     pub t_followed: f64,
@@ -162,17 +166,15 @@ pub(crate) fn stage1(model: &Model, height: f64) -> Result<Stage1, SolveError> {
 }
 
 /// First coupled girder-dominated frequency (Hz) and damping ratio of the Stage III system.
+/// Its pair is [`bridge_mode::bridge_pair`], the pair of the bridge-mode signal.
 pub(crate) fn coupled_first(sys: &lti::ModalSystem) -> (f64, f64) {
-    let mut best: Option<(f64, f64)> = None;
-    for (l, share) in sys.lam.iter().zip(&sys.girder_share) {
-        if l.im > 0.0 && *share >= 0.5 {
-            let f = l.im / (2.0 * std::f64::consts::PI);
-            if best.is_none_or(|(b, _)| f < b) {
-                best = Some((f, -l.re / l.norm()));
-            }
+    match bridge_mode::bridge_pair(sys) {
+        Some(j) => {
+            let l = sys.lam[j];
+            (l.im / (2.0 * std::f64::consts::PI), -l.re / l.norm())
         }
+        None => (f64::NAN, f64::NAN),
     }
-    best.unwrap_or((f64::NAN, f64::NAN))
 }
 
 /// The least tire force from the group best (stored negated); under the
@@ -209,6 +211,10 @@ pub struct MemberPeaks {
     pub static_moment: f64,
     /// Final static deflection, m.
     pub static_deflection: f64,
+    /// The bridge pair's moment amplitude at touchdown (docs/model.md#bridge-mode), N·m.
+    pub bridge_mode_moment: f64,
+    /// The bridge pair's band-limited acceleration amplitude at touchdown, m/s².
+    pub bridge_mode_accel: f64,
 }
 
 impl MemberPeaks {
@@ -379,6 +385,9 @@ pub(crate) fn finish(
                 stage1_moment: st.s1.members[m].1,
                 static_moment: model.member_static_moment(m, &st.u_static, &st.static_tires),
                 static_deflection: model.member_deflection(m, &st.u_static),
+                // Filled by the driver (bridge_mode::BridgeMode::fill).
+                bridge_mode_moment: f64::NAN,
+                bridge_mode_accel: f64::NAN,
             }
         })
         .collect();
@@ -408,6 +417,7 @@ pub(crate) fn finish(
         static_tire_forces: st.static_tires,
         f1_coupled_hz,
         zeta1_coupled,
+        bridge_mode_hz: f64::NAN,
         t_followed,
         warnings: st.warnings,
         history,

@@ -4,8 +4,10 @@
 //! (a root of the event function along a partial RK4 step), peaks are
 //! refined by a parabola through the three samples around a discrete maximum.
 
+use super::bridge_mode::BridgeMode;
 use super::contact::{Contact, EventFn};
 use super::driver::{drive, Propagator, SegEnd, IMMEDIATE_BAND};
+use super::lti::ModalSystem;
 use super::{coupled_first, tracks, Extrema, Response};
 use crate::error::SolveError;
 use crate::model::{Affine, ContactSet, Model, Probe};
@@ -193,6 +195,8 @@ impl Tri {
 pub struct Rk4Cache {
     systems: Vec<Dense>,
     coupled: Option<(f64, f64)>,
+    /// The diagonalised contact sets met at touchdown (the bridge-mode signal's modes).
+    modal: Vec<ModalSystem>,
 }
 
 /// Solves the whole process of `model` with an obstacle of height `height`
@@ -234,6 +238,7 @@ pub fn solve_with(
         best,
         hist,
         systems: &mut cache.systems,
+        modal: &mut cache.modal,
         current: 0,
         work: work(),
         y: vec![0.0; 2 * n],
@@ -249,6 +254,7 @@ struct Stepper<'c> {
     best: Extrema,
     hist: Option<super::History>,
     systems: &'c mut Vec<Dense>,
+    modal: &'c mut Vec<ModalSystem>,
     current: usize,
     work: Work,
     /// The entered state `[u; v]`, then (after an advance) the state at its end.
@@ -258,6 +264,17 @@ struct Stepper<'c> {
 }
 
 impl Propagator for Stepper<'_> {
+    fn bridge_mode(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<BridgeMode, SolveError> {
+        let i = match self.modal.iter().position(|s| s.mask == mask) {
+            Some(i) => i,
+            None => {
+                self.modal.push(ModalSystem::new(model, mask)?);
+                self.modal.len() - 1
+            }
+        };
+        Ok(BridgeMode::of_state(model, &self.modal[i], u, v))
+    }
+
     fn enter(&mut self, model: &Model, mask: ContactSet, u: &[f64], v: &[f64]) -> Result<(), SolveError> {
         self.current = match self.systems.iter().position(|s| s.mask == mask) {
             Some(i) => i,
