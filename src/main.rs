@@ -892,6 +892,11 @@ fn limits(
     io::limits::write(&file, &table)?;
     checkpoint.remove()?;
     io::limits::print_table(&table);
+    for r in &results {
+        for w in limit::warnings(r) {
+            eprintln!("warning: configuration {}: {w}", r.group + 1);
+        }
+    }
     println!(
         "\n{searched} configuration(s) searched in {:.2} s ({:.1} ms of one thread each, {solves} solves){}; written to {}",
         secs,

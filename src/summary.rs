@@ -137,6 +137,9 @@ pub struct Summary {
     pub bridge_mode_moment_amplitude_nm: Option<f64>,
     /// That amplitude as bottom-fibre strain (null without `bridge.y_bottom`).
     pub bridge_mode_strain_amplitude: Option<f64>,
+    /// The bridge pair's band-limited acceleration amplitude at the section at touchdown, m/s²
+    /// (the signal of an acceleration threshold).
+    pub bridge_mode_accel_amplitude_m_s2: Option<f64>,
     /// Every member's results (`DIR/girders/`, and the `girders` array of `simulate --json`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub girders: Vec<GirderRow>,
@@ -188,6 +191,8 @@ pub struct GirderRow {
     pub bridge_mode_moment_amplitude_nm: Option<f64>,
     /// That amplitude as bottom-fibre strain (null without the member's `y_bottom`).
     pub bridge_mode_strain_amplitude: Option<f64>,
+    /// The bridge pair's band-limited acceleration amplitude at touchdown, m/s².
+    pub bridge_mode_accel_amplitude_m_s2: Option<f64>,
 }
 
 /// The member rows of a space-model response and the index of the
@@ -230,6 +235,7 @@ pub fn girder_rows(sc: &Scenario, model: &Model, r: &Response) -> (Vec<GirderRow
                 bridge_mode_strain_amplitude: bridge
                     .y_bottom(j)
                     .and_then(|y| finite(m.bridge_mode_moment * y / bridge.flexural_rigidity(rank))),
+                bridge_mode_accel_amplitude_m_s2: finite(m.bridge_mode_accel),
             }
         })
         .collect();
@@ -334,6 +340,7 @@ impl Summary {
             bridge_mode_hz: finite(r.bridge_mode_hz),
             bridge_mode_moment_amplitude_nm: finite(r.members[0].bridge_mode_moment),
             bridge_mode_strain_amplitude: model.strain(r.members[0].bridge_mode_moment).and_then(finite),
+            bridge_mode_accel_amplitude_m_s2: finite(r.members[0].bridge_mode_accel),
             girders,
         }
     }

@@ -52,7 +52,7 @@ pub struct LimitResult {
     pub peak_moment_at_recommended: Option<f64>,
     /// Vehicle peak strain at the recommended height.
     pub peak_strain_at_recommended: Option<f64>,
-    /// Free-decay signal at the recommended height (strain, or m/s² for an accel threshold).
+    /// The signal (of `[limit] signal`) at the recommended height (strain, or m/s² for an accel threshold).
     pub signal_at_recommended: Option<f64>,
     /// The criterion at the recommended height over its target, on the
     /// limit's basis (dead + vehicle with `moment_basis = "total"`).
@@ -72,6 +72,8 @@ pub struct LimitTable<'a> {
     pub target_scale: f64,
     /// "vehicle" or "total".
     pub moment_basis: &'static str,
+    /// The signal the minimum useful height judged: "bridge-mode" or "decay".
+    pub signal_rule: &'static str,
     /// Lines explaining the table, printed above it.
     pub explain: Vec<String>,
     /// Key-value provenance for the file.
@@ -163,6 +165,12 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     arrays.push(Arc::new(sg.finish()));
     fields.push(Field::new("gauges", DataType::Utf8, false));
     arrays.push(Arc::new(gauges.finish()));
+    let mut rule = StringBuilder::new();
+    for _ in rows {
+        rule.append_value(table.signal_rule);
+    }
+    fields.push(Field::new("signal_rule", DataType::Utf8, false));
+    arrays.push(Arc::new(rule.finish()));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;

@@ -89,6 +89,7 @@ fn result_columns() -> Vec<(&'static str, Col)> {
         ("bridge_mode_hz", F64(|s| s.bridge_mode_hz)),
         ("bridge_mode_moment_amplitude_Nm", F64(|s| s.bridge_mode_moment_amplitude_nm)),
         ("bridge_mode_strain_amplitude", F64(|s| s.bridge_mode_strain_amplitude)),
+        ("bridge_mode_accel_amplitude_m_s2", F64(|s| s.bridge_mode_accel_amplitude_m_s2)),
     ]
 }
 
@@ -345,7 +346,7 @@ pub fn girders_batch(rows: &[Row]) -> Result<RecordBatch, arrow_schema::ArrowErr
 /// Each member's result columns of `DIR/girders/` after `scenario_id` and
 /// `girder`, in order: name and value (Float64, null when absent or not finite).
 #[allow(clippy::type_complexity)]
-const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 16] = [
+const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 17] = [
     ("peak_moment_Nm", |g| Some(g.peak_moment_nm)),
     ("t_peak_moment_s", |g| Some(g.t_peak_moment_s)),
     ("min_moment_Nm", |g| Some(g.min_moment_nm)),
@@ -362,6 +363,7 @@ const GIRDER_VALUES: [(&str, fn(&crate::summary::GirderRow) -> Option<f64>); 16]
     ("total_moment_utilisation", |g| g.total_moment_utilisation),
     ("bridge_mode_moment_amplitude_Nm", |g| g.bridge_mode_moment_amplitude_nm),
     ("bridge_mode_strain_amplitude", |g| g.bridge_mode_strain_amplitude),
+    ("bridge_mode_accel_amplitude_m_s2", |g| g.bridge_mode_accel_amplitude_m_s2),
 ];
 
 /// The columns of one `DIR/girders/` part, filled a scenario at a time

@@ -96,3 +96,17 @@ pub fn bridge_pair(sys: &ModalSystem) -> Option<usize> {
     }
     best
 }
+
+/// Under the instant release: whether an obstacle of height `height` (m)
+/// lies within the bumped tires' static compression, so that the wheel
+/// never leaves the deck at t = 0+ and Stage III begins at once
+/// (`t_touchdown_s = 0`; the signal is then the idealised instant unloading
+/// by `kt h`), with that compression (the least over the bumped tires in
+/// Stage I), m. The same rule as the contact state at t = 0+
+/// ([`Contact::at_release`]).
+pub fn wheel_stays_on_deck(model: &Model, height: f64) -> Result<(bool, f64), crate::error::SolveError> {
+    let s1 = super::stage1(model, height)?;
+    let stays = Contact::at_release(model, height, &s1.tire).touchdown == Some(0.0);
+    let compression = model.bumped.iter().map(|&k| s1.tire[k] / model.tires[k].stiffness).fold(f64::INFINITY, f64::min);
+    Ok((stays, compression))
+}

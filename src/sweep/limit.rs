@@ -5,7 +5,7 @@
 //! reports non-monotone or unreached cases; bisection then narrows the
 //! crossing to the tolerance.
 
-use super::{num, Criterion, LimitGirder, LimitSpec, MomentBasis, Signal, Sweep};
+use super::{num, Criterion, LimitGirder, LimitSpec, MomentBasis, Signal, SignalRule, Sweep};
 use crate::error::InputError;
 use crate::io::limits::LimitTable;
 use crate::model::Model;
@@ -40,6 +40,7 @@ pub const KEYS: &[&str] = &[
     "max_height",
     "girder",
     "gauges",
+    "signal",
 ];
 
 /// The error on key `limit.KEY` of the sweep file.
@@ -57,11 +58,13 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     }
     let (criterion, target) = criterion_and_target(t, sweep, &e)?;
     let (bracket, tolerance, margin) = search_numbers(t, &e)?;
+    let signal = signal_rule(t, &e)?;
     let min_signal = min_signal(t, sweep, &e)?;
     let moment_basis = moment_basis(t, criterion, &e)?;
     let (signal_margin, avoid_liftoff, max_height) = recommendation_numbers(t, &e)?;
     let (girder, gauges) = members_followed(t, sweep, min_signal.is_some(), &e)?;
     Ok(LimitSpec {
+        signal,
         gauges,
         girder,
         criterion,
@@ -147,6 +150,16 @@ fn search_numbers(t: &toml::Table, e: &KeyError) -> Result<((f64, f64), f64, f64
         Some(_) => return Err(e("margin", "must be in [0, 1)".into())),
     };
     Ok((bracket, tolerance, margin))
+}
+
+/// `limit.signal`: which signal the minimum useful height judges (default: the bridge mode).
+fn signal_rule(t: &toml::Table, e: &KeyError) -> Result<SignalRule, InputError> {
+    match t.get("signal") {
+        None => Ok(SignalRule::BridgeMode),
+        Some(Value::String(s)) if s == "bridge-mode" => Ok(SignalRule::BridgeMode),
+        Some(Value::String(s)) if s == "decay" => Ok(SignalRule::Decay),
+        Some(v) => Err(e("signal", format!("expected \"bridge-mode\" or \"decay\", got {v}"))),
+    }
 }
 
 /// `limit.min_signal`: the sensor threshold, strain or acceleration.
@@ -312,9 +325,18 @@ pub fn table<'a>(sweep: &Sweep, spec: &LimitSpec, rows: &'a [LimitResult]) -> Li
             Signal::Strain(x) => ("strain", format!("{:.1} µε", x * 1e6)),
             Signal::Accel(x) => ("acceleration", format!("{x} m/s²")),
         };
+        let signal_words = match spec.signal {
+            SignalRule::BridgeMode => format!(
+                "bridge-mode signal (signal = \"bridge-mode\", the default) — the {what} amplitude the loaded \
+                 bridge's first mode carries at touchdown, not the truck's bounce —"
+            ),
+            SignalRule::Decay => format!(
+                "free-decay signal (signal = \"decay\") — the largest {what} excursion from the final static value \
+                 after touchdown (not the peak, which includes the static part) —"
+            ),
+        };
         explain.push(format!(
-            "  useful = least height whose free-decay signal — the largest {what} excursion from the final static \
-             value after touchdown (not the peak, which includes the static part) — reaches {thr}{}",
+            "  useful = least height whose {signal_words} reaches {thr}{}",
             match &spec.gauges {
                 Some(g) => format!(
                     " on every gauged girder ({}; `signal on` names the weakest)",
@@ -343,6 +365,7 @@ pub fn table<'a>(sweep: &Sweep, spec: &LimitSpec, rows: &'a [LimitResult]) -> Li
         target_unit: unit,
         target_scale: scale,
         moment_basis: spec.moment_basis.name(),
+        signal_rule: spec.signal.name(),
         explain,
         provenance: vec![
             ("bumpsweep_version".into(), env!("CARGO_PKG_VERSION").into()),
@@ -377,6 +400,8 @@ struct Probe {
     /// Space model: the followed members and their vehicle targets (the
     /// criterion is then the largest value / target, reached at 1).
     members: Option<Members>,
+    /// Which signal the minimum useful height judges.
+    rule: SignalRule,
 }
 
 /// The members a space-model limit search follows.
@@ -444,9 +469,11 @@ impl Probe {
         ))
     }
 
-    /// The free-decay signal at height `h` on the weakest of the `gauges`
-    /// (members, 0-based): the moment's largest excursion from its final
-    /// static value after touchdown, as strain, or the peak acceleration.
+    /// The signal of `[limit] signal` at height `h` on the weakest of the
+    /// `gauges` (members, 0-based): the bridge pair's strain (or
+    /// acceleration) amplitude at touchdown, or the moment's largest
+    /// excursion from its final static value after touchdown as strain (or
+    /// the peak acceleration).
     /// Returns the least signal over the gauges and its gauge.
     fn signal(&mut self, s: Signal, gauges: &[usize], h: f64) -> Result<(f64, Option<usize>), String> {
         let r = self.at(h)?;
@@ -455,18 +482,24 @@ impl Probe {
 
     fn signal_of(&self, s: Signal, gauges: &[usize], r: &Response) -> (f64, Option<usize>) {
         if !self.space {
-            let v = match s {
-                Signal::Strain(_) => r.decay_amplitude() * self.strain[0],
-                Signal::Accel(_) => r.peak_accel.value,
+            let v = match (s, self.rule) {
+                (Signal::Strain(_), SignalRule::Decay) => r.decay_amplitude() * self.strain[0],
+                (Signal::Accel(_), SignalRule::Decay) => r.peak_accel.value,
+                (Signal::Strain(_), SignalRule::BridgeMode) => r.members[0].bridge_mode_moment * self.strain[0],
+                (Signal::Accel(_), SignalRule::BridgeMode) => r.members[0].bridge_mode_accel,
             };
+            // NaN (no bridge pair) counts as no signal.
+            let v = if v.is_nan() && self.rule == SignalRule::BridgeMode { f64::NEG_INFINITY } else { v };
             return (v, gauges.first().copied());
         }
         let mut least = (f64::INFINITY, None);
         for &j in gauges {
             let m = r.members.iter().find(|m| m.member == j).expect("every member is probed");
-            let v = match s {
-                Signal::Strain(_) => m.decay_amplitude() * self.strain[j],
-                Signal::Accel(_) => m.peak_accel.value,
+            let v = match (s, self.rule) {
+                (Signal::Strain(_), SignalRule::Decay) => m.decay_amplitude() * self.strain[j],
+                (Signal::Accel(_), SignalRule::Decay) => m.peak_accel.value,
+                (Signal::Strain(_), SignalRule::BridgeMode) => m.bridge_mode_moment * self.strain[j],
+                (Signal::Accel(_), SignalRule::BridgeMode) => m.bridge_mode_accel,
             };
             // NaN (a gauge without y_bottom) counts as no signal.
             let v = if v.is_nan() { f64::NEG_INFINITY } else { v };
@@ -775,7 +808,8 @@ fn set_up(
     }
     let members = members(spec, sc, model, &strain)?;
     let space_target = members.as_ref().map(|_| 1.0);
-    Ok(Setup { probe: Probe { prepared, solves: 0, space, strain, members }, target, vehicle_target, space_target })
+    let probe = Probe { prepared, solves: 0, space, strain, members, rule: spec.signal };
+    Ok(Setup { probe, target, vehicle_target, space_target })
 }
 
 /// The dead load's part of the criterion on the limit's basis (criterion
@@ -902,12 +936,42 @@ fn answer(
         );
     }
     match rec.height {
-        Some(h) => at_recommended(spec, setup, row, &gauges, h, res, notes),
-        None => {
-            notes.push("no recommended height (see recommended_by)".into());
-            Ok(())
+        Some(h) => at_recommended(spec, setup, row, &gauges, h, res, notes)?,
+        None => notes.push("no recommended height (see recommended_by)".into()),
+    }
+    instant_release_notes(setup.probe.prepared.model(), res, notes)
+}
+
+/// How every note of [`instant_release_notes`] begins ([`warnings`] finds them by it).
+pub const INSTANT_RELEASE: &str = "instant release";
+
+/// A note for the minimum useful and the recommended height when it lies
+/// within the bumped tire's static compression: there the wheel never
+/// leaves the deck, and the signal is the instant release's idealised
+/// unloading (docs/limits.md#instant-release).
+fn instant_release_notes(model: &Model, res: &LimitResult, notes: &mut Vec<String>) -> Result<(), String> {
+    let heights = [("minimum useful height", res.min_useful_height), ("recommended height", res.recommended_height)];
+    for (what, h) in heights {
+        let Some(h) = h else { continue };
+        let (stays, compression) =
+            crate::solver::bridge_mode::wheel_stays_on_deck(model, h).map_err(|e| e.to_string())?;
+        if stays {
+            notes.push(format!(
+                "{INSTANT_RELEASE}: the {what} {} lies within the bumped tire's static compression ({:.2} cm): \
+                 the wheel never leaves the deck, and its signal is the instant release's idealised unloading \
+                 (kt h at t = 0+); bump.release = \"roll-off\" lets the wheel roll off the obstacle",
+                cm(h),
+                100.0 * compression
+            ));
         }
     }
+    Ok(())
+}
+
+/// The warnings of a limit row that `limit` prints beside its table: the
+/// instant-release notes of its status.
+pub fn warnings(r: &LimitResult) -> impl Iterator<Item = &str> {
+    r.status.split("; ").filter(|n| n.starts_with(INSTANT_RELEASE))
 }
 
 /// A signal's sensor threshold (µε as strain, m/s²).

@@ -56,6 +56,8 @@ pub struct LimitSpec {
     pub bracket: (f64, f64),
     /// Height tolerance, m.
     pub tolerance: f64,
+    /// Which signal the minimum useful height judges.
+    pub signal: SignalRule,
     /// Minimum useful signal, if asked.
     pub min_signal: Option<Signal>,
     /// Fraction of the limit height kept as a margin in the recommended range.
@@ -135,6 +137,25 @@ impl Criterion {
             Criterion::Strain => "strain",
             Criterion::Deflection => "deflection",
             Criterion::Liftoff => "liftoff",
+        }
+    }
+}
+
+/// Which of the gauges' signals the minimum useful height judges (`[limit] signal`, docs/limits.md#signal).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SignalRule {
+    /// The amplitude of the loaded bridge's first mode at touchdown (the default, docs/model.md#bridge-mode).
+    BridgeMode,
+    /// The largest excursion from the final static value after touchdown (the older rule).
+    Decay,
+}
+
+impl SignalRule {
+    /// The name used in files.
+    pub fn name(&self) -> &'static str {
+        match self {
+            SignalRule::BridgeMode => "bridge-mode",
+            SignalRule::Decay => "decay",
         }
     }
 }
