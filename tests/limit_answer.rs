@@ -47,7 +47,10 @@ fn strs(b: &RecordBatch, c: &str) -> Vec<String> {
 }
 
 /// The 16 m slab of eleven hinged slabs (the paper's field bridge) as a
-/// whole deck, one configuration, with `limit` text.
+/// whole deck, one configuration, with `limit` text; judged on the older
+/// free-decay signal (`signal = "decay"`: the slab's bridge-mode signal
+/// stays below 20 µε in the bracket; tests/bridge_mode.rs checks the
+/// bridge-mode rule's crossings the same way).
 fn slab_deck(deck_girder: u32, limit: &str) -> String {
     let base = std::fs::read_to_string("sweeps/slab16m-hinge-deck.toml").unwrap();
     let mut table: toml::Table = base.parse().unwrap();
@@ -57,7 +60,7 @@ fn slab_deck(deck_girder: u32, limit: &str) -> String {
     table["bump"].as_table_mut().unwrap().insert("lateral".into(), toml::Value::Float(0.9));
     format!(
         "{}\n[sweep]\n\"bump.height\" = [0.05, 0.10]\n[limit]\ncriterion = \"moment\"\ntarget = 1.0e6\n\
-         bracket = [0.0, 0.4]\ntolerance = 1.0e-4\nmin_signal = {{ strain = 20.0e-6 }}\n{limit}",
+         bracket = [0.0, 0.4]\ntolerance = 1.0e-4\nmin_signal = {{ strain = 20.0e-6 }}\nsignal = \"decay\"\n{limit}",
         toml::to_string(&table).unwrap()
     )
 }
@@ -148,8 +151,9 @@ fn slab_eta(limit: &str) -> String {
 #[test]
 fn the_recommendation_stays_inside_the_bracket() {
     let dir = tempfile::tempdir().unwrap();
-    // 4× a 20 µε threshold is not reached below 10 cm; max_height (15 cm) is above the bracket.
-    let limit = "min_signal = { strain = 20.0e-6 }\nsignal_margin = 4.0\nbracket = [0.0, 0.10]\n";
+    // 4× a 4 µε threshold is not reached below 10 cm (the bridge-mode signal,
+    // the default, is 12.8 µε at 10 cm); max_height (15 cm) is above the bracket.
+    let limit = "min_signal = { strain = 4.0e-6 }\nsignal_margin = 4.0\nbracket = [0.0, 0.10]\n";
     let (r, stdout) = run_limit(dir.path(), "narrow", &slab_eta(limit));
     let rec = f64s(&r, "recommended_height_m")[0].unwrap();
     assert!(rec <= 0.10, "recommended {rec} above the bracket top");

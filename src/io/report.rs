@@ -581,6 +581,8 @@ const SUMMARY_COLS: &[&str] = &[
     "moment_utilisation",
     "decay_strain_amplitude",
     "peak_accel_m_s2",
+    "bridge_mode_strain_amplitude",
+    "bridge_mode_accel_amplitude_m_s2",
     "governing_girder",
     "method",
     "contact",
@@ -596,6 +598,8 @@ const GIRDER_COLS: &[&str] = &[
     "dead_load_moment_Nm",
     "decay_strain_amplitude",
     "peak_accel_m_s2",
+    "bridge_mode_strain_amplitude",
+    "bridge_mode_accel_amplitude_m_s2",
 ];
 
 /// A time history: time (s), stage, and the named columns (SI).
@@ -726,12 +730,17 @@ impl Settings {
             Some(s) => s.threshold.map(|t| SignalSpec { threshold: t, margin: s.signal_margin }),
             None => lim_kv.get("limit").and_then(|l| signal_from_metadata(l)),
         };
-        // The limit specification as written (from the sweep file, or as limits.parquet recorded it): its `signal` choice.
-        let written = spec.as_ref().map(|s| s.written.clone()).or(lim_kv.get("limit").cloned()).unwrap_or_default();
-        let bridge_mode = written.split_once("signal: ").is_some_and(|(_, v)| {
-            input_word(v.split(|c: char| !c.is_alphanumeric()).next().unwrap_or("")) == "bridge-mode"
-        });
         let first = |k: &str| lim.text.get(k).filter(|v| !v.rows.is_empty()).map(|v| v.get(0).to_string());
+        // The signal the search judged: limits.parquet's `signal_rule`, else
+        // the limit specification as written (from the sweep file, or as
+        // limits.parquet recorded it: its `signal` field, not `min_signal`),
+        // else the older free-decay rule (a limits file from before the choice).
+        let written = spec.as_ref().map(|s| s.written.clone()).or(lim_kv.get("limit").cloned()).unwrap_or_default();
+        let from_written =
+            written.match_indices("signal: ").find(|(i, _)| !written[..*i].ends_with('_')).map(|(i, m)| {
+                input_word(written[i + m.len()..].split(|c: char| !c.is_alphanumeric()).next().unwrap_or(""))
+            });
+        let bridge_mode = first("signal_rule").or(from_written).is_some_and(|r| r == "bridge-mode");
         let basis = first("moment_basis")
             .or(spec.as_ref().map(|s| s.moment_basis.clone()))
             .unwrap_or_else(|| "total".to_string());
@@ -958,13 +967,20 @@ impl<'a> ReportData<'a> {
     /// The signal column, its display factor and unit.
     fn signal_column(&self) -> (&'static str, f64, &'static str) {
         match &self.signal {
+            // A search on the bridge-mode signal (`[limit] signal`, docs/limits.md#signal) is drawn on that signal.
+            Some(s) if !s.is_strain() && self.bridge_mode => ("bridge_mode_accel_amplitude_m_s2", 1.0, "m/s²"),
             Some(s) if !s.is_strain() => ("peak_accel_m_s2", 1.0, "m/s²"),
-            // A search that recorded `signal = "bridge-mode"` (not a `[limit]` key of
-            // this version, docs/input.md#limit) is drawn on that signal.
-            _ if self.bridge_mode && self.sum.has("bridge_mode_strain_amplitude") => {
-                ("bridge_mode_strain_amplitude", 1e6, "µε")
-            }
+            _ if self.bridge_mode => ("bridge_mode_strain_amplitude", 1e6, "µε"),
             _ => ("decay_strain_amplitude", 1e6, "µε"),
+        }
+    }
+
+    /// The signal's name for titles: "Bridge-mode" or "Free-decay".
+    fn signal_name(&self) -> &'static str {
+        if self.signal_column().0.starts_with("bridge_mode") {
+            "Bridge-mode"
+        } else {
+            "Free-decay"
         }
     }
 
@@ -1540,9 +1556,8 @@ fn selection(run: &ReportData, h: &mut String) {
     let _ = write!(
         h,
         "<h2 id=\"selection\">Height selection</h2><p class=\"note\">Limit: the least height at which the \
-         criterion ({}) reaches its target, on the basis <b>{}</b>. Useful: the least height whose free-decay \
-         signal — the largest excursion of the strain from its final static value after touchdown, not the \
-         peak strain — reaches the sensor threshold. Recommended: the least height with {} that signal, \
+         criterion ({}) reaches its target, on the basis <b>{}</b>. Useful: the least height whose {} \
+         reaches the sensor threshold. Recommended: the least height with {} that signal, \
          capped by the limit less its margin, the lift-off onset and the practical maximum; <i>by</i> names \
          what decided it.</p><table id=\"selection-table\"><thead><tr>",
         esc(&run.criterion),
@@ -1550,6 +1565,13 @@ fn selection(run: &ReportData, h: &mut String) {
             "dead load + vehicle (moment_basis = \"total\")"
         } else {
             "vehicle only (moment_basis = \"vehicle\"): the dead load is not counted"
+        },
+        if run.bridge_mode {
+            "bridge-mode signal — the amplitude of the loaded bridge's first mode in the strain at touchdown \
+             (signal = \"bridge-mode\"), not the truck's bounce —"
+        } else {
+            "free-decay signal — the largest excursion of the strain from its final static value after touchdown \
+             (signal = \"decay\"), not the peak strain —"
         },
         run.signal.as_ref().map_or("twice".to_string(), |s| format!("{}×", s.margin)),
     );
@@ -1608,10 +1630,22 @@ fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
     if run.sum.rows == 0 || !(run.sum.has(col) || run.gir.has(col)) {
         return Ok(());
     }
-    let what = if col == "peak_accel_m_s2" {
-        "the largest acceleration (m/s²)"
-    } else {
-        "the largest excursion of the bottom-fibre strain from its final static value (µε)"
+    let what = match col {
+        "peak_accel_m_s2" => {
+            "the free-decay signal (signal = \"decay\"): the largest acceleration (m/s²) from touchdown on"
+        }
+        "bridge_mode_accel_amplitude_m_s2" => {
+            "the bridge-mode signal (signal = \"bridge-mode\"): the amplitude of the loaded bridge's first mode \
+             in the acceleration (m/s²) at touchdown"
+        }
+        "bridge_mode_strain_amplitude" => {
+            "the bridge-mode signal (signal = \"bridge-mode\"): the amplitude of the loaded bridge's first mode \
+             in the bottom-fibre strain (µε) at touchdown, not the truck's bounce"
+        }
+        _ => {
+            "the free-decay signal (signal = \"decay\"): the largest excursion of the bottom-fibre strain from its \
+             final static value (µε) from touchdown on"
+        }
     };
     let how = match &run.signal {
         Some(s) => format!(
@@ -1628,9 +1662,10 @@ fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
     };
     let _ = write!(
         page.html,
-        "<h2 id=\"signal\">Signal against obstacle height</h2><p class=\"note\">The free-decay signal the gauges \
-         record — {what} from touchdown on — against the obstacle height, on the girder whose signal the limit \
-         search judged (named on each panel's axis). {how}</p>"
+        "<h2 id=\"signal\">{} signal against obstacle height</h2><p class=\"note\">The signal the limit search \
+         judged — {what} — against the obstacle height, on the girder whose signal the limit search judged (named \
+         on each panel's axis). {how}</p>",
+        run.signal_name()
     );
     let lv: Vec<(&str, (u8, u8, u8), Dash)> = if run.signal.is_some() {
         vec![("sensor threshold", USEFUL, Dash::Dotted), ("threshold × signal_margin", REC, Dash::Dotted)]
@@ -1645,8 +1680,8 @@ fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
             let per: Vec<Vec<(f64, f64)>> =
                 cs.iter().map(|c| curve(&run.heights(c), run.signal_of(c, run.signal_girder(c)).0)).collect();
             let title = if g.is_empty() { "every configuration".to_string() } else { g.clone() };
-            let mut fig =
-                Figure::new(title, "obstacle height (cm)", format!("signal ({unit}, log)"), envelope("signal", &per));
+            let ylabel = format!("{} signal ({unit}, log)", run.signal_name().to_lowercase());
+            let mut fig = Figure::new(title, "obstacle height (cm)", ylabel, envelope("signal", &per));
             fig.levels = run.signal_levels(false);
             fig.log_y = true;
             page.envelope(fig, &g)?;
@@ -1654,9 +1689,10 @@ fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
         }
         for c in cs {
             let (ys, girder) = run.signal_of(c, run.signal_girder(c));
+            let name = run.signal_name().to_lowercase();
             let ylabel = match girder {
-                Some(gn) => format!("girder {gn} signal ({unit}, log)"),
-                None => format!("signal ({unit}, log)"),
+                Some(gn) => format!("girder {gn} {name} signal ({unit}, log)"),
+                None => format!("{name} signal ({unit}, log)"),
             };
             let series = vec![Series::new("signal", curve(&run.heights(c), ys)).colour(CURVE)];
             let mut fig = Figure::new(run.panel_title(c), "obstacle height (cm)", ylabel, series);

@@ -951,19 +951,25 @@ pub const INSTANT_RELEASE: &str = "instant release";
 /// unloading (docs/limits.md#instant-release).
 fn instant_release_notes(model: &Model, res: &LimitResult, notes: &mut Vec<String>) -> Result<(), String> {
     let heights = [("minimum useful height", res.min_useful_height), ("recommended height", res.recommended_height)];
+    let mut within = Vec::new();
+    let mut compression = f64::NAN;
     for (what, h) in heights {
         let Some(h) = h else { continue };
-        let (stays, compression) =
-            crate::solver::bridge_mode::wheel_stays_on_deck(model, h).map_err(|e| e.to_string())?;
+        let (stays, c) = crate::solver::bridge_mode::wheel_stays_on_deck(model, h).map_err(|e| e.to_string())?;
         if stays {
-            notes.push(format!(
-                "{INSTANT_RELEASE}: the {what} {} lies within the bumped tire's static compression ({:.2} cm): \
-                 the wheel never leaves the deck, and its signal is the instant release's idealised unloading \
-                 (kt h at t = 0+); bump.release = \"roll-off\" lets the wheel roll off the obstacle",
-                cm(h),
-                100.0 * compression
-            ));
+            within.push(format!("the {what} {}", cm(h)));
+            compression = c;
         }
+    }
+    if !within.is_empty() {
+        notes.push(format!(
+            "{INSTANT_RELEASE}: {} {} within the bumped tire's static compression ({:.2} cm): the wheel never \
+             leaves the deck, and the signal there is the instant release's idealised unloading (kt h at t = 0+): \
+             bump.release = \"roll-off\" lets the wheel roll off the obstacle",
+            within.join(" and "),
+            if within.len() > 1 { "lie" } else { "lies" },
+            100.0 * compression
+        ));
     }
     Ok(())
 }
