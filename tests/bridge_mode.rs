@@ -111,12 +111,12 @@ fn fitted(model: &Model, r: &Response, m: usize) -> (f64, f64, f64) {
 }
 
 /// The fit recovers the amplitude to the rounding of the record (the
-/// samples are the closed form's, ~1e-12 relative) amplified by the
-/// conditioning of the exponential basis over the record (nearly collinear
-/// high, fast-decaying modes): measured 1e-9 to 1e-7. 1e-6 is that with a
-/// margin, and 1e4 below the amplitude's own change over a centimetre of
-/// obstacle height.
-const FIT_TOL: f64 = 1e-6;
+/// samples are the closed form's, ~1e-13 relative) amplified by the
+/// conditioning of the exponential basis over the record (the high girder
+/// modes are nearly collinear over a 0.2 ms sampling): measured 5e-11 to
+/// 5e-10. 1e-8 is that with a margin, and far below the amplitude's own
+/// change over a millimetre of obstacle height (~1e-2).
+const FIT_TOL: f64 = 1e-8;
 
 fn bilateral(base: &str, h: f64, extra: &[(&str, &str)]) -> bumpsweep::scenario::Scenario {
     let h = h.to_string();
@@ -238,9 +238,119 @@ fn exact_and_rk4_give_the_same_columns() {
                 a.peak_moment.value,
                 b.peak_moment.value
             );
-            // rk4's touchdown state carries its event location and step
-            // errors (dt⁴ and the located root's): 1e-6 relative.
-            assert!(rel < 1e-6 && rel_acc < 1e-6, "h = {h}: {} vs {}", a.bridge_mode_moment, b.bridge_mode_moment);
+            // rk4's touchdown state carries its step and event-location
+            // errors over Stage II (a few hundredths of a second at dt =
+            // 1e-5 s): measured ≤ 5e-14 relative; 1e-9 allows for them.
+            assert!(rel < 1e-9 && rel_acc < 1e-9, "h = {h}: {} vs {}", a.bridge_mode_moment, b.bridge_mode_moment);
         }
     }
+}
+
+// ---- the limit rule, through the binary ----
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn bs(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bumpsweep")).args(args).output().unwrap()
+}
+
+/// The T-beam as a one-configuration limit sweep with `limit` text appended.
+fn tbeam_limit(limit: &str) -> String {
+    format!(
+        "{TBEAM}\n[sweep]\n\"bump.height\" = [0.05]\n[limit]\nbracket = [0.0, 0.3]\ntolerance = 1e-4\n{limit}"
+    )
+}
+
+/// Runs `limit` on `text` in `dir`: its limits.parquet row (as JSON-like
+/// pairs by pyarrow-free reading), stdout and stderr.
+fn run_limit(dir: &Path, name: &str, text: &str) -> (arrow_array::RecordBatch, String, String) {
+    let file = dir.join(format!("{name}.toml"));
+    std::fs::write(&file, text).unwrap();
+    let out = dir.join(name);
+    let o = bs(&["limit", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let (so, se) = (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned());
+    assert!(o.status.success(), "{so}\n{se}");
+    let f = std::fs::File::open(out.join("limits.parquet")).unwrap();
+    let mut r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).unwrap().build().unwrap();
+    (r.next().unwrap().unwrap(), so, se)
+}
+
+fn f64_of(b: &arrow_array::RecordBatch, c: &str) -> Option<f64> {
+    use arrow_array::Array;
+    let a = b.column_by_name(c).unwrap().as_any().downcast_ref::<arrow_array::Float64Array>().unwrap();
+    a.is_valid(0).then(|| a.value(0))
+}
+
+fn str_of(b: &arrow_array::RecordBatch, c: &str) -> String {
+    let a = b.column_by_name(c).unwrap().as_any().downcast_ref::<arrow_array::StringArray>().unwrap();
+    a.value(0).to_string()
+}
+
+/// `simulate --json` of the sweep's scenario at height `h`.
+fn simulate_at(dir: &Path, text: &str, h: f64) -> serde_json::Value {
+    let mut t: toml::Table = text.parse().unwrap();
+    t.remove("sweep");
+    t.remove("limit");
+    t["bump"].as_table_mut().unwrap().insert("height".into(), toml::Value::Float(h));
+    let p = dir.join(format!("at-{h}.toml"));
+    std::fs::write(&p, toml::to_string(&t).unwrap()).unwrap();
+    let o = bs(&["simulate", p.to_str().unwrap(), "--json"]);
+    assert!(o.status.success());
+    serde_json::from_str(&String::from_utf8_lossy(&o.stdout)).unwrap()
+}
+
+#[test]
+fn the_default_rule_judges_the_bridge_mode_signal_and_decay_keeps_the_older_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let (d, dout, _) = run_limit(dir.path(), "bm", &tbeam_limit("min_signal = { strain = 20.0e-6 }\n"));
+    let (o, oout, _) = run_limit(dir.path(), "decay", &tbeam_limit("min_signal = { strain = 20.0e-6 }\nsignal = \"decay\"\n"));
+    assert_eq!(str_of(&d, "signal_rule"), "bridge-mode");
+    assert_eq!(str_of(&o, "signal_rule"), "decay");
+    assert!(dout.contains("bridge-mode signal (signal = \"bridge-mode\", the default)"), "{dout}");
+    assert!(oout.contains("free-decay signal (signal = \"decay\")"), "{oout}");
+    // Each rule's useful height is where its own column crosses 20 µε, by separate solves.
+    for (b, col) in [(&d, "bridge_mode_strain_amplitude"), (&o, "decay_strain_amplitude")] {
+        let hu = f64_of(b, "min_useful_height_m").expect("useful height");
+        let at = simulate_at(dir.path(), &tbeam_limit(""), hu)[col].as_f64().unwrap();
+        let below = simulate_at(dir.path(), &tbeam_limit(""), hu - 1e-4)[col].as_f64().unwrap();
+        assert!(at >= 20e-6 && below < 20e-6, "{col}: {below} at {} m, {at} at {hu} m", hu - 1e-4);
+    }
+    // The bridge-mode signal is the smaller part of the excursion: a higher obstacle.
+    assert!(f64_of(&d, "min_useful_height_m") > f64_of(&o, "min_useful_height_m"));
+    // The limit itself does not depend on the signal rule.
+    assert_eq!(f64_of(&d, "limit_height_m"), f64_of(&o, "limit_height_m"));
+    // A signal rule that does not exist is refused, naming the key and the file.
+    let f = dir.path().join("bad.toml");
+    std::fs::write(&f, tbeam_limit("signal = \"peak\"\n")).unwrap();
+    let o = bs(&["limit", f.to_str().unwrap(), "--out", dir.path().join("bad").to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("limit.signal") && e.contains("bad.toml") && e.contains("decay"), "{e}");
+}
+
+#[test]
+fn a_height_within_the_tires_static_compression_is_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    // 20 µε: useful and recommended heights of a centimetre or two, below
+    // the rear tire's 3.1 cm static compression.
+    let text = tbeam_limit("min_signal = { strain = 20.0e-6 }\n");
+    let (low, _, err) = run_limit(dir.path(), "low", &text);
+    let (hu, hr) = (f64_of(&low, "min_useful_height_m").unwrap(), f64_of(&low, "recommended_height_m").unwrap());
+    // By separate solves: at both heights the wheel never leaves the deck.
+    for h in [hu, hr] {
+        assert_eq!(simulate_at(dir.path(), &text, h)["t_touchdown_s"].as_f64(), Some(0.0), "at {h} m");
+    }
+    let status = str_of(&low, "status");
+    assert!(
+        status.contains("instant release: the minimum useful height") && status.contains("and the recommended height"),
+        "{status}"
+    );
+    assert!(err.contains("warning:") && err.contains("bump.release = \"roll-off\""), "{err}");
+    // 80 µε: the useful height is above the compression; the wheel leaves: no warning.
+    let text = tbeam_limit("min_signal = { strain = 80.0e-6 }\n");
+    let (high, _, err) = run_limit(dir.path(), "high", &text);
+    let hu = f64_of(&high, "min_useful_height_m").unwrap();
+    assert!(simulate_at(dir.path(), &text, hu)["t_touchdown_s"].as_f64().unwrap() > 0.0);
+    assert!(!str_of(&high, "status").contains("instant release"), "{}", str_of(&high, "status"));
+    assert!(!err.contains("instant release"), "{err}");
 }
