@@ -257,9 +257,7 @@ fn bs(args: &[&str]) -> Output {
 
 /// The T-beam as a one-configuration limit sweep with `limit` text appended.
 fn tbeam_limit(limit: &str) -> String {
-    format!(
-        "{TBEAM}\n[sweep]\n\"bump.height\" = [0.05]\n[limit]\nbracket = [0.0, 0.3]\ntolerance = 1e-4\n{limit}"
-    )
+    format!("{TBEAM}\n[sweep]\n\"bump.height\" = [0.05]\n[limit]\nbracket = [0.0, 0.3]\ntolerance = 1e-4\n{limit}")
 }
 
 /// Runs `limit` on `text` in `dir`: its limits.parquet row (as JSON-like
@@ -304,7 +302,8 @@ fn simulate_at(dir: &Path, text: &str, h: f64) -> serde_json::Value {
 fn the_default_rule_judges_the_bridge_mode_signal_and_decay_keeps_the_older_one() {
     let dir = tempfile::tempdir().unwrap();
     let (d, dout, _) = run_limit(dir.path(), "bm", &tbeam_limit("min_signal = { strain = 20.0e-6 }\n"));
-    let (o, oout, _) = run_limit(dir.path(), "decay", &tbeam_limit("min_signal = { strain = 20.0e-6 }\nsignal = \"decay\"\n"));
+    let (o, oout, _) =
+        run_limit(dir.path(), "decay", &tbeam_limit("min_signal = { strain = 20.0e-6 }\nsignal = \"decay\"\n"));
     assert_eq!(str_of(&d, "signal_rule"), "bridge-mode");
     assert_eq!(str_of(&o, "signal_rule"), "decay");
     assert!(dout.contains("bridge-mode signal (signal = \"bridge-mode\", the default)"), "{dout}");
@@ -353,4 +352,26 @@ fn a_height_within_the_tires_static_compression_is_warned_about() {
     assert!(simulate_at(dir.path(), &text, hu)["t_touchdown_s"].as_f64().unwrap() > 0.0);
     assert!(!str_of(&high, "status").contains("instant release"), "{}", str_of(&high, "status"));
     assert!(!err.contains("instant release"), "{err}");
+}
+
+#[test]
+fn the_pair_weights_are_the_closed_forms_weights() {
+    use bumpsweep::solver::lti::{ModalSystem, Segment};
+    for base in [TBEAM, TBEAM_DECK] {
+        let model = Model::build(&scenario(base, &[])).unwrap();
+        let sys = ModalSystem::new(&model, model.all_contact()).unwrap();
+        let n = model.ndof;
+        let u: Vec<f64> = (0..n).map(|i| 1e-3 * (0.7 * i as f64).sin()).collect();
+        let v: Vec<f64> = (0..n).map(|i| 1e-2 * (1.3 * i as f64).cos()).collect();
+        let mut seg = Segment::default();
+        sys.start(&u, &v, &mut seg);
+        let qs: Vec<usize> = (0..model.n_outputs()).collect();
+        for j in 0..sys.half() {
+            let w = sys.pair_weights(&u, &v, j, &qs);
+            for q in 0..qs.len() {
+                let s = seg.w[q * seg.h + j];
+                assert!((w[q] - s).norm() <= 1e-14 * s.norm() + 1e-300, "mode {j}, output {q}: {} vs {s}", w[q]);
+            }
+        }
+    }
 }

@@ -1497,7 +1497,12 @@ fn limit_row(run: &ReportData, prov: &mut Rows) {
         } else {
             format!("{{ accel = {} }} (m/s²)", sg.value())
         };
-        let _ = write!(l, ", min_signal = {thr}, signal_margin = {}", sg.margin);
+        let _ = write!(
+            l,
+            ", min_signal = {thr}, signal_margin = {}, signal = \"{}\"",
+            sg.margin,
+            if run.bridge_mode { "bridge-mode" } else { "decay" }
+        );
     }
     prov.push(("limit".into(), l));
 }

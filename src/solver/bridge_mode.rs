@@ -6,7 +6,7 @@
 //! member's moment carries `A_M e^{−ζ ω (t − t_III)} cos(…)` of that pair.
 
 use super::contact::Contact;
-use super::lti::{ModalSystem, Segment};
+use super::lti::ModalSystem;
 use super::Response;
 use crate::model::{ContactSet, Model, Probe};
 
@@ -52,22 +52,24 @@ impl BridgeMode {
     }
 
     /// The amplitudes of the bridge pair of `sys` (the diagonalised contact
-    /// set) in displacements `u` and velocities `v`: one
-    /// [`ModalSystem::start`], whose weights `w_{q,j}` are the complex
-    /// amplitudes with the conjugate pair folded in (`Q = Re Σ w_j e^{λ_j τ}`),
-    /// so a pair's amplitude in output q is `|w_{q,j}|`.
+    /// set) in displacements `u` and velocities `v`: the pair's weights
+    /// `w_{q,j}` of [`ModalSystem::start`] (the complex amplitudes with the
+    /// conjugate folded in, `Q = Re Σ w_j e^{λ_j τ}`), so that its amplitude
+    /// in output q is `|w_{q,j}|` ([`ModalSystem::pair_weights`]).
     pub fn of_state(model: &Model, sys: &ModalSystem, u: &[f64], v: &[f64]) -> Self {
         let Some(j) = bridge_pair(sys) else {
             return Self::none(model);
         };
-        let mut seg = Segment::default();
-        sys.start(u, v, &mut seg);
-        let amp = |q: usize| seg.w[q * seg.h + j].norm();
         let n = model.n_members();
+        let qs: Vec<usize> = (0..n)
+            .map(|m| model.output(Probe::Moment(m)))
+            .chain((0..n).map(|m| model.output(Probe::Accel(m))))
+            .collect();
+        let w = sys.pair_weights(u, v, j, &qs);
         BridgeMode {
             hz: sys.lam[j].im / (2.0 * std::f64::consts::PI),
-            moment: (0..n).map(|m| amp(model.output(Probe::Moment(m)))).collect(),
-            accel: (0..n).map(|m| amp(model.output(Probe::Accel(m)))).collect(),
+            moment: w[..n].iter().map(|x| x.norm()).collect(),
+            accel: w[n..].iter().map(|x| x.norm()).collect(),
         }
     }
 

@@ -386,6 +386,36 @@ impl ModalSystem {
         }
     }
 
+    /// The weights `w_{q,j}` of one kept eigenvalue `j` in outputs `qs`
+    /// from displacements `u0` and velocities `v0`: what [`Self::start`]
+    /// puts in `seg.w[q * h + j]` (the same coefficient `c_j`, by the same
+    /// sums), without the other modes and outputs — the bridge-mode signal's
+    /// one evaluation per solve.
+    pub fn pair_weights(&self, u0: &[f64], v0: &[f64], j: usize, qs: &[usize]) -> Vec<c64> {
+        let (n, m, h) = (self.n, self.m, self.lam.len());
+        let mut x0 = vec![0.0; 2 * m];
+        if let Some((_, pm)) = &self.diag {
+            for c in 0..m {
+                x0[c] = 0.0 + pm[c] * u0[c];
+                x0[m + c] = 0.0 + pm[c] * v0[c];
+            }
+        } else {
+            let (a, b) = x0.split_at_mut(m);
+            simd::gemv2_t(&self.phim_ft, &u0[..n], &v0[..n], a, b);
+        }
+        for (x, p) in x0.iter_mut().zip(&self.xp) {
+            *x -= p;
+        }
+        let row = &self.vinv_half[j * 2 * m..(j + 1) * 2 * m];
+        let acc = if h >= WIDE {
+            simd::dot_cr4(row, &x0)
+        } else {
+            row.iter().zip(&x0).fold(c64::new(0.0, 0.0), |acc, (a, x)| acc + a * x)
+        };
+        let c = acc * self.fac[j];
+        qs.iter().map(|&q| self.p[q * h + j] * c).collect()
+    }
+
     /// Displacements and velocities at time `tau` of segment `seg`, with `z_j = e^{λ_j τ}`.
     pub fn state(&self, seg: &Segment, tau: f64, z: &[c64], u: &mut [f64], v: &mut [f64]) {
         let (n, m, r, h) = (self.n, self.m, self.r, self.lam.len());
