@@ -368,9 +368,9 @@ fn the_pair_weights_are_the_closed_forms_weights() {
         let qs: Vec<usize> = (0..model.n_outputs()).collect();
         for j in 0..sys.half() {
             let w = sys.pair_weights(&u, &v, j, &qs);
-            for q in 0..qs.len() {
+            for (q, wq) in w.iter().enumerate() {
                 let s = seg.w[q * seg.h + j];
-                assert!((w[q] - s).norm() <= 1e-14 * s.norm() + 1e-300, "mode {j}, output {q}: {} vs {s}", w[q]);
+                assert!((wq - s).norm() <= 1e-14 * s.norm() + 1e-300, "mode {j}, output {q}: {wq} vs {s}");
             }
         }
     }
