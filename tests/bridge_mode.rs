@@ -375,3 +375,30 @@ fn the_pair_weights_are_the_closed_forms_weights() {
         }
     }
 }
+
+#[test]
+fn bridge_mode_signal_is_continuous_where_the_wheel_starts_to_leave_the_deck() {
+    // Below the rear tire's static compression Stage III begins at t = 0+
+    // in the Stage I state; just above it the wheel flies for nanoseconds
+    // and lands in nearly the same state. The signal must not notice.
+    let at = |h: f64| {
+        let hs = h.to_string();
+        let (model, r) = solve(&scenario(TBEAM, &[("bump.height", &hs), ("solver.t_end", "1.0")]));
+        (r.t_touchdown, r.members[0].bridge_mode_moment * model.bridge.strain_factor(0).unwrap())
+    };
+    let (mut lo, mut hi) = (0.02, 0.05);
+    assert_eq!(at(lo).0, 0.0);
+    assert!(at(hi).0 > 0.0);
+    for _ in 0..45 {
+        let m = 0.5 * (lo + hi);
+        if at(m).0 == 0.0 {
+            lo = m;
+        } else {
+            hi = m;
+        }
+    }
+    let ((_, a), (t, b)) = (at(lo), at(hi));
+    println!("compression at {lo:.9} m: {a:.9e} (stays) vs {b:.9e} (flies {t:.1e} s), rel {:.1e}", (a - b).abs() / a);
+    // Measured 3e-9 to 3e-8 (flights of 1e-9 to 1e-8 s): the located landing, not a jump of the model.
+    assert!((a - b).abs() <= 1e-6 * a, "{a} vs {b}");
+}
