@@ -1478,6 +1478,16 @@ fn member_rows(run: &ReportData, prov: &mut Rows) {
             prov.push((label.into(), v));
         }
     }
+    // How the obstacle lets the wheel go: it changes every answer (docs/model.md#roll-off).
+    let release = match run.sweep_word("bump.release").as_deref() {
+        Some("roll-off") => format!(
+            "roll-off: the wheel rolls over the obstacle's edge at bump.speed = {} m/s (bump.tire_radius = {} m)",
+            run.sweep_word("bump.speed").unwrap_or_else(|| "?".into()),
+            run.sweep_word("bump.tire_radius").unwrap_or_else(|| "0.5".into())
+        ),
+        _ => "instant: the obstacle vanishes at t = 0+ (the paper's model)".into(),
+    };
+    prov.push(("bump.release".into(), release));
 }
 
 /// The limit search's criterion, basis and sensor threshold.
