@@ -57,7 +57,7 @@ impl BridgeMode {
     /// conjugate folded in, `Q = Re Σ w_j e^{λ_j τ}`), so that its amplitude
     /// in output q is `|w_{q,j}|` ([`ModalSystem::pair_weights`]).
     pub fn of_state(model: &Model, sys: &ModalSystem, u: &[f64], v: &[f64]) -> Self {
-        let Some(j) = bridge_pair(sys) else {
+        let Some(j) = bridge_pair(sys).or_else(|| most_bridge_pair(sys)) else {
             return Self::none(model);
         };
         let n = model.n_members();
@@ -93,6 +93,20 @@ pub fn bridge_pair(sys: &ModalSystem) -> Option<usize> {
     let mut best: Option<usize> = None;
     for (j, (l, share)) in sys.lam.iter().zip(&sys.girder_share).enumerate() {
         if l.im > 0.0 && *share >= 0.5 && best.is_none_or(|b| hz(j) < hz(b)) {
+            best = Some(j);
+        }
+    }
+    best
+}
+
+/// Where no oscillatory pair has half its kinetic energy in the bridge (a
+/// heavy truck on a light span), the pair with the largest share: the
+/// bridge-mode signal's fallback (docs/model.md#bridge-mode). None without
+/// an oscillatory pair.
+pub fn most_bridge_pair(sys: &ModalSystem) -> Option<usize> {
+    let mut best: Option<usize> = None;
+    for (j, (l, share)) in sys.lam.iter().zip(&sys.girder_share).enumerate() {
+        if l.im > 0.0 && best.is_none_or(|b| *share > sys.girder_share[b]) {
             best = Some(j);
         }
     }
