@@ -2135,7 +2135,11 @@ fn history_figure(run: &ReportData, page: &mut Page, c: &Config) -> Result<()> {
         _ => run.summary_girder(c).map_or("the girder".into(), |g| format!("girder {g}")),
     };
     let bands: Vec<Band> = plot::stage_bands(&trace.t, &trace.stage);
-    let touchdown = trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t);
+    // Stage III from the first sample on: it began at t = 0+ (the samples start one step later).
+    let touchdown = match trace.stage.first() {
+        Some(s) if *s >= 3.0 => 0.0,
+        _ => trace.t.iter().zip(&trace.stage).find(|(_, s)| **s >= 3.0).map_or(0.0, |(t, _)| *t),
+    };
     let peak = points.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
     let title = if label.is_empty() {
         format!("h = {} cm ({how})", cm(at))
