@@ -154,6 +154,34 @@ fn single_girder_amplitude_matches_a_fit_of_the_moment_history() {
     }
 }
 
+/// Under the roll-off release Stage III begins at the arc's end (the tire
+/// rode the arc down at 1 m/s: `t_touchdown_s = release_end_s`) or at the
+/// landing after it (5 m/s from 15 cm: the wheel leaves the arc): from there
+/// on the record is again one contact set's free response, and the column
+/// is the fit's amplitude of its bridge pair.
+#[test]
+fn roll_off_amplitude_matches_a_fit_after_the_arc() {
+    for (h, v) in [(0.08, "1.0"), (0.15, "5.0")] {
+        let sc = bilateral(TBEAM, h, &[("bump.release", "\"roll-off\""), ("bump.speed", v)]);
+        let (model, r) = solve_history(&sc);
+        let t_e = match sc.bump.release {
+            bumpsweep::scenario::Release::RollOff(law) => law.end(h),
+            _ => unreachable!(),
+        };
+        let (a_fit, f_fit, resid) = fitted(&model, &r, 0);
+        let a = r.members[0].bridge_mode_moment;
+        println!(
+            "roll-off h = {h}, v = {v}: t_e = {t_e:.5} s, t_III = {:.5} s, A_M = {a:.6e}, fit {a_fit:.6e} (rel {:.1e}), residual {resid:.1e}",
+            r.t_touchdown,
+            (a - a_fit).abs() / a_fit
+        );
+        assert!(r.t_touchdown >= t_e, "touchdown {} before the arc's end {t_e}", r.t_touchdown);
+        assert!(resid < 1e-6, "one contact set's free response after touchdown: residual {resid:.1e}");
+        assert!((a - a_fit).abs() <= FIT_TOL * a_fit, "h = {h}, v = {v}: {a} vs fit {a_fit}");
+        assert!((r.bridge_mode_hz - f_fit).abs() <= 1e-9 * f_fit);
+    }
+}
+
 #[test]
 fn space_model_amplitude_per_member_matches_the_fit() {
     let sc = bilateral(TBEAM_DECK, 0.06, &[("solver.t_end", "0.8")]);
