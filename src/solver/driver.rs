@@ -129,7 +129,7 @@ pub(crate) fn drive<P: Propagator>(
         Release::RollOff(law) => Some(law),
         Release::Instant => None,
     };
-    if let Some(law) = arc_law.filter(|l| !(height < l.tire_radius)) {
+    if let Some(law) = arc_law.filter(|l| height >= l.tire_radius || height.is_nan()) {
         // The arc would reach (or pass) the wheel's side: no edge to roll over.
         return Err(SolveError::Model {
             what: format!(
