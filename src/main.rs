@@ -275,7 +275,7 @@ fn simulate(
 }
 
 /// The tables of a sweep file that `simulate` leaves out.
-const SWEEP_ONLY: [&str; 2] = ["sweep", "limit"];
+const SWEEP_ONLY: [&str; 3] = ["sweep", "limit", "sample"];
 
 /// The scenario `simulate` solves: the file itself, or a sweep file's base
 /// scenario (the file less `[sweep]` and `[limit]`, validated whole, so an
@@ -707,6 +707,9 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     for a in &sweep.axes {
         println!("  {}", axis_line(a));
     }
+    if let Some(s) = &sweep.sample {
+        println!("sample      {}: the `sample` axis above, every value drawn when the file is read", s.describe());
+    }
     let ch = runner::Chunking::new(&sweep, runner::PART_ROWS);
     println!("scenarios   {} in {} group(s) of {}", sweep.len(), sweep.groups(), sweep.group_len());
     println!("parts       {} summary part(s) of ≤ {} scenarios", ch.chunks, ch.groups_per_chunk * sweep.group_len());
@@ -818,6 +821,20 @@ fn limits(
     let sweep = Sweep::from_file(path)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
+    if let Some(s) = &sweep.sample {
+        // Per-sample bisection would give rows with nothing to say what
+        // they jointly mean; the robust rule is to come.
+        return Err(InputError::new(
+            &name,
+            "sample",
+            format!(
+                "robust heights of a sampled sweep are not implemented yet: {name} has [sample] ({}); \
+                 `bumpsweep run` solves its scenarios, `limit` needs a file without [sample]",
+                s.describe()
+            ),
+        )
+        .into());
+    }
     let spec = sweep.limit.clone().ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))

@@ -115,12 +115,16 @@ pub fn schema(swept: &[(String, bool)]) -> Schema {
     Schema::new(f)
 }
 
-/// Arrow type of the column of swept key `key`: text (`text`: a string or
+/// Arrow type of the column of swept key `key`: UInt64 for a `[sample]`
+/// sweep's `sample`, text (`text`: a string or
 /// boolean axis), UInt32 for a whole-number key
 /// ([`crate::scenario::INTEGER_KEYS`]: `deck.girder` beside the `girder`
 /// result column), Float64 otherwise.
 pub fn swept_type(key: &str, text: bool) -> DataType {
-    if text {
+    if key == crate::sweep::sample::SAMPLE {
+        // The sample number of a `[sample]` sweep (docs/output.md#summary).
+        DataType::UInt64
+    } else if text {
         DataType::Utf8
     } else if crate::scenario::INTEGER_KEYS.contains(&key) {
         DataType::UInt32
@@ -157,6 +161,14 @@ fn value_u32(v: &toml::Value) -> Option<u32> {
     }
 }
 
+/// A swept value in a UInt64 column (a whole number that fits, else null).
+fn value_u64(v: &toml::Value) -> Option<u64> {
+    match v {
+        toml::Value::Integer(i) => u64::try_from(*i).ok(),
+        _ => None,
+    }
+}
+
 /// A swept value in a text column.
 fn value_text(v: &toml::Value) -> String {
     match v {
@@ -178,6 +190,7 @@ pub fn batch(swept: &[(String, bool)], rows: &[Row]) -> Result<RecordBatch, arro
 enum Builder {
     F64(Float64Builder),
     U32(UInt32Builder),
+    U64(UInt64Builder),
     Str(StringBuilder),
 }
 
@@ -186,6 +199,7 @@ impl Builder {
         match t {
             DataType::Float64 => Builder::F64(Float64Builder::with_capacity(rows)),
             DataType::UInt32 => Builder::U32(UInt32Builder::with_capacity(rows)),
+            DataType::UInt64 => Builder::U64(UInt64Builder::with_capacity(rows)),
             _ => Builder::Str(StringBuilder::with_capacity(rows, 0)),
         }
     }
@@ -196,6 +210,7 @@ impl Builder {
             Builder::Str(b) => b.append_value(value_text(v)),
             Builder::F64(b) => b.append_option(value_f64(v)),
             Builder::U32(b) => b.append_option(value_u32(v)),
+            Builder::U64(b) => b.append_option(value_u64(v)),
         }
     }
 
@@ -203,6 +218,7 @@ impl Builder {
         match self {
             Builder::F64(b) => Arc::new(b.finish()),
             Builder::U32(b) => Arc::new(b.finish()),
+            Builder::U64(b) => Arc::new(b.finish()),
             Builder::Str(b) => Arc::new(b.finish()),
         }
     }
@@ -293,6 +309,9 @@ pub fn rows_bitwise(dir: &Path) -> std::result::Result<BTreeMap<u64, Vec<String>
             return format!("{:016x}", x.value(i).to_bits());
         }
         if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
+            return x.value(i).to_string();
+        }
+        if let Some(x) = a.as_any().downcast_ref::<UInt64Array>() {
             return x.value(i).to_string();
         }
         if let Some(x) = a.as_any().downcast_ref::<StringArray>() {

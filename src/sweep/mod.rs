@@ -14,6 +14,7 @@ pub mod limit_progress;
 mod lock;
 pub mod progress;
 pub mod run;
+pub mod sample;
 pub mod shard;
 pub mod status;
 
@@ -185,6 +186,9 @@ pub struct Sweep {
     pub axes: Vec<Axis>,
     /// The limit search, if the file has `[limit]`.
     pub limit: Option<LimitSpec>,
+    /// The uncertain parameters, if the file has `[sample]`: their axis is
+    /// the innermost but the heights ([`Self::sample_axis`]).
+    pub sample: Option<sample::SampleSpec>,
     /// Whether an axis sets `vehicle.body_mass` while none sets `vehicle.pitch_inertia`.
     scale_inertia: bool,
     /// FNV-1a state after the serialised `base` (the prefix of every
@@ -355,6 +359,7 @@ impl Sweep {
             Some(_) => return Err(err(file, "sweep", "expected a table")),
         };
         let limit_v = table.remove("limit");
+        let sample_v = table.remove("sample");
         let base_scenario = Scenario::from_table(&table, file)?;
         let mut axes: Vec<Axis> = Vec::new();
         let mut zips: Vec<Axis> = Vec::new();
@@ -410,15 +415,48 @@ impl Sweep {
         let mut seen = std::collections::HashSet::new();
         for a in &axes {
             for k in &a.keys {
+                if k == sample::SAMPLE || k == sample::SAMPLE_BLOCK {
+                    return Err(err(file, &format!("sweep.{k}"), "is the name of a [sample] column, not a parameter"));
+                }
                 if !seen.insert(k.clone()) {
                     return Err(err(file, &format!("sweep.{k}"), "swept twice"));
                 }
             }
         }
+        let sample = match &sample_v {
+            None => None,
+            Some(v) => {
+                let columns: Vec<String> =
+                    crate::io::summary::schema(&[]).fields().iter().map(|f| f.name().clone()).collect();
+                let spec = sample::parse(file, v, &columns)?;
+                for var in &spec.vars {
+                    if var.key == HEIGHT {
+                        return Err(err(
+                            file,
+                            &format!("sample.vars.{HEIGHT}"),
+                            "the obstacle height is what a sweep or a limit search varies: sweep it as an axis",
+                        ));
+                    }
+                    if !seen.insert(var.key.clone()) {
+                        return Err(err(
+                            file,
+                            &format!("sample.vars.{}", var.key),
+                            "is also swept as an axis in [sweep]: a parameter is either sampled or swept",
+                        ));
+                    }
+                }
+                Some(spec)
+            }
+        };
         // The pure height axis goes innermost.
         if let Some(i) = axes.iter().position(|a| a.keys == [HEIGHT]) {
             let h = axes.remove(i);
             axes.push(h);
+        }
+        // The sample next: a sample at one grid point is one height group.
+        if let Some(spec) = &sample {
+            let at = axes.len() - usize::from(axes.last().is_some_and(|a| a.keys == [HEIGHT]));
+            axes.insert(at, spec.axis());
         }
         let scale_inertia = seen.contains("vehicle.body_mass") && !seen.contains("vehicle.pitch_inertia");
         let mut sw = Sweep {
@@ -429,6 +467,7 @@ impl Sweep {
             base_scenario,
             axes,
             limit: None,
+            sample,
             scale_inertia,
         };
         let total = sw.axes.iter().try_fold(1u64, |acc, a| acc.checked_mul(a.len() as u64));
@@ -455,6 +494,24 @@ impl Sweep {
                 let mut pos = vec![0usize; self.axes.len()];
                 pos[ai] = i;
                 if let Err(e) = self.scenario_at(&pos) {
+                    if Some(ai) == self.sample_axis() {
+                        let what: Vec<String> = axis
+                            .keys
+                            .iter()
+                            .zip(&axis.values)
+                            .filter(|(k, _)| k.as_str() != sample::SAMPLE && k.as_str() != sample::SAMPLE_BLOCK)
+                            .map(|(k, v)| format!("sample.vars.{k} = {}", v[i]))
+                            .collect();
+                        return Err(InputError::new(
+                            &self.file,
+                            e.key.clone(),
+                            format!(
+                                "{} (sample {i} of [sample]: {}; move the distribution or truncate it with min/max)",
+                                e.message,
+                                what.join(", ")
+                            ),
+                        ));
+                    }
                     let what: Vec<String> =
                         axis.keys.iter().zip(&axis.values).map(|(k, v)| format!("sweep.{k} = {}", v[i])).collect();
                     return Err(InputError::new(
@@ -466,6 +523,12 @@ impl Sweep {
             }
         }
         Ok(())
+    }
+
+    /// The index in [`Self::axes`] of the sample's axis, if the file has `[sample]`.
+    pub fn sample_axis(&self) -> Option<usize> {
+        self.sample.as_ref()?;
+        self.axes.iter().position(|a| a.keys.first().is_some_and(|k| k == sample::SAMPLE))
     }
 
     /// Number of scenarios in the plan.
@@ -527,6 +590,9 @@ impl Sweep {
     fn scenario_at(&self, pos: &[usize]) -> Result<Scenario, InputError> {
         let mut t = self.base.clone();
         for (k, v) in self.overrides_at(pos) {
+            if k == sample::SAMPLE || k == sample::SAMPLE_BLOCK {
+                continue; // a column of the row, not a parameter
+            }
             set_dotted(&mut t, k, v.clone()).map_err(|m| err(&self.file, &format!("sweep.{k}"), m))?;
             if k == "vehicle.body_mass"
                 && self.scale_inertia
@@ -595,7 +661,15 @@ impl Sweep {
             }
         }
         walk("", &Value::Table(self.base.clone()), &mut out);
-        for a in &self.axes {
+        // The sample by its spec, not its thousands of values.
+        if let Some(s) = &self.sample {
+            walk("sample", &Value::Table(s.raw.clone()), &mut out);
+        }
+        let sample_axis = self.sample_axis();
+        for (ai, a) in self.axes.iter().enumerate() {
+            if Some(ai) == sample_axis {
+                continue;
+            }
             for (k, vals) in a.keys.iter().zip(&a.values) {
                 let shown: Vec<String> = vals.iter().map(|v| v.to_string()).collect();
                 out.insert(format!("sweep.{k}"), format!("[{}]", shown.join(", ")));
