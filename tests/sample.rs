@@ -110,6 +110,14 @@ fn each_variable_follows_its_distribution() {
         for (k, v) in &vals {
             assert_eq!(v.len() as u64, n);
             let d = ks(v, &*oracle(k));
+            let (lo, hi) = match k.as_str() {
+                "vehicle.axles.2.suspension_damping" => (4.0e4, 9.0e4),
+                "bridge.damping_ratio" => (0.012, f64::INFINITY),
+                "vehicle.axles.2.tire_stiffness" => (6.0e6, 1.1e7),
+                "vehicle.axles.1.tire_stiffness" => (3.0e6, 5.0e6),
+                _ => (f64::NEG_INFINITY, f64::INFINITY),
+            };
+            assert!(v.iter().all(|x| (lo..=hi).contains(x)), "{method} {k}: a value outside [{lo}, {hi}]");
             let w = worst.entry(method).or_insert(0.0f64);
             *w = w.max(d);
             match method {
@@ -230,6 +238,15 @@ fn rows_are_the_same_bit_for_bit_across_threads_shards_and_resume() {
     }
     run_ok(&["run", f, "--out", &out("t2"), "--threads", "2", "-q", "--part-rows", "21", "--resume"]);
     assert_eq!(whole, rows_bitwise(&dir.path().join("t2")).unwrap(), "resumed");
+    // Another seed is another sample: resuming into the directory is refused, naming it.
+    let other = dir.path().join("other.toml");
+    std::fs::write(&other, std::fs::read_to_string(&file).unwrap().replace("seed = 5", "seed = 6")).unwrap();
+    let o = Command::new(bin())
+        .args(["run", other.to_str().unwrap(), "--out", &out("t2"), "-q", "--part-rows", "21", "--resume"])
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("sample.seed"), "{}", String::from_utf8_lossy(&o.stderr));
     // The rows carry the sample, its block and every sampled value under its name.
     let cols = summary_columns(&dir.path().join("t1"));
     for c in [
