@@ -403,6 +403,11 @@ fn bad_sample_tables_are_refused_by_key() {
     let e = Sweep::from_toml_str(&text("", neg), "bad-sample.toml").expect_err("negative stiffness");
     let msg = e.to_string();
     assert!(msg.contains("tire_stiffness") && msg.contains("sample ") && msg.contains("sample.vars."), "{msg}");
+    // The default outputs are summary columns.
+    let cols: Vec<String> = bumpsweep::io::summary::schema(&[]).fields().iter().map(|f| f.name().clone()).collect();
+    let spec = sampled("sobol", 4, "plain").sample.unwrap();
+    assert_eq!(spec.outputs.len(), 3);
+    assert!(spec.outputs.iter().all(|o| cols.contains(o)), "{:?}", spec.outputs);
     // Truncated with min, the same variable is accepted.
     sweep(&text("", &neg.replace("sd = 6e6", "sd = 6e6, min = 1e6")));
 }

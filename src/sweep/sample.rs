@@ -191,7 +191,7 @@ pub struct SampleSpec {
 }
 
 /// The default `outputs`: the peak moment and strain and the bridge-mode signal.
-pub const DEFAULT_OUTPUTS: [&str; 3] = ["peak_moment_Nm", "peak_strain", "decay_strain_amplitude"];
+pub const DEFAULT_OUTPUTS: [&str; 3] = ["peak_moment_Nm", "peak_strain", "bridge_mode_strain_amplitude"];
 
 fn err(file: &str, key: &str, msg: impl Into<String>) -> InputError {
     InputError::new(file, key, msg)
