@@ -379,6 +379,12 @@ fn bad_sample_tables_are_refused_by_key() {
         (one("{ dist = \"uniform\", min = 3e4, max = 4e4, mode = 3.5e4 }"), "", "sample.vars.vehicle.body_mass.mode"),
         (one("3.6e4"), "", "sample.vars.vehicle.body_mass"),
         (
+            "[sample]\ncount = 8\n[sample.vars]\n\"bridge\" = { dist = \"uniform\", min = 1.0, max = 2.0 }\n"
+                .to_string(),
+            "",
+            "sample.vars.bridge",
+        ),
+        (
             one("{ dist = \"uniform\", min = 3e4, max = 4e4 }"),
             "[sweep]\n\"vehicle.body_mass\" = [3e4, 4e4]",
             "sample.vars.vehicle.body_mass",

@@ -28,7 +28,7 @@ fn every_bundled_sweep_simulates_its_base_scenario() {
     files.sort();
     for path in files.iter().filter(|p| p.extension().is_some_and(|e| e == "toml")) {
         let mut table: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
-        let present: Vec<&str> = ["sweep", "limit"].into_iter().filter(|k| table.contains_key(*k)).collect();
+        let present: Vec<&str> = ["sweep", "limit", "sample"].into_iter().filter(|k| table.contains_key(*k)).collect();
         let o = simulate(path, true);
         let (out, err) = (text(&o.stdout), text(&o.stderr));
         assert!(o.status.success(), "{}: {err}", path.display());
@@ -45,7 +45,7 @@ fn every_bundled_sweep_simulates_its_base_scenario() {
             .find(|l| l.starts_with("note:"))
             .unwrap_or_else(|| panic!("{}: no note: {err}", path.display()));
         assert!(note.contains(&path.display().to_string()), "{note}");
-        for t in ["sweep", "limit"] {
+        for t in ["sweep", "limit", "sample"] {
             assert_eq!(note.contains(&format!("[{t}]")), present.contains(&t), "{}: {note}", path.display());
         }
         // The same answer as the file without those tables, read as a plain scenario.

@@ -115,13 +115,17 @@ pub fn schema(swept: &[(String, bool)]) -> Schema {
     Schema::new(f)
 }
 
+/// The column of a `[sample]` sweep's sample number (docs/output.md#summary):
+/// a pseudo-key of the plan, never a scenario parameter.
+pub const SAMPLE_COLUMN: &str = "sample";
+
 /// Arrow type of the column of swept key `key`: UInt64 for a `[sample]`
 /// sweep's `sample`, text (`text`: a string or
 /// boolean axis), UInt32 for a whole-number key
 /// ([`crate::scenario::INTEGER_KEYS`]: `deck.girder` beside the `girder`
 /// result column), Float64 otherwise.
 pub fn swept_type(key: &str, text: bool) -> DataType {
-    if key == crate::sweep::sample::SAMPLE {
+    if key == SAMPLE_COLUMN {
         // The sample number of a `[sample]` sweep (docs/output.md#summary).
         DataType::UInt64
     } else if text {

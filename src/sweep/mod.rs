@@ -485,9 +485,14 @@ impl Sweep {
     /// Every axis value, with the other axes at their first value, must make a valid scenario.
     fn validate_axes(&self) -> Result<(), InputError> {
         for (ai, axis) in self.axes.iter().enumerate() {
+            let table = if Some(ai) == self.sample_axis() { "sample.vars" } else { "sweep" };
             for key in &axis.keys {
                 if let Some(Value::Table(_)) | Some(Value::Array(_)) = get_dotted(&self.base, key) {
-                    return Err(err(&self.file, &format!("sweep.{key}"), "is a table or list, not a scalar parameter"));
+                    return Err(err(
+                        &self.file,
+                        &format!("{table}.{key}"),
+                        "is a table or list, not a scalar parameter",
+                    ));
                 }
             }
             for i in 0..axis.len() {

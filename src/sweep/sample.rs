@@ -32,7 +32,7 @@ use statrs::distribution::{ContinuousCDF, Normal};
 use toml::{Table, Value};
 
 /// The pseudo-key of the sample number column (u64, 0-based).
-pub const SAMPLE: &str = "sample";
+pub const SAMPLE: &str = crate::io::summary::SAMPLE_COLUMN;
 /// The pseudo-key of the Saltelli block column ("A", "B", "AB1", …).
 pub const SAMPLE_BLOCK: &str = "sample_block";
 
