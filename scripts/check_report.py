@@ -104,9 +104,16 @@ MARKS = {"recommended": "#1A9850", "useful": "#2166AC", "liftoff": "#E08214", "l
 signal, peaks = grid("signal-grid"), grid("peaks-grid")
 assert len(signal) == expected and len(peaks) == expected, f"{len(signal)} signal and {len(peaks)} moment panels"
 drawn = 0
+# A configuration without a recommended height (the signal never reaches its
+# threshold below the caps) says "none" in the table's `by` column: its
+# panels carry no recommended marker, and only those.
+no_height = dom.count('<td class="l">none</td>')
 for name, panels in (("signal", signal), ("moment", peaks)):
+    without = sum("recommended" not in marks for marks, _ in panels)
+    assert without == no_height, f"{without} {name} panels without a recommended height, {no_height} rows say none"
     for marks, svg in panels:
-        assert "recommended" in marks, f"a {name} panel without its recommended height"
+        if "recommended" not in marks:
+            continue
         assert f'stroke="{MARKS["recommended"]}"' in svg, f"a {name} panel without the recommended marker drawn"
         # A marker beyond the plotted heights is named in the subtitle, not drawn: count those drawn.
         drawn += sum(f'stroke="{MARKS[m]}"' in svg for m in marks.split())
