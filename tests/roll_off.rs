@@ -21,6 +21,16 @@ use std::process::Command;
 /// The 20 m five-girder T-beam deck (sweeps/tbeam-deck-20m.toml).
 const DECK: &str = include_str!("../sweeps/tbeam-deck-20m.toml");
 
+/// A three-axle truck with damped tires on the 13 m hinged-slab deck
+/// (sweeps/slab13m-3axle-damped.toml without its `[sweep]` and `[limit]`).
+fn damped() -> &'static str {
+    static TEXT: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TEXT.get_or_init(|| {
+        let full = include_str!("../sweeps/slab13m-3axle-damped.toml");
+        full[..full.find("\n[sweep]").expect("a [sweep] table")].to_string()
+    })
+}
+
 /// The default wheel radius `bump.tire_radius`, m.
 const R: f64 = 0.5;
 
@@ -253,7 +263,8 @@ fn one_member_deck_rolls_off_as_the_single_girder() {
 /// in the same order, within 1e-9 s. The cases: the tire rides the arc
 /// (1 m/s), leaves it and lands on the deck (3, 5, 10 m/s), and the
 /// five-girder deck, whose two wheels leave and land at instants up to
-/// 4e-3 s apart. (No landing back on the arc occurs with this truck: the
+/// 4e-3 s apart, and a truck with damped tires riding the arc (7 cm at
+/// 2 m/s) and leaving it (20 cm). (No landing back on the arc occurs with this truck: the
 /// arc's downward acceleration only grows, and an axle that fell behind it
 /// does not catch up — a scan of tire damping 0–1e5 N·s/m, 2–20 m/s and
 /// R = 0.5–2 m at 15 cm found none.)
@@ -266,6 +277,10 @@ fn exact_agrees_with_rk4_on_the_arc() {
         ("girder", TBEAM, 0.15, 5.0),
         ("deck", DECK, 0.23, 2.0),
         ("deck", DECK, 0.15, 5.0),
+        // Damped tires: the arc's rate enters the force (`ct ż`), and the
+        // step that ends at t_e must see the arc's slope, not the deck's.
+        ("damped tires", damped(), 0.07, 2.0),
+        ("damped tires", damped(), 0.20, 2.0),
     ];
     for (name, base, h, v) in cases {
         let run = |method: &str| {

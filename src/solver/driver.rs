@@ -47,12 +47,16 @@ pub(crate) struct OnArc {
 
 impl OnArc {
     /// The support `(z, ż, z̈)` at time `t` (s) on the arc: m, m/s, m/s².
+    /// A segment on the arc ends at `t_e`, and there it takes the arc's
+    /// left limit (the slope jumps to zero only after): evaluating the deck's
+    /// `ż = 0` at a step's last stage would lose a damped tire's `ct ż` over
+    /// that step, a first-order error in the step.
     pub fn support(&self, t: f64) -> (f64, f64, f64) {
-        let (z, zd) = self.law.support(self.h, t);
-        let (r, x) = (self.law.tire_radius, self.law.speed * t);
+        let (r, v) = (self.law.tire_radius, self.law.speed);
+        let x = v * t.clamp(0.0, self.t_e);
         let s = ((r - x) * (r + x)).sqrt();
-        let zdd = if t < self.t_e { -self.law.speed * self.law.speed * r * r / (s * s * s) } else { 0.0 };
-        (z, zd, zdd)
+        // h − R + s written without the cancellation of R against s near t = 0.
+        (self.h - x * x / (r + s), -v * x / s, -v * v * r * r / (s * s * s))
     }
 }
 
