@@ -15,6 +15,7 @@ mod lock;
 pub mod progress;
 pub mod run;
 pub mod sample;
+pub mod sensitivity;
 pub mod shard;
 pub mod status;
 

@@ -1,0 +1,129 @@
+//! Sobol' indices (`bumpsweep sensitivity`'s estimators) against closed
+//! forms, on the Saltelli design points `[sample]` generates: a linear
+//! function of independent inputs (S1_i = ST_i = a_i² Var x_i / Σ a_j² Var x_j,
+//! the variances from each distribution's textbook formula) and the Ishigami
+//! function (its indices from its closed-form variance decomposition).
+
+use bumpsweep::sweep::sample::{self, SampleSpec};
+use bumpsweep::sweep::sensitivity::{indices, Indices, RESAMPLES, SEED};
+use std::f64::consts::PI;
+
+fn spec(vars: &str, count: u64) -> SampleSpec {
+    let text = format!(
+        "count = {count}\nmethod = \"sobol\"\nseed = 3\ndesign = \"saltelli\"\noutputs = [\"y\"]\n[vars]\n{vars}"
+    );
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    sample::parse("test.toml", &v, &["y".to_string()]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The model evaluated on every configuration of the design, split into
+/// (f_A, f_B, [f_AB1 … f_ABk]) by the block each configuration names.
+fn blocks(s: &SampleSpec, f: &dyn Fn(&[f64]) -> f64) -> (Vec<f64>, Vec<f64>, Vec<Vec<f64>>) {
+    let k = s.vars.len();
+    let (mut a, mut b, mut ab) = (Vec::new(), Vec::new(), vec![Vec::new(); k]);
+    for (block, u) in s.design_points() {
+        let x: Vec<f64> = s.vars.iter().zip(&u).map(|(v, &p)| v.dist.inverse_cdf(p)).collect();
+        let y = f(&x);
+        match block.as_str() {
+            "A" => a.push(y),
+            "B" => b.push(y),
+            other => ab[other[2..].parse::<usize>().unwrap() - 1].push(y),
+        }
+    }
+    (a, b, ab)
+}
+
+fn report(name: &str, got: &[Indices], s1: &[f64], st: &[f64]) -> (f64, f64) {
+    let (mut e1, mut et) = (0.0f64, 0.0f64);
+    for (i, g) in got.iter().enumerate() {
+        eprintln!(
+            "{name} x{}: S1 {:.4} ± {:.4} (exact {:.4}, error {:+.4}), ST {:.4} ± {:.4} (exact {:.4}, error {:+.4})",
+            i + 1,
+            g.s1,
+            g.s1_conf,
+            s1[i],
+            g.s1 - s1[i],
+            g.st,
+            g.st_conf,
+            st[i],
+            g.st - st[i]
+        );
+        e1 = e1.max((g.s1 - s1[i]).abs());
+        et = et.max((g.st - st[i]).abs());
+    }
+    (e1, et)
+}
+
+#[test]
+fn linear_function_of_independent_inputs() {
+    // Normal sd 2, uniform on [0, 6] (variance 3), triangular (1, 2, 6) (variance (1+4+36−2−6−12)/18 = 21/18), and one without effect.
+    let s = spec(
+        r#"x1 = { dist = "normal", mean = 10.0, sd = 2.0 }
+x2 = { dist = "uniform", min = 0.0, max = 6.0 }
+x3 = { dist = "triangular", min = 1.0, mode = 2.0, max = 6.0 }
+x4 = { dist = "uniform", min = -1.0, max = 1.0 }"#,
+        4096,
+    );
+    let a = [1.5, -2.0, 3.0, 0.0];
+    let var = [4.0, 3.0, 21.0 / 18.0, 1.0 / 3.0];
+    let parts: Vec<f64> = a.iter().zip(&var).map(|(a, v)| a * a * v).collect();
+    let total: f64 = parts.iter().sum();
+    let exact: Vec<f64> = parts.iter().map(|p| p / total).collect();
+    let (fa, fb, fab) = blocks(&s, &|x| a.iter().zip(x).map(|(a, x)| a * x).sum());
+    let got = indices(&fa, &fb, &fab, RESAMPLES, SEED);
+    let (e1, et) = report("linear", &got, &exact, &exact);
+    // A parameter without effect: f_ABi = f_A exactly, so both indices are exactly 0.
+    assert_eq!((got[3].s1, got[3].st), (0.0, 0.0));
+    assert!(e1 < 0.01 && et < 0.01, "largest errors S1 {e1:.4}, ST {et:.4}");
+    for (g, x) in got.iter().zip(&exact) {
+        // The bootstrap interval covers the truth. S1's is the wider (±0.08 to 0.09 here): the
+        // estimator's terms are f_B (f_ABi − f_A), whose scatter grows with the output's mean
+        // (15 here) against its spread; and the bootstrap treats the Sobol' rows as independent,
+        // so it overstates the error of these evenly spread points (the errors are < 0.001).
+        assert!((g.s1 - x).abs() <= g.s1_conf.max(1e-12) && g.s1_conf < 0.15, "{g:?} vs {x}");
+        assert!((g.st - x).abs() <= g.st_conf.max(1e-12) && g.st_conf < 0.05, "{g:?} vs {x}");
+    }
+}
+
+#[test]
+fn ishigami_function() {
+    let (a, b) = (7.0, 0.1);
+    // The closed-form decomposition of f = sin x1 + a sin² x2 + b x3⁴ sin x1, x_i uniform on [−π, π].
+    let v1 = 0.5 * (1.0 + b * PI.powi(4) / 5.0).powi(2);
+    let v2 = a * a / 8.0;
+    let v13 = b * b * PI.powi(8) * (1.0 / 18.0 - 1.0 / 50.0);
+    let v = a * a / 8.0 + b * PI.powi(4) / 5.0 + b * b * PI.powi(8) / 18.0 + 0.5;
+    let s1 = [v1 / v, v2 / v, 0.0];
+    let st = [(v1 + v13) / v, v2 / v, v13 / v];
+    // The published values (Ishigami & Homma 1990; Saltelli et al. 2008).
+    for (x, p) in s1.iter().chain(&st).zip([0.3139, 0.4424, 0.0, 0.5576, 0.4424, 0.2437]) {
+        assert!((x - p).abs() < 5e-5, "{x} vs published {p}");
+    }
+    let s = spec(
+        r#"x1 = { dist = "uniform", min = -3.141592653589793, max = 3.141592653589793 }
+x2 = { dist = "uniform", min = -3.141592653589793, max = 3.141592653589793 }
+x3 = { dist = "uniform", min = -3.141592653589793, max = 3.141592653589793 }"#,
+        4096,
+    );
+    let (fa, fb, fab) = blocks(&s, &|x| x[0].sin() + a * x[1].sin().powi(2) + b * x[2].powi(4) * x[0].sin());
+    let got = indices(&fa, &fb, &fab, RESAMPLES, SEED);
+    let (e1, et) = report("ishigami", &got, &s1, &st);
+    assert!(e1 < 0.03 && et < 0.03, "largest errors S1 {e1:.4}, ST {et:.4}");
+    for (i, g) in got.iter().enumerate() {
+        assert!((g.s1 - s1[i]).abs() <= 2.0 * g.s1_conf && g.s1_conf < 0.1, "{g:?}");
+        assert!((g.st - st[i]).abs() <= 2.0 * g.st_conf && g.st_conf < 0.1, "{g:?}");
+    }
+}
+
+#[test]
+fn the_bootstrap_is_reproducible_and_a_constant_output_has_no_indices() {
+    let s = spec(
+        r#"x1 = { dist = "uniform", min = 0.0, max = 1.0 }
+x2 = { dist = "uniform", min = 0.0, max = 1.0 }"#,
+        64,
+    );
+    let (fa, fb, fab) = blocks(&s, &|x| x[0] * x[1] + x[0]);
+    assert_eq!(indices(&fa, &fb, &fab, 200, 9), indices(&fa, &fb, &fab, 200, 9).clone());
+    let (fa, fb, fab) = blocks(&s, &|_| 4.0);
+    assert!(indices(&fa, &fb, &fab, 50, 9).iter().all(|g| g.s1.is_nan() && g.st.is_nan()));
+}
