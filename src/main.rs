@@ -122,6 +122,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Which uncertain parameter drives each output: first-order and total Sobol' indices of a
+    /// `design = "saltelli"` run's summary outputs, per configuration and height; writes
+    /// DIR/sensitivity.parquet.
+    Sensitivity {
+        /// A `run` output directory of a sampled sweep with `design = "saltelli"`.
+        dir: PathBuf,
+    },
     /// Find the limit (and minimum useful) obstacle height of every configuration; writes DIR/limits.parquet.
     Limit {
         /// Sweep file (TOML) with a [limit] table.
@@ -210,6 +217,7 @@ fn main() -> ExitCode {
         }
         Command::Report { dir, out, by } => report(&dir, out, by.as_deref()),
         Command::Status { dir, json } => status(&dir, json),
+        Command::Sensitivity { dir } => sensitivity(&dir),
         Command::Plot { source, out, x, y, by } => plot(&source, &out, x.as_deref(), y.as_deref(), by.as_deref()),
     };
     match res {
@@ -940,6 +948,51 @@ fn status(dir: &std::path::Path, json: bool) -> Result<(), Failure> {
     } else {
         print!("{}", st.text());
     }
+    Ok(())
+}
+
+fn sensitivity(dir: &std::path::Path) -> Result<(), Failure> {
+    use bumpsweep::sweep::sensitivity::{analyse, LIMIT_OUTPUTS};
+    let refuse = |m: String| Other(Error::Output { path: dir.to_path_buf(), message: m });
+    let sweep = match find_sweep(dir, &io::report::SweepNamed::read(dir)) {
+        (_, Some(s)) => s,
+        (io::report::SweepFile::Unnamed, None) => {
+            return Err(refuse("no manifest naming a sweep file: not a `bumpsweep run` directory".into()))
+        }
+        (io::report::SweepFile::Changed { path, changes }, None) => {
+            return Err(refuse(format!("the sweep file {} changed since the run ({changes})", path.display())))
+        }
+        (io::report::SweepFile::Invalid { path, error }, None) => {
+            return Err(refuse(format!("the sweep file {} is no longer valid: {error}", path.display())))
+        }
+        (io::report::SweepFile::Missing { .. } | io::report::SweepFile::Same { .. }, None) => {
+            return Err(refuse("the run's sweep file is not found".into()))
+        }
+    };
+    let (table, dropped) = analyse(dir, &sweep)?;
+    let out = dir.join("sensitivity.parquet");
+    io::sensitivity::write(&out, &table)?;
+    io::sensitivity::print_table(&table);
+    if dropped.failed_rows > 0 || dropped.base_samples > 0 {
+        println!(
+            "dropped     {} base sample(s) over the configurations (A, B and every AB_i row of each), for {} failed scenario row(s) or rows not run",
+            dropped.base_samples, dropped.failed_rows
+        );
+    }
+    if dropped.null_values > 0 {
+        println!("dropped     {} base sample(s) of single outputs whose value is null there", dropped.null_values);
+    }
+    if dropped.too_few > 0 {
+        println!(
+            "no indices  {} (configuration, output) pair(s) with fewer than 2 whole base samples",
+            dropped.too_few
+        );
+    }
+    println!(
+        "not yet     {}: their indices need the robust limit search on sampled sweeps, not built yet",
+        LIMIT_OUTPUTS.join(", ")
+    );
+    println!("sensitivity {} ({} rows)", out.display(), table.rows.len());
     Ok(())
 }
 

@@ -76,11 +76,11 @@ x4 = { dist = "uniform", min = -1.0, max = 1.0 }"#,
     assert_eq!((got[3].s1, got[3].st), (0.0, 0.0));
     assert!(e1 < 0.01 && et < 0.01, "largest errors S1 {e1:.4}, ST {et:.4}");
     for (g, x) in got.iter().zip(&exact) {
-        // The bootstrap interval covers the truth. S1's is the wider (±0.08 to 0.09 here): the
-        // estimator's terms are f_B (f_ABi − f_A), whose scatter grows with the output's mean
-        // (15 here) against its spread; and the bootstrap treats the Sobol' rows as independent,
-        // so it overstates the error of these evenly spread points (the errors are < 0.001).
-        assert!((g.s1 - x).abs() <= g.s1_conf.max(1e-12) && g.s1_conf < 0.15, "{g:?} vs {x}");
+        // The bootstrap interval covers the truth and is a few hundredths wide (the output's
+        // mean, 15, is far from 0: without the centring S1's would be ±0.08 to 0.09). The
+        // bootstrap treats the Sobol' rows as independent, so it overstates the error of these
+        // evenly spread points (the errors are < 0.001).
+        assert!((g.s1 - x).abs() <= g.s1_conf.max(1e-12) && g.s1_conf < 0.05, "{g:?} vs {x}");
         assert!((g.st - x).abs() <= g.st_conf.max(1e-12) && g.st_conf < 0.05, "{g:?} vs {x}");
     }
 }

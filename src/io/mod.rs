@@ -7,5 +7,6 @@ pub mod limits;
 pub mod parquet;
 pub mod plot;
 pub mod report;
+pub mod sensitivity;
 pub mod sink;
 pub mod summary;

@@ -6,6 +6,9 @@
 //! The inputs are the output at the N base points of the blocks A and B and
 //! of each AB_i (A with parameter i taken from B), row j of every block
 //! belonging to base point j. The estimators:
+//! - f centred by the mean of all N (k + 2) values (the estimate of S1
+//!   below is not shift-invariant; centring removes its noise of order
+//!   mean² / V);
 //! - V = the variance (divided by 2N) of f_A and f_B together;
 //! - S1_i = mean(f_B (f_ABi − f_A)) / V (Saltelli et al. 2010, table 2 (b));
 //! - ST_i = mean((f_A − f_ABi)²) / (2V) (Jansen 1999).
@@ -90,6 +93,17 @@ fn below(rng: &mut rand_chacha::ChaCha8Rng, n: u64) -> u64 {
 pub fn indices(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], resamples: usize, seed: u64) -> Vec<Indices> {
     let n = fa.len();
     assert!(n >= 2 && fb.len() == n && fab.iter().all(|v| v.len() == n), "blocks of equal length >= 2");
+    // Centred first: S1's terms f_B (f_ABi − f_A) are not shift-invariant,
+    // and an output whose mean is large against its spread (a peak moment
+    // of 1.5 MN·m scattering by a few %) would drown the estimate in
+    // noise of order mean² / V. The mean of all N (k + 2) values is taken
+    // once, before any resample (as SALib does since 1.4).
+    let total = fa.len() + fb.len() + fab.iter().map(Vec::len).sum::<usize>();
+    let mean = (fa.iter().chain(fb).chain(fab.iter().flatten()).sum::<f64>()) / total as f64;
+    let centre = |v: &[f64]| v.iter().map(|x| x - mean).collect::<Vec<f64>>();
+    let (fa, fb) = (&centre(fa)[..], &centre(fb)[..]);
+    let fab: Vec<Vec<f64>> = fab.iter().map(|v| centre(v)).collect();
+    let fab = &fab[..];
     let all: Vec<usize> = (0..n).collect();
     let est = point(fa, fb, fab, &all);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -114,4 +128,152 @@ pub fn indices(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], resamples: usize, seed:
             st_conf: if st.is_finite() { half_width(&mut boot_st[i]) } else { f64::NAN },
         })
         .collect()
+}
+
+/// The outputs of a limit search whose indices wait for the robust limit
+/// search on sampled sweeps (not built yet).
+pub const LIMIT_OUTPUTS: [&str; 3] = ["limit_height_m", "liftoff_onset_m", "signal_height_m"];
+
+/// What [`analyse`] found besides the indices: the base samples it dropped.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Dropped {
+    /// Summary rows whose status is not "ok".
+    pub failed_rows: u64,
+    /// Base samples dropped (A, B and every AB_i of that base point) for a
+    /// failed or missing row, summed over the configurations.
+    pub base_samples: u64,
+    /// Base samples dropped for one output alone (its value null there), summed
+    /// over configurations and outputs.
+    pub null_values: u64,
+    /// Configurations × outputs left with fewer than 2 base samples (no indices).
+    pub too_few: u64,
+}
+
+/// The summary column of the height (each height is a configuration of its own).
+const HEIGHT_COLUMN: &str = "bump_height_m";
+
+/// The Sobol' indices of every `[sample] outputs` column of the `saltelli`
+/// run in `dir` (its summary rows), per configuration of the other sweep
+/// axes and height, for every sampled parameter. A base sample with any
+/// failed or missing row at a configuration is dropped there whole (its A,
+/// B and every AB_i row), so that every estimator sees the same base points.
+pub fn analyse(
+    dir: &std::path::Path,
+    sweep: &super::Sweep,
+) -> crate::error::Result<(crate::io::sensitivity::SensitivityTable, Dropped)> {
+    use crate::io::sensitivity::{read_columns, SensitivityRow, SensitivityTable};
+    let refuse = |m: String| crate::error::Error::Output { path: dir.to_path_buf(), message: m };
+    let spec = match &sweep.sample {
+        Some(s) if s.design == super::sample::Design::Saltelli => s,
+        Some(_) => {
+            return Err(refuse(format!(
+                "the sweep file {} samples with design = \"plain\": Sobol' indices need design = \"saltelli\" (docs/input.md#sample)",
+                sweep.file
+            )))
+        }
+        None => {
+            return Err(refuse(format!(
+                "the sweep file {} has no [sample] table: Sobol' indices need a sampled sweep with design = \"saltelli\" (docs/input.md#sample)",
+                sweep.file
+            )))
+        }
+    };
+    let summary = dir.join("summary");
+    if !summary.is_dir() {
+        return Err(refuse("no summary/ here: run the sweep first (bumpsweep run)".into()));
+    }
+    let sample_keys: Vec<String> = sweep.sample_axis().map(|a| sweep.axes[a].keys.clone()).unwrap_or_default();
+    let mut config: Vec<(String, bool)> =
+        sweep.swept_columns().into_iter().filter(|(k, _)| !sample_keys.contains(k) && k != super::HEIGHT).collect();
+    config.push((HEIGHT_COLUMN.to_string(), false));
+    let mut want: Vec<String> = config.iter().map(|c| c.0.clone()).collect();
+    want.extend(["status", super::sample::SAMPLE].map(str::to_string));
+    want.extend(spec.outputs.iter().cloned());
+    let cols = read_columns(&summary, &want)?;
+    let (n, k) = (spec.count as usize, spec.vars.len());
+    let sample =
+        cols.num.get(super::sample::SAMPLE).ok_or_else(|| refuse("the summary has no sample column".into()))?;
+    let status = cols.text.get("status");
+    // The configurations, in the order of their first row.
+    let mut groups: Vec<(Vec<toml::Value>, Vec<Option<usize>>)> = Vec::new();
+    let mut by_key: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut dropped = Dropped::default();
+    let mut failed: Vec<Vec<bool>> = Vec::new();
+    for r in 0..cols.rows {
+        let params: Vec<toml::Value> = config
+            .iter()
+            .map(|(c, text)| match (text, cols.num.get(c), cols.text.get(c)) {
+                (false, Some(v), _) if crate::scenario::INTEGER_KEYS.contains(&c.as_str()) => {
+                    toml::Value::Integer(v[r] as i64)
+                }
+                (false, Some(v), _) => toml::Value::Float(v[r]),
+                (_, _, Some(t)) => toml::Value::String(t[r].clone()),
+                _ => toml::Value::String(String::new()),
+            })
+            .collect();
+        let key = params.iter().map(|v| v.to_string()).collect::<Vec<_>>().join("\u{1f}");
+        let g = *by_key.entry(key).or_insert_with(|| {
+            groups.push((params, vec![None; n * (k + 2)]));
+            failed.push(vec![false; n]);
+            groups.len() - 1
+        });
+        let s = sample[r] as usize;
+        if s >= n * (k + 2) {
+            return Err(refuse(format!("sample {s} is outside the design's {} configurations", n * (k + 2))));
+        }
+        if status.is_some_and(|st| st[r] != "ok") {
+            dropped.failed_rows += 1;
+            failed[g][s % n] = true;
+        }
+        groups[g].1[s] = Some(r);
+    }
+    let mut rows = Vec::new();
+    for ((params, at), failed) in groups.iter().zip(&failed) {
+        // Base point j is kept when every block has its row and none failed.
+        let whole: Vec<usize> = (0..n).filter(|&j| !failed[j] && (0..k + 2).all(|b| at[b * n + j].is_some())).collect();
+        dropped.base_samples += (n - whole.len()) as u64;
+        for out in &spec.outputs {
+            let v = cols.num.get(out);
+            let value = |b: usize, j: usize| v.map_or(f64::NAN, |v| v[at[b * n + j].expect("kept rows are present")]);
+            let kept: Vec<usize> =
+                whole.iter().copied().filter(|&j| (0..k + 2).all(|b| value(b, j).is_finite())).collect();
+            dropped.null_values += (whole.len() - kept.len()) as u64;
+            let ind = if kept.len() >= 2 {
+                let fa: Vec<f64> = kept.iter().map(|&j| value(0, j)).collect();
+                let fb: Vec<f64> = kept.iter().map(|&j| value(1, j)).collect();
+                let fab: Vec<Vec<f64>> = (0..k).map(|i| kept.iter().map(|&j| value(i + 2, j)).collect()).collect();
+                indices(&fa, &fb, &fab, RESAMPLES, SEED)
+            } else {
+                dropped.too_few += 1;
+                vec![Indices { s1: f64::NAN, s1_conf: f64::NAN, st: f64::NAN, st_conf: f64::NAN }; k]
+            };
+            for (var, x) in spec.vars.iter().zip(ind) {
+                rows.push(SensitivityRow {
+                    params: params.clone(),
+                    output: out.clone(),
+                    parameter: var.key.clone(),
+                    s1: x.s1,
+                    s1_conf: x.s1_conf,
+                    st: x.st,
+                    st_conf: x.st_conf,
+                    censored_share: 0.0,
+                });
+            }
+        }
+    }
+    // Outputs first, then the configurations in run order, then the parameters as sampled.
+    let order: Vec<&String> = spec.outputs.iter().collect();
+    rows.sort_by_key(|r| order.iter().position(|o| **o == r.output));
+    let provenance = vec![
+        ("bumpsweep_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+        ("sweep_file".to_string(), sweep.file.clone()),
+        ("sweep_hash".to_string(), super::layout::sweep_hash(sweep)),
+        ("sample".to_string(), spec.describe()),
+        ("estimators".to_string(), "S1 Saltelli 2010, ST Jansen 1999, V of [f_A; f_B] (divided by 2N)".to_string()),
+        (
+            "intervals".to_string(),
+            format!("bootstrap percentile 95 %, {RESAMPLES} resamples of the base rows (ChaCha8 seed {SEED:#x}); *_conf = half-width"),
+        ),
+    ];
+    Ok((SensitivityTable { config, rows, provenance }, dropped))
 }
