@@ -127,3 +127,129 @@ x2 = { dist = "uniform", min = 0.0, max = 1.0 }"#,
     let (fa, fb, fab) = blocks(&s, &|_| 4.0);
     assert!(indices(&fa, &fb, &fab, 50, 9).iter().all(|g| g.s1.is_nan() && g.st.is_nan()));
 }
+
+fn bin() -> std::process::Command {
+    std::process::Command::new(env!("CARGO_BIN_EXE_bumpsweep"))
+}
+
+/// The 13 m slab with its three-axle truck given by weighbridge loads, with
+/// the steer and first tandem axle loads set, and `tail` for its sweep part.
+fn slab(l1: f64, l2: f64, tail: &str) -> String {
+    let base = include_str!("../sweeps/slab13m-3axle-damped.toml");
+    let base = &base[..base.find("[sweep]").unwrap()];
+    let base = base.replacen("load = 6.5e4 ", &format!("load = {l1:e} "), 1).replacen(
+        "load = 1.175e5",
+        &format!("load = {l2:e}"),
+        1,
+    );
+    format!("{base}\n{tail}")
+}
+
+fn static_moment(dir: &std::path::Path, l1: f64, l2: f64) -> f64 {
+    let f = dir.join(format!("s-{l1}-{l2}.toml"));
+    std::fs::write(&f, slab(l1, l2, "")).unwrap();
+    let out = bin().arg("simulate").arg(&f).arg("--json").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    v["static_moment_Nm"].as_f64().unwrap()
+}
+
+/// Through the binary: the static moment of a truck given by axle loads is
+/// exactly linear in them, M = c0 + c1 L1 + c2 L2, so its indices are
+/// S1_i = ST_i = c_i² Var L_i / (c1² Var L1 + c2² Var L2) with c_i from
+/// deterministic `simulate` runs (finite differences of an affine function
+/// are exact up to rounding).
+#[test]
+fn static_moment_of_axle_loads_through_the_binary() {
+    let dir = tempfile::tempdir().unwrap();
+    let (l1, l2, d) = (6.5e4, 1.175e5, 1.0e4);
+    let m0 = static_moment(dir.path(), l1, l2);
+    let c1 = (static_moment(dir.path(), l1 + d, l2) - m0) / d;
+    let c2 = (static_moment(dir.path(), l1, l2 + d) - m0) / d;
+    // Affine indeed: the sum of both steps is the sum of the effects.
+    let both = static_moment(dir.path(), l1 + d, l2 + d) - m0;
+    assert!((both - (c1 + c2) * d).abs() <= 1e-9 * m0.abs(), "{both} vs {}", (c1 + c2) * d);
+    // L1 uniform on [5.5e4, 7.5e4] (variance 2e4²/12), L2 normal sd 8e3.
+    let (v1, v2) = (2.0e4f64.powi(2) / 12.0, 8.0e3f64.powi(2));
+    let exact = [c1 * c1 * v1 / (c1 * c1 * v1 + c2 * c2 * v2), c2 * c2 * v2 / (c1 * c1 * v1 + c2 * c2 * v2)];
+    let sweep = dir.path().join("loads.toml");
+    std::fs::write(
+        &sweep,
+        slab(
+            l1,
+            l2,
+            r#"[sweep]
+"bump.height" = [0.03, 0.06]
+[sample]
+count = 256
+seed = 5
+design = "saltelli"
+outputs = ["static_moment_Nm", "peak_moment_Nm"]
+[sample.vars]
+"vehicle.axles.1.load" = { dist = "uniform", min = 5.5e4, max = 7.5e4 }
+"vehicle.axles.2.load" = { dist = "normal", mean = 1.175e5, sd = 8.0e3 }
+"#,
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.path().join("run");
+    let st = bin().args(["run", "-q"]).arg(&sweep).arg("--out").arg(&out_dir).status().unwrap();
+    assert!(st.success());
+    let out = bin().arg("sensitivity").arg(&out_dir).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("limit_height_m") && text.contains("not built yet"), "{text}");
+    let t = bumpsweep::io::sensitivity::read_columns(
+        &out_dir.join("sensitivity.parquet"),
+        &["bump_height_m", "output", "parameter", "S1", "S1_conf", "ST", "ST_conf", "censored_share"]
+            .map(str::to_string),
+    )
+    .unwrap();
+    // 2 heights × 2 outputs × 2 parameters.
+    assert_eq!(t.rows, 8);
+    let mut checked = 0;
+    for r in 0..t.rows {
+        assert_eq!(t.num["censored_share"][r], 0.0);
+        if t.text["output"][r] != "static_moment_Nm" {
+            continue;
+        }
+        let i =
+            ["vehicle.axles.1.load", "vehicle.axles.2.load"].iter().position(|p| *p == t.text["parameter"][r]).unwrap();
+        let (s1, s1c, stt, stc) = (t.num["S1"][r], t.num["S1_conf"][r], t.num["ST"][r], t.num["ST_conf"][r]);
+        eprintln!(
+            "h {} {}: S1 {s1:.4} ± {s1c:.4}, ST {stt:.4} ± {stc:.4}, exact {:.4} (errors {:+.4}, {:+.4})",
+            t.num["bump_height_m"][r],
+            t.text["parameter"][r],
+            exact[i],
+            s1 - exact[i],
+            stt - exact[i]
+        );
+        assert!((s1 - exact[i]).abs() < 0.02 && (s1 - exact[i]).abs() <= s1c, "S1 {s1} ± {s1c} vs {}", exact[i]);
+        assert!((stt - exact[i]).abs() < 0.02 && (stt - exact[i]).abs() <= stc, "ST {stt} ± {stc} vs {}", exact[i]);
+        checked += 1;
+    }
+    assert_eq!(checked, 4);
+}
+
+#[test]
+fn a_plain_or_unsampled_run_is_refused_with_one_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, tail, says) in [
+        (
+            "plain",
+            "[sweep]\n\"bump.height\" = [0.03]\n[sample]\ncount = 4\n[sample.vars]\n\"vehicle.axles.1.load\" = { dist = \"uniform\", min = 5.5e4, max = 7.5e4 }\n",
+            "design = \"plain\"",
+        ),
+        ("grid", "[sweep]\n\"bump.height\" = [0.03, 0.05]\n", "no [sample] table"),
+    ] {
+        let sweep = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&sweep, slab(6.5e4, 1.175e5, tail)).unwrap();
+        let out_dir = dir.path().join(name);
+        assert!(bin().args(["run", "-q"]).arg(&sweep).arg("--out").arg(&out_dir).status().unwrap().success());
+        let out = bin().arg("sensitivity").arg(&out_dir).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(says) && err.contains("saltelli"), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(!out_dir.join("sensitivity.parquet").exists());
+    }
+}

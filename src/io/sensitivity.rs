@@ -115,11 +115,15 @@ fn parquet_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Reads the columns `want` of every part below `dir` (a missing column
-/// reads as NaN or "").
+/// Reads the columns `want` of the Parquet file `dir`, or of every part
+/// below the directory `dir` (a missing column reads as NaN or "").
 pub fn read_columns(dir: &Path, want: &[String]) -> Result<Columns> {
     let mut files = Vec::new();
-    parquet_files(dir, &mut files).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
+    if dir.is_file() {
+        files.push(dir.to_path_buf());
+    } else {
+        parquet_files(dir, &mut files).map_err(|e| Error::Io { path: dir.to_path_buf(), source: e })?;
+    }
     files.sort();
     let mut c = Columns::default();
     for p in &files {
