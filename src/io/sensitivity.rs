@@ -45,6 +45,9 @@ pub struct SensitivityTable {
     pub provenance: Vec<(String, String)>,
 }
 
+/// One f64 column's value of a row.
+type Getter = fn(&SensitivityRow) -> f64;
+
 /// Writes `table` to `path` atomically.
 pub fn write(path: &Path, table: &SensitivityTable) -> Result<()> {
     let rows = &table.rows;
@@ -65,7 +68,7 @@ pub fn write(path: &Path, table: &SensitivityTable) -> Result<()> {
         fields.push(Field::new(name, DataType::Utf8, false));
         arrays.push(Arc::new(b.finish()));
     }
-    let cols: [(&str, fn(&SensitivityRow) -> f64); 5] = [
+    let cols: [(&str, Getter); 5] = [
         ("S1", |r| r.s1),
         ("S1_conf", |r| r.s1_conf),
         ("ST", |r| r.st),
