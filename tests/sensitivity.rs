@@ -248,7 +248,7 @@ fn a_plain_or_unsampled_run_is_refused_with_one_clear_error() {
         assert!(bin().args(["run", "-q"]).arg(&sweep).arg("--out").arg(&out_dir).status().unwrap().success());
         let out = bin().arg("sensitivity").arg(&out_dir).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(!out.status.success() && err.contains(says) && err.contains("saltelli"), "{name}: {err}");
+        assert!(out.status.code() == Some(2) && err.contains(says) && err.contains("saltelli"), "{name}: {err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(!out_dir.join("sensitivity.parquet").exists());
     }

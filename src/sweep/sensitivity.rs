@@ -165,17 +165,22 @@ pub fn analyse(
     let refuse = |m: String| crate::error::Error::Output { path: dir.to_path_buf(), message: m };
     let spec = match &sweep.sample {
         Some(s) if s.design == super::sample::Design::Saltelli => s,
+        // Bad input (exit 2), named by the key to change.
         Some(_) => {
-            return Err(refuse(format!(
-                "the sweep file {} samples with design = \"plain\": Sobol' indices need design = \"saltelli\" (docs/input.md#sample)",
-                sweep.file
-            )))
+            return Err(crate::error::InputError::new(
+                &sweep.file,
+                "sample.design",
+                "the run's design = \"plain\": Sobol' indices need design = \"saltelli\" (docs/input.md#sample)",
+            )
+            .into())
         }
         None => {
-            return Err(refuse(format!(
-                "the sweep file {} has no [sample] table: Sobol' indices need a sampled sweep with design = \"saltelli\" (docs/input.md#sample)",
-                sweep.file
-            )))
+            return Err(crate::error::InputError::new(
+                &sweep.file,
+                "sample",
+                "the run's sweep has no [sample] table: Sobol' indices need a sampled sweep with design = \"saltelli\" (docs/input.md#sample)",
+            )
+            .into())
         }
     };
     let summary = dir.join("summary");
