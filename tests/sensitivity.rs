@@ -253,3 +253,69 @@ fn a_plain_or_unsampled_run_is_refused_with_one_clear_error() {
         assert!(!out_dir.join("sensitivity.parquet").exists());
     }
 }
+
+/// A failed scenario drops its whole base sample (A, B and every AB_i row):
+/// a short `solver.t_end`, sampled, makes some drops end before touchdown.
+/// The count and the indices are checked against the rule applied here to
+/// the summary rows.
+#[test]
+fn failed_rows_drop_their_whole_base_sample() {
+    let dir = tempfile::tempdir().unwrap();
+    let (n, k) = (16usize, 2usize);
+    let sweep = dir.path().join("fail.toml");
+    let tail = format!(
+        r#"[sweep]
+"bump.height" = [0.06]
+[sample]
+count = {n}
+design = "saltelli"
+outputs = ["static_moment_Nm"]
+[sample.vars]
+"vehicle.axles.1.load" = {{ dist = "uniform", min = 5.5e4, max = 7.5e4 }}
+"solver.t_end" = {{ dist = "uniform", min = 0.0005, max = 0.2 }}
+"#
+    );
+    std::fs::write(&sweep, slab(6.5e4, 1.175e5, &tail)).unwrap();
+    let out_dir = dir.path().join("run");
+    // Exit 3: some scenarios failed.
+    let st = bin().args(["run", "-q"]).arg(&sweep).arg("--out").arg(&out_dir).status().unwrap();
+    assert_eq!(st.code(), Some(3));
+    let rows = bumpsweep::io::sensitivity::read_columns(
+        &out_dir.join("summary"),
+        &["sample", "status", "static_moment_Nm"].map(str::to_string),
+    )
+    .unwrap();
+    let mut f = vec![vec![f64::NAN; n]; k + 2];
+    let mut bad = vec![false; n];
+    for r in 0..rows.rows {
+        let s = rows.num["sample"][r] as usize;
+        f[s / n][s % n] = rows.num["static_moment_Nm"][r];
+        bad[s % n] |= rows.text["status"][r] != "ok";
+    }
+    let kept: Vec<usize> = (0..n).filter(|&j| !bad[j]).collect();
+    let dropped = n - kept.len();
+    assert!(dropped > 0 && kept.len() >= 2, "the test needs failures and survivors: {dropped} dropped");
+    let out = bin().arg("sensitivity").arg(&out_dir).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains(&format!("dropped     {dropped} base sample(s)")), "{text}");
+    let pick = |b: usize| kept.iter().map(|&j| f[b][j]).collect::<Vec<f64>>();
+    let want = indices(&pick(0), &pick(1), &[pick(2), pick(3)], RESAMPLES, SEED);
+    let t = bumpsweep::io::sensitivity::read_columns(
+        &out_dir.join("sensitivity.parquet"),
+        &["bump_height_m", "parameter", "S1", "S1_conf", "ST", "ST_conf"].map(str::to_string),
+    )
+    .unwrap();
+    // One configuration (the failed rows' null height does not make another).
+    assert_eq!(t.rows, k);
+    for (r, w) in want.iter().enumerate() {
+        assert_eq!(t.num["bump_height_m"][r], 0.06);
+        assert_eq!(
+            (t.num["S1"][r], t.num["S1_conf"][r], t.num["ST"][r], t.num["ST_conf"][r]),
+            (w.s1, w.s1_conf, w.st, w.st_conf)
+        );
+    }
+    // The static moment does not depend on t_end: its total index is 0 exactly.
+    assert_eq!(t.text["parameter"][1], "solver.t_end");
+    assert_eq!(t.num["ST"][1], 0.0);
+}

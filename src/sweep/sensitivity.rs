@@ -192,7 +192,8 @@ pub fn analyse(
         sweep.swept_columns().into_iter().filter(|(k, _)| !sample_keys.contains(k) && k != super::HEIGHT).collect();
     config.push((HEIGHT_COLUMN.to_string(), false));
     let mut want: Vec<String> = config.iter().map(|c| c.0.clone()).collect();
-    want.extend(["status", super::sample::SAMPLE].map(str::to_string));
+    // The height from the plan's column: a failed row's `bump_height_m` is null.
+    want.extend(["status", super::sample::SAMPLE, super::HEIGHT].map(str::to_string));
     want.extend(spec.outputs.iter().cloned());
     let cols = read_columns(&summary, &want)?;
     let (n, k) = (spec.count as usize, spec.vars.len());
@@ -204,10 +205,15 @@ pub fn analyse(
     let mut by_key: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     let mut dropped = Dropped::default();
     let mut failed: Vec<Vec<bool>> = Vec::new();
+    let height = |r: usize| match cols.num.get(super::HEIGHT) {
+        Some(h) if sweep.has_height_axis() => h[r],
+        _ => sweep.base_scenario.bump.height,
+    };
     for r in 0..cols.rows {
         let params: Vec<toml::Value> = config
             .iter()
             .map(|(c, text)| match (text, cols.num.get(c), cols.text.get(c)) {
+                _ if c == HEIGHT_COLUMN => toml::Value::Float(height(r)),
                 (false, Some(v), _) if crate::scenario::INTEGER_KEYS.contains(&c.as_str()) => {
                     toml::Value::Integer(v[r] as i64)
                 }
