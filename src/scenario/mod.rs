@@ -306,20 +306,6 @@ impl RollOff {
     pub fn end(&self, h: f64) -> f64 {
         (h * (2.0 * self.tire_radius - h)).sqrt() / self.speed
     }
-
-    /// The support's height above the deck `z(t)` (m) and its rate `z'(t)`
-    /// (m/s) at time `t` (s) for an obstacle of height `h` (m): on the arc for
-    /// `t < t_e`, zero after.
-    pub fn support(&self, h: f64, t: f64) -> (f64, f64) {
-        let (r, v) = (self.tire_radius, self.speed);
-        if t >= self.end(h) {
-            return (0.0, 0.0);
-        }
-        let x = v * t;
-        let s = ((r - x) * (r + x)).sqrt();
-        // h − R + s written without the cancellation of R against s near t = 0.
-        (h - x * x / (r + s), -v * x / s)
-    }
 }
 
 /// Integrator choice.

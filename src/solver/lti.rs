@@ -386,6 +386,13 @@ impl ModalSystem {
 
     /// Prepares the closed-form response from displacements `u0` and velocities `v0`.
     pub fn start(&self, u0: &[f64], v0: &[f64], seg: &mut Segment) {
+        self.coords(u0, v0, seg);
+        seg.arc_terms = 0;
+        self.weights(seg);
+    }
+
+    /// [`Self::start`]'s modal and rigid-body coordinates of the state, without the weights.
+    fn coords(&self, u0: &[f64], v0: &[f64], seg: &mut Segment) {
         let (n, m, h) = (self.n, self.m, self.lam.len());
         seg.x0.clear();
         seg.x0.resize(2 * m, 0.0);
@@ -418,8 +425,6 @@ impl ModalSystem {
             seg.c.push(acc * self.fac[j]);
         }
         self.start_rest(u0, v0, seg);
-        seg.arc_terms = 0;
-        self.weights(seg);
     }
 
     /// [`Self::start`]'s rigid-body coordinates and bookkeeping, after the modal ones.
@@ -485,7 +490,8 @@ impl ModalSystem {
     /// a Taylor polynomial, and the rigid-body modes integrate the forcing
     /// twice; every output gains the polynomial `arc_terms` coefficients.
     pub(crate) fn start_arc(&self, model: &Model, arc: &OnArc, u0: &[f64], v0: &[f64], seg: &mut Segment) {
-        self.start(u0, v0, seg);
+        // The weights come last, from the coefficients the arc's forcing changes.
+        self.coords(u0, v0, seg);
         let (r, h, nt) = (self.r, self.lam.len(), ARC_TERMS);
         let am = self.arc.get_or_init(|| self.arc_modal(model));
         let (rad, v) = (arc.law.tire_radius, arc.law.speed);
@@ -531,7 +537,7 @@ impl ModalSystem {
         seg.rp.resize(r * nt, 0.0);
         for c in 0..r {
             for k in 0..=ARC_DEGREE {
-                let f = am.rz[c] * a[k] + am.rzd[c] * ad(k);
+                let f = am.rz[c] * a[k] + am.rzd[c] * adk[k];
                 seg.rp[c * nt + k + 2] = f / ((k + 1) * (k + 2)) as f64;
             }
         }

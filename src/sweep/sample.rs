@@ -25,7 +25,7 @@
 //!   distribution code of a library whose values may change between
 //!   releases sits between the seed and the sample.
 
-use super::Axis;
+use super::{err, num, Axis};
 use crate::error::InputError;
 use rand_chacha::rand_core::{Rng, SeedableRng};
 use statrs::distribution::{ContinuousCDF, Normal};
@@ -192,18 +192,6 @@ pub struct SampleSpec {
 
 /// The default `outputs`: the peak moment and strain and the bridge-mode signal.
 pub const DEFAULT_OUTPUTS: [&str; 3] = ["peak_moment_Nm", "peak_strain", "bridge_mode_strain_amplitude"];
-
-fn err(file: &str, key: &str, msg: impl Into<String>) -> InputError {
-    InputError::new(file, key, msg)
-}
-
-fn num(v: &Value) -> Option<f64> {
-    match v {
-        Value::Float(x) => Some(*x),
-        Value::Integer(i) => Some(*i as f64),
-        _ => None,
-    }
-}
 
 /// Flattens `[sample.vars]` into (dotted key, distribution table), accepting
 /// quoted dotted keys and nested tables (a table with `dist` is a variable).
@@ -451,7 +439,7 @@ fn open_unit(x: u64) -> f64 {
 }
 
 /// A uniform integer in 0..n (rejection of the top, uneven, slice of u64).
-fn below(rng: &mut rand_chacha::ChaCha8Rng, n: u64) -> u64 {
+pub(super) fn below(rng: &mut rand_chacha::ChaCha8Rng, n: u64) -> u64 {
     let zone = u64::MAX - u64::MAX % n;
     loop {
         let x = rng.next_u64();

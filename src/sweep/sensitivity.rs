@@ -21,7 +21,7 @@
 //! stream the rand project keeps value-stable on every platform), so the
 //! intervals are the same on every machine.
 
-use rand_chacha::rand_core::{Rng, SeedableRng};
+use rand_chacha::rand_core::SeedableRng;
 
 /// Bootstrap resamples per interval.
 pub const RESAMPLES: usize = 1000;
@@ -73,17 +73,6 @@ fn half_width(v: &mut Vec<f64>) -> f64 {
     0.5 * (at(0.975) - at(0.025))
 }
 
-/// A uniform integer in 0..n (rejection of the top, uneven, slice of u64).
-fn below(rng: &mut rand_chacha::ChaCha8Rng, n: u64) -> u64 {
-    let zone = u64::MAX - u64::MAX % n;
-    loop {
-        let x = rng.next_u64();
-        if x < zone {
-            return x % n;
-        }
-    }
-}
-
 /// The indices of every parameter: `fa`, `fb` the output at the N base
 /// points of blocks A and B, `fab[i]` at those of block AB_(i+1), each of
 /// length N ≥ 2; `resamples` bootstrap resamples drawn from `seed`.
@@ -112,7 +101,7 @@ pub fn indices(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], resamples: usize, seed:
     let mut rows = vec![0; n];
     for _ in 0..resamples {
         for r in rows.iter_mut() {
-            *r = below(&mut rng, n as u64) as usize;
+            *r = super::sample::below(&mut rng, n as u64) as usize;
         }
         for (i, (s1, st)) in point(fa, fb, fab, &rows).into_iter().enumerate() {
             boot_s1[i].push(s1);
