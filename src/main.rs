@@ -829,20 +829,6 @@ fn limits(
     let sweep = Sweep::from_file(path)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
-    if let Some(s) = &sweep.sample {
-        // Per-sample bisection would give rows with nothing to say what
-        // they jointly mean; the robust rule is to come.
-        return Err(InputError::new(
-            &name,
-            "sample",
-            format!(
-                "robust heights of a sampled sweep are not implemented yet: {name} has [sample] ({}); \
-                 `bumpsweep run` solves its scenarios, `limit` needs a file without [sample]",
-                s.describe()
-            ),
-        )
-        .into());
-    }
     let spec = sweep.limit.clone().ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
@@ -922,12 +908,41 @@ fn limits(
     let mut table = limit::table(&sweep, &spec, &results);
     // What `limit --resume` checks before calling a finished table this one.
     table.provenance.push(("limit_hash".into(), limit_progress::limit_hash(&spec)));
+    // The robust table first: limits.parquet is what marks the search finished.
+    let robust = sweep.sample.as_ref().map(|_| bumpsweep::sweep::robust::robust(&sweep, &spec, &results));
+    if let Some(rt) = &robust {
+        io::robust::write(&out.join(io::robust::FILE), rt)?;
+    }
     io::limits::write(&file, &table)?;
     checkpoint.remove()?;
-    io::limits::print_table(&table);
-    for r in &results {
-        for w in limit::warnings(r) {
-            eprintln!("warning: configuration {}: {w}", r.group + 1);
+    match &robust {
+        None => {
+            io::limits::print_table(&table);
+            for r in &results {
+                for w in limit::warnings(r) {
+                    eprintln!("warning: configuration {}: {w}", r.group + 1);
+                }
+            }
+        }
+        Some(rt) => {
+            io::robust::print_table(rt);
+            // One line per kind of warning (its words without the numbers), not one per sample.
+            let mut kinds: std::collections::BTreeMap<String, (usize, &str, u64)> = std::collections::BTreeMap::new();
+            for r in &results {
+                for w in limit::warnings(r) {
+                    let kind: String = w.chars().filter(|c| !c.is_ascii_digit() && *c != '.').collect();
+                    kinds.entry(kind).or_insert((0, w, r.group)).0 += 1;
+                }
+            }
+            for (n, w, g) in kinds.into_values() {
+                eprintln!("warning: {n} of {} per-sample row(s), e.g. configuration {}: {w}", results.len(), g + 1);
+            }
+            println!(
+                "\nper-sample rows: {} ({} rows, one per sample and configuration); robust heights: {}",
+                file.display(),
+                results.len(),
+                out.join(io::robust::FILE).display()
+            );
         }
     }
     println!(

@@ -57,6 +57,10 @@ pub struct LimitResult {
     /// The criterion at the recommended height over its target, on the
     /// limit's basis (dead + vehicle with `moment_basis = "total"`).
     pub utilisation_at_recommended: Option<f64>,
+    /// The search did not finish: the configuration was refused (invalid,
+    /// no design moment, no capacity left) or a solve failed; `status` says why.
+    #[serde(default)]
+    pub failed: bool,
 }
 
 /// A height-selection table: what the sink writes and prints.

@@ -7,6 +7,7 @@ pub mod limits;
 pub mod parquet;
 pub mod plot;
 pub mod report;
+pub mod robust;
 pub mod sensitivity;
 pub mod sink;
 pub mod summary;

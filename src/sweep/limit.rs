@@ -41,6 +41,7 @@ pub const KEYS: &[&str] = &[
     "girder",
     "gauges",
     "signal",
+    "confidence",
 ];
 
 /// The error on key `limit.KEY` of the sweep file.
@@ -64,7 +65,9 @@ pub(super) fn parse_spec(file: &str, v: &Value, sweep: &Sweep) -> Result<LimitSp
     let moment_basis = moment_basis(t, criterion, &e)?;
     let (signal_margin, avoid_liftoff, max_height) = recommendation_numbers(t, &e)?;
     let (girder, gauges) = members_followed(t, sweep, min_signal.is_some(), &e)?;
+    let confidence = confidence(t, sweep, &e)?;
     Ok(LimitSpec {
+        confidence,
         signal,
         gauges,
         girder,
@@ -171,6 +174,21 @@ fn search_numbers(t: &toml::Table, e: &KeyError) -> Result<((f64, f64), f64, f64
         Some(_) => return Err(e("margin", "must be in [0, 1)".into())),
     };
     Ok((bracket, tolerance, margin))
+}
+
+/// `limit.confidence`: the share of the sample the robust heights hold for
+/// (a sampled sweep only; default 0.95).
+fn confidence(t: &toml::Table, sweep: &Sweep, e: &KeyError) -> Result<Option<f64>, InputError> {
+    match (t.get("confidence").map(num), &sweep.sample) {
+        (None, None) => Ok(None),
+        (None, Some(_)) => Ok(Some(0.95)),
+        (Some(_), None) => Err(e(
+            "confidence",
+            "applies to a sampled sweep (robust heights over [sample]); this file has no [sample]".into(),
+        )),
+        (Some(Some(c)), Some(_)) if c > 0.5 && c < 1.0 => Ok(Some(c)),
+        (Some(_), Some(_)) => Err(e("confidence", "must be a share in (0.5, 1), e.g. 0.95".into())),
+    }
 }
 
 /// `limit.signal`: which signal the minimum useful height judges (default: the bridge mode).
@@ -423,6 +441,14 @@ struct Probe {
     members: Option<Members>,
     /// Which signal the minimum useful height judges.
     rule: SignalRule,
+    /// Every response solved so far, by the height's bits: the searches of one
+    /// configuration (limit, lift-off onset, minimum useful and signal
+    /// heights) scan the same heights, and a height is solved once.
+    memo: std::collections::HashMap<u64, Response>,
+    /// Scan every bracket to its end (a grid's rows, whose notes are read one
+    /// by one) or only to the first crossing (a sampled sweep's: the robust
+    /// heights need first crossings alone, and a third of the solves go).
+    whole_scans: bool,
 }
 
 /// The members a space-model limit search follows.
@@ -466,9 +492,15 @@ impl Members {
 }
 
 impl Probe {
+    /// The response at height `h` (m), solved once per configuration.
     fn at(&mut self, h: f64) -> Result<Response, String> {
+        if let Some(r) = self.memo.get(&h.to_bits()) {
+            return Ok(r.clone());
+        }
         self.solves += 1;
-        self.prepared.solve(h, false).map_err(|e| e.to_string())
+        let r = self.prepared.solve(h, false).map_err(|e| e.to_string())?;
+        self.memo.insert(h.to_bits(), r.clone());
+        Ok(r)
     }
 
     /// The criterion at height `h` (the space model: the followed members'
@@ -551,18 +583,25 @@ struct Crossing {
 }
 
 /// First height in `[lo, hi]` where `f(h) >= target`: scan, then bisection.
+/// `whole`: scan the whole bracket (the non-monotone note then also covers
+/// falls above the crossing); otherwise the scan stops at the first crossing.
 fn first_crossing(
     mut f: impl FnMut(f64) -> Result<(f64, Option<usize>), String>,
     (lo, hi): (f64, f64),
     target: f64,
     tol: f64,
+    whole: bool,
 ) -> Result<Crossing, String> {
     let n = (((hi - lo) / SCAN_STEP).ceil() as usize + 1).clamp(SCAN_POINTS, 10_001);
-    let hs: Vec<f64> = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect();
+    let mut hs: Vec<f64> = (0..n).map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64).collect();
     let mut vals = Vec::with_capacity(n);
     for &h in &hs {
         vals.push(f(h)?);
+        if !whole && vals.last().is_some_and(|v| v.0 >= target) {
+            break;
+        }
     }
+    hs.truncate(vals.len());
     let falls =
         (1..vals.len()).find(|&i| vals[i].0 < vals[i - 1].0 - 1e-9 * vals[i - 1].0.abs()).map(|i| (hs[i - 1], hs[i]));
     let largest = vals
@@ -666,7 +705,8 @@ fn recommend(
         Signal::Strain(x) | Signal::Accel(x) => x,
     };
     let hi = limit.unwrap_or(spec.bracket.1).max(spec.bracket.0 + spec.tolerance);
-    let useful = first_crossing(|h| probe.signal(sig, gauges, h), (spec.bracket.0, hi), thr, spec.tolerance)?;
+    let whole = probe.whole_scans;
+    let useful = first_crossing(|h| probe.signal(sig, gauges, h), (spec.bracket.0, hi), thr, spec.tolerance, whole)?;
     rec.useful = useful.height;
     rec.largest_signal = Some((useful.largest.0, useful.largest.1));
     if rec.useful.is_some() {
@@ -675,6 +715,7 @@ fn recommend(
             (spec.bracket.0, hi),
             spec.signal_margin * thr,
             spec.tolerance,
+            whole,
         )?
         .height;
     }
@@ -748,8 +789,10 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         peak_strain_at_recommended: None,
         signal_at_recommended: None,
         utilisation_at_recommended: None,
+        failed: false,
     };
     let refuse = |mut res: LimitResult, (status, by): Refusal| {
+        res.failed = true;
         res.status = status;
         res.recommended_by = by;
         res
@@ -774,6 +817,7 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         Ok(()) if notes.is_empty() => res.status = "ok".into(),
         Ok(()) => res.status = notes.join("; "),
         Err(e) => {
+            res.failed = true;
             res.status = e;
             if res.recommended_by.is_empty() {
                 res.recommended_by = "none: a solve failed".into();
@@ -829,7 +873,10 @@ fn set_up(
     }
     let members = members(spec, sc, model, &strain)?;
     let space_target = members.as_ref().map(|_| 1.0);
-    let probe = Probe { prepared, solves: 0, space, strain, members, rule: spec.signal };
+    // `confidence` is set exactly on a sampled sweep.
+    let whole_scans = spec.confidence.is_none();
+    let probe =
+        Probe { prepared, solves: 0, space, strain, members, rule: spec.signal, memo: Default::default(), whole_scans };
     Ok(Setup { probe, target, vehicle_target, space_target })
 }
 
@@ -907,13 +954,16 @@ fn answer(
 ) -> Result<(), String> {
     let (lo, hi) = spec.bracket;
     let goal = setup.space_target.unwrap_or(setup.vehicle_target);
-    let crossing = first_crossing(|h| setup.probe.criterion(spec.criterion, h), spec.bracket, goal, spec.tolerance)?;
+    let whole = setup.probe.whole_scans;
+    let crossing =
+        first_crossing(|h| setup.probe.criterion(spec.criterion, h), spec.bracket, goal, spec.tolerance, whole)?;
     let limit = crossing.height;
     res.limit_height = limit;
     crossing_notes(spec, setup, &crossing, notes);
     if spec.avoid_liftoff {
         let probe = &mut setup.probe;
-        let onset = first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance)?;
+        let onset =
+            first_crossing(|h| probe.criterion(Criterion::Liftoff, h), spec.bracket, 0.5, spec.tolerance, whole)?;
         res.liftoff_onset = onset.height;
         if onset.height.is_none() {
             notes.push(format!(

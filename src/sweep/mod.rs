@@ -13,6 +13,7 @@ pub mod limit;
 pub mod limit_progress;
 mod lock;
 pub mod progress;
+pub mod robust;
 pub mod run;
 pub mod sample;
 pub mod sensitivity;
@@ -77,6 +78,9 @@ pub struct LimitSpec {
     /// Space model: the gauged members (0-based, increasing) whose signal
     /// must every one reach the threshold; `None`: the row's girder.
     pub gauges: Option<Vec<usize>>,
+    /// A sampled sweep: the share of plausible trucks the robust heights must
+    /// hold for (`[limit] confidence`, default 0.95); `None` without `[sample]`.
+    pub confidence: Option<f64>,
 }
 
 /// Whose criterion a space-model limit search follows (`[limit] girder`).
