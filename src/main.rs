@@ -1003,10 +1003,14 @@ fn sensitivity(dir: &std::path::Path) -> Result<(), Failure> {
             dropped.too_few
         );
     }
-    println!(
-        "not yet     {}: their indices need the robust limit search on sampled sweeps, not built yet",
-        LIMIT_OUTPUTS.join(", ")
-    );
+    match &dropped.limits_skipped {
+        Some(why) => println!("no indices  {}: {why}", LIMIT_OUTPUTS.join(", ")),
+        None if dropped.failed_searches > 0 => println!(
+            "dropped     {} per-sample limit search(es) that failed (limits.parquet's search_failed), with their base samples",
+            dropped.failed_searches
+        ),
+        None => {}
+    }
     println!("sensitivity {} ({} rows)", out.display(), table.rows.len());
     Ok(())
 }

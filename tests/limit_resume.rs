@@ -64,7 +64,7 @@ fn signal(child: &Child, sig: libc::c_int) {
 /// patterns, nulls as "null") in file order, and the key-value metadata less
 /// anything that names a time.
 fn parquet_bits(path: &Path) -> (String, Vec<Vec<String>>, Vec<(String, String)>) {
-    use arrow_array::{Array, Float64Array, StringArray, UInt32Array};
+    use arrow_array::{Array, BooleanArray, Float64Array, StringArray, UInt32Array, UInt64Array};
     use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
     let b = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(path).unwrap()).unwrap();
     let mut kv: Vec<(String, String)> = b
@@ -93,7 +93,11 @@ fn parquet_bits(path: &Path) -> (String, Vec<Vec<String>>, Vec<(String, String)>
                         format!("{:016x}", x.value(i).to_bits())
                     } else if let Some(x) = a.as_any().downcast_ref::<UInt32Array>() {
                         x.value(i).to_string()
+                    } else if let Some(x) = a.as_any().downcast_ref::<UInt64Array>() {
+                        x.value(i).to_string()
                     } else if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
+                        x.value(i).to_string()
+                    } else if let Some(x) = a.as_any().downcast_ref::<BooleanArray>() {
                         x.value(i).to_string()
                     } else {
                         panic!("unexpected column type {:?}", a.data_type())
@@ -166,6 +170,35 @@ fn a_stopped_limit_search_resumes_to_the_uninterrupted_table() {
         assert!(!out.join(CHECKPOINT).exists());
         assert_eq!(parquet_bits(&out.join("limits.parquet")), expect, "{name}: resumed = uninterrupted, bit for bit");
         eprintln!("{name}: {said} of 96 configurations kept, resumed to the same table");
+    }
+}
+
+/// A sampled sweep's search stopped and resumed gives the uninterrupted
+/// per-sample rows and robust table, bit for bit.
+#[test]
+fn a_stopped_sampled_search_resumes_to_the_same_robust_table() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string("sweeps/tbeam-robust.toml").unwrap();
+    let file = dir.path().join("robust.toml");
+    std::fs::write(&file, base.replacen("count = 512", "count = 64", 1)).unwrap();
+    let whole = dir.path().join("whole");
+    let o = limit(&file, &whole, &["--threads", "2"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let out = dir.path().join("stopped");
+    let child = spawn_limit(&file, &out, "1");
+    wait_for("the first finished configuration", || out.join(CHECKPOINT).exists());
+    std::thread::sleep(Duration::from_millis(100));
+    signal(&child, libc::SIGINT);
+    let o = child.wait_with_output().unwrap();
+    let err = text(&o.stderr);
+    assert_eq!(o.status.code(), Some(EXIT_INTERRUPTED as i32), "{err}");
+    assert!(!out.join("robust.parquet").exists(), "no robust table before every sample is done");
+    let (done, total) = done_count(&err);
+    assert!(done > 0 && done < total && total == 128, "{err}");
+    let o = limit(&file, &out, &["--resume", "--threads", "2"]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    for f in ["limits.parquet", "robust.parquet"] {
+        assert_eq!(parquet_bits(&out.join(f)), parquet_bits(&whole.join(f)), "{f}: resumed = uninterrupted");
     }
 }
 

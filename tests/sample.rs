@@ -319,8 +319,10 @@ fn column_f64(batches: &[arrow_array::RecordBatch], name: &str) -> Vec<f64> {
         .collect()
 }
 
+/// `limit` on a sampled sweep: one row per sample in limits.parquet, with
+/// `sample` and the sampled values (tests/robust.rs checks the robust table).
 #[test]
-fn limit_refuses_a_sampled_sweep_by_name() {
+fn limit_on_a_sampled_sweep_writes_per_sample_rows() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("lim.toml");
     std::fs::write(
@@ -331,15 +333,14 @@ fn limit_refuses_a_sampled_sweep_by_name() {
         ),
     )
     .unwrap();
-    let o = Command::new(bin())
-        .args(["limit", file.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(e.contains("robust heights of a sampled sweep are not implemented yet"), "{e}");
-    assert!(e.contains("[sample]") && e.contains("lim.toml"), "{e}");
-    assert!(!dir.path().join("o/limits.parquet").exists());
+    let out = dir.path().join("o");
+    let o =
+        Command::new(bin()).args(["limit", file.to_str().unwrap(), "--out", out.to_str().unwrap()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let want: Vec<String> = ["sample", "limit_height_m"].iter().map(|s| s.to_string()).collect();
+    let c = bumpsweep::io::sensitivity::read_columns(&out.join("limits.parquet"), &want).unwrap();
+    assert_eq!(c.num["sample"].iter().map(|s| *s as u64).collect::<Vec<_>>()[..4], [0, 1, 2, 3]);
+    assert!(out.join("robust.parquet").is_file());
 }
 
 /// The refusal of `sample` text: its key, and its message.

@@ -3,7 +3,7 @@
 //! columns, not sweeps: [`crate::sweep::limit::table`] builds its input.
 
 use crate::error::{Error, Result};
-use arrow_array::builder::{Float64Builder, StringBuilder, UInt32Builder};
+use arrow_array::builder::{BooleanBuilder, Float64Builder, StringBuilder, UInt32Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::file::metadata::KeyValue;
@@ -175,6 +175,12 @@ pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     }
     fields.push(Field::new("signal_rule", DataType::Utf8, false));
     arrays.push(Arc::new(rule.finish()));
+    let mut failed = BooleanBuilder::new();
+    for r in rows {
+        failed.append_value(r.failed);
+    }
+    fields.push(Field::new("search_failed", DataType::Boolean, false));
+    arrays.push(Arc::new(failed.finish()));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;

@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use arrow_array::builder::{Float64Builder, StringBuilder};
-use arrow_array::{Array, ArrayRef, RecordBatch, StringArray};
+use arrow_array::{Array, ArrayRef, BooleanArray, RecordBatch, StringArray};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
@@ -141,7 +141,13 @@ pub fn read_columns(dir: &Path, want: &[String]) -> Result<Columns> {
             let batch = batch.map_err(|e| bad(e.to_string()))?;
             for (i, field) in batch.schema().fields().iter().enumerate() {
                 let a = batch.column(i);
-                if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
+                if let Some(x) = a.as_any().downcast_ref::<BooleanArray>() {
+                    let v = c.num.entry(field.name().clone()).or_default();
+                    v.resize(c.rows, f64::NAN);
+                    v.extend(
+                        (0..x.len()).map(|j| if x.is_valid(j) { f64::from(u8::from(x.value(j))) } else { f64::NAN }),
+                    );
+                } else if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
                     let v = c.text.entry(field.name().clone()).or_default();
                     v.resize(c.rows, String::new());
                     v.extend((0..x.len()).map(|j| if x.is_valid(j) { x.value(j).to_string() } else { String::new() }));
@@ -163,6 +169,15 @@ pub fn read_columns(dir: &Path, want: &[String]) -> Result<Columns> {
     Ok(c)
 }
 
+/// The key-value metadata `key` of the Parquet file `path` (None: absent).
+pub fn key_value(path: &Path, key: &str) -> Result<Option<String>> {
+    let f = std::fs::File::open(path).map_err(|e| Error::Io { path: path.to_path_buf(), source: e })?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(f)
+        .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;
+    let kv = b.metadata().file_metadata().key_value_metadata();
+    Ok(kv.and_then(|kv| kv.iter().find(|x| x.key == key).and_then(|x| x.value.clone())))
+}
+
 /// A configuration value as the table shows it.
 fn value_text(v: &toml::Value) -> String {
     match v {
@@ -176,8 +191,14 @@ pub fn print_table(table: &SensitivityTable) {
     let mut groups: BTreeMap<(String, String), Vec<&SensitivityRow>> = BTreeMap::new();
     let mut order: Vec<(String, String)> = Vec::new();
     for r in &table.rows {
-        let cfg: Vec<String> =
-            table.config.iter().zip(&r.params).map(|((k, _), v)| format!("{k} = {}", value_text(v))).collect();
+        // A limit output's height is null (its search spans the bracket).
+        let cfg: Vec<String> = table
+            .config
+            .iter()
+            .zip(&r.params)
+            .filter(|(_, v)| !matches!(v, toml::Value::String(s) if s.is_empty()))
+            .map(|((k, _), v)| format!("{k} = {}", value_text(v)))
+            .collect();
         let key = (r.output.clone(), cfg.join(", "));
         if !groups.contains_key(&key) {
             order.push(key.clone());
@@ -190,8 +211,14 @@ pub fn print_table(table: &SensitivityTable) {
             println!("{}:", key.0);
             last_output = key.0.clone();
         }
-        println!("  at {}:", key.1);
         let mut rows = groups[&key].clone();
+        let censored = rows.first().map_or(0.0, |r| r.censored_share);
+        let at = if key.1.is_empty() { "over the limit searches".to_string() } else { format!("at {}", key.1) };
+        if censored > 0.0 {
+            println!("  {at} ({:.1} % of the values beyond the bracket, counted at its top):", 100.0 * censored);
+        } else {
+            println!("  {at}:");
+        }
         rows.sort_by(|a, b| b.st.total_cmp(&a.st).then(a.parameter.cmp(&b.parameter)));
         for r in rows {
             if r.st.is_finite() {
