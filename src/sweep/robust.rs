@@ -400,6 +400,19 @@ mod tests {
         }
     }
 
+    /// The ranks against exact binomial sums in integer arithmetic (Python's
+    /// `math.comb`, run once by hand): n = 512 at 5 % and 95 %, 256 at 5 %, 100 at 50 %.
+    #[test]
+    fn bound_ranks_match_exact_binomial_sums() {
+        assert_eq!(bound_ranks(512, 0.05), (Some(16), Some(37)));
+        assert_eq!(bound_ranks(512, 0.95), (Some(476), Some(497)));
+        assert_eq!(bound_ranks(256, 0.05), (Some(6), Some(21)));
+        assert_eq!(bound_ranks(100, 0.5), (Some(40), Some(61)));
+        // 0.95^71 > 2.5 % ≥ 0.95^72: the least sample size with a lower bound of the 5 % quantile.
+        assert_eq!(bound_ranks(71, 0.05).0, None);
+        assert_eq!(bound_ranks(72, 0.05).0, Some(1));
+    }
+
     #[test]
     fn order_statistic_is_ceil_p_n() {
         let v: Vec<f64> = (1..=100).map(f64::from).collect();
