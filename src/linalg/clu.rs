@@ -50,18 +50,23 @@ pub fn clu_solve(lu: &[c64], n: usize, piv: &[usize], b: &mut [c64]) {
     for k in 0..n {
         b.swap(k, piv[k]);
     }
-    for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= lu[i * n + k] * b[k];
+    // The same products and subtractions in the same order as indexed
+    // loops, over zipped slices (no bounds check per product).
+    let (lu, b) = (&lu[..n * n], &mut b[..n]);
+    for (i, row) in lu.chunks_exact(n).enumerate() {
+        let (done, rest) = b.split_at_mut(i);
+        let mut s = rest[0];
+        for (l, x) in row[..i].iter().zip(done.iter()) {
+            s -= l * x;
         }
-        b[i] = s;
+        rest[0] = s;
     }
-    for i in (0..n).rev() {
-        let mut s = b[i];
-        for k in i + 1..n {
-            s -= lu[i * n + k] * b[k];
+    for (i, row) in lu.chunks_exact(n).enumerate().rev() {
+        let (head, done) = b.split_at_mut(i + 1);
+        let mut s = head[i];
+        for (l, x) in row[i + 1..].iter().zip(done.iter()) {
+            s -= l * x;
         }
-        b[i] = s / lu[i * n + i];
+        head[i] = s / row[i];
     }
 }

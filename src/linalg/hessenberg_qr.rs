@@ -165,12 +165,16 @@ fn hessenberg_qr(h: &mut [f64], n: usize, out: &mut [c64]) -> bool {
                     h[at(k + 1, k - 1)] = 0.0;
                     h[at(k + 2, k - 1)] = 0.0;
                 }
-                for r in l..=(k + 3).min(i) {
-                    let [a, b, c] = &mut h[r * n + k..r * n + k + 3] else { unreachable!() };
-                    let f = tau * (*a + v1 * *b + v2 * *c);
-                    *a -= f;
-                    *b -= f * v1;
-                    *c -= f * v2;
+                // Rows l..=min(k+3, i), columns k..k+3: one row slice each
+                // (a half-open range and chunks: the `..=` loop and the
+                // per-row slice pattern cost more than the arithmetic).
+                let rows = (k + 3).min(i) + 1 - l;
+                for row in h[l * n..].chunks_exact_mut(n).take(rows) {
+                    let (a, b, c) = (row[k], row[k + 1], row[k + 2]);
+                    let f = tau * (a + v1 * b + v2 * c);
+                    row[k] = a - f;
+                    row[k + 1] = b - f * v1;
+                    row[k + 2] = c - f * v2;
                 }
             }
             x = h[at(k + 1, k)];
@@ -182,17 +186,18 @@ fn hessenberg_qr(h: &mut [f64], n: usize, out: &mut [c64]) -> bool {
         // The last reflector is 2 × 2, on rows i−1 and i.
         if let Some((tau, v1, _, alpha)) = reflector3(x, y, 0.0) {
             let k = i - 1;
-            for j in k - 1..=i {
-                let f = tau * (h[at(k, j)] + v1 * h[at(i, j)]);
-                h[at(k, j)] -= f;
-                h[at(i, j)] -= f * v1;
+            let (rk, ri) = h[k * n..(i + 1) * n].split_at_mut(n);
+            for (a, b) in rk[k - 1..i + 1].iter_mut().zip(&mut ri[k - 1..i + 1]) {
+                let f = tau * (*a + v1 * *b);
+                *a -= f;
+                *b -= f * v1;
             }
             h[at(k, k - 1)] = alpha;
             h[at(i, k - 1)] = 0.0;
-            for r in l..=i {
-                let f = tau * (h[at(r, k)] + v1 * h[at(r, i)]);
-                h[at(r, k)] -= f;
-                h[at(r, i)] -= f * v1;
+            for row in h[l * n..(i + 1) * n].chunks_exact_mut(n) {
+                let f = tau * (row[k] + v1 * row[i]);
+                row[k] -= f;
+                row[i] -= f * v1;
             }
         }
         if h[at(i, i)].is_nan() || h[at(i, i - 1)].is_nan() {

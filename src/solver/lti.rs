@@ -255,7 +255,7 @@ impl ModalSystem {
         for c in 0..m {
             xp[c] = xi_p[(c, 0)];
         }
-        let girder_share = girder_share(model, &mass, &v_half, &phi_f, m, h);
+        let girder_share = girder_share(model, &mass, &v_half, &phi_f, (m, r), h);
         let (n_out, konst, p, ru, rv) = project_outputs(model, mask, (&phi_f, &phi_r), &v_half, &xp, (m, r, h));
         clear_avx_state();
         let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
@@ -709,11 +709,11 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
     let mut lu = vec![zero; m * m];
     let mut piv = vec![0usize; m];
     assemble(all, kf, cf, m, |_, l, v| {
-        for r in 0..m {
-            for k in 0..m {
-                lu[r * m + k] = c64::new(kf[r * m + k], 0.0) + l * cf[r * m + k];
+        for (r, ((lr, kr), cr)) in lu.chunks_exact_mut(m).zip(kf.chunks_exact(m)).zip(cf.chunks_exact(m)).enumerate() {
+            for ((x, &k), &c) in lr.iter_mut().zip(kr).zip(cr) {
+                *x = c64::new(k, 0.0) + l * c;
             }
-            lu[r * m + r] += l * l;
+            lr[r] += l * l;
         }
         if !crate::linalg::clu_in_place(&mut lu, m, &mut piv) {
             return false;
@@ -820,16 +820,32 @@ fn by_modulus_when_wide(spectrum: Spectral, m: usize) -> Spectral {
 }
 
 /// Girder share of kinetic energy of each of the `h` eigenpairs (velocity ∝ λ Φ_F η).
-fn girder_share(model: &Model, mass: &[f64], v_half: &[c64], phi_f: &[f64], m: usize, h: usize) -> Vec<f64> {
+/// Without rigid modes (`r == 0`) Φ_F is diagonal and each displacement
+/// takes its one non-zero product: the other terms of the full sum are
+/// exact zeros, so the energies are the same to the bit, for n instead of
+/// n·m products (measured in docs/dev/perf-log.md, "Fresh scenarios").
+fn girder_share(
+    model: &Model,
+    mass: &[f64],
+    v_half: &[c64],
+    phi_f: &[f64],
+    (m, r): (usize, usize),
+    h: usize,
+) -> Vec<f64> {
     let (n, nm) = (model.ndof, model.n_modes);
     (0..h)
         .map(|c| {
+            let col = &v_half[c * 2 * m..c * 2 * m + m];
             let mut tot = 0.0;
             let mut gir = 0.0;
             for i in 0..n {
                 let mut ui = c64::new(0.0, 0.0);
-                for k in 0..m {
-                    ui += v_half[c * 2 * m + k] * phi_f[k * n + i];
+                if r == 0 {
+                    ui += col[i] * phi_f[i * n + i];
+                } else {
+                    for (x, ph) in col.iter().zip(phi_f.chunks_exact(n)) {
+                        ui += *x * ph[i];
+                    }
                 }
                 let e = mass[i] * ui.norm_sqr();
                 tot += e;
@@ -866,14 +882,20 @@ fn project_outputs(
     let mut ru = vec![0.0; n_out * r];
     let mut rv = vec![0.0; n_out * r];
     for (qi, row) in outs.rows.iter().enumerate() {
-        // G T_F: [g_u Φ_F, g_v Φ_F].
+        // G T_F: [g_u Φ_F, g_v Φ_F]. Without rigid modes Φ_F is diagonal:
+        // `0.0 + g φ` is what the full sum gives, its other terms being
+        // exact zeros (the same bits, signed zeros included).
         let mut gt = vec![0.0; 2 * m];
-        for c in 0..m {
-            let mut su = 0.0;
-            let mut sv = 0.0;
-            for i in 0..n {
-                su += row.row[i] * phi_f[c * n + i];
-                sv += row.row[n + i] * phi_f[c * n + i];
+        for (c, ph) in phi_f.chunks_exact(n).enumerate().take(m) {
+            let (mut su, mut sv) = (0.0, 0.0);
+            if r == 0 {
+                su += row.row[c] * ph[c];
+                sv += row.row[n + c] * ph[c];
+            } else {
+                for ((gu, gv), p) in row.row[..n].iter().zip(&row.row[n..2 * n]).zip(ph) {
+                    su += gu * p;
+                    sv += gv * p;
+                }
             }
             gt[c] = su;
             gt[m + c] = sv;
@@ -989,7 +1011,7 @@ fn derived_eigen(
             }
         }
         for (x, q) in v.iter_mut().zip(qf.chunks_exact(n)) {
-            *x = (0..n).map(|i| xi[i] * q[i]).sum();
+            *x = xi.iter().zip(q).map(|(x, q)| *x * *q).sum();
         }
         normalise(v)
     })
