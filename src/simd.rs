@@ -129,6 +129,19 @@ pub fn cmul(out: &mut [c64], a: &[c64], b: &[c64]) {
     dispatch!(Cmul { out, a, b }, portable::cmul(out, a, b))
 }
 
+/// A 3 × 3 Householder reflector `I − τ v vᵀ`, `v = (1, v1, v2)`, applied
+/// from the left to three rows: for each column j,
+/// `f = τ ((r0_j + v1 r1_j) + v2 r2_j)`, then `r0_j −= f`, `r1_j −= f v1`,
+/// `r2_j −= f v2`, for `j < r0.len()`: the bulge chase of
+/// [`crate::linalg::real_eigenvalues`], the same operations in the same
+/// order as its plain loop, so the eigenvalues are the same to the bit.
+#[inline]
+pub fn reflect3(r0: &mut [f64], r1: &mut [f64], r2: &mut [f64], tau: f64, v1: f64, v2: f64) {
+    let n = r0.len();
+    let (r1, r2) = (&mut r1[..n], &mut r2[..n]);
+    dispatch!(Reflect3 { r0, r1, r2, tau, v1, v2 }, portable::reflect3(r0, r1, r2, tau, v1, v2))
+}
+
 /// `x_j -= t y_j` (complex), for `j < x.len()`: the row operation of a
 /// complex LU ([`crate::linalg::clu_in_place`]). Each element gets the
 /// same product and subtraction as the plain loop, so the factor is the
@@ -255,6 +268,15 @@ mod portable {
         }
     }
 
+    pub fn reflect3(r0: &mut [f64], r1: &mut [f64], r2: &mut [f64], tau: f64, v1: f64, v2: f64) {
+        for ((a, b), c) in r0.iter_mut().zip(r1.iter_mut()).zip(r2.iter_mut()) {
+            let f = tau * (*a + v1 * *b + v2 * *c);
+            *a -= f;
+            *b -= f * v1;
+            *c -= f * v2;
+        }
+    }
+
     pub fn cadd_scaled(x: &mut [c64], y: &[c64], t: c64) {
         for (x, y) in x.iter_mut().zip(y) {
             *x += y * t;
@@ -338,6 +360,7 @@ mod avx2 {
         DotCr4 => dot_cr4(a: &'a [c64], x: &'a [f64]) -> c64;
         Cmul => cmul(out: &'a mut [c64], a: &'a [c64], b: &'a [c64]) -> ();
         CsubScaled => csub_scaled(x: &'a mut [c64], t: c64, y: &'a [c64]) -> ();
+        Reflect3 => reflect3(r0: &'a mut [f64], r1: &'a mut [f64], r2: &'a mut [f64], tau: f64, v1: f64, v2: f64) -> ();
         CaddScaled => cadd_scaled(x: &'a mut [c64], y: &'a [c64], t: c64) -> ();
         Weights => weights(p: &'a [c64], c: &'a [c64], lam: &'a [c64], w: &'a mut [c64], w1: &'a mut [c64], w2: &'a mut [c64], wa: &'a mut [f64]) -> ();
         AxpyRe => axpy_re(y: &'a mut [f64], v: &'a [c64], c: c64) -> ();
@@ -523,6 +546,29 @@ mod avx2 {
         }
         if let ([x], [y]) = (xr, yr) {
             *x -= t * y;
+        }
+    }
+
+    /// `r1` and `r2` as long as `r0`; four columns per instruction.
+    #[inline(always)]
+    pub fn reflect3(s: V3, r0: &mut [f64], r1: &mut [f64], r2: &mut [f64], tau: f64, v1: f64, v2: f64) {
+        let x = s.avx;
+        let (tv, v1v, v2v) = (x._mm256_set1_pd(tau), x._mm256_set1_pd(v1), x._mm256_set1_pd(v2));
+        let ((a4, ar), (b4, br), (c4, cr)) =
+            (as_arrays_mut::<4, _>(r0), as_arrays_mut::<4, _>(r1), as_arrays_mut::<4, _>(r2));
+        for ((aq, bq), cq) in a4.iter_mut().zip(b4.iter_mut()).zip(c4.iter_mut()) {
+            let (a, b, c) = (cast(*aq), cast(*bq), cast(*cq));
+            let sum = x._mm256_add_pd(x._mm256_add_pd(a, x._mm256_mul_pd(v1v, b)), x._mm256_mul_pd(v2v, c));
+            let f = x._mm256_mul_pd(tv, sum);
+            *aq = cast(x._mm256_sub_pd(a, f));
+            *bq = cast(x._mm256_sub_pd(b, x._mm256_mul_pd(f, v1v)));
+            *cq = cast(x._mm256_sub_pd(c, x._mm256_mul_pd(f, v2v)));
+        }
+        for ((a, b), c) in ar.iter_mut().zip(br.iter_mut()).zip(cr.iter_mut()) {
+            let f = tau * (*a + v1 * *b + v2 * *c);
+            *a -= f;
+            *b -= f * v1;
+            *c -= f * v2;
         }
     }
 
@@ -733,6 +779,12 @@ mod tests {
                 s.vectorize(avx2::CsubScaled { s, x: &mut x1, t, y: &w });
                 portable::csub_scaled(&mut x2, t, &w);
                 assert_eq!(bits(&x1), bits(&x2), "csub_scaled, n = {n}");
+                let (r0, r1, r2, (tau, v1, v2)) = (g.fs(n), g.fs(n), g.fs(n), (g.f(), g.f(), g.f()));
+                let (mut a, mut b, mut c) = (r0.clone(), r1.clone(), r2.clone());
+                let (mut d, mut e, mut f) = (r0, r1, r2);
+                s.vectorize(avx2::Reflect3 { s, r0: &mut a, r1: &mut b, r2: &mut c, tau, v1, v2 });
+                portable::reflect3(&mut d, &mut e, &mut f, tau, v1, v2);
+                assert_eq!((fbits(&a), fbits(&b), fbits(&c)), (fbits(&d), fbits(&e), fbits(&f)), "reflect3, n = {n}");
                 s.vectorize(avx2::CaddScaled { s, x: &mut x1, y: &z, t });
                 portable::cadd_scaled(&mut x2, &z, t);
                 assert_eq!(bits(&x1), bits(&x2), "cadd_scaled, n = {n}");

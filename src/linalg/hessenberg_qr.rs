@@ -154,12 +154,7 @@ fn hessenberg_qr(h: &mut [f64], n: usize, out: &mut [c64]) -> bool {
                 let c0 = if k == l { l } else { k - 1 };
                 let (r0, rest) = h[k * n..(k + 3) * n].split_at_mut(n);
                 let (r1, r2) = rest.split_at_mut(n);
-                for ((a, b), c) in r0[c0..=i].iter_mut().zip(&mut r1[c0..=i]).zip(&mut r2[c0..=i]) {
-                    let f = tau * (*a + v1 * *b + v2 * *c);
-                    *a -= f;
-                    *b -= f * v1;
-                    *c -= f * v2;
-                }
+                crate::simd::reflect3(&mut r0[c0..=i], &mut r1[c0..=i], &mut r2[c0..=i], tau, v1, v2);
                 if k > l {
                     h[at(k, k - 1)] = alpha;
                     h[at(k + 1, k - 1)] = 0.0;

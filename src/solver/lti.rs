@@ -1058,8 +1058,10 @@ fn assemble(
     let lam: Vec<c64> =
         keep.iter().map(|&j| if fac_is_real(all[j]) { c64::new(all[j].re, 0.0) } else { all[j] }).collect();
     let zero = c64::new(0.0, 0.0);
-    let mut v_half = vec![zero; 2 * m * h];
-    let mut vinv_half = vec![zero; h * 2 * m];
+    // Filled column by column in storage order (not zeroed first: the
+    // memset was ~1 % of a fresh scenario).
+    let mut v_half = Vec::with_capacity(2 * m * h);
+    let mut vinv_half = Vec::with_capacity(h * 2 * m);
     let mut v = vec![zero; m];
     let mut cv = vec![zero; m];
     for (c, &l) in lam.iter().enumerate() {
@@ -1092,12 +1094,11 @@ fn assemble(
         if denom.norm().is_nan() || denom.norm() <= 1e-8 * (2.0 * l.norm() + cnorm) {
             return None;
         }
-        for i in 0..m {
-            v_half[c * 2 * m + i] = v[i];
-            v_half[c * 2 * m + m + i] = l * v[i];
-            vinv_half[c * 2 * m + i] = (l * v[i] + cv[i]) / denom;
-            vinv_half[c * 2 * m + m + i] = v[i] / denom;
-        }
+        // Column c of V and row c of V⁻¹: [v; λ v] and [(λ v + C v); v] / denom.
+        v_half.extend_from_slice(&v);
+        v_half.extend(v.iter().map(|x| l * x));
+        vinv_half.extend(v.iter().zip(&cv).map(|(x, cx)| (l * x + cx) / denom));
+        vinv_half.extend(v.iter().map(|x| x / denom));
     }
     // The expansion must reproduce an arbitrary state: Σ fac Re(r (l·y)) = y.
     let y: Vec<f64> = (0..2 * m).map(|i| 1.0 + ((i * 7) % 5) as f64 * 0.3).collect();
