@@ -6,7 +6,11 @@
 //! Written out because faer's general LU and its matrix set-up cost ~5× the
 //! arithmetic at these sizes (n ≤ 40, `lti::QUADRATIC_MAX`). The row
 //! operation is the vector kernel [`crate::simd::csub_scaled`], the same
-//! products and subtractions as the plain loop.
+//! products and subtractions as the plain loop. Both functions are
+//! compiled with AVX2 where the CPU has it (one dispatch per call instead
+//! of one per row operation): 13.7 k → 11.0 k instructions per 14 × 14
+//! factorisation and 4.8 k → 3.5 k per solve, the same bits
+//! (docs/dev/perf-log.md, "Fresh single-girder scenarios").
 
 use faer::c64;
 
@@ -15,6 +19,35 @@ use faer::c64;
 /// is exactly zero or not finite. Written out because faer's general LU costs
 /// more in set-up than in arithmetic at the sizes of one contact set (n ≤ 40).
 pub fn clu_in_place(a: &mut [c64], n: usize, piv: &mut [usize]) -> bool {
+    // Compiled with AVX2 where the CPU has it, as `real_eigenvalues`: one
+    // dispatch per factorisation instead of one per row operation, the
+    // same operations (no fused multiply-add), so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    if let Some(s) = crate::simd::avx2() {
+        return s.vectorize(Factor { a, n, piv });
+    }
+    factor(a, n, piv)
+}
+
+/// [`clu_in_place`]'s call, run by `V3::vectorize`.
+#[cfg(target_arch = "x86_64")]
+struct Factor<'a> {
+    a: &'a mut [c64],
+    n: usize,
+    piv: &'a mut [usize],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Factor<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn call(self) -> bool {
+        factor(self.a, self.n, self.piv)
+    }
+}
+
+#[inline(always)]
+fn factor(a: &mut [c64], n: usize, piv: &mut [usize]) -> bool {
     for k in 0..n {
         let (mut p, mut best) = (k, -1.0);
         for i in k..n {
@@ -47,6 +80,33 @@ pub fn clu_in_place(a: &mut [c64], n: usize, piv: &mut [usize]) -> bool {
 
 /// Solves `A x = b` in place with the factor of [`clu_in_place`].
 pub fn clu_solve(lu: &[c64], n: usize, piv: &[usize], b: &mut [c64]) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(s) = crate::simd::avx2() {
+        return s.vectorize(Solve { lu, n, piv, b });
+    }
+    solve(lu, n, piv, b)
+}
+
+/// [`clu_solve`]'s call, run by `V3::vectorize`.
+#[cfg(target_arch = "x86_64")]
+struct Solve<'a> {
+    lu: &'a [c64],
+    n: usize,
+    piv: &'a [usize],
+    b: &'a mut [c64],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Solve<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        solve(self.lu, self.n, self.piv, self.b)
+    }
+}
+
+#[inline(always)]
+fn solve(lu: &[c64], n: usize, piv: &[usize], b: &mut [c64]) {
     for k in 0..n {
         b.swap(k, piv[k]);
     }

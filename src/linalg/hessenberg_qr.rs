@@ -7,7 +7,10 @@
 //! forms Schur vectors this path does not need, so that each QR step here
 //! touches the active window alone: 860 k → 543 k instructions per 28 × 28
 //! system. faer's `eigenvalues` stays as the fallback when this does not
-//! converge.
+//! converge. Compiled with AVX2 where the CPU has it, its bulge chase's
+//! row update the kernel [`crate::simd::reflect3`]: 605 k → 482 k
+//! instructions per 28 × 28 system of the sampled T-beam, the same bits
+//! (docs/dev/perf-log.md, "Fresh single-girder scenarios").
 
 use faer::c64;
 
@@ -27,6 +30,36 @@ pub fn real_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<c64>> {
     if a.iter().any(|x| !x.is_finite()) {
         return None;
     }
+    // The whole reduction and iteration compiled with AVX2 where the CPU
+    // has it (as `crate::simd`'s kernels: one dispatch per call, not one per
+    // reflector). The same operations in the same order either way: no
+    // fused multiply-add is formed, so the eigenvalues are the same bits.
+    #[cfg(target_arch = "x86_64")]
+    if let Some(s) = crate::simd::avx2() {
+        return s.vectorize(Eigenvalues { a, n });
+    }
+    eigenvalues(a, n)
+}
+
+/// [`real_eigenvalues`]' call, run by `V3::vectorize` (a struct, not a
+/// closure, so that its body is compiled with the features: see `crate::simd`).
+#[cfg(target_arch = "x86_64")]
+struct Eigenvalues<'a> {
+    a: &'a mut [f64],
+    n: usize,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Eigenvalues<'_> {
+    type Output = Option<Vec<c64>>;
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        eigenvalues(self.a, self.n)
+    }
+}
+
+#[inline(always)]
+fn eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<c64>> {
     hessenberg_in_place(a, n);
     let mut out = vec![c64::new(0.0, 0.0); n];
     hessenberg_qr(a, n, &mut out).then_some(out)
@@ -34,6 +67,7 @@ pub fn real_eigenvalues(a: &mut [f64], n: usize) -> Option<Vec<c64>> {
 
 /// Reduces `a` (row-major n × n) to upper Hessenberg form in place by
 /// Householder similarity transformations (the reflectors are not kept).
+#[inline(always)]
 fn hessenberg_in_place(a: &mut [f64], n: usize) {
     let mut v = vec![0.0; n];
     let mut w = vec![0.0; n];
@@ -82,6 +116,7 @@ fn hessenberg_in_place(a: &mut [f64], n: usize) {
 }
 
 /// Reflector `I − τ v vᵀ`, v = (1, v1, v2), that maps (x, y, z) onto a multiple of e1.
+#[inline(always)]
 fn reflector3(x: f64, y: f64, z: f64) -> Option<(f64, f64, f64, f64)> {
     let r = (x * x + y * y + z * z).sqrt();
     if r == 0.0 {
@@ -94,6 +129,7 @@ fn reflector3(x: f64, y: f64, z: f64) -> Option<(f64, f64, f64, f64)> {
 
 /// Eigenvalues of an upper Hessenberg matrix `h` (row-major n × n,
 /// overwritten) into `out`; false when it does not converge.
+#[inline(always)]
 fn hessenberg_qr(h: &mut [f64], n: usize, out: &mut [c64]) -> bool {
     let at = |i: usize, j: usize| i * n + j;
     let norm: f64 = h.iter().map(|x| x.abs()).sum();
@@ -204,6 +240,7 @@ fn hessenberg_qr(h: &mut [f64], n: usize, out: &mut [c64]) -> bool {
 
 /// Eigenvalues of the real 2 × 2 matrix [[a, b], [c, d]]: a conjugate pair
 /// (positive imaginary part first) or two reals, without cancellation.
+#[inline(always)]
 fn eig2(a: f64, b: f64, c: f64, d: f64) -> (c64, c64) {
     let p = 0.5 * (a - d);
     let disc = p * p + b * c;

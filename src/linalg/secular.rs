@@ -7,7 +7,10 @@
 //! (`solver/lti.rs`): a configuration with one tire lifted is Stage III's
 //! system plus a rank-one term, so two of a fresh scenario's three
 //! eigensolves (a QR and 14 complex LUs each) become this iteration:
-//! `run_scenario` 5.70 M → 4.31 M instructions.
+//! `run_scenario` 5.70 M → 4.31 M instructions. Compiled with AVX2 where
+//! the CPU has it: 116 k → 87 k instructions per update of the sampled
+//! T-beam's Stage III, the same bits (docs/dev/perf-log.md, "Fresh
+//! single-girder scenarios").
 
 use faer::c64;
 
@@ -28,6 +31,34 @@ use faer::c64;
 /// distinct or the iteration does not converge to full accuracy. A pole of
 /// zero residue is a root of its own and must be left out by the caller.
 pub fn secular_roots(poles: &[c64], res: &[c64], zeros: usize) -> Option<Vec<(usize, c64)>> {
+    // Compiled with AVX2 where the CPU has it (see `real_eigenvalues`): the
+    // same operations, so the same roots to the bit.
+    #[cfg(target_arch = "x86_64")]
+    if let Some(s) = crate::simd::avx2() {
+        return s.vectorize(Roots { poles, res, zeros });
+    }
+    roots(poles, res, zeros)
+}
+
+/// [`secular_roots`]' call, run by `V3::vectorize`.
+#[cfg(target_arch = "x86_64")]
+struct Roots<'a> {
+    poles: &'a [c64],
+    res: &'a [c64],
+    zeros: usize,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for Roots<'_> {
+    type Output = Option<Vec<(usize, c64)>>;
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        roots(self.poles, self.res, self.zeros)
+    }
+}
+
+#[inline(always)]
+fn roots(poles: &[c64], res: &[c64], zeros: usize) -> Option<Vec<(usize, c64)>> {
     let np = poles.len();
     if np < zeros || res.len() != np {
         return None;
@@ -53,6 +84,7 @@ pub fn secular_roots(poles: &[c64], res: &[c64], zeros: usize) -> Option<Vec<(us
 
 /// The starts of [`secular_roots`]: every pole's first-order root, nearer
 /// its pole than any other; None if two poles coincide.
+#[inline(always)]
 fn secular_starts(poles: &[c64], res: &[c64]) -> Option<Vec<(usize, c64)>> {
     let np = poles.len();
     let one = c64::new(1.0, 0.0);
@@ -87,6 +119,7 @@ fn secular_starts(poles: &[c64], res: &[c64]) -> Option<Vec<(usize, c64)>> {
 
 /// The Aberth–Ehrlich iteration of [`secular_roots`] from `start` (one per
 /// pole), over conjugate pairs when `paired`.
+#[inline(always)]
 fn aberth(poles: &[c64], res: &[c64], zeros: usize, start: &[(usize, c64)], paired: bool) -> Option<Vec<(usize, c64)>> {
     let np = poles.len();
     let one = c64::new(1.0, 0.0);

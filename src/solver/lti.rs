@@ -1041,6 +1041,42 @@ fn assemble(
     kf: &[f64],
     cf: &[f64],
     m: usize,
+    vector: impl FnMut(usize, c64, &mut [c64]) -> bool,
+) -> Option<Spectral> {
+    // Compiled with AVX2 where the CPU has it, `vector` inlined (as
+    // `linalg::real_eigenvalues`): the same operations, so the same bits.
+    #[cfg(target_arch = "x86_64")]
+    if let Some(s) = crate::simd::avx2() {
+        return s.vectorize(Assemble { all, kf, cf, m, vector });
+    }
+    assemble_with(all, kf, cf, m, vector)
+}
+
+/// [`assemble`]'s call, run by `V3::vectorize`.
+#[cfg(target_arch = "x86_64")]
+struct Assemble<'a, F> {
+    all: &'a [c64],
+    kf: &'a [f64],
+    cf: &'a [f64],
+    m: usize,
+    vector: F,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl<F: FnMut(usize, c64, &mut [c64]) -> bool> pulp::NullaryFnOnce for Assemble<'_, F> {
+    type Output = Option<Spectral>;
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        assemble_with(self.all, self.kf, self.cf, self.m, self.vector)
+    }
+}
+
+#[inline(always)]
+fn assemble_with(
+    all: &[c64],
+    kf: &[f64],
+    cf: &[f64],
+    m: usize,
     mut vector: impl FnMut(usize, c64, &mut [c64]) -> bool,
 ) -> Option<Spectral> {
     let (keep, fac) = classify(all)?;
