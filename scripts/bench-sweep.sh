@@ -12,6 +12,11 @@
 #   deck     sweeps/bench-deck-heights.toml: the space model, 2 x 1,000 heights
 #   rolloff  the tbeam benchmark with bump.release = "roll-off" at 1 m/s (compare with tbeam)
 #   deckroll the deck benchmark with bump.release = "roll-off" at 1 m/s (compare with deck)
+#   fresh-sample  sweeps/bench-fresh-sample.toml: the sampled T-beam, 5,000 samples x 1
+#            height: every scenario a new model (a new truck), so each assembles its
+#            model and diagonalises its contact configurations, nothing shared
+#            (issue 24's "one fresh single-girder scenario"; 1 / (scenarios/s) x THREADS
+#            is the time per scenario-core)
 #
 #   scripts/bench-sweep.sh                      this checkout, 2 threads
 #   BASE=/path/to/old/bumpsweep scripts/bench-sweep.sh
@@ -26,7 +31,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}
 rounds=${ROUNDS:-3}
-only=${ONLY:-"tbeam rolloff mixed fresh rk4 deck deckroll"}
+only=${ONLY:-"tbeam rolloff mixed fresh fresh-sample rk4 deck deckroll"}
 cargo build --release -q
 bins=(target/release/bumpsweep)
 if [ -n "${BASE:-}" ]; then
@@ -71,6 +76,7 @@ for b in $only; do
         deck) bench "deck  " sweeps/bench-deck-heights.toml ;;
         rolloff) bench "rolloff" "$tmp/rolloff.toml" ;;
         deckroll) bench "deckroll" "$tmp/deckroll.toml" ;;
+        fresh-sample) bench "fresh-sample" sweeps/bench-fresh-sample.toml ;;
         *) echo "unknown benchmark $b" >&2; exit 2 ;;
     esac
 done
