@@ -17,6 +17,9 @@
 #            model and diagonalises its contact configurations, nothing shared
 #            (issue 24's "one fresh single-girder scenario"; 1 / (scenarios/s) x THREADS
 #            is the time per scenario-core)
+#   robust   `bumpsweep limit sweeps/tbeam-robust.toml`: a robust-height study of the
+#            20 m T-beam, 512 sampled trucks x 2 laterals = 1,024 limit searches, each
+#            on a fresh model; prints seconds (the issue's target: <= 12 s on 2 threads)
 #
 #   scripts/bench-sweep.sh                      this checkout, 2 threads
 #   BASE=/path/to/old/bumpsweep scripts/bench-sweep.sh
@@ -31,7 +34,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}
 rounds=${ROUNDS:-3}
-only=${ONLY:-"tbeam rolloff mixed fresh fresh-sample rk4 deck deckroll"}
+only=${ONLY:-"tbeam rolloff mixed fresh fresh-sample rk4 deck deckroll robust"}
 cargo build --release -q
 bins=(target/release/bumpsweep)
 if [ -n "${BASE:-}" ]; then
@@ -67,6 +70,23 @@ bench() {
             awk '{a[NR]=$1} END {printf "median %d/s, best %d/s (%d runs)", a[int((NR+1)/2)], a[NR], NR}')"
     done
 }
+# A limit search's wall time in seconds, from its last line ("... searched in 5.42 s ...").
+seconds() {
+    local name=$1
+    shift
+    declare -A all=()
+    for _ in $(seq "$rounds"); do
+        for b in "${bins[@]}"; do
+            rm -rf "$tmp/lim"
+            all[$b]="${all[$b]:-} $("$b" limit "$@" --out "$tmp/lim" --threads "$threads" 2>/dev/null |
+                sed -n 's/.* searched in \([0-9.]*\) s .*/\1/p')"
+        done
+    done
+    for b in "${bins[@]}"; do
+        echo "$name  $b: $(echo ${all[$b]} | tr ' ' '\n' | sort -n |
+            awk '{a[NR]=$1} END {printf "median %.2f s, best %.2f s (%d runs)", a[int((NR+1)/2)], a[1], NR}')"
+    done
+}
 for b in $only; do
     case $b in
         tbeam) bench "tbeam " sweeps/bench-tbeam-heights.toml ;;
@@ -77,6 +97,7 @@ for b in $only; do
         rolloff) bench "rolloff" "$tmp/rolloff.toml" ;;
         deckroll) bench "deckroll" "$tmp/deckroll.toml" ;;
         fresh-sample) bench "fresh-sample" sweeps/bench-fresh-sample.toml ;;
+        robust) seconds "robust" sweeps/tbeam-robust.toml ;;
         *) echo "unknown benchmark $b" >&2; exit 2 ;;
     esac
 done

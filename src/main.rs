@@ -352,7 +352,9 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
         if runner::stop_requested() {
             break;
         }
-        let ids = [g * sweep.group_len(), (g + 1) * sweep.group_len() - 1];
+        let (first, last) = (g * sweep.group_len(), (g + 1) * sweep.group_len() - 1);
+        // A group of one height (every sample of a sampled sweep) is built once, not twice.
+        let ids = if first == last { vec![first] } else { vec![first, last] };
         let mut seen_here: Vec<String> = Vec::new();
         for id in ids {
             let Ok(sc) = sweep.scenario(id) else { continue };

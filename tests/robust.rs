@@ -109,6 +109,7 @@ seed = 3
             "p_exceed_at_recommended",
             "p_liftoff_at_recommended",
             "p_signal_at_recommended",
+            "p_useful_at_recommended",
             "statement",
         ],
     );
@@ -146,9 +147,15 @@ seed = 3
         assert_eq!(got("p_exceed_at_recommended"), share("limit_height_m"));
         assert_eq!(got("p_liftoff_at_recommended"), share("liftoff_onset_m"));
         assert_eq!(got("p_signal_at_recommended"), share("signal_height_m"));
+        assert_eq!(got("p_useful_at_recommended"), share("min_useful_height_m"));
         let st = &rob.text["statement"][cfg];
         assert!(st.starts_with(&format!("{:.1} cm", 100.0 * rec)), "{st}");
-        assert!(st.contains(&format!("of {n} plausible trucks give at least 2× the threshold 20.0 µε")), "{st}");
+        let words = if by == "signal" {
+            format!("of {n} plausible trucks give at least 2× the threshold 20.0 µε")
+        } else {
+            format!("of {n} plausible trucks reach the threshold 20.0 µε")
+        };
+        assert!(st.contains(&words), "{st}");
         assert!(st.contains("exceed the design moment"), "{st}");
         assert!(text.contains(st.as_str()), "the printed table says it in words: {text}");
     }

@@ -73,6 +73,7 @@ pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
         ("p_exceed_at_recommended", f64col(&|r| r.p_exceed)),
         ("p_liftoff_at_recommended", f64col(&|r| r.p_liftoff)),
         ("p_signal_at_recommended", f64col(&|r| r.p_signal)),
+        ("p_useful_at_recommended", f64col(&|r| r.p_useful)),
     ];
     for (n, a) in probabilities {
         fields.push(Field::new(n, DataType::Float64, true));

@@ -123,6 +123,9 @@ pub struct RobustRow {
     pub p_liftoff: Option<f64>,
     /// Share whose signal height is at or below it (None: no sensor threshold).
     pub p_signal: Option<f64>,
+    /// Share whose minimum useful height is at or below it: the trucks whose
+    /// signal reaches the threshold itself there (None: no sensor threshold).
+    pub p_useful: Option<f64>,
     /// The answer in words.
     pub statement: String,
 }
@@ -224,6 +227,7 @@ fn row(sweep: &Sweep, spec: &LimitSpec, c: f64, params: Vec<Value>, rows: &[&Lim
         p_exceed: None,
         p_liftoff: None,
         p_signal: None,
+        p_useful: None,
         statement: String::new(),
     };
     if n == 0 {
@@ -271,6 +275,7 @@ fn row(sweep: &Sweep, spec: &LimitSpec, c: f64, params: Vec<Value>, rows: &[&Lim
         out.p_exceed = Some(share(&limits));
         out.p_liftoff = spec.avoid_liftoff.then(|| share(&onsets));
         out.p_signal = signal.then(|| share(&signals));
+        out.p_useful = signal.then(|| share(&useful));
     }
     out.statement = statement(sweep, spec, &out, &ok);
     out
@@ -340,11 +345,16 @@ fn statement(sweep: &Sweep, spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult
                 gs.iter().map(|g| g.to_string()).collect::<Vec<_>>().join(", ")
             ),
         };
-        parts.push(format!(
-            "{head}: {} of {n} plausible trucks give at least {}× the threshold {thr}{on}",
-            pct(p),
-            spec.signal_margin
-        ));
+        let twice = format!("{}× the threshold", spec.signal_margin);
+        match r.p_useful {
+            // Capped below the signal height: how many reach the threshold itself matters too.
+            Some(u) if r.recommended_by != "signal" => parts.push(format!(
+                "{head}: {} of {n} plausible trucks reach the threshold {thr}{on}, {} at least {twice}",
+                pct(u),
+                pct(p)
+            )),
+            _ => parts.push(format!("{head}: {} of {n} plausible trucks give at least {twice} {thr}{on}", pct(p))),
+        }
     } else {
         parts.push(format!("{head}: no sensor threshold given"));
     }

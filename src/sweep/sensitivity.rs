@@ -122,7 +122,9 @@ pub fn indices(fa: &[f64], fb: &[f64], fab: &[Vec<f64>], resamples: usize, seed:
 /// The outputs of a limit search whose indices `sensitivity` computes when
 /// `limits.parquet` exists (a height not reached in the bracket censored at
 /// the bracket top).
-pub const LIMIT_OUTPUTS: [&str; 3] = ["limit_height_m", "liftoff_onset_m", "signal_height_m"];
+/// The minimum useful height is one of them: where no robust height exists it
+/// is the one that lies above the caps, and what drives it is what to measure.
+pub const LIMIT_OUTPUTS: [&str; 4] = ["limit_height_m", "liftoff_onset_m", "signal_height_m", "min_useful_height_m"];
 
 /// What [`analyse`] found besides the indices: the base samples it dropped.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -370,9 +372,8 @@ fn limit_outputs(
     let top = limit.bracket.1;
     for out in LIMIT_OUTPUTS {
         // A lift-off onset not searched, a signal height without a threshold: no output.
-        if (out == "liftoff_onset_m" && !limit.avoid_liftoff)
-            || (out == "signal_height_m" && limit.min_signal.is_none())
-        {
+        let signal = matches!(out, "signal_height_m" | "min_useful_height_m");
+        if (out == "liftoff_onset_m" && !limit.avoid_liftoff) || (signal && limit.min_signal.is_none()) {
             continue;
         }
         let v = cols.num.get(out);
