@@ -4,13 +4,67 @@
 //! [`crate::sweep::robust::robust`] builds its input.
 
 use crate::error::{Error, Result};
-use crate::sweep::robust::{Quantile, RobustTable};
 use arrow_array::builder::{Float64Builder, StringBuilder, UInt64Builder};
 use arrow_array::{ArrayRef, RecordBatch};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::file::metadata::KeyValue;
 use std::path::Path;
 use std::sync::Arc;
+
+/// One quantile with its distribution-free 95 % bounds, m (+∞: beyond the bracket).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quantile {
+    pub value: f64,
+    pub lo: f64,
+    pub hi: f64,
+}
+
+/// One configuration of the other axes: its robust heights.
+#[derive(Debug, Clone)]
+pub struct RobustRow {
+    /// The configuration's values (the sweep's axes other than the sample's and the height's).
+    pub params: Vec<toml::Value>,
+    /// Samples whose searches finished (n of the quantiles).
+    pub samples: u64,
+    /// Samples whose search failed or was refused (not counted; `limits.parquet`'s status says why).
+    pub failed_samples: u64,
+    /// `[limit] confidence`.
+    pub confidence: f64,
+    /// The (1 − c)-quantile of the limit heights.
+    pub limit_height: Quantile,
+    /// The (1 − c)-quantile of the lift-off onsets (NaN: not searched).
+    pub liftoff_onset: Quantile,
+    /// The c-quantile of the signal heights (NaN: no sensor threshold).
+    pub signal_height: Quantile,
+    /// The c-quantile of the minimum useful heights (NaN: no sensor threshold).
+    pub min_useful_height: Quantile,
+    /// The robust recommended height, m.
+    pub recommended: Option<f64>,
+    /// What decided it ("signal", "limit", "liftoff", "max_height", "bracket"), or "none: why".
+    pub recommended_by: String,
+    /// Share of the samples whose limit height is at or below the recommended height.
+    pub p_exceed: Option<f64>,
+    /// Share whose lift-off onset is at or below it (None: not searched).
+    pub p_liftoff: Option<f64>,
+    /// Share whose signal height is at or below it (None: no sensor threshold).
+    pub p_signal: Option<f64>,
+    /// Share whose minimum useful height is at or below it: the trucks whose
+    /// signal reaches the threshold itself there (None: no sensor threshold).
+    pub p_useful: Option<f64>,
+    /// The answer in words.
+    pub statement: String,
+}
+
+/// The robust table: configuration columns and rows, in words and provenance.
+#[derive(Debug, Clone)]
+pub struct RobustTable {
+    /// Configuration columns: name, whether text.
+    pub config: Vec<(String, bool)>,
+    pub rows: Vec<RobustRow>,
+    /// Lines explaining the table, printed above it.
+    pub explain: Vec<String>,
+    pub provenance: Vec<(String, String)>,
+}
 
 /// File name of the robust table in the output directory.
 pub const FILE: &str = "robust.parquet";
@@ -27,7 +81,7 @@ pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
         fields.push(Field::new(k, super::summary::swept_type(k, *text), true));
         arrays.push(super::summary::swept_array(k, *text, rows.iter().map(|r| &r.params[j])));
     }
-    let u64col = |f: &dyn Fn(&crate::sweep::robust::RobustRow) -> u64| -> ArrayRef {
+    let u64col = |f: &dyn Fn(&RobustRow) -> u64| -> ArrayRef {
         let mut b = UInt64Builder::new();
         for r in rows {
             b.append_value(f(r));
@@ -38,7 +92,7 @@ pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
     arrays.push(u64col(&|r| r.samples));
     fields.push(Field::new("failed_samples", DataType::UInt64, false));
     arrays.push(u64col(&|r| r.failed_samples));
-    let f64col = |f: &dyn Fn(&crate::sweep::robust::RobustRow) -> Option<f64>| -> ArrayRef {
+    let f64col = |f: &dyn Fn(&RobustRow) -> Option<f64>| -> ArrayRef {
         let mut b = Float64Builder::new();
         for r in rows {
             b.append_option(f(r).filter(|x| !x.is_nan()));
@@ -46,7 +100,7 @@ pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
         Arc::new(b.finish())
     };
     let mut named: Vec<(String, ArrayRef)> = vec![("confidence".into(), f64col(&|r| Some(r.confidence)))];
-    type Pick = fn(&crate::sweep::robust::RobustRow) -> Quantile;
+    type Pick = fn(&RobustRow) -> Quantile;
     let quantiles: [(&str, Pick); 4] = [
         ("limit_height", |r| r.limit_height),
         ("liftoff_onset", |r| r.liftoff_onset),

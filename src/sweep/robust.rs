@@ -27,17 +27,8 @@ use toml::Value;
 /// Probability that a confidence bound of a quantile leaves on either side.
 const TAIL: f64 = 0.025;
 
-/// One quantile with its distribution-free 95 % bounds, m (+∞: beyond the bracket).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Quantile {
-    pub value: f64,
-    pub lo: f64,
-    pub hi: f64,
-}
-
-impl Quantile {
-    const NONE: Quantile = Quantile { value: f64::NAN, lo: f64::NAN, hi: f64::NAN };
-}
+/// No quantile (no values, or not applicable).
+const NONE: Quantile = Quantile { value: f64::NAN, lo: f64::NAN, hi: f64::NAN };
 
 /// The order statistic x_(⌈p n⌉) of ascending `sorted` (1-based; at least the first).
 pub fn order_statistic(sorted: &[f64], p: f64) -> f64 {
@@ -83,7 +74,7 @@ pub fn bound_ranks(n: usize, p: f64) -> (Option<usize>, Option<usize>) {
 pub fn quantile(values: &[f64], p: f64) -> Quantile {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| !x.is_nan()).collect();
     if v.is_empty() {
-        return Quantile::NONE;
+        return NONE;
     }
     v.sort_by(f64::total_cmp);
     let (l, u) = bound_ranks(v.len(), p);
@@ -94,52 +85,7 @@ pub fn quantile(values: &[f64], p: f64) -> Quantile {
     }
 }
 
-/// One configuration of the other axes: its robust heights.
-#[derive(Debug, Clone)]
-pub struct RobustRow {
-    /// The configuration's values (the sweep's axes other than the sample's and the height's).
-    pub params: Vec<Value>,
-    /// Samples whose searches finished (n of the quantiles).
-    pub samples: u64,
-    /// Samples whose search failed or was refused (not counted; `limits.parquet`'s status says why).
-    pub failed_samples: u64,
-    /// `[limit] confidence`.
-    pub confidence: f64,
-    /// The (1 − c)-quantile of the limit heights.
-    pub limit_height: Quantile,
-    /// The (1 − c)-quantile of the lift-off onsets (NaN: not searched).
-    pub liftoff_onset: Quantile,
-    /// The c-quantile of the signal heights (NaN: no sensor threshold).
-    pub signal_height: Quantile,
-    /// The c-quantile of the minimum useful heights (NaN: no sensor threshold).
-    pub min_useful_height: Quantile,
-    /// The robust recommended height, m.
-    pub recommended: Option<f64>,
-    /// What decided it ("signal", "limit", "liftoff", "max_height", "bracket"), or "none: why".
-    pub recommended_by: String,
-    /// Share of the samples whose limit height is at or below the recommended height.
-    pub p_exceed: Option<f64>,
-    /// Share whose lift-off onset is at or below it (None: not searched).
-    pub p_liftoff: Option<f64>,
-    /// Share whose signal height is at or below it (None: no sensor threshold).
-    pub p_signal: Option<f64>,
-    /// Share whose minimum useful height is at or below it: the trucks whose
-    /// signal reaches the threshold itself there (None: no sensor threshold).
-    pub p_useful: Option<f64>,
-    /// The answer in words.
-    pub statement: String,
-}
-
-/// The robust table: configuration columns and rows, in words and provenance.
-#[derive(Debug, Clone)]
-pub struct RobustTable {
-    /// Configuration columns: name, whether text.
-    pub config: Vec<(String, bool)>,
-    pub rows: Vec<RobustRow>,
-    /// Lines explaining the table, printed above it.
-    pub explain: Vec<String>,
-    pub provenance: Vec<(String, String)>,
-}
+pub use crate::io::robust::{Quantile, RobustRow, RobustTable};
 
 /// The robust heights of every configuration from the per-sample limit rows
 /// `results` of a sampled sweep (all of them, in group order).
@@ -284,12 +230,18 @@ fn row(sweep: &Sweep, spec: &LimitSpec, c: f64, params: Vec<Value>, rows: &[&Lim
 /// "10.2 cm: 95 % of 512 plausible trucks give at least 2× the threshold on girder 3; …".
 fn statement(sweep: &Sweep, spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult]) -> String {
     let n = r.samples;
+    // Whole per cents in the middle, tenths near the ends; never "100 %" or
+    // "0 %" for a share that is not exactly that (255 of 256 is 99.6 %).
     let pct = |p: f64| {
         let x = 100.0 * p;
-        if x == 0.0 || x == 100.0 || x >= 10.0 {
-            format!("{x:.0} %")
+        if x == 0.0 || x == 100.0 || (10.0..=90.0).contains(&x) {
+            return format!("{x:.0} %");
+        }
+        let t = format!("{x:.1}");
+        if t == "100.0" || t == "0.0" {
+            format!("{x:.2} %")
         } else {
-            format!("{x:.1} %")
+            format!("{t} %")
         }
     };
     let cm = |h: f64| format!("{:.1} cm", 100.0 * h);
