@@ -587,6 +587,8 @@ const SUMMARY_COLS: &[&str] = &[
     "method",
     "contact",
     "moment_method",
+    "sample",
+    "sample_block",
 ];
 
 /// The `girders/` columns the report reads (those absent from an older run read as null).
@@ -647,6 +649,8 @@ struct ReportData<'a> {
     basis: String,
     criterion: String,
     space: bool,
+    /// A sampled run's robust heights, sensitivity indices and sampled columns.
+    sampled: Sampled,
     warnings: Vec<String>,
     upstream: &'a dyn Upstream,
 }
@@ -782,7 +786,14 @@ impl<'a> ReportData<'a> {
         let mut warnings = Vec::new();
         let src = if lim.rows > 0 { &lim } else { &sum };
         let cfg_cols: Vec<String> = swept_keys(src).cloned().collect();
-        let (axes, by) = shown_axes(src, &cfg_cols, by);
+        let sampled = Sampled::read(dir, &manifest, &file, &sum, &lim)?;
+        let (axes, mut by) = shown_axes(src, &cfg_cols, by);
+        if sampled.on && by.as_ref().is_some_and(|b| sampled.vars.contains(b)) {
+            // The panels of a sampled run are envelopes over the samples: grouped
+            // by an axis of the configurations, never by a sampled variable.
+            let others: Vec<String> = cfg_cols.iter().filter(|k| !sampled.vars.contains(k)).cloned().collect();
+            by = shown_axes(src, &others, None).1.filter(|b| others.contains(b));
+        }
         let (configs, unmatched) = configurations(&sum, &lim, &cfg_cols, &axes);
         if unmatched > 0 {
             warnings.push(format!(
@@ -846,6 +857,7 @@ impl<'a> ReportData<'a> {
             basis,
             criterion,
             space,
+            sampled,
             warnings,
             upstream,
         })
@@ -1289,17 +1301,23 @@ pub fn render(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &dyn Upst
         html: String::new(),
         figures: 0,
         panel: if drawn <= 2 { (2 * PANEL.0, PANEL.1 + 140) } else { PANEL },
-        many: drawn > MAX_PANELS,
+        many: drawn > MAX_PANELS || run.sampled.on,
         dir: dir.to_path_buf(),
     };
     head(&run, &mut page.html);
     provenance(&run, &mut page.html);
     selection(&run, &mut page.html);
+    robust_section(&run, &mut page)?;
+    sensitivity_section(&run, &mut page);
     signal_section(&run, &mut page)?;
     moment_section(&run, &mut page)?;
-    girders_section(&run, &mut page)?;
-    map_section(&run, &mut page);
-    histories_section(&run, &mut page)?;
+    if run.sampled.on {
+        sampled_note(&run, &mut page.html);
+    } else {
+        girders_section(&run, &mut page)?;
+        map_section(&run, &mut page);
+        histories_section(&run, &mut page)?;
+    }
     let _ = writeln!(
         page.html,
         "<p class=\"note\" id=\"figures\" data-figures=\"{0}\" data-space=\"{1}\">{0} figure(s).</p></body></html>",
@@ -1337,6 +1355,7 @@ fn provenance(run: &ReportData, h: &mut String) {
     model_row(run, &mut prov);
     member_rows(run, &mut prov);
     limit_row(run, &mut prov);
+    sample_row(run, &mut prov);
     swept_rows(run, &mut prov);
     failure_rows(run, &mut prov);
     let _ = write!(h, "<h2 id=\"run\">What was run</h2><table id=\"provenance\">");
@@ -1539,7 +1558,10 @@ fn swept_rows(run: &ReportData, prov: &mut Rows) {
             }
             None => c.text.get(a).map_or(Vec::new(), |v| v.distinct()).join(", "),
         };
-        prov.push((format!("swept: {a}"), shown));
+        match run.sampled.vars.contains(a) {
+            true => prov.push((format!("sampled: {a}"), format!("{}; drawn: {shown}", run.distribution(a)))),
+            false => prov.push((format!("swept: {a}"), shown)),
+        }
     }
     if let Some(hs) = sum.num.get("bump_height_m") {
         let (lo, hi) = hs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(*x), b.1.max(*x)));
@@ -1566,6 +1588,19 @@ fn failure_rows(run: &ReportData, prov: &mut Rows) {
 fn selection(run: &ReportData, h: &mut String) {
     let lim = &run.lim;
     if lim.rows == 0 {
+        return;
+    }
+    if run.sampled.on {
+        // One row per sample is no selection table: the answer over the samples is the robust section's.
+        let _ = write!(
+            h,
+            "<h2 id=\"selection\">Height selection</h2><p class=\"note\" id=\"per-sample\">A sampled run: the {} \
+             per-sample rows of the limit search (one per sample and configuration, with the sampled values under \
+             their dotted names and the columns <code>sample</code>{}) are in limits.parquet, not on this page; the \
+             answer over the samples is the robust section below.</p>",
+            lim.rows,
+            if lim.text.contains_key("sample_block") { ", <code>sample_block</code>" } else { "" }
+        );
         return;
     }
     let _ = write!(
@@ -2199,4 +2234,500 @@ fn read_history(parts: &[PathBuf], id: u64) -> Result<Option<Trace>> {
         return Ok(Some(Trace { t: pick("t_s"), stage: pick("stage"), cols }));
     }
     Ok(None)
+}
+
+/// What a sampled run (a sweep with `[sample]`) adds to the directory.
+#[derive(Default)]
+struct Sampled {
+    /// The run or its limit search is sampled (a `sample` column, or DIR/robust.parquet).
+    on: bool,
+    /// DIR/robust.parquet (one row per configuration of the other axes) and its key-value metadata.
+    robust: Cols,
+    robust_kv: BTreeMap<String, String>,
+    /// DIR/sensitivity.parquet (a `saltelli` run's Sobol' indices).
+    sens: Cols,
+    /// The sampled variables' dotted keys.
+    vars: Vec<String>,
+    /// The sweep's `sample.*` entries in the input's words (dotted key → value).
+    words: BTreeMap<String, String>,
+}
+
+impl Sampled {
+    fn read(dir: &Path, manifest: &serde_json::Value, file: &SweepFile, sum: &Cols, lim: &Cols) -> Result<Sampled> {
+        let read_one = |name: &str| -> Result<(Cols, BTreeMap<String, String>)> {
+            let p = dir.join(name);
+            if !p.exists() {
+                return Ok((Cols::default(), BTreeMap::new()));
+            }
+            Ok((read(std::slice::from_ref(&p), &|_| true)?, key_values(&p)))
+        };
+        let (robust, robust_kv) = read_one("robust.parquet")?;
+        let (sens, _) = read_one("sensitivity.parquet")?;
+        // The sweep's words: the manifest's record, else (a `limit` directory) the unchanged sweep file's.
+        let mut words: BTreeMap<String, String> = serde_json::from_value(manifest["sweep"].clone()).unwrap_or_default();
+        if words.is_empty() {
+            if let SweepFile::Same { facts, .. } = file {
+                words = facts.described.clone();
+            }
+        }
+        words.retain(|k, _| k.starts_with("sample."));
+        for v in words.values_mut() {
+            *v = v.trim_matches('"').to_string();
+        }
+        let mut vars: Vec<String> = words
+            .keys()
+            .filter_map(|k| k.strip_prefix("sample.vars.")?.rsplit_once('.').map(|(v, _)| v.to_string()))
+            .collect();
+        if vars.is_empty() && robust.rows > 0 {
+            // No record of the sample: the per-sample columns that are no axis of robust.parquet.
+            let axes: Vec<&String> = swept_keys(&robust).collect();
+            vars = swept_keys(lim).filter(|k| !axes.contains(k)).cloned().collect();
+        }
+        vars.sort();
+        vars.dedup();
+        let on = robust.rows > 0 || lim.num.contains_key("sample") || sum.num.contains_key("sample");
+        Ok(Sampled { on, robust, robust_kv, sens, vars, words })
+    }
+}
+
+impl ReportData<'_> {
+    /// A sampled variable's distribution in the input's words: "normal: mean = 4000000.0, cv = 0.15, min = 2000000.0".
+    fn distribution(&self, var: &str) -> String {
+        let prefix = format!("sample.vars.{var}.");
+        let fields: Vec<(&str, &String)> =
+            self.sampled.words.iter().filter_map(|(k, v)| Some((k.strip_prefix(&prefix)?, v))).collect();
+        let dist = fields.iter().find(|(k, _)| *k == "dist").map_or("distribution not recorded", |(_, v)| v.as_str());
+        let rest: Vec<String> = fields.iter().filter(|(k, _)| *k != "dist").map(|(k, v)| format!("{k} = {v}")).collect();
+        if rest.is_empty() {
+            dist.to_string()
+        } else {
+            format!("{dist}: {}", rest.join(", "))
+        }
+    }
+
+    /// The limit search's bracket (m), from limits.parquet's record of the specification.
+    fn bracket(&self) -> Option<(f64, f64)> {
+        let limit = self.spec.as_ref().map(|s| s.written.clone()).or(self.lim_kv.get("limit").cloned())?;
+        let lo = number_after(&limit, "bracket: (")?;
+        let rest = &limit[limit.find("bracket: (")?..];
+        Some((lo, number_after(rest, ", ")?))
+    }
+
+    /// The per-sample rows of robust.parquet's row `i`: the limits rows of its
+    /// configuration that its quantiles are over (a `saltelli` design's A and
+    /// B blocks; the AB rows repeat their values).
+    fn samples_of(&self, i: usize) -> Vec<usize> {
+        let robust = &self.sampled.robust;
+        let axes: Vec<&String> = swept_keys(robust).collect();
+        let lim = &self.lim;
+        let blocks = lim.text.contains_key("sample_block");
+        (0..lim.rows)
+            .filter(|&j| axes.iter().all(|k| lim.key(k, j) == robust.key(k, i)))
+            .filter(|&j| !blocks || matches!(lim.s("sample_block", j), "A" | "B"))
+            .collect()
+    }
+}
+
+/// The `[sample]` table in the input's words, and what the robust heights are over.
+fn sample_row(run: &ReportData, prov: &mut Rows) {
+    let w = &run.sampled.words;
+    let mut parts: Vec<String> = ["count", "method", "seed", "design"]
+        .iter()
+        .filter_map(|k| w.get(&format!("sample.{k}")).map(|v| format!("{k} = {v}")))
+        .collect();
+    if let Some(d) = run.sampled.robust_kv.get("sample") {
+        parts.push(format!("({d})"));
+    }
+    if !parts.is_empty() {
+        prov.push(("sample".into(), parts.join(", ")));
+    }
+    if let Some(c) = run.sampled.robust_kv.get("confidence") {
+        prov.push((
+            "robust heights".into(),
+            format!(
+                "confidence = {c}: quantiles over the samples as order statistics, with distribution-free 95 % \
+                 bounds (DIR/robust.parquet)"
+            ),
+        ));
+    }
+}
+
+/// What a sampled run's page leaves out, and where it is.
+fn sampled_note(run: &ReportData, h: &mut String) {
+    let _ = write!(
+        h,
+        "<h2 id=\"per-sample-figures\">Per-configuration figures</h2><p class=\"note\">A sampled run: every sample \
+         is a configuration of its own, so the per-girder panels, the limit-height map and the time histories are \
+         left out (one per sample would be {} of them). The signal and moment figures above show the least, median \
+         and largest over the samples{}. Every sample's rows are in limits.parquet{}; a sample's history: \
+         <code>bumpsweep simulate</code> with its values.</p>",
+        run.configs.len(),
+        run.by.as_ref().map_or(String::new(), |b| format!(" per value of {b}")),
+        if run.sum.rows > 0 { " and DIR/summary/ (column sample)" } else { "" }
+    );
+}
+
+/// A quantile's height in cm: "—" not applicable, "beyond the bracket" (+∞), "below the bracket" (−∞).
+fn quantile_cm(v: f64) -> String {
+    if v == f64::INFINITY {
+        "beyond the bracket".into()
+    } else if v == f64::NEG_INFINITY {
+        "below the bracket".into()
+    } else {
+        cm(v)
+    }
+}
+
+/// A share as a percentage for the page ("1.6 %", "0 %").
+fn percent(p: f64) -> String {
+    if !p.is_finite() {
+        "—".into()
+    } else if p == 0.0 || p == 1.0 || p >= 0.1 {
+        format!("{:.0} %", 100.0 * p)
+    } else {
+        format!("{:.1} %", 100.0 * p)
+    }
+}
+
+/// One distribution of the robust section: the limits column, robust.parquet's
+/// column prefix, its name, its colour, and whether its quantile is the low one (1 − c).
+const DISTRIBUTIONS: [(&str, &str, &str, (u8, u8, u8), bool); 3] = [
+    ("limit_height_m", "limit_height", "limit height", LIMIT, true),
+    ("liftoff_onset_m", "liftoff_onset", "lift-off onset", LIFTOFF, true),
+    ("signal_height_m", "signal_height", "signal height", USEFUL, false),
+];
+
+/// Section: a sampled run's robust heights, per configuration of the other
+/// axes: the answer in words, the quantiles with their bounds, and the
+/// distributions over the samples with the robust recommended height.
+fn robust_section(run: &ReportData, page: &mut Page) -> Result<()> {
+    let robust = &run.sampled.robust;
+    if robust.rows == 0 {
+        return Ok(());
+    }
+    let c = robust.f("confidence", 0);
+    let _ = write!(
+        page.html,
+        "<h2 id=\"robust\">Robust heights (sampled run)</h2><p class=\"note\">The truck is not known exactly: each \
+         sample is one plausible truck (and bridge), each searched as a configuration of its own. The robust \
+         recommended height is the single-configuration rule applied to quantiles over the samples: the height at \
+         which {0} of the samples give {1} the sensor threshold, capped by the height {0} of them stay below the \
+         target at (less the margin), the same for the lift-off onset, max_height and the bracket top. \
+         [lo–hi]: distribution-free 95 % bounds of each quantile (order statistics). Each figure is the empirical \
+         distribution function over the samples — the share of samples whose height is at or below x — so a \
+         quantile is read where the curve crosses its level; samples beyond the bracket are counted, not drawn.</p>",
+        percent(c),
+        run.signal.as_ref().map_or("twice".to_string(), |s| format!("{}×", s.margin))
+    );
+    let axes: Vec<&String> = swept_keys(robust).collect();
+    for i in 0..robust.rows {
+        let label: Vec<String> = axes.iter().map(|k| format!("{k} = {}", robust.value(k, i))).collect();
+        let label = label.join(", ");
+        if !label.is_empty() {
+            let _ = write!(page.html, "<h3>{}</h3>", esc(&label));
+        }
+        let _ = write!(
+            page.html,
+            "<p class=\"statement\" data-config=\"{}\"><b>{}</b></p>",
+            esc(&label),
+            esc(robust.s("statement", i))
+        );
+        robust_table(run, i, &mut page.html);
+        let rows = run.samples_of(i);
+        let _ = write!(page.html, "<div class=\"grid robust-grid\" style=\"grid-template-columns:repeat(auto-fill,620px)\">");
+        for d in DISTRIBUTIONS {
+            distribution_figure(run, page, i, &rows, d, &label)?;
+        }
+        let _ = write!(page.html, "</div>");
+    }
+    Ok(())
+}
+
+/// Robust.parquet's row `i` as a table: each quantile with its bounds, the recommended height and the shares at it.
+fn robust_table(run: &ReportData, i: usize, h: &mut String) {
+    let r = &run.sampled.robust;
+    let c = r.f("confidence", i);
+    let _ = write!(
+        h,
+        "<table class=\"robust-table\"><thead><tr><th>height</th><th>quantile</th><th>value cm</th>\
+         <th>95 % bounds cm</th></tr></thead><tbody>"
+    );
+    let quantities = [
+        ("limit_height", "limit height", 1.0 - c),
+        ("liftoff_onset", "lift-off onset", 1.0 - c),
+        ("signal_height", "signal height", c),
+        ("min_useful_height", "minimum useful height", c),
+    ];
+    for (k, name, p) in quantities {
+        let v = r.f(&format!("{k}_q_m"), i);
+        if v.is_nan() {
+            let _ = write!(h, "<tr><td class=\"l\">{name}</td><td colspan=\"3\" class=\"l\">not applicable</td></tr>");
+            continue;
+        }
+        let _ = write!(
+            h,
+            "<tr><td class=\"l\">{name}</td><td>{}</td><td><b>{}</b></td><td>{} – {}</td></tr>",
+            percent(p),
+            quantile_cm(v),
+            quantile_cm(r.f(&format!("{k}_q_lo_m"), i)),
+            quantile_cm(r.f(&format!("{k}_q_hi_m"), i))
+        );
+    }
+    let _ = write!(
+        h,
+        "</tbody></table><p class=\"note\">Robust recommended height <b>{} cm</b> (decided by {}); at it, {} of the \
+         samples exceed the target, {} lift off, {} give the signal. {} sample(s){}.</p>",
+        cm(r.f("robust_recommended_height_m", i)),
+        esc(r.s("robust_recommended_by", i)),
+        percent(r.f("p_exceed_at_recommended", i)),
+        percent(r.f("p_liftoff_at_recommended", i)),
+        percent(r.f("p_signal_at_recommended", i)),
+        fmt(r.f("samples", i)),
+        match r.f("failed_samples", i) {
+            n if n > 0.0 => format!(", {} failed (left out of the quantiles; see status in limits.parquet)", fmt(n)),
+            _ => String::new(),
+        }
+    );
+}
+
+/// The empirical distribution function of `values` (finite, any order): the share at or below x, as steps.
+fn ecdf(values: &[f64], n: usize) -> Vec<(f64, f64)> {
+    let mut v: Vec<f64> = values.to_vec();
+    v.sort_by(f64::total_cmp);
+    let mut out = Vec::with_capacity(2 * v.len() + 1);
+    for (k, x) in v.iter().enumerate() {
+        out.push((*x, k as f64 / n as f64));
+        out.push((*x, (k + 1) as f64 / n as f64));
+    }
+    out
+}
+
+/// One distribution over the samples of robust.parquet's row `i` (`rows`: its per-sample limits rows).
+fn distribution_figure(
+    run: &ReportData,
+    page: &mut Page,
+    i: usize,
+    rows: &[usize],
+    (col, key, name, colour, low): (&str, &str, &str, (u8, u8, u8), bool),
+    label: &str,
+) -> Result<()> {
+    let r = &run.sampled.robust;
+    let q = r.f(&format!("{key}_q_m"), i);
+    if q.is_nan() || rows.is_empty() {
+        return Ok(());
+    }
+    let c = r.f("confidence", i);
+    let p = if low { 1.0 - c } else { c };
+    let n = rows.len();
+    let heights: Vec<f64> = rows.iter().map(|&j| 100.0 * run.lim.f(col, j)).collect();
+    let inside: Vec<f64> = heights.iter().copied().filter(|x| x.is_finite()).collect();
+    let beyond = n - inside.len();
+    let rec = 100.0 * r.f("robust_recommended_height_m", i);
+    let top = run.bracket().map_or("the bracket top".to_string(), |b| format!("the bracket top {} cm", cm(b.1)));
+    let mut points = ecdf(&inside, n);
+    let mut markers = Vec::new();
+    if rec.is_finite() {
+        let same = q.is_finite() && (100.0 * q - rec).abs() < 0.05;
+        let l = if same { format!("recommended = quantile, {rec:.1} cm") } else { format!("recommended {rec:.1} cm") };
+        markers.push(Marker { x: rec, label: l, colour: REC, dash: Dash::Solid, dots: false });
+    }
+    if q.is_finite() && markers.first().is_none_or(|m| !m.label.starts_with("recommended =")) {
+        let l = format!("{} quantile {:.1} cm", percent(p), 100.0 * q);
+        markers.push(Marker { x: 100.0 * q, label: l, colour, dash: Dash::Dashed, dots: false });
+    }
+    let xs = inside.iter().copied().chain(markers.iter().map(|m| m.x));
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(x), b.1.max(x)));
+    let pad = 0.05 * (hi - lo).max(0.2);
+    if !points.is_empty() && lo.is_finite() {
+        // The curve from 0 at the left edge to its last step at the right edge.
+        points.insert(0, (lo - pad, 0.0));
+        let last = points.last().map_or(0.0, |p| p.1);
+        points.push((hi + pad, last));
+    }
+    let subtitle = match beyond {
+        0 => format!("all {n} samples within the bracket"),
+        b => format!("{b} of {n} beyond {top} (not reached in the bracket)"),
+    };
+    let mut fig = Figure::new(
+        format!("{name}: distribution over {n} samples"),
+        format!("{name} (cm)"),
+        "share of samples at or below",
+        vec![Series::new(name, points).colour(CURVE)],
+    );
+    fig.subtitle = subtitle;
+    fig.markers = markers;
+    fig.levels = vec![Level { y: p, label: percent(p), colour, dash: Dash::Dotted }];
+    fig.size = (620, 330);
+    fig.legend = false;
+    if lo.is_finite() {
+        fig.x_range = Some((lo - pad, hi + pad));
+    }
+    let svg = fig.svg().map_err(|m| Error::Output { path: page.dir.clone(), message: m })?;
+    let _ = write!(
+        page.html,
+        "<figure class=\"fig robust-fig\" data-quantity=\"{key}\" data-config=\"{}\" data-marks=\"{}\" \
+         data-recommended-cm=\"{}\" data-samples=\"{n}\" data-beyond=\"{beyond}\">{svg}</figure>",
+        esc(label),
+        fig.markers.iter().map(|m| if m.colour == REC { "recommended" } else { "quantile" }).collect::<Vec<_>>().join(" "),
+        if rec.is_finite() { format!("{rec:.4}") } else { String::new() }
+    );
+    page.figures += 1;
+    Ok(())
+}
+
+/// The columns of sensitivity.parquet that are no configuration axis.
+const SENSITIVITY_COLS: [&str; 7] = ["output", "parameter", "S1", "S1_conf", "ST", "ST_conf", "censored_share"];
+
+/// Colours of the first-order (S1) and total (ST) bars.
+const S1_COLOUR: (u8, u8, u8) = (0x21, 0x66, 0xac);
+const ST_COLOUR: (u8, u8, u8) = (0xe0, 0x82, 0x14);
+
+/// Section: which parameter matters — per output and configuration, the
+/// first-order and total Sobol' indices of every sampled parameter as bars
+/// with their bootstrap 95 % intervals.
+fn sensitivity_section(run: &ReportData, page: &mut Page) {
+    let s = &run.sampled.sens;
+    if s.rows == 0 {
+        return;
+    }
+    let cfg: Vec<String> =
+        s.num.keys().chain(s.text.keys()).filter(|k| !SENSITIVITY_COLS.contains(&k.as_str())).cloned().collect();
+    // Panels in order of appearance: (output, configuration in words) → rows.
+    let mut panels: Vec<((String, String), Vec<usize>)> = Vec::new();
+    for i in 0..s.rows {
+        let words: Vec<String> = cfg
+            .iter()
+            // A limit output's rows have no height (null): no "at … cm".
+            .filter(|k| s.f(k, i).is_finite() || !s.s(k, i).is_empty())
+            .map(|k| if k == "bump_height_m" { format!("at {} cm", cm(s.f(k, i))) } else { format!("{k} = {}", s.value(k, i)) })
+            .collect();
+        let key = (s.s("output", i).to_string(), words.join(", "));
+        match panels.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push(i),
+            None => panels.push((key, vec![i])),
+        }
+    }
+    let _ = write!(
+        page.html,
+        "<h2 id=\"sensitivity\">Which parameter matters (Sobol' indices)</h2><p class=\"note\">From \
+         DIR/sensitivity.parquet (<code>bumpsweep sensitivity</code>): per output, the share of its variance over \
+         the samples that each sampled parameter explains alone (first-order S1) and with its interactions (total \
+         ST); whiskers: bootstrap 95 % intervals (±conf). Measure first the parameter with the largest ST; one \
+         whose ST is near 0 can stay a guess.</p><div class=\"legend\"><span>{} S1 (first order)</span><span>{} ST \
+         (total)</span></div><div class=\"grid\" id=\"sensitivity-grid\" \
+         style=\"grid-template-columns:repeat(auto-fill,620px)\">",
+        swatch(S1_COLOUR, Dash::Solid),
+        swatch(ST_COLOUR, Dash::Solid)
+    );
+    for ((output, words), rows) in panels.iter().take(MAX_PANELS) {
+        let censored = rows.iter().map(|&i| s.f("censored_share", i)).filter(|x| x.is_finite()).fold(0.0, f64::max);
+        let title = if words.is_empty() { output.clone() } else { format!("{output}, {words}") };
+        let note = if censored > 0.0 {
+            format!(
+                "<figcaption class=\"censored\">{} of the base samples censored (beyond the bracket): the indices \
+                 count them at the bracket's edge.</figcaption>",
+                percent(censored)
+            )
+        } else {
+            String::new()
+        };
+        let _ = write!(
+            page.html,
+            "<figure class=\"fig sensitivity-fig\" data-output=\"{}\" data-censored=\"{censored}\">{}{note}</figure>",
+            esc(output),
+            bars_svg(&title, s, rows)
+        );
+        page.figures += 1;
+    }
+    let _ = write!(page.html, "</div>");
+    if panels.len() > MAX_PANELS {
+        let _ = write!(
+            page.html,
+            "<p class=\"note\">The first {MAX_PANELS} of {} outputs and configurations; all are in \
+             sensitivity.parquet.</p>",
+            panels.len()
+        );
+    }
+}
+
+/// Horizontal S1 and ST bars per parameter (largest ST first) with ±conf whiskers and the values in text.
+fn bars_svg(title: &str, s: &Cols, rows: &[usize]) -> String {
+    let mut rows = rows.to_vec();
+    rows.sort_by(|a, b| s.f("ST", *b).total_cmp(&s.f("ST", *a)));
+    let (w, left, right, top, per) = (620.0, 250.0, 150.0, 44.0, 34.0);
+    let h = top + per * rows.len() as f64 + 30.0;
+    let ends = rows.iter().flat_map(|&i| {
+        ["S1", "ST"].map(|k| (s.f(k, i) - s.f(&format!("{k}_conf"), i), s.f(k, i) + s.f(&format!("{k}_conf"), i)))
+    });
+    let (lo, hi) = ends.fold((0.0f64, 1.0f64), |b, (a, z)| (b.0.min(a.max(-0.5)), b.1.max(z.min(1.5))));
+    let x = |v: f64| left + (v.clamp(lo, hi) - lo) / (hi - lo) * (w - left - right);
+    let mut g = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" \
+         font-size=\"12\"><text x=\"8\" y=\"18\" font-size=\"14\">{}</text>",
+        esc(title)
+    );
+    let base = top + per * rows.len() as f64;
+    for t in plot::ticks(lo, hi, 6) {
+        let _ = write!(
+            g,
+            "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{top}\" y2=\"{base}\" stroke=\"#dddddd\"/><text x=\"{0:.1}\" \
+             y=\"{1}\" text-anchor=\"middle\" fill=\"#444444\">{2}</text>",
+            x(t),
+            base + 16.0,
+            fmt(t)
+        );
+    }
+    let _ = write!(
+        g,
+        "<line x1=\"{0:.1}\" x2=\"{0:.1}\" y1=\"{top}\" y2=\"{base}\" stroke=\"#444444\"/><text x=\"{1:.1}\" \
+         y=\"{2}\" text-anchor=\"middle\" fill=\"#444444\">Sobol' index (share of the output's variance)</text>",
+        x(0.0),
+        left + (w - left - right) / 2.0,
+        base + 29.0
+    );
+    for (k, &i) in rows.iter().enumerate() {
+        let y0 = top + per * k as f64;
+        let _ = write!(
+            g,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\">{}</text>",
+            left - 6.0,
+            y0 + per / 2.0 + 4.0,
+            esc(s.s("parameter", i))
+        );
+        for (j, (key, colour)) in [("S1", S1_COLOUR), ("ST", ST_COLOUR)].into_iter().enumerate() {
+            let (v, conf) = (s.f(key, i), s.f(&format!("{key}_conf"), i));
+            let yb = y0 + 5.0 + 12.0 * j as f64;
+            let (a, b) = (x(v.min(0.0)), x(v.max(0.0)));
+            let _ = write!(
+                g,
+                "<rect class=\"bar\" data-index=\"{key}\" x=\"{a:.1}\" y=\"{yb:.1}\" width=\"{:.1}\" height=\"10\" \
+                 fill=\"{}\"/>",
+                (b - a).max(0.5),
+                hex(colour)
+            );
+            if conf.is_finite() {
+                let (l, r, ym) = (x(v - conf), x(v + conf), yb + 5.0);
+                let _ = write!(
+                    g,
+                    "<path class=\"whisker\" d=\"M{l:.1},{ym:.1}H{r:.1}M{l:.1},{:.1}V{:.1}M{r:.1},{:.1}V{:.1}\" \
+                     stroke=\"#222222\" fill=\"none\"/>",
+                    ym - 4.0,
+                    ym + 4.0,
+                    ym - 4.0,
+                    ym + 4.0
+                );
+            }
+            let _ = write!(
+                g,
+                "<text x=\"{:.1}\" y=\"{:.1}\" fill=\"{}\">{key} {:.2} ± {:.2}</text>",
+                w - right + 8.0,
+                yb + 9.0,
+                hex(colour),
+                v,
+                conf
+            );
+        }
+    }
+    g.push_str("</svg>");
+    g
 }
