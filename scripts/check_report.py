@@ -1,6 +1,6 @@
 """Checks a rendered `bumpsweep report` (run by scripts/ci-report.sh).
 
-    python3 check_report.py SCREENSHOT.png DOM.html EXPECTED_ROWS [--space]
+    python3 check_report.py SCREENSHOT.png DOM.html EXPECTED_ROWS [--space] [--sampled] [--sensitivity]
 
 The screenshot must not be blank (several colours, a few per cent of ink,
 coloured lines). The DOM (dumped by headless Chromium after rendering) must
@@ -17,6 +17,15 @@ hold:
   `mode-acceleration`), no Rust debug names (`ModeAcceleration`, ...);
 - with --space (a space-model run): the per-girder section, with one table
   row and one panel per configuration, naming the governing girder.
+
+With --sampled (a sampled run: EXPECTED_ROWS is then the number of rows of
+robust.parquet, the configurations of the other axes) the page has no
+per-sample table but a note, and the robust section: one statement per
+configuration, its quantile table, and the limit-height, lift-off and signal
+distributions, each with the robust recommended height drawn (green
+vertical line, labelled) and the samples beyond the bracket counted. With
+--sensitivity, the Sobol' bars: per panel two bars and two whiskers per
+parameter, with their values in text.
 """
 import re
 import struct
@@ -66,6 +75,8 @@ def png_pixels(path):
 
 args = [a for a in sys.argv[1:] if not a.startswith("--")]
 space = "--space" in sys.argv
+sampled_run = "--sampled" in sys.argv
+sensitivity = "--sensitivity" in sys.argv
 shot, dom_path, expected = args[0], args[1], int(args[2])
 w, h, bpp, rows = png_pixels(shot)
 colours, ink, coloured = set(), 0, 0
@@ -83,14 +94,56 @@ assert len(colours) >= 8 and ink / sampled > 0.02 and coloured > 200, "the scree
 
 dom = open(dom_path, encoding="utf-8").read()
 rows_found = len(re.findall(r'<tr class="config"', dom))
-print(f"height-selection table: {rows_found} rows (expected {expected})")
-assert rows_found == expected, f"{rows_found} table rows, expected {expected}"
+table_rows = 0 if sampled_run else expected
+print(f"height-selection table: {rows_found} rows (expected {table_rows})")
+assert rows_found == table_rows, f"{rows_found} table rows, expected {table_rows}"
 figures = re.findall(r'<figure class="fig[^"]*"[^>]*>(.*?)</figure>', dom, re.S)
 declared = int(re.search(r'data-figures="(\d+)"', dom).group(1))
 assert figures and len(figures) == declared, f"{len(figures)} figures in the DOM, {declared} declared"
 for i, f in enumerate(figures):
-    assert "<svg" in f and ("<polyline" in f or 'class="cell"' in f), f"figure {i + 1} has nothing drawn"
+    drawn_here = "<polyline" in f or 'class="cell"' in f or 'class="bar"' in f
+    assert "<svg" in f and drawn_here, f"figure {i + 1} has nothing drawn"
 print(f"{len(figures)} figures, each with drawn content")
+
+MARKS = {"recommended": "#1A9850", "useful": "#2166AC", "liftoff": "#E08214", "limit": "#C01C1C"}
+
+
+def check_sampled():
+    """The robust section of a sampled run, and its sensitivity bars if asked."""
+    assert 'id="per-sample"' in dom, "a sampled run without the note on its per-sample rows"
+    assert 'id="robust"' in dom and "Robust heights (sampled run)" in dom, "no robust section"
+    statements = re.findall(r'<p class="statement"[^>]*><b>([^<]+)</b>', dom)
+    assert len(statements) == expected, f"{len(statements)} statements, expected {expected}"
+    assert all(re.match(r"(\d+\.\d cm|no robust height)", s) for s in statements), statements
+    tables = dom.count('<table class="robust-table">')
+    assert tables == expected, f"{tables} quantile tables, expected {expected}"
+    figs = re.findall(r'<figure class="fig robust-fig"([^>]*)>(.*?)</figure>', dom, re.S)
+    assert len(figs) >= expected, f"{len(figs)} distribution figures for {expected} configurations"
+    for attrs, svg in figs:
+        q = re.search(r'data-quantity="([^"]+)"', attrs).group(1)
+        rec = re.search(r'data-recommended-cm="([^"]*)"', attrs).group(1)
+        n = int(re.search(r'data-samples="(\d+)"', attrs).group(1))
+        beyond = int(re.search(r'data-beyond="(\d+)"', attrs).group(1))
+        if rec:
+            assert "recommended" in attrs and f'stroke="{MARKS["recommended"]}"' in svg, f"{q}: no recommended line"
+            assert f"{float(rec):.1f} cm" in svg, f"{q}: the recommended line is not labelled"
+        if beyond:
+            assert f"{beyond} of {n} beyond" in svg, f"{q}: the samples beyond the bracket are not counted"
+        else:
+            assert f"all {n} samples within the bracket" in svg, f"{q}: the bracket not stated"
+    print(f"robust section: {len(statements)} statements, {len(figs)} distributions with the recommended height")
+    if sensitivity:
+        bars = re.findall(r'<figure class="fig sensitivity-fig"[^>]*>(.*?)</figure>', dom, re.S)
+        assert bars, "no sensitivity bars"
+        for svg in bars:
+            n = svg.count('class="bar"')
+            assert n > 0 and n % 2 == 0 and svg.count('class="whisker"') == n, "a panel's bars without whiskers"
+            assert len(re.findall(r"S1 -?\d\.\d\d ± \d\.\d\d", svg)) == n // 2, "a panel's S1 values not in text"
+        print(f"sensitivity: {len(bars)} panels of S1 and ST bars with their intervals")
+
+
+if sampled_run:
+    check_sampled()
 
 
 def grid(name):
@@ -100,8 +153,11 @@ def grid(name):
     return re.findall(r'<figure class="fig panel"[^>]*data-marks="([^"]*)"[^>]*>(.*?)</figure>', m.group(1), re.S)
 
 
-MARKS = {"recommended": "#1A9850", "useful": "#2166AC", "liftoff": "#E08214", "limit": "#C01C1C"}
-signal, peaks = grid("signal-grid"), grid("peaks-grid")
+if sampled_run:
+    # Envelopes over the samples carry no per-configuration markers (a limit-only directory has no curves).
+    signal, peaks, expected = [], [], 0
+else:
+    signal, peaks = grid("signal-grid"), grid("peaks-grid")
 assert len(signal) == expected and len(peaks) == expected, f"{len(signal)} signal and {len(peaks)} moment panels"
 drawn = 0
 # A configuration without a recommended height (the signal never reaches its

@@ -278,3 +278,151 @@ fn a_space_model_report_shows_every_girder_and_the_governing_one() {
         assert!(grid.contains(&format!("stroke=\"{c}\"")), "a girder line in {c}");
     }
 }
+
+/// Column `name` of the Parquet file `path`: numbers as f64 (null = NaN), text as is (null = empty).
+fn column(path: &Path, name: &str) -> (Vec<f64>, Vec<String>) {
+    use arrow_array::{Array, Float64Array, StringArray, UInt64Array};
+    let f = std::fs::File::open(path).unwrap();
+    let r = parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder::try_new(f).unwrap().build().unwrap();
+    let (mut num, mut text) = (Vec::new(), Vec::new());
+    for b in r {
+        let b = b.unwrap();
+        let a = b.column_by_name(name).unwrap_or_else(|| panic!("no column {name}"));
+        for i in 0..a.len() {
+            if let Some(x) = a.as_any().downcast_ref::<Float64Array>() {
+                num.push(if x.is_valid(i) { x.value(i) } else { f64::NAN });
+            } else if let Some(x) = a.as_any().downcast_ref::<UInt64Array>() {
+                num.push(x.value(i) as f64);
+            } else if let Some(x) = a.as_any().downcast_ref::<StringArray>() {
+                text.push(if x.is_valid(i) { x.value(i).to_string() } else { String::new() });
+            }
+        }
+    }
+    (num, text)
+}
+
+/// The `<figure …>` elements of `html` whose class is `class`: (opening tag, content).
+fn figures<'a>(html: &'a str, class: &str) -> Vec<(&'a str, &'a str)> {
+    html.split(&format!("<figure class=\"fig {class}\""))
+        .skip(1)
+        .map(|f| {
+            let open = &f[..f.find('>').unwrap()];
+            (open, &f[open.len() + 1..f.find("</figure>").unwrap()])
+        })
+        .collect()
+}
+
+/// The value of attribute `k` in an opening tag.
+fn attr<'a>(open: &'a str, k: &str) -> &'a str {
+    let s = &open[open.find(&format!("{k}=\"")).unwrap_or_else(|| panic!("no {k} in {open}")) + k.len() + 2..];
+    &s[..s.find('"').unwrap()]
+}
+
+#[test]
+fn a_sampled_runs_report_shows_the_robust_answer_and_counts_the_samples_beyond_the_bracket() {
+    let d = tempfile::tempdir().unwrap();
+    // 32 plausible trucks at the curb; a bracket top of 9 cm that part of the
+    // samples' limit heights and lift-off onsets lie beyond.
+    let f = sweep(d.path(), "tbeam-robust.toml", |t| {
+        table(t, "sample").insert("count".into(), value("32"));
+        table(t, "sweep").insert("bump.lateral".into(), value("[1.1]"));
+        table(t, "limit").insert("bracket".into(), value("[0.0, 0.09]"));
+    });
+    ok(bs(d.path(), &["limit", &f, "--out", "out"]));
+    ok(bs(d.path(), &["report", "out"]));
+    let out = d.path().join("out");
+    let html = page(&out);
+    assert!(html.contains("id=\"robust\"") && html.contains("Robust heights (sampled run)"));
+    // The statement as `limit` wrote it in robust.parquet, on the page.
+    let robust = out.join("robust.parquet");
+    let statement = &column(&robust, "statement").1[0];
+    assert!(html.contains(&format!("<p class=\"statement\" data-config=\"bump.lateral = 1.1\"><b>{statement}</b>")));
+    let rec = column(&robust, "robust_recommended_height_m").0[0];
+    assert!(rec.is_finite(), "the example has a robust height");
+    // One row per sample is no selection table, and no per-sample panels.
+    assert!(!html.contains("<tr class=\"config\"") && html.contains("id=\"per-sample\""));
+    assert!(!html.contains("id=\"map\"") && !html.contains("id=\"histories\""));
+    // The sample in the provenance, each variable with its distribution.
+    assert!(html.contains("count = 32, method = sobol, seed = 11"), "the [sample] table");
+    assert!(html.contains("sampled: bridge.damping_ratio</th><td class=\"l\">lognormal: cv = 0.3, median = 0.02;"));
+
+    let limits = out.join("limits.parquet");
+    let figs = figures(&html, "robust-fig");
+    let names: Vec<&str> = figs.iter().map(|(o, _)| attr(o, "data-quantity")).collect();
+    assert_eq!(names, ["limit_height", "liftoff_onset", "signal_height"]);
+    let mut beyond_total = 0;
+    for (open, svg) in &figs {
+        let col = format!("{}_m", attr(open, "data-quantity"));
+        let (v, _) = column(&limits, &col);
+        assert_eq!(v.len(), 32);
+        // A null height in limits.parquet = not reached in the bracket: counted on the figure, not dropped.
+        let beyond = v.iter().filter(|x| x.is_nan()).count();
+        beyond_total += beyond;
+        assert_eq!(attr(open, "data-beyond"), beyond.to_string(), "{col}");
+        assert_eq!(attr(open, "data-samples"), "32");
+        if beyond > 0 {
+            assert!(svg.contains(&format!("{beyond} of 32 beyond the bracket top 9.0 cm")), "{col}");
+        }
+        // The distribution function steps once per sample within the bracket (two points a step, and its two ends).
+        let curve = polylines(svg, "#303030");
+        assert_eq!(curve.len(), 1, "{col}: one distribution curve");
+        assert_eq!(curve[0].len(), 2 * (32 - beyond) + 2, "{col}");
+        // The robust recommended height: a labelled vertical line in its colour.
+        assert!(attr(open, "data-marks").contains("recommended"));
+        assert!((attr(open, "data-recommended-cm").parse::<f64>().unwrap() - 100.0 * rec).abs() < 1e-3);
+        let line = polylines(svg, "#1A9850");
+        assert!(line.iter().any(|l| l.len() == 2 && l[0].0 == l[1].0), "{col}: no vertical recommended line");
+        assert!(svg.contains(&format!("{:.1} cm", 100.0 * rec)), "{col}: the recommended height's label");
+    }
+    assert!(beyond_total > 0, "the narrow bracket leaves samples beyond it: the count is tested");
+}
+
+#[test]
+fn the_sensitivity_bars_appear_when_sensitivity_parquet_exists_and_a_grid_run_has_no_robust_section() {
+    let d = tempfile::tempdir().unwrap();
+    let f = sweep(d.path(), "tbeam-saltelli.toml", |t| {
+        table(t, "sample").insert("count".into(), value("16"));
+    });
+    ok(bs(d.path(), &["run", &f, "--out", "out", "-q"]));
+    ok(bs(d.path(), &["report", "out"]));
+    let out = d.path().join("out");
+    assert!(!page(&out).contains("id=\"sensitivity\""), "no sensitivity.parquet, no bars");
+    ok(bs(d.path(), &["sensitivity", "out"]));
+    ok(bs(d.path(), &["report", "out"]));
+    let html = page(&out);
+    assert!(html.contains("id=\"sensitivity\""));
+    let sens = out.join("sensitivity.parquet");
+    let (_, outputs) = column(&sens, "output");
+    let (_, params) = column(&sens, "parameter");
+    let heights = column(&sens, "bump_height_m").0;
+    let (s1, s1c, st, stc) =
+        (column(&sens, "S1").0, column(&sens, "S1_conf").0, column(&sens, "ST").0, column(&sens, "ST_conf").0);
+    let mut panels: Vec<(String, u64)> = outputs.iter().zip(&heights).map(|(o, h)| (o.clone(), h.to_bits())).collect();
+    panels.dedup();
+    let figs = figures(&html, "sensitivity-fig");
+    assert_eq!(figs.len(), panels.len(), "one panel per output and height");
+    for (i, o) in outputs.iter().enumerate() {
+        let k = panels.iter().position(|p| *p == (o.clone(), heights[i].to_bits())).unwrap();
+        let (open, svg) = figs[k];
+        assert_eq!(attr(open, "data-output"), o);
+        assert!(svg.contains(&format!("{}, at {:.1} cm", o, 100.0 * heights[i])), "the panel's title");
+        assert!(svg.contains(&format!(">{}</text>", params[i])));
+        assert!(svg.contains(&format!("S1 {:.2} ± {:.2}", s1[i], s1c[i])), "{o} {}", params[i]);
+        assert!(svg.contains(&format!("ST {:.2} ± {:.2}", st[i], stc[i])), "{o} {}", params[i]);
+        // Two bars (S1, ST) and their whiskers per parameter.
+        assert_eq!(svg.matches("class=\"bar\"").count(), 2 * 3);
+        assert_eq!(svg.matches("class=\"whisker\"").count(), 2 * 3);
+    }
+
+    // A grid run: the page as before, with no robust or sensitivity section.
+    let g = sweep(d.path(), "tbeam-height.toml", |_| {});
+    ok(bs(d.path(), &["run", &g, "--out", "grid", "-q"]));
+    ok(bs(d.path(), &["limit", &g, "--out", "grid"]));
+    ok(bs(d.path(), &["report", "grid"]));
+    let html = page(&d.path().join("grid"));
+    assert!(html.contains("<tr class=\"config\""), "the selection table");
+    for id in ["robust", "sensitivity", "per-sample", "per-sample-figures"] {
+        assert!(!html.contains(&format!("id=\"{id}\"")), "a grid run has no #{id}");
+    }
+    assert!(!html.contains("sampled: ") && !html.contains("<th class=\"l\">sample</th>"));
+}

@@ -1752,7 +1752,14 @@ fn signal_section(run: &ReportData, page: &mut Page) -> Result<()> {
         }
     }
     let _ = write!(page.html, "</div>");
-    if page.many {
+    if run.sampled.on {
+        let _ = write!(
+            page.html,
+            "<p class=\"note\">A sampled run: each panel shows the least, median and largest signal over the samples \
+             (each sample a configuration){}; the robust heights are in the section above.</p>",
+            run.by.as_deref().map_or(String::new(), |b| format!(" of one value of {b}"))
+        );
+    } else if page.many {
         let _ = write!(
             page.html,
             "<p class=\"note\">More than {MAX_PANELS} configurations: each panel shows the least, median and largest \
@@ -2331,15 +2338,16 @@ impl ReportData<'_> {
 /// The `[sample]` table in the input's words, and what the robust heights are over.
 fn sample_row(run: &ReportData, prov: &mut Rows) {
     let w = &run.sampled.words;
-    let mut parts: Vec<String> = ["count", "method", "seed", "design"]
+    let parts: Vec<String> = ["count", "method", "seed", "design"]
         .iter()
         .filter_map(|k| w.get(&format!("sample.{k}")).map(|v| format!("{k} = {v}")))
         .collect();
+    let mut line = parts.join(", ");
     if let Some(d) = run.sampled.robust_kv.get("sample") {
-        parts.push(format!("({d})"));
+        line = if line.is_empty() { d.clone() } else { format!("{line} — {d}") };
     }
-    if !parts.is_empty() {
-        prov.push(("sample".into(), parts.join(", ")));
+    if !line.is_empty() {
+        prov.push(("sample".into(), line));
     }
     if let Some(c) = run.sampled.robust_kv.get("confidence") {
         prov.push((
@@ -2358,11 +2366,18 @@ fn sampled_note(run: &ReportData, h: &mut String) {
         h,
         "<h2 id=\"per-sample-figures\">Per-configuration figures</h2><p class=\"note\">A sampled run: every sample \
          is a configuration of its own, so the per-girder panels, the limit-height map and the time histories are \
-         left out (one per sample would be {} of them). The signal and moment figures above show the least, median \
-         and largest over the samples{}. Every sample's rows are in limits.parquet{}; a sample's history: \
+         left out (one per sample would be {} of them).{} Every sample's rows are in limits.parquet{}; a sample's history: \
          <code>bumpsweep simulate</code> with its values.</p>",
         run.configs.len(),
-        run.by.as_ref().map_or(String::new(), |b| format!(" per value of {b}")),
+        match (run.sum.rows > 0, &run.by) {
+            (false, _) => String::new(),
+            (true, None) => " The signal and moment figures above show the least, median and largest over the samples."
+                .to_string(),
+            (true, Some(b)) => format!(
+                " The signal and moment figures above show the least, median and largest over the samples per value \
+                 of {b}."
+            ),
+        },
         if run.sum.rows > 0 { " and DIR/summary/ (column sample)" } else { "" }
     );
 }
@@ -2382,7 +2397,7 @@ fn quantile_cm(v: f64) -> String {
 fn percent(p: f64) -> String {
     if !p.is_finite() {
         "—".into()
-    } else if p == 0.0 || p == 1.0 || p >= 0.1 {
+    } else if p == 0.0 || p >= 0.1 || (100.0 * p - (100.0 * p).round()).abs() < 1e-9 {
         format!("{:.0} %", 100.0 * p)
     } else {
         format!("{:.1} %", 100.0 * p)
@@ -2655,7 +2670,7 @@ fn bars_svg(title: &str, s: &Cols, rows: &[usize]) -> String {
     let mut rows = rows.to_vec();
     rows.sort_by(|a, b| s.f("ST", *b).total_cmp(&s.f("ST", *a)));
     let (w, left, right, top, per) = (620.0, 250.0, 150.0, 44.0, 34.0);
-    let h = top + per * rows.len() as f64 + 30.0;
+    let h = top + per * rows.len() as f64 + 40.0;
     let ends = rows.iter().flat_map(|&i| {
         ["S1", "ST"].map(|k| (s.f(k, i) - s.f(&format!("{k}_conf"), i), s.f(k, i) + s.f(&format!("{k}_conf"), i)))
     });
