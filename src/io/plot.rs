@@ -12,7 +12,7 @@
 //! A CSV history is read with the `csv` crate (quoted fields may hold commas).
 
 use crate::error::{Error, Result};
-use arrow_array::{Array, Float64Array, RecordBatch, UInt32Array, UInt64Array, UInt8Array};
+use arrow_array::{Array, BooleanArray, Float64Array, RecordBatch, UInt32Array, UInt64Array, UInt8Array};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -43,6 +43,10 @@ pub(crate) fn num_column(a: &dyn Array) -> Option<Vec<f64>> {
     }
     if let Some(x) = any.downcast_ref::<UInt8Array>() {
         return Some(get(&|i| x.is_valid(i), &|i| x.value(i) as f64));
+    }
+    // A flag (limits.parquet's `search_failed`) as 1 or 0.
+    if let Some(x) = any.downcast_ref::<BooleanArray>() {
+        return Some(get(&|i| x.is_valid(i), &|i| if x.value(i) { 1.0 } else { 0.0 }));
     }
     None
 }

@@ -2322,7 +2322,8 @@ impl ReportData<'_> {
 
     /// The per-sample rows of robust.parquet's row `i`: the limits rows of its
     /// configuration that its quantiles are over (a `saltelli` design's A and
-    /// B blocks; the AB rows repeat their values).
+    /// B blocks; the AB rows repeat their values; failed searches left out
+    /// where limits.parquet flags them, `search_failed`).
     fn samples_of(&self, i: usize) -> Vec<usize> {
         let robust = &self.sampled.robust;
         let axes: Vec<&String> = swept_keys(robust).collect();
@@ -2331,6 +2332,8 @@ impl ReportData<'_> {
         (0..lim.rows)
             .filter(|&j| axes.iter().all(|k| lim.key(k, j) == robust.key(k, i)))
             .filter(|&j| !blocks || matches!(lim.s("sample_block", j), "A" | "B"))
+            // A failed search has no heights: left out of the quantiles, as robust.parquet's `failed_samples`.
+            .filter(|&j| lim.f("search_failed", j) != 1.0)
             .collect()
     }
 }
@@ -2551,14 +2554,17 @@ fn distribution_figure(
         markers.push(Marker { x: 100.0 * q, label: l, colour, dash: Dash::Dashed, dots: false });
     }
     let xs = inside.iter().copied().chain(markers.iter().map(|m| m.x));
-    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(x), b.1.max(x)));
-    let pad = 0.05 * (hi - lo).max(0.2);
-    if !points.is_empty() && lo.is_finite() {
-        // The curve from 0 at the left edge to its last step at the right edge.
-        points.insert(0, (lo - pad, 0.0));
-        let last = points.last().map_or(0.0, |p| p.1);
-        points.push((hi + pad, last));
+    let (mut lo, mut hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |b, x| (b.0.min(x), b.1.max(x)));
+    if !lo.is_finite() {
+        // No sample within the bracket and nothing marked: the bracket, where the share stays 0.
+        (lo, hi) = run.bracket().map_or((0.0, 1.0), |b| (100.0 * b.0, 100.0 * b.1));
     }
+    let pad = 0.05 * (hi - lo).max(0.2);
+    // The curve from 0 at the left edge to its last step at the right edge
+    // (below 1 by the share beyond the bracket).
+    points.insert(0, (lo - pad, 0.0));
+    let last = points.last().map_or(0.0, |p| p.1);
+    points.push((hi + pad, last));
     let subtitle = match beyond {
         0 => format!("all {n} samples within the bracket"),
         b => format!("{b} of {n} beyond {top} (not reached in the bracket)"),
@@ -2574,9 +2580,7 @@ fn distribution_figure(
     fig.levels = vec![Level { y: p, label: percent(p), colour, dash: Dash::Dotted }];
     fig.size = (620, 330);
     fig.legend = false;
-    if lo.is_finite() {
-        fig.x_range = Some((lo - pad, hi + pad));
-    }
+    fig.x_range = Some((lo - pad, hi + pad));
     let svg = fig.svg().map_err(|m| Error::Output { path: page.dir.clone(), message: m })?;
     let _ = write!(
         page.html,
@@ -2640,7 +2644,7 @@ fn sensitivity_section(run: &ReportData, page: &mut Page) {
         let note = if censored > 0.0 {
             format!(
                 "<figcaption class=\"censored\">{} of the base samples censored (beyond the bracket): the indices \
-                 count them at the bracket's edge.</figcaption>",
+                 count them at the bracket's top.</figcaption>",
                 percent(censored)
             )
         } else {
