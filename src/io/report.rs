@@ -2559,6 +2559,10 @@ fn distribution_figure(
         // No sample within the bracket and nothing marked: the bracket, where the share stays 0.
         (lo, hi) = run.bracket().map_or((0.0, 1.0), |b| (100.0 * b.0, 100.0 * b.1));
     }
+    if let (true, Some(b)) = (beyond > 0, run.bracket()) {
+        // The distribution is known up to the bracket top, where the samples beyond it begin.
+        hi = hi.max(100.0 * b.1);
+    }
     let pad = 0.05 * (hi - lo).max(0.2);
     // The curve from 0 at the left edge to its last step at the right edge
     // (below 1 by the share beyond the bracket).
