@@ -2304,7 +2304,8 @@ impl ReportData<'_> {
         let fields: Vec<(&str, &String)> =
             self.sampled.words.iter().filter_map(|(k, v)| Some((k.strip_prefix(&prefix)?, v))).collect();
         let dist = fields.iter().find(|(k, _)| *k == "dist").map_or("distribution not recorded", |(_, v)| v.as_str());
-        let rest: Vec<String> = fields.iter().filter(|(k, _)| *k != "dist").map(|(k, v)| format!("{k} = {v}")).collect();
+        let rest: Vec<String> =
+            fields.iter().filter(|(k, _)| *k != "dist").map(|(k, v)| format!("{k} = {v}")).collect();
         if rest.is_empty() {
             dist.to_string()
         } else {
@@ -2452,7 +2453,10 @@ fn robust_section(run: &ReportData, page: &mut Page) -> Result<()> {
         );
         robust_table(run, i, &mut page.html);
         let rows = run.samples_of(i);
-        let _ = write!(page.html, "<div class=\"grid robust-grid\" style=\"grid-template-columns:repeat(auto-fill,620px)\">");
+        let _ = write!(
+            page.html,
+            "<div class=\"grid robust-grid\" style=\"grid-template-columns:repeat(auto-fill,620px)\">"
+        );
         for d in DISTRIBUTIONS {
             distribution_figure(run, page, i, &rows, d, &label)?;
         }
@@ -2591,7 +2595,11 @@ fn distribution_figure(
         "<figure class=\"fig robust-fig\" data-quantity=\"{key}\" data-config=\"{}\" data-marks=\"{}\" \
          data-recommended-cm=\"{}\" data-samples=\"{n}\" data-beyond=\"{beyond}\">{svg}</figure>",
         esc(label),
-        fig.markers.iter().map(|m| if m.colour == REC { "recommended" } else { "quantile" }).collect::<Vec<_>>().join(" "),
+        fig.markers
+            .iter()
+            .map(|m| if m.colour == REC { "recommended" } else { "quantile" })
+            .collect::<Vec<_>>()
+            .join(" "),
         if rec.is_finite() { format!("{rec:.4}") } else { String::new() }
     );
     page.figures += 1;
@@ -2622,7 +2630,13 @@ fn sensitivity_section(run: &ReportData, page: &mut Page) {
             .iter()
             // A limit output's rows have no height (null): no "at … cm".
             .filter(|k| s.f(k, i).is_finite() || !s.s(k, i).is_empty())
-            .map(|k| if k == "bump_height_m" { format!("at {} cm", cm(s.f(k, i))) } else { format!("{k} = {}", s.value(k, i)) })
+            .map(|k| {
+                if k == "bump_height_m" {
+                    format!("at {} cm", cm(s.f(k, i)))
+                } else {
+                    format!("{k} = {}", s.value(k, i))
+                }
+            })
             .collect();
         let key = (s.s("output", i).to_string(), words.join(", "));
         match panels.iter_mut().find(|(k, _)| *k == key) {
