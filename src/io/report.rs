@@ -1309,8 +1309,12 @@ pub fn render(dir: &Path, by: Option<&str>, file: SweepFile, upstream: &dyn Upst
     selection(&run, &mut page.html);
     robust_section(&run, &mut page)?;
     sensitivity_section(&run, &mut page);
-    signal_section(&run, &mut page)?;
-    moment_section(&run, &mut page)?;
+    // A sampled run's curves are envelopes over the samples: drawn only when
+    // there is a curve (two heights or more), not a point per sample.
+    if !run.sampled.on || run.swept_heights() > 1 {
+        signal_section(&run, &mut page)?;
+        moment_section(&run, &mut page)?;
+    }
     if run.sampled.on {
         sampled_note(&run, &mut page.html);
     } else {
@@ -2313,6 +2317,15 @@ impl ReportData<'_> {
         }
     }
 
+    /// How many distinct obstacle heights the summary has.
+    fn swept_heights(&self) -> usize {
+        let mut h: Vec<u64> =
+            self.sum.num.get("bump_height_m").map_or(Vec::new(), |v| v.iter().map(|x| x.to_bits()).collect());
+        h.sort_unstable();
+        h.dedup();
+        h.len()
+    }
+
     /// The limit search's bracket (m), from limits.parquet's record of the specification.
     fn bracket(&self) -> Option<(f64, f64)> {
         let limit = self.spec.as_ref().map(|s| s.written.clone()).or(self.lim_kv.get("limit").cloned())?;
@@ -2375,6 +2388,9 @@ fn sampled_note(run: &ReportData, h: &mut String) {
         run.configs.len(),
         match (run.sum.rows > 0, &run.by) {
             (false, _) => String::new(),
+            (true, _) if run.swept_heights() < 2 => {
+                " The summary has one obstacle height: no curve against the height to draw.".to_string()
+            }
             (true, None) => " The signal and moment figures above show the least, median and largest over the samples."
                 .to_string(),
             (true, Some(b)) => format!(
