@@ -2426,7 +2426,9 @@ fn percent(p: f64) -> String {
 
 /// One distribution of the robust section: the limits column, robust.parquet's
 /// column prefix, its name, its colour, and whether its quantile is the low one (1 − c).
-const DISTRIBUTIONS: [(&str, &str, &str, (u8, u8, u8), bool); 3] = [
+type Distribution = (&'static str, &'static str, &'static str, (u8, u8, u8), bool);
+/// The three distributions the robust section draws.
+const DISTRIBUTIONS: [Distribution; 3] = [
     ("limit_height_m", "limit_height", "limit height", LIMIT, true),
     ("liftoff_onset_m", "liftoff_onset", "lift-off onset", LIFTOFF, true),
     ("signal_height_m", "signal_height", "signal height", USEFUL, false),
@@ -2546,7 +2548,7 @@ fn distribution_figure(
     page: &mut Page,
     i: usize,
     rows: &[usize],
-    (col, key, name, colour, low): (&str, &str, &str, (u8, u8, u8), bool),
+    (col, key, name, colour, low): Distribution,
     label: &str,
 ) -> Result<()> {
     let r = &run.sampled.robust;
