@@ -19,6 +19,17 @@
 //! Every curve carries the recommended height, the minimum useful height,
 //! the lift-off onset and the limit height as vertical lines.
 //!
+//! A sampled run (`[sample]`) is answered over its samples, not drawn one
+//! panel per sample: the robust heights of DIR/robust.parquet per
+//! configuration of the other axes (the statement in words, the quantiles
+//! with their bounds, and the empirical distribution of the limit height,
+//! lift-off onset and signal height over the samples with the robust
+//! recommended height and the quantile marked, the samples beyond the bracket
+//! counted), the Sobol' bars of DIR/sensitivity.parquet, the sample and its
+//! distributions in the provenance, and the signal and moment curves as
+//! envelopes; the per-sample table, map, girder panels and histories are left
+//! out with a note.
+//!
 //! It stays small for big runs: the summary is read column by column (only
 //! the columns drawn), more than [`MAX_PANELS`] configurations are drawn as
 //! envelopes per value of `--by`, and histories are limited to the first few
