@@ -19,7 +19,7 @@
 use super::bridge_mode::BridgeMode;
 use super::contact::{Contact, EventFn, EventKind};
 use super::driver::{drive, OnArc, Propagator, SegEnd, IMMEDIATE_BAND};
-use super::lti::{Halving, ModalSystem, Segment, Slack};
+use super::lti::{Halving, ModalSystem, Segment, Slack, QUADRATIC_MAX};
 use super::{coupled_first, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
 use crate::model::ContactSet;
@@ -146,13 +146,39 @@ impl SystemCache {
         // Every configuration with one tire up is a rank-one update of the
         // all-tires-down one, which every solve diagonalises first.
         let all = model.all_contact();
-        let mut sys = match self.systems.iter().find(|s| s.mask == all && s.grid == grid) {
-            Some(base) => ModalSystem::derived(model, mask, base)?,
+        let base = match self.systems.iter().position(|s| s.mask == all && s.grid == grid) {
+            Some(b) if (all & !mask).count_ones() == 1 => Some(b),
+            Some(_) => self.chain_base(model, mask, grid)?,
+            None => None,
+        };
+        let mut sys = match base {
+            Some(b) => ModalSystem::derived(model, mask, &self.systems[b])?,
             None => ModalSystem::new(model, mask)?,
         };
         sys.set_grid(grid);
         self.systems.push(sys);
         Ok(self.systems.len() - 1)
+    }
+}
+
+impl SystemCache {
+    /// A base for configuration `mask` of a wide model (above
+    /// [`QUADRATIC_MAX`] flexible unknowns) with two or more tires up: the
+    /// configuration with the first of them down again, when it has no
+    /// rigid-body mode (itself derived from the all-down one, or from
+    /// another such base). A wide system's full eigensolve costs some ten
+    /// rank-one updates (docs/dev/perf-log.md); a narrow one keeps its
+    /// own quadratic-path eigensolve. None when no lifted tire qualifies.
+    fn chain_base(&mut self, model: &Model, mask: ContactSet, grid: f64) -> Result<Option<usize>, SolveError> {
+        if model.ndof - model.rigid_modes(mask) <= QUADRATIC_MAX {
+            return Ok(None);
+        }
+        let up = model.all_contact() & !mask;
+        let k = (0..model.n_tires).find(|&k| up & (1 << k) != 0 && model.rigid_modes(mask | (1 << k)) == 0);
+        match k {
+            Some(k) => self.index(model, mask | (1 << k), grid).map(Some),
+            None => Ok(None),
+        }
     }
 }
 

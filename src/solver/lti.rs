@@ -336,7 +336,11 @@ impl ModalSystem {
         // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
         let mut carried = 0;
-        let fast = if quadratic && m <= QUADRATIC_MAX {
+        // The rank-one update serves every size (its cost is O(m³) against
+        // the full eigensolve's much larger constant: the space model's
+        // lift-offs, docs/dev/perf-log.md); the quadratic-problem path only
+        // up to QUADRATIC_MAX.
+        let fast = if quadratic {
             let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
             let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
             // A base with the same tires down and one more.
@@ -351,12 +355,13 @@ impl ModalSystem {
                     carried = kept;
                     Some((sp, Eigensolver::Derived))
                 }
-                None => {
+                None if m <= QUADRATIC_MAX => {
                     let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
                     crate::linalg::real_eigenvalues(&mut ar, 2 * m)
                         .and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
                         .map(|sp| (sp, Eigensolver::Quadratic))
                 }
+                None => None,
             }
         } else {
             None
@@ -1078,7 +1083,16 @@ fn assemble(
         }
     }
     // The expansion must reproduce an arbitrary state: Σ fac Re(r (l·y)) = y.
-    let y: Vec<f64> = (0..2 * m).map(|i| 1.0 + ((i * 7) % 5) as f64 * 0.3).collect();
+    // A wide system (the space model) is checked in the balanced
+    // coordinates of `ModalSystem::eigenpairs` (velocity i scaled by
+    // d_i = √K_F,ii), each component against its own scale: in the physical
+    // ones its velocities span the deck's frequency range (some 10³), and a
+    // correct basis reproduces a state of unit velocities only to ~5e-9
+    // (measured on the 20 m T-beam deck; 1e-11 balanced, as the full
+    // eigensolve). A narrow one keeps the physical test.
+    let d: Vec<f64> =
+        (0..2 * m).map(|i| if i < m || m <= QUADRATIC_MAX { 1.0 } else { kf[(i - m) * (m + 1)].sqrt() }).collect();
+    let y: Vec<f64> = (0..2 * m).map(|i| (1.0 + ((i * 7) % 5) as f64 * 0.3) * d[i]).collect();
     let mut back = vec![0.0; 2 * m];
     for ((row, col), f) in vinv_half.chunks_exact(2 * m).zip(v_half.chunks_exact(2 * m)).zip(&fac) {
         let coef: c64 = row.iter().zip(&y).map(|(a, b)| a * b).sum();
@@ -1086,8 +1100,9 @@ fn assemble(
             *b += f * (x * coef).re;
         }
     }
-    let err = back.iter().zip(&y).map(|(b, y)| (b - y).abs()).fold(0.0, f64::max);
-    (err <= 1e-9 * y.iter().fold(0.0f64, |a, b| a.max(b.abs()))).then_some((lam, fac, v_half, vinv_half))
+    let err = back.iter().zip(&y).zip(&d).map(|((b, y), d)| (b - y).abs() / d).fold(0.0, f64::max);
+    let ymax = y.iter().zip(&d).fold(0.0f64, |a, (b, d)| a.max((b / d).abs()));
+    (err <= 1e-9 * ymax).then_some((lam, fac, v_half, vinv_half))
 }
 
 /// The robust path: faer's full eigendecomposition and an explicit inverse.
