@@ -12,6 +12,8 @@
 #   deck     sweeps/bench-deck-heights.toml: the space model, 2 x 1,000 heights
 #   rolloff  the tbeam benchmark with bump.release = "roll-off" at 1 m/s (compare with tbeam)
 #   deckroll the deck benchmark with bump.release = "roll-off" at 1 m/s (compare with deck)
+#   deckfresh sweeps/bench-deck-fresh.toml: the deck under 16 sampled trucks, one height
+#            each: every scenario a new model (its assembly and every diagonalisation)
 #
 #   scripts/bench-sweep.sh                      this checkout, 2 threads
 #   BASE=/path/to/old/bumpsweep scripts/bench-sweep.sh
@@ -26,7 +28,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}
 rounds=${ROUNDS:-3}
-only=${ONLY:-"tbeam rolloff mixed fresh rk4 deck deckroll"}
+only=${ONLY:-"tbeam rolloff mixed fresh rk4 deck deckroll deckfresh"}
 cargo build --release -q
 bins=(target/release/bumpsweep)
 if [ -n "${BASE:-}" ]; then
@@ -71,6 +73,7 @@ for b in $only; do
         deck) bench "deck  " sweeps/bench-deck-heights.toml ;;
         rolloff) bench "rolloff" "$tmp/rolloff.toml" ;;
         deckroll) bench "deckroll" "$tmp/deckroll.toml" ;;
+        deckfresh) bench "deckfresh" sweeps/bench-deck-fresh.toml ;;
         *) echo "unknown benchmark $b" >&2; exit 2 ;;
     esac
 done
