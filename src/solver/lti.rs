@@ -224,7 +224,8 @@ impl ModalSystem {
     /// As [`Self::new`], the eigenpairs updated from `base`, a diagonalised
     /// configuration of the same model with exactly one more tire down and
     /// no rigid-body mode (the Stage III system, for Stage II and every
-    /// single lift-off): a rank-one update instead of an eigensolve
+    /// single lift-off; on a wide model also a one-tire-up configuration
+    /// without rigid-body modes, for two tires up): a rank-one update instead of an eigensolve
     /// (see `derived_eigen`). Falls back on [`Self::new`]'s eigensolve
     /// when `base` does not qualify or any check on the update fails;
     /// [`Self::eigensolver`] says which ran.
@@ -911,7 +912,10 @@ fn project_outputs(
 /// mode the tire does not touch (`b̃ᵀ ξ_j` below rounding) is kept as it is.
 /// Every pair then passes the same checks against this configuration's own
 /// `K_F`, `C_F` as the inverse-iteration path ([`assemble`]); None — and the
-/// caller diagonalises from scratch — if any fails.
+/// caller diagonalises from scratch — if any fails. It serves every size:
+/// on the space model (m = 86–87, where the alternative is faer's full
+/// eigendecomposition) one configuration costs 34 M instructions against
+/// 168 M (callgrind, the 20 m T-beam deck; docs/dev/perf-log.md).
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 fn derived_eigen(
