@@ -256,7 +256,7 @@ impl ModalSystem {
         for c in 0..m {
             xp[c] = xi_p[(c, 0)];
         }
-        let girder_share = girder_share(model, &mass, &v_half, &phi_f, m, h);
+        let girder_share = girder_share(model, &mass, &v_half, &phi_f, (m, r), h);
         let (n_out, konst, p, ru, rv) = project_outputs(model, mask, (&phi_f, &phi_r), &v_half, &xp, (m, r, h));
         clear_avx_state();
         let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
@@ -826,7 +826,18 @@ fn by_modulus_when_wide(spectrum: Spectral, m: usize) -> Spectral {
 }
 
 /// Girder share of kinetic energy of each of the `h` eigenpairs (velocity ∝ λ Φ_F η).
-fn girder_share(model: &Model, mass: &[f64], v_half: &[c64], phi_f: &[f64], m: usize, h: usize) -> Vec<f64> {
+/// Without rigid modes (`r = 0`) Φ_F is diagonal and each displacement is
+/// its one product: the same value as the full sum, whose other terms are
+/// exact zeros (n products per mode instead of n², measured on the space
+/// model in docs/dev/perf-log.md).
+fn girder_share(
+    model: &Model,
+    mass: &[f64],
+    v_half: &[c64],
+    phi_f: &[f64],
+    (m, r): (usize, usize),
+    h: usize,
+) -> Vec<f64> {
     let (n, nm) = (model.ndof, model.n_modes);
     (0..h)
         .map(|c| {
@@ -834,8 +845,12 @@ fn girder_share(model: &Model, mass: &[f64], v_half: &[c64], phi_f: &[f64], m: u
             let mut gir = 0.0;
             for i in 0..n {
                 let mut ui = c64::new(0.0, 0.0);
-                for k in 0..m {
-                    ui += v_half[c * 2 * m + k] * phi_f[k * n + i];
+                if r == 0 {
+                    ui += v_half[c * 2 * m + i] * phi_f[i * n + i];
+                } else {
+                    for k in 0..m {
+                        ui += v_half[c * 2 * m + k] * phi_f[k * n + i];
+                    }
                 }
                 let e = mass[i] * ui.norm_sqr();
                 tot += e;
@@ -872,14 +887,20 @@ fn project_outputs(
     let mut ru = vec![0.0; n_out * r];
     let mut rv = vec![0.0; n_out * r];
     for (qi, row) in outs.rows.iter().enumerate() {
-        // G T_F: [g_u Φ_F, g_v Φ_F].
+        // G T_F: [g_u Φ_F, g_v Φ_F] (Φ_F diagonal without rigid modes:
+        // its one product, `0.0 +` as the full sum starts).
         let mut gt = vec![0.0; 2 * m];
         for c in 0..m {
             let mut su = 0.0;
             let mut sv = 0.0;
-            for i in 0..n {
-                su += row.row[i] * phi_f[c * n + i];
-                sv += row.row[n + i] * phi_f[c * n + i];
+            if r == 0 {
+                su += row.row[c] * phi_f[c * n + c];
+                sv += row.row[n + c] * phi_f[c * n + c];
+            } else {
+                for i in 0..n {
+                    su += row.row[i] * phi_f[c * n + i];
+                    sv += row.row[n + i] * phi_f[c * n + i];
+                }
             }
             gt[c] = su;
             gt[m + c] = sv;
