@@ -7,7 +7,10 @@
 //! (`solver/lti.rs`): a configuration with one tire lifted is Stage III's
 //! system plus a rank-one term, so two of a fresh scenario's three
 //! eigensolves (a QR and 14 complex LUs each) become this iteration:
-//! `run_scenario` 5.70 M → 4.31 M instructions.
+//! `run_scenario` 5.70 M → 4.31 M instructions. On the space model (174
+//! first-order unknowns, where the alternative is faer's full
+//! eigendecomposition) five of a fresh scenario's six: 1,242 M → 585 M
+//! instructions per scenario (docs/dev/perf-log.md).
 
 use faer::c64;
 
