@@ -20,6 +20,8 @@
 #   robust   `bumpsweep limit sweeps/tbeam-robust.toml`: a robust-height study of the
 #            20 m T-beam, 512 sampled trucks x 2 laterals = 1,024 limit searches, each
 #            on a fresh model; prints seconds (the issue's target: <= 12 s on 2 threads)
+#   deckfresh sweeps/bench-deck-fresh.toml: the deck under 16 sampled trucks, one height
+#            each: every scenario a new model (its assembly and every diagonalisation)
 #
 #   scripts/bench-sweep.sh                      this checkout, 2 threads
 #   BASE=/path/to/old/bumpsweep scripts/bench-sweep.sh
@@ -34,7 +36,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 threads=${THREADS:-2}
 rounds=${ROUNDS:-3}
-only=${ONLY:-"tbeam rolloff mixed fresh fresh-sample rk4 deck deckroll robust"}
+only=${ONLY:-"tbeam rolloff mixed fresh fresh-sample rk4 deck deckroll deckfresh robust"}
 cargo build --release -q
 bins=(target/release/bumpsweep)
 if [ -n "${BASE:-}" ]; then
@@ -98,6 +100,7 @@ for b in $only; do
         deckroll) bench "deckroll" "$tmp/deckroll.toml" ;;
         fresh-sample) bench "fresh-sample" sweeps/bench-fresh-sample.toml ;;
         robust) seconds "robust" sweeps/tbeam-robust.toml ;;
+        deckfresh) bench "deckfresh" sweeps/bench-deck-fresh.toml ;;
         *) echo "unknown benchmark $b" >&2; exit 2 ;;
     esac
 done

@@ -10,7 +10,10 @@
 //! `run_scenario` 5.70 M → 4.31 M instructions. Compiled with AVX2 where
 //! the CPU has it: 116 k → 87 k instructions per update of the sampled
 //! T-beam's Stage III, the same bits (docs/dev/perf-log.md, "Fresh
-//! single-girder scenarios").
+//! single-girder scenarios"). On the space model (174
+//! first-order unknowns, where the alternative is faer's full
+//! eigendecomposition) five of a fresh scenario's six: 1,242 M → 585 M
+//! instructions per scenario (docs/dev/perf-log.md).
 
 use faer::c64;
 

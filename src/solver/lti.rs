@@ -224,7 +224,8 @@ impl ModalSystem {
     /// As [`Self::new`], the eigenpairs updated from `base`, a diagonalised
     /// configuration of the same model with exactly one more tire down and
     /// no rigid-body mode (the Stage III system, for Stage II and every
-    /// single lift-off): a rank-one update instead of an eigensolve
+    /// single lift-off; on a wide model also a one-tire-up configuration
+    /// without rigid-body modes, for two tires up): a rank-one update instead of an eigensolve
     /// (see `derived_eigen`). Falls back on [`Self::new`]'s eigensolve
     /// when `base` does not qualify or any check on the update fails;
     /// [`Self::eigensolver`] says which ran.
@@ -336,7 +337,11 @@ impl ModalSystem {
         // Physical first-order coordinates are D x with D = diag(1, d).
         let dscale = |i: usize| if i < m { 1.0 } else { om[i - m] };
         let mut carried = 0;
-        let fast = if quadratic && m <= QUADRATIC_MAX {
+        // The rank-one update serves every size (its cost is O(m³) against
+        // the full eigensolve's much larger constant: the space model's
+        // lift-offs, docs/dev/perf-log.md); the quadratic-problem path only
+        // up to QUADRATIC_MAX.
+        let fast = if quadratic {
             let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
             let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
             // A base with the same tires down and one more.
@@ -351,12 +356,13 @@ impl ModalSystem {
                     carried = kept;
                     Some((sp, Eigensolver::Derived))
                 }
-                None => {
+                None if m <= QUADRATIC_MAX => {
                     let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
                     crate::linalg::real_eigenvalues(&mut ar, 2 * m)
                         .and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
                         .map(|sp| (sp, Eigensolver::Quadratic))
                 }
+                None => None,
             }
         } else {
             None
@@ -928,7 +934,10 @@ fn project_outputs(
 /// mode the tire does not touch (`b̃ᵀ ξ_j` below rounding) is kept as it is.
 /// Every pair then passes the same checks against this configuration's own
 /// `K_F`, `C_F` as the inverse-iteration path ([`assemble`]); None — and the
-/// caller diagonalises from scratch — if any fails.
+/// caller diagonalises from scratch — if any fails. It serves every size:
+/// on the space model (m = 86–87, where the alternative is faer's full
+/// eigendecomposition) one configuration costs 34 M instructions against
+/// 168 M (callgrind, the 20 m T-beam deck; docs/dev/perf-log.md).
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 fn derived_eigen(
@@ -1137,7 +1146,16 @@ fn assemble_with(
         vinv_half.extend(v.iter().map(|x| x / denom));
     }
     // The expansion must reproduce an arbitrary state: Σ fac Re(r (l·y)) = y.
-    let y: Vec<f64> = (0..2 * m).map(|i| 1.0 + ((i * 7) % 5) as f64 * 0.3).collect();
+    // A wide system (the space model) is checked in the balanced
+    // coordinates of `ModalSystem::eigenpairs` (velocity i scaled by
+    // d_i = √K_F,ii), each component against its own scale: in the physical
+    // ones its velocities span the deck's frequency range (some 10³), and a
+    // correct basis reproduces a state of unit velocities only to ~5e-9
+    // (measured on the 20 m T-beam deck; 1e-11 balanced, as the full
+    // eigensolve). A narrow one keeps the physical test.
+    let d: Vec<f64> =
+        (0..2 * m).map(|i| if i < m || m <= QUADRATIC_MAX { 1.0 } else { kf[(i - m) * (m + 1)].sqrt() }).collect();
+    let y: Vec<f64> = (0..2 * m).map(|i| (1.0 + ((i * 7) % 5) as f64 * 0.3) * d[i]).collect();
     let mut back = vec![0.0; 2 * m];
     for ((row, col), f) in vinv_half.chunks_exact(2 * m).zip(v_half.chunks_exact(2 * m)).zip(&fac) {
         let coef: c64 = row.iter().zip(&y).map(|(a, b)| a * b).sum();
@@ -1145,8 +1163,9 @@ fn assemble_with(
             *b += f * (x * coef).re;
         }
     }
-    let err = back.iter().zip(&y).map(|(b, y)| (b - y).abs()).fold(0.0, f64::max);
-    (err <= 1e-9 * y.iter().fold(0.0f64, |a, b| a.max(b.abs()))).then_some((lam, fac, v_half, vinv_half))
+    let err = back.iter().zip(&y).zip(&d).map(|((b, y), d)| (b - y).abs() / d).fold(0.0, f64::max);
+    let ymax = y.iter().zip(&d).fold(0.0f64, |a, (b, d)| a.max((b / d).abs()));
+    (err <= 1e-9 * ymax).then_some((lam, fac, v_half, vinv_half))
 }
 
 /// The robust path: faer's full eigendecomposition and an explicit inverse.
