@@ -198,7 +198,7 @@ outputs = ["static_moment_Nm", "peak_moment_Nm"]
     let out = bin().arg("sensitivity").arg(&out_dir).output().unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{text}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(text.contains("limit_height_m") && text.contains("not built yet"), "{text}");
+    assert!(text.contains("no indices  limit_height_m") && text.contains("the sweep has no [limit] table"), "{text}");
     let t = bumpsweep::io::sensitivity::read_columns(
         &out_dir.join("sensitivity.parquet"),
         &["bump_height_m", "output", "parameter", "S1", "S1_conf", "ST", "ST_conf", "censored_share"]

@@ -2524,21 +2524,31 @@ fn robust_table(run: &ReportData, i: usize, h: &mut String) {
             quantile_cm(r.f(&format!("{k}_q_hi_m"), i))
         );
     }
-    let _ = write!(
-        h,
-        "</tbody></table><p class=\"note\">Robust recommended height <b>{} cm</b> (decided by {}); at it, {} of the \
-         samples exceed the target, {} lift off, {} give the signal. {} sample(s){}.</p>",
-        cm(r.f("robust_recommended_height_m", i)),
-        esc(r.s("robust_recommended_by", i)),
-        percent(r.f("p_exceed_at_recommended", i)),
-        percent(r.f("p_liftoff_at_recommended", i)),
-        percent(r.f("p_signal_at_recommended", i)),
-        fmt(r.f("samples", i)),
-        match r.f("failed_samples", i) {
-            n if n > 0.0 => format!(", {} failed (left out of the quantiles; see status in limits.parquet)", fmt(n)),
-            _ => String::new(),
-        }
-    );
+    let failed = match r.f("failed_samples", i) {
+        n if n > 0.0 => format!(", {} failed (left out of the quantiles; see status in limits.parquet)", fmt(n)),
+        _ => String::new(),
+    };
+    if r.f("robust_recommended_height_m", i).is_finite() {
+        let _ = write!(
+            h,
+            "</tbody></table><p class=\"note\">Robust recommended height <b>{} cm</b> (decided by {}); at it, {} of \
+             the samples exceed the target, {} lift off, {} give the signal. {} sample(s){failed}.</p>",
+            cm(r.f("robust_recommended_height_m", i)),
+            esc(r.s("robust_recommended_by", i)),
+            percent(r.f("p_exceed_at_recommended", i)),
+            percent(r.f("p_liftoff_at_recommended", i)),
+            percent(r.f("p_signal_at_recommended", i)),
+            fmt(r.f("samples", i)),
+        );
+    } else {
+        // No height: the reason alone (the shares at a height that does not exist mean nothing).
+        let _ = write!(
+            h,
+            "</tbody></table><p class=\"note\">No robust recommended height ({}). {} sample(s){failed}.</p>",
+            esc(r.s("robust_recommended_by", i)),
+            fmt(r.f("samples", i)),
+        );
+    }
 }
 
 /// The empirical distribution function of `values` (finite, any order): the share at or below x, as steps.
@@ -2688,6 +2698,18 @@ fn sensitivity_section(run: &ReportData, page: &mut Page) {
     for ((output, words), rows) in panels.iter().take(MAX_PANELS) {
         let censored = rows.iter().map(|&i| s.f("censored_share", i)).filter(|x| x.is_finite()).fold(0.0, f64::max);
         let title = if words.is_empty() { output.clone() } else { format!("{output}, {words}") };
+        if rows.iter().all(|&i| !s.f("ST", i).is_finite()) {
+            // An output that does not vary (e.g. every value beyond the bracket) has no indices: say so, no empty bars.
+            let _ = write!(
+                page.html,
+                "<figure class=\"fig sensitivity-fig\" data-output=\"{}\" data-censored=\"{censored}\"><p \
+                 class=\"note\"><b>{}</b>: no indices — the output does not vary over the samples{}.</p></figure>",
+                esc(output),
+                esc(&title),
+                if censored >= 1.0 { " (every value beyond the bracket)" } else { "" }
+            );
+            continue;
+        }
         let note = if censored > 0.0 {
             format!(
                 "<figcaption class=\"censored\">{} of the base samples censored (beyond the bracket): the indices \
