@@ -80,13 +80,14 @@ seconds() {
     for _ in $(seq "$rounds"); do
         for b in "${bins[@]}"; do
             rm -rf "$tmp/lim"
-            all[$b]="${all[$b]:-} $("$b" limit "$@" --out "$tmp/lim" --threads "$threads" 2>/dev/null |
+            # A binary from before robust heights refuses a sampled sweep: no figure, no stop.
+            all[$b]="${all[$b]:-} $({ "$b" limit "$@" --out "$tmp/lim" --threads "$threads" 2>/dev/null || true; } |
                 sed -n 's/.* searched in \([0-9.]*\) s .*/\1/p')"
         done
     done
     for b in "${bins[@]}"; do
-        echo "$name  $b: $(echo ${all[$b]} | tr ' ' '\n' | sort -n |
-            awk '{a[NR]=$1} END {printf "median %.2f s, best %.2f s (%d runs)", a[int((NR+1)/2)], a[1], NR}')"
+        echo "$name  $b: $(echo ${all[$b]} | tr ' ' '\n' | grep . | sort -n |
+            awk '{a[NR]=$1} END {if (NR == 0) print "no figure (refused)"; else printf "median %.2f s, best %.2f s (%d runs)", a[int((NR+1)/2)], a[1], NR}')"
     done
 }
 for b in $only; do
