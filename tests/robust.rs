@@ -314,3 +314,44 @@ outputs = ["peak_moment_Nm"]
     }
     assert_eq!(seen, 2);
 }
+
+/// A sample whose search is refused (here: the dead load alone reaches a
+/// sampled design moment) is `search_failed` in limits.parquet, counted in
+/// `failed_samples` and left out of the quantiles.
+#[test]
+fn failed_searches_are_counted_and_left_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let n = 24usize;
+    let f = dir.path().join("fail.toml");
+    std::fs::write(
+        &f,
+        tbeam(&format!(
+            r#"[sample]
+count = {n}
+method = "lhs"
+seed = 5
+[sample.vars]
+"bridge.design_moment" = {{ dist = "uniform", min = 2.0e5, max = 1.8e6 }}
+{LIMIT}"#
+        )),
+    )
+    .unwrap();
+    let out = dir.path().join("o");
+    let text = limit(&f, &out);
+    let per = cols(&out.join("limits.parquet"), &["search_failed", "limit_height_m", "recommended_by"]);
+    let failed: Vec<usize> = (0..per.rows).filter(|&r| per.num["search_failed"][r] == 1.0).collect();
+    assert!(!failed.is_empty() && failed.len() < n, "the test needs some refused samples: {}", failed.len());
+    for &r in &failed {
+        assert!(
+            per.text["recommended_by"][r].starts_with("none: no capacity left"),
+            "{}",
+            per.text["recommended_by"][r]
+        );
+    }
+    let ok: Vec<f64> = (0..per.rows).filter(|r| !failed.contains(r)).map(|r| per.num["limit_height_m"][r]).collect();
+    let rob = cols(&out.join("robust.parquet"), &["samples", "failed_samples", "limit_height_q_m", "statement"]);
+    assert_eq!(rob.num["failed_samples"][0], failed.len() as f64);
+    assert_eq!(rob.num["samples"][0], ok.len() as f64);
+    assert_eq!(rob.num["limit_height_q_m"][0], order_stat(&ok, 0.05));
+    assert!(rob.text["statement"][0].contains(&format!("{} sample(s) failed", failed.len())), "{text}");
+}

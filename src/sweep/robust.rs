@@ -253,9 +253,14 @@ fn statement(sweep: &Sweep, spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult
         (Criterion::Liftoff, _) => "lift-off (the criterion)".to_string(),
         (_, None) => "the target".to_string(),
     };
+    let failed = (r.failed_samples > 0)
+        .then(|| format!("{} sample(s) failed and are not counted (their status in limits.parquet)", r.failed_samples));
     let Some(h) = r.recommended else {
         let why = r.recommended_by.trim_start_matches("none: ");
-        return format!("no robust height: {why}");
+        return match failed {
+            Some(f) => format!("no robust height: {why}; {f}"),
+            None => format!("no robust height: {why}"),
+        };
     };
     let mut parts = Vec::new();
     let head = match r.recommended_by.as_str() {
@@ -319,12 +324,7 @@ fn statement(sweep: &Sweep, spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult
     if let (Some(p), true) = (r.p_liftoff, spec.criterion != Criterion::Liftoff) {
         parts.push(format!("{} lift off", pct(p)));
     }
-    if r.failed_samples > 0 {
-        parts.push(format!(
-            "{} sample(s) failed and are not counted (their status in limits.parquet)",
-            r.failed_samples
-        ));
-    }
+    parts.extend(failed);
     let _ = sweep;
     parts.join("; ")
 }
