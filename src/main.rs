@@ -723,8 +723,8 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
     let ch = runner::Chunking::new(&sweep, runner::PART_ROWS);
     println!("scenarios   {} in {} group(s) of {}", sweep.len(), sweep.groups(), sweep.group_len());
     println!("parts       {} summary part(s) of ≤ {} scenarios", ch.chunks, ch.groups_per_chunk * sweep.group_len());
-    // Estimate from a sample solved exactly as `run` does (the first groups, up to 64 scenarios).
-    let (per, n, failed) = runner::time_sample(&sweep, 64);
+    // Estimate from a sample solved exactly as `run` does (the first groups, up to 64 scenarios or 1 s).
+    let (per, n, failed) = runner::time_sample(&sweep, 64, std::time::Duration::from_secs(1));
     println!(
         "estimate    {} on {threads} thread(s) ({:.0} µs per scenario over a {n}-scenario sample{})",
         runner::hms(per * sweep.len() as f64 / threads as f64),

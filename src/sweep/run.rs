@@ -27,7 +27,7 @@ use parquet::file::metadata::KeyValue;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 pub use super::failures::Failures;
 pub use super::layout::sweep_hash;
@@ -186,15 +186,17 @@ fn solve_group(
 }
 
 /// Seconds per scenario (one thread) over a sample of about `max` scenarios
-/// from the start of the plan, solved as `run` solves them; with the sample
-/// size and the number that failed.
-pub fn time_sample(sweep: &Sweep, max: u64) -> (f64, u64, u64) {
+/// from the start of the plan, solved as `run` solves them, ending early once
+/// `budget` is spent (a sampled space-model sweep's groups are one fresh
+/// deck each, ~0.1 s: 64 of them kept `plan` silent for many seconds); with
+/// the sample size and the number that failed.
+pub fn time_sample(sweep: &Sweep, max: u64, budget: Duration) -> (f64, u64, u64) {
     let gl = sweep.group_len();
     let t = Instant::now();
     let mut n = 0;
     let mut failed = 0;
     let mut g = 0;
-    while n < max && g < sweep.groups() {
+    while n < max && g < sweep.groups() && (n == 0 || t.elapsed() < budget) {
         let take = gl.min(max - n).min(UNIT_HEIGHTS);
         for (row, _) in solve_group(sweep, g, 0..take, false, false) {
             failed += (row.status != "ok") as u64;
