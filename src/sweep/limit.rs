@@ -811,6 +811,8 @@ pub fn search(sweep: &Sweep, spec: &LimitSpec, group: u64) -> LimitResult {
         Ok(s) => s,
         Err(r) => return refuse(res, r),
     };
+    // A sampled sweep's rows are read together as quantiles: first crossings suffice.
+    setup.probe.whole_scans = sweep.sample.is_none();
     let mut notes: Vec<String> = Vec::new();
     let outcome = answer(spec, &sc, &mut setup, &mut res, &mut notes);
     match outcome {
@@ -873,10 +875,16 @@ fn set_up(
     }
     let members = members(spec, sc, model, &strain)?;
     let space_target = members.as_ref().map(|_| 1.0);
-    // `confidence` is set exactly on a sampled sweep.
-    let whole_scans = spec.confidence.is_none();
-    let probe =
-        Probe { prepared, solves: 0, space, strain, members, rule: spec.signal, memo: Default::default(), whole_scans };
+    let probe = Probe {
+        prepared,
+        solves: 0,
+        space,
+        strain,
+        members,
+        rule: spec.signal,
+        memo: Default::default(),
+        whole_scans: true,
+    };
     Ok(Setup { probe, target, vehicle_target, space_target })
 }
 

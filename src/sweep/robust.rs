@@ -109,7 +109,7 @@ pub fn robust(sweep: &Sweep, spec: &LimitSpec, results: &[LimitResult]) -> Robus
     for chunk in results.chunk_by(|a, b| a.group / per == b.group / per) {
         let params = keep.iter().map(|&j| chunk[0].params[j].clone()).collect();
         let mine: Vec<&LimitResult> = chunk.iter().filter(|r| r.group % per < used).collect();
-        rows.push(row(sweep, spec, c, params, &mine));
+        rows.push(row(spec, c, params, &mine));
     }
     let mut explain = vec![format!(
         "Robust heights ({}; quantiles over the samples, [lo–hi] = distribution-free 95 % bounds; per-sample rows in \
@@ -150,7 +150,7 @@ fn or_inf(h: Option<f64>) -> f64 {
     h.unwrap_or(f64::INFINITY)
 }
 
-fn row(sweep: &Sweep, spec: &LimitSpec, c: f64, params: Vec<Value>, rows: &[&LimitResult]) -> RobustRow {
+fn row(spec: &LimitSpec, c: f64, params: Vec<Value>, rows: &[&LimitResult]) -> RobustRow {
     let ok: Vec<&&LimitResult> = rows.iter().filter(|r| !r.failed).collect();
     let n = ok.len();
     let signal = spec.min_signal.is_some();
@@ -223,12 +223,12 @@ fn row(sweep: &Sweep, spec: &LimitSpec, c: f64, params: Vec<Value>, rows: &[&Lim
         out.p_signal = signal.then(|| share(&signals));
         out.p_useful = signal.then(|| share(&useful));
     }
-    out.statement = statement(sweep, spec, &out, &ok);
+    out.statement = statement(spec, &out, &ok);
     out
 }
 
 /// "10.2 cm: 95 % of 512 plausible trucks give at least 2× the threshold on girder 3; …".
-fn statement(sweep: &Sweep, spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult]) -> String {
+fn statement(spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult]) -> String {
     let n = r.samples;
     // Whole per cents in the middle, tenths near the ends; never "100 %" or
     // "0 %" for a share that is not exactly that (255 of 256 is 99.6 %).
@@ -325,7 +325,6 @@ fn statement(sweep: &Sweep, spec: &LimitSpec, r: &RobustRow, ok: &[&&LimitResult
         parts.push(format!("{} lift off", pct(p)));
     }
     parts.extend(failed);
-    let _ = sweep;
     parts.join("; ")
 }
 
