@@ -346,29 +346,45 @@ fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
 /// scenario of every configuration (the height axis is innermost), each
 /// distinct message once with how many configurations it concerns.
 fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
-    let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
-    for g in 0..sweep.groups() {
+    use rayon::prelude::*;
+    // Each group's warnings (deduplicated within it), built in parallel: a
+    // sampled sweep builds a model per sample here, which on 2 threads was
+    // a third of a fresh run's time serially. Merged in group order, so
+    // the list and its counts are those of a serial pass.
+    let per_group = |g: u64| -> Vec<bumpsweep::checks::Warning> {
         // A million-scenario sweep takes seconds here: a stop request ends it (the caller then stops).
         if runner::stop_requested() {
-            break;
+            return Vec::new();
         }
         let (first, last) = (g * sweep.group_len(), (g + 1) * sweep.group_len() - 1);
         // A group of one height (every sample of a sampled sweep) is built once, not twice.
         let ids = if first == last { vec![first] } else { vec![first, last] };
-        let mut seen_here: Vec<String> = Vec::new();
+        let mut here: Vec<bumpsweep::checks::Warning> = Vec::new();
         for id in ids {
             let Ok(sc) = sweep.scenario(id) else { continue };
             for w in scenario_warnings(&sc) {
-                if seen_here.contains(&w.key) {
-                    continue;
-                }
-                seen_here.push(w.key.clone());
-                match out.iter_mut().find(|(o, _)| o.key == w.key) {
-                    Some((_, n)) => *n += 1,
-                    None => out.push((w, 1)),
+                if !here.iter().any(|h| h.key == w.key) {
+                    here.push(w);
                 }
             }
         }
+        here
+    };
+    let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
+    // In chunks, so that a million groups never hold a million lists.
+    const CHUNK: u64 = 4096;
+    let groups = sweep.groups();
+    let mut start = 0;
+    while start < groups && !runner::stop_requested() {
+        let end = (start + CHUNK).min(groups);
+        let lists: Vec<Vec<bumpsweep::checks::Warning>> = (start..end).into_par_iter().map(per_group).collect();
+        for w in lists.into_iter().flatten() {
+            match out.iter_mut().find(|(o, _)| o.key == w.key) {
+                Some((_, n)) => *n += 1,
+                None => out.push((w, 1)),
+            }
+        }
+        start = end;
     }
     out
 }

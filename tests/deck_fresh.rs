@@ -66,7 +66,7 @@ fn lift_offs_of_a_fresh_truck_on_the_deck_are_the_dense_eigensolve() {
     let model = Model::build(&scenario(DECK, FRESH)).expect("the model builds");
     let all = model.all_contact();
     let base = ModalSystem::new(&model, all).unwrap();
-    assert_eq!((base.eigensolver, base.rigid()), (Eigensolver::Full, 0));
+    assert_eq!((base.eigensolver, base.rigid()), (Eigensolver::Structured, 0));
     let mut chained = 0;
     for k in 0..model.n_tires {
         let one = all & !(1 << k);

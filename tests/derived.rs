@@ -23,7 +23,8 @@ fn check(model: &Model, label: &str) {
     for k in 0..model.n_tires {
         let mask = model.all_contact() & !(1 << k);
         let from = ModalSystem::derived(model, mask, &base).unwrap();
-        let direct = ModalSystem::new(model, mask).unwrap();
+        // Diagonalised from scratch by the dense route (without the structured solve).
+        let direct = ModalSystem::new_by(model, mask, Eigensolver::Quadratic).unwrap();
         assert_eq!(from.eigensolver, Eigensolver::Derived, "{label}, tire {k} up: the update fell back");
         assert_eq!(direct.eigensolver, Eigensolver::Quadratic, "{label}");
         assert_eq!(from.rigid(), direct.rigid());

@@ -72,7 +72,8 @@ pub struct ModalSystem {
     pub eigensolver: Eigensolver,
     /// Of a [`Eigensolver::Derived`] system, the eigenpairs (conjugates
     /// counted) taken over unchanged from the base: modes the lifted tire
-    /// does not move, to rounding.
+    /// does not move, to rounding; of a [`Eigensolver::Structured`] one,
+    /// the bridge's modes no tire in contact moves, taken as they are.
     pub carried: usize,
     /// The configuration's response to a roll-off support, built on first use.
     arc: std::sync::OnceLock<ArcModal>,
@@ -155,9 +156,23 @@ pub fn arc_taylor(h: f64, r: f64, v: f64, t0: f64) -> [f64; ARC_DEGREE + 1] {
 pub enum Eigensolver {
     /// Francis QR eigenvalues, eigenvectors by inverse iteration on the quadratic problem.
     Quadratic,
+    /// From the model's structure: modal bridge, small vehicle, low-rank
+    /// tires (`solver/structured.rs`; configurations without rigid-body modes).
+    Structured,
     /// Rank-one update of the configuration with one more tire down ([`ModalSystem::derived`]).
     Derived,
     /// faer's full eigendecomposition (large systems, and the fallback).
+    Full,
+}
+
+/// Which eigensolvers [`ModalSystem::build`] may try.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Route {
+    /// The rank-one update, the structured solve, the quadratic path, faer's.
+    Auto,
+    /// The rank-one update, the quadratic path, faer's.
+    Quadratic,
+    /// faer's full eigendecomposition only.
     Full,
 }
 
@@ -218,7 +233,20 @@ impl ModalSystem {
     /// As [`Self::new`]; `quadratic = false` forces faer's full
     /// eigendecomposition instead of the quadratic-problem path (for tests).
     pub fn new_with(model: &Model, mask: ContactSet, quadratic: bool) -> Result<Self, SolveError> {
-        Self::build(model, mask, quadratic, None)
+        Self::build(model, mask, if quadratic { Route::Auto } else { Route::Full }, None)
+    }
+
+    /// As [`Self::new`] by eigensolver `solver` alone where it applies
+    /// (for tests that compare them): `Structured` or `Derived` as `new`
+    /// (the structured solve first), `Quadratic` skips the structured
+    /// solve, `Full` is faer's eigendecomposition.
+    pub fn new_by(model: &Model, mask: ContactSet, solver: Eigensolver) -> Result<Self, SolveError> {
+        let route = match solver {
+            Eigensolver::Structured | Eigensolver::Derived => Route::Auto,
+            Eigensolver::Quadratic => Route::Quadratic,
+            Eigensolver::Full => Route::Full,
+        };
+        Self::build(model, mask, route, None)
     }
 
     /// As [`Self::new`], the eigenpairs updated from `base`, a diagonalised
@@ -230,10 +258,10 @@ impl ModalSystem {
     /// when `base` does not qualify or any check on the update fails;
     /// [`Self::eigensolver`] says which ran.
     pub fn derived(model: &Model, mask: ContactSet, base: &ModalSystem) -> Result<Self, SolveError> {
-        Self::build(model, mask, true, Some(base))
+        Self::build(model, mask, Route::Auto, Some(base))
     }
 
-    fn build(model: &Model, mask: ContactSet, quadratic: bool, base: Option<&ModalSystem>) -> Result<Self, SolveError> {
+    fn build(model: &Model, mask: ContactSet, route: Route, base: Option<&ModalSystem>) -> Result<Self, SolveError> {
         let n = model.ndof;
         let force = model.force(0.0);
         let mass = model.mass.clone();
@@ -249,7 +277,7 @@ impl ModalSystem {
         let fcol = Mat::<f64>::from_fn(m, 1, |i, _| f_f[i]);
         let xi_p = faer::linalg::solvers::Solve::solve(&llt, &fcol);
         let (spectrum, eigensolver, carried) =
-            Self::eigenpairs(model, mask, (quadratic, base), (&kf, &ctil), (&s, &phi_f), (m, r))?;
+            Self::eigenpairs(model, mask, (route, base), (&kf, &ctil), (&s, &phi_f), (m, r))?;
         let (lam, fac, v_half, vinv_half) = by_modulus_when_wide(spectrum, m);
         let h = lam.len();
         let mut xp = vec![0.0; 2 * m];
@@ -310,7 +338,7 @@ impl ModalSystem {
     fn eigenpairs(
         model: &Model,
         mask: ContactSet,
-        (quadratic, base): (bool, Option<&ModalSystem>),
+        (route, base): (Route, Option<&ModalSystem>),
         (kf, ctil): (&Mat<f64>, &Mat<f64>),
         (s, phi_f): (&[f64], &[f64]),
         (m, r): (usize, usize),
@@ -341,7 +369,7 @@ impl ModalSystem {
         // the full eigensolve's much larger constant: the space model's
         // lift-offs, docs/dev/perf-log.md); the quadratic-problem path only
         // up to QUADRATIC_MAX.
-        let fast = if quadratic {
+        let fast = if route != Route::Full {
             let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
             let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
             // A base with the same tires down and one more.
@@ -351,11 +379,23 @@ impl ModalSystem {
                     let t = &model.tires[k];
                     derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, m, r)
                 });
-            match derived {
-                Some((sp, kept)) => {
-                    carried = kept;
-                    Some((sp, Eigensolver::Derived))
-                }
+            let derived = derived.map(|(sp, kept)| {
+                carried = kept;
+                (sp, Eigensolver::Derived)
+            });
+            // Without rigid-body modes, from the model's structure.
+            let structured = match derived {
+                Some(d) => Some(d),
+                None if r == 0 && route == Route::Auto => super::structured::Structure::of(model, mask)
+                    .and_then(|st| st.spectrum(&kr, &cr))
+                    .map(|(sp, kept)| {
+                        carried = kept;
+                        (sp, Eigensolver::Structured)
+                    }),
+                None => None,
+            };
+            match structured {
+                Some(sp) => Some(sp),
                 None if m <= QUADRATIC_MAX => {
                     let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
                     crate::linalg::real_eigenvalues(&mut ar, 2 * m)
@@ -677,7 +717,7 @@ impl ModalSystem {
 
 /// Eigenvalues kept (Im ≥ 0), their weights, right eigenvectors (2m × h,
 /// column-major) and the matching rows of V⁻¹ (h × 2m), in physical first-order coordinates.
-type Spectral = (Vec<c64>, Vec<f64>, Vec<c64>, Vec<c64>);
+pub(crate) type Spectral = (Vec<c64>, Vec<f64>, Vec<c64>, Vec<c64>);
 
 /// Indices of the eigenvalues with Im ≥ 0 and their weights (2 for a
 /// conjugate pair, 1 for a real one); None if they do not pair up.
@@ -1045,7 +1085,7 @@ fn normalise(v: &mut [c64]) -> bool {
 /// `|(λ² + λ C + K) v|`, the normalisation `lᵀ r`, and the expansion of an
 /// arbitrary state.
 #[inline(never)]
-fn assemble(
+pub(crate) fn assemble(
     all: &[c64],
     kf: &[f64],
     cf: &[f64],

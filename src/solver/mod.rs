@@ -14,6 +14,7 @@ pub(crate) mod extrema;
 pub mod lti;
 pub mod prepared;
 pub mod rk4;
+pub(crate) mod structured;
 
 pub use prepared::Prepared;
 

@@ -22,6 +22,7 @@ pub mod status;
 
 use crate::error::InputError;
 use crate::scenario::{get_dotted, set_dotted, Scenario};
+use rayon::prelude::*;
 use toml::{Table, Value};
 
 /// The key of the height axis.
@@ -500,36 +501,41 @@ impl Sweep {
                     ));
                 }
             }
-            for i in 0..axis.len() {
+            // Every value builds its scenario: in parallel (a sampled
+            // sweep's thousands of samples were a third of a fresh run's
+            // time on 2 threads, serial here), the first failing value
+            // reported as before.
+            let first = (0..axis.len()).into_par_iter().find_map_first(|i| {
                 let mut pos = vec![0usize; self.axes.len()];
                 pos[ai] = i;
-                if let Err(e) = self.scenario_at(&pos) {
-                    if Some(ai) == self.sample_axis() {
-                        let what: Vec<String> = axis
-                            .keys
-                            .iter()
-                            .zip(&axis.values)
-                            .filter(|(k, _)| k.as_str() != sample::SAMPLE && k.as_str() != sample::SAMPLE_BLOCK)
-                            .map(|(k, v)| format!("sample.vars.{k} = {}", v[i]))
-                            .collect();
-                        return Err(InputError::new(
-                            &self.file,
-                            e.key.clone(),
-                            format!(
-                                "{} (sample {i} of [sample]: {}; move the distribution or truncate it with min/max)",
-                                e.message,
-                                what.join(", ")
-                            ),
-                        ));
-                    }
-                    let what: Vec<String> =
-                        axis.keys.iter().zip(&axis.values).map(|(k, v)| format!("sweep.{k} = {}", v[i])).collect();
+                self.scenario_at(&pos).err().map(|e| (i, e))
+            });
+            if let Some((i, e)) = first {
+                if Some(ai) == self.sample_axis() {
+                    let what: Vec<String> = axis
+                        .keys
+                        .iter()
+                        .zip(&axis.values)
+                        .filter(|(k, _)| k.as_str() != sample::SAMPLE && k.as_str() != sample::SAMPLE_BLOCK)
+                        .map(|(k, v)| format!("sample.vars.{k} = {}", v[i]))
+                        .collect();
                     return Err(InputError::new(
                         &self.file,
                         e.key.clone(),
-                        format!("{} (with {}, value {} of the axis)", e.message, what.join(", "), i + 1),
+                        format!(
+                            "{} (sample {i} of [sample]: {}; move the distribution or truncate it with min/max)",
+                            e.message,
+                            what.join(", ")
+                        ),
                     ));
                 }
+                let what: Vec<String> =
+                    axis.keys.iter().zip(&axis.values).map(|(k, v)| format!("sweep.{k} = {}", v[i])).collect();
+                return Err(InputError::new(
+                    &self.file,
+                    e.key.clone(),
+                    format!("{} (with {}, value {} of the axis)", e.message, what.join(", "), i + 1),
+                ));
             }
         }
         Ok(())
