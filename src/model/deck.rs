@@ -101,6 +101,10 @@ pub struct HarmonicDeck {
     asym: Asymptote,
     /// Static influences already summed, per wheel point (x, y) bits: one value per member.
     memo: Mutex<Vec<Memo>>,
+    /// Everything the static influences depend on, as bits (span, section,
+    /// centrelines, connection, rigidities and the reduced matrices): the
+    /// key of [`SHARED`], under which models of the same deck share them.
+    identity: Vec<u64>,
     /// Per member (deck order): mass per length (kg/m), neutral axis to
     /// bottom fibre (m), design moment (N·m).
     member_mass: Vec<f64>,
@@ -126,6 +130,19 @@ struct Expansion {
 
 /// A summed static influence: the wheel point's (x, y) bits and one value per member.
 type Memo = ((u64, u64), Vec<f64>);
+
+/// Static influences shared between the models of one deck: a sampled
+/// sweep builds a new model per truck on the same deck, and each wheel
+/// point's series (some 700 harmonics, a 10 × 10 Cholesky each) was 45 M
+/// of a fresh 20 m T-beam deck scenario's ~300 M instructions, paid twice
+/// (the plausibility checks build the model too). Keyed by the deck's
+/// whole [`HarmonicDeck::identity`] (compared in full, not hashed), so a
+/// deck that differs in any input of the series never shares; the
+/// oldest deck is dropped beyond [`SHARED_DECKS`].
+static SHARED: Mutex<Vec<(Vec<u64>, Vec<Memo>)>> = Mutex::new(Vec::new());
+
+/// Decks whose influences [`SHARED`] keeps.
+const SHARED_DECKS: usize = 16;
 
 /// What the large-k expansion needs: the null space Z of B (columns,
 /// nc × p), (Zᵀ S Z)⁻¹ factor, and the pseudo-inverse of B.
@@ -316,12 +333,23 @@ impl HarmonicDeck {
             section: Vec::new(),
             curvature: Vec::new(),
             memo: Mutex::new(Vec::new()),
+            identity: Vec::new(),
             member_mass: d.mass.clone(),
             y_bottom: d.y_bottom.clone(),
             design_moment: d.design_moment.clone(),
             dead_load: DeadLoad::self_weight(x_out, l),
             extent: crate::distribution::lateral_extent(y, Some(d.overhang))
                 .ok_or_else(|| model_error("the deck has no members"))?,
+        };
+        deck.identity = {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+            let mut id = vec![l.to_bits(), x_out.to_bits(), nc as u64, g as u64];
+            id.extend(format!("{:?}", deck.connection).bytes().map(u64::from));
+            for part in [&deck.y, &deck.ei, &deck.t, &deck.br, &deck.sr, &deck.k0r] {
+                id.push(part.len() as u64);
+                id.extend(bits(part));
+            }
+            id
         };
         for &j in &deck.order {
             let sec: Vec<f64> = (0..deck.omega.len())
@@ -413,7 +441,28 @@ impl HarmonicDeck {
         if let Some((_, v)) = memo().iter().find(|(k, _)| *k == key) {
             return Ok(v.clone());
         }
-        let v = self.sum_influences(x, y)?;
+        let shared = || SHARED.lock().unwrap_or_else(|e| e.into_inner());
+        let known = shared()
+            .iter()
+            .find(|(id, _)| *id == self.identity)
+            .and_then(|(_, m)| m.iter().find(|(k, _)| *k == key).map(|(_, v)| v.clone()));
+        let v = match known {
+            Some(v) => v,
+            None => {
+                let v = self.sum_influences(x, y)?;
+                let mut all = shared();
+                match all.iter_mut().find(|(id, _)| *id == self.identity) {
+                    Some((_, m)) => m.push((key, v.clone())),
+                    None => {
+                        if all.len() >= SHARED_DECKS {
+                            all.remove(0);
+                        }
+                        all.push((self.identity.clone(), vec![(key, v.clone())]));
+                    }
+                }
+                v
+            }
+        };
         memo().push((key, v.clone()));
         Ok(v)
     }

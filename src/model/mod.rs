@@ -436,6 +436,10 @@ impl Model {
             a.constant = f[j] / self.mass[j];
             a
         };
+        // Every member's moment and acceleration combine the same modal
+        // accelerations: formed once (on the space model, 80 modes × 5
+        // members rebuilt them 400 times per configuration).
+        let accel: Vec<Affine> = (0..nm).map(accel_row).collect();
         let mut rows = Vec::with_capacity(self.n_outputs());
         let tires: Vec<Affine> = (0..self.n_tires)
             .map(|k| {
@@ -475,9 +479,8 @@ impl Model {
                             }
                         }
                     }
-                    for j in 0..nm {
+                    for (j, a) in accel.iter().enumerate() {
                         let w2 = self.omega[j] * self.omega[j];
-                        let a = accel_row(j);
                         let g = curv[j] / w2;
                         for c in 0..2 * n {
                             moment.row[c] -= g * a.row[c];
@@ -490,9 +493,8 @@ impl Model {
             rows.push(moment);
 
             let mut acc = zero();
-            for j in 0..nm {
+            for (j, a) in accel.iter().enumerate() {
                 if self.omega[j] / (2.0 * PI) <= self.accel_cutoff_hz {
-                    let a = accel_row(j);
                     for c in 0..2 * n {
                         acc.row[c] += phi_out[j] * a.row[c];
                     }

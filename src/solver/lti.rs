@@ -377,7 +377,13 @@ impl ModalSystem {
                 base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
                     let k = (b.mask & !mask).trailing_zeros() as usize;
                     let t = &model.tires[k];
-                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, m, r)
+                    // Without rigid-body modes each eigenvector is the
+                    // structured inverse iteration at its root, O(n_b T)
+                    // instead of the update's O(n²) sum over the base's
+                    // pairs (the space model's lift-offs: 24 M → ~11 M
+                    // instructions each).
+                    let st = if r == 0 { super::structured::Structure::of(model, mask) } else { None };
+                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, (m, r), st)
                 });
             let derived = derived.map(|(sp, kept)| {
                 carried = kept;
@@ -948,11 +954,19 @@ fn project_outputs(
         }
         konst[qi] = row.constant + gt.iter().zip(xp).map(|(g, x)| g * x).sum::<f64>();
         for c in 0..h {
-            let mut acc = c64::new(0.0, 0.0);
-            for i in 0..2 * m {
-                acc += v_half[c * 2 * m + i] * gt[i];
-            }
-            p[qi * h + c] = acc;
+            let col = &v_half[c * 2 * m..(c + 1) * 2 * m];
+            p[qi * h + c] = if h >= WIDE {
+                // The space model: n_out × h × 2m = 28 × 87 × 174 products
+                // per configuration, in the vector kernel's partial sums
+                // (10 % of a fresh deck scenario as a running sum).
+                simd::dot_cr4(col, &gt)
+            } else {
+                let mut acc = c64::new(0.0, 0.0);
+                for (v, g) in col.iter().zip(&gt) {
+                    acc += v * g;
+                }
+                acc
+            };
         }
         for c in 0..r {
             ru[qi * r + c] = (0..n).map(|i| row.row[i] * phi_r[c * n + i]).sum();
@@ -987,8 +1001,8 @@ fn derived_eigen(
     phi_f: &[f64],
     kf: &[f64],
     cf: &[f64],
-    m: usize,
-    r: usize,
+    (m, r): (usize, usize),
+    structure: Option<super::structured::Structure>,
 ) -> Option<(Spectral, usize)> {
     let n = base.n;
     if base.r != 0 || base.m != n || m + r != n {
@@ -1031,11 +1045,15 @@ fn derived_eigen(
         }
         poles.push(l);
         res.push(a);
-        ys.extend(col[..n].iter().map(|x| x * beta));
+        if structure.is_none() {
+            ys.extend(col[..n].iter().map(|x| x * beta));
+        }
         if conj {
             poles.push(l.conj());
             res.push(a.conj());
-            ys.extend(col[..n].iter().map(|x| (x * beta).conj()));
+            if structure.is_none() {
+                ys.extend(col[..n].iter().map(|x| (x * beta).conj()));
+            }
         }
     }
     let roots = crate::linalg::secular_roots(&poles, &res, 2 * r)?;
@@ -1044,6 +1062,9 @@ fn derived_eigen(
     let nroots = roots.len();
     // Base coordinates are M^1/2 u; this configuration's are Φ_Fᵀ M u = Q_Fᵀ M^1/2 u.
     let qf: Vec<f64> = phi_f.chunks_exact(n).flat_map(|ph| ph.iter().zip(s).map(|(p, s)| p * s)).collect();
+    if let Some(st) = structure {
+        return st.spectrum_at(&all, kf, cf).map(|sp| (sp, kept.len()));
+    }
     let mut xi = vec![c64::new(0.0, 0.0); n];
     assemble(&all, kf, cf, m, |j, _, v| {
         xi.fill(c64::new(0.0, 0.0));

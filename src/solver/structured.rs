@@ -99,6 +99,8 @@ struct Work {
     pd: Vec<c64>,
     pv: Vec<usize>,
     col: Vec<c64>,
+    /// `1/Δ_j(μ)` of the coupled modes at the last [`Structure::bridge`].
+    inv: Vec<c64>,
     /// Packed T × T: X, X', W, W'.
     xs: Vec<c64>,
     xd: Vec<c64>,
@@ -213,6 +215,7 @@ impl Structure {
             pd: vec![ZERO; t * t],
             pv: vec![0; t],
             col: vec![ZERO; nv.max(t)],
+            inv: vec![ZERO; self.modes.len()],
             xs: vec![ZERO; t * (t + 1) / 2],
             xd: vec![ZERO; t * (t + 1) / 2],
             ws: vec![ZERO; t * (t + 1) / 2],
@@ -277,6 +280,7 @@ impl Structure {
         let mut lb = ZERO;
         for (c, &j) in self.modes.iter().enumerate() {
             let inv = recip(self.delta(j, mu));
+            wk.inv[c] = inv;
             let pp = &self.pp[c * npairs..(c + 1) * npairs];
             for (w, &a) in wk.ws.iter_mut().zip(pp) {
                 *w += inv * a;
@@ -485,7 +489,7 @@ impl Structure {
             for a in 0..t {
                 r += cy[a] * self.phi[a * nc + c];
             }
-            u[c] = r * recip(self.delta(j, mu));
+            u[c] = r * wk.inv[c];
         }
         for &j in &self.uncoupled {
             x[j] *= recip(self.delta(j, mu));
@@ -498,7 +502,7 @@ impl Structure {
         }
         for (c, &j) in self.modes.iter().enumerate() {
             let corr: c64 = (0..t).map(|a| hpu[a] * self.phi[a * nc + c]).sum();
-            x[j] = u[c] - corr * recip(self.delta(j, mu));
+            x[j] = u[c] - corr * wk.inv[c];
         }
         // x_v = y + Y G Φ̂ᵀ x_b.
         let px: Vec<c64> = (0..t)
@@ -662,6 +666,24 @@ impl Structure {
         self.spectrum_with(kf, cf)
     }
 
+    /// The eigenpairs at given eigenvalues `all` (every one, conjugates
+    /// included: a rank-one update's roots), each eigenvector by the
+    /// structured inverse iteration, in the form and with the checks of
+    /// `lti::assemble`.
+    pub(crate) fn spectrum_at(&self, all: &[c64], kf: &[f64], cf: &[f64]) -> Option<super::lti::Spectral> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = crate::simd::avx2() {
+            return simd.vectorize(SpectrumAt { st: self, all, kf, cf });
+        }
+        self.spectrum_at_with(all, kf, cf)
+    }
+
+    #[inline(always)]
+    fn spectrum_at_with(&self, all: &[c64], kf: &[f64], cf: &[f64]) -> Option<super::lti::Spectral> {
+        let mut wk = self.work();
+        super::lti::assemble(all, kf, cf, self.nb + self.nv, |_, l, v| self.vector(l, v, &mut wk))
+    }
+
     #[inline(always)]
     fn spectrum_with(mut self, kf: &[f64], cf: &[f64]) -> Option<(super::lti::Spectral, usize)> {
         let all = self.eigenvalues()?;
@@ -685,6 +707,24 @@ impl pulp::NullaryFnOnce for Spectrum<'_> {
     #[inline(always)]
     fn call(self) -> Self::Output {
         self.st.spectrum_with(self.kf, self.cf)
+    }
+}
+
+/// [`Structure::spectrum_at`]'s call, run by `V3::vectorize`.
+#[cfg(target_arch = "x86_64")]
+struct SpectrumAt<'a> {
+    st: &'a Structure,
+    all: &'a [c64],
+    kf: &'a [f64],
+    cf: &'a [f64],
+}
+
+#[cfg(target_arch = "x86_64")]
+impl pulp::NullaryFnOnce for SpectrumAt<'_> {
+    type Output = Option<super::lti::Spectral>;
+    #[inline(always)]
+    fn call(self) -> Self::Output {
+        self.st.spectrum_at_with(self.all, self.kf, self.cf)
     }
 }
 
