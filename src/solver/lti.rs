@@ -377,13 +377,7 @@ impl ModalSystem {
                 base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
                     let k = (b.mask & !mask).trailing_zeros() as usize;
                     let t = &model.tires[k];
-                    // Without rigid-body modes each eigenvector is the
-                    // structured inverse iteration at its root, O(n_b T)
-                    // instead of the update's O(n²) sum over the base's
-                    // pairs (the space model's lift-offs: 24 M → ~11 M
-                    // instructions each).
-                    let st = if r == 0 { super::structured::Structure::of(model, mask) } else { None };
-                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, (m, r), st)
+                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, (m, r))
                 });
             let derived = derived.map(|(sp, kept)| {
                 carried = kept;
@@ -1002,7 +996,6 @@ fn derived_eigen(
     kf: &[f64],
     cf: &[f64],
     (m, r): (usize, usize),
-    structure: Option<super::structured::Structure>,
 ) -> Option<(Spectral, usize)> {
     let n = base.n;
     if base.r != 0 || base.m != n || m + r != n {
@@ -1045,15 +1038,11 @@ fn derived_eigen(
         }
         poles.push(l);
         res.push(a);
-        if structure.is_none() {
-            ys.extend(col[..n].iter().map(|x| x * beta));
-        }
+        ys.extend(col[..n].iter().map(|x| x * beta));
         if conj {
             poles.push(l.conj());
             res.push(a.conj());
-            if structure.is_none() {
-                ys.extend(col[..n].iter().map(|x| (x * beta).conj()));
-            }
+            ys.extend(col[..n].iter().map(|x| (x * beta).conj()));
         }
     }
     let roots = crate::linalg::secular_roots(&poles, &res, 2 * r)?;
@@ -1062,11 +1051,39 @@ fn derived_eigen(
     let nroots = roots.len();
     // Base coordinates are M^1/2 u; this configuration's are Φ_Fᵀ M u = Q_Fᵀ M^1/2 u.
     let qf: Vec<f64> = phi_f.chunks_exact(n).flat_map(|ph| ph.iter().zip(s).map(|(p, s)| p * s)).collect();
-    if let Some(st) = structure {
-        return st.spectrum_at(&all, kf, cf).map(|sp| (sp, kept.len()));
-    }
+    // A wide system (the space model) forms every root's vector at once:
+    // Ξ = Y T with T_qj = 1/(λ_q − μ_j), then V = Q_Fᵀ Ξ, as complex matrix
+    // products (faer's GEMM, sequential inside the sweep's pool) instead of
+    // a vector sum and a projection per root: the same sums in another
+    // order, ~7 M → ~1 M cycles per lift-off configuration of the 20 m
+    // T-beam deck (docs/dev/perf-log.md).
+    let np = poles.len();
+    let wide_v = (m > QUADRATIC_MAX).then(|| {
+        let y = Mat::<c64>::from_fn(n, np, |i, q| ys[q * n + i]);
+        let t = Mat::<c64>::from_fn(np, nroots, |q, j| {
+            let (p, d) = roots[j];
+            // 1/x as x̄/|x|²: the pole gaps here never approach overflow.
+            let x = (poles[q] - poles[p]) - d;
+            x.conj() * (1.0 / x.norm_sqr())
+        });
+        let mut xi = Mat::<c64>::zeros(n, nroots);
+        faer::linalg::matmul::matmul(&mut xi, faer::Accum::Replace, &y, &t, c64::new(1.0, 0.0), faer::Par::Seq);
+        // Q_F is real: one real product with [Re Ξ | Im Ξ].
+        let xr =
+            Mat::<f64>::from_fn(n, 2 * nroots, |i, j| if j < nroots { xi[(i, j)].re } else { xi[(i, j - nroots)].im });
+        let q = Mat::<f64>::from_fn(m, n, |k, i| qf[k * n + i]);
+        let mut v = Mat::<f64>::zeros(m, 2 * nroots);
+        faer::linalg::matmul::matmul(&mut v, faer::Accum::Replace, &q, &xr, 1.0, faer::Par::Seq);
+        v
+    });
     let mut xi = vec![c64::new(0.0, 0.0); n];
     assemble(&all, kf, cf, m, |j, _, v| {
+        if let (Some(w), true) = (&wide_v, j < nroots) {
+            for (k, x) in v.iter_mut().enumerate() {
+                *x = c64::new(w[(k, j)], w[(k, nroots + j)]);
+            }
+            return normalise(v);
+        }
         xi.fill(c64::new(0.0, 0.0));
         if j < nroots {
             let (p, d) = roots[j];
@@ -1170,20 +1187,53 @@ fn assemble_with(
     let mut vinv_half = Vec::with_capacity(h * 2 * m);
     let mut v = vec![zero; m];
     let mut cv = vec![zero; m];
-    for (c, &l) in lam.iter().enumerate() {
-        if !vector(keep[c], l, &mut v) {
-            return None;
-        }
-        let mut res = 0.0;
-        for (r, (kr, cr_row)) in kf.chunks_exact(m).zip(cf.chunks_exact(m)).enumerate() {
-            let mut kv = zero;
-            let mut cr = zero;
-            for ((x, &a), &b) in v.iter().zip(kr).zip(cr_row) {
-                kv += x * a;
-                cr += x * b;
+    // A wide system (the space model) forms all its vectors first and
+    // their products with K_F and C_F as two real matrix products (faer's
+    // GEMM, sequential: this runs inside the sweep's pool), [Re V | Im V]:
+    // the same checks, ~6× faster than a matrix-vector product per pair,
+    // which was the largest part of a lift-off configuration.
+    let wide = m > QUADRATIC_MAX;
+    let (mut vall, mut kvm, mut cvm) = (Vec::new(), Mat::<f64>::zeros(0, 0), Mat::<f64>::zeros(0, 0));
+    if wide {
+        vall = vec![zero; m * h];
+        for (c, &l) in lam.iter().enumerate() {
+            if !vector(keep[c], l, &mut vall[c * m..(c + 1) * m]) {
+                return None;
             }
-            cv[r] = cr;
-            res += (kv + l * cr + l * l * v[r]).norm_sqr();
+        }
+        let vr =
+            Mat::<f64>::from_fn(m, 2 * h, |i, j| if j < h { vall[j * m + i].re } else { vall[(j - h) * m + i].im });
+        let km = Mat::<f64>::from_fn(m, m, |i, j| kf[i * m + j]);
+        let cm = Mat::<f64>::from_fn(m, m, |i, j| cf[i * m + j]);
+        kvm = Mat::<f64>::zeros(m, 2 * h);
+        cvm = Mat::<f64>::zeros(m, 2 * h);
+        faer::linalg::matmul::matmul(&mut kvm, faer::Accum::Replace, &km, &vr, 1.0, faer::Par::Seq);
+        faer::linalg::matmul::matmul(&mut cvm, faer::Accum::Replace, &cm, &vr, 1.0, faer::Par::Seq);
+    }
+    for (c, &l) in lam.iter().enumerate() {
+        let mut res = 0.0;
+        if wide {
+            v.copy_from_slice(&vall[c * m..(c + 1) * m]);
+            for r in 0..m {
+                let kv = c64::new(kvm[(r, c)], kvm[(r, h + c)]);
+                let cr = c64::new(cvm[(r, c)], cvm[(r, h + c)]);
+                cv[r] = cr;
+                res += (kv + l * cr + l * l * v[r]).norm_sqr();
+            }
+        } else {
+            if !vector(keep[c], l, &mut v) {
+                return None;
+            }
+            for (r, (kr, cr_row)) in kf.chunks_exact(m).zip(cf.chunks_exact(m)).enumerate() {
+                let mut kv = zero;
+                let mut cr = zero;
+                for ((x, &a), &b) in v.iter().zip(kr).zip(cr_row) {
+                    kv += x * a;
+                    cr += x * b;
+                }
+                cv[r] = cr;
+                res += (kv + l * cr + l * l * v[r]).norm_sqr();
+            }
         }
         let res = f64::sqrt(res);
         if res.is_nan() || res > 1e-10 * (l.norm_sqr() + l.norm() * cnorm + knorm) {

@@ -49,6 +49,10 @@ use crate::model::{ContactSet, Model};
 use faer::c64;
 
 const ZERO: c64 = c64 { re: 0.0, im: 0.0 };
+
+/// Most tires in contact the structured solve takes (its per-tire sums
+/// live on the stack); a truck with more is diagonalised densely.
+const MAX_TIRES: usize = 16;
 const ONE: c64 = c64 { re: 1.0, im: 0.0 };
 
 /// The structure of one contact configuration (see the module doc).
@@ -62,8 +66,10 @@ pub(crate) struct Structure {
     /// Indices of the bridge modes some tire moves, and of those none does.
     modes: Vec<usize>,
     uncoupled: Vec<usize>,
-    /// φ̂_t(j) = φ_t(j)/√m_j over `modes`, row t (T × modes.len()).
+    /// φ̂_t(j) = φ_t(j)/√m_j over `modes`, row t (T × modes.len()), and
+    /// mode by mode (`phit[c T + t]`).
     phi: Vec<f64>,
+    phit: Vec<f64>,
     /// Per coupled mode the products φ̂_a φ̂_b over the pairs a ≤ b.
     pp: Vec<f64>,
     /// The vehicle on its tires on rigid ground: mass diagonal, stiffness
@@ -101,6 +107,12 @@ struct Work {
     col: Vec<c64>,
     /// `1/Δ_j(μ)` of the coupled modes at the last [`Structure::bridge`].
     inv: Vec<c64>,
+    /// [`Structure::solve`]'s: the vehicle part, per tire sums, per coupled mode.
+    yv: Vec<c64>,
+    cy: Vec<c64>,
+    pu: Vec<c64>,
+    px: Vec<c64>,
+    u: Vec<c64>,
     /// Packed T × T: X, X', W, W'.
     xs: Vec<c64>,
     xd: Vec<c64>,
@@ -168,6 +180,10 @@ impl Structure {
         let nc = modes.len();
         let phi: Vec<f64> =
             (0..t).flat_map(|r| modes.iter().map(move |&j| (r, j))).map(|(r, j)| phi_all[r * nb + j]).collect();
+        if t > MAX_TIRES {
+            return None;
+        }
+        let phit: Vec<f64> = (0..nc * t).map(|x| phi[(x % t) * nc + x / t]).collect();
         let npairs = t * (t + 1) / 2;
         let mut pp = vec![0.0; nc * npairs];
         for c in 0..nc {
@@ -189,6 +205,7 @@ impl Structure {
             modes,
             uncoupled,
             phi,
+            phit,
             pp,
             mv: model.mass[nb..].to_vec(),
             kv: sub(&kmat),
@@ -216,6 +233,11 @@ impl Structure {
             pv: vec![0; t],
             col: vec![ZERO; nv.max(t)],
             inv: vec![ZERO; self.modes.len()],
+            yv: vec![ZERO; nv],
+            cy: vec![ZERO; t],
+            pu: vec![ZERO; t],
+            px: vec![ZERO; t],
+            u: vec![ZERO; self.modes.len()],
             xs: vec![ZERO; t * (t + 1) / 2],
             xd: vec![ZERO; t * (t + 1) / 2],
             ws: vec![ZERO; t * (t + 1) / 2],
@@ -475,41 +497,53 @@ impl Structure {
     fn solve(&self, mu: c64, x: &mut [c64], wk: &mut Work) -> bool {
         let (nb, nv, t) = (self.nb, self.nv, self.t);
         // y = D_v⁻¹ r_v; r̃ = r_b + Φ̂ G Cᵀ y.
-        let yv = &mut wk.col[..nv];
+        let Work { yv, cy, pu, px, u, .. } = wk;
         yv.copy_from_slice(&x[nb..]);
         lu_solve(&wk.dv, nv, &wk.piv, yv);
-        let yv = yv.to_vec();
-        let nc = self.modes.len();
-        let cy: Vec<c64> =
-            (0..t).map(|a| (0..nv).map(|i| yv[i] * self.cpl[a * nv + i]).sum::<c64>() * self.g(a, mu)).collect();
-        // u = Δ⁻¹ r̃ on the coupled modes; an uncoupled one is x_j / Δ_j.
-        let mut u = vec![ZERO; nc];
-        for (c, &j) in self.modes.iter().enumerate() {
+        for a in 0..t {
+            cy[a] = (0..nv).map(|i| yv[i] * self.cpl[a * nv + i]).sum::<c64>() * self.g(a, mu);
+        }
+        // u = Δ⁻¹ r̃ on the coupled modes (an uncoupled one is x_j / Δ_j),
+        // and Φ̂ᵀ u in the same pass: T independent sums.
+        pu.fill(ZERO);
+        for (c, (&j, ph)) in self.modes.iter().zip(self.phit.chunks_exact(t.max(1))).enumerate() {
             let mut r = x[j];
             for a in 0..t {
-                r += cy[a] * self.phi[a * nc + c];
+                r += cy[a] * ph[a];
             }
-            u[c] = r * wk.inv[c];
+            let uc = r * wk.inv[c];
+            u[c] = uc;
+            for a in 0..t {
+                pu[a] += uc * ph[a];
+            }
         }
         for &j in &self.uncoupled {
             x[j] *= recip(self.delta(j, mu));
         }
-        // x_b = u − Δ⁻¹ Φ̂ P⁻¹ H Φ̂ᵀ u.
-        let pu: Vec<c64> = (0..t).map(|a| (0..nc).map(|c| u[c] * self.phi[a * nc + c]).sum()).collect();
-        let mut hpu: Vec<c64> = (0..t).map(|a| (0..t).map(|b| wk.h[a * t + b] * pu[b]).sum()).collect();
-        if t > 0 {
-            lu_solve(&wk.p, t, &wk.pv, &mut hpu);
+        // x_b = u − Δ⁻¹ Φ̂ P⁻¹ H Φ̂ᵀ u, and G Φ̂ᵀ x_b in the same pass.
+        let mut hpu = [ZERO; MAX_TIRES];
+        for a in 0..t {
+            hpu[a] = (0..t).map(|b| wk.h[a * t + b] * pu[b]).sum();
         }
-        for (c, &j) in self.modes.iter().enumerate() {
-            let corr: c64 = (0..t).map(|a| hpu[a] * self.phi[a * nc + c]).sum();
-            x[j] = u[c] - corr * wk.inv[c];
+        if t > 0 {
+            lu_solve(&wk.p, t, &wk.pv, &mut hpu[..t]);
+        }
+        px.fill(ZERO);
+        for (c, (&j, ph)) in self.modes.iter().zip(self.phit.chunks_exact(t.max(1))).enumerate() {
+            let mut corr = ZERO;
+            for a in 0..t {
+                corr += hpu[a] * ph[a];
+            }
+            let xj = u[c] - corr * wk.inv[c];
+            x[j] = xj;
+            for a in 0..t {
+                px[a] += xj * ph[a];
+            }
         }
         // x_v = y + Y G Φ̂ᵀ x_b.
-        let px: Vec<c64> = (0..t)
-            .map(|a| {
-                self.modes.iter().enumerate().map(|(c, &j)| x[j] * self.phi[a * nc + c]).sum::<c64>() * self.g(a, mu)
-            })
-            .collect();
+        for a in 0..t {
+            px[a] *= self.g(a, mu);
+        }
         for i in 0..nv {
             let mut v = yv[i];
             for a in 0..t {
@@ -666,24 +700,6 @@ impl Structure {
         self.spectrum_with(kf, cf)
     }
 
-    /// The eigenpairs at given eigenvalues `all` (every one, conjugates
-    /// included: a rank-one update's roots), each eigenvector by the
-    /// structured inverse iteration, in the form and with the checks of
-    /// `lti::assemble`.
-    pub(crate) fn spectrum_at(&self, all: &[c64], kf: &[f64], cf: &[f64]) -> Option<super::lti::Spectral> {
-        #[cfg(target_arch = "x86_64")]
-        if let Some(simd) = crate::simd::avx2() {
-            return simd.vectorize(SpectrumAt { st: self, all, kf, cf });
-        }
-        self.spectrum_at_with(all, kf, cf)
-    }
-
-    #[inline(always)]
-    fn spectrum_at_with(&self, all: &[c64], kf: &[f64], cf: &[f64]) -> Option<super::lti::Spectral> {
-        let mut wk = self.work();
-        super::lti::assemble(all, kf, cf, self.nb + self.nv, |_, l, v| self.vector(l, v, &mut wk))
-    }
-
     #[inline(always)]
     fn spectrum_with(mut self, kf: &[f64], cf: &[f64]) -> Option<(super::lti::Spectral, usize)> {
         let all = self.eigenvalues()?;
@@ -707,24 +723,6 @@ impl pulp::NullaryFnOnce for Spectrum<'_> {
     #[inline(always)]
     fn call(self) -> Self::Output {
         self.st.spectrum_with(self.kf, self.cf)
-    }
-}
-
-/// [`Structure::spectrum_at`]'s call, run by `V3::vectorize`.
-#[cfg(target_arch = "x86_64")]
-struct SpectrumAt<'a> {
-    st: &'a Structure,
-    all: &'a [c64],
-    kf: &'a [f64],
-    cf: &'a [f64],
-}
-
-#[cfg(target_arch = "x86_64")]
-impl pulp::NullaryFnOnce for SpectrumAt<'_> {
-    type Output = Option<super::lti::Spectral>;
-    #[inline(always)]
-    fn call(self) -> Self::Output {
-        self.st.spectrum_at_with(self.all, self.kf, self.cf)
     }
 }
 
