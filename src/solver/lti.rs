@@ -855,13 +855,21 @@ fn by_modulus_when_wide(spectrum: Spectral, m: usize) -> Spectral {
     }
     let mut by: Vec<usize> = (0..h).collect();
     by.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
-    // Mode j's column of V and row of V⁻¹ are both its j-th block of 2m.
-    let block = |v: &[c64], j: usize| v[j * 2 * m..(j + 1) * 2 * m].to_vec();
+    // Mode j's column of V and row of V⁻¹ are both its j-th block of 2m,
+    // copied slice by slice (a flat-mapped iterator was 10 % of a fresh
+    // deck scenario).
+    let blocks = |v: &[c64]| {
+        let mut out = Vec::with_capacity(v.len());
+        for &j in &by {
+            out.extend_from_slice(&v[j * 2 * m..(j + 1) * 2 * m]);
+        }
+        out
+    };
     (
         by.iter().map(|&j| lam[j]).collect::<Vec<_>>(),
         by.iter().map(|&j| fac[j]).collect::<Vec<_>>(),
-        by.iter().flat_map(|&j| block(&v_half, j)).collect::<Vec<_>>(),
-        by.iter().flat_map(|&j| block(&vinv_half, j)).collect::<Vec<_>>(),
+        blocks(&v_half),
+        blocks(&vinv_half),
     )
 }
 
@@ -879,6 +887,40 @@ fn girder_share(
     h: usize,
 ) -> Vec<f64> {
     let (n, nm) = (model.ndof, model.n_modes);
+    if r > 0 && h >= WIDE {
+        // The space model's configurations with rigid-body modes: U = Φ_F V
+        // (n × m real by m × h complex) as one real product with
+        // [Re V | Im V] (faer's GEMM, sequential) instead of n·m products
+        // per pair (6 % of a fresh deck scenario).
+        let ph = Mat::<f64>::from_fn(n, m, |i, x| phi_f[x * n + i]);
+        let v = Mat::<f64>::from_fn(m, 2 * h, |x, c| {
+            let z = v_half[(c % h) * 2 * m + x];
+            if c < h {
+                z.re
+            } else {
+                z.im
+            }
+        });
+        let mut u = Mat::<f64>::zeros(n, 2 * h);
+        faer::linalg::matmul::matmul(&mut u, faer::Accum::Replace, &ph, &v, 1.0, faer::Par::Seq);
+        return (0..h)
+            .map(|c| {
+                let (mut tot, mut gir) = (0.0, 0.0);
+                for i in 0..n {
+                    let e = mass[i] * (u[(i, c)] * u[(i, c)] + u[(i, h + c)] * u[(i, h + c)]);
+                    tot += e;
+                    if i < nm {
+                        gir += e;
+                    }
+                }
+                if tot > 0.0 {
+                    gir / tot
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+    }
     (0..h)
         .map(|c| {
             let col = &v_half[c * 2 * m..c * 2 * m + m];
