@@ -482,8 +482,9 @@ impl Model {
                     for (j, a) in accel.iter().enumerate() {
                         let w2 = self.omega[j] * self.omega[j];
                         let g = curv[j] / w2;
-                        for c in 0..2 * n {
-                            moment.row[c] -= g * a.row[c];
+                        // Zipped, so that it vectorises: the same products per element.
+                        for (x, y) in moment.row.iter_mut().zip(&a.row) {
+                            *x -= g * y;
                         }
                         moment.constant -= g * a.constant;
                         moment.row[n + j] -= g * 2.0 * self.xi[j] * self.omega[j];
@@ -495,8 +496,9 @@ impl Model {
             let mut acc = zero();
             for (j, a) in accel.iter().enumerate() {
                 if self.omega[j] / (2.0 * PI) <= self.accel_cutoff_hz {
-                    for c in 0..2 * n {
-                        acc.row[c] += phi_out[j] * a.row[c];
+                    let p = phi_out[j];
+                    for (x, y) in acc.row.iter_mut().zip(&a.row) {
+                        *x += p * y;
                     }
                     acc.constant += phi_out[j] * a.constant;
                 }
