@@ -204,7 +204,45 @@ pub fn unit_beam_deflection(l: f64, x: f64, a: f64) -> f64 {
     b * x * (l * l - b * b - x * x) / (6.0 * l)
 }
 
+/// Decks already built, by everything [`HarmonicDeck::new`] reads of a
+/// scenario: a sampled sweep builds a model per truck on one deck (and its
+/// plausibility checks a second), and the deck's modes per harmonic were
+/// ~10 % of a fresh 20 m T-beam deck scenario. A deck differing in any
+/// input (a sampled bridge damping, say) is built anew; the oldest is
+/// dropped beyond [`SHARED_DECKS`].
+static DECKS: Mutex<Vec<(String, std::sync::Arc<HarmonicDeck>)>> = Mutex::new(Vec::new());
+
 impl HarmonicDeck {
+    /// [`Self::new`], shared with every other model of the same deck
+    /// (see [`DECKS`]): the same value, built once.
+    pub fn shared(sc: &Scenario) -> Result<std::sync::Arc<Self>, SolveError> {
+        // Every input of `new`: the deck's members and connection, the
+        // bridge table (span, modes, damping, frequency cap, dead loads),
+        // the member positions and studied girder, the section, gravity.
+        let key = format!(
+            "{:?}|{:?}|{:?}|{:x}|{:x}",
+            sc.bridge_model,
+            sc.bridge,
+            sc.deck,
+            sc.output.x.to_bits(),
+            sc.solver.gravity.to_bits()
+        );
+        // A poisoned lock only means another worker panicked while pushing: the decks are still sound.
+        let decks = || DECKS.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, d)) = decks().iter().find(|(k, _)| *k == key) {
+            return Ok(d.clone());
+        }
+        let d = std::sync::Arc::new(Self::new(sc)?);
+        let mut all = decks();
+        if !all.iter().any(|(k, _)| *k == key) {
+            if all.len() >= SHARED_DECKS {
+                all.remove(0);
+            }
+            all.push((key, d.clone()));
+        }
+        Ok(d)
+    }
+
     /// The deck of scenario `sc` (`deck.method = "harmonic"`); an error if
     /// its bridge model is not the deck, or the deck breaks an assumption
     /// of the physics.

@@ -162,7 +162,7 @@ impl Model {
                 }
                 Arc::new(SineGirder::new(sc, eta))
             }
-            BridgeSpec::Deck(_) => Arc::new(deck::HarmonicDeck::new(sc)?),
+            BridgeSpec::Deck(_) => deck::HarmonicDeck::shared(sc)?,
         };
         let vehicle: Arc<dyn Vehicle> = match sc.vehicle_model {
             VehicleSpec::HalfCar => Arc::new(HalfCar::new(sc)),

@@ -887,6 +887,22 @@ fn girder_share(
     h: usize,
 ) -> Vec<f64> {
     let (n, nm) = (model.ndof, model.n_modes);
+    // The girder's share of Σ m_i |u_i|² over one pair's displacements u_i.
+    let share = |u: &mut dyn FnMut(usize) -> c64| {
+        let (mut tot, mut gir) = (0.0, 0.0);
+        for i in 0..n {
+            let e = mass[i] * u(i).norm_sqr();
+            tot += e;
+            if i < nm {
+                gir += e;
+            }
+        }
+        if tot > 0.0 {
+            gir / tot
+        } else {
+            0.0
+        }
+    };
     if r > 0 && h >= WIDE {
         // The space model's configurations with rigid-body modes: U = Φ_F V
         // (n × m real by m × h complex) as one real product with
@@ -903,30 +919,12 @@ fn girder_share(
         });
         let mut u = Mat::<f64>::zeros(n, 2 * h);
         faer::linalg::matmul::matmul(&mut u, faer::Accum::Replace, &ph, &v, 1.0, faer::Par::Seq);
-        return (0..h)
-            .map(|c| {
-                let (mut tot, mut gir) = (0.0, 0.0);
-                for i in 0..n {
-                    let e = mass[i] * (u[(i, c)] * u[(i, c)] + u[(i, h + c)] * u[(i, h + c)]);
-                    tot += e;
-                    if i < nm {
-                        gir += e;
-                    }
-                }
-                if tot > 0.0 {
-                    gir / tot
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        return (0..h).map(|c| share(&mut |i| c64::new(u[(i, c)], u[(i, h + c)]))).collect();
     }
     (0..h)
         .map(|c| {
             let col = &v_half[c * 2 * m..c * 2 * m + m];
-            let mut tot = 0.0;
-            let mut gir = 0.0;
-            for i in 0..n {
+            share(&mut |i| {
                 let mut ui = c64::new(0.0, 0.0);
                 if r == 0 {
                     ui += col[i] * phi_f[i * n + i];
@@ -935,17 +933,8 @@ fn girder_share(
                         ui += *x * ph[i];
                     }
                 }
-                let e = mass[i] * ui.norm_sqr();
-                tot += e;
-                if i < nm {
-                    gir += e;
-                }
-            }
-            if tot > 0.0 {
-                gir / tot
-            } else {
-                0.0
-            }
+                ui
+            })
         })
         .collect()
 }
@@ -1100,29 +1089,45 @@ fn derived_eigen(
     // order, ~7 M → ~1 M cycles per lift-off configuration of the 20 m
     // T-beam deck (docs/dev/perf-log.md).
     let np = poles.len();
+    // Only the roots `assemble` keeps (Im ≥ 0 by `classify`'s tolerance)
+    // are asked for: a conjugate's vector is never formed. `col[j]` is
+    // root j's column, or None (then the sum below serves).
+    let col: Vec<Option<usize>> = {
+        let mut k = 0;
+        (0..nroots)
+            .map(|j| {
+                let l = all[j];
+                (l.im >= -1e-12 * l.norm()).then(|| {
+                    k += 1;
+                    k - 1
+                })
+            })
+            .collect()
+    };
+    let nk = col.iter().flatten().count();
     let wide_v = (m > QUADRATIC_MAX).then(|| {
+        let kept_roots: Vec<usize> = (0..nroots).filter(|&j| col[j].is_some()).collect();
         let y = Mat::<c64>::from_fn(n, np, |i, q| ys[q * n + i]);
-        let t = Mat::<c64>::from_fn(np, nroots, |q, j| {
-            let (p, d) = roots[j];
+        let t = Mat::<c64>::from_fn(np, nk, |q, c| {
+            let (p, d) = roots[kept_roots[c]];
             // 1/x as x̄/|x|²: the pole gaps here never approach overflow.
             let x = (poles[q] - poles[p]) - d;
             x.conj() * (1.0 / x.norm_sqr())
         });
-        let mut xi = Mat::<c64>::zeros(n, nroots);
+        let mut xi = Mat::<c64>::zeros(n, nk);
         faer::linalg::matmul::matmul(&mut xi, faer::Accum::Replace, &y, &t, c64::new(1.0, 0.0), faer::Par::Seq);
         // Q_F is real: one real product with [Re Ξ | Im Ξ].
-        let xr =
-            Mat::<f64>::from_fn(n, 2 * nroots, |i, j| if j < nroots { xi[(i, j)].re } else { xi[(i, j - nroots)].im });
+        let xr = Mat::<f64>::from_fn(n, 2 * nk, |i, j| if j < nk { xi[(i, j)].re } else { xi[(i, j - nk)].im });
         let q = Mat::<f64>::from_fn(m, n, |k, i| qf[k * n + i]);
-        let mut v = Mat::<f64>::zeros(m, 2 * nroots);
+        let mut v = Mat::<f64>::zeros(m, 2 * nk);
         faer::linalg::matmul::matmul(&mut v, faer::Accum::Replace, &q, &xr, 1.0, faer::Par::Seq);
         v
     });
     let mut xi = vec![c64::new(0.0, 0.0); n];
     assemble(&all, kf, cf, m, |j, _, v| {
-        if let (Some(w), true) = (&wide_v, j < nroots) {
+        if let (Some(w), Some(&Some(c))) = (&wide_v, col.get(j)) {
             for (k, x) in v.iter_mut().enumerate() {
-                *x = c64::new(w[(k, j)], w[(k, nroots + j)]);
+                *x = c64::new(w[(k, c)], w[(k, nk + c)]);
             }
             return normalise(v);
         }
