@@ -327,8 +327,15 @@ fn solve_parts(
         .flat_map(|(p, part)| units_of(sweep, part).into_iter().map(move |(g, js)| (p, g, js)))
         .collect();
     let gl = sweep.group_len();
-    let backlog = ((BACKLOG_ROWS / UNIT_HEIGHTS.min(gl).max(1)) as usize).max(2 * pool.current_num_threads());
-    let (tx, rx) = std::sync::mpsc::sync_channel::<(usize, Vec<Solved>)>(backlog);
+    let threads = pool.current_num_threads();
+    // Small units (a sampled sweep's one-height groups, ~0.3 ms each) are
+    // taken and sent in runs of `chunk`: one message, and one wake-up of
+    // the writer, per unit was ~5 % of a fresh run (futex wake-ups, perf).
+    // At most 64 rows a run, and enough runs for every thread.
+    let unit_rows = UNIT_HEIGHTS.min(gl).max(1) as usize;
+    let chunk = (64 / unit_rows).clamp(1, 32).min((units.len() / (8 * threads.max(1))).max(1));
+    let backlog = (BACKLOG_ROWS as usize / (unit_rows * chunk)).max(2 * threads);
+    let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<(usize, Vec<Solved>)>>(backlog);
     let next = AtomicUsize::new(0);
     let abort = AtomicBool::new(false);
     let taken_in_order = std::thread::scope(|s| {
@@ -338,14 +345,22 @@ fn solve_parts(
                 let _guard = AbortOnPanic(abort);
                 let tx = tx.clone();
                 // A unit not taken when a stop arrives is left for --resume;
-                // every unit taken is solved and sent, so the solved units are
-                // always the first ones, with no gap.
+                // every unit taken (a whole run of them) is solved and sent,
+                // so the solved units are always the first ones, with no gap.
                 while !stop_requested() && !abort.load(Ordering::Relaxed) {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some((_, g, js)) = units.get(i) else { break };
-                    let r = solve_group(sweep, *g, js.clone(), opts.histories, opts.no_reuse);
-                    done.fetch_add(r.len() as u64, Ordering::Relaxed);
-                    if tx.send((i, r)).is_err() {
+                    let i0 = next.fetch_add(chunk, Ordering::Relaxed);
+                    if i0 >= units.len() {
+                        break;
+                    }
+                    let run: Vec<(usize, Vec<Solved>)> = (i0..(i0 + chunk).min(units.len()))
+                        .map(|i| {
+                            let (_, g, js) = &units[i];
+                            let r = solve_group(sweep, *g, js.clone(), opts.histories, opts.no_reuse);
+                            done.fetch_add(r.len() as u64, Ordering::Relaxed);
+                            (i, r)
+                        })
+                        .collect();
+                    if tx.send(run).is_err() {
                         break;
                     }
                 }
@@ -369,7 +384,7 @@ fn solve_parts(
 /// part in progress is written with the units solved so far (a complete
 /// part of its own). Returns how many units went into parts.
 fn write_in_order(
-    rx: std::sync::mpsc::Receiver<(usize, Vec<Solved>)>,
+    rx: std::sync::mpsc::Receiver<Vec<(usize, Vec<Solved>)>>,
     units: &[Unit],
     pending: &[std::ops::Range<u64>],
     gl: u64,
@@ -380,7 +395,7 @@ fn write_in_order(
     let mut waiting = BTreeMap::new();
     // The ids of the part being filled.
     let mut open: Option<std::ops::Range<u64>> = None;
-    for (i, rows) in rx.iter() {
+    for (i, rows) in rx.iter().flatten() {
         waiting.insert(i, rows);
         while let Some(rows) = waiting.remove(&taken_in_order) {
             let (p, g, js) = &units[taken_in_order];
