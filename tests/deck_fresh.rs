@@ -12,7 +12,7 @@
 mod common;
 use bumpsweep::solver::lti::{Eigensolver, ModalSystem};
 use bumpsweep::Model;
-use common::{scenario, solve};
+use common::{eigenvalue_gap, response_gap, scenario, solve};
 
 /// The 20 m five-girder T-beam deck (sweeps/tbeam-deck-20m.toml).
 const DECK: &str = include_str!("../sweeps/tbeam-deck-20m.toml");
@@ -30,35 +30,10 @@ fn agree(model: &Model, from: &ModalSystem, direct: &ModalSystem, label: &str) {
     assert_eq!(direct.eigensolver, Eigensolver::Full, "{label}");
     assert_eq!(from.rigid(), direct.rigid(), "{label}");
     assert_eq!(from.half(), direct.half(), "{label}");
-    let scale = direct.lam.iter().fold(0.0f64, |a, l| a.max(l.norm()));
-    let mut worst = 0.0f64;
-    for l in &direct.lam {
-        let d = from.lam.iter().map(|x| (x - l).norm()).fold(f64::INFINITY, f64::min);
-        worst = worst.max(d / scale);
-    }
+    let worst = eigenvalue_gap(from, direct);
     assert!(worst <= 1e-12, "{label}: eigenvalues differ by {worst:.1e} of the largest");
     // The response from a static state with an arbitrary velocity.
-    let u0 = model.static_solution(model.all_contact(), 0.10).unwrap();
-    let v0: Vec<f64> = (0..model.ndof).map(|i| 0.05 * ((i * 7 % 5) as f64 - 2.0)).collect();
-    let (mut s1, mut s2) = (Default::default(), Default::default());
-    from.start(&u0, &v0, &mut s1);
-    direct.start(&u0, &v0, &mut s2);
-    for tau in [0.0, 0.0137, 0.21, 0.77, 2.5] {
-        let (mut z1, mut z2) = (Vec::new(), Vec::new());
-        s1.exps(tau, &mut z1);
-        s2.exps(tau, &mut z2);
-        for q in 0..s1.n_out {
-            for d in 0..3 {
-                let (a, b) = (s1.eval(q, d, tau, &z1), s2.eval(q, d, tau, &z2));
-                let sc = s2.envelope_unit(q, d).max(b.abs()).max(1e-300);
-                assert!(
-                    (a - b).abs() <= 1e-10 * sc,
-                    "{label}, output {q} d{d} at τ = {tau}: {a} vs {b} ({:.1e})",
-                    (a - b).abs() / sc
-                );
-            }
-        }
-    }
+    response_gap(model, from, direct, 1e-10, label);
 }
 
 #[test]

@@ -29,37 +29,10 @@ fn check(model: &Model, label: &str) {
         assert_eq!(direct.eigensolver, Eigensolver::Quadratic, "{label}");
         assert_eq!(from.rigid(), direct.rigid());
         assert_eq!(from.half(), direct.half(), "{label}, tire {k} up");
-        let scale = direct.lam.iter().fold(0.0f64, |a, l| a.max(l.norm()));
-        let mut worst = 0.0f64;
-        for l in &direct.lam {
-            let d = from.lam.iter().map(|x| (x - l).norm()).fold(f64::INFINITY, f64::min);
-            worst = worst.max(d / scale);
-        }
+        let worst = eigenvalue_gap(&from, &direct);
         assert!(worst <= 1e-13, "{label}, tire {k} up: eigenvalues differ by {worst:.1e} of the largest");
         // The response from the Stage I state with an arbitrary velocity.
-        // Any static state serves: the Stage I one under a 10 cm obstacle.
-        let u0 = model.static_solution(model.all_contact(), 0.10).unwrap();
-        let v0: Vec<f64> = (0..model.ndof).map(|i| 0.05 * ((i * 7 % 5) as f64 - 2.0)).collect();
-        let (mut s1, mut s2) = (Default::default(), Default::default());
-        from.start(&u0, &v0, &mut s1);
-        direct.start(&u0, &v0, &mut s2);
-        for tau in [0.0, 0.0137, 0.21, 0.77, 2.5] {
-            let (mut z1, mut z2) = (Vec::new(), Vec::new());
-            s1.exps(tau, &mut z1);
-            s2.exps(tau, &mut z2);
-            for q in 0..s1.n_out {
-                for d in 0..3 {
-                    let (a, b) = (s1.eval(q, d, tau, &z1), s2.eval(q, d, tau, &z2));
-                    // The output's own scale: its terms' sizes at τ.
-                    let sc = s2.envelope_unit(q, d).max(b.abs()).max(1e-300);
-                    assert!(
-                        (a - b).abs() <= 1e-11 * sc,
-                        "{label}, tire {k} up, output {q} d{d} at τ = {tau}: {a} vs {b} ({:.1e})",
-                        (a - b).abs() / sc
-                    );
-                }
-            }
-        }
+        response_gap(model, &from, &direct, 1e-11, &format!("{label}, tire {k} up"));
     }
 }
 

@@ -28,36 +28,9 @@ fn agree(model: &Model, st: &ModalSystem, dense: &ModalSystem, (tol_lam, tol): (
     assert_ne!(dense.eigensolver, Eigensolver::Structured, "{label}");
     assert_eq!(st.rigid(), 0, "{label}");
     assert_eq!(st.half(), dense.half(), "{label}");
-    let scale = dense.lam.iter().fold(0.0f64, |a, l| a.max(l.norm()));
-    let mut worst = 0.0f64;
-    for l in &dense.lam {
-        let d = st.lam.iter().map(|x| (x - l).norm()).fold(f64::INFINITY, f64::min);
-        worst = worst.max(d / scale);
-    }
+    let worst = eigenvalue_gap(st, dense);
     assert!(worst <= tol_lam, "{label}: eigenvalues differ by {worst:.1e} of the largest");
-    let mut resp = 0.0f64;
-    let u0 = model.static_solution(model.all_contact(), 0.10).unwrap();
-    let v0: Vec<f64> = (0..model.ndof).map(|i| 0.05 * ((i * 7 % 5) as f64 - 2.0)).collect();
-    let (mut s1, mut s2) = (Default::default(), Default::default());
-    st.start(&u0, &v0, &mut s1);
-    dense.start(&u0, &v0, &mut s2);
-    for tau in [0.0, 0.0137, 0.21, 0.77, 2.5] {
-        let (mut z1, mut z2) = (Vec::new(), Vec::new());
-        s1.exps(tau, &mut z1);
-        s2.exps(tau, &mut z2);
-        for q in 0..s1.n_out {
-            for d in 0..3 {
-                let (a, b) = (s1.eval(q, d, tau, &z1), s2.eval(q, d, tau, &z2));
-                let sc = s2.envelope_unit(q, d).max(b.abs()).max(1e-300);
-                resp = resp.max((a - b).abs() / sc);
-                assert!(
-                    (a - b).abs() <= tol * sc,
-                    "{label}, output {q} d{d} at τ = {tau}: {a} vs {b} ({:.1e})",
-                    (a - b).abs() / sc
-                );
-            }
-        }
-    }
+    let resp = response_gap(model, st, dense, tol, label);
     eprintln!("{label}: eigenvalues {worst:.1e} of the largest, responses {resp:.1e} of scale");
 }
 

@@ -79,3 +79,53 @@ x = 5.0
 [solver]
 t_end = 1.0
 "#;
+
+/// The largest distance from an eigenvalue of `reference` to the nearest of
+/// `a`'s, as a fraction of `reference`'s largest modulus.
+pub fn eigenvalue_gap(a: &bumpsweep::solver::lti::ModalSystem, reference: &bumpsweep::solver::lti::ModalSystem) -> f64 {
+    let scale = reference.lam.iter().fold(0.0f64, |m, l| m.max(l.norm()));
+    let mut worst = 0.0f64;
+    for l in &reference.lam {
+        let d = a.lam.iter().map(|x| (x - l).norm()).fold(f64::INFINITY, f64::min);
+        worst = worst.max(d / scale);
+    }
+    worst
+}
+
+/// The closed-form responses of `a` and `reference` from one state (the
+/// Stage I static state under a 10 cm obstacle, with an arbitrary
+/// velocity), every output and its first two derivatives at five instants:
+/// asserts each within `tol` of the output's own scale (its terms' sizes
+/// at τ) and returns the largest such difference.
+pub fn response_gap(
+    model: &Model,
+    a: &bumpsweep::solver::lti::ModalSystem,
+    reference: &bumpsweep::solver::lti::ModalSystem,
+    tol: f64,
+    label: &str,
+) -> f64 {
+    let u0 = model.static_solution(model.all_contact(), 0.10).unwrap();
+    let v0: Vec<f64> = (0..model.ndof).map(|i| 0.05 * ((i * 7 % 5) as f64 - 2.0)).collect();
+    let (mut s1, mut s2) = (Default::default(), Default::default());
+    a.start(&u0, &v0, &mut s1);
+    reference.start(&u0, &v0, &mut s2);
+    let mut worst = 0.0f64;
+    for tau in [0.0, 0.0137, 0.21, 0.77, 2.5] {
+        let (mut z1, mut z2) = (Vec::new(), Vec::new());
+        s1.exps(tau, &mut z1);
+        s2.exps(tau, &mut z2);
+        for q in 0..s1.n_out {
+            for d in 0..3 {
+                let (x, y) = (s1.eval(q, d, tau, &z1), s2.eval(q, d, tau, &z2));
+                let sc = s2.envelope_unit(q, d).max(y.abs()).max(1e-300);
+                worst = worst.max((x - y).abs() / sc);
+                assert!(
+                    (x - y).abs() <= tol * sc,
+                    "{label}, output {q} d{d} at τ = {tau}: {x} vs {y} ({:.1e})",
+                    (x - y).abs() / sc
+                );
+            }
+        }
+    }
+    worst
+}
