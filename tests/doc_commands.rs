@@ -21,6 +21,7 @@ const ELSEWHERE: &[(&str, &str)] = &[
     ("scripts/bench-sweep.sh", "a benchmark, minutes of wall clock: docs/dev/measuring.md"),
     ("BASE=", "a benchmark against another binary: docs/dev/measuring.md"),
     ("cargo bench", "a benchmark: docs/dev/measuring.md"),
+    ("farm-bench", "a benchmark against another binary, paired: docs/dev/measuring.md"),
     ("valgrind", "minutes under valgrind: docs/dev/measuring.md"),
     ("callgrind_annotate", "reads valgrind's output: docs/dev/measuring.md"),
     ("RUSTFLAGS=", "a second release build: docs/dev/measuring.md"),
