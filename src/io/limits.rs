@@ -89,13 +89,8 @@ pub struct LimitTable<'a> {
 /// Writes `DIR/limits.parquet` atomically.
 pub fn write(path: &Path, table: &LimitTable) -> Result<()> {
     let (cfg, rows) = (&table.config, table.rows);
-    let mut fields: Vec<Field> = Vec::new();
-    let mut arrays: Vec<ArrayRef> = Vec::new();
-    for (j, (k, text)) in cfg.iter().enumerate() {
-        // Text, whole-number (deck.girder) or float, as in the summary.
-        fields.push(Field::new(k, super::summary::swept_type(k, *text), true));
-        arrays.push(super::summary::swept_array(k, *text, rows.iter().map(|r| &r.params[j])));
-    }
+    // Text, whole-number (deck.girder) or float, as in the summary.
+    let (mut fields, mut arrays) = super::summary::config_columns(cfg, rows, |r| &r.params);
     let mut crit = StringBuilder::new();
     let mut status = StringBuilder::new();
     let mut iters = UInt32Builder::new();

@@ -75,12 +75,8 @@ pub const FILE: &str = "robust.parquet";
 /// not searched) is null.
 pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
     let rows = &table.rows;
-    let mut fields: Vec<Field> = Vec::new();
-    let mut arrays: Vec<ArrayRef> = Vec::new();
-    for (j, (k, text)) in table.config.iter().enumerate() {
-        fields.push(Field::new(k, super::summary::swept_type(k, *text), true));
-        arrays.push(super::summary::swept_array(k, *text, rows.iter().map(|r| &r.params[j])));
-    }
+    // Text, whole-number (deck.girder) or float, as in the summary.
+    let (mut fields, mut arrays) = super::summary::config_columns(&table.config, rows, |r| &r.params);
     let u64col = |f: &dyn Fn(&RobustRow) -> u64| -> ArrayRef {
         let mut b = UInt64Builder::new();
         for r in rows {
@@ -117,12 +113,15 @@ pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
         fields.push(Field::new(n, DataType::Float64, true));
         arrays.push(a);
     }
-    let mut by = StringBuilder::new();
-    for r in rows {
-        by.append_value(&r.recommended_by);
-    }
+    let strcol = |f: &dyn Fn(&RobustRow) -> &str| -> ArrayRef {
+        let mut b = StringBuilder::new();
+        for r in rows {
+            b.append_value(f(r));
+        }
+        Arc::new(b.finish())
+    };
     fields.push(Field::new("robust_recommended_by", DataType::Utf8, false));
-    arrays.push(Arc::new(by.finish()));
+    arrays.push(strcol(&|r| &r.recommended_by));
     let probabilities: Vec<(&str, ArrayRef)> = vec![
         ("p_exceed_at_recommended", f64col(&|r| r.p_exceed)),
         ("p_liftoff_at_recommended", f64col(&|r| r.p_liftoff)),
@@ -133,12 +132,8 @@ pub fn write(path: &Path, table: &RobustTable) -> Result<()> {
         fields.push(Field::new(n, DataType::Float64, true));
         arrays.push(a);
     }
-    let mut words = StringBuilder::new();
-    for r in rows {
-        words.append_value(&r.statement);
-    }
     fields.push(Field::new("statement", DataType::Utf8, false));
-    arrays.push(Arc::new(words.finish()));
+    arrays.push(strcol(&|r| &r.statement));
     let schema = Arc::new(Schema::new(fields));
     let batch = RecordBatch::try_new(schema.clone(), arrays)
         .map_err(|e| Error::Output { path: path.to_path_buf(), message: e.to_string() })?;

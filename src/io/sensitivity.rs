@@ -4,7 +4,7 @@
 
 use crate::error::{Error, Result};
 use arrow_array::builder::{Float64Builder, StringBuilder};
-use arrow_array::{Array, ArrayRef, BooleanArray, RecordBatch, StringArray};
+use arrow_array::{Array, BooleanArray, RecordBatch, StringArray};
 use arrow_schema::{DataType, Field, Schema};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 use parquet::arrow::ProjectionMask;
@@ -51,12 +51,8 @@ type Getter = fn(&SensitivityRow) -> f64;
 /// Writes `table` to `path` atomically.
 pub fn write(path: &Path, table: &SensitivityTable) -> Result<()> {
     let rows = &table.rows;
-    let mut fields: Vec<Field> = Vec::new();
-    let mut arrays: Vec<ArrayRef> = Vec::new();
-    for (j, (k, text)) in table.config.iter().enumerate() {
-        fields.push(Field::new(k, super::summary::swept_type(k, *text), true));
-        arrays.push(super::summary::swept_array(k, *text, rows.iter().map(|r| &r.params[j])));
-    }
+    // Text, whole-number (deck.girder) or float, as in the summary.
+    let (mut fields, mut arrays) = super::summary::config_columns(&table.config, rows, |r| &r.params);
     for (name, get) in [
         ("output", (|r: &SensitivityRow| r.output.clone()) as fn(&SensitivityRow) -> String),
         ("parameter", |r| r.parameter.clone()),

@@ -137,6 +137,24 @@ pub fn swept_type(key: &str, text: bool) -> DataType {
     }
 }
 
+/// The leading configuration columns of a per-configuration table
+/// (limits, robust heights, sensitivity indices): each swept key of
+/// `config` (key, holds text) typed as in the summary, its values the rows'
+/// `params(row)[j]`.
+pub fn config_columns<'a, R>(
+    config: &[(String, bool)],
+    rows: &'a [R],
+    params: impl Fn(&'a R) -> &'a [toml::Value],
+) -> (Vec<Field>, Vec<ArrayRef>) {
+    config
+        .iter()
+        .enumerate()
+        .map(|(j, (k, text))| {
+            (Field::new(k, swept_type(k, *text), true), swept_array(k, *text, rows.iter().map(|r| &params(r)[j])))
+        })
+        .unzip()
+}
+
 /// The values of swept key `key` as an Arrow array of [`swept_type`]; a
 /// value that does not fit the type (not possible after validation) is null.
 pub fn swept_array<'a>(key: &str, text: bool, values: impl Iterator<Item = &'a toml::Value>) -> ArrayRef {

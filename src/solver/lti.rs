@@ -384,14 +384,17 @@ impl ModalSystem {
                 (sp, Eigensolver::Derived)
             });
             // Without rigid-body modes, from the model's structure.
+            let fro = |a: &[f64]| a.iter().map(|x| x * x).sum::<f64>().sqrt();
             let structured = match derived {
                 Some(d) => Some(d),
-                None if r == 0 && route == Route::Auto => super::structured::Structure::of(model, mask)
-                    .and_then(|st| st.spectrum(&kr, &cr))
-                    .map(|(sp, kept)| {
-                        carried = kept;
-                        (sp, Eigensolver::Structured)
-                    }),
+                None if r == 0 && route == Route::Auto => {
+                    super::structured::Structure::of(model, mask, (fro(&kr), fro(&cr)))
+                        .and_then(|st| st.spectrum(&kr, &cr))
+                        .map(|(sp, kept)| {
+                            carried = kept;
+                            (sp, Eigensolver::Structured)
+                        })
+                }
                 None => None,
             };
             match structured {

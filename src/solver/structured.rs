@@ -121,9 +121,11 @@ struct Work {
 }
 
 impl Structure {
-    /// The structure of configuration `mask`; None when it has rigid-body
-    /// modes or the bridge is not modal with underdamped modes.
-    pub(crate) fn of(model: &Model, mask: ContactSet) -> Option<Self> {
+    /// The structure of configuration `mask`, whose mass-normalised
+    /// stiffness and damping have Frobenius norms `knorm`, `cnorm` (the
+    /// scale of the test for modes no tire moves); None when it has
+    /// rigid-body modes or the bridge is not modal with underdamped modes.
+    pub(crate) fn of(model: &Model, mask: ContactSet, (knorm, cnorm): (f64, f64)) -> Option<Self> {
         let (n, nb) = (model.ndof, model.n_modes);
         let nv = n - nb;
         if model.rigid_modes(mask) != 0 || nv == 0 {
@@ -158,8 +160,6 @@ impl Structure {
         // tire column Σ_t g_t φ̂_t(j) [φ̂_t; c_t/√m_v], below rounding of the
         // configuration's scale (as `derived_eigen` keeps a base mode).
         let fro = |a: &[f64]| a.iter().map(|x| x * x).sum::<f64>().sqrt();
-        let scaled = |a: &[f64]| fro(&(0..n * n).map(|x| a[x] / (sq[x / n] * sq[x % n])).collect::<Vec<_>>());
-        let (knorm, cnorm) = (scaled(&kmat), scaled(&cmat));
         let tnorm: Vec<f64> = (0..t)
             .map(|r| {
                 let v: f64 = (0..nv).map(|i| (cpl[r * nv + i] / sq[nb + i]).powi(2)).sum();
@@ -333,14 +333,15 @@ impl Structure {
         lb
     }
 
-    /// `f'/f` of `f(μ) = det D(μ) / Π_{j uncoupled} Δ_j(μ)` (module doc),
-    /// the vehicle through its resolvent's poles (no factorisation); None
-    /// where a factor is singular.
+    /// The vehicle's side at μ through its resolvent's poles: fills `X`,
+    /// `X'` (`wk.xs`, `wk.xd`), `H = G − G X G` and
+    /// `H' = G' − G' X G − G X G' − G X' G` (`wk.h`, `wk.hd`), and returns
+    /// `tr(D_v⁻¹ D_v') = Σ 1/(μ − ν_k)`.
     #[inline(always)]
-    fn log_derivative(&self, mu: c64, wk: &mut Work) -> Option<c64> {
+    fn resolvent(&self, mu: c64, wk: &mut Work) -> c64 {
         let t = self.t;
         let npairs = t * (t + 1) / 2;
-        // tr(D_v⁻¹ D_v') = Σ 1/(μ − ν_k); X = Σ R_k/(μ − ν_k), X' = −Σ R_k/(μ − ν_k)².
+        // X = Σ R_k/(μ − ν_k), X' = −Σ R_k/(μ − ν_k)².
         let mut tr = ZERO;
         wk.xs.fill(ZERO);
         wk.xd.fill(ZERO);
@@ -353,7 +354,6 @@ impl Structure {
                 *d -= r * inv2;
             }
         }
-        // H = G − G X G; H' = G' − G' X G − G X G' − G X' G.
         for a in 0..t {
             let ga = self.g(a, mu);
             for b in 0..t {
@@ -369,6 +369,16 @@ impl Structure {
                 wk.hd[a * t + b] = hd;
             }
         }
+        tr
+    }
+
+    /// `f'/f` of `f(μ) = det D(μ) / Π_{j uncoupled} Δ_j(μ)` (module doc),
+    /// the vehicle through its resolvent's poles (no factorisation); None
+    /// where a factor is singular.
+    #[inline(always)]
+    fn log_derivative(&self, mu: c64, wk: &mut Work) -> Option<c64> {
+        let t = self.t;
+        let mut tr = self.resolvent(mu, wk);
         let lb = self.bridge(mu, wk, true);
         if t == 0 {
             return Some(tr + lb);
@@ -595,22 +605,13 @@ impl Structure {
             let cap = 0.3 * gap;
             let mut d = c64::new(0.0, 0.0);
             if i < nbp && p.im > 0.0 {
-                // H(p) from the grounded vehicle's poles (as `log_derivative`).
+                // H(p) from the grounded vehicle's poles.
                 let c = i / 2;
-                let npairs = t * (t + 1) / 2;
-                wk.xs.fill(ZERO);
-                for (k, &nu) in self.nu.iter().enumerate() {
-                    let inv = recip(p - nu);
-                    for (x, r) in wk.xs.iter_mut().zip(&self.rv[k * npairs..(k + 1) * npairs]) {
-                        *x += r * inv;
-                    }
-                }
+                self.resolvent(*p, wk);
                 let mut q = ZERO;
                 for a in 0..t {
                     for b in 0..t {
-                        let (ga, gb) = (self.g(a, *p), self.g(b, *p));
-                        let h = if a == b { ga } else { ZERO } - ga * wk.xs[packed(t, a, b)] * gb;
-                        q += h * (self.phi[a * nc + c] * self.phi[b * nc + c]);
+                        q += wk.h[a * t + b] * (self.phi[a * nc + c] * self.phi[b * nc + c]);
                     }
                 }
                 d = -q * recip(*p * 2.0 + self.c2[self.modes[c]]);
