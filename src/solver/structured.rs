@@ -27,9 +27,10 @@
 //! `P = I + H W` — costs O(n_b T²) per point, so the 2n eigenvalues come
 //! from the Aberth–Ehrlich iteration on `det D` (Bini, *Numer. Algorithms*
 //! 13, 1996), started next to the uncoupled bridge's poles (first-order
-//! shifts) and the grounded vehicle's eigenvalues. Each eigenvector is two
-//! steps of inverse iteration with the same structured solve of
-//! `D(μ) x = r`, O(n_b T + n_v³). The pairs then pass the checks of the
+//! shifts) and the grounded vehicle's eigenvalues. Each eigenvector is in
+//! closed form from the null vector `s` of `P` (`P s = 0`: `x_b = −Δ⁻¹ Φ s`,
+//! `x_v = D_v⁻¹ C G Φᵀ x_b`), refined by one step of inverse iteration with
+//! the same structured solve of `D(μ) x = r`, O(n_b T + n_v³). The pairs then pass the checks of the
 //! quadratic path (`lti::assemble`: residual against the configuration's
 //! own `K_F`, `C_F`, the left-vector normalisation, the expansion of a
 //! state); any failure and the caller diagonalises densely.
@@ -296,26 +297,19 @@ impl Structure {
     #[inline(always)]
     fn bridge(&self, mu: c64, wk: &mut Work, deriv: bool) -> c64 {
         let t = self.t;
-        let npairs = t * (t + 1) / 2;
-        wk.ws.fill(ZERO);
-        wk.wd.fill(ZERO);
-        let mut lb = ZERO;
-        for (c, &j) in self.modes.iter().enumerate() {
-            let inv = recip(self.delta(j, mu));
-            wk.inv[c] = inv;
-            let pp = &self.pp[c * npairs..(c + 1) * npairs];
-            for (w, &a) in wk.ws.iter_mut().zip(pp) {
-                *w += inv * a;
+        // The sums in registers for the half-car's and the 3-D truck's T
+        // (their lengths known where `mode_sums` is inlined).
+        let lb = match t {
+            1 => self.sums_in::<1>(mu, wk, deriv),
+            2 => self.sums_in::<3>(mu, wk, deriv),
+            4 => self.sums_in::<10>(mu, wk, deriv),
+            _ => {
+                let (mut ws, mut wd) = (std::mem::take(&mut wk.ws), std::mem::take(&mut wk.wd));
+                let lb = self.mode_sums(mu, &mut ws, &mut wd, &mut wk.inv, deriv);
+                (wk.ws, wk.wd) = (ws, wd);
+                lb
             }
-            if deriv {
-                let dd = (mu * 2.0 + self.c2[j]) * inv;
-                lb += dd;
-                let di = dd * inv;
-                for (w, &a) in wk.wd.iter_mut().zip(pp) {
-                    *w -= di * a;
-                }
-            }
-        }
+        };
         for a in 0..t {
             for b in 0..t {
                 wk.w[a * t + b] = wk.ws[packed(t, a, b)];
@@ -333,6 +327,43 @@ impl Structure {
         lb
     }
 
+    /// [`Self::mode_sums`] into `wk.ws`, `wk.wd` through stack arrays of
+    /// the `NP = T (T + 1)/2` pairs.
+    #[inline(always)]
+    fn sums_in<const NP: usize>(&self, mu: c64, wk: &mut Work, deriv: bool) -> c64 {
+        let (mut ws, mut wd) = ([ZERO; NP], [ZERO; NP]);
+        let lb = self.mode_sums(mu, &mut ws, &mut wd, &mut wk.inv, deriv);
+        wk.ws.copy_from_slice(&ws);
+        wk.wd.copy_from_slice(&wd);
+        lb
+    }
+
+    /// `W = Σ_j φ̂_j φ̂_jᵀ / Δ_j` (packed pairs) into `ws`, `1/Δ_j` into
+    /// `inv`, and with `deriv` `W'` into `wd` and `Σ Δ_j'/Δ_j` (returned).
+    #[inline(always)]
+    fn mode_sums(&self, mu: c64, ws: &mut [c64], wd: &mut [c64], inv_out: &mut [c64], deriv: bool) -> c64 {
+        let np = ws.len();
+        ws.fill(ZERO);
+        wd.fill(ZERO);
+        let mut lb = ZERO;
+        for (c, (&j, pp)) in self.modes.iter().zip(self.pp.chunks_exact(np.max(1))).enumerate() {
+            let inv = recip(self.delta(j, mu));
+            inv_out[c] = inv;
+            for (w, &a) in ws.iter_mut().zip(pp) {
+                *w += inv * a;
+            }
+            if deriv {
+                let dd = (mu * 2.0 + self.c2[j]) * inv;
+                lb += dd;
+                let di = dd * inv;
+                for (w, &a) in wd.iter_mut().zip(pp) {
+                    *w -= di * a;
+                }
+            }
+        }
+        lb
+    }
+
     /// The vehicle's side at μ through its resolvent's poles: fills `X`,
     /// `X'` (`wk.xs`, `wk.xd`), `H = G − G X G` and
     /// `H' = G' − G' X G − G X G' − G X' G` (`wk.h`, `wk.hd`), and returns
@@ -340,20 +371,13 @@ impl Structure {
     #[inline(always)]
     fn resolvent(&self, mu: c64, wk: &mut Work) -> c64 {
         let t = self.t;
-        let npairs = t * (t + 1) / 2;
-        // X = Σ R_k/(μ − ν_k), X' = −Σ R_k/(μ − ν_k)².
-        let mut tr = ZERO;
-        wk.xs.fill(ZERO);
-        wk.xd.fill(ZERO);
-        for (k, &nu) in self.nu.iter().enumerate() {
-            let inv = recip(mu - nu);
-            tr += inv;
-            let inv2 = inv * inv;
-            for ((x, d), r) in wk.xs.iter_mut().zip(wk.xd.iter_mut()).zip(&self.rv[k * npairs..(k + 1) * npairs]) {
-                *x += r * inv;
-                *d -= r * inv2;
-            }
-        }
+        // As in `bridge`: the sums in registers for T = 1, 2, 4.
+        let tr = match t {
+            1 => self.poles_in::<1>(mu, wk),
+            2 => self.poles_in::<3>(mu, wk),
+            4 => self.poles_in::<10>(mu, wk),
+            _ => self.pole_sums(mu, &mut wk.xs, &mut wk.xd),
+        };
         for a in 0..t {
             let ga = self.g(a, mu);
             for b in 0..t {
@@ -372,6 +396,38 @@ impl Structure {
         tr
     }
 
+    /// [`Self::pole_sums`] into `wk.xs`, `wk.xd` through stack arrays of
+    /// the `NP` pairs.
+    #[inline(always)]
+    fn poles_in<const NP: usize>(&self, mu: c64, wk: &mut Work) -> c64 {
+        let (mut xs, mut xd) = ([ZERO; NP], [ZERO; NP]);
+        let tr = self.pole_sums(mu, &mut xs, &mut xd);
+        wk.xs.copy_from_slice(&xs);
+        wk.xd.copy_from_slice(&xd);
+        tr
+    }
+
+    /// `X = Σ R_k/(μ − ν_k)` into `xs` and `X' = −Σ R_k/(μ − ν_k)²` into
+    /// `xd` (packed pairs); returns `Σ 1/(μ − ν_k)`.
+    #[inline(always)]
+    fn pole_sums(&self, mu: c64, xs: &mut [c64], xd: &mut [c64]) -> c64 {
+        let np = xs.len();
+        let mut tr = ZERO;
+        xs.fill(ZERO);
+        xd.fill(ZERO);
+        for (k, &nu) in self.nu.iter().enumerate() {
+            let rv = &self.rv[k * np..(k + 1) * np];
+            let inv = recip(mu - nu);
+            tr += inv;
+            let inv2 = inv * inv;
+            for ((x, d), r) in xs.iter_mut().zip(xd.iter_mut()).zip(rv) {
+                *x += r * inv;
+                *d -= r * inv2;
+            }
+        }
+        tr
+    }
+
     /// `f'/f` of `f(μ) = det D(μ) / Π_{j uncoupled} Δ_j(μ)` (module doc),
     /// the vehicle through its resolvent's poles (no factorisation); None
     /// where a factor is singular.
@@ -382,6 +438,23 @@ impl Structure {
         let lb = self.bridge(mu, wk, true);
         if t == 0 {
             return Some(tr + lb);
+        }
+        if t == 2 {
+            // tr(P⁻¹ P') by the adjugate: the half-car's case, without
+            // the general elimination below.
+            let (h, hd, w, wd, p) = (&wk.h, &wk.hd, &wk.w, &wk.wd, &wk.p);
+            let wdm = [wd[0], wd[1], wd[1], wd[2]];
+            let mut pd = [ZERO; 4];
+            for a in 0..2 {
+                for b in 0..2 {
+                    pd[a * 2 + b] =
+                        hd[a * 2] * w[b] + hd[a * 2 + 1] * w[2 + b] + h[a * 2] * wdm[b] + h[a * 2 + 1] * wdm[2 + b];
+                }
+            }
+            let det = p[0] * p[3] - p[1] * p[2];
+            let num = p[3] * pd[0] - p[1] * pd[2] - p[2] * pd[1] + p[0] * pd[3];
+            let l = tr + lb + num * recip(det);
+            return (l.re.is_finite() && l.im.is_finite()).then_some(l);
         }
         // P' = H' W + H W'.
         for a in 0..t {
@@ -489,17 +562,8 @@ impl Structure {
         true
     }
 
-    /// Factors `D(μ)` for [`Self::solve`]: `D_v(μ)`, `H`, `W`, `P = I + H W`.
-    #[inline(always)]
-    fn factor(&self, mu: c64, wk: &mut Work) -> bool {
-        if !self.vehicle(mu, wk) {
-            return false;
-        }
-        self.bridge(mu, wk, false);
-        self.t == 0 || lu(&mut wk.p, self.t, &mut wk.pv)
-    }
-
-    /// Solves `D̂(μ) x = r` in place with the factors of [`Self::factor`]:
+    /// Solves `D̂(μ) x = r` in place after [`Self::vehicle`] and
+    /// [`Self::bridge`] at μ, with `P = I + H W` factored by [`lu`]:
     /// the bridge part in mass-normalised modal coordinates (all n_b
     /// modes), the vehicle part physical, by the elimination of the module
     /// doc. False on a non-finite result.
@@ -651,9 +715,109 @@ impl Structure {
         Some(all)
     }
 
+    /// The null vector of `D(μ)` in closed form (module doc), after
+    /// [`Self::vehicle`] and [`Self::bridge`] at μ: `s` with `P s = 0` by
+    /// elimination with complete pivoting on a copy of `P`, then
+    /// `x_b = −Δ⁻¹ Φ̂ s` on the coupled modes (zero on the others) and
+    /// `x_v = Y G Φ̂ᵀ x_b`, normalised. False on a non-finite vector.
+    #[inline(always)]
+    fn closed_form(&self, mu: c64, v: &mut [c64], wk: &mut Work) -> bool {
+        let (nb, nv, t) = (self.nb, self.nv, self.t);
+        let mut s = [ZERO; MAX_TIRES];
+        if t > 0 {
+            let a = &mut wk.pd[..t * t];
+            a.copy_from_slice(&wk.p[..t * t]);
+            let mut cols = [0usize; MAX_TIRES];
+            for (c, x) in cols[..t].iter_mut().enumerate() {
+                *x = c;
+            }
+            // Gaussian elimination with complete pivoting: the last pivot
+            // is the one that vanishes at an eigenvalue.
+            for k in 0..t {
+                let (mut pr, mut pc, mut best) = (k, k, -1.0);
+                for i in k..t {
+                    for j in k..t {
+                        let m = a[i * t + j].norm_sqr();
+                        if m > best {
+                            (pr, pc, best) = (i, j, m);
+                        }
+                    }
+                }
+                if k + 1 == t {
+                    break;
+                }
+                if !(best > 0.0 && best.is_finite()) {
+                    return false;
+                }
+                if pr != k {
+                    for j in 0..t {
+                        a.swap(k * t + j, pr * t + j);
+                    }
+                }
+                if pc != k {
+                    for i in 0..t {
+                        a.swap(i * t + k, i * t + pc);
+                    }
+                    cols.swap(k, pc);
+                }
+                let inv = recip(a[k * t + k]);
+                for i in k + 1..t {
+                    let l = a[i * t + k] * inv;
+                    for j in k + 1..t {
+                        let u = a[k * t + j];
+                        a[i * t + j] -= l * u;
+                    }
+                }
+            }
+            // U z = 0 with z_last = 1, back-substituted; s = z unpermuted.
+            let mut z = [ZERO; MAX_TIRES];
+            z[t - 1] = ONE;
+            for i in (0..t - 1).rev() {
+                let mut r = ZERO;
+                for j in i + 1..t {
+                    r -= a[i * t + j] * z[j];
+                }
+                z[i] = r * recip(a[i * t + i]);
+            }
+            for k in 0..t {
+                s[cols[k]] = z[k];
+            }
+        }
+        v[..nb].fill(ZERO);
+        let mut px = [ZERO; MAX_TIRES];
+        for (c, (&j, ph)) in self.modes.iter().zip(self.phit.chunks_exact(t.max(1))).enumerate() {
+            let mut r = ZERO;
+            for a in 0..t {
+                r += s[a] * ph[a];
+            }
+            let xj = -(r * wk.inv[c]);
+            v[j] = xj;
+            for a in 0..t {
+                px[a] += xj * ph[a];
+            }
+        }
+        for a in 0..t {
+            px[a] *= self.g(a, mu);
+        }
+        for i in 0..nv {
+            let mut x = ZERO;
+            for a in 0..t {
+                x += wk.y[a * nv + i] * px[a];
+            }
+            v[nb + i] = x;
+        }
+        let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        if !(n.is_finite() && n > 0.0) {
+            return false;
+        }
+        v.iter_mut().for_each(|x| *x /= n);
+        true
+    }
+
     /// Eigenvector of eigenvalue `mu` in the flexible coordinates `M^½ u`
-    /// (length n): two steps of inverse iteration with [`Self::solve`]
-    /// (an uncoupled mode is its unit vector). False on a singular solve.
+    /// (length n): [`Self::closed_form`] and one step of inverse iteration
+    /// with [`Self::solve`] (an uncoupled mode is its unit vector). False
+    /// on a singular solve.
     #[inline(always)]
     fn vector(&self, mu: c64, v: &mut [c64], wk: &mut Work) -> bool {
         let nb = self.nb;
@@ -666,22 +830,28 @@ impl Structure {
             v[j] = ONE;
             return true;
         }
-        for (i, x) in v.iter_mut().enumerate() {
-            *x = c64::new(1.0 + 0.37 * i as f64, 0.1 * (i % 3) as f64);
-        }
-        if !self.factor(mu, wk) {
+        if !self.vehicle(mu, wk) {
             return false;
         }
-        for _ in 0..2 {
-            if !self.solve(mu, v, wk) {
-                return false;
-            }
-            let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
-            if !(n.is_finite() && n > 0.0) {
-                return false;
-            }
-            v.iter_mut().for_each(|x| *x /= n);
+        self.bridge(mu, wk, false);
+        if !self.closed_form(mu, v, wk) {
+            return false;
         }
+        if self.t > 0 && !lu(&mut wk.p, self.t, &mut wk.pv) {
+            return false;
+        }
+        // One step of inverse iteration from it: the closed form alone
+        // left 1.4e-12 of scale in a three-axle configuration's response
+        // (tests/structured.rs), one step 2.0e-13, as two from an arbitrary
+        // vector did; a second changes nothing there.
+        if !self.solve(mu, v, wk) {
+            return false;
+        }
+        let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
+        if !(n.is_finite() && n > 0.0) {
+            return false;
+        }
+        v.iter_mut().for_each(|x| *x /= n);
         // Physical vehicle coordinates to M_v^½ u_v.
         for (x, s) in v[nb..].iter_mut().zip(&self.sv) {
             *x *= *s;
