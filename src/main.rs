@@ -1,7 +1,7 @@
 //! The `bumpsweep` command line: parses and validates, then hands over to the library.
 
 use bumpsweep::sweep::run::{self as runner, RunOptions};
-use bumpsweep::sweep::{limit, limit_progress, status, Sweep};
+use bumpsweep::sweep::{limit, limit_progress, status, Sweep, Validation};
 use bumpsweep::{io, run_scenario, Error, InputError, Scenario, Summary};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -345,30 +345,43 @@ fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
 /// The plausibility warnings of a sweep, checked on the first and last
 /// scenario of every configuration (the height axis is innermost), each
 /// distinct message once with how many configurations it concerns.
-fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
+///
+/// Read with [`Validation::SamplesLater`], it is also the validation of
+/// every sample (the first scenario of the groups `sample_of_group`
+/// names: a failure there is the input error `Validation::Every` reports)
+/// and then of the heights: each sample's scenario is built here once,
+/// not once more for the validation (~54 k instructions each, 2.6 % of a
+/// fresh T-beam sample).
+fn sweep_warnings(sweep: &Sweep) -> Result<Vec<(bumpsweep::checks::Warning, u64)>, InputError> {
     use rayon::prelude::*;
     // Each group's warnings (deduplicated within it), built in parallel: a
     // sampled sweep builds a model per sample here, which on 2 threads was
     // a third of a fresh run's time serially. Merged in group order, so
     // the list and its counts are those of a serial pass.
-    let per_group = |g: u64| -> Vec<bumpsweep::checks::Warning> {
+    let per_group = |g: u64| -> Result<Vec<bumpsweep::checks::Warning>, InputError> {
         // A million-scenario sweep takes seconds here: a stop request ends it (the caller then stops).
         if runner::stop_requested() {
-            return Vec::new();
+            return Ok(Vec::new());
         }
         let (first, last) = (g * sweep.group_len(), (g + 1) * sweep.group_len() - 1);
         // A group of one height (every sample of a sampled sweep) is built once, not twice.
         let ids = if first == last { vec![first] } else { vec![first, last] };
         let mut here: Vec<bumpsweep::checks::Warning> = Vec::new();
         for id in ids {
-            let Ok(sc) = sweep.scenario(id) else { continue };
+            let sc = match sweep.scenario(id) {
+                Ok(sc) => sc,
+                Err(e) => match sweep.sample_of_group(g) {
+                    Some(i) if id == first => return Err(sweep.sample_error(i, e)),
+                    _ => continue,
+                },
+            };
             for w in scenario_warnings(&sc) {
                 if !here.iter().any(|h| h.key == w.key) {
                     here.push(w);
                 }
             }
         }
-        here
+        Ok(here)
     };
     let mut out: Vec<(bumpsweep::checks::Warning, u64)> = Vec::new();
     // In chunks, so that a million groups never hold a million lists.
@@ -377,16 +390,23 @@ fn sweep_warnings(sweep: &Sweep) -> Vec<(bumpsweep::checks::Warning, u64)> {
     let mut start = 0;
     while start < groups && !runner::stop_requested() {
         let end = (start + CHUNK).min(groups);
-        let lists: Vec<Vec<bumpsweep::checks::Warning>> = (start..end).into_par_iter().map(per_group).collect();
-        for w in lists.into_iter().flatten() {
-            match out.iter_mut().find(|(o, _)| o.key == w.key) {
-                Some((_, n)) => *n += 1,
-                None => out.push((w, 1)),
+        let lists: Vec<Result<Vec<bumpsweep::checks::Warning>, InputError>> =
+            (start..end).into_par_iter().map(per_group).collect();
+        // The first failing sample in plan order, as the validation reports it.
+        for w in lists {
+            for w in w? {
+                match out.iter_mut().find(|(o, _)| o.key == w.key) {
+                    Some((_, n)) => *n += 1,
+                    None => out.push((w, 1)),
+                }
             }
         }
         start = end;
     }
-    out
+    if !runner::stop_requested() {
+        sweep.validate_after_samples()?;
+    }
+    Ok(out)
 }
 
 /// Stops before anything is written when a stop was requested during the
@@ -404,6 +424,7 @@ fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
     let ws = sweep_warnings(sweep);
     // Cut short by a stop: neither print nor judge a partial list.
     stopped_in_setup()?;
+    let ws = ws?;
     if strict {
         if let Some((w, n)) = ws.first() {
             return Err(InputError::new(
@@ -763,7 +784,7 @@ fn plan(path: &std::path::Path, threads: Option<usize>) -> Result<(), Failure> {
 fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict: bool) -> Result<(), Failure> {
     // From the start: a signal during the set-up (reading and checking a large sweep takes seconds) is a clean stop too.
     install_stop_handlers();
-    let sweep = Sweep::from_file(path)?;
+    let sweep = Sweep::from_file_with(path, Validation::SamplesLater)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
     opts.shard = match shard {
@@ -844,7 +865,7 @@ fn limits(
     use std::sync::Mutex;
     // From the start, as `run`: a stop during the set-up writes nothing.
     install_stop_handlers();
-    let sweep = Sweep::from_file(path)?;
+    let sweep = Sweep::from_file_with(path, Validation::SamplesLater)?;
     check_sweep(&sweep, strict)?;
     let name = path.display().to_string();
     let spec = sweep.limit.clone().ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;

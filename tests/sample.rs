@@ -432,3 +432,40 @@ fn the_sample_is_fixed_by_the_file_and_the_seed() {
     let hashes: std::collections::HashSet<u64> = (0..s.len()).map(|i| s.scenario_hash(i)).collect();
     assert_eq!(hashes.len() as u64, s.len());
 }
+
+/// `run` and `limit` validate the samples in their pass over every
+/// sample's scenario (`Validation::SamplesLater`), not once more when the
+/// file is read: the refusal must be the one `plan` gives (which builds
+/// every sample first), with exit 2 and nothing written — for a bad
+/// sample, and for a bad height after good samples.
+#[test]
+fn run_and_limit_refuse_a_bad_sample_as_plan_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_sample = text(
+        "[sweep]\n\"bump.height\" = [0.10, 0.2]\n\"bump.lateral\" = [1.1, 2.0]\n\
+         [limit]\ncriterion = \"moment\"\nbracket = [0.0, 0.4]\ntolerance = 1e-3",
+        "[sample]\ncount = 64\n[sample.vars]\n\"vehicle.axles.2.tire_stiffness\" = { dist = \"normal\", mean = 8e6, sd = 6e6 }\n",
+    );
+    let bad_height = text(
+        "[sweep]\n\"bump.height\" = [0.10, -0.2]\n[limit]\ncriterion = \"moment\"\nbracket = [0.0, 0.4]\ntolerance = 1e-3",
+        &format!("[sample]\ncount = 16\n{}", vars()),
+    );
+    for (name, t, what) in
+        [("s.toml", bad_sample, "sample 3 of [sample]"), ("h.toml", bad_height, "value 2 of the axis")]
+    {
+        let file = dir.path().join(name);
+        std::fs::write(&file, t).unwrap();
+        let f = file.to_str().unwrap();
+        let plan = Command::new(bin()).args(["plan", f]).output().unwrap();
+        assert_eq!(plan.status.code(), Some(2), "{name}");
+        let want = String::from_utf8_lossy(&plan.stderr).into_owned();
+        assert!(want.contains(what), "{name}: {want}");
+        for cmd in ["run", "limit"] {
+            let out = dir.path().join(format!("{name}-{cmd}"));
+            let o = Command::new(bin()).args([cmd, f, "--out", out.to_str().unwrap()]).output().unwrap();
+            assert_eq!(o.status.code(), Some(2), "{name} {cmd}");
+            assert_eq!(String::from_utf8_lossy(&o.stderr), want, "{name} {cmd}");
+            assert!(!out.exists(), "{name} {cmd}: wrote {}", out.display());
+        }
+    }
+}

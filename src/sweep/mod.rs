@@ -176,6 +176,21 @@ pub enum Signal {
     Accel(f64),
 }
 
+/// How [`Sweep::from_file_with`] validates the plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Validation {
+    /// Every value of every axis, the others at their first value, builds
+    /// its scenario.
+    Every,
+    /// As `Every` for the axes outside the sample's; the samples and the
+    /// heights are left to the caller, who builds every sample's scenario
+    /// anyway (`run` and `limit`, for the plausibility warnings): each
+    /// first scenario of groups [`Sweep::sample_of_group`] names, then
+    /// [`Sweep::validate_after_samples`]. A file without `[sample]` is
+    /// validated as by `Every`.
+    SamplesLater,
+}
+
 /// A validated sweep file.
 #[derive(Debug, Clone)]
 pub struct Sweep {
@@ -347,13 +362,23 @@ fn flatten<'a>(prefix: &str, t: &'a Table, out: &mut Vec<(String, &'a Value)>) {
 impl Sweep {
     /// Reads and validates a sweep file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, InputError> {
+        Self::from_file_with(path, Validation::Every)
+    }
+
+    /// Reads a sweep file, validated as `how` says.
+    pub fn from_file_with(path: &std::path::Path, how: Validation) -> Result<Self, InputError> {
         let name = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| err(&name, "", format!("cannot read: {e}")))?;
-        Self::from_toml_str(&text, &name)
+        Self::from_toml_str_with(&text, &name, how)
     }
 
     /// Reads and validates a sweep from TOML text; `file` names it in messages.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Self, InputError> {
+        Self::from_toml_str_with(text, file, Validation::Every)
+    }
+
+    /// [`Self::from_toml_str`], validated as `how` says.
+    pub fn from_toml_str_with(text: &str, file: &str, how: Validation) -> Result<Self, InputError> {
         // Parse errors with position come from the scenario reader.
         let mut table: Table = match text.parse() {
             Ok(t) => t,
@@ -481,15 +506,20 @@ impl Sweep {
             Some(n) if n <= 1u64 << 40 => {}
             _ => return Err(err(file, "sweep", "the plan has more than 2^40 scenarios")),
         }
-        sw.validate_axes()?;
+        sw.validate_keys()?;
+        let upto = match (how, sw.sample_axis()) {
+            (Validation::SamplesLater, Some(a)) => a,
+            _ => sw.axes.len(),
+        };
+        sw.validate_axes(0..upto)?;
         if let Some(l) = limit_v {
             sw.limit = Some(limit::parse_spec(file, &l, &sw)?);
         }
         Ok(sw)
     }
 
-    /// Every axis value, with the other axes at their first value, must make a valid scenario.
-    fn validate_axes(&self) -> Result<(), InputError> {
+    /// Every swept or sampled key must name a scalar parameter.
+    fn validate_keys(&self) -> Result<(), InputError> {
         for (ai, axis) in self.axes.iter().enumerate() {
             let table = if Some(ai) == self.sample_axis() { "sample.vars" } else { "sweep" };
             for key in &axis.keys {
@@ -501,6 +531,15 @@ impl Sweep {
                     ));
                 }
             }
+        }
+        Ok(())
+    }
+
+    /// Every value of the axes `axes`, with the other axes at their first
+    /// value, must make a valid scenario.
+    fn validate_axes(&self, axes: std::ops::Range<usize>) -> Result<(), InputError> {
+        for ai in axes {
+            let axis = &self.axes[ai];
             // Every value builds its scenario: in parallel (a sampled
             // sweep's thousands of samples were a third of a fresh run's
             // time on 2 threads, serial here), the first failing value
@@ -511,34 +550,70 @@ impl Sweep {
                 self.scenario_at(&pos).err().map(|e| (i, e))
             });
             if let Some((i, e)) = first {
-                if Some(ai) == self.sample_axis() {
-                    let what: Vec<String> = axis
-                        .keys
-                        .iter()
-                        .zip(&axis.values)
-                        .filter(|(k, _)| k.as_str() != sample::SAMPLE && k.as_str() != sample::SAMPLE_BLOCK)
-                        .map(|(k, v)| format!("sample.vars.{k} = {}", v[i]))
-                        .collect();
-                    return Err(InputError::new(
-                        &self.file,
-                        e.key.clone(),
-                        format!(
-                            "{} (sample {i} of [sample]: {}; move the distribution or truncate it with min/max)",
-                            e.message,
-                            what.join(", ")
-                        ),
-                    ));
-                }
-                let what: Vec<String> =
-                    axis.keys.iter().zip(&axis.values).map(|(k, v)| format!("sweep.{k} = {}", v[i])).collect();
-                return Err(InputError::new(
-                    &self.file,
-                    e.key.clone(),
-                    format!("{} (with {}, value {} of the axis)", e.message, what.join(", "), i + 1),
-                ));
+                return Err(self.axis_error(ai, i, e));
             }
         }
         Ok(())
+    }
+
+    /// The error of value `i` of axis `ai` (the others at their first value).
+    fn axis_error(&self, ai: usize, i: usize, e: InputError) -> InputError {
+        let axis = &self.axes[ai];
+        if Some(ai) == self.sample_axis() {
+            let what: Vec<String> = axis
+                .keys
+                .iter()
+                .zip(&axis.values)
+                .filter(|(k, _)| k.as_str() != sample::SAMPLE && k.as_str() != sample::SAMPLE_BLOCK)
+                .map(|(k, v)| format!("sample.vars.{k} = {}", v[i]))
+                .collect();
+            return InputError::new(
+                &self.file,
+                e.key.clone(),
+                format!(
+                    "{} (sample {i} of [sample]: {}; move the distribution or truncate it with min/max)",
+                    e.message,
+                    what.join(", ")
+                ),
+            );
+        }
+        let what: Vec<String> =
+            axis.keys.iter().zip(&axis.values).map(|(k, v)| format!("sweep.{k} = {}", v[i])).collect();
+        InputError::new(
+            &self.file,
+            e.key.clone(),
+            format!("{} (with {}, value {} of the axis)", e.message, what.join(", "), i + 1),
+        )
+    }
+
+    /// For a sweep read with [`Validation::SamplesLater`]: the index of the
+    /// sample that group `g` validates — group `g` is sample `g` with every
+    /// other axis but the heights at its first value, and its first
+    /// scenario is the one [`Validation::Every`] builds for that sample —
+    /// or None when `g` is another combination (or the file has no `[sample]`).
+    pub fn sample_of_group(&self, g: u64) -> Option<usize> {
+        let a = self.sample_axis()?;
+        let n = self.axes[a].len() as u64;
+        (g < n).then_some(g as usize)
+    }
+
+    /// The input error of sample `i` whose scenario failed with `e`, as
+    /// [`Validation::Every`] reports it.
+    pub fn sample_error(&self, i: usize, e: InputError) -> InputError {
+        match self.sample_axis() {
+            Some(a) => self.axis_error(a, i, e),
+            None => e,
+        }
+    }
+
+    /// For a sweep read with [`Validation::SamplesLater`], once every
+    /// sample has built its scenario: validates the axes inside the
+    /// sample's (the heights), as [`Validation::Every`] would have after it.
+    pub fn validate_after_samples(&self) -> Result<(), InputError> {
+        match self.sample_axis() {
+            Some(a) => self.validate_axes(a + 1..self.axes.len()),
+            None => Ok(()),
+        }
     }
 
     /// The index in [`Self::axes`] of the sample's axis, if the file has `[sample]`.
