@@ -983,18 +983,11 @@ fn project_outputs(
         konst[qi] = row.constant + gt.iter().zip(xp).map(|(g, x)| g * x).sum::<f64>();
         for c in 0..h {
             let col = &v_half[c * 2 * m..(c + 1) * 2 * m];
-            p[qi * h + c] = if h >= WIDE {
-                // The space model: n_out × h × 2m = 28 × 87 × 174 products
-                // per configuration, in the vector kernel's partial sums
-                // (10 % of a fresh deck scenario as a running sum).
-                simd::dot_cr4(col, &gt)
-            } else {
-                let mut acc = c64::new(0.0, 0.0);
-                for (v, g) in col.iter().zip(&gt) {
-                    acc += v * g;
-                }
-                acc
-            };
+            // In the vector kernel's partial sums: on the space model
+            // n_out × h × 2m = 28 × 87 × 174 products per configuration
+            // (10 % of a fresh deck scenario as a running sum), on the
+            // single girder 9 × 14 × 28.
+            p[qi * h + c] = simd::dot_cr4(col, &gt);
         }
         for c in 0..r {
             ru[qi * r + c] = (0..n).map(|i| row.row[i] * phi_r[c * n + i]).sum();
