@@ -2,19 +2,20 @@
 //! matrix (row-major), and the triangular solves with it: the deck's
 //! per-harmonic mass and stiffness systems (`model/deck.rs`).
 //!
-//! faer's `llt` is the one the model and the solver use for their static
-//! solves (`model/mod.rs`, `solver/lti.rs`). The two cannot replace each
-//! other without moving results: faer's factor is blocked and vectorised
+//! The model's and the solver's static solves (`model/mod.rs`,
+//! `solver/lti.rs`) take [`SpdFactor`]: this factor up to [`SMALL_SPD`]
+//! unknowns (the single girder, where faer's set-up was most of the cost),
+//! faer's `llt` above (the deck). The two do not agree to the bit: faer's factor is blocked and vectorised
 //! (its products summed in another order, and fused where the CPU has
 //! FMA), this one subtracts `a_ik a_jk` one product at a time in `k` order. Measured by the test
 //! below on 320 random positive-definite matrices of n = 1..=16: 6,571 of
 //! 16,320 factor entries and 2,245 of 2,720 solution entries differ in
 //! their bits (all within rounding: 1e-14 of the scale for the factor,
-//! 1e-13 for the solution). So the deck keeps this one
-//! and the model and solver keep faer's; either change would move the
-//! results of the deck or of every model in their last digits. This one
-//! also has no set-up, where the deck factors one small `nc × nc` system
-//! per harmonic of its static influence sums.
+//! 1e-13 for the solution). Moving the single girder's static solves to
+//! this one (issue 24, third stop) moved its results by up to ~3e-15 of
+//! scale; the deck's stayed on faer's, bit for bit. This one has no set-up,
+//! where the deck factors one small `nc × nc` system per harmonic of its
+//! static influence sums.
 
 /// Cholesky factor (lower triangle, row-major) of a small symmetric
 /// positive-definite matrix; `None` when a pivot is not positive. The upper
@@ -28,10 +29,10 @@ pub fn cholesky(a: &[f64], n: usize) -> Option<Vec<f64>> {
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     for i in 0..n {
         for j in 0..=i {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
+            // a_ij − Σ_k a_ik a_jk, one product at a time in k order (the
+            // slices only spare the bounds checks).
+            let (ri, rj) = (&a[i * n..i * n + j], &a[j * n..j * n + j]);
+            let s = ri.iter().zip(rj).fold(a[i * n + j], |s, (x, y)| s - x * y);
             if i == j {
                 if s.is_nan() || s <= 0.0 {
                     return false;
@@ -48,10 +49,7 @@ pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
 /// Solves `L y = b` in place with the factor of [`cholesky`].
 pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
-        let mut s = b[i];
-        for k in 0..i {
-            s -= l[i * n + k] * b[k];
-        }
+        let s = l[i * n..i * n + i].iter().zip(&b[..i]).fold(b[i], |s, (x, y)| s - x * y);
         b[i] = s / l[i * n + i];
     }
 }
@@ -71,6 +69,55 @@ pub fn backward_solve(l: &[f64], n: usize, b: &mut [f64]) {
 pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
     forward_solve(l, n, b);
     backward_solve(l, n, b);
+}
+
+/// Order up to which [`SpdFactor`] factors with [`cholesky`] rather than
+/// faer's `llt`: the single girder's systems (n ≈ 14), not the deck's.
+pub const SMALL_SPD: usize = 32;
+
+/// The factor of a symmetric positive-definite system for repeated solves:
+/// [`cholesky`] up to [`SMALL_SPD`] unknowns, faer's `llt` above. On the
+/// single girder faer's set-up was most of each static solve: factor and
+/// solve ~6 k and ~4.7 k instructions at n = 14, some 2.5 % of a fresh
+/// T-beam scenario, against ~1 k and ~0.4 k here.
+#[derive(Debug)]
+pub enum SpdFactor {
+    /// The lower factor of [`cholesky`] (row-major n × n).
+    Small(Vec<f64>, usize),
+    /// faer's.
+    Faer(faer::linalg::solvers::Llt<f64>),
+}
+
+impl SpdFactor {
+    /// Factors `a` (row-major n × n, symmetric); None when it is not
+    /// positive definite.
+    pub fn new(a: &[f64], n: usize) -> Option<Self> {
+        if n <= SMALL_SPD {
+            return cholesky(a, n).map(|l| SpdFactor::Small(l, n));
+        }
+        let m = faer::Mat::<f64>::from_fn(n, n, |i, j| a[i * n + j]);
+        let llt = m.llt(faer::Side::Lower).ok().map(SpdFactor::Faer);
+        super::clear_avx_state();
+        llt
+    }
+
+    /// `A⁻¹ b`.
+    pub fn solve(&self, b: &[f64]) -> Vec<f64> {
+        match self {
+            SpdFactor::Small(l, n) => {
+                let mut x = b.to_vec();
+                cholesky_solve(l, *n, &mut x);
+                x
+            }
+            SpdFactor::Faer(llt) => {
+                let bm = faer::Mat::<f64>::from_fn(b.len(), 1, |i, _| b[i]);
+                let x = faer::linalg::solvers::Solve::solve(llt, &bm);
+                let out = (0..b.len()).map(|i| x[(i, 0)]).collect();
+                super::clear_avx_state();
+                out
+            }
+        }
+    }
 }
 
 #[cfg(test)]

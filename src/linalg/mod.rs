@@ -2,11 +2,12 @@
 //! apart so that neither reaches into the other for it.
 //!
 //! faer does the general work: the symmetric eigenproblems ([`sym_eigen`]),
-//! the model's static Cholesky, the full eigendecomposition and the
+//! the deck's static Cholesky, the full eigendecomposition and the
 //! fallbacks. The four algorithms written out here each have a measured
 //! reason, given in their module's doc (figures from docs/dev/perf-log.md):
 //! - `cholesky`: the real Cholesky factor and solves of the deck's small
-//!   per-harmonic systems;
+//!   per-harmonic systems and of the single girder's static solves
+//!   (`SpdFactor`; faer's above 32 unknowns);
 //! - `clu`: the complex LU of the quadratic eigenproblem's inverse
 //!   iteration (faer's set-up costs ~5× the arithmetic at n ≤ 40);
 //! - `hessenberg_qr`: eigenvalues of a real matrix by Householder and
@@ -23,7 +24,7 @@ mod clu;
 mod hessenberg_qr;
 mod secular;
 
-pub use cholesky::{backward_solve, cholesky, cholesky_in_place, cholesky_solve, forward_solve};
+pub use cholesky::{backward_solve, cholesky, cholesky_in_place, cholesky_solve, forward_solve, SpdFactor, SMALL_SPD};
 pub use clu::{clu_in_place, clu_solve};
 pub use hessenberg_qr::real_eigenvalues;
 pub use secular::secular_roots;

@@ -133,7 +133,7 @@ pub struct Model {
     /// Cholesky factor of the all-contact stiffness (Stage I and the final
     /// static state share it; independent of the obstacle height, so a
     /// height group factors it once).
-    static_llt: std::sync::Arc<std::sync::OnceLock<Option<faer::linalg::solvers::Llt<f64>>>>,
+    static_llt: std::sync::Arc<std::sync::OnceLock<Option<crate::linalg::SpdFactor>>>,
 }
 
 pub use bridge::static_moment_influence;
@@ -346,13 +346,7 @@ impl Model {
     /// stiffness must be positive definite).
     pub fn static_solution(&self, mask: ContactSet, height: f64) -> Result<Vec<f64>, SolveError> {
         let n = self.ndof;
-        let factor = || {
-            let k = self.stiffness(mask);
-            let km = faer::Mat::<f64>::from_fn(n, n, |i, j| k[i * n + j]);
-            let llt = km.llt(faer::Side::Lower).ok();
-            crate::linalg::clear_avx_state();
-            llt
-        };
+        let factor = || crate::linalg::SpdFactor::new(&self.stiffness(mask), n);
         let fresh;
         let llt = if mask == self.all_contact() {
             self.static_llt.get_or_init(factor).as_ref()
@@ -361,11 +355,7 @@ impl Model {
             fresh.as_ref()
         };
         let llt = llt.ok_or(SolveError::Singular { what: "static stiffness" })?;
-        let f = self.force(height);
-        let fm = faer::Mat::<f64>::from_fn(n, 1, |i, _| f[i]);
-        let x = faer::linalg::solvers::Solve::solve(llt, &fm);
-        let out: Vec<f64> = (0..n).map(|i| x[(i, 0)]).collect();
-        crate::linalg::clear_avx_state();
+        let out = llt.solve(&self.force(height));
         if out.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::Singular { what: "static stiffness" });
         }

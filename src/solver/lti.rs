@@ -21,7 +21,7 @@ use crate::model::ContactSet;
 use crate::model::Model;
 use crate::simd;
 use faer::linalg::solvers::DenseSolveCore;
-use faer::{c64, Mat, Side};
+use faer::{c64, Mat};
 
 /// One contact configuration diagonalised: everything that does not depend on the initial state.
 #[derive(Debug, Clone)]
@@ -273,17 +273,16 @@ impl ModalSystem {
         let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
         let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
         // Static particular solution K_F ξ_p = f_F (Cholesky: K_F is positive definite).
-        let llt = kf.llt(Side::Lower).map_err(|_| eig_err("flexible stiffness not positive definite".into()))?;
-        let fcol = Mat::<f64>::from_fn(m, 1, |i, _| f_f[i]);
-        let xi_p = faer::linalg::solvers::Solve::solve(&llt, &fcol);
+        let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
+        let xi_p = crate::linalg::SpdFactor::new(&kr, m)
+            .ok_or_else(|| eig_err("flexible stiffness not positive definite".into()))?
+            .solve(&f_f);
         let (spectrum, eigensolver, carried) =
             Self::eigenpairs(model, mask, (route, base), (&kf, &ctil), (&s, &phi_f), (m, r))?;
         let (lam, fac, v_half, vinv_half) = by_modulus_when_wide(spectrum, m);
         let h = lam.len();
         let mut xp = vec![0.0; 2 * m];
-        for c in 0..m {
-            xp[c] = xi_p[(c, 0)];
-        }
+        xp[..m].copy_from_slice(&xi_p[..m]);
         let girder_share = girder_share(model, &mass, &v_half, &phi_f, (m, r), h);
         let (n_out, konst, p, ru, rv) = project_outputs(model, mask, (&phi_f, &phi_r), &v_half, &xp, (m, r, h));
         clear_avx_state();
