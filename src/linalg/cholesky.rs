@@ -76,10 +76,11 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64]) {
 pub const SMALL_SPD: usize = 32;
 
 /// The factor of a symmetric positive-definite system for repeated solves:
-/// [`cholesky`] up to [`SMALL_SPD`] unknowns, faer's `llt` above. On the
-/// single girder faer's set-up was most of each static solve: factor and
-/// solve ~6 k and ~4.7 k instructions at n = 14, some 2.5 % of a fresh
-/// T-beam scenario, against ~1 k and ~0.4 k here.
+/// [`cholesky`] up to [`SMALL_SPD`] unknowns, faer's `llt` above. Measured
+/// on the single girder (n = 14, callgrind): faer's factor ~6.1 k and
+/// solve ~4.7 k instructions (its set-up, not the arithmetic), this
+/// factor ~6.6 k and solve ~1 k — with the conversions spared, 0.4 % of a
+/// fresh T-beam scenario.
 #[derive(Debug)]
 pub enum SpdFactor {
     /// The lower factor of [`cholesky`] (row-major n × n).
