@@ -351,8 +351,9 @@ fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
 /// names: a failure there is the input error `Validation::Every` reports)
 /// and then of the heights: each sample's scenario is built here once,
 /// not once more for the validation (~54 k instructions each, 2.6 % of a
-/// fresh T-beam sample).
-fn sweep_warnings(sweep: &Sweep) -> Result<Vec<(bumpsweep::checks::Warning, u64)>, InputError> {
+/// fresh T-beam sample). With `keep` (`run`) each group's first scenario
+/// is also kept for the solve ([`Sweep::keep_first_scenario`]).
+fn sweep_warnings(sweep: &Sweep, keep: bool) -> Result<Vec<(bumpsweep::checks::Warning, u64)>, InputError> {
     use rayon::prelude::*;
     // Each group's warnings (deduplicated within it), built in parallel: a
     // sampled sweep builds a model per sample here, which on 2 threads was
@@ -375,6 +376,9 @@ fn sweep_warnings(sweep: &Sweep) -> Result<Vec<(bumpsweep::checks::Warning, u64)
                     _ => continue,
                 },
             };
+            if keep && id == first {
+                sweep.keep_first_scenario(g, &sc);
+            }
             for w in scenario_warnings(&sc) {
                 if !here.iter().any(|h| h.key == w.key) {
                     here.push(w);
@@ -420,8 +424,8 @@ fn stopped_in_setup() -> Result<(), Failure> {
 }
 
 /// Prints a sweep's plausibility warnings, or fails on the first with `strict`.
-fn check_sweep(sweep: &Sweep, strict: bool) -> Result<(), Failure> {
-    let ws = sweep_warnings(sweep);
+fn check_sweep(sweep: &Sweep, strict: bool, keep: bool) -> Result<(), Failure> {
+    let ws = sweep_warnings(sweep, keep);
     // Cut short by a stop: neither print nor judge a partial list.
     stopped_in_setup()?;
     let ws = ws?;
@@ -785,7 +789,7 @@ fn run(path: &std::path::Path, mut opts: RunOptions, shard: Option<&str>, strict
     // From the start: a signal during the set-up (reading and checking a large sweep takes seconds) is a clean stop too.
     install_stop_handlers();
     let sweep = Sweep::from_file_with(path, Validation::SamplesLater)?;
-    check_sweep(&sweep, strict)?;
+    check_sweep(&sweep, strict, true)?;
     let name = path.display().to_string();
     opts.shard = match shard {
         Some(s) => Some(runner::parse_shard(s).map_err(|m| InputError::new(&name, "--shard", m))?),
@@ -866,7 +870,7 @@ fn limits(
     // From the start, as `run`: a stop during the set-up writes nothing.
     install_stop_handlers();
     let sweep = Sweep::from_file_with(path, Validation::SamplesLater)?;
-    check_sweep(&sweep, strict)?;
+    check_sweep(&sweep, strict, false)?;
     let name = path.display().to_string();
     let spec = sweep.limit.clone().ok_or_else(|| InputError::new(&name, "limit", "the sweep has no [limit] table"))?;
     let pool = rayon::ThreadPoolBuilder::new()

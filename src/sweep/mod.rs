@@ -216,7 +216,15 @@ pub struct Sweep {
     /// [`Self::scenario_hash`]), so that a row's hash does not serialise the
     /// tables again (measured: docs/dev/perf-log.md).
     base_hash: u64,
+    /// Groups' first scenarios built before the run (by `run`'s pass over
+    /// every group for the plausibility warnings), taken by the solve
+    /// instead of building them again: [`Self::keep_first_scenario`].
+    prebuilt: std::sync::Arc<std::sync::Mutex<std::collections::HashMap<u64, Scenario>>>,
 }
+
+/// Most groups' first scenarios [`Sweep::keep_first_scenario`] holds
+/// (~1 kB each): a sampled sweep's first 8,192 samples.
+const PREBUILT_MAX: usize = 8192;
 
 /// FNV-1a, 64 bit: a stable content hash (std's hasher may change between releases).
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -500,6 +508,7 @@ impl Sweep {
             limit: None,
             sample,
             scale_inertia,
+            prebuilt: Default::default(),
         };
         let total = sw.axes.iter().try_fold(1u64, |acc, a| acc.checked_mul(a.len() as u64));
         match total {
@@ -702,6 +711,28 @@ impl Sweep {
     /// The scenario with plan id `id`.
     pub fn scenario(&self, id: u64) -> Result<Scenario, InputError> {
         self.scenario_at(&self.positions(id))
+    }
+
+    /// Keeps `sc`, the first scenario of group `g` just built, for
+    /// [`Self::first_scenario`] (up to [`PREBUILT_MAX`] groups): a sampled
+    /// sweep's every group is a new scenario, built ~54 k instructions
+    /// each (3 % of a fresh T-beam sample), once for the warnings and once
+    /// more for the solve without this.
+    pub fn keep_first_scenario(&self, g: u64, sc: &Scenario) {
+        let mut kept = self.prebuilt.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.len() < PREBUILT_MAX {
+            kept.insert(g, sc.clone());
+        }
+    }
+
+    /// The first scenario of group `g`: the one [`Self::keep_first_scenario`]
+    /// kept (and no longer holds), or built.
+    pub fn first_scenario(&self, g: u64) -> Result<Scenario, InputError> {
+        let kept = self.prebuilt.lock().unwrap_or_else(|e| e.into_inner()).remove(&g);
+        match kept {
+            Some(sc) => Ok(sc),
+            None => self.scenario(g * self.group_len()),
+        }
     }
 
     /// Content hash of scenario `id`: the base file's tables and its swept values.

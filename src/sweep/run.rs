@@ -140,7 +140,7 @@ fn solve_group(
         params: sweep.overrides(id).into_iter().map(|(_, v)| v.clone()).collect(),
         summary: None,
     };
-    let sc0 = match sweep.scenario(first) {
+    let sc0 = match sweep.first_scenario(g) {
         Ok(s) => s,
         Err(e) => return js.map(|j| (fail(first + j, e.message.clone()), None)).collect(),
     };
