@@ -273,8 +273,7 @@ impl ModalSystem {
         let f_f: Vec<f64> = (0..m).map(|c| (0..n).map(|i| phi_f[c * n + i] * force[i]).sum()).collect();
         let f_r: Vec<f64> = (0..r).map(|c| (0..n).map(|i| phi_r[c * n + i] * force[i]).sum()).collect();
         // Static particular solution K_F ξ_p = f_F (Cholesky: K_F is positive definite).
-        let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
-        let xi_p = crate::linalg::SpdFactor::new(&kr, m)
+        let xi_p = crate::linalg::SpdFactor::new(&kf, m)
             .ok_or_else(|| eig_err("flexible stiffness not positive definite".into()))?
             .solve(&f_f);
         let (spectrum, eigensolver, carried) =
@@ -338,7 +337,7 @@ impl ModalSystem {
         model: &Model,
         mask: ContactSet,
         (route, base): (Route, Option<&ModalSystem>),
-        (kf, ctil): (&Mat<f64>, &Mat<f64>),
+        (kf, ctil): (&[f64], &[f64]),
         (s, phi_f): (&[f64], &[f64]),
         (m, r): (usize, usize),
     ) -> Result<(Spectral, Eigensolver, usize), SolveError> {
@@ -347,7 +346,7 @@ impl ModalSystem {
         // so that both off-diagonal blocks are of the size of the frequencies
         // (the eigenvalues are unchanged; their accuracy no longer suffers from
         // the spread of the girder's ω_n²).
-        let om: Vec<f64> = (0..m).map(|i| kf[(i, i)].sqrt()).collect();
+        let om: Vec<f64> = (0..m).map(|i| kf[i * m + i].sqrt()).collect();
         let a = |i: usize, j: usize| {
             if i < m {
                 if j == m + i {
@@ -356,9 +355,9 @@ impl ModalSystem {
                     0.0
                 }
             } else if j < m {
-                -kf[(i - m, j)] / om[i - m]
+                -kf[(i - m) * m + j] / om[i - m]
             } else {
-                -ctil[(i - m, j - m)] * om[j - m] / om[i - m]
+                -ctil[(i - m) * m + j - m] * om[j - m] / om[i - m]
             }
         };
         // Physical first-order coordinates are D x with D = diag(1, d).
@@ -369,14 +368,13 @@ impl ModalSystem {
         // lift-offs, docs/dev/perf-log.md); the quadratic-problem path only
         // up to QUADRATIC_MAX.
         let fast = if route != Route::Full {
-            let kr: Vec<f64> = (0..m * m).map(|x| kf[(x / m, x % m)]).collect();
-            let cr: Vec<f64> = (0..m * m).map(|x| ctil[(x / m, x % m)]).collect();
+            let (kr, cr) = (kf, ctil);
             // A base with the same tires down and one more.
             let derived =
                 base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
                     let k = (b.mask & !mask).trailing_zeros() as usize;
                     let t = &model.tires[k];
-                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, &kr, &cr, (m, r))
+                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, kr, cr, (m, r))
                 });
             let derived = derived.map(|(sp, kept)| {
                 carried = kept;
@@ -387,8 +385,8 @@ impl ModalSystem {
             let structured = match derived {
                 Some(d) => Some(d),
                 None if r == 0 && route == Route::Auto => {
-                    super::structured::Structure::of(model, mask, (fro(&kr), fro(&cr)))
-                        .and_then(|st| st.spectrum(&kr, &cr))
+                    super::structured::Structure::of(model, mask, (fro(kr), fro(cr)))
+                        .and_then(|st| st.spectrum(kr, cr))
                         .map(|(sp, kept)| {
                             carried = kept;
                             (sp, Eigensolver::Structured)
@@ -401,7 +399,7 @@ impl ModalSystem {
                 None if m <= QUADRATIC_MAX => {
                     let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
                     crate::linalg::real_eigenvalues(&mut ar, 2 * m)
-                        .and_then(|all| quadratic_eigen(&all, &kr, &cr, m))
+                        .and_then(|all| quadratic_eigen(&all, kr, cr, m))
                         .map(|sp| (sp, Eigensolver::Quadratic))
                 }
                 None => None,
@@ -782,10 +780,10 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
 /// The flexible block of one contact configuration in mass-normalised
 /// coordinates of the complement of its rigid-body modes.
 struct Flexible {
-    /// Stiffness `K_F` (m × m, symmetrised).
-    kf: Mat<f64>,
-    /// Damping `C_F` (m × m, symmetrised).
-    ctil: Mat<f64>,
+    /// Stiffness `K_F` (m × m row-major, symmetrised).
+    kf: Vec<f64>,
+    /// Damping `C_F` (m × m row-major, symmetrised).
+    ctil: Vec<f64>,
     /// Flexible modes Φ_F (u = Φ_F ξ), column c at `c n ..`.
     phi_f: Vec<f64>,
     /// Mass-normalised rigid-body modes Φ_R, column c at `c n ..`.
@@ -800,6 +798,21 @@ impl Flexible {
         let m = n - r;
         let kmat = model.stiffness(mask);
         let cmat = model.damping(mask);
+        if r == 0 {
+            // Mass normalisation and symmetrisation in one pass, without
+            // faer's matrices (the same operations as below with Q = I:
+            // the same bits; their set-up was most of this on the single girder).
+            let sym = |a: &[f64]| -> Vec<f64> {
+                (0..n * n)
+                    .map(|x| {
+                        let (i, j) = (x / n, x % n);
+                        0.5 * (a[i * n + j] / (s[i] * s[j]) + a[j * n + i] / (s[j] * s[i]))
+                    })
+                    .collect()
+            };
+            let phi_f = (0..n * n).map(|x| if x / n == x % n { 1.0 / s[x % n] } else { 0.0 }).collect();
+            return Flexible { kf: sym(&kmat), ctil: sym(&cmat), phi_f, phi_r: Vec::new() };
+        }
         // Mass-normalised rigid modes and an orthonormal basis of their complement.
         let rigid = model.rigid_basis(mask);
         let mut rt = Mat::<f64>::zeros(n, r.max(1));
@@ -824,8 +837,8 @@ impl Flexible {
             let qf = q.subcols(r, m).to_owned();
             (qf.transpose() * &ktil * &qf, qf.transpose() * &ctil_full * &qf)
         };
-        let kf = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (kf[(i, j)] + kf[(j, i)]));
-        let ctil = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (cf[(i, j)] + cf[(j, i)]));
+        let kf: Vec<f64> = (0..m * m).map(|x| 0.5 * (kf[(x / m, x % m)] + kf[(x % m, x / m)])).collect();
+        let ctil: Vec<f64> = (0..m * m).map(|x| 0.5 * (cf[(x / m, x % m)] + cf[(x % m, x / m)])).collect();
         let phi_f: Vec<f64> = (0..m)
             .flat_map(|c| (0..n).map(move |i| (c, i)))
             .map(|(c, i)| {
