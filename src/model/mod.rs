@@ -302,8 +302,10 @@ impl Model {
             let b = self.tire_vector(k);
             let nz: Vec<usize> = (0..n).filter(|&j| b[j] != 0.0).collect();
             for &r in &nz {
+                // (c b_r) b_cc, as `c * b[r] * b[cc]` associates: the same bits.
+                let (row, cr) = (&mut m[r * n..(r + 1) * n], c * b[r]);
                 for &cc in &nz {
-                    m[r * n + cc] += c * b[r] * b[cc];
+                    row[cc] += cr * b[cc];
                 }
             }
         }

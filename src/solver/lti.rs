@@ -1051,6 +1051,8 @@ fn derived_eigen(
     let mut res = Vec::with_capacity(2 * n);
     let mut ys: Vec<c64> = Vec::with_capacity(2 * n * n);
     let mut kept: Vec<(c64, usize, bool)> = Vec::new();
+    // Each pole's index in `poles`, and whether its conjugate follows it.
+    let mut groups: Vec<(usize, bool)> = Vec::new();
     for j in 0..base.lam.len() {
         let col = &base.v_half[j * 2 * n..(j + 1) * 2 * n];
         let row = &base.vinv_half[j * 2 * n..(j + 1) * 2 * n];
@@ -1075,6 +1077,7 @@ fn derived_eigen(
             }
             continue;
         }
+        groups.push((poles.len(), conj));
         poles.push(l);
         res.push(a);
         ys.extend(col[..n].iter().map(|x| x * beta));
@@ -1096,7 +1099,6 @@ fn derived_eigen(
     // a vector sum and a projection per root: the same sums in another
     // order, ~7 M → ~1 M cycles per lift-off configuration of the 20 m
     // T-beam deck (docs/dev/perf-log.md).
-    let np = poles.len();
     // Only the roots `assemble` keeps (Im ≥ 0 by `classify`'s tolerance)
     // are asked for: a conjugate's vector is never formed. `col[j]` is
     // root j's column, or None (then the sum below serves).
@@ -1115,17 +1117,51 @@ fn derived_eigen(
     let nk = col.iter().flatten().count();
     let wide_v = (m > QUADRATIC_MAX).then(|| {
         let kept_roots: Vec<usize> = (0..nroots).filter(|&j| col[j].is_some()).collect();
-        let y = Mat::<c64>::from_fn(n, np, |i, q| ys[q * n + i]);
-        let t = Mat::<c64>::from_fn(np, nk, |q, c| {
+        let tq = |q: usize, c: usize| {
             let (p, d) = roots[kept_roots[c]];
             // 1/x as x̄/|x|²: the pole gaps here never approach overflow.
             let x = (poles[q] - poles[p]) - d;
             x.conj() * (1.0 / x.norm_sqr())
+        };
+        // [Re Ξ | Im Ξ] as one real product. A pole and its conjugate have
+        // conjugate y: y t₁ + ȳ t₂ = Re y (t₁ + t₂) + Im y · i(t₁ − t₂),
+        // so with A = Re Y, B = Im Y over the pairs, U = t₁ + t₂ and
+        // W = i(t₁ − t₂) (a single pole: U = t, W = i t),
+        // Ξ = A U + B W = [A | B] [[Re U, Im U]; [Re W, Im W]]: half the
+        // arithmetic of the complex product Y T (an eighth of a lift-off
+        // configuration of the deck).
+        let g = groups.len();
+        let ab = Mat::<f64>::from_fn(n, 2 * g, |i, k| {
+            let y = ys[groups[k % g].0 * n + i];
+            if k < g {
+                y.re
+            } else {
+                y.im
+            }
         });
-        let mut xi = Mat::<c64>::zeros(n, nk);
-        faer::linalg::matmul::matmul(&mut xi, faer::Accum::Replace, &y, &t, c64::new(1.0, 0.0), faer::Par::Seq);
-        // Q_F is real: one real product with [Re Ξ | Im Ξ].
-        let xr = Mat::<f64>::from_fn(n, 2 * nk, |i, j| if j < nk { xi[(i, j)].re } else { xi[(i, j - nk)].im });
+        let mut uw = Mat::<f64>::zeros(2 * g, 2 * nk);
+        for (k, &(q, paired)) in groups.iter().enumerate() {
+            for c in 0..nk {
+                let t1 = tq(q, c);
+                let (u, w) = if paired {
+                    let t2 = tq(q + 1, c);
+                    (t1 + t2, c64::new(0.0, 1.0) * (t1 - t2))
+                } else {
+                    (t1, c64::new(0.0, 1.0) * t1)
+                };
+                uw[(k, c)] = u.re;
+                uw[(k, nk + c)] = u.im;
+                uw[(g + k, c)] = w.re;
+                uw[(g + k, nk + c)] = w.im;
+            }
+        }
+        let mut xr = Mat::<f64>::zeros(n, 2 * nk);
+        faer::linalg::matmul::matmul(&mut xr, faer::Accum::Replace, &ab, &uw, 1.0, faer::Par::Seq);
+        if r == 0 {
+            // Without rigid-body modes Q_F = I: V = Ξ (a lift-off of the
+            // deck's 3-D truck on three tires; the product was an eighth of it).
+            return xr;
+        }
         let q = Mat::<f64>::from_fn(m, n, |k, i| qf[k * n + i]);
         let mut v = Mat::<f64>::zeros(m, 2 * nk);
         faer::linalg::matmul::matmul(&mut v, faer::Accum::Replace, &q, &xr, 1.0, faer::Par::Seq);
@@ -1152,8 +1188,13 @@ fn derived_eigen(
                 *x = if conj { y.conj() } else { *y };
             }
         }
-        for (x, q) in v.iter_mut().zip(qf.chunks_exact(n)) {
-            *x = xi.iter().zip(q).map(|(x, q)| *x * *q).sum();
+        if r == 0 {
+            // Q_F = I, as above.
+            v.copy_from_slice(&xi);
+        } else {
+            for (x, q) in v.iter_mut().zip(qf.chunks_exact(n)) {
+                *x = xi.iter().zip(q).map(|(x, q)| *x * *q).sum();
+            }
         }
         normalise(v)
     })
