@@ -369,12 +369,21 @@ impl ModalSystem {
         // up to QUADRATIC_MAX.
         let fast = if route != Route::Full {
             let (kr, cr) = (kf, ctil);
+            // The wide checks' products from the model's structure (no rigid mode).
+            let products = (m > QUADRATIC_MAX).then(|| Products::of(model, mask, s)).flatten();
             // A base with the same tires down and one more.
             let derived =
                 base.filter(|b| b.n == n && mask & !b.mask == 0 && (b.mask & !mask).count_ones() == 1).and_then(|b| {
                     let k = (b.mask & !mask).trailing_zeros() as usize;
                     let t = &model.tires[k];
-                    derived_eigen(b, (model.tire_vector(k), t.stiffness, t.damping), s, phi_f, kr, cr, (m, r))
+                    derived_eigen(
+                        b,
+                        (model.tire_vector(k), t.stiffness, t.damping),
+                        s,
+                        phi_f,
+                        (kr, cr, products.as_ref()),
+                        (m, r),
+                    )
                 });
             let derived = derived.map(|(sp, kept)| {
                 carried = kept;
@@ -386,7 +395,7 @@ impl ModalSystem {
                 Some(d) => Some(d),
                 None if r == 0 && route == Route::Auto => {
                     super::structured::Structure::of(model, mask, (fro(kr), fro(cr)))
-                        .and_then(|st| st.spectrum(kr, cr))
+                        .and_then(|st| st.spectrum(kr, cr, products.as_ref()))
                         .map(|(sp, kept)| {
                             carried = kept;
                             (sp, Eigensolver::Structured)
@@ -754,7 +763,7 @@ fn quadratic_eigen(all: &[c64], kf: &[f64], cf: &[f64], m: usize) -> Option<Spec
     let zero = c64::new(0.0, 0.0);
     let mut lu = vec![zero; m * m];
     let mut piv = vec![0usize; m];
-    assemble(all, kf, cf, m, |_, l, v| {
+    assemble(all, (kf, cf, None), m, |_, l, v| {
         for (r, ((lr, kr), cr)) in lu.chunks_exact_mut(m).zip(kf.chunks_exact(m)).zip(cf.chunks_exact(m)).enumerate() {
             for ((x, &k), &c) in lr.iter_mut().zip(kr).zip(cr) {
                 *x = c64::new(k, 0.0) + l * c;
@@ -1032,8 +1041,7 @@ fn derived_eigen(
     tire: (&[f64], f64, f64),
     s: &[f64],
     phi_f: &[f64],
-    kf: &[f64],
-    cf: &[f64],
+    (kf, cf, products): (&[f64], &[f64], Option<&Products>),
     (m, r): (usize, usize),
 ) -> Option<(Spectral, usize)> {
     let n = base.n;
@@ -1168,7 +1176,7 @@ fn derived_eigen(
         v
     });
     let mut xi = vec![c64::new(0.0, 0.0); n];
-    assemble(&all, kf, cf, m, |j, _, v| {
+    assemble(&all, (kf, cf, products), m, |j, _, v| {
         if let (Some(w), Some(&Some(c))) = (&wide_v, col.get(j)) {
             for (k, x) in v.iter_mut().enumerate() {
                 *x = c64::new(w[(k, c)], w[(k, nk + c)]);
@@ -1201,6 +1209,84 @@ fn derived_eigen(
     .map(|sp| (sp, kept.len()))
 }
 
+/// Products with a wide configuration's mass-normalised stiffness and
+/// damping `K_F`, `C_F` (no rigid-body mode: `K_F = S⁻¹ K S⁻¹`, `S = M^½`)
+/// from the model's tire-free matrices, sparse (the bridge's modes are
+/// uncoupled without tires; the vehicle's block is small), and its tires in
+/// contact, rank one each: `K = K₀ + Σ k_t b_t b_tᵀ`. For [`assemble`]'s
+/// residual check and left vectors on the space model: O(nnz + T m) per
+/// vector where the dense product is O(m²) (two 174 × 174 × 174 products
+/// per configuration of the 20 m T-beam deck, a fifth of a lift-off's
+/// cost). The same model data as `K_F`, `C_F`, only summed in another
+/// order; independent of every eigensolve.
+pub(crate) struct Products {
+    m: usize,
+    /// `(row, column, K₀ entry, C₀ entry)` of the nonzeros, mass-normalised.
+    nz: Vec<(usize, usize, f64, f64)>,
+    /// Per tire in contact: `S⁻¹ b_t`, `k_t`, `c_t`.
+    tires: Vec<(Vec<f64>, f64, f64)>,
+}
+
+impl Products {
+    /// Configuration `mask` of `model` (`s`: the square roots of the mass
+    /// diagonal); None with rigid-body modes.
+    pub(crate) fn of(model: &Model, mask: ContactSet, s: &[f64]) -> Option<Self> {
+        let n = model.ndof;
+        if model.rigid_modes(mask) != 0 {
+            return None;
+        }
+        let (k0, c0) = (model.stiffness(0), model.damping(0));
+        let mut nz = Vec::new();
+        for i in 0..n {
+            for j in 0..n {
+                let (k, c) = (k0[i * n + j], c0[i * n + j]);
+                if k != 0.0 || c != 0.0 {
+                    nz.push((i, j, k / (s[i] * s[j]), c / (s[i] * s[j])));
+                }
+            }
+        }
+        let tires = (0..model.n_tires)
+            .filter(|&k| mask & (1 << k) != 0)
+            .map(|k| {
+                let b: Vec<f64> = model.tire_vector(k).iter().zip(s).map(|(b, s)| b / s).collect();
+                (b, model.tires[k].stiffness, model.tires[k].damping)
+            })
+            .collect();
+        Some(Products { m: n, nz, tires })
+    }
+
+    /// `(K_F X, C_F X)` for real `X` (m × cols).
+    fn apply(&self, x: &Mat<f64>) -> (Mat<f64>, Mat<f64>) {
+        let (m, cols) = (self.m, x.ncols());
+        let (mut kx, mut cx) = (Mat::<f64>::zeros(m, cols), Mat::<f64>::zeros(m, cols));
+        for c in 0..cols {
+            let xc = x.col(c).try_as_col_major().expect("an owned matrix's column").as_slice();
+            let kc = kx.col_mut(c).try_as_col_major_mut().expect("an owned matrix's column").as_slice_mut();
+            for &(i, j, k, _) in &self.nz {
+                kc[i] += k * xc[j];
+            }
+            let cc = cx.col_mut(c).try_as_col_major_mut().expect("an owned matrix's column").as_slice_mut();
+            for &(i, j, _, d) in &self.nz {
+                cc[i] += d * xc[j];
+            }
+            for (b, kt, ct) in &self.tires {
+                let w: f64 = b.iter().zip(xc).map(|(b, x)| b * x).sum();
+                let kc = kx.col_mut(c).try_as_col_major_mut().expect("an owned matrix's column").as_slice_mut();
+                for (y, b) in kc.iter_mut().zip(b) {
+                    *y += kt * w * b;
+                }
+                if *ct != 0.0 {
+                    let cc = cx.col_mut(c).try_as_col_major_mut().expect("an owned matrix's column").as_slice_mut();
+                    for (y, b) in cc.iter_mut().zip(b) {
+                        *y += ct * w * b;
+                    }
+                }
+            }
+        }
+        (kx, cx)
+    }
+}
+
 /// `v / |v|` in place; false (v left as it was) when `|v|` is zero or not finite.
 fn normalise(v: &mut [c64]) -> bool {
     let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
@@ -1221,8 +1307,7 @@ fn normalise(v: &mut [c64]) -> bool {
 #[inline(never)]
 pub(crate) fn assemble(
     all: &[c64],
-    kf: &[f64],
-    cf: &[f64],
+    (kf, cf, products): (&[f64], &[f64], Option<&Products>),
     m: usize,
     vector: impl FnMut(usize, c64, &mut [c64]) -> bool,
 ) -> Option<Spectral> {
@@ -1230,9 +1315,9 @@ pub(crate) fn assemble(
     // `linalg::real_eigenvalues`): the same operations, so the same bits.
     #[cfg(target_arch = "x86_64")]
     if let Some(s) = crate::simd::avx2() {
-        return s.vectorize(Assemble { all, kf, cf, m, vector });
+        return s.vectorize(Assemble { all, kf, cf, products, m, vector });
     }
-    assemble_with(all, kf, cf, m, vector)
+    assemble_with(all, (kf, cf, products), m, vector)
 }
 
 /// [`assemble`]'s call, run by `V3::vectorize`.
@@ -1241,6 +1326,7 @@ struct Assemble<'a, F> {
     all: &'a [c64],
     kf: &'a [f64],
     cf: &'a [f64],
+    products: Option<&'a Products>,
     m: usize,
     vector: F,
 }
@@ -1250,15 +1336,14 @@ impl<F: FnMut(usize, c64, &mut [c64]) -> bool> pulp::NullaryFnOnce for Assemble<
     type Output = Option<Spectral>;
     #[inline(always)]
     fn call(self) -> Self::Output {
-        assemble_with(self.all, self.kf, self.cf, self.m, self.vector)
+        assemble_with(self.all, (self.kf, self.cf, self.products), self.m, self.vector)
     }
 }
 
 #[inline(always)]
 fn assemble_with(
     all: &[c64],
-    kf: &[f64],
-    cf: &[f64],
+    (kf, cf, products): (&[f64], &[f64], Option<&Products>),
     m: usize,
     mut vector: impl FnMut(usize, c64, &mut [c64]) -> bool,
 ) -> Option<Spectral> {
@@ -1299,12 +1384,16 @@ fn assemble_with(
         }
         let vr =
             Mat::<f64>::from_fn(m, 2 * h, |i, j| if j < h { vall[j * m + i].re } else { vall[(j - h) * m + i].im });
-        let km = Mat::<f64>::from_fn(m, m, |i, j| kf[i * m + j]);
-        let cm = Mat::<f64>::from_fn(m, m, |i, j| cf[i * m + j]);
-        kvm = Mat::<f64>::zeros(m, 2 * h);
-        cvm = Mat::<f64>::zeros(m, 2 * h);
-        faer::linalg::matmul::matmul(&mut kvm, faer::Accum::Replace, &km, &vr, 1.0, faer::Par::Seq);
-        faer::linalg::matmul::matmul(&mut cvm, faer::Accum::Replace, &cm, &vr, 1.0, faer::Par::Seq);
+        if let Some(p) = products.filter(|p| p.m == m) {
+            (kvm, cvm) = p.apply(&vr);
+        } else {
+            let km = Mat::<f64>::from_fn(m, m, |i, j| kf[i * m + j]);
+            let cm = Mat::<f64>::from_fn(m, m, |i, j| cf[i * m + j]);
+            kvm = Mat::<f64>::zeros(m, 2 * h);
+            cvm = Mat::<f64>::zeros(m, 2 * h);
+            faer::linalg::matmul::matmul(&mut kvm, faer::Accum::Replace, &km, &vr, 1.0, faer::Par::Seq);
+            faer::linalg::matmul::matmul(&mut cvm, faer::Accum::Replace, &cm, &vr, 1.0, faer::Par::Seq);
+        }
     }
     for (c, &l) in lam.iter().enumerate() {
         let mut res = 0.0;

@@ -862,20 +862,30 @@ impl Structure {
     /// The configuration's eigenpairs in the form of `lti::assemble` (its
     /// checks included), None when the iteration or a check fails.
     /// With the number of eigenvalues (conjugates counted) of modes no tire moves.
-    pub(crate) fn spectrum(self, kf: &[f64], cf: &[f64]) -> Option<(super::lti::Spectral, usize)> {
+    pub(crate) fn spectrum(
+        self,
+        kf: &[f64],
+        cf: &[f64],
+        products: Option<&super::lti::Products>,
+    ) -> Option<(super::lti::Spectral, usize)> {
         // Compiled with AVX2 where the CPU has it (as `linalg::real_eigenvalues`).
         #[cfg(target_arch = "x86_64")]
         if let Some(simd) = crate::simd::avx2() {
-            return simd.vectorize(Spectrum { st: self, kf, cf });
+            return simd.vectorize(Spectrum { st: self, kf, cf, products });
         }
-        self.spectrum_with(kf, cf)
+        self.spectrum_with(kf, cf, products)
     }
 
     #[inline(always)]
-    fn spectrum_with(mut self, kf: &[f64], cf: &[f64]) -> Option<(super::lti::Spectral, usize)> {
+    fn spectrum_with(
+        mut self,
+        kf: &[f64],
+        cf: &[f64],
+        products: Option<&super::lti::Products>,
+    ) -> Option<(super::lti::Spectral, usize)> {
         let all = self.eigenvalues()?;
         let mut wk = self.work();
-        super::lti::assemble(&all, kf, cf, self.nb + self.nv, |_, l, v| self.vector(l, v, &mut wk))
+        super::lti::assemble(&all, (kf, cf, products), self.nb + self.nv, |_, l, v| self.vector(l, v, &mut wk))
             .map(|sp| (sp, 2 * self.uncoupled.len()))
     }
 }
@@ -886,6 +896,7 @@ struct Spectrum<'a> {
     st: Structure,
     kf: &'a [f64],
     cf: &'a [f64],
+    products: Option<&'a super::lti::Products>,
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -893,7 +904,7 @@ impl pulp::NullaryFnOnce for Spectrum<'_> {
     type Output = Option<(super::lti::Spectral, usize)>;
     #[inline(always)]
     fn call(self) -> Self::Output {
-        self.st.spectrum_with(self.kf, self.cf)
+        self.st.spectrum_with(self.kf, self.cf, self.products)
     }
 }
 
