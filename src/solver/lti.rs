@@ -1102,8 +1102,8 @@ fn derived_eigen(
     // Base coordinates are M^1/2 u; this configuration's are Φ_Fᵀ M u = Q_Fᵀ M^1/2 u.
     let qf: Vec<f64> = phi_f.chunks_exact(n).flat_map(|ph| ph.iter().zip(s).map(|(p, s)| p * s)).collect();
     // A wide system (the space model) forms every root's vector at once:
-    // Ξ = Y T with T_qj = 1/(λ_q − μ_j), then V = Q_Fᵀ Ξ, as complex matrix
-    // products (faer's GEMM, sequential inside the sweep's pool) instead of
+    // Ξ = Y T with T_qj = 1/(λ_q − μ_j) ([`pair_product`]), then V = Q_Fᵀ Ξ,
+    // as matrix products (faer's GEMM, sequential inside the sweep's pool) instead of
     // a vector sum and a projection per root: the same sums in another
     // order, ~7 M → ~1 M cycles per lift-off configuration of the 20 m
     // T-beam deck (docs/dev/perf-log.md).
@@ -1124,47 +1124,8 @@ fn derived_eigen(
     };
     let nk = col.iter().flatten().count();
     let wide_v = (m > QUADRATIC_MAX).then(|| {
-        let kept_roots: Vec<usize> = (0..nroots).filter(|&j| col[j].is_some()).collect();
-        let tq = |q: usize, c: usize| {
-            let (p, d) = roots[kept_roots[c]];
-            // 1/x as x̄/|x|²: the pole gaps here never approach overflow.
-            let x = (poles[q] - poles[p]) - d;
-            x.conj() * (1.0 / x.norm_sqr())
-        };
-        // [Re Ξ | Im Ξ] as one real product. A pole and its conjugate have
-        // conjugate y: y t₁ + ȳ t₂ = Re y (t₁ + t₂) + Im y · i(t₁ − t₂),
-        // so with A = Re Y, B = Im Y over the pairs, U = t₁ + t₂ and
-        // W = i(t₁ − t₂) (a single pole: U = t, W = i t),
-        // Ξ = A U + B W = [A | B] [[Re U, Im U]; [Re W, Im W]]: half the
-        // arithmetic of the complex product Y T (an eighth of a lift-off
-        // configuration of the deck).
-        let g = groups.len();
-        let ab = Mat::<f64>::from_fn(n, 2 * g, |i, k| {
-            let y = ys[groups[k % g].0 * n + i];
-            if k < g {
-                y.re
-            } else {
-                y.im
-            }
-        });
-        let mut uw = Mat::<f64>::zeros(2 * g, 2 * nk);
-        for (k, &(q, paired)) in groups.iter().enumerate() {
-            for c in 0..nk {
-                let t1 = tq(q, c);
-                let (u, w) = if paired {
-                    let t2 = tq(q + 1, c);
-                    (t1 + t2, c64::new(0.0, 1.0) * (t1 - t2))
-                } else {
-                    (t1, c64::new(0.0, 1.0) * t1)
-                };
-                uw[(k, c)] = u.re;
-                uw[(k, nk + c)] = u.im;
-                uw[(g + k, c)] = w.re;
-                uw[(g + k, nk + c)] = w.im;
-            }
-        }
-        let mut xr = Mat::<f64>::zeros(n, 2 * nk);
-        faer::linalg::matmul::matmul(&mut xr, faer::Accum::Replace, &ab, &uw, 1.0, faer::Par::Seq);
+        let asked: Vec<(usize, c64)> = (0..nroots).filter(|&j| col[j].is_some()).map(|j| roots[j]).collect();
+        let xr = pair_product(&ys, n, &groups, &poles, &asked);
         if r == 0 {
             // Without rigid-body modes Q_F = I: V = Ξ (a lift-off of the
             // deck's 3-D truck on three tires; the product was an eighth of it).
@@ -1207,6 +1168,55 @@ fn derived_eigen(
         normalise(v)
     })
     .map(|sp| (sp, kept.len()))
+}
+
+/// `[Re Ξ | Im Ξ]` (n × 2 nk) of the rank-one update's eigenvectors,
+/// `Ξ = Y T` with `T_qc = 1/(λ_q − μ_c)` for the roots `roots` (`(p, d)`:
+/// `μ = λ_p + d`), `Y`'s column q at `ys[q n ..]`, `groups` each pole's
+/// index and whether its conjugate follows it.
+///
+/// One real product: a pole and its conjugate have conjugate y, and
+/// `y t₁ + ȳ t₂ = Re y (t₁ + t₂) + Im y · i(t₁ − t₂)`, so with `A = Re Y`,
+/// `B = Im Y` over the pairs, `U = t₁ + t₂`, `W = i(t₁ − t₂)` (a single
+/// pole: `U = t`, `W = i t`), `Ξ = A U + B W = [A | B] [[Re U, Im U];
+/// [Re W, Im W]]`: half the arithmetic of the complex product `Y T` (an
+/// eighth of a lift-off configuration of the deck).
+fn pair_product(ys: &[c64], n: usize, groups: &[(usize, bool)], poles: &[c64], roots: &[(usize, c64)]) -> Mat<f64> {
+    let nk = roots.len();
+    let tq = |q: usize, c: usize| {
+        let (p, d) = roots[c];
+        // 1/x as x̄/|x|²: the pole gaps here never approach overflow.
+        let x = (poles[q] - poles[p]) - d;
+        x.conj() * (1.0 / x.norm_sqr())
+    };
+    let g = groups.len();
+    let ab = Mat::<f64>::from_fn(n, 2 * g, |i, k| {
+        let y = ys[groups[k % g].0 * n + i];
+        if k < g {
+            y.re
+        } else {
+            y.im
+        }
+    });
+    let mut uw = Mat::<f64>::zeros(2 * g, 2 * nk);
+    for (k, &(q, paired)) in groups.iter().enumerate() {
+        for c in 0..nk {
+            let t1 = tq(q, c);
+            let (u, w) = if paired {
+                let t2 = tq(q + 1, c);
+                (t1 + t2, c64::new(0.0, 1.0) * (t1 - t2))
+            } else {
+                (t1, c64::new(0.0, 1.0) * t1)
+            };
+            uw[(k, c)] = u.re;
+            uw[(k, nk + c)] = u.im;
+            uw[(g + k, c)] = w.re;
+            uw[(g + k, nk + c)] = w.im;
+        }
+    }
+    let mut xr = Mat::<f64>::zeros(n, 2 * nk);
+    faer::linalg::matmul::matmul(&mut xr, faer::Accum::Replace, &ab, &uw, 1.0, faer::Par::Seq);
+    xr
 }
 
 /// Products with a wide configuration's mass-normalised stiffness and
