@@ -223,7 +223,8 @@ pub struct Sweep {
 }
 
 /// Most groups' first scenarios [`Sweep::keep_first_scenario`] holds
-/// (~1 kB each): a sampled sweep's first 8,192 samples.
+/// (~1.6 kB each: the 5,000-sample benchmark's peak rose by 8 MiB): a
+/// sampled sweep's first 8,192 samples, ~13 MiB at most.
 const PREBUILT_MAX: usize = 8192;
 
 /// FNV-1a, 64 bit: a stable content hash (std's hasher may change between releases).
