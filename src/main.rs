@@ -376,13 +376,13 @@ fn sweep_warnings(sweep: &Sweep, keep: bool) -> Result<Vec<(bumpsweep::checks::W
                     _ => continue,
                 },
             };
-            if keep && id == first {
-                sweep.keep_first_scenario(g, &sc);
-            }
             for w in scenario_warnings(&sc) {
                 if !here.iter().any(|h| h.key == w.key) {
                     here.push(w);
                 }
+            }
+            if keep && id == first {
+                sweep.keep_first_scenario(g, sc);
             }
         }
         Ok(here)

@@ -719,10 +719,15 @@ impl Sweep {
     /// sweep's every group is a new scenario, built ~54 k instructions
     /// each (3 % of a fresh T-beam sample), once for the warnings and once
     /// more for the solve without this.
-    pub fn keep_first_scenario(&self, g: u64, sc: &Scenario) {
+    pub fn keep_first_scenario(&self, g: u64, sc: Scenario) {
+        // Moved in, the table sized once: the lock is held for an insert
+        // only (a clone and rehashes under it kept the pass's threads waiting).
         let mut kept = self.prebuilt.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.capacity() == 0 {
+            kept.reserve((self.groups() as usize).min(PREBUILT_MAX));
+        }
         if kept.len() < PREBUILT_MAX {
-            kept.insert(g, sc.clone());
+            kept.insert(g, sc);
         }
     }
 
