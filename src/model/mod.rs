@@ -312,6 +312,13 @@ impl Model {
         m
     }
 
+    /// The stiffness and damping matrices without any tire (row-major
+    /// n × n): [`Self::stiffness`] and [`Self::damping`] of no contact,
+    /// borrowed.
+    pub(crate) fn tire_free(&self) -> (&[f64], &[f64]) {
+        (&self.k0, &self.c0)
+    }
+
     /// Stiffness matrix (row-major n × n) of contact configuration `mask`.
     pub fn stiffness(&self, mask: ContactSet) -> Vec<f64> {
         self.add_tires(&self.k0, mask, |t| t.stiffness)

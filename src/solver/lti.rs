@@ -368,7 +368,6 @@ impl ModalSystem {
         // lift-offs, docs/dev/perf-log.md); the quadratic-problem path only
         // up to QUADRATIC_MAX.
         let fast = if route != Route::Full {
-            let (kr, cr) = (kf, ctil);
             // The wide checks' products from the model's structure (no rigid mode).
             let products = (m > QUADRATIC_MAX).then(|| Products::of(model, mask, s)).flatten();
             // A base with the same tires down and one more.
@@ -381,7 +380,7 @@ impl ModalSystem {
                         (model.tire_vector(k), t.stiffness, t.damping),
                         s,
                         phi_f,
-                        (kr, cr, products.as_ref()),
+                        (kf, ctil, products.as_ref()),
                         (m, r),
                     )
                 });
@@ -394,8 +393,8 @@ impl ModalSystem {
             let structured = match derived {
                 Some(d) => Some(d),
                 None if r == 0 && route == Route::Auto => {
-                    super::structured::Structure::of(model, mask, (fro(kr), fro(cr)))
-                        .and_then(|st| st.spectrum(kr, cr, products.as_ref()))
+                    super::structured::Structure::of(model, mask, (fro(kf), fro(ctil)))
+                        .and_then(|st| st.spectrum(kf, ctil, products.as_ref()))
                         .map(|(sp, kept)| {
                             carried = kept;
                             (sp, Eigensolver::Structured)
@@ -408,7 +407,7 @@ impl ModalSystem {
                 None if m <= QUADRATIC_MAX => {
                     let mut ar: Vec<f64> = (0..4 * m * m).map(|x| a(x / (2 * m), x % (2 * m))).collect();
                     crate::linalg::real_eigenvalues(&mut ar, 2 * m)
-                        .and_then(|all| quadratic_eigen(&all, kr, cr, m))
+                        .and_then(|all| quadratic_eigen(&all, kf, ctil, m))
                         .map(|sp| (sp, Eigensolver::Quadratic))
                 }
                 None => None,
@@ -1245,7 +1244,7 @@ impl Products {
         if model.rigid_modes(mask) != 0 {
             return None;
         }
-        let (k0, c0) = (model.stiffness(0), model.damping(0));
+        let (k0, c0) = model.tire_free();
         let mut nz = Vec::new();
         for i in 0..n {
             for j in 0..n {

@@ -112,7 +112,6 @@ struct Work {
     yv: Vec<c64>,
     cy: Vec<c64>,
     pu: Vec<c64>,
-    px: Vec<c64>,
     u: Vec<c64>,
     /// Packed T × T: X, X', W, W'.
     xs: Vec<c64>,
@@ -237,7 +236,6 @@ impl Structure {
             yv: vec![ZERO; nv],
             cy: vec![ZERO; t],
             pu: vec![ZERO; t],
-            px: vec![ZERO; t],
             u: vec![ZERO; self.modes.len()],
             xs: vec![ZERO; t * (t + 1) / 2],
             xd: vec![ZERO; t * (t + 1) / 2],
@@ -303,12 +301,7 @@ impl Structure {
             1 => self.sums_in::<1>(mu, wk, deriv),
             2 => self.sums_in::<3>(mu, wk, deriv),
             4 => self.sums_in::<10>(mu, wk, deriv),
-            _ => {
-                let (mut ws, mut wd) = (std::mem::take(&mut wk.ws), std::mem::take(&mut wk.wd));
-                let lb = self.mode_sums(mu, &mut ws, &mut wd, &mut wk.inv, deriv);
-                (wk.ws, wk.wd) = (ws, wd);
-                lb
-            }
+            _ => self.mode_sums(mu, &mut wk.ws, &mut wk.wd, &mut wk.inv, deriv),
         };
         for a in 0..t {
             for b in 0..t {
@@ -571,7 +564,7 @@ impl Structure {
     fn solve(&self, mu: c64, x: &mut [c64], wk: &mut Work) -> bool {
         let (nb, nv, t) = (self.nb, self.nv, self.t);
         // y = D_v⁻¹ r_v; r̃ = r_b + Φ̂ G Cᵀ y.
-        let Work { yv, cy, pu, px, u, .. } = wk;
+        let Work { yv, cy, pu, u, .. } = wk;
         yv.copy_from_slice(&x[nb..]);
         lu_solve(&wk.dv, nv, &wk.piv, yv);
         for a in 0..t {
@@ -602,13 +595,29 @@ impl Structure {
         if t > 0 {
             lu_solve(&wk.p, t, &wk.pv, &mut hpu[..t]);
         }
-        px.fill(ZERO);
+        self.back_out(mu, &hpu[..t], Some((u, yv)), x, (&wk.inv, &wk.y));
+        x.iter().all(|v| v.re.is_finite() && v.im.is_finite())
+    }
+
+    /// The last steps of [`Self::solve`] and of [`Self::closed_form`]: on
+    /// the coupled modes `x_j = u_c − (Σ_a q_a φ̂_a(c)) / Δ_j`, then
+    /// `x_v = y + Y G Φ̂ᵀ x_b`, with `(u, y)` zero when `uy` is None (the
+    /// null vector: `q = s`); `inv` and `y` are `1/Δ_j` and `Y = D_v⁻¹ C`
+    /// of [`Self::bridge`] and [`Self::vehicle`] at μ.
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn back_out(&self, mu: c64, q: &[c64], uy: Option<(&[c64], &[c64])>, x: &mut [c64], (inv, y): (&[c64], &[c64])) {
+        let (nb, nv, t) = (self.nb, self.nv, self.t);
+        let mut px = [ZERO; MAX_TIRES];
         for (c, (&j, ph)) in self.modes.iter().zip(self.phit.chunks_exact(t.max(1))).enumerate() {
             let mut corr = ZERO;
             for a in 0..t {
-                corr += hpu[a] * ph[a];
+                corr += q[a] * ph[a];
             }
-            let xj = u[c] - corr * wk.inv[c];
+            let xj = match uy {
+                Some((u, _)) => u[c] - corr * inv[c],
+                None => -(corr * inv[c]),
+            };
             x[j] = xj;
             for a in 0..t {
                 px[a] += xj * ph[a];
@@ -619,13 +628,12 @@ impl Structure {
             px[a] *= self.g(a, mu);
         }
         for i in 0..nv {
-            let mut v = yv[i];
+            let mut v = uy.map_or(ZERO, |(_, yv)| yv[i]);
             for a in 0..t {
-                v += wk.y[a * nv + i] * px[a];
+                v += y[a * nv + i] * px[a];
             }
             x[nb + i] = v;
         }
-        x.iter().all(|v| v.re.is_finite() && v.im.is_finite())
     }
 
     /// The starts of the iteration, one per root: every coupled bridge
@@ -722,7 +730,7 @@ impl Structure {
     /// `x_v = Y G Φ̂ᵀ x_b`, normalised. False on a non-finite vector.
     #[inline(always)]
     fn closed_form(&self, mu: c64, v: &mut [c64], wk: &mut Work) -> bool {
-        let (nb, nv, t) = (self.nb, self.nv, self.t);
+        let (nb, t) = (self.nb, self.t);
         let mut s = [ZERO; MAX_TIRES];
         if t > 0 {
             let a = &mut wk.pd[..t * t];
@@ -784,28 +792,7 @@ impl Structure {
             }
         }
         v[..nb].fill(ZERO);
-        let mut px = [ZERO; MAX_TIRES];
-        for (c, (&j, ph)) in self.modes.iter().zip(self.phit.chunks_exact(t.max(1))).enumerate() {
-            let mut r = ZERO;
-            for a in 0..t {
-                r += s[a] * ph[a];
-            }
-            let xj = -(r * wk.inv[c]);
-            v[j] = xj;
-            for a in 0..t {
-                px[a] += xj * ph[a];
-            }
-        }
-        for a in 0..t {
-            px[a] *= self.g(a, mu);
-        }
-        for i in 0..nv {
-            let mut x = ZERO;
-            for a in 0..t {
-                x += wk.y[a * nv + i] * px[a];
-            }
-            v[nb + i] = x;
-        }
+        self.back_out(mu, &s[..t], None, v, (&wk.inv, &wk.y));
         let n = v.iter().map(|x| x.norm_sqr()).sum::<f64>().sqrt();
         if !(n.is_finite() && n > 0.0) {
             return false;

@@ -516,21 +516,23 @@ impl Sweep {
             Some(n) if n <= 1u64 << 40 => {}
             _ => return Err(err(file, "sweep", "the plan has more than 2^40 scenarios")),
         }
-        sw.validate_keys()?;
         let upto = match (how, sw.sample_axis()) {
             (Validation::SamplesLater, Some(a)) => a,
             _ => sw.axes.len(),
         };
         sw.validate_axes(0..upto)?;
+        // The later axes' values are the caller's; their keys are checked now.
+        sw.validate_keys(upto..sw.axes.len())?;
         if let Some(l) = limit_v {
             sw.limit = Some(limit::parse_spec(file, &l, &sw)?);
         }
         Ok(sw)
     }
 
-    /// Every swept or sampled key must name a scalar parameter.
-    fn validate_keys(&self) -> Result<(), InputError> {
-        for (ai, axis) in self.axes.iter().enumerate() {
+    /// Every swept or sampled key of the axes `axes` must name a scalar parameter.
+    fn validate_keys(&self, axes: std::ops::Range<usize>) -> Result<(), InputError> {
+        for ai in axes {
+            let axis = &self.axes[ai];
             let table = if Some(ai) == self.sample_axis() { "sample.vars" } else { "sweep" };
             for key in &axis.keys {
                 if let Some(Value::Table(_)) | Some(Value::Array(_)) = get_dotted(&self.base, key) {
@@ -545,10 +547,12 @@ impl Sweep {
         Ok(())
     }
 
-    /// Every value of the axes `axes`, with the other axes at their first
-    /// value, must make a valid scenario.
+    /// Axis by axis of `axes`, its keys ([`Self::validate_keys`]) and then
+    /// every value, with the other axes at their first value, must make a
+    /// valid scenario.
     fn validate_axes(&self, axes: std::ops::Range<usize>) -> Result<(), InputError> {
         for ai in axes {
+            self.validate_keys(ai..ai + 1)?;
             let axis = &self.axes[ai];
             // Every value builds its scenario: in parallel (a sampled
             // sweep's thousands of samples were a third of a fresh run's
