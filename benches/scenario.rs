@@ -11,7 +11,7 @@ use std::hint::black_box;
 
 /// The binary's allocator (src/main.rs), so that these times are the command's.
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: bumpsweep::allocator::Allocator = bumpsweep::allocator::Allocator;
 
 fn tbeam(modes: i64, method: &str) -> Scenario {
     let mut t: toml::Table = include_str!("../sweeps/tbeam-20m.toml").parse().unwrap();

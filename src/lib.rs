@@ -50,6 +50,7 @@
 // iterator form clippy suggests obscures the equations they transcribe.
 #![allow(clippy::needless_range_loop)]
 
+pub mod allocator;
 pub mod cexp;
 pub mod checks;
 pub mod contact_set;

@@ -9,9 +9,10 @@ use std::process::ExitCode;
 
 /// mimalloc instead of glibc's malloc: the solver's set-up of a contact
 /// configuration allocates its matrices, and glibc's free lists made a
-/// fresh scenario measurably slower (docs/dev/perf-log.md).
+/// fresh scenario measurably slower (docs/dev/perf-log.md); by its plain
+/// entry points where they align enough (`bumpsweep::allocator`).
 #[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+static GLOBAL: bumpsweep::allocator::Allocator = bumpsweep::allocator::Allocator;
 
 #[derive(Parser)]
 #[command(

@@ -29,6 +29,19 @@ pub use clu::{clu_in_place, clu_solve};
 pub use hessenberg_qr::real_eigenvalues;
 pub use secular::secular_roots;
 
+/// `|z|` as `√(re² + im²)`, for the solver's eigenvalues and steps.
+///
+/// `c64::norm` is libm's `hypot`, which guards against an overflow of
+/// `re²` that these magnitudes (|λ| below 1e8 s⁻¹) never come near, at
+/// ~56 instructions a call, and is an SSE-encoded call from loops compiled
+/// for AVX (see [`clear_avx_state`]): ~400 calls per fresh single-girder
+/// scenario were 2 % of its cycles (docs/dev/perf-log.md). The two differ
+/// by at most an ulp or two.
+#[inline(always)]
+pub fn modulus(z: faer::c64) -> f64 {
+    (z.re * z.re + z.im * z.im).sqrt()
+}
+
 /// Clears the upper halves of the AVX registers after faer's vectorised code.
 ///
 /// faer returns with them dirty; the SSE-encoded libm entry points (`exp`,

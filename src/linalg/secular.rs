@@ -15,6 +15,7 @@
 //! eigendecomposition) five of a fresh scenario's six: 1,242 M → 585 M
 //! instructions per scenario (docs/dev/perf-log.md).
 
+use super::modulus;
 use faer::c64;
 
 /// The roots of the secular function `f(μ) = 1 + Σ_j a_j / (λ_j − μ)` that
@@ -107,13 +108,13 @@ fn secular_starts(poles: &[c64], res: &[c64]) -> Option<Vec<(usize, c64)>> {
         }
         let gap = gap.sqrt();
         let mut d = res[p] / (one + s);
-        let cap = 0.4 * gap.min(poles[p].norm().max(f64::MIN_POSITIVE));
-        if d.norm().is_nan() || d.norm() > cap {
-            d = if d.norm().is_finite() && d.norm() > 0.0 { d * (cap / d.norm()) } else { c64::new(0.0, cap) };
+        let cap = 0.4 * gap.min(modulus(poles[p]).max(f64::MIN_POSITIVE));
+        if modulus(d).is_nan() || modulus(d) > cap {
+            d = if modulus(d).is_finite() && modulus(d) > 0.0 { d * (cap / modulus(d)) } else { c64::new(0.0, cap) };
         }
         // A real start stays real under a real iteration: let it leave the axis.
         if poles[p].im == 0.0 && d.im == 0.0 {
-            d.im = 1e-3 * d.norm().max(1e-6 * cap);
+            d.im = 1e-3 * modulus(d).max(1e-6 * cap);
         }
         start.push((p, d));
     }

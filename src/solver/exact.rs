@@ -22,6 +22,7 @@ use super::driver::{drive, OnArc, Propagator, SegEnd, IMMEDIATE_BAND};
 use super::lti::{Halving, ModalSystem, Segment, Slack, QUADRATIC_MAX};
 use super::{coupled_first, tracks, Extrema, Extremum, History, Response, Track};
 use crate::error::SolveError;
+use crate::linalg::modulus;
 use crate::model::ContactSet;
 use crate::model::{Model, Probe};
 use faer::c64;
@@ -103,11 +104,29 @@ fn midpoint_exps(seg: &Segment, table: Option<&Halving>, za: &[c64], depth: u32,
 /// Cache of diagonalised contact configurations of one model (and scan
 /// grid), and the solver's buffers, which keep their allocations from one
 /// scenario to the next (allocating them per scenario was a measurable part
-/// of a sweep: docs/dev/perf-log.md).
+/// of a sweep: docs/dev/perf-log.md). A cache dropped leaves its buffers
+/// to the next cache of its thread ([`SPARE`]).
 #[derive(Default)]
 pub struct SystemCache {
     systems: Vec<ModalSystem>,
     spare: Spare,
+}
+
+thread_local! {
+    /// The buffers of the last [`SystemCache`] dropped on this thread, for
+    /// the next one's first solve: a sampled sweep's every scenario is a
+    /// new model, hence a new cache, and growing these vectors afresh each
+    /// time was ~1.5 % of a fresh single-girder scenario (docs/dev/perf-log.md).
+    /// Nothing in them survives a solve but their allocations.
+    static SPARE: Cell<Spare> = Cell::new(Spare::default());
+}
+
+impl Drop for SystemCache {
+    fn drop(&mut self) {
+        let spare = std::mem::take(&mut self.spare);
+        // At a thread's exit its slot may be gone already: the buffers are then freed.
+        let _ = SPARE.try_with(|s| s.set(spare));
+    }
 }
 
 /// The buffers a solve leaves for the next one.
@@ -200,6 +219,10 @@ pub fn solve_with(
     let grid = opts.grid.unwrap_or_else(|| (0.05 / model.f1_bridge_hz()).clamp(5e-4, 1e-2));
     let opts = &ExactOptions { grid: Some(grid), ..opts.clone() };
     let coupled = coupled_first(cache.get(model, model.all_contact(), grid)?);
+    if cache.spare.pool.is_empty() {
+        // A new cache: the buffers the thread's last one left.
+        cache.spare = SPARE.with(Cell::take);
+    }
     let Spare { scratch, mut pool, segs, u, v, lists } = std::mem::take(&mut cache.spare);
     let Lists { peaks, pending, cands, tols } = lists;
     pool.resize_with(2 * POOL_DEPTH, Vec::new);
@@ -813,7 +836,7 @@ impl Run<'_> {
             raw,
             env,
         } = bufs;
-        refill(step_abs, step.iter().map(|s| s.norm()));
+        refill(step_abs, step.iter().map(|&s| modulus(s)));
         refill(z, std::iter::repeat_n(c64::new(1.0, 0.0), h));
         refill(za, std::iter::repeat_n(1.0, h));
         refill(zb, std::iter::repeat_n(c64::new(0.0, 0.0), h));

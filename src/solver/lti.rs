@@ -17,6 +17,7 @@
 
 use super::driver::OnArc;
 use crate::error::SolveError;
+use crate::linalg::modulus;
 use crate::model::ContactSet;
 use crate::model::Model;
 use crate::simd;
@@ -289,7 +290,7 @@ impl ModalSystem {
         let diag = (r == 0)
             .then(|| ((0..n).map(|i| phi_f[i * n + i]).collect(), (0..n).map(|i| phim_ft[i * n + i]).collect()));
         let phim_r: Vec<f64> = (0..r * n).map(|x| phi_r[x] * mass[x % n]).collect();
-        let labs: Vec<f64> = lam.iter().map(|l| l.norm()).collect();
+        let labs: Vec<f64> = lam.iter().map(|&l| modulus(l)).collect();
         let mut order: Vec<usize> = (0..h).collect();
         order.sort_by(|&a, &b| labs[a].total_cmp(&labs[b]));
         let lsort: Vec<f64> = order.iter().map(|&j| labs[j]).collect();
@@ -561,7 +562,7 @@ impl ModalSystem {
         for (j, mp) in seg.mp.chunks_exact_mut(nt).enumerate() {
             let lam = self.lam[j];
             let (bz, bzd) = (am.bz[j], am.bzd[j]);
-            if lam.norm() * rho >= ARC_FAST {
+            if modulus(lam) * rho >= ARC_FAST {
                 let inv = c64::new(1.0, 0.0) / lam;
                 let mut next = zero;
                 for k in (0..=ARC_DEGREE).rev() {
@@ -734,7 +735,7 @@ fn classify(all: &[c64]) -> Option<(Vec<usize>, Vec<f64>)> {
     let mut fac = Vec::new();
     let (mut pairs, mut reals) = (0, 0);
     for (j, l) in all.iter().enumerate() {
-        let tol = 1e-12 * l.norm();
+        let tol = 1e-12 * modulus(*l);
         if l.im > tol {
             keep.push(j);
             fac.push(2.0);
@@ -877,7 +878,7 @@ fn by_modulus_when_wide(spectrum: Spectral, m: usize) -> Spectral {
         return (lam, fac, v_half, vinv_half);
     }
     let mut by: Vec<usize> = (0..h).collect();
-    by.sort_by(|&a, &b| lam[a].norm().total_cmp(&lam[b].norm()));
+    by.sort_by(|&a, &b| modulus(lam[a]).total_cmp(&modulus(lam[b])));
     // Mode j's column of V and row of V⁻¹ are both its j-th block of 2m,
     // copied slice by slice (a flat-mapped iterator was 10 % of a fresh
     // deck scenario).
@@ -1074,8 +1075,8 @@ fn derived_eigen(
         let a = (bx * kt + bv * ct) * beta;
         // The base pair's residual in this configuration's quadratic
         // problem, (k_t + λ c_t) b̃ (b̃ᵀ ξ_j), below rounding: kept.
-        let resid = (c64::new(kt, 0.0) + l * ct).norm() * bnorm * bx.norm();
-        let scale = nx.sqrt() * (l.norm_sqr() + l.norm() * cnorm + knorm);
+        let resid = modulus(c64::new(kt, 0.0) + l * ct) * bnorm * modulus(bx);
+        let scale = nx.sqrt() * (l.norm_sqr() + modulus(l) * cnorm + knorm);
         let conj = base.fac[j] == 2.0;
         if a == c64::new(0.0, 0.0) || resid <= 1e-16 * scale {
             kept.push((l, j, false));
@@ -1114,7 +1115,7 @@ fn derived_eigen(
         (0..nroots)
             .map(|j| {
                 let l = all[j];
-                (l.im >= -1e-12 * l.norm()).then(|| {
+                (l.im >= -1e-12 * modulus(l)).then(|| {
                     k += 1;
                     k - 1
                 })
@@ -1430,7 +1431,7 @@ fn assemble_with(
             }
         }
         let res = f64::sqrt(res);
-        if res.is_nan() || res > 1e-10 * (l.norm_sqr() + l.norm() * cnorm + knorm) {
+        if res.is_nan() || res > 1e-10 * (l.norm_sqr() + modulus(l) * cnorm + knorm) {
             return None;
         }
         // lᵀ r = vᵀ(λ + C)v + λ vᵀv (transposes, not conjugates).
@@ -1441,7 +1442,7 @@ fn assemble_with(
             vcv += v[i] * cv[i];
         }
         let denom = l * vtv * 2.0 + vcv;
-        if denom.norm().is_nan() || denom.norm() <= 1e-8 * (2.0 * l.norm() + cnorm) {
+        if modulus(denom).is_nan() || modulus(denom) <= 1e-8 * (2.0 * modulus(l) + cnorm) {
             return None;
         }
         // Column c of V and row c of V⁻¹: [v; λ v] and [(λ v + C v); v] / denom.
@@ -1512,7 +1513,7 @@ fn full_eigen(a: &Mat<f64>, m: usize, dscale: &dyn Fn(usize) -> f64, mask: Conta
     for i in 0..2 * m {
         for j in 0..2 * m {
             let e = prod[(i, j)] - if i == j { c64::new(1.0, 0.0) } else { c64::new(0.0, 0.0) };
-            err = err.max(e.norm());
+            err = err.max(modulus(e));
         }
     }
     if err.is_nan() || err >= 1e-6 {
@@ -1555,7 +1556,7 @@ fn ipow(mut x: f64, mut d: u32) -> f64 {
 }
 
 fn fac_is_real(l: c64) -> bool {
-    l.im.abs() <= 1e-12 * l.norm()
+    l.im.abs() <= 1e-12 * modulus(l)
 }
 
 /// Bound on how far a closed-form output strays from its chord on an interval

@@ -46,6 +46,7 @@
 //! even mode with every wheel at mid-span) is an eigenpair of its own,
 //! `(p_j, e_j)`, and is divided out of the iteration.
 
+use crate::linalg::modulus;
 use crate::model::{ContactSet, Model};
 use faer::c64;
 
@@ -170,7 +171,7 @@ impl Structure {
         for j in 0..nb {
             let lam = model.omega[j]; // |p_j|
             let resid: f64 =
-                (0..t).map(|r| c64::new(kt[r], ct[r] * lam).norm() * phi_all[r * nb + j].abs() * tnorm[r]).sum();
+                (0..t).map(|r| modulus(c64::new(kt[r], ct[r] * lam)) * phi_all[r * nb + j].abs() * tnorm[r]).sum();
             if resid <= 1e-16 * (lam * lam + lam * cnorm + knorm) {
                 uncoupled.push(j);
             } else {
@@ -483,7 +484,7 @@ impl Structure {
         let mut rv = Vec::with_capacity(nu.len() * npairs);
         let mut polished: Vec<c64> = Vec::with_capacity(nu.len());
         for (k, &l0) in nu.iter().enumerate() {
-            if nu[..k].iter().any(|&o| (o - l0).norm() <= 1e-8 * l0.norm()) {
+            if nu[..k].iter().any(|&o| modulus(o - l0) <= 1e-8 * modulus(l0)) {
                 return false;
             }
             // The QR eigenvalue is accurate to rounding of the matrix's
@@ -538,8 +539,8 @@ impl Structure {
                 }
             }
             polished.push(l);
-            let floor = 1e-8 * (2.0 * l.norm() * self.mv.iter().fold(0.0f64, |a, m| a.max(*m)));
-            if den.norm().is_nan() || den.norm() <= floor {
+            let floor = 1e-8 * (2.0 * modulus(l) * self.mv.iter().fold(0.0f64, |a, m| a.max(*m)));
+            if modulus(den).is_nan() || modulus(den) <= floor {
                 return false;
             }
             let cv: Vec<c64> = (0..t).map(|a| (0..nv).map(|i| v[i] * self.cpl[a * nv + i]).sum()).collect();
