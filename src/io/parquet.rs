@@ -1,4 +1,4 @@
-//! The Parquet files every sink writes: zstd level 3, f64 columns in
+//! The Parquet files every sink writes: zstd level 1, f64 columns in
 //! BYTE_STREAM_SPLIT without dictionary, provenance in the key-value
 //! metadata, float column orders every reader prunes with (`io::footer`),
 //! and written atomically (`io::atomic`) one column chunk at a time.
@@ -17,7 +17,11 @@ use std::path::Path;
 /// Writer properties: zstd, dictionary off and BYTE_STREAM_SPLIT for the f64 columns.
 pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> WriterProperties {
     let mut b = WriterProperties::builder()
-        .set_compression(Compression::ZSTD(ZstdLevel::try_new(3).expect("valid zstd level")))
+        // Level 1, not 3: a page of a part is some 40 kB, for which level 3
+        // sets up 768 kB of match tables per column (their reset was a third
+        // of the final part's serial write); level 1's files of a fresh
+        // 5,000-row sweep are no larger (1,215,098 bytes against 1,219,063).
+        .set_compression(Compression::ZSTD(ZstdLevel::try_new(1).expect("valid zstd level")))
         .set_max_row_group_row_count(Some(row_group))
         .set_key_value_metadata(Some(kv));
     for f in schema.fields() {
@@ -35,8 +39,8 @@ pub fn properties(schema: &Schema, row_group: usize, kv: Vec<KeyValue>) -> Write
 /// `props`' row count, the Arrow schema in the metadata, byte for byte), but
 /// its column chunks are encoded one at a time and each goes to the file as
 /// soon as it is complete: the writer holds one column's pages and one zstd
-/// context (~1 MB at level 3) instead of every column's (55 contexts, 52 MB,
-/// for a summary part).
+/// context instead of every column's (measured at level 3: ~1 MB each, 55
+/// contexts, 52 MB for a summary part).
 pub fn write_atomic(path: &Path, batch: &RecordBatch, props: WriterProperties) -> Result<()> {
     super::atomic::replace_with(path, |tmp| {
         let out_err = |e: &dyn std::fmt::Display| Error::Output { path: tmp.to_path_buf(), message: e.to_string() };

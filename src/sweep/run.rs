@@ -348,11 +348,10 @@ fn solve_parts(
                 // every unit taken (a whole run of them) is solved and sent,
                 // so the solved units are always the first ones, with no gap.
                 while !stop_requested() && !abort.load(Ordering::Relaxed) {
-                    let i0 = next.fetch_add(chunk, Ordering::Relaxed);
-                    if i0 >= units.len() {
+                    let Some((i0, take)) = take_run(next, units.len(), chunk, threads) else {
                         break;
-                    }
-                    let run: Vec<(usize, Vec<Solved>)> = (i0..(i0 + chunk).min(units.len()))
+                    };
+                    let run: Vec<(usize, Vec<Solved>)> = (i0..i0 + take)
                         .map(|i| {
                             let (_, g, js) = &units[i];
                             let r = solve_group(sweep, *g, js.clone(), opts.histories, opts.no_reuse);
@@ -377,6 +376,25 @@ fn solve_parts(
         report.interrupted = true;
     }
     Ok(())
+}
+
+/// The next run of units for a worker: its first index and length, at
+/// most `chunk` units and, toward the end, a quarter of what is left per
+/// thread (guided self-scheduling), so that the workers finish together:
+/// a last run of 32 fresh samples (~6 ms) left the other thread idle for
+/// up to that long. None when every unit is taken.
+fn take_run(next: &AtomicUsize, len: usize, chunk: usize, threads: usize) -> Option<(usize, usize)> {
+    let mut i0 = next.load(Ordering::Relaxed);
+    loop {
+        if i0 >= len {
+            return None;
+        }
+        let take = ((len - i0) / (4 * threads.max(1))).clamp(1, chunk);
+        match next.compare_exchange_weak(i0, i0 + take, Ordering::Relaxed, Ordering::Relaxed) {
+            Ok(_) => return Some((i0, take)),
+            Err(now) => i0 = now,
+        }
+    }
 }
 
 /// Takes the solved units from `rx` in id order into their parts, through
@@ -436,4 +454,35 @@ fn write_part(range: std::ops::Range<u64>, sinks: &mut [Box<dyn PartSink>], repo
     report.solved += range.end - range.start;
     report.parts_written += 1;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs taken one after another cover every unit once, in order, each
+    /// of 1..=chunk units, and shrink to single units at the end.
+    #[test]
+    fn runs_cover_the_units_in_order_and_shrink_at_the_end() {
+        for (len, chunk, threads) in [(5000, 32, 2), (7, 32, 2), (1, 1, 1), (1000, 5, 8), (0, 4, 2)] {
+            let next = AtomicUsize::new(0);
+            let mut runs = Vec::new();
+            while let Some(r) = take_run(&next, len, chunk, threads) {
+                runs.push(r);
+            }
+            let mut at = 0;
+            for &(i0, take) in &runs {
+                assert_eq!(i0, at, "contiguous ({len}, {chunk}, {threads})");
+                assert!((1..=chunk).contains(&take), "{take} units in a run of at most {chunk}");
+                at += take;
+            }
+            assert_eq!(at, len, "every unit taken once");
+            if len > 0 {
+                assert_eq!(runs.last().map(|r| r.1), Some(1), "the last run is one unit");
+            }
+            if len >= 8 * threads * chunk {
+                assert_eq!(runs[0].1, chunk, "full runs while much is left");
+            }
+        }
+    }
 }
