@@ -20,7 +20,7 @@ SRC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src")
 
 # The floors, ground first: a module may import from its own floor or below.
 FLOORS = [
-    ["error", "simd", "cexp", "linalg"],
+    ["error", "simd", "cexp", "linalg", "allocator"],
     ["scenario"],
     ["model"],
     ["solver"],
