@@ -351,7 +351,7 @@ fn scenario_warnings(sc: &Scenario) -> Vec<bumpsweep::checks::Warning> {
 /// every sample (the first scenario of the groups `sample_of_group`
 /// names: a failure there is the input error `Validation::Every` reports)
 /// and then of the heights: each sample's scenario is built here once,
-/// not once more for the validation (~54 k instructions each, 2.6 % of a
+/// not once more for the validation (~43 k instructions each, 2.6 % of a
 /// fresh T-beam sample). With `keep` (`run`) each group's first scenario
 /// is also kept for the solve ([`Sweep::keep_first_scenario`]).
 fn sweep_warnings(sweep: &Sweep, keep: bool) -> Result<Vec<(bumpsweep::checks::Warning, u64)>, InputError> {

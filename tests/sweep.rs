@@ -371,3 +371,32 @@ fn slurm_array_variables_select_the_shard() {
     assert!(out.join("summary/shard=1-of-2").is_dir() && out.join("summary/shard=2-of-2").is_dir());
     assert_eq!(table(&out.join("summary")).len(), 36);
 }
+
+/// Every scenario of a sweep (the body mass swept alone, so its pitch
+/// inertia follows; a lateral axis; heights), built one after another on
+/// one thread, which keeps a copy of the base tables between them, and
+/// interleaved there with another sweep's: each equals the same scenario
+/// built first on a new thread.
+#[test]
+fn scenarios_built_in_turn_equal_scenarios_built_fresh() {
+    let a = sweep(&sweep_text(
+        "[sweep]\n\"vehicle.body_mass\" = [30000.0, 36000.0]\n\"bump.lateral\" = [1.1, 2.0]\n\"bump.height\" = [0.05, 0.1]\n",
+    ));
+    let b = sweep(&sweep_text("[sweep]\n\"bridge.damping_ratio\" = [0.01, 0.03]\n"));
+    let fresh = |s: &Sweep, id: u64| {
+        let s = s.clone();
+        std::thread::spawn(move || s.scenario(id).expect("the scenario builds")).join().expect("the thread")
+    };
+    assert_eq!(a.len(), 8);
+    for id in (0..a.len()).chain((0..a.len()).rev()) {
+        let in_turn = a.scenario(id).expect("the scenario builds");
+        assert_eq!(in_turn, fresh(&a, id), "scenario {id} of the first sweep");
+        let other = b.scenario(id % 2).expect("the scenario builds");
+        assert_eq!(other, fresh(&b, id % 2), "scenario {} of the second sweep", id % 2);
+    }
+    // The swept values arrive: masses, the inertia scaled with them, laterals.
+    let (s0, s7) = (a.scenario(0).unwrap(), a.scenario(7).unwrap());
+    assert_eq!((s0.vehicle.body_mass, s7.vehicle.body_mass), (30000.0, 36000.0));
+    assert_eq!(s7.vehicle.pitch_inertia / s0.vehicle.pitch_inertia, 36000.0 / 30000.0);
+    assert_eq!((s0.bump.lateral, s7.bump.lateral, s0.bump.height, s7.bump.height), (1.1, 2.0, 0.05, 0.1));
+}

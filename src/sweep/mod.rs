@@ -222,6 +222,12 @@ pub struct Sweep {
     prebuilt: std::sync::Arc<std::sync::Mutex<std::collections::HashMap<u64, Scenario>>>,
 }
 
+thread_local! {
+    /// [`Sweep::scenario_at`]'s copy of a sweep's base tables, with the
+    /// [`Sweep::table_shape`] it was made for.
+    static SCRATCH: std::cell::Cell<Option<(u64, Table)>> = const { std::cell::Cell::new(None) };
+}
+
 /// Most groups' first scenarios [`Sweep::keep_first_scenario`] holds
 /// (~1.6 kB each: the 5,000-sample benchmark's peak rose by 8 MiB): a
 /// sampled sweep's first 8,192 samples, ~13 MiB at most.
@@ -693,12 +699,34 @@ impl Sweep {
     }
 
     fn scenario_at(&self, pos: &[usize]) -> Result<Scenario, InputError> {
-        let mut t = self.base.clone();
+        // The base tables with every swept key set: this thread's copy when
+        // it holds this base and these keys (every position sets every
+        // swept key, so the copy is then exactly `base` plus this
+        // position's values), else a new clone. The clone was a third of
+        // building a fresh sample's scenario (docs/dev/perf-log.md).
+        let shape = self.table_shape();
+        let mut t = SCRATCH
+            .with(|c| c.take())
+            .filter(|(s, _)| *s == shape)
+            .map(|(_, t)| t)
+            .unwrap_or_else(|| self.base.clone());
+        let set = self.set_overrides(&mut t, pos);
+        let sc = set.and_then(|()| Scenario::from_table(&t, &self.file));
+        // A copy a set failed in may hold a partial path: not kept.
+        if sc.is_ok() {
+            SCRATCH.with(|c| c.set(Some((shape, t))));
+        }
+        sc
+    }
+
+    /// Sets every swept key of position `pos` in `t` (with the body's pitch
+    /// inertia where `body_mass` is swept alone).
+    fn set_overrides(&self, t: &mut Table, pos: &[usize]) -> Result<(), InputError> {
         for (k, v) in self.overrides_at(pos) {
             if k == sample::SAMPLE || k == sample::SAMPLE_BLOCK {
                 continue; // a column of the row, not a parameter
             }
-            set_dotted(&mut t, k, v.clone()).map_err(|m| err(&self.file, &format!("sweep.{k}"), m))?;
+            set_dotted(t, k, v.clone()).map_err(|m| err(&self.file, &format!("sweep.{k}"), m))?;
             if k == "vehicle.body_mass"
                 && self.scale_inertia
                 && get_dotted(&self.base, "vehicle.pitch_inertia").is_some()
@@ -706,11 +734,23 @@ impl Sweep {
                 // Keep the body's radius of gyration.
                 let b = &self.base_scenario.vehicle;
                 let m = num(v).unwrap_or(b.body_mass);
-                set_dotted(&mut t, "vehicle.pitch_inertia", Value::Float(b.pitch_inertia * m / b.body_mass))
+                set_dotted(t, "vehicle.pitch_inertia", Value::Float(b.pitch_inertia * m / b.body_mass))
                     .map_err(|m| err(&self.file, "sweep", m))?;
             }
         }
-        Scenario::from_table(&t, &self.file)
+        Ok(())
+    }
+
+    /// What fixes the tables [`Self::scenario_at`] builds but for the swept
+    /// values: the base's content and the swept keys, in order.
+    fn table_shape(&self) -> u64 {
+        let mut h = fnv1a_from(self.base_hash, if self.scale_inertia { b"\n+inertia" } else { b"\n" });
+        for a in &self.axes {
+            for k in &a.keys {
+                h = fnv1a_from(fnv1a_from(h, k.as_bytes()), b"\n");
+            }
+        }
+        h
     }
 
     /// The scenario with plan id `id`.
@@ -720,8 +760,8 @@ impl Sweep {
 
     /// Keeps `sc`, the first scenario of group `g` just built, for
     /// [`Self::first_scenario`] (up to [`PREBUILT_MAX`] groups): a sampled
-    /// sweep's every group is a new scenario, built ~54 k instructions
-    /// each (3 % of a fresh T-beam sample), once for the warnings and once
+    /// sweep's every group is a new scenario, built ~43 k instructions
+    /// each (2.6 % of a fresh T-beam sample), once for the warnings and once
     /// more for the solve without this.
     pub fn keep_first_scenario(&self, g: u64, sc: Scenario) {
         // Moved in, the table sized once: the lock is held for an insert
