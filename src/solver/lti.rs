@@ -286,7 +286,11 @@ impl ModalSystem {
         let girder_share = girder_share(model, &mass, &v_half, &phi_f, (m, r), h);
         let (n_out, konst, p, ru, rv) = project_outputs(model, mask, (&phi_f, &phi_r), &v_half, &xp, (m, r, h));
         clear_avx_state();
-        let phim_ft: Vec<f64> = (0..n * m).map(|x| phi_f[(x % m) * n + x / m] * mass[x / m]).collect();
+        // Φ_Fᵀ M by rows of M (row-major n × m), without a division per entry.
+        let mut phim_ft = Vec::with_capacity(n * m);
+        for (i, mi) in mass.iter().enumerate() {
+            phim_ft.extend((0..m).map(|c| phi_f[c * n + i] * mi));
+        }
         let diag = (r == 0)
             .then(|| ((0..n).map(|i| phi_f[i * n + i]).collect(), (0..n).map(|i| phim_ft[i * n + i]).collect()));
         let phim_r: Vec<f64> = (0..r * n).map(|x| phi_r[x] * mass[x % n]).collect();
@@ -811,15 +815,23 @@ impl Flexible {
             // Mass normalisation and symmetrisation in one pass, without
             // faer's matrices (the same operations as below with Q = I:
             // the same bits; their set-up was most of this on the single girder).
+            // Entry (j, i) is entry (i, j) to the bit (the sum and the
+            // product commute exactly), so each pair is formed once.
             let sym = |a: &[f64]| -> Vec<f64> {
-                (0..n * n)
-                    .map(|x| {
-                        let (i, j) = (x / n, x % n);
-                        0.5 * (a[i * n + j] / (s[i] * s[j]) + a[j * n + i] / (s[j] * s[i]))
-                    })
-                    .collect()
+                let mut out = vec![0.0; n * n];
+                for i in 0..n {
+                    for j in i..n {
+                        let x = 0.5 * (a[i * n + j] / (s[i] * s[j]) + a[j * n + i] / (s[j] * s[i]));
+                        out[i * n + j] = x;
+                        out[j * n + i] = x;
+                    }
+                }
+                out
             };
-            let phi_f = (0..n * n).map(|x| if x / n == x % n { 1.0 / s[x % n] } else { 0.0 }).collect();
+            let mut phi_f = vec![0.0; n * n];
+            for (i, si) in s.iter().enumerate() {
+                phi_f[i * n + i] = 1.0 / si;
+            }
             return Flexible { kf: sym(&kmat), ctil: sym(&cmat), phi_f, phi_r: Vec::new() };
         }
         // Mass-normalised rigid modes and an orthonormal basis of their complement.
