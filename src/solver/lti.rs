@@ -836,13 +836,13 @@ impl Flexible {
         }
         // Mass-normalised rigid modes and an orthonormal basis of their complement.
         let rigid = model.rigid_basis(mask);
-        let mut rt = Mat::<f64>::zeros(n, r.max(1));
+        let mut rt = Mat::<f64>::zeros(n, r);
         for (c, v) in rigid.iter().enumerate() {
             for i in 0..n {
                 rt[(i, c)] = s[i] * v[i];
             }
         }
-        let q = if r == 0 { Mat::<f64>::identity(n, n) } else { rt.qr().compute_Q() };
+        let q = rt.qr().compute_Q();
         // Q's first r columns span the rigid modes; the rest is the flexible complement.
         // In the mass-normalised complement coordinates ξ (u = Φ_F ξ, Φ_F = M^-1/2 Q_F,
         // M-orthonormal) the flexible block is ξ'' + C_F ξ' + K_F ξ = f_F. No
@@ -852,28 +852,12 @@ impl Flexible {
         // does not need one.
         let ktil = Mat::<f64>::from_fn(n, n, |i, j| kmat[i * n + j] / (s[i] * s[j]));
         let ctil_full = Mat::<f64>::from_fn(n, n, |i, j| cmat[i * n + j] / (s[i] * s[j]));
-        let (kf, cf) = if r == 0 {
-            (ktil, ctil_full)
-        } else {
-            let qf = q.subcols(r, m).to_owned();
-            (qf.transpose() * &ktil * &qf, qf.transpose() * &ctil_full * &qf)
-        };
+        let qf = q.subcols(r, m).to_owned();
+        let (kf, cf) = (qf.transpose() * &ktil * &qf, qf.transpose() * &ctil_full * &qf);
         let kf: Vec<f64> = (0..m * m).map(|x| 0.5 * (kf[(x / m, x % m)] + kf[(x % m, x / m)])).collect();
         let ctil: Vec<f64> = (0..m * m).map(|x| 0.5 * (cf[(x / m, x % m)] + cf[(x % m, x / m)])).collect();
-        let phi_f: Vec<f64> = (0..m)
-            .flat_map(|c| (0..n).map(move |i| (c, i)))
-            .map(|(c, i)| {
-                if r == 0 {
-                    if i == c {
-                        1.0 / s[i]
-                    } else {
-                        0.0
-                    }
-                } else {
-                    q[(i, r + c)] / s[i]
-                }
-            })
-            .collect();
+        let phi_f: Vec<f64> =
+            (0..m).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, r + c)] / s[i]).collect();
         let phi_r: Vec<f64> = (0..r).flat_map(|c| (0..n).map(move |i| (c, i))).map(|(c, i)| q[(i, c)] / s[i]).collect();
         Flexible { kf, ctil, phi_f, phi_r }
     }
